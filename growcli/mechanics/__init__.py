@@ -1,0 +1,1 @@
+"""Mechanics: energies, colliders, contact and the quasi-static solver."""

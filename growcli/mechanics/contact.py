@@ -1,0 +1,657 @@
+"""Self-contact of a growing surface and a triangle-triangle intersection counter.
+
+:class:`SelfContact` repels pairs of vertices that come closer than ``d0`` in space while being more
+than ``rings`` edges apart on the mesh, so folds do not pass through each other but neighbours on the
+same sheet never push each other. Candidate pairs come from a uniform grid (sorted cell keys), built
+with a skin so the list stays valid while vertices move a little; :meth:`SelfContact.energy` is a
+single allocation-light loop over that list.
+
+:func:`count_intersections` counts pairs of triangles that share no vertex and intersect, using a
+uniform AABB grid and the Guigue-Devillers orientation-predicate test (closed triangles: touching
+counts).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..mesh import build_topology, vertex_adjacency
+
+__all__ = ["SelfContact", "count_intersections", "intersecting_face_pairs", "triangles_intersect"]
+
+# Grid resolution cap per axis; keeps int64 cell keys far from overflow (2**60 cells at most).
+_MAX_CELLS_PER_AXIS = 1 << 20
+
+
+def _check_faces(F, n_vertices: int) -> np.ndarray:
+    F = np.asarray(F)
+    if F.ndim != 2 or F.shape[1] != 3:
+        raise ValueError(f"faces must have shape (m, 3), got {F.shape}")
+    if F.size and not np.issubdtype(F.dtype, np.integer):
+        raise ValueError(f"faces must be integers, got dtype {F.dtype}")
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    if F.size and (F.min() < 0 or F.max() >= n_vertices):
+        raise ValueError(f"face indices must lie in [0, {n_vertices}), got [{F.min()}, {F.max()}]")
+    return F
+
+
+def _check_vertices(V, n: int | None = None) -> np.ndarray:
+    V = np.ascontiguousarray(V, dtype=np.float64)
+    if V.ndim != 2 or V.shape[1] != 3:
+        raise ValueError(f"vertices must have shape (n, 3), got {V.shape}")
+    if n is not None and len(V) != n:
+        raise ValueError(f"expected {n} vertices, got {len(V)}")
+    if not np.all(np.isfinite(V)):
+        raise ValueError("vertices must be finite")
+    return V
+
+
+def _grid(lo: np.ndarray, hi: np.ndarray, cell: float) -> tuple[float, np.ndarray]:
+    """Cell size (enlarged if needed to respect the per-axis cap) and grid dimensions ``(3,) int64``."""
+    span = float((hi - lo).max())
+    cell = max(cell, span / (_MAX_CELLS_PER_AXIS - 1))
+    dims = (np.floor((hi - lo) / cell).astype(np.int64) + 1).clip(1, _MAX_CELLS_PER_AXIS)
+    return cell, dims
+
+
+# --------------------------------------------------------------------------------------------------
+# Self-contact
+# --------------------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _in_sorted(indices, start, stop, j):
+    """Binary search for ``j`` in the sorted slice ``indices[start:stop]``."""
+    while start < stop:
+        mid = (start + stop) >> 1
+        v = indices[mid]
+        if v == j:
+            return True
+        if v < j:
+            start = mid + 1
+        else:
+            stop = mid
+    return False
+
+
+@njit(cache=True)
+def _close_pairs(V, order, cell_keys, cell_start, dims, r, ring_ptr, ring_idx):
+    """Pairs ``i < j`` with ``|V_i - V_j| < r`` and ``j`` outside the k-ring of ``i``.
+
+    ``order`` lists the vertices sorted by cell key, cell ``c`` holding
+    ``order[cell_start[c]:cell_start[c+1]]``; the cell size is >= ``r`` so the 27 cells around a
+    cell hold every candidate.
+    """
+    r2 = r * r
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    ncell = len(cell_keys)
+    cap = max(64, len(order))
+    out = np.empty((cap, 2), np.int64)
+    cnt = 0
+    for a in range(ncell):
+        key = cell_keys[a]
+        cx = key % nx
+        cy = (key // nx) % ny
+        cz = key // (nx * ny)
+        for dz in range(-1, 2):
+            z = cz + dz
+            if z < 0 or z >= nz:
+                continue
+            for dy in range(-1, 2):
+                y = cy + dy
+                if y < 0 or y >= ny:
+                    continue
+                for dx in range(-1, 2):
+                    x = cx + dx
+                    if x < 0 or x >= nx:
+                        continue
+                    nkey = x + nx * (y + ny * z)
+                    b = np.searchsorted(cell_keys, nkey)
+                    if b == ncell or cell_keys[b] != nkey:
+                        continue
+                    for ii in range(cell_start[a], cell_start[a + 1]):
+                        i = order[ii]
+                        for jj in range(cell_start[b], cell_start[b + 1]):
+                            j = order[jj]
+                            # Each unordered pair is met once from each side: keep i < j only.
+                            if j <= i:
+                                continue
+                            ex = V[i, 0] - V[j, 0]
+                            ey = V[i, 1] - V[j, 1]
+                            ez = V[i, 2] - V[j, 2]
+                            if ex * ex + ey * ey + ez * ez >= r2:
+                                continue
+                            if _in_sorted(ring_idx, ring_ptr[i], ring_ptr[i + 1], j):
+                                continue
+                            if cnt == cap:
+                                cap *= 2
+                                grown = np.empty((cap, 2), np.int64)
+                                grown[:cnt] = out[:cnt]
+                                out = grown
+                            out[cnt, 0] = i
+                            out[cnt, 1] = j
+                            cnt += 1
+    return out[:cnt].copy()
+
+
+@njit(cache=True)
+def _pair_energy(V, pairs, d0, k, G):
+    """``0.5 k sum (d0 - d)^2`` over pairs with ``d < d0``; adds the gradient into ``G``."""
+    E = 0.0
+    d02 = d0 * d0
+    for p in range(pairs.shape[0]):
+        i = pairs[p, 0]
+        j = pairs[p, 1]
+        ex = V[i, 0] - V[j, 0]
+        ey = V[i, 1] - V[j, 1]
+        ez = V[i, 2] - V[j, 2]
+        dd = ex * ex + ey * ey + ez * ez
+        if dd >= d02:
+            continue
+        d = np.sqrt(dd)
+        gap = d0 - d
+        E += 0.5 * k * gap * gap
+        if d > 0.0:  # coincident vertices: no defined direction, no force
+            s = -k * gap / d
+            G[i, 0] += s * ex
+            G[i, 1] += s * ey
+            G[i, 2] += s * ez
+            G[j, 0] -= s * ex
+            G[j, 1] -= s * ey
+            G[j, 2] -= s * ez
+    return E
+
+
+@njit(cache=True)
+def _moved_beyond(V, Vref, limit):
+    """Whether some vertex moved more than ``limit`` from ``Vref``."""
+    l2 = limit * limit
+    for i in range(V.shape[0]):
+        ex = V[i, 0] - Vref[i, 0]
+        ey = V[i, 1] - Vref[i, 1]
+        ez = V[i, 2] - Vref[i, 2]
+        if ex * ex + ey * ey + ez * ez > l2:
+            return True
+    return False
+
+
+class SelfContact:
+    """Vertex-vertex repulsion between parts of a surface that are far apart along it.
+
+    Energy ``E = 0.5 * stiffness * sum_{(i,j)} (d0 - |x_i - x_j|)**2`` over pairs closer than ``d0``
+    whose graph distance on the mesh exceeds ``rings`` edges (C1 in ``V``).
+
+    Parameters
+    ----------
+    F : (m, 3) int
+        Faces (manifold, consistently oriented: the topology comes from :func:`build_topology`).
+    n_vertices : int
+        Number of vertices; vertices referenced by no face take no part in contact.
+    d0 : float
+        Contact distance, > 0; comparable to the edge length.
+    stiffness : float
+        Repulsion stiffness (energy / length**2), >= 0.
+    rings : int
+        Pairs within this many edges of each other never interact, >= 0. It must cover the
+        neighbours closer than ``d0`` on a flat sheet: ``rings >= d0 / (shortest edge)`` is safe.
+    skin : float
+        The candidate list holds pairs closer than ``d0 * (1 + skin)``, >= 0. It stays exact while no
+        vertex moves more than ``skin * d0 / 2`` from where it was at the last :meth:`update`;
+        :meth:`energy` rebuilds it itself beyond that.
+    """
+
+    def __init__(self, F, n_vertices: int, d0: float, stiffness: float, rings: int = 3,
+                 skin: float = 0.5):
+        n = int(n_vertices)
+        if n != n_vertices or n < 1:
+            raise ValueError(f"n_vertices must be a positive integer, got {n_vertices!r}")
+        F = _check_faces(F, n)
+        d0 = float(d0)
+        if not np.isfinite(d0) or d0 <= 0.0:
+            raise ValueError(f"d0 must be a finite number > 0, got {d0!r}")
+        k = float(stiffness)
+        if not np.isfinite(k) or k < 0.0:
+            raise ValueError(f"stiffness must be a finite number >= 0, got {stiffness!r}")
+        if int(rings) != rings or rings < 0:
+            raise ValueError(f"rings must be an integer >= 0, got {rings!r}")
+        skin = float(skin)
+        if not np.isfinite(skin) or skin < 0.0:
+            raise ValueError(f"skin must be a finite number >= 0, got {skin!r}")
+        self.n_vertices = n
+        self.d0 = d0
+        self.stiffness = k
+        self.rings = int(rings)
+        self.skin = skin
+        self._active = np.unique(F)
+        self._ring_ptr, self._ring_idx = self._k_rings(F, n, self.rings)
+        self._pairs = np.empty((0, 2), np.int64)
+        self._Vref: np.ndarray | None = None
+
+    @staticmethod
+    def _k_rings(F: np.ndarray, n: int, rings: int) -> tuple[np.ndarray, np.ndarray]:
+        """CSR rows (sorted) of the vertices within ``rings`` edges of each vertex."""
+        import scipy.sparse as sp
+
+        step = vertex_adjacency(build_topology(F, n).E, n) + sp.identity(n, format="csr")
+        R = sp.identity(n, format="csr")
+        for _ in range(rings):
+            R = R @ step
+            R.data[:] = 1.0  # keep the pattern only; path counts would grow without bound
+        R = sp.csr_matrix(R)
+        R.sort_indices()
+        return R.indptr.astype(np.int64), R.indices.astype(np.int64)
+
+    @property
+    def pairs(self) -> np.ndarray:
+        """``(p, 2) int64`` candidate pairs ``i < j`` from the last rebuild, sorted."""
+        return self._pairs
+
+    def update(self, V: np.ndarray) -> None:
+        """Rebuild the candidate pairs: all far-apart pairs closer than ``d0 * (1 + skin)``.
+
+        Parameters
+        ----------
+        V : (n, 3) float64
+        """
+        V = _check_vertices(V, self.n_vertices)
+        r = self.d0 * (1.0 + self.skin)
+        X = V[self._active]
+        if len(X) == 0:
+            self._pairs = np.empty((0, 2), np.int64)
+            self._Vref = V.copy()
+            return
+        lo = X.min(axis=0)
+        cell, dims = _grid(lo, X.max(axis=0), r)
+        C = np.minimum(np.floor((X - lo) / cell).astype(np.int64), dims - 1)
+        keys = C[:, 0] + dims[0] * (C[:, 1] + dims[1] * C[:, 2])
+        srt = np.argsort(keys, kind="stable")
+        keys = keys[srt]
+        first = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
+        cell_start = np.r_[first, len(keys)].astype(np.int64)
+        pairs = _close_pairs(V, self._active[srt], keys[first], cell_start, dims, r,
+                             self._ring_ptr, self._ring_idx)
+        self._pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+        self._Vref = V.copy()
+
+    def energy(self, V: np.ndarray) -> tuple[float, np.ndarray]:
+        """Contact energy and its exact gradient.
+
+        Rebuilds the candidate list first if some vertex moved more than ``skin * d0 / 2`` since the
+        last :meth:`update`, so the result is always the exact energy of ``V``.
+
+        Parameters
+        ----------
+        V : (n, 3) float64
+
+        Returns
+        -------
+        E : float
+        G : (n, 3) float64
+        """
+        V = _check_vertices(V, self.n_vertices)
+        if self._Vref is None or _moved_beyond(V, self._Vref, 0.5 * self.skin * self.d0):
+            self.update(V)
+        G = np.zeros_like(V)
+        E = _pair_energy(V, self._pairs, self.d0, self.stiffness, G)
+        return float(E), G
+
+
+# --------------------------------------------------------------------------------------------------
+# Triangle-triangle intersection (Guigue & Devillers 2003, closed triangles)
+# --------------------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _orient3(a, b, c, d):
+    """``((a - c) x (b - c)) . (d - c)``: sign of ``d`` against the plane of ``a, b, c``."""
+    ux = a[0] - c[0]
+    uy = a[1] - c[1]
+    uz = a[2] - c[2]
+    vx = b[0] - c[0]
+    vy = b[1] - c[1]
+    vz = b[2] - c[2]
+    return ((uy * vz - uz * vy) * (d[0] - c[0]) + (uz * vx - ux * vz) * (d[1] - c[1])
+            + (ux * vy - uy * vx) * (d[2] - c[2]))
+
+
+@njit(cache=True)
+def _check_min_max(p1, q1, r1, p2, q2, r2):
+    # Canonical form: p1 (resp. p2) alone on its side of the other plane; the two intervals on the
+    # planes' common line overlap iff these two orientation tests pass.
+    if _orient3(p2, p1, q1, q2) > 0.0:
+        return False
+    if _orient3(p2, r1, p1, r2) > 0.0:
+        return False
+    return True
+
+
+@njit(cache=True)
+def _orient2(ax, ay, bx, by, cx, cy):
+    return (ax - cx) * (by - cy) - (ay - cy) * (bx - cx)
+
+
+@njit(cache=True)
+def _segments_meet_2d(ax, ay, bx, by, cx, cy, dx, dy):
+    """Closed segments ``ab`` and ``cd`` share a point."""
+    o1 = _orient2(ax, ay, bx, by, cx, cy)
+    o2 = _orient2(ax, ay, bx, by, dx, dy)
+    o3 = _orient2(cx, cy, dx, dy, ax, ay)
+    o4 = _orient2(cx, cy, dx, dy, bx, by)
+    if ((o1 > 0.0 and o2 < 0.0) or (o1 < 0.0 and o2 > 0.0)) and \
+            ((o3 > 0.0 and o4 < 0.0) or (o3 < 0.0 and o4 > 0.0)):
+        return True
+    # Collinear touching: an end point on the other segment.
+    if o1 == 0.0 and min(ax, bx) <= cx <= max(ax, bx) and min(ay, by) <= cy <= max(ay, by):
+        return True
+    if o2 == 0.0 and min(ax, bx) <= dx <= max(ax, bx) and min(ay, by) <= dy <= max(ay, by):
+        return True
+    if o3 == 0.0 and min(cx, dx) <= ax <= max(cx, dx) and min(cy, dy) <= ay <= max(cy, dy):
+        return True
+    if o4 == 0.0 and min(cx, dx) <= bx <= max(cx, dx) and min(cy, dy) <= by <= max(cy, dy):
+        return True
+    return False
+
+
+@njit(cache=True)
+def _point_in_tri_2d(px, py, T):
+    """Point inside or on the closed 2D triangle ``T : (3, 2)`` (never for a degenerate one)."""
+    if _orient2(T[0, 0], T[0, 1], T[1, 0], T[1, 1], T[2, 0], T[2, 1]) == 0.0:
+        return False  # degenerate: its edges alone decide
+    pos = 0
+    neg = 0
+    for e in range(3):
+        a = T[e]
+        b = T[(e + 1) % 3]
+        o = _orient2(a[0], a[1], b[0], b[1], px, py)
+        if o > 0.0:
+            pos += 1
+        elif o < 0.0:
+            neg += 1
+    return pos == 0 or neg == 0
+
+
+@njit(cache=True)
+def _coplanar_tri_tri(p1, q1, r1, p2, q2, r2, nx, ny, nz):
+    """Overlap of two coplanar triangles, projected on the axis plane where normal ``n`` is largest."""
+    ax = abs(nx)
+    ay = abs(ny)
+    az = abs(nz)
+    if ax >= ay and ax >= az:
+        u, v = 1, 2
+    elif ay >= az:
+        u, v = 0, 2
+    else:
+        u, v = 0, 1
+    A = np.empty((3, 2))
+    B = np.empty((3, 2))
+    for k, P in enumerate((p1, q1, r1)):
+        A[k, 0] = P[u]
+        A[k, 1] = P[v]
+    for k, P in enumerate((p2, q2, r2)):
+        B[k, 0] = P[u]
+        B[k, 1] = P[v]
+    for i in range(3):
+        a = A[i]
+        b = A[(i + 1) % 3]
+        for j in range(3):
+            c = B[j]
+            d = B[(j + 1) % 3]
+            if _segments_meet_2d(a[0], a[1], b[0], b[1], c[0], c[1], d[0], d[1]):
+                return True
+    # No edges meet: either one triangle lies inside the other or they are apart.
+    return _point_in_tri_2d(A[0, 0], A[0, 1], B) or _point_in_tri_2d(B[0, 0], B[0, 1], A)
+
+
+@njit(cache=True)
+def _tri_tri_canonical(p1, q1, r1, p2, q2, r2, dp2, dq2, dr2, nx, ny, nz):
+    """Permute T2 so that ``p2`` is alone on its side of T1's plane (T1 already canonical)."""
+    if dp2 > 0.0:
+        if dq2 > 0.0:
+            return _check_min_max(p1, r1, q1, r2, p2, q2)
+        if dr2 > 0.0:
+            return _check_min_max(p1, r1, q1, q2, r2, p2)
+        return _check_min_max(p1, q1, r1, p2, q2, r2)
+    if dp2 < 0.0:
+        if dq2 < 0.0:
+            return _check_min_max(p1, q1, r1, r2, p2, q2)
+        if dr2 < 0.0:
+            return _check_min_max(p1, q1, r1, q2, r2, p2)
+        return _check_min_max(p1, r1, q1, p2, q2, r2)
+    if dq2 < 0.0:
+        if dr2 >= 0.0:
+            return _check_min_max(p1, r1, q1, q2, r2, p2)
+        return _check_min_max(p1, q1, r1, p2, q2, r2)
+    if dq2 > 0.0:
+        if dr2 > 0.0:
+            return _check_min_max(p1, r1, q1, p2, q2, r2)
+        return _check_min_max(p1, q1, r1, q2, r2, p2)
+    if dr2 > 0.0:
+        return _check_min_max(p1, q1, r1, r2, p2, q2)
+    if dr2 < 0.0:
+        return _check_min_max(p1, r1, q1, r2, p2, q2)
+    # T2 in T1's plane although T1 is not in T2's: only through roundoff; decide in the plane.
+    return _coplanar_tri_tri(p1, q1, r1, p2, q2, r2, nx, ny, nz)
+
+
+@njit(cache=True)
+def _tri_tri(p1, q1, r1, p2, q2, r2):
+    """Whether closed triangles ``(p1, q1, r1)`` and ``(p2, q2, r2)`` intersect.
+
+    Degenerate triangles (exactly zero normal) intersect nothing.
+    """
+    ux = q2[0] - p2[0]
+    uy = q2[1] - p2[1]
+    uz = q2[2] - p2[2]
+    vx = r2[0] - p2[0]
+    vy = r2[1] - p2[1]
+    vz = r2[2] - p2[2]
+    mx = uy * vz - uz * vy
+    my = uz * vx - ux * vz
+    mz = ux * vy - uy * vx
+    ux = q1[0] - p1[0]
+    uy = q1[1] - p1[1]
+    uz = q1[2] - p1[2]
+    vx = r1[0] - p1[0]
+    vy = r1[1] - p1[1]
+    vz = r1[2] - p1[2]
+    nx = uy * vz - uz * vy
+    ny = uz * vx - ux * vz
+    nz = ux * vy - uy * vx
+    if (mx == 0.0 and my == 0.0 and mz == 0.0) or (nx == 0.0 and ny == 0.0 and nz == 0.0):
+        return False
+    # Signed distances (times twice the area) of each triangle's corners to the other's plane.
+    dp1 = (p1[0] - p2[0]) * mx + (p1[1] - p2[1]) * my + (p1[2] - p2[2]) * mz
+    dq1 = (q1[0] - p2[0]) * mx + (q1[1] - p2[1]) * my + (q1[2] - p2[2]) * mz
+    dr1 = (r1[0] - p2[0]) * mx + (r1[1] - p2[1]) * my + (r1[2] - p2[2]) * mz
+    if dp1 * dq1 > 0.0 and dp1 * dr1 > 0.0:
+        return False
+    dp2 = (p2[0] - p1[0]) * nx + (p2[1] - p1[1]) * ny + (p2[2] - p1[2]) * nz
+    dq2 = (q2[0] - p1[0]) * nx + (q2[1] - p1[1]) * ny + (q2[2] - p1[2]) * nz
+    dr2 = (r2[0] - p1[0]) * nx + (r2[1] - p1[1]) * ny + (r2[2] - p1[2]) * nz
+    if dp2 * dq2 > 0.0 and dp2 * dr2 > 0.0:
+        return False
+    # Permute T1 so that p1 is alone on its side of T2's plane (Guigue & Devillers 2003).
+    if dp1 > 0.0:
+        if dq1 > 0.0:
+            return _tri_tri_canonical(r1, p1, q1, p2, r2, q2, dp2, dr2, dq2, nx, ny, nz)
+        if dr1 > 0.0:
+            return _tri_tri_canonical(q1, r1, p1, p2, r2, q2, dp2, dr2, dq2, nx, ny, nz)
+        return _tri_tri_canonical(p1, q1, r1, p2, q2, r2, dp2, dq2, dr2, nx, ny, nz)
+    if dp1 < 0.0:
+        if dq1 < 0.0:
+            return _tri_tri_canonical(r1, p1, q1, p2, q2, r2, dp2, dq2, dr2, nx, ny, nz)
+        if dr1 < 0.0:
+            return _tri_tri_canonical(q1, r1, p1, p2, q2, r2, dp2, dq2, dr2, nx, ny, nz)
+        return _tri_tri_canonical(p1, q1, r1, p2, r2, q2, dp2, dr2, dq2, nx, ny, nz)
+    if dq1 < 0.0:
+        if dr1 >= 0.0:
+            return _tri_tri_canonical(q1, r1, p1, p2, r2, q2, dp2, dr2, dq2, nx, ny, nz)
+        return _tri_tri_canonical(p1, q1, r1, p2, q2, r2, dp2, dq2, dr2, nx, ny, nz)
+    if dq1 > 0.0:
+        if dr1 > 0.0:
+            return _tri_tri_canonical(p1, q1, r1, p2, r2, q2, dp2, dr2, dq2, nx, ny, nz)
+        return _tri_tri_canonical(q1, r1, p1, p2, q2, r2, dp2, dq2, dr2, nx, ny, nz)
+    if dr1 > 0.0:
+        return _tri_tri_canonical(r1, p1, q1, p2, q2, r2, dp2, dq2, dr2, nx, ny, nz)
+    if dr1 < 0.0:
+        return _tri_tri_canonical(r1, p1, q1, p2, r2, q2, dp2, dr2, dq2, nx, ny, nz)
+    return _coplanar_tri_tri(p1, q1, r1, p2, q2, r2, nx, ny, nz)
+
+
+@njit(cache=True)
+def _tri_tri_batch(A, B):
+    out = np.empty(A.shape[0], np.bool_)
+    for i in range(A.shape[0]):
+        out[i] = _tri_tri(A[i, 0], A[i, 1], A[i, 2], B[i, 0], B[i, 1], B[i, 2])
+    return out
+
+
+def triangles_intersect(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Pairwise intersection test of closed triangles (touching counts).
+
+    Parameters
+    ----------
+    A, B : (p, 3, 3) float64
+        ``A[i]`` and ``B[i]`` are the corners of the ``i``-th pair's triangles.
+
+    Returns
+    -------
+    hit : (p,) bool
+    """
+    A = np.ascontiguousarray(A, dtype=np.float64)
+    B = np.ascontiguousarray(B, dtype=np.float64)
+    if A.ndim != 3 or A.shape[1:] != (3, 3) or A.shape != B.shape:
+        raise ValueError(f"triangles must both have shape (p, 3, 3), got {A.shape} and {B.shape}")
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
+        raise ValueError("triangle corners must be finite")
+    return _tri_tri_batch(A, B)
+
+
+@njit(cache=True)
+def _fill_cells(c0, c1, dims):
+    """Cell keys ``(e,)`` and triangle ids ``(e,)`` of every (cell, triangle) AABB overlap."""
+    m = c0.shape[0]
+    total = 0
+    for t in range(m):
+        total += (c1[t, 0] - c0[t, 0] + 1) * (c1[t, 1] - c0[t, 1] + 1) * (c1[t, 2] - c0[t, 2] + 1)
+    keys = np.empty(total, np.int64)
+    tris = np.empty(total, np.int64)
+    e = 0
+    for t in range(m):
+        for z in range(c0[t, 2], c1[t, 2] + 1):
+            for y in range(c0[t, 1], c1[t, 1] + 1):
+                for x in range(c0[t, 0], c1[t, 0] + 1):
+                    keys[e] = x + dims[0] * (y + dims[1] * z)
+                    tris[e] = t
+                    e += 1
+    return keys, tris
+
+
+@njit(cache=True)
+def _grid_tri_pairs(V, F, lo_t, hi_t, keys, tris, lo, cell, dims):
+    """Intersecting pairs of vertex-disjoint triangles, each tested in exactly one cell."""
+    cap = 64
+    out = np.empty((cap, 2), np.int64)
+    cnt = 0
+    n = keys.shape[0]
+    s = 0
+    nx, ny = dims[0], dims[1]
+    while s < n:
+        e = s + 1
+        while e < n and keys[e] == keys[s]:
+            e += 1
+        key = keys[s]
+        cx = key % nx
+        cy = (key // nx) % ny
+        cz = key // (nx * ny)
+        for a in range(s, e):
+            t1 = tris[a]
+            for b in range(a + 1, e):
+                t2 = tris[b]
+                # AABB overlap; the overlap's low corner names the single cell that tests the pair.
+                ok = True
+                for k in range(3):
+                    if lo_t[t1, k] > hi_t[t2, k] or lo_t[t2, k] > hi_t[t1, k]:
+                        ok = False
+                if not ok:
+                    continue
+                own = True
+                for k in range(3):
+                    c = min(np.int64(np.floor((max(lo_t[t1, k], lo_t[t2, k]) - lo[k]) / cell)),
+                            dims[k] - 1)
+                    ck = cx if k == 0 else (cy if k == 1 else cz)
+                    if c != ck:
+                        own = False
+                if not own:
+                    continue
+                shared = False
+                for i in range(3):
+                    for j in range(3):
+                        if F[t1, i] == F[t2, j]:
+                            shared = True
+                if shared:
+                    continue
+                if _tri_tri(V[F[t1, 0]], V[F[t1, 1]], V[F[t1, 2]],
+                            V[F[t2, 0]], V[F[t2, 1]], V[F[t2, 2]]):
+                    if cnt == cap:
+                        cap *= 2
+                        grown = np.empty((cap, 2), np.int64)
+                        grown[:cnt] = out[:cnt]
+                        out = grown
+                    out[cnt, 0] = min(t1, t2)
+                    out[cnt, 1] = max(t1, t2)
+                    cnt += 1
+        s = e
+    return out[:cnt].copy()
+
+
+def intersecting_face_pairs(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Pairs of triangles that share no vertex and intersect (closed triangles).
+
+    Triangles sharing a vertex are never reported, even if they also cross elsewhere.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int
+
+    Returns
+    -------
+    pairs : (q, 2) int64
+        Face indices ``f < g``, sorted lexicographically.
+    """
+    V = _check_vertices(V)
+    F = _check_faces(F, len(V))
+    if len(F) < 2:
+        return np.empty((0, 2), np.int64)
+    T = V[F]
+    lo_t = T.min(axis=1)
+    hi_t = T.max(axis=1)
+    lo = lo_t.min(axis=0)
+    # About one triangle per cell along each axis keeps both the cell lists and their pairs short.
+    size = float((hi_t - lo_t).max(axis=1).mean())
+    if size == 0.0:
+        size = 1.0
+    cell, dims = _grid(lo, hi_t.max(axis=0), size)
+    c0 = np.minimum(np.floor((lo_t - lo) / cell).astype(np.int64), dims - 1)
+    c1 = np.minimum(np.floor((hi_t - lo) / cell).astype(np.int64), dims - 1)
+    keys, tris = _fill_cells(c0, c1, dims)
+    srt = np.argsort(keys, kind="stable")
+    pairs = _grid_tri_pairs(V, F, lo_t, hi_t, keys[srt], tris[srt], lo, cell, dims)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def count_intersections(V: np.ndarray, F: np.ndarray) -> int:
+    """Number of pairs of vertex-disjoint triangles that intersect (see :func:`intersecting_face_pairs`).
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int
+
+    Returns
+    -------
+    count : int
+    """
+    return int(len(intersecting_face_pairs(V, F)))
