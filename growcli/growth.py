@@ -1,0 +1,166 @@
+"""Growth of the reference state: expansion tensors in log space, edge growth, plasticity.
+
+A growth field is a per-vertex *log metric* ``logM : (n, 3, 3)``, a symmetric tensor in ambient
+coordinates acting in the vertex's tangent plane. A tool with ``(d1, d2, angle)`` and weight ``w``
+contributes ``w · (2 log d1 · a aᵀ + 2 log d2 · b bᵀ)`` (``a`` at ``angle`` from the tool's frame
+direction, ``b = n × a``); tools at one vertex add. Over ``Δt`` the metric is ``exp(Δt · logM)``: this
+is the paper's ``G^(t_j − t_i)`` and stays SPD under any blend. Growth never moves vertices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .mesh import vertex_normals
+
+
+def tangent_frames(N: np.ndarray) -> np.ndarray:
+    """``(n, 3)`` a deterministic unit tangent per unit normal ``N : (n, 3)`` (a reference direction)."""
+    # Project the world axis least aligned with the normal: never degenerate.
+    axis = np.eye(3)[np.argmin(np.abs(N), axis=1)]
+    T = axis - np.einsum("ij,ij->i", axis, N)[:, None] * N
+    return T / np.linalg.norm(T, axis=1, keepdims=True)
+
+
+def log_tensor(d1, d2, angle, direction: np.ndarray, N: np.ndarray, weight=1.0) -> np.ndarray:
+    """Ambient log metric of an expansion ``(d1, d2, angle)`` per vertex.
+
+    Parameters
+    ----------
+    d1, d2 : float or (n,) float64
+        Length expansion factors per unit time (> 0) along the two principal directions.
+    angle : float or (n,) float64
+        Radians from ``direction`` to the first principal direction, about the normal.
+    direction : (n, 3) float64
+        The tool's local frame direction (tangent; re-projected here).
+    N : (n, 3) float64
+        Unit normals.
+    weight : float or (n,) float64
+        Kernel falloff times intensity; scales the log metric.
+
+    Returns
+    -------
+    logM : (n, 3, 3) float64
+    """
+    d1 = np.asarray(d1, dtype=np.float64)
+    d2 = np.asarray(d2, dtype=np.float64)
+    if np.any(d1 <= 0) or np.any(d2 <= 0):
+        raise ValueError("expansion factors d1, d2 must be > 0")
+    u = direction - np.einsum("ij,ij->i", direction, N)[:, None] * N
+    norm = np.linalg.norm(u, axis=1, keepdims=True)
+    # Where the frame direction is normal (or zero) any tangent will do; isotropic growth ignores it.
+    u = np.where(norm > 1e-12, u / np.where(norm > 1e-12, norm, 1.0), tangent_frames(N))
+    w = np.cross(N, u)
+    c = np.cos(angle)[..., None] if np.ndim(angle) else np.cos(angle)
+    s = np.sin(angle)[..., None] if np.ndim(angle) else np.sin(angle)
+    a = c * u + s * w
+    b = np.cross(N, a)
+    weight = np.asarray(weight, dtype=np.float64)
+    k1 = (2.0 * np.log(d1) * weight)[..., None, None]
+    k2 = (2.0 * np.log(d2) * weight)[..., None, None]
+    return k1 * a[:, :, None] * a[:, None, :] + k2 * b[:, :, None] * b[:, None, :]
+
+
+def uniform_log_tensor(N: np.ndarray, rate: float) -> np.ndarray:
+    """``(n, 3, 3)`` isotropic growth by ``rate`` (length factor per unit time) everywhere."""
+    P = np.eye(3)[None] - N[:, :, None] * N[:, None, :]
+    return 2.0 * np.log(rate) * P
+
+
+def metric_exp(logM: np.ndarray, dt: float) -> np.ndarray:
+    """``(n, 3, 3)`` ``exp(dt · logM)`` of symmetric tensors (by eigendecomposition)."""
+    w, Q = np.linalg.eigh(dt * logM)
+    return np.einsum("nij,nj,nkj->nik", Q, np.exp(w), Q)
+
+
+def edge_growth(V: np.ndarray, E: np.ndarray, logM: np.ndarray, dt: float,
+                N: np.ndarray) -> np.ndarray:
+    """Length factor of each edge over ``dt``: the mean of its tips' expansions (paper §3.1).
+
+    Each tip measures the expansion along the edge direction projected into its own tangent plane.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    E : (k, 2) int64
+    logM : (n, 3, 3) float64
+    dt : float
+    N : (n, 3) float64
+        Unit vertex normals.
+
+    Returns
+    -------
+    g : (k,) float64
+    """
+    M = metric_exp(logM, dt)
+    e = V[E[:, 1]] - V[E[:, 0]]
+    g = np.zeros(len(E))
+    for tip in (0, 1):
+        n = N[E[:, tip]]
+        lt = e - np.einsum("ij,ij->i", e, n)[:, None] * n
+        norm = np.linalg.norm(lt, axis=1, keepdims=True)
+        lt = lt / np.where(norm > 0, norm, 1.0)
+        g += 0.5 * np.sqrt(np.einsum("ki,kij,kj->k", lt, M[E[:, tip]], lt))
+    return g
+
+
+def grow(V: np.ndarray, F: np.ndarray, E: np.ndarray, rest_len: np.ndarray, rest_H: np.ndarray,
+         logM: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Apply one growth step to the reference state.
+
+    Rest lengths grow by :func:`edge_growth`; rest mean curvature scales by the inverse of the local
+    isotropic length factor ``exp(dt · tr(logM) / 4)``, so uniform growth keeps the rest shape
+    (a sphere grown by ``s`` wants radius ``s R``).
+
+    Returns
+    -------
+    rest_len : (k,) float64
+    rest_H : (n,) float64
+    """
+    N = vertex_normals(V, F)
+    g = edge_growth(V, E, logM, dt, N)
+    scale = np.exp(dt * np.trace(logM, axis1=1, axis2=2) / 4.0)
+    return rest_len * g, rest_H / scale
+
+
+def plasticity(rest_len: np.ndarray, length: np.ndarray, threshold: float, rate: float) -> np.ndarray:
+    """Relax rest lengths that stray more than ``threshold`` from the current ones (paper §3.1).
+
+    If ``L̄ < (1−a)·L`` or ``L̄ > (1+a)·L``: ``L̄ ← (1−k)·L̄ + k·(1∓a)·L``.
+
+    Parameters
+    ----------
+    rest_len, length : (k,) float64
+    threshold : float
+        ``a`` >= 0.
+    rate : float
+        ``k`` in [0, 1].
+    """
+    lo = (1.0 - threshold) * length
+    hi = (1.0 + threshold) * length
+    out = rest_len.copy()
+    below = rest_len < lo
+    above = rest_len > hi
+    out[below] = (1.0 - rate) * rest_len[below] + rate * lo[below]
+    out[above] = (1.0 - rate) * rest_len[above] + rate * hi[above]
+    return out
+
+
+def curvature_plasticity(rest_H: np.ndarray, H: np.ndarray, rate: float) -> np.ndarray:
+    """``H̄ ← (1−k) H̄ + k H``: lets bent regions keep their bend (the same idea on curvature)."""
+    return (1.0 - rate) * rest_H + rate * H
+
+
+def perturb(V: np.ndarray, N: np.ndarray, amplitude: float, rng: np.random.Generator) -> np.ndarray:
+    """Tiny seeded displacement along the normals, so a flat sheet under compression can buckle.
+
+    Parameters
+    ----------
+    V, N : (n, 3) float64
+    amplitude : float
+        Standard deviation of the displacement (length units).
+    rng : numpy.random.Generator
+        The run's seeded generator: same seed, same perturbation.
+    """
+    return V + (amplitude * rng.standard_normal(len(V)))[:, None] * N
+

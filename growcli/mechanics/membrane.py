@@ -1,0 +1,191 @@
+"""Membrane energy: constant-strain triangles with a St Venant-Kirchhoff material.
+
+Green strain in a triangle is linear in the squared-length changes ``s_i = l_i² − l̄_i²`` of its three
+edges, so the energy is the quadratic form ``E_t = ½ s_tᵀ K_t s_t`` whose 3x3 matrix ``K_t`` depends
+only on the rest triangle. :func:`prepare` builds ``K_t`` once per rest-state change; the kernel then
+costs a few dozen flops per triangle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+# Relative slack kept in the triangle inequality of rest triangles: a zero-area rest triangle has
+# no finite stiffness (its strain is undefined).
+MIN_REST_SLACK = 1e-3
+
+
+@dataclass(frozen=True)
+class MembraneParams:
+    """Per-triangle constants of the membrane energy.
+
+    Attributes
+    ----------
+    F : (m, 3) int64
+        Faces.
+    K : (m, 3, 3) float64
+        Quadratic-form matrices; row/column ``i`` is the edge opposite corner ``i``.
+    rest_sq : (m, 3) float64
+        Squared rest lengths per face edge after clamping to a valid triangle.
+    rest_area : (m,) float64
+        Rest triangle areas.
+    clamped : int
+        Number of rest triangles that had to be clamped.
+    """
+
+    F: np.ndarray
+    K: np.ndarray
+    rest_sq: np.ndarray
+    rest_area: np.ndarray
+    clamped: int
+
+
+def lame_plane_stress(young: float, poisson: float, thickness: float) -> tuple[float, float]:
+    """Plane-stress Lamé parameters ``(λ, μ)`` of a sheet, integrated over its thickness."""
+    lam = young * poisson / (1.0 - poisson**2) * thickness
+    mu = young / (2.0 * (1.0 + poisson)) * thickness
+    return lam, mu
+
+
+def rest_layout(rest_len_face: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Lay rest triangles flat from their edge lengths, clamping invalid ones.
+
+    A triangle whose longest edge exceeds ``(1 − MIN_REST_SLACK)`` times the sum of the other two
+    (growth can break the triangle inequality) gets that edge shortened to the limit: the nearest
+    valid, nearly flat triangle, whose stiffness stays finite.
+
+    Parameters
+    ----------
+    rest_len_face : (m, 3) float64
+        Rest length of the edge opposite each corner.
+
+    Returns
+    -------
+    P : (m, 3, 2) float64
+        2D corner positions; corner 0 at the origin, corner 1 on the +x axis.
+    area : (m,) float64
+    clamped : int
+        Number of triangles that were clamped.
+    """
+    L = np.array(rest_len_face, dtype=np.float64)
+    total = L.sum(axis=1, keepdims=True)
+    limit = (1.0 - MIN_REST_SLACK) * (total - L)
+    bad = L > limit
+    L = np.minimum(L, limit)
+    l0, l1, l2 = L[:, 0], L[:, 1], L[:, 2]
+    x = (l2**2 + l1**2 - l0**2) / (2.0 * l2)
+    y = np.sqrt(np.maximum(l1**2 - x**2, 0.0))
+    P = np.zeros((len(l0), 3, 2))
+    P[:, 1, 0] = l2
+    P[:, 2, 0] = x
+    P[:, 2, 1] = y
+    return P, 0.5 * l2 * y, int(bad.any(axis=1).sum())
+
+
+def prepare(F: np.ndarray, FE: np.ndarray, rest_len: np.ndarray, young: float, poisson: float,
+            thickness: float, stiffness: np.ndarray | None = None) -> MembraneParams:
+    """Build the per-triangle quadratic forms from the rest state.
+
+    Parameters
+    ----------
+    F : (m, 3) int64
+    FE : (m, 3) int64
+        Edge opposite each corner (see :mod:`growcli.mesh`).
+    rest_len : (k,) float64
+    young, poisson, thickness : float
+    stiffness : (m,) float64, optional
+        Per-face multiplier of the material stiffness (rigid painted regions).
+    """
+    P, area, clamped = rest_layout(rest_len[FE])
+    # Edge i runs from corner i+1 to corner i+2.
+    e = P[:, [2, 0, 1]] - P[:, [1, 2, 0]]  # (m, 3, 2)
+    ex, ey = e[..., 0], e[..., 1]
+    rest_sq = ex**2 + ey**2
+    # Symmetric B_i with ē_jᵀ B_i ē_j = ½ δ_ij, in (a, b, d) = (B_xx, B_xy, B_yy) components.
+    M = np.stack([ex**2, 2.0 * ex * ey, ey**2], axis=2)  # (m, 3 edges, 3 comps)
+    B = 0.5 * np.linalg.inv(M)  # (m, 3 comps, 3 edges): column i is B_i
+    a, b, d = B[:, 0, :], B[:, 1, :], B[:, 2, :]
+    tr = a + d  # (m, 3)
+    # tr(B_i B_j) = a_i a_j + 2 b_i b_j + d_i d_j
+    trBB = a[:, :, None] * a[:, None, :] + 2.0 * b[:, :, None] * b[:, None, :] + d[:, :, None] * d[:, None, :]
+    lam, mu = lame_plane_stress(young, poisson, thickness)
+    K = area[:, None, None] * (lam * tr[:, :, None] * tr[:, None, :] + 2.0 * mu * trBB)
+    if stiffness is not None:
+        K = K * np.asarray(stiffness, dtype=np.float64)[:, None, None]
+    return MembraneParams(F=np.ascontiguousarray(F, dtype=np.int64), K=np.ascontiguousarray(K),
+                          rest_sq=np.ascontiguousarray(rest_sq), rest_area=area, clamped=clamped)
+
+
+@nb.njit(cache=True, fastmath=False)
+def _membrane_kernel(V, F, K, rest_sq, G):
+    E = 0.0
+    for t in range(F.shape[0]):
+        i0, i1, i2 = F[t, 0], F[t, 1], F[t, 2]
+        # edge opposite corner 0: i1->i2, opposite 1: i2->i0, opposite 2: i0->i1
+        e0x = V[i2, 0] - V[i1, 0]; e0y = V[i2, 1] - V[i1, 1]; e0z = V[i2, 2] - V[i1, 2]
+        e1x = V[i0, 0] - V[i2, 0]; e1y = V[i0, 1] - V[i2, 1]; e1z = V[i0, 2] - V[i2, 2]
+        e2x = V[i1, 0] - V[i0, 0]; e2y = V[i1, 1] - V[i0, 1]; e2z = V[i1, 2] - V[i0, 2]
+        s0 = e0x * e0x + e0y * e0y + e0z * e0z - rest_sq[t, 0]
+        s1 = e1x * e1x + e1y * e1y + e1z * e1z - rest_sq[t, 1]
+        s2 = e2x * e2x + e2y * e2y + e2z * e2z - rest_sq[t, 2]
+        q0 = K[t, 0, 0] * s0 + K[t, 0, 1] * s1 + K[t, 0, 2] * s2
+        q1 = K[t, 1, 0] * s0 + K[t, 1, 1] * s1 + K[t, 1, 2] * s2
+        q2 = K[t, 2, 0] * s0 + K[t, 2, 1] * s1 + K[t, 2, 2] * s2
+        E += 0.5 * (s0 * q0 + s1 * q1 + s2 * q2)
+        # dE/dx: ds_i/d(head of edge i) = 2 e_i, d(tail) = -2 e_i
+        q0 *= 2.0; q1 *= 2.0; q2 *= 2.0
+        G[i0, 0] += q1 * e1x - q2 * e2x
+        G[i0, 1] += q1 * e1y - q2 * e2y
+        G[i0, 2] += q1 * e1z - q2 * e2z
+        G[i1, 0] += q2 * e2x - q0 * e0x
+        G[i1, 1] += q2 * e2y - q0 * e0y
+        G[i1, 2] += q2 * e2z - q0 * e0z
+        G[i2, 0] += q0 * e0x - q1 * e1x
+        G[i2, 1] += q0 * e0y - q1 * e1y
+        G[i2, 2] += q0 * e0z - q1 * e1z
+    return E
+
+
+def energy(V: np.ndarray, params: MembraneParams, G: np.ndarray | None = None) -> tuple[float, np.ndarray]:
+    """Membrane energy and its gradient.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    params : MembraneParams
+    G : (n, 3) float64, optional
+        Gradient accumulator; the gradient is *added* to it (lets terms share one buffer).
+
+    Returns
+    -------
+    E : float
+    G : (n, 3) float64
+    """
+    if G is None:
+        G = np.zeros_like(V)
+    E = _membrane_kernel(V, params.F, params.K, params.rest_sq, G)
+    return E, G
+
+
+def energy_numpy(V: np.ndarray, params: MembraneParams) -> tuple[float, np.ndarray]:
+    """The same energy in plain vectorised numpy: the benchmark's baseline and a test oracle."""
+    F = params.F
+    e = V[F[:, [2, 0, 1]]] - V[F[:, [1, 2, 0]]]  # (m, 3, 3)
+    s = np.einsum("tij,tij->ti", e, e) - params.rest_sq
+    q = np.einsum("tij,tj->ti", params.K, s)
+    E = 0.5 * float(np.einsum("ti,ti->", s, q))
+    ge = 2.0 * q[:, :, None] * e  # gradient wrt the head of each edge
+    G = np.zeros_like(V)
+    heads, tails = F[:, [2, 0, 1]], F[:, [1, 2, 0]]
+    np.add.at(G, heads.ravel(), ge.reshape(-1, 3))
+    np.add.at(G, tails.ravel(), -ge.reshape(-1, 3))
+    return E, G
+
+
+def strain_energy_density_check(young: float, poisson: float, thickness: float, eps: np.ndarray) -> float:
+    """St Venant-Kirchhoff density ``λ/2 (tr ε)² + μ tr(ε²)`` for a 2x2 Green strain (test oracle)."""
+    lam, mu = lame_plane_stress(young, poisson, thickness)
+    return 0.5 * lam * np.trace(eps) ** 2 + mu * np.trace(eps @ eps)

@@ -1,0 +1,166 @@
+"""The total energy of a surface against its reference state, as the solver sees it.
+
+``E = E_membrane + E_bending + E_pressure (+ colliders + self-contact)``, with attachments applied
+as projections of the gradient. Everything that depends only on the rest state is prepared once in
+the constructor; :meth:`Objective.linearise` refreshes what follows the shape between sub-steps
+(the follower load, the contact candidate pairs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..mesh import Topology, rest_triangle_areas
+from . import bending, membrane, pressure
+from .constraints import Attachments
+
+PRESSURE_MODES = ("follower", "volume")
+
+
+@dataclass(frozen=True)
+class Material:
+    """Sheet material and loads.
+
+    Attributes
+    ----------
+    young : float
+        Young's modulus (energy / length³; with unit lengths any consistent unit works).
+    poisson : float
+        Poisson ratio in [0, 0.5).
+    thickness : float
+        Shell thickness (length); membrane stiffness ∝ t, bending ∝ t³.
+    bending : str
+        ``"hinge"`` (default) or ``"mean_curvature"``.
+    pressure : float
+        Global pressure (force / area), along the normals.
+    pressure_mode : str
+        ``"follower"`` (per-vertex normal load re-linearised per sub-step) or ``"volume"``
+        (``−p·Volume``, closed meshes only).
+    compression_gain : float
+        Extra follower pressure per unit in-plane compression (steers the fold side).
+    """
+
+    young: float = 1.0
+    poisson: float = 0.3
+    thickness: float = 0.02
+    bending: str = "hinge"
+    pressure: float = 0.0
+    pressure_mode: str = "follower"
+    compression_gain: float = 0.0
+
+    def __post_init__(self):
+        if not self.young > 0:
+            raise ValueError("young must be > 0")
+        if not 0.0 <= self.poisson < 0.5:
+            raise ValueError("poisson must be in [0, 0.5)")
+        if not self.thickness > 0:
+            raise ValueError("thickness must be > 0")
+        if self.bending not in bending.FORMS:
+            raise ValueError(f"bending must be one of {', '.join(bending.FORMS)}")
+        if self.pressure_mode not in PRESSURE_MODES:
+            raise ValueError(f"pressure_mode must be one of {', '.join(PRESSURE_MODES)}")
+
+
+@dataclass
+class Objective:
+    """Energy and gradient of one rest state, for the quasi-static solver.
+
+    Parameters
+    ----------
+    topo : Topology
+    rest_len : (k,) float64
+    rest_H : (n,) float64
+    material : Material
+    attachments : Attachments, optional
+    colliders : sequence, optional
+        Collider objects of :mod:`growcli.mechanics.colliders`.
+    collider_stiffness : float, optional
+        Penalty stiffness; defaults to a stiffness well above the membrane's.
+    contact : growcli.mechanics.contact.SelfContact, optional
+    face_stiffness : (m,) float64, optional
+        Membrane stiffness multiplier per face (rigid regions).
+    vertex_stiffness : (n,) float64, optional
+        Bending stiffness multiplier per vertex.
+    """
+
+    topo: Topology
+    rest_len: np.ndarray
+    rest_H: np.ndarray
+    material: Material
+    attachments: Attachments = field(default_factory=Attachments.empty)
+    colliders: tuple = ()
+    collider_stiffness: float | None = None
+    contact: object | None = None
+    face_stiffness: np.ndarray | None = None
+    vertex_stiffness: np.ndarray | None = None
+
+    def __post_init__(self):
+        m = self.material
+        t = self.topo
+        if m.pressure_mode == "volume" and m.pressure and not t.is_closed:
+            raise ValueError("volume pressure needs a closed mesh; use pressure_mode: follower")
+        self.membrane = membrane.prepare(t.F, t.FE, self.rest_len, m.young, m.poisson, m.thickness,
+                                         self.face_stiffness)
+        self.bending = bending.prepare(t, self.rest_len, self.rest_H, m.young, m.poisson, m.thickness,
+                                       m.bending, self.vertex_stiffness)
+        area = float(rest_triangle_areas(self.rest_len, t.FE).sum())
+        h = float(self.rest_len.mean()) if len(self.rest_len) else 1.0
+        #: mean rest edge length
+        self.edge_scale = h
+        #: force of a unit strain on one edge; the force tolerance is relative to it
+        self.force_scale = m.young * m.thickness * h
+        #: energy of a 1e-7 strain over the whole sheet: below it, energy changes are noise
+        self.energy_floor = 1e-14 * m.young * m.thickness * area
+        if self.collider_stiffness is None:
+            self.collider_stiffness = 1e3 * m.young * m.thickness / h
+        self.follower = None
+
+    @property
+    def uses_follower(self) -> bool:
+        m = self.material
+        return m.pressure_mode == "follower" and (m.pressure != 0.0 or m.compression_gain != 0.0)
+
+    def linearise(self, V: np.ndarray) -> None:
+        """Freeze the shape-following parts at ``V : (n, 3)``, the start of a sub-step."""
+        m = self.material
+        if self.uses_follower:
+            self.follower = pressure.follower_load(V, self.topo.F, m.pressure, m.compression_gain,
+                                                   self.topo.E, self.rest_len)
+        if self.contact is not None:
+            self.contact.update(V)
+
+    def __call__(self, V: np.ndarray) -> tuple[float, np.ndarray]:
+        """Total energy and its projected gradient ``(n, 3)`` at ``V``."""
+        G = np.zeros_like(V)
+        E, _ = membrane.energy(V, self.membrane, G)
+        E += bending.energy(V, self.bending, G)[0]
+        E += self._loads(V, G)
+        self.attachments.project(G)
+        return E, G
+
+    def _loads(self, V: np.ndarray, G: np.ndarray) -> float:
+        m = self.material
+        E = 0.0
+        if self.follower is not None:
+            E += pressure.follower_energy(V, self.follower, G)[0]
+        if m.pressure_mode == "volume" and m.pressure:
+            E += pressure.volume_energy(V, self.topo.F, m.pressure, G)[0]
+        if self.colliders:
+            from .colliders import collider_energy
+
+            Ec, Gc = collider_energy(V, self.colliders, self.collider_stiffness)
+            E += Ec
+            G += Gc
+        if self.contact is not None:
+            Ec, Gc = self.contact.energy(V)
+            E += Ec
+            G += Gc
+        return E
+
+    def terms(self, V: np.ndarray) -> dict[str, float]:
+        """Energy per term at ``V`` (for reports and frame attributes)."""
+        out = {"membrane": membrane.energy(V, self.membrane)[0], "bending": bending.energy(V, self.bending)[0]}
+        out["loads"] = self._loads(V, np.zeros_like(V))
+        return out

@@ -1,0 +1,95 @@
+"""Pressure terms.
+
+Follower pressure (after the normal-stress term of Combaz & Neyret 2002, re-linearised per solver
+sub-step): ``E_p = −Σ_v p_v Ã_v ñ_v · (x_v − x̃_v)``, where ``x̃`` is the shape at the start of the
+sub-step and ``Ã_v``, ``ñ_v`` the vertex area and normal frozen there. It is linear in ``x``, so within a
+sub-step it is an exact potential; re-linearising makes it follow the surface as it turns.
+
+``p_v = p + c · compression_v``: the optional second term pushes compressed regions outwards, which
+chooses the side a fold bulges to. ``compression_v`` is the mean over the vertex's edges of
+``max(0, 1 − L/L̄)`` (how much shorter than rest they are).
+
+Volume pressure for closed meshes: ``E_V = −p · Volume(x)``, an exact potential.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..mesh import edge_lengths, face_normals
+
+
+@dataclass(frozen=True)
+class FollowerLoad:
+    """A frozen follower load for one sub-step.
+
+    Attributes
+    ----------
+    X0 : (n, 3) float64
+        ``x̃``, the positions it was linearised at.
+    force : (n, 3) float64
+        ``p_v Ã_v ñ_v``.
+    """
+
+    X0: np.ndarray
+    force: np.ndarray
+
+
+def vertex_area_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """``(n, 3)`` area-weighted vertex normals whose length is the barycentric vertex area."""
+    N2 = face_normals(V, F, unit=False) / 6.0  # |N2| / 2 = face area; a third to each corner
+    out = np.zeros_like(V)
+    for i in range(3):
+        np.add.at(out, F[:, i], N2)
+    return out
+
+
+def compression(V: np.ndarray, E: np.ndarray, rest_len: np.ndarray) -> np.ndarray:
+    """``(n,)`` mean in-plane compression ``max(0, 1 − L/L̄)`` over each vertex's edges."""
+    c = np.maximum(0.0, 1.0 - edge_lengths(V, E) / rest_len)
+    n = len(V)
+    num = np.bincount(E[:, 0], c, n) + np.bincount(E[:, 1], c, n)
+    deg = np.bincount(E[:, 0], None, n) + np.bincount(E[:, 1], None, n)
+    return np.divide(num, deg, out=np.zeros(n), where=deg > 0)
+
+
+def follower_load(V: np.ndarray, F: np.ndarray, pressure: float, compression_gain: float = 0.0,
+                  E: np.ndarray | None = None, rest_len: np.ndarray | None = None) -> FollowerLoad:
+    """Linearise the follower pressure at ``V``.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    pressure : float
+        Global pressure ``p`` (force per area; positive pushes along the normals).
+    compression_gain : float
+        ``c``; needs ``E : (k, 2)`` and ``rest_len : (k,)``.
+    """
+    p = np.full(len(V), float(pressure))
+    if compression_gain:
+        p = p + compression_gain * compression(V, E, rest_len)
+    return FollowerLoad(X0=V.copy(), force=p[:, None] * vertex_area_normals(V, F))
+
+
+def follower_energy(V: np.ndarray, load: FollowerLoad, G: np.ndarray | None = None) -> tuple[float, np.ndarray]:
+    """``E_p`` and its (constant) gradient ``−p_v Ã_v ñ_v``, added into ``G`` when given."""
+    if G is None:
+        G = np.zeros_like(V)
+    G -= load.force
+    return -float(np.einsum("ij,ij->", load.force, V - load.X0)), G
+
+
+def volume_energy(V: np.ndarray, F: np.ndarray, pressure: float, G: np.ndarray | None = None) -> tuple[float, np.ndarray]:
+    """``−p · Volume(V)`` and its gradient for a closed, outward-oriented mesh."""
+    if G is None:
+        G = np.zeros_like(V)
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    vol = float(np.einsum("ij,ij->", a, np.cross(b, c)) / 6.0)
+    s = -pressure / 6.0
+    np.add.at(G, F[:, 0], s * np.cross(b, c))
+    np.add.at(G, F[:, 1], s * np.cross(c, a))
+    np.add.at(G, F[:, 2], s * np.cross(a, b))
+    return -pressure * vol, G

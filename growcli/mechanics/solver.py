@@ -1,0 +1,357 @@
+"""Quasi-static solver: minimise the energy of a rest state from the last shape.
+
+Two minimisers share one strong-Wolfe line search and one set of stop rules:
+
+- ``ncg``: the paper's nonlinear conjugate gradient (Polak-Ribière+, restarts when not a descent);
+- ``lbfgs`` (default): L-BFGS whose initial inverse Hessian is a prefactored constant stiffness
+  matrix (Liu, Bouaziz & Kavan 2017): the membrane's edge stiffnesses as a weighted graph Laplacian
+  plus the bending stiffness as a cotan bilaplacian, factorised once per rest state with SuperLU.
+
+Stop rules (DESIGN §1), checked after every iteration, first match wins:
+``force`` (largest vertex force ≤ ``force_tol · Y t h̄``), ``energy`` (relative energy change ≤
+``tol``), ``max_iterations``; ``stalled`` when the line search can make no progress at machine
+precision (the energy has converged as far as float64 can tell).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .objective import Objective
+
+METHODS = ("lbfgs", "ncg")
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Solver settings.
+
+    Attributes
+    ----------
+    method : {"lbfgs", "ncg"}
+    tol : float
+        Relative energy change between iterations that stops the solve.
+    force_tol : float
+        Largest vertex force, relative to ``Y t h̄``, that stops the solve.
+    max_iterations : int
+        Per sub-step.
+    substeps : int
+        Follower-pressure re-linearisations per solve (1 when there is no follower load).
+    history : int
+        L-BFGS memory.
+    """
+
+    method: str = "lbfgs"
+    tol: float = 1e-9
+    force_tol: float = 1e-6
+    max_iterations: int = 500
+    substeps: int = 4
+    history: int = 10
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ValueError(f"solver method must be one of {', '.join(METHODS)}")
+        if self.max_iterations < 1 or self.substeps < 1 or self.history < 1:
+            raise ValueError("max_iterations, substeps and history must be >= 1")
+
+
+@dataclass(frozen=True)
+class SolveReport:
+    """What one solve did."""
+
+    iterations: int
+    evaluations: int
+    energy: float
+    max_force: float
+    stop: str
+    seconds: float
+
+    def as_dict(self) -> dict:
+        return {"iterations": self.iterations, "evaluations": self.evaluations, "energy": self.energy,
+                "max_force": self.max_force, "stop": self.stop, "seconds": self.seconds}
+
+
+# ---------------------------------------------------------------------------------------------
+# Preconditioner
+
+
+def stiffness_matrix(obj: Objective) -> sp.csc_matrix:
+    """``(n, n)`` constant SPD stiffness approximating the energy Hessian (one block per axis).
+
+    Membrane: edge ``e`` of face ``t`` contributes ``4 K_t[i,i] l̄_i²`` (the Hessian of
+    ``½ K s²`` along the edge at rest) to a graph Laplacian. Bending: ``D Lᵀ Ā⁻¹ L`` with ``L`` the
+    cotan Laplacian of the rest triangles. Attached vertices get a dominating diagonal so the
+    preconditioned step leaves them put; a tiny diagonal makes free-floating meshes definite.
+    """
+    topo = obj.topo
+    n = topo.n_vertices
+    mp = obj.membrane
+    w_face = 4.0 * np.einsum("tii->ti", mp.K) * mp.rest_sq  # (m, 3), per edge opposite each corner
+    w_edge = np.bincount(topo.FE.ravel(), w_face.ravel(), len(topo.E))
+    A = _laplacian(topo.E, np.maximum(w_edge, 0.0), n)
+    # cotan weights of the rest triangles, ½ cot of the corner opposite each edge
+    area = np.maximum(mp.rest_area, 1e-300)
+    l2 = mp.rest_sq
+    cot = (l2[:, [1, 2, 0]] + l2[:, [2, 0, 1]] - l2) / (4.0 * area[:, None])
+    w_cot = np.bincount(topo.FE.ravel(), 0.5 * np.maximum(cot, 0.0).ravel(), len(topo.E))
+    Lc = _laplacian(topo.E, w_cot, n)
+    Av = np.bincount(topo.F.ravel(), np.repeat(area / 3.0, 3), n)
+    Minv = sp.diags(1.0 / np.maximum(Av, 1e-300 + Av.mean() * 1e-9))
+    D = obj.bending.D * (1.0 if obj.vertex_stiffness is None else float(np.mean(obj.vertex_stiffness)))
+    A = A + D * (Lc.T @ Minv @ Lc)
+    diag = A.diagonal()
+    scale = float(diag.mean()) if n else 1.0
+    extra = np.full(n, 1e-9 * scale)
+    pinned = obj.attachments.vertices
+    extra[pinned] += 1e6 * scale
+    return (A + sp.diags(extra)).tocsc()
+
+
+def _laplacian(E: np.ndarray, w: np.ndarray, n: int) -> sp.csr_matrix:
+    i, j = E[:, 0], E[:, 1]
+    W = sp.csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]), np.concatenate([j, i]))), shape=(n, n))
+    return sp.diags(np.asarray(W.sum(axis=1)).ravel()) - W
+
+
+class Preconditioner:
+    """``M⁻¹`` applied to ``(n, 3)`` arrays: the factorised :func:`stiffness_matrix`."""
+
+    def __init__(self, obj: Objective):
+        self.lu = spla.splu(stiffness_matrix(obj), permc_spec="MMD_AT_PLUS_A")
+
+    def __call__(self, R: np.ndarray) -> np.ndarray:
+        return self.lu.solve(R)
+
+
+# ---------------------------------------------------------------------------------------------
+# Line search
+
+
+@dataclass
+class _Probe:
+    alpha: float
+    f: float
+    d: float  # directional derivative
+    V: np.ndarray
+    G: np.ndarray
+
+
+def _cubic_min(a, fa, da, b, fb, db):
+    """Minimiser of the cubic interpolating two points with slopes, or ``None``."""
+    d1 = da + db - 3.0 * (fa - fb) / (a - b)
+    disc = d1 * d1 - da * db
+    if disc < 0:
+        return None
+    d2 = np.copysign(np.sqrt(disc), b - a)
+    denom = db - da + 2.0 * d2
+    if denom == 0:
+        return None
+    return b - (b - a) * (db + d2 - d1) / denom
+
+
+def line_search(fun, V, f0, G0, P, alpha0=1.0, c1=1e-4, c2=0.9, max_evals=25, eps_f=None):
+    """Strong Wolfe line search (Nocedal & Wright, Alg. 3.5-3.6) along ``P``.
+
+    Near convergence the sufficient-decrease test compares energies that differ by round-off; the
+    approximate Wolfe condition (Hager & Zhang 2005) then accepts a point whose slope shows a
+    decrease, so the search never stalls at machine precision. Returns ``None`` if no acceptable
+    point exists within ``max_evals`` evaluations.
+
+    Parameters
+    ----------
+    fun : callable
+        ``V -> (E, G)``.
+    V, G0, P : (n, 3) float64
+        Start, gradient there and search direction (a descent direction).
+    f0 : float
+    eps_f : float
+        Energy differences below this are round-off.
+
+    Returns
+    -------
+    probe : _Probe or None
+    evals : int
+        Energy evaluations spent.
+    """
+    d0 = float(np.vdot(G0, P))
+    if eps_f is None:
+        eps_f = 1e-12 * abs(f0)
+
+    evals = 0
+
+    def probe(a):
+        nonlocal evals
+        evals += 1
+        Vn = V + a * P
+        f, G = fun(Vn)
+        return _Probe(a, f, float(np.vdot(G, P)), Vn, G)
+
+    def acceptable(p):
+        if not np.isfinite(p.f):
+            return False
+        armijo = p.f <= f0 + c1 * p.alpha * d0
+        approx = abs(p.f - f0) <= eps_f and p.d <= (1.0 - 2.0 * c1) * d0 and p.d >= c2 * d0
+        return (armijo and abs(p.d) <= -c2 * d0) or approx
+
+    def zoom(lo, hi):
+        while evals < max_evals:
+            a = _cubic_min(lo.alpha, lo.f, lo.d, hi.alpha, hi.f, hi.d)
+            span = hi.alpha - lo.alpha
+            # keep trial points well inside the bracket
+            if a is None or not np.isfinite(a) or not (min(lo.alpha, hi.alpha) + 0.1 * abs(span)
+                                                      <= a <= max(lo.alpha, hi.alpha) - 0.1 * abs(span)):
+                a = lo.alpha + 0.5 * span
+            p = probe(a)
+            if acceptable(p):
+                return p
+            if not np.isfinite(p.f) or p.f > f0 + c1 * p.alpha * d0 or p.f >= lo.f:
+                hi = p
+            else:
+                if p.d * span >= 0:
+                    hi = lo
+                lo = p
+            if abs(hi.alpha - lo.alpha) <= 1e-16 * max(1.0, abs(lo.alpha)):
+                break
+        return lo if lo.alpha > 0 and lo.f < f0 else None
+
+    start = _Probe(0.0, f0, d0, V, G0)
+    prev = start
+    a = alpha0
+    while evals < max_evals:
+        p = probe(a)
+        if acceptable(p):
+            return p, evals
+        if not np.isfinite(p.f) or p.f > f0 + c1 * a * d0 or (prev.alpha > 0 and p.f >= prev.f):
+            return zoom(prev, p), evals
+        if p.d >= 0:
+            return zoom(p, prev), evals
+        prev = p
+        a *= 2.0
+    return None, evals
+
+
+# ---------------------------------------------------------------------------------------------
+# Minimisers
+
+
+def _max_force(G: np.ndarray) -> float:
+    return float(np.sqrt(np.max(np.einsum("ij,ij->i", G, G)))) if len(G) else 0.0
+
+
+def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
+             precond: Preconditioner | None = None) -> tuple[np.ndarray, SolveReport]:
+    """Minimise ``obj`` from ``V`` with the current linearisation (one sub-step).
+
+    Parameters
+    ----------
+    obj : Objective
+    V : (n, 3) float64
+    options : SolverOptions
+    precond : Preconditioner, optional
+        Built from ``obj`` when needed and not given (L-BFGS only).
+
+    Returns
+    -------
+    V : (n, 3) float64
+    report : SolveReport
+    """
+    t0 = time.perf_counter()
+    lbfgs = options.method == "lbfgs"
+    if lbfgs and precond is None:
+        precond = Preconditioner(obj)
+    f, G = obj(V)
+    evals = 1
+    fmax_stop = options.force_tol * obj.force_scale
+    S, Y, RHO = [], [], []
+    P_prev = None
+    G_prev = None
+    stop = "max_iterations"
+    it = 0
+    if _max_force(G) <= fmax_stop:
+        stop = "force"
+    else:
+        for it in range(1, options.max_iterations + 1):
+            if lbfgs:
+                P = -_two_loop(G, S, Y, RHO, precond, obj)
+            else:
+                if P_prev is None:
+                    P = -G
+                else:
+                    beta = max(0.0, float(np.vdot(G, G - G_prev)) / float(np.vdot(G_prev, G_prev)))
+                    P = -G + beta * P_prev
+            if float(np.vdot(P, G)) >= 0:  # not a descent direction: restart from steepest descent
+                P = -G if not lbfgs else -obj.attachments.project(precond(G))
+                S.clear(); Y.clear(); RHO.clear()
+                if float(np.vdot(P, G)) >= 0:
+                    P = -G
+            if lbfgs:
+                alpha0 = 1.0
+            elif P_prev is None:
+                # first NCG step: move the fastest vertex by a tenth of an edge
+                alpha0 = 0.1 * obj.edge_scale / max(_max_force(P), 1e-300)
+            else:
+                # Nocedal & Wright (3.60): expect the same first-order change as last iteration
+                alpha0 = alpha * float(np.vdot(G_prev, P_prev)) / float(np.vdot(G, P))
+            res, n_ls = line_search(obj, V, f, G, P, alpha0=alpha0, c2=0.9 if lbfgs else 0.1,
+                                    eps_f=1e-12 * abs(f) + obj.energy_floor * 1e-6)
+            evals += n_ls
+            if res is None:
+                stop = "stalled"
+                break
+            alpha = res.alpha
+            s = res.V - V
+            y = res.G - G
+            sy = float(np.vdot(s, y))
+            if lbfgs and sy > 1e-300:
+                S.append(s); Y.append(y); RHO.append(1.0 / sy)
+                if len(S) > options.history:
+                    S.pop(0); Y.pop(0); RHO.pop(0)
+            f_old = f
+            V, f, G_prev, G = res.V, res.f, G, res.G
+            P_prev = P
+            if _max_force(G) <= fmax_stop:
+                stop = "force"
+                break
+            if abs(f_old - f) <= options.tol * max(abs(f), abs(f_old)) + obj.energy_floor:
+                stop = "energy"
+                break
+    return V, SolveReport(iterations=it, evaluations=evals, energy=float(f), max_force=_max_force(G),
+                          stop=stop, seconds=time.perf_counter() - t0)
+
+
+def _two_loop(G, S, Y, RHO, precond, obj):
+    q = G.copy()
+    alphas = []
+    for s, y, rho in zip(reversed(S), reversed(Y), reversed(RHO)):
+        a = rho * float(np.vdot(s, q))
+        alphas.append(a)
+        q -= a * y
+    r = obj.attachments.project(precond(q))
+    for (s, y, rho), a in zip(zip(S, Y, RHO), reversed(alphas)):
+        b = rho * float(np.vdot(y, r))
+        r += (a - b) * s
+    return obj.attachments.project(r)
+
+
+def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions()) -> tuple[np.ndarray, SolveReport]:
+    """Quasi-static equilibrium of ``obj`` from ``V``, re-linearising follower loads per sub-step.
+
+    Returns the final shape and a report whose counts sum over the sub-steps and whose stop rule,
+    energy and force are those of the last sub-step.
+    """
+    t0 = time.perf_counter()
+    precond = Preconditioner(obj) if options.method == "lbfgs" else None
+    substeps = options.substeps if (obj.uses_follower or obj.contact is not None) else 1
+    its = evals = 0
+    report = None
+    for _ in range(substeps):
+        obj.linearise(V)
+        V, report = minimize(obj, V, options, precond)
+        its += report.iterations
+        evals += report.evaluations
+    return V, replace(report, iterations=its, evaluations=evals, seconds=time.perf_counter() - t0)

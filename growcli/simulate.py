@@ -1,0 +1,183 @@
+"""The growth step: grow the reference state, solve for the shape, relax, remesh.
+
+:func:`step` is the engine's one entry point; the recipe time loop calls it once per time step with
+the growth field its tools produce.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import growth
+from .mechanics import bending
+from .mechanics.objective import Material, Objective
+from .mechanics.solver import SolverOptions, SolveReport, solve
+from .mesh import edge_lengths, vertex_normals
+from .surface import Surface
+
+
+@dataclass(frozen=True)
+class RemeshOptions:
+    """Remeshing settings: keep current edge lengths within ``[collapse, split] · target``."""
+
+    target: float
+    split_ratio: float = 4.0 / 3.0
+    collapse_ratio: float = 4.0 / 5.0
+    every: int = 1
+
+    def __post_init__(self):
+        if not self.target > 0:
+            raise ValueError("remesh target edge length must be > 0")
+        if not 0 < self.collapse_ratio < 1 < self.split_ratio:
+            raise ValueError("remesh needs 0 < collapse_ratio < 1 < split_ratio")
+
+
+@dataclass(frozen=True)
+class ContactOptions:
+    """Self-contact repulsion: distance ``d0`` (length) and stiffness relative to ``Y t / h``."""
+
+    distance: float
+    stiffness: float = 10.0
+    rings: int = 3
+
+
+@dataclass(frozen=True)
+class EngineConfig:
+    """Everything the engine needs besides the state and the growth field.
+
+    Attributes
+    ----------
+    material : Material
+    solver : SolverOptions
+    plasticity : (float, float) or None
+        ``(threshold a, rate k)`` of the rest-length relaxation.
+    curvature_plasticity : float
+        Rate of the rest-curvature relaxation ``H̄ ← (1−k) H̄ + k H``.
+    remesh : RemeshOptions or None
+    perturbation : float
+        Symmetry-breaking normal noise per step, relative to the mean rest edge length.
+    contact : ContactOptions or None
+    colliders : tuple of growcli.mechanics.colliders.Collider
+    count_intersections : bool
+        Report intersecting triangle pairs after each solve (costs a spatial hash pass).
+    """
+
+    material: Material = field(default_factory=Material)
+    solver: SolverOptions = field(default_factory=SolverOptions)
+    plasticity: tuple[float, float] | None = None
+    curvature_plasticity: float = 0.0
+    remesh: RemeshOptions | None = None
+    perturbation: float = 1e-6
+    contact: ContactOptions | None = None
+    colliders: tuple = ()
+    count_intersections: bool = False
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """What one growth step did."""
+
+    solve: SolveReport
+    remesh: dict
+    intersections: int | None
+    seconds: float
+
+    def as_dict(self) -> dict:
+        return {"solve": self.solve.as_dict(), "remesh": self.remesh, "intersections": self.intersections,
+                "seconds": self.seconds}
+
+
+def build_objective(surf: Surface, cfg: EngineConfig) -> Objective:
+    """The energy of ``surf``'s current reference state under ``cfg``."""
+    contact = None
+    if cfg.contact is not None:
+        from .mechanics.contact import SelfContact
+
+        m = cfg.material
+        k = cfg.contact.stiffness * m.young * m.thickness / float(surf.rest_len.mean())
+        contact = SelfContact(surf.F, len(surf.V), cfg.contact.distance, k, rings=cfg.contact.rings)
+    stiff = surf.fields.get("stiffness")
+    face_stiff = None if stiff is None else stiff[surf.F].mean(axis=1)
+    return Objective(surf.topo, surf.rest_len, surf.rest_H, cfg.material, attachments=surf.attachments(),
+                     colliders=tuple(cfg.colliders), contact=contact, face_stiffness=face_stiff,
+                     vertex_stiffness=stiff)
+
+
+def relax(surf: Surface, cfg: EngineConfig) -> tuple[Surface, SolveReport]:
+    """Solve for the equilibrium shape of ``surf``'s reference state (no growth, no remeshing)."""
+    obj = build_objective(surf, cfg)
+    V, report = solve(obj, surf.V, cfg.solver)
+    if cfg.colliders:
+        from .mechanics.colliders import project_out
+
+        V = project_out(V, cfg.colliders)
+    out = Surface(V=V, F=surf.F, rest_len=surf.rest_len, rest_H=surf.rest_H, fields=surf.fields,
+                  anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary)
+    out.__dict__["topo"] = surf.topo
+    return out, report
+
+
+def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.random.Generator,
+         step_index: int = 0) -> tuple[Surface, StepReport]:
+    """One growth step: grow -> perturb -> solve -> plasticity -> remesh.
+
+    Parameters
+    ----------
+    surf : Surface
+    logM : (n, 3, 3) float64
+        Growth field (see :mod:`growcli.growth`), per unit time.
+    dt : float
+    cfg : EngineConfig
+    rng : numpy.random.Generator
+        The run's generator (symmetry breaking); same seed, same result.
+    step_index : int
+        Remeshing runs on steps where ``step_index % remesh.every == 0``.
+
+    Returns
+    -------
+    Surface, StepReport
+    """
+    t0 = time.perf_counter()
+    topo = surf.topo
+    rest_len, rest_H = growth.grow(surf.V, surf.F, topo.E, surf.rest_len, surf.rest_H, logM, dt)
+    V = surf.V
+    if cfg.perturbation > 0:
+        V = growth.perturb(V, vertex_normals(V, surf.F), cfg.perturbation * float(rest_len.mean()), rng)
+        locked = surf.locked()
+        V[locked] = surf.V[locked]
+    grown = Surface(V=V, F=surf.F, rest_len=rest_len, rest_H=rest_H, fields=dict(surf.fields),
+                    anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary)
+    grown.__dict__["topo"] = topo
+    grown, report = relax(grown, cfg)
+    if cfg.plasticity is not None:
+        a, k = cfg.plasticity
+        grown.rest_len = growth.plasticity(grown.rest_len, edge_lengths(grown.V, topo.E), a, k)
+    if cfg.curvature_plasticity:
+        H = bending.mean_curvature(grown.V, topo, grown.rest_len)
+        grown.rest_H = growth.curvature_plasticity(grown.rest_H, H, cfg.curvature_plasticity)
+    grown.fields["age"] = grown.fields.get("age", np.zeros(len(grown.V))) + dt
+    remesh_stats: dict = {}
+    if cfg.remesh is not None and step_index % cfg.remesh.every == 0:
+        grown, remesh_stats = remesh_surface(grown, cfg.remesh)
+    inter = None
+    if cfg.count_intersections:
+        from .mechanics.contact import count_intersections
+
+        inter = int(count_intersections(grown.V, grown.F))
+    return grown, StepReport(solve=report, remesh=remesh_stats, intersections=inter,
+                             seconds=time.perf_counter() - t0)
+
+
+def remesh_surface(surf: Surface, opts: RemeshOptions) -> tuple[Surface, dict]:
+    """Remesh ``surf`` to ``opts.target``, carrying its reference state, fields and anchors."""
+    from .remesh import remesh
+
+    res = remesh(surf.V, surf.F, surf.rest_len, surf.rest_H, opts.target, fields=surf.fields,
+                 anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary, locked=surf.locked(),
+                 split_ratio=opts.split_ratio, collapse_ratio=opts.collapse_ratio)
+    out = Surface(V=res.V, F=res.F, rest_len=res.rest_len, rest_H=res.rest_H, fields=res.fields,
+                  anchor_face=res.anchor_face, anchor_bary=res.anchor_bary)
+    return out, res.stats

@@ -1,0 +1,97 @@
+"""The state of a growing surface: current shape, reference state and per-vertex fields."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from .mechanics import bending
+from .mechanics.constraints import Attachments
+from .mesh import Topology, build_topology, edge_lengths
+
+# Per-vertex attachment fields; bool fields survive remeshing by AND (see growcli.remesh), so a
+# vertex created between two attached vertices is attached, and one next to a free vertex is free.
+ATTACH_FIELDS = ("attach_pin", "attach_plane", "attach_line")
+
+
+@dataclass
+class Surface:
+    """A triangle mesh with its reference state (DESIGN §1).
+
+    Attributes
+    ----------
+    V : (n, 3) float64
+        Current positions.
+    F : (m, 3) int64
+        Consistently oriented faces.
+    rest_len : (k,) float64
+        Rest length per edge of ``topo.E``.
+    rest_H : (n,) float64
+        Rest mean curvature per vertex.
+    fields : dict of str to (n, ...) arrays
+        Per-vertex fields (growth parameters, age, attachment masks...).
+    anchor_face : (p,) int64
+        Surface-attached points (tool anchors, curve control points): their face...
+    anchor_bary : (p, 3) float64
+        ...and barycentric coordinates.
+    """
+
+    V: np.ndarray
+    F: np.ndarray
+    rest_len: np.ndarray
+    rest_H: np.ndarray
+    fields: dict = field(default_factory=dict)
+    anchor_face: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    anchor_bary: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    @cached_property
+    def topo(self) -> Topology:
+        return build_topology(self.F, len(self.V))
+
+    @classmethod
+    def from_mesh(cls, V: np.ndarray, F: np.ndarray, flat_tol: float = 1e-9) -> "Surface":
+        """A surface at rest in its initial shape: rest lengths are the current ones and rest
+        curvature is measured (exactly 0 where the mesh is flat to ``flat_tol`` radians, so a flat
+        start has no spurious rest bend)."""
+        V = np.ascontiguousarray(V, dtype=np.float64)
+        F = np.ascontiguousarray(F, dtype=np.int64)
+        topo = build_topology(F, len(V))
+        L = edge_lengths(V, topo.E)
+        hinges, _ = bending.hinge_table(topo)
+        theta = bending.dihedral_angles(V, hinges)
+        H = bending.mean_curvature(V, topo, L) if np.abs(theta).max(initial=0.0) > flat_tol else np.zeros(len(V))
+        s = cls(V=V, F=F, rest_len=L, rest_H=H, fields={"age": np.zeros(len(V))})
+        s.__dict__["topo"] = topo
+        return s
+
+    def attachments(self) -> Attachments:
+        """Attachments from the ``attach_*`` fields (direction in ``attach_dir``)."""
+        n = len(self.V)
+        items = []
+        d = self.fields.get("attach_dir")
+        for name, kind in zip(ATTACH_FIELDS, ("pin", "plane", "line")):
+            mask = self.fields.get(name)
+            if mask is None or not mask.any():
+                continue
+            ids = np.flatnonzero(mask)
+            if kind == "pin":
+                items.append((kind, ids, None))
+            else:
+                # directions may differ per vertex: one item per distinct direction keeps it exact
+                for v in ids.tolist():
+                    items.append((kind, [v], d[v]))
+        return Attachments.build(n, items) if items else Attachments.empty()
+
+    def locked(self) -> np.ndarray:
+        """``(n,) bool`` vertices remeshing must neither move nor remove (attached ones)."""
+        mask = np.zeros(len(self.V), dtype=bool)
+        for name in ATTACH_FIELDS:
+            if name in self.fields:
+                mask |= self.fields[name]
+        return mask
+
+    def anchor_points(self) -> np.ndarray:
+        """``(p, 3)`` current 3D positions of the surface-attached points."""
+        return np.einsum("pi,pij->pj", self.anchor_bary, self.V[self.F[self.anchor_face]])
