@@ -170,3 +170,20 @@ def test_objective_total_gradient_with_every_term():
     obj.linearise(V)
     assert obj.terms(V)["loads"] != 0.0
     assert fd_check(obj, V, rng) < 1e-6
+
+
+def test_fast_atan2_accuracy():
+    # the polynomial itself, on the reduced range
+    t = np.linspace(-bending._TAN_PI_8, bending._TAN_PI_8, 100001)
+    P = np.polynomial.Polynomial(bending._ATAN_P)(t * t)
+    assert np.abs(t * P - np.arctan(t)).max() < 1e-15
+    rng = np.random.default_rng(0)
+    scale = rng.choice([1e-9, 1e-3, 1.0, 1e4], size=(2, 20000))
+    y, x = rng.standard_normal((2, 20000)) * scale
+    y[:4], x[:4] = [0, 0, 1, -1], [0, -1, 0, 0]
+    import numba
+
+    vec = numba.njit(lambda Y, X: [bending.fast_atan2(Y[i], X[i]) for i in range(len(Y))])
+    got = np.array(vec(y, x))
+    assert np.abs(got - np.arctan2(y, x)).max() < 2e-15
+    assert np.isnan(bending.fast_atan2(np.nan, 1.0)) and np.isnan(bending.fast_atan2(1.0, np.nan))

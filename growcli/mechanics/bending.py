@@ -123,95 +123,135 @@ def prepare(topo: Topology, rest_len: np.ndarray, rest_H: np.ndarray, young: flo
                          rest_H=np.asarray(rest_H, dtype=np.float64), D=D)
 
 
-@nb.njit(cache=True, inline="always")
-def _hinge_geometry(V, p, q, a, b):
-    """Signed dihedral angle and the pieces of its gradient (Bridson et al. 2003)."""
-    ex = V[q, 0] - V[p, 0]; ey = V[q, 1] - V[p, 1]; ez = V[q, 2] - V[p, 2]
-    ax = V[a, 0] - V[p, 0]; ay = V[a, 1] - V[p, 1]; az = V[a, 2] - V[p, 2]
-    bx = V[b, 0] - V[p, 0]; by = V[b, 1] - V[p, 1]; bz = V[b, 2] - V[p, 2]
-    # n0 = e x a (face p,q,a), n1 = b x e (face q,p,b); both outward for a consistently oriented mesh
-    n0x = ey * az - ez * ay; n0y = ez * ax - ex * az; n0z = ex * ay - ey * ax
-    n1x = by * ez - bz * ey; n1y = bz * ex - bx * ez; n1z = bx * ey - by * ex
-    el2 = ex * ex + ey * ey + ez * ez
-    el = np.sqrt(el2)
-    n0sq = n0x * n0x + n0y * n0y + n0z * n0z
-    n1sq = n1x * n1x + n1y * n1y + n1z * n1z
-    # sin θ ∝ (n0 x n1)·e, cos θ ∝ n0·n1: θ > 0 where the surface turns away from its normal (convex)
-    cx = n0y * n1z - n0z * n1y; cy = n0z * n1x - n0x * n1z; cz = n0x * n1y - n0y * n1x
-    sin_t = (cx * ex + cy * ey + cz * ez) / el
-    cos_t = n0x * n1x + n0y * n1y + n0z * n1z
-    theta = np.arctan2(sin_t, cos_t)
-    # projections of the opposite vertices on the edge, as fractions of |e|
-    ta = (ax * ex + ay * ey + az * ez) / el2
-    tb = (bx * ex + by * ey + bz * ez) / el2
-    w0 = el / n0sq
-    w1 = el / n1sq
-    return theta, n0x, n0y, n0z, n1x, n1y, n1z, w0, w1, ta, tb
+# atan(t)/t = P(t²) on |t| <= tan(π/8): the degree-9 Chebyshev interpolant in u = t² of
+# atan(√u)/√u (numpy.polynomial.Chebyshev.interpolate, converted to the power basis). A polynomial,
+# unlike a libm call, lets LLVM vectorise the hinge loop; tests/test_energies.py bounds its error
+# (< 1e-15 on the reduced range, < 2e-15 rad for atan2 overall).
+_ATAN_P = (1.0000000000000002, -0.3333333333329829, 0.19999999986905082, -0.14285713037727155,
+           0.1111105729264439, -0.09089635745239827, 0.07674293373806314, -0.06508962196078655,
+           0.05030301131043289, -0.025345761550124208)
+_TAN_PI_8 = 0.41421356237309503
 
 
-@nb.njit(cache=True, inline="always")
-def _add_dtheta(G, p, q, a, b, c, n0x, n0y, n0z, n1x, n1y, n1z, w0, w1, ta, tb):
-    """G += c ∇θ for one hinge."""
-    ga = -c * w0
-    gb = -c * w1
-    # translation invariance splits the opposite vertices' terms between p and q by projection
-    gp0 = -(1.0 - ta) * ga
-    gp1 = -(1.0 - tb) * gb
-    gq0 = -ta * ga
-    gq1 = -tb * gb
-    G[a, 0] += ga * n0x; G[a, 1] += ga * n0y; G[a, 2] += ga * n0z
-    G[b, 0] += gb * n1x; G[b, 1] += gb * n1y; G[b, 2] += gb * n1z
-    G[p, 0] += gp0 * n0x + gp1 * n1x; G[p, 1] += gp0 * n0y + gp1 * n1y; G[p, 2] += gp0 * n0z + gp1 * n1z
-    G[q, 0] += gq0 * n0x + gq1 * n1x; G[q, 1] += gq0 * n0y + gq1 * n1y; G[q, 2] += gq0 * n0z + gq1 * n1z
+@nb.njit(cache=True, fastmath={"contract", "arcp"}, error_model="numpy", inline="always")
+def fast_atan2(y, x):
+    """``atan2(y, x)`` from a polynomial; branch-free enough to vectorise."""
+    ax = abs(x)
+    ay = abs(y)
+    num = min(ax, ay)
+    den = max(ax, ay)
+    t = 0.0 if den == 0.0 else num / den  # NaN stays NaN
+    big = t > _TAN_PI_8
+    t = (t - 1.0) / (t + 1.0) if big else t
+    u = t * t
+    P = _ATAN_P[9]
+    P = P * u + _ATAN_P[8]
+    P = P * u + _ATAN_P[7]
+    P = P * u + _ATAN_P[6]
+    P = P * u + _ATAN_P[5]
+    P = P * u + _ATAN_P[4]
+    P = P * u + _ATAN_P[3]
+    P = P * u + _ATAN_P[2]
+    P = P * u + _ATAN_P[1]
+    P = P * u + _ATAN_P[0]
+    r = t * P + (0.7853981633974483 if big else 0.0)
+    r = 1.5707963267948966 - r if ay > ax else r
+    r = 3.141592653589793 - r if x < 0.0 else r
+    return -r if y < 0.0 else r
 
 
-@nb.njit(cache=True)
-def _hinge_kernel(V, H4, weight, theta_bar, G):
+# Hinges are processed in chunks: gather the chunk's edge vectors into contiguous rows, compute
+# angles and gradients in a loop LLVM vectorises (it cannot across scattered indices), then
+# scatter. 3x faster than one fused scalar loop on a 100k-face mesh.
+_CHUNK = 256
+MODE_HINGE, MODE_COEF, MODE_ANGLES = 0, 1, 2
+
+
+@nb.njit(cache=True, fastmath={"contract", "arcp"}, error_model="numpy")
+def _chunk_angles(X, theta, C, m):
+    """Angles and gradient pieces for ``m`` gathered hinges.
+
+    ``X`` rows: edge ``e = q − p``, ``a − p``, ``b − p`` (9 rows). ``C`` rows: ``∇_a θ`` (3),
+    ``∇_b θ`` (3), ``t_a``, ``t_b`` (projections of the opposite vertices on the edge, which split
+    their gradients between the edge ends by translation invariance; Bridson et al. 2003).
+    """
+    for h in range(m):
+        ex = X[0, h]; ey = X[1, h]; ez = X[2, h]
+        ax = X[3, h]; ay = X[4, h]; az = X[5, h]
+        bx = X[6, h]; by = X[7, h]; bz = X[8, h]
+        # n0 = e x a (face p,q,a), n1 = b x e (face q,p,b): both face normals of an oriented mesh
+        n0x = ey * az - ez * ay; n0y = ez * ax - ex * az; n0z = ex * ay - ey * ax
+        n1x = by * ez - bz * ey; n1y = bz * ex - bx * ez; n1z = bx * ey - by * ex
+        el2 = ex * ex + ey * ey + ez * ez
+        inv_el2 = 1.0 / el2
+        el = np.sqrt(el2)
+        # θ > 0 where the surface turns away from its normal (convex)
+        cx = n0y * n1z - n0z * n1y; cy = n0z * n1x - n0x * n1z; cz = n0x * n1y - n0y * n1x
+        theta[h] = fast_atan2((cx * ex + cy * ey + cz * ez) * el * inv_el2, n0x * n1x + n0y * n1y + n0z * n1z)
+        w0 = -el / (n0x * n0x + n0y * n0y + n0z * n0z)
+        w1 = -el / (n1x * n1x + n1y * n1y + n1z * n1z)
+        C[0, h] = w0 * n0x; C[1, h] = w0 * n0y; C[2, h] = w0 * n0z
+        C[3, h] = w1 * n1x; C[4, h] = w1 * n1y; C[5, h] = w1 * n1z
+        C[6, h] = (ax * ex + ay * ey + az * ez) * inv_el2
+        C[7, h] = (bx * ex + by * ey + bz * ez) * inv_el2
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bend_kernel(V, H4, mode, weight, theta_bar, coef, theta_out, G):
+    """One pass over all hinges.
+
+    ``mode``: ``MODE_HINGE`` returns ``½ Σ weight (θ − θ̄)²`` and adds its gradient to ``G``;
+    ``MODE_COEF`` adds ``Σ coef ∇θ`` to ``G``; ``MODE_ANGLES`` only fills ``theta_out``.
+    """
+    X = np.empty((9, _CHUNK))
+    C = np.empty((8, _CHUNK))
+    theta = np.empty(_CHUNK)
     E = 0.0
-    for h in range(H4.shape[0]):
-        p, q, a, b = H4[h, 0], H4[h, 1], H4[h, 2], H4[h, 3]
-        theta, n0x, n0y, n0z, n1x, n1y, n1z, w0, w1, ta, tb = _hinge_geometry(V, p, q, a, b)
-        d = theta - theta_bar[h]
-        E += 0.5 * weight[h] * d * d
-        _add_dtheta(G, p, q, a, b, weight[h] * d, n0x, n0y, n0z, n1x, n1y, n1z, w0, w1, ta, tb)
+    nh = H4.shape[0]
+    for start in range(0, nh, _CHUNK):
+        m = min(_CHUNK, nh - start)
+        for i in range(m):
+            h = start + i
+            p, q, a, b = H4[h, 0], H4[h, 1], H4[h, 2], H4[h, 3]
+            for k in range(3):
+                X[k, i] = V[q, k] - V[p, k]
+                X[3 + k, i] = V[a, k] - V[p, k]
+                X[6 + k, i] = V[b, k] - V[p, k]
+        _chunk_angles(X, theta, C, m)
+        if mode == MODE_ANGLES:
+            theta_out[start:start + m] = theta[:m]
+            continue
+        for i in range(m):
+            h = start + i
+            if mode == MODE_HINGE:
+                d = theta[i] - theta_bar[h]
+                c = weight[h] * d
+                E += 0.5 * c * d
+            else:
+                c = coef[h]
+            p, q, a, b = H4[h, 0], H4[h, 1], H4[h, 2], H4[h, 3]
+            ta = C[6, i]
+            tb = C[7, i]
+            for k in range(3):
+                da = c * C[k, i]
+                db = c * C[3 + k, i]
+                G[a, k] += da
+                G[b, k] += db
+                G[p, k] -= (1.0 - ta) * da + (1.0 - tb) * db
+                G[q, k] -= ta * da + tb * db
     return E
 
 
-@nb.njit(cache=True)
-def _angles_kernel(V, H4, out):
-    for h in range(H4.shape[0]):
-        out[h] = _hinge_geometry(V, H4[h, 0], H4[h, 1], H4[h, 2], H4[h, 3])[0]
-
-
-@nb.njit(cache=True)
-def _mean_curvature_kernel(V, H4, weight, Av, rest_H, D, G):
-    n = Av.shape[0]
-    S = np.zeros(n)
-    for h in range(H4.shape[0]):
-        theta = _hinge_geometry(V, H4[h, 0], H4[h, 1], H4[h, 2], H4[h, 3])[0]
-        S[H4[h, 0]] += weight[h] * theta
-        S[H4[h, 1]] += weight[h] * theta
-    # r_v = H_v − H̄_v with H_v = S_v / Ā_v; E = 2D Σ Ā_v r_v²
-    E = 0.0
-    for v in range(n):
-        if Av[v] > 0.0:
-            S[v] = S[v] / Av[v] - rest_H[v]
-            E += 2.0 * D * Av[v] * S[v] * S[v]
-        else:
-            S[v] = 0.0
-    for h in range(H4.shape[0]):
-        p, q, a, b = H4[h, 0], H4[h, 1], H4[h, 2], H4[h, 3]
-        theta, n0x, n0y, n0z, n1x, n1y, n1z, w0, w1, ta, tb = _hinge_geometry(V, p, q, a, b)
-        c = 4.0 * D * weight[h] * (S[p] + S[q])
-        _add_dtheta(G, p, q, a, b, c, n0x, n0y, n0z, n1x, n1y, n1z, w0, w1, ta, tb)
-    return E
+_EMPTY = np.zeros(0)
+_EMPTY_G = np.zeros((0, 3))
 
 
 def dihedral_angles(V: np.ndarray, hinges: np.ndarray) -> np.ndarray:
     """``(h,) float64`` signed dihedral angles (positive where convex w.r.t. the face normals)."""
-    out = np.empty(len(hinges))
-    _angles_kernel(np.ascontiguousarray(V, dtype=np.float64), hinges, out)
-    return out
+    theta = np.empty(len(hinges))
+    _bend_kernel(np.ascontiguousarray(V, dtype=np.float64), hinges, MODE_ANGLES, _EMPTY, _EMPTY, _EMPTY,
+                 theta, _EMPTY_G)
+    return theta
 
 
 def mean_curvature(V: np.ndarray, topo: Topology, rest_len: np.ndarray) -> np.ndarray:
@@ -238,9 +278,18 @@ def energy(V: np.ndarray, params: BendingParams, G: np.ndarray | None = None) ->
     if G is None:
         G = np.zeros_like(V)
     if params.form == "hinge":
-        E = _hinge_kernel(V, params.hinges, params.weight, params.theta_bar, G)
-    else:
-        E = _mean_curvature_kernel(V, params.hinges, params.weight, params.hinge_area, params.rest_H, params.D, G)
+        E = _bend_kernel(V, params.hinges, MODE_HINGE, params.weight, params.theta_bar, _EMPTY, _EMPTY, G)
+        return E, G
+    theta = dihedral_angles(V, params.hinges)
+    n = len(params.hinge_area)
+    H4 = params.hinges
+    wt = params.weight * theta
+    S = np.bincount(H4[:, 0], wt, n) + np.bincount(H4[:, 1], wt, n)
+    Av = params.hinge_area
+    r = np.divide(S, Av, out=np.zeros(n), where=Av > 0) - np.where(Av > 0, params.rest_H, 0.0)
+    E = 2.0 * params.D * float(np.dot(Av, r * r))
+    coef = 4.0 * params.D * params.weight * (r[H4[:, 0]] + r[H4[:, 1]])
+    _bend_kernel(V, H4, MODE_COEF, _EMPTY, _EMPTY, coef, _EMPTY, G)
     return E, G
 
 
