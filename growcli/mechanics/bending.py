@@ -140,7 +140,7 @@ def fast_atan2(y, x):
     ay = abs(y)
     num = min(ax, ay)
     den = max(ax, ay)
-    t = 0.0 if den == 0.0 else num / den  # NaN stays NaN
+    t = 0.0 if den == 0.0 else num / den
     big = t > _TAN_PI_8
     t = (t - 1.0) / (t + 1.0) if big else t
     u = t * t
@@ -157,7 +157,8 @@ def fast_atan2(y, x):
     r = t * P + (0.7853981633974483 if big else 0.0)
     r = 1.5707963267948966 - r if ay > ax else r
     r = 3.141592653589793 - r if x < 0.0 else r
-    return -r if y < 0.0 else r
+    r = -r if y < 0.0 else r
+    return r + 0.0 * (x + y)  # min/max drop NaNs: this puts them back (inf too)
 
 
 # Hinges are processed in chunks: gather the chunk's edge vectors into contiguous rows, compute
