@@ -1,0 +1,1041 @@
+"""Adaptive remeshing of a growing surface that carries its reference state through every operation.
+
+Current edge lengths are kept near a target ``h`` by batched passes of edge splits, collapses and flips
+(Botsch & Kobbelt 2004, without the tangential smoothing: growth never moves vertices, so neither does
+the remesher, except the merged vertex of a collapse). Each pass takes, per operation, a greedy
+independent set of candidate edges in priority order, applies it with array operations (numba for
+the sequential selection) and rebuilds the topology with :func:`growcli.mesh.build_topology`.
+Vertex indices stay stable during a call; removed vertices are dropped and everything is renumbered
+once at the end (:func:`reorder`).
+
+The rest state is transported, never measured again:
+
+- split (rest ``L̄``): halves ``L̄/2``; new edge to an opposite vertex: the median of the *rest*
+  triangle (Stewart), ``m² = (2a² + 2b² − c²)/4``;
+- flip: the new diagonal of the two rest triangles unfolded into the plane;
+- collapse: the two pairs of merged edges average their rest lengths, the other edges of the removed
+  vertex keep theirs.
+
+On a flat mesh whose rest lengths equal its current lengths, splits and flips are exact. A collapse to
+the midpoint of edge ``(u, v)`` moves the ends of the edges it rewires by ``|uv|/2``, so one collapse
+changes ``|L̄ − L|`` of the edges around it by at most ``collapse_ratio · h / 2``, and the collapses of
+one pass touch disjoint sets of edges. Later passes can add up on the same edge.
+
+Per-vertex fields are interpolated (float: mean of the two endpoints; bool: AND; integer: the value
+of the first endpoint ``E[e, 0]``, or of the vertex that is kept). Surface-attached points
+``(face, barycentric)`` in faces an operation replaces are moved to the closest point of the faces
+that replace it (the same point for a split, and for any operation on a flat region).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from .mesh import Topology, build_topology, edge_keys, edge_lengths, vertex_adjacency
+
+OPERATIONS = ("split", "collapse", "flip")
+
+# A Stewart median of a rest triangle that breaks the triangle inequality can vanish or go imaginary;
+# keep it at this fraction of the triangle's longest rest edge.
+MIN_MEDIAN_REL = 1e-3
+# An unfolded rest quad must be convex by this margin (fraction of the old diagonal), so that the
+# two new rest triangles tile the same rest area and neither is flat.
+REST_CONVEX_MARGIN = 1e-3
+# A quality flip must raise the pair's minimum angle by this much (radians): no ping-pong on
+# cocircular quads, where both diagonals are equally good up to round-off.
+FLIP_MIN_GAIN = 1e-3
+
+
+@dataclass
+class RemeshResult:
+    """Remeshed surface and its transported reference state.
+
+    Attributes
+    ----------
+    V : (n', 3) float64
+    F : (m', 3) int64
+        Consistently oriented (same orientation as the input).
+    rest_len : (k',) float64
+        Aligned with ``build_topology(F, n').E``.
+    rest_H : (n',) float64
+        Rest mean curvature per vertex.
+    fields : dict of str to (n', ...) arrays
+    anchor_face : (p,) int64
+    anchor_bary : (p, 3) float64
+        Barycentrics ``>= 0`` summing to 1, in the corner order of ``F[anchor_face]``.
+    stats : dict
+        ``splits, collapses, flips, passes, converged, n_vertices, n_faces`` and the
+        :func:`mesh_quality` entries of the result.
+    locked : (n',) bool or None
+        The input's locked vertices in the output numbering (``None`` if none were given).
+    """
+
+    V: np.ndarray
+    F: np.ndarray
+    rest_len: np.ndarray
+    rest_H: np.ndarray
+    fields: dict[str, np.ndarray]
+    anchor_face: np.ndarray
+    anchor_bary: np.ndarray
+    stats: dict
+    locked: np.ndarray | None = field(default=None)
+
+
+# --------------------------------------------------------------------------------------------------
+# Geometry helpers
+
+
+def _angle_between(n0: np.ndarray, n1: np.ndarray) -> np.ndarray:
+    """``(t,)`` angle between the vectors of ``n0, n1 : (t, 3)`` (any length)."""
+    return np.arctan2(np.linalg.norm(np.cross(n0, n1), axis=1), np.einsum("ij,ij->i", n0, n1))
+
+
+def _apex_2d(base: np.ndarray, l0: np.ndarray, l1: np.ndarray, sign: float) -> tuple[np.ndarray, np.ndarray]:
+    """Apex of a triangle laid flat on base ``(0,0)-(base,0)`` with sides ``l0`` (from the origin) and ``l1``.
+
+    ``sign`` picks the half-plane. Returns ``(x, y)``, each ``(t,)``; an apex that the lengths cannot
+    reach (triangle inequality broken) is put on the base line.
+    """
+    x = (l0**2 - l1**2 + base**2) / (2.0 * base)
+    y = sign * np.sqrt(np.maximum(l0**2 - x**2, 0.0))
+    return x, y
+
+
+def stewart_median(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Median to side ``c`` of the triangle with sides ``a, b, c`` (Stewart's theorem).
+
+    ``m² = (2a² + 2b² − c²) / 4``, clamped to at least ``MIN_MEDIAN_REL`` times the longest side so that a
+    rest triangle broken by growth still yields a positive rest length.
+
+    Parameters
+    ----------
+    a, b, c : (t,) float64
+
+    Returns
+    -------
+    (t,) float64
+    """
+    m2 = (2.0 * a**2 + 2.0 * b**2 - c**2) / 4.0
+    floor = MIN_MEDIAN_REL * np.maximum(np.maximum(a, b), c)
+    return np.maximum(np.sqrt(np.maximum(m2, 0.0)), floor)
+
+
+def unfolded_diagonal(
+    l_ab: np.ndarray, l_a0: np.ndarray, l_b0: np.ndarray, l_a1: np.ndarray, l_b1: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Other diagonal of two triangles ``(a, b, c0)`` and ``(b, a, c1)`` unfolded into the plane.
+
+    Parameters
+    ----------
+    l_ab : (t,) float64
+        Shared edge.
+    l_a0, l_b0 : (t,) float64
+        Sides ``|a c0|``, ``|b c0|``.
+    l_a1, l_b1 : (t,) float64
+        Sides ``|a c1|``, ``|b c1|``.
+
+    Returns
+    -------
+    length : (t,) float64
+        ``|c0 c1|`` in the flat layout.
+    convex : (t,) bool
+        The flat quad is strictly convex (``c0 c1`` crosses ``a b`` inside it, with the margin
+        ``REST_CONVEX_MARGIN``), so the flipped triangles tile the same area.
+    """
+    x0, y0 = _apex_2d(l_ab, l_a0, l_b0, 1.0)
+    x1, y1 = _apex_2d(l_ab, l_a1, l_b1, -1.0)
+    length = np.hypot(x1 - x0, y1 - y0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = y0 / (y0 - y1)
+        x_cross = x0 + t * (x1 - x0)
+    margin = REST_CONVEX_MARGIN * l_ab
+    convex = (y0 > margin) & (-y1 > margin) & (x_cross > margin) & (x_cross < l_ab - margin)
+    return length, convex
+
+
+# --------------------------------------------------------------------------------------------------
+# Numba kernels
+
+
+@njit(cache=True)
+def _angle_at(o, u, w):
+    """Angle at ``o`` between ``u - o`` and ``w - o`` (all (3,)); scalar arithmetic, no allocation."""
+    ux, uy, uz = u[0] - o[0], u[1] - o[1], u[2] - o[2]
+    wx, wy, wz = w[0] - o[0], w[1] - o[1], w[2] - o[2]
+    cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+    return np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), ux * wx + uy * wy + uz * wz)
+
+
+@njit(cache=True)
+def _tri_min_angle(p0, p1, p2):
+    """Smallest interior angle of the triangle with corners ``p0, p1, p2 : (3,)``."""
+    return min(_angle_at(p0, p1, p2), _angle_at(p1, p2, p0), _angle_at(p2, p0, p1))
+
+
+@njit(cache=True)
+def _valence_change(val, ideal, a, b, c0, c1):
+    """Change of ``sum |valence - ideal|`` when edge ``(a, b)`` is flipped into ``(c0, c1)``."""
+    d = 0
+    for x, s in ((a, -1), (b, -1), (c0, 1), (c1, 1)):
+        d += abs(val[x] + s - ideal[x]) - abs(val[x] - ideal[x])
+    return d
+
+
+@njit(cache=True)
+def _greedy_disjoint(items: np.ndarray, n_ids: int) -> np.ndarray:
+    """Accept rows of ``items : (c, w)`` in order unless they share an id (``>= 0``) with an accepted row."""
+    used = np.zeros(n_ids, dtype=np.bool_)
+    ok = np.zeros(items.shape[0], dtype=np.bool_)
+    for r in range(items.shape[0]):
+        free = True
+        for j in range(items.shape[1]):
+            i = items[r, j]
+            if i >= 0 and used[i]:
+                free = False
+                break
+        if free:
+            ok[r] = True
+            for j in range(items.shape[1]):
+                i = items[r, j]
+                if i >= 0:
+                    used[i] = True
+    return ok
+
+
+@njit(cache=True)
+def _select_flips(a, b, c0, c1, f0, f1, q_old, q_new, valence, ideal, boundary, angle_floor, min_gain, n_faces):
+    """Greedy face-disjoint set of wanted flips, in the given order.
+
+    Valence is updated after each accepted flip, so each decision is the one a sequential flipper
+    would make (the geometric criteria do not change: the faces are disjoint). Valence flips may
+    cost angle down to the floor; quality flips need a real gain, and may cost valence only in
+    triangles already below the floor, so neither kind undoes the other.
+    """
+    used = np.zeros(n_faces, dtype=np.bool_)
+    val = valence.copy()
+    ok = np.zeros(a.shape[0], dtype=np.bool_)
+    for r in range(a.shape[0]):
+        if used[f0[r]] or used[f1[r]]:
+            continue
+        A, B, C0, C1 = a[r], b[r], c0[r], c1[r]
+        if val[A] < (3 if boundary[A] else 4) or val[B] < (3 if boundary[B] else 4):
+            continue  # a and b lose an edge
+        dv = _valence_change(val, ideal, A, B, C0, C1)
+        gain = q_new[r] - q_old[r]
+        if dv < 0:
+            want = q_new[r] >= min(q_old[r], angle_floor)
+        elif dv == 0:
+            want = gain > min_gain
+        else:
+            want = q_old[r] < angle_floor and gain > min_gain
+        if not want:
+            continue
+        ok[r] = True
+        used[f0[r]] = True
+        used[f1[r]] = True
+        val[A] -= 1
+        val[B] -= 1
+        val[C0] += 1
+        val[C1] += 1
+    return ok
+
+
+@njit(cache=True)
+def _closest_bary(p, a, b, c):
+    """Barycentrics of the point of triangle ``abc`` closest to ``p`` (Ericson, RTCD §5.1.5)."""
+    ab = b - a
+    ac = c - a
+    ap = p - a
+    d1 = ab @ ap
+    d2 = ac @ ap
+    if d1 <= 0.0 and d2 <= 0.0:
+        return 1.0, 0.0, 0.0
+    bp = p - b
+    d3 = ab @ bp
+    d4 = ac @ bp
+    if d3 >= 0.0 and d4 <= d3:
+        return 0.0, 1.0, 0.0
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0 and d1 - d3 > 0.0:
+        v = d1 / (d1 - d3)
+        return 1.0 - v, v, 0.0
+    cp = p - c
+    d5 = ab @ cp
+    d6 = ac @ cp
+    if d6 >= 0.0 and d5 <= d6:
+        return 0.0, 0.0, 1.0
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0 and d2 - d6 > 0.0:
+        w = d2 / (d2 - d6)
+        return 1.0 - w, 0.0, w
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and d4 - d3 >= 0.0 and d5 - d6 >= 0.0 and (d4 - d3) + (d5 - d6) > 0.0:
+        w = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        return 0.0, 1.0 - w, w
+    s = va + vb + vc
+    if s <= 0.0:  # degenerate triangle: fall back to its first corner
+        return 1.0, 0.0, 0.0
+    v = vb / s
+    w = vc / s
+    return 1.0 - v - w, v, w
+
+
+@njit(cache=True)
+def _relocate_anchors(face, bary, V_old, F_old, V_new, F_new, face_map, face_op, op_ptr, op_faces):
+    """Move anchors out of replaced faces onto the closest point of their operation's new faces."""
+    p = face.shape[0]
+    out_face = np.empty(p, dtype=np.int64)
+    out_bary = np.empty((p, 3))
+    for j in range(p):
+        f = face[j]
+        op = face_op[f]
+        if op < 0:
+            out_face[j] = face_map[f]
+            for i in range(3):
+                out_bary[j, i] = bary[j, i]
+            continue
+        x = bary[j, 0] * V_old[F_old[f, 0]] + bary[j, 1] * V_old[F_old[f, 1]] + bary[j, 2] * V_old[F_old[f, 2]]
+        best = np.inf
+        for t in range(op_ptr[op], op_ptr[op + 1]):
+            g = op_faces[t]
+            a = V_new[F_new[g, 0]]
+            b = V_new[F_new[g, 1]]
+            c = V_new[F_new[g, 2]]
+            w0, w1, w2 = _closest_bary(x, a, b, c)
+            d = x - (w0 * a + w1 * b + w2 * c)
+            dist = d @ d
+            if dist < best:
+                best = dist
+                out_face[j] = g
+                out_bary[j, 0] = w0
+                out_bary[j, 1] = w1
+                out_bary[j, 2] = w2
+    for j in range(p):  # clamp round-off and renormalise
+        s = 0.0
+        for i in range(3):
+            out_bary[j, i] = max(out_bary[j, i], 0.0)
+            s += out_bary[j, i]
+        for i in range(3):
+            out_bary[j, i] /= s
+    return out_face, out_bary
+
+
+@njit(cache=True)
+def _min_angles(P0, P1, P2):
+    """``(t,)`` smallest interior angle (radians) of triangles ``P0, P1, P2 : (t, 3)``."""
+    out = np.empty(P0.shape[0])
+    for t in range(P0.shape[0]):
+        out[t] = _tri_min_angle(P0[t], P1[t], P2[t])
+    return out
+
+
+@njit(cache=True)
+def _face_min_angle(V, F):
+    """Smallest interior angle (radians) over faces ``F`` of ``V``."""
+    best = np.inf
+    for f in range(F.shape[0]):
+        best = min(best, _tri_min_angle(V[F[f, 0]], V[F[f, 1]], V[F[f, 2]]))
+    return best
+
+
+@njit(cache=True)
+def _flip_prefilter(V, E, EO, ideal, valence):
+    """Interior edges worth a closer look: flipping lowers the valence deviation, or the edge is not
+    locally Delaunay (opposite angles sum past pi). Returns the mask and the deviation change."""
+    k = E.shape[0]
+    keep = np.zeros(k, dtype=np.bool_)
+    dv = np.zeros(k, dtype=np.int64)
+    for e in range(k):
+        c0 = EO[e, 0]
+        c1 = EO[e, 1]
+        if c0 < 0 or c1 < 0:
+            continue
+        a = E[e, 0]
+        b = E[e, 1]
+        d = _valence_change(valence, ideal, a, b, c0, c1)
+        dv[e] = d
+        if d < 0:
+            keep[e] = True
+            continue
+        keep[e] = _angle_at(V[c0], V[a], V[b]) + _angle_at(V[c1], V[a], V[b]) > np.pi
+    return keep, dv
+
+
+@njit(cache=True)
+def _collapse_geometry_ok(keep, rem, pos, moved, V, F, nbr_ptr, nbr, vf_ptr, vf, max_len, cos_normal, angle_floor):
+    """Geometric checks of collapsing ``rem`` into ``keep`` placed at ``pos``.
+
+    No edge longer than ``max_len`` is created; no face whose geometry changes turns by more than
+    ``acos(cos_normal)`` or degenerates; their smallest angle stays above
+    ``min(angle_floor, their smallest angle before)``.
+    """
+    max_len2 = max_len * max_len
+    for s in range(2):
+        w = rem if s == 0 else keep
+        if s == 1 and not moved:
+            break
+        other = keep if s == 0 else rem
+        for t in range(nbr_ptr[w], nbr_ptr[w + 1]):
+            x = nbr[t]
+            d0, d1, d2 = V[x, 0] - pos[0], V[x, 1] - pos[1], V[x, 2] - pos[2]
+            if x != other and d0 * d0 + d1 * d1 + d2 * d2 > max_len2:
+                return False
+    old_min = np.inf
+    new_min = np.inf
+    P = np.empty((3, 3))
+    for s in range(2):
+        w = rem if s == 0 else keep
+        if s == 1 and not moved:
+            break
+        for t in range(vf_ptr[w], vf_ptr[w + 1]):
+            f = vf[t]
+            old_min = min(old_min, _tri_min_angle(V[F[f, 0]], V[F[f, 1]], V[F[f, 2]]))
+            n_moved = 0
+            for k in range(3):
+                vk = F[f, k]
+                if vk == rem or vk == keep:
+                    P[k] = pos
+                    n_moved += 1
+                else:
+                    P[k] = V[vk]
+            if n_moved == 2:
+                continue  # removed by the collapse
+            a, b, c = V[F[f, 0]], V[F[f, 1]], V[F[f, 2]]
+            o0 = (b[1] - a[1]) * (c[2] - a[2]) - (b[2] - a[2]) * (c[1] - a[1])
+            o1 = (b[2] - a[2]) * (c[0] - a[0]) - (b[0] - a[0]) * (c[2] - a[2])
+            o2 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+            u, v, z = P[0], P[1], P[2]
+            n0 = (v[1] - u[1]) * (z[2] - u[2]) - (v[2] - u[2]) * (z[1] - u[1])
+            n1 = (v[2] - u[2]) * (z[0] - u[0]) - (v[0] - u[0]) * (z[2] - u[2])
+            n2 = (v[0] - u[0]) * (z[1] - u[1]) - (v[1] - u[1]) * (z[0] - u[0])
+            nn = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+            no = np.sqrt(o0 * o0 + o1 * o1 + o2 * o2)
+            if nn <= 0.0 or no <= 0.0 or n0 * o0 + n1 * o1 + n2 * o2 < cos_normal * nn * no:
+                return False
+            new_min = min(new_min, _tri_min_angle(u, v, z))
+    return new_min >= min(old_min, angle_floor)
+
+
+@njit(cache=True)
+def _select_collapses(
+    order, V, F, E, EO, nbr_ptr, nbr, nbr_edge, vf_ptr, vf, fixed, boundary, rest, max_len, cos_normal,
+    angle_floor,
+):
+    """Greedy independent set of valid collapses, shortest first.
+
+    Returns ``keep, remove, edge, pos, moved`` per accepted collapse and the rewired rest lengths
+    ``(ra, rb, rv)``: edge ``(ra, rb)`` gets rest ``rv``.
+    """
+    n = V.shape[0]
+    mark = np.zeros(n, dtype=np.bool_)
+    valence = nbr_ptr[1:] - nbr_ptr[:-1]
+    q_max = order.shape[0]
+    keep_o = np.empty(q_max, dtype=np.int64)
+    rem_o = np.empty(q_max, dtype=np.int64)
+    edge_o = np.empty(q_max, dtype=np.int64)
+    pos_o = np.empty((q_max, 3))
+    moved_o = np.empty(q_max, dtype=np.bool_)
+    ra = np.empty(rest.shape[0], dtype=np.int64)
+    rb = np.empty(rest.shape[0], dtype=np.int64)
+    rv = np.empty(rest.shape[0])
+    q = 0
+    r = 0
+    for e in order:
+        u0 = E[e, 0]
+        v0 = E[e, 1]
+        if fixed[u0] and fixed[v0]:
+            continue
+        # Independence: no endpoint in the closed 1-ring of an accepted collapse, i.e. their face
+        # stars are disjoint. Then each one's link condition, positions and faces are untouched by
+        # the others; only the valence of a shared opposite vertex adds up, and is tracked.
+        if mark[u0] or mark[v0]:
+            continue
+        c0 = EO[e, 0]
+        c1 = EO[e, 1]
+        if c0 < 0 or c1 < 0:
+            continue
+        # Link condition: the only common neighbours are the two opposite vertices.
+        i = nbr_ptr[u0]
+        j = nbr_ptr[v0]
+        common = 0
+        while i < nbr_ptr[u0 + 1] and j < nbr_ptr[v0 + 1]:
+            if nbr[i] == nbr[j]:
+                common += 1
+                i += 1
+                j += 1
+            elif nbr[i] < nbr[j]:
+                i += 1
+            else:
+                j += 1
+        if common != 2:
+            continue
+        # Opposite vertices lose an edge: keep them at valence >= 3 (2 on a boundary).
+        if valence[c0] < (3 if boundary[c0] else 4) or valence[c1] < (3 if boundary[c1] else 4):
+            continue
+        # Midpoint, or onto the fixed endpoint (boundary or locked vertices never move).
+        if fixed[u0] or fixed[v0]:
+            keep, rem = (v0, u0) if fixed[v0] else (u0, v0)
+            moved = False
+            pos = V[keep].copy()
+        else:
+            keep, rem, moved = u0, v0, True
+            pos = 0.5 * (V[u0] + V[v0])
+        if not _collapse_geometry_ok(keep, rem, pos, moved, V, F, nbr_ptr, nbr, vf_ptr, vf, max_len, cos_normal,
+                                     angle_floor):
+            continue
+        mark[keep] = True
+        mark[rem] = True
+        for t in range(nbr_ptr[keep], nbr_ptr[keep + 1]):
+            mark[nbr[t]] = True
+        for t in range(nbr_ptr[rem], nbr_ptr[rem + 1]):
+            mark[nbr[t]] = True
+        valence[c0] -= 1
+        valence[c1] -= 1
+        keep_o[q] = keep
+        rem_o[q] = rem
+        edge_o[q] = e
+        pos_o[q] = pos
+        moved_o[q] = moved
+        q += 1
+        for t in range(nbr_ptr[rem], nbr_ptr[rem + 1]):
+            x = nbr[t]
+            if x == keep:
+                continue
+            val = rest[nbr_edge[t]]
+            if x == c0 or x == c1:  # merged pair: average
+                for tk in range(nbr_ptr[keep], nbr_ptr[keep + 1]):
+                    if nbr[tk] == x:
+                        val = 0.5 * (val + rest[nbr_edge[tk]])
+                        break
+            ra[r] = keep
+            rb[r] = x
+            rv[r] = val
+            r += 1
+    return keep_o[:q], rem_o[:q], edge_o[:q], pos_o[:q], moved_o[:q], ra[:r], rb[:r], rv[:r]
+
+
+# --------------------------------------------------------------------------------------------------
+# Pass machinery
+
+
+class _State:
+    """Mutable mesh state during one :func:`remesh` call. Vertex indices are stable until the end."""
+
+    def __init__(self, V, F, rest, rest_H, fields, locked, anchor_face, anchor_bary):
+        self.V = V
+        self.topo = build_topology(F, len(V))
+        self.rest = rest
+        self.rest_H = rest_H
+        self.fields = fields
+        self.locked = locked
+        self.alive = np.ones(len(V), dtype=bool)
+        self.anchor_face = anchor_face
+        self.anchor_bary = anchor_bary
+
+    @property
+    def n(self) -> int:
+        return len(self.V)
+
+    def commit(self, V_new, F_new, op_a, op_b, op_rest, face_map, face_op, op_ids, op_new_faces, n_ops):
+        """Install a batch of operations: carry rest lengths and anchors to the new topology.
+
+        ``op_a, op_b, op_rest``: rest lengths of created or rewired edges (override the old ones).
+        ``face_map (m_old,)``: new index of each old face whose anchors stay (``-1`` if removed).
+        ``face_op (m_old,)``: operation that replaced the face (``-1`` if untouched).
+        ``op_ids, op_new_faces``: pairs (operation, new face index) of the faces each operation made.
+        """
+        old = self.topo
+        N = len(V_new)
+        new = build_topology(F_new, N)
+        new_keys = edge_keys(new.E[:, 0], new.E[:, 1], N)
+        op_keys = edge_keys(op_a, op_b, N)
+        o = np.argsort(op_keys, kind="stable")
+        op_keys, op_rest = op_keys[o], op_rest[o]
+        if len(op_keys) > 1 and np.any(op_keys[1:] == op_keys[:-1]):
+            raise AssertionError("remesh: one edge rewritten twice in a batch")
+        rest = np.empty(len(new_keys))
+        i = np.minimum(np.searchsorted(op_keys, new_keys), max(len(op_keys) - 1, 0))
+        hit = op_keys[i] == new_keys if len(op_keys) else np.zeros(len(new_keys), dtype=bool)
+        rest[hit] = op_rest[i[hit]]
+        old_keys = edge_keys(old.E[:, 0], old.E[:, 1], N)  # still sorted: N only grows
+        rest_keys = new_keys[~hit]
+        j = np.minimum(np.searchsorted(old_keys, rest_keys), len(old_keys) - 1)
+        if np.any(old_keys[j] != rest_keys):
+            raise AssertionError("remesh: an edge appeared without a rest length")
+        rest[~hit] = self.rest[j]
+
+        if len(self.anchor_face):
+            o = np.argsort(op_ids, kind="stable")
+            op_ptr = np.zeros(n_ops + 1, dtype=np.int64)
+            np.cumsum(np.bincount(op_ids, minlength=n_ops), out=op_ptr[1:])
+            self.anchor_face, self.anchor_bary = _relocate_anchors(
+                self.anchor_face, self.anchor_bary, self.V, old.F, V_new, new.F, face_map, face_op,
+                op_ptr, np.ascontiguousarray(op_new_faces[o]),
+            )
+        self.V = V_new
+        self.topo = new
+        self.rest = rest
+
+    def extend_vertices(self, a: np.ndarray, b: np.ndarray) -> None:
+        """Append per-vertex data for vertices interpolated between ``a`` and ``b`` (new at the end)."""
+        self.rest_H = np.concatenate([self.rest_H, 0.5 * (self.rest_H[a] + self.rest_H[b])])
+        self.fields = {k: np.concatenate([x, _interp_field(x, a, b)]) for k, x in self.fields.items()}
+        self.locked = np.concatenate([self.locked, np.zeros(len(a), dtype=bool)])
+        self.alive = np.concatenate([self.alive, np.ones(len(a), dtype=bool)])
+
+
+def _interp_field(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Field value between vertices ``a`` and ``b`` (first endpoint ``a``): mean, AND or ``x[a]``."""
+    if x.dtype == np.bool_:
+        return x[a] & x[b]
+    if np.issubdtype(x.dtype, np.inexact):
+        return (0.5 * (x[a] + x[b])).astype(x.dtype)
+    return x[a].copy()
+
+
+def _split_pass(st: _State, max_len: float) -> int:
+    topo = st.topo
+    E, EF, FE, F = topo.E, topo.EF, topo.FE, topo.F
+    L = edge_lengths(st.V, E)
+    long_ = L > max_len
+    if not long_.any():
+        return 0
+    # Split an edge only once it is the longest candidate of both its faces: a triangle's long sides
+    # go before the medians that splitting one of them creates (those are then flipped into the
+    # mid-edge connections of a 1-to-4 split instead of being split into short halves).
+    face_max = np.where(long_, L, 0.0)[FE].max(axis=1)
+    side_max = np.where(EF >= 0, face_max[EF], 0.0).max(axis=1)
+    cand = np.flatnonzero(long_ & (L >= side_max))
+    order = cand[np.argsort(-L[cand], kind="stable")]  # longest first
+    sel = order[_greedy_disjoint(np.ascontiguousarray(EF[order]), len(F))]
+    q, N, m = len(sel), st.n, len(F)
+    a, b = E[sel, 0], E[sel, 1]
+    p = N + np.arange(q, dtype=np.int64)
+    V_new = np.concatenate([st.V, 0.5 * (st.V[a] + st.V[b])])
+    F_new = F.copy()
+    half = 0.5 * st.rest[sel]
+    op_a, op_b, op_r = [a, p], [p, b], [half, half]
+    face_op = np.full(m, -1, dtype=np.int64)
+    op_ids, op_faces, added = [], [], []
+    for side in range(2):
+        f = EF[sel, side]
+        has = f >= 0
+        f, s, pp, op = f[has], sel[has], p[has], np.flatnonzero(has)
+        i = np.argmax(FE[f] == s[:, None], axis=1)  # corner opposite the split edge
+        c = F[f, i]
+        u = F[f, (i + 1) % 3]
+        w = F[f, (i + 2) % 3]
+        F_new[f] = np.stack([c, u, pp], axis=1)
+        g = m + sum(len(x) for x in added) + np.arange(len(f), dtype=np.int64)
+        added.append(np.stack([c, pp, w], axis=1))
+        op_a.append(pp)
+        op_b.append(c)
+        op_r.append(stewart_median(st.rest[FE[f, (i + 2) % 3]], st.rest[FE[f, (i + 1) % 3]], st.rest[s]))
+        face_op[f] = op
+        op_ids += [op, op]
+        op_faces += [f, g]
+    F_new = np.concatenate([F_new] + added)
+    st.extend_vertices(a, b)
+    st.commit(
+        V_new, F_new, np.concatenate(op_a), np.concatenate(op_b), np.concatenate(op_r),
+        np.arange(m, dtype=np.int64), face_op, np.concatenate(op_ids), np.concatenate(op_faces), q,
+    )
+    return q
+
+
+@njit(cache=True)
+def _csr(rows, cols, extra, n):
+    """Stable counting sort of ``(rows, cols, extra)`` by row: ``ptr (n+1,), cols, extra`` in row order."""
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    for r in rows:
+        ptr[r + 1] += 1
+    for i in range(n):
+        ptr[i + 1] += ptr[i]
+    fill = ptr[:-1].copy()
+    out_c = np.empty_like(cols)
+    out_x = np.empty_like(extra)
+    for t in range(rows.shape[0]):
+        j = fill[rows[t]]
+        out_c[j] = cols[t]
+        out_x[j] = extra[t]
+        fill[rows[t]] += 1
+    return ptr, out_c, out_x
+
+
+def _collapse_pass(st: _State, min_len: float, max_len: float, cos_normal: float, angle_floor: float) -> int:
+    topo = st.topo
+    E, F = topo.E, topo.F
+    L = edge_lengths(st.V, E)
+    cand = np.flatnonzero((L < min_len) & topo.interior_edges)
+    if not len(cand):
+        return 0
+    bnd = topo.boundary_vertices
+    fixed = st.locked | bnd
+    cand = cand[~(fixed[E[cand, 0]] & fixed[E[cand, 1]])]
+    if not len(cand):
+        return 0
+    order = cand[np.argsort(L[cand], kind="stable")]  # shortest first
+    N, m, k = st.n, len(F), len(E)
+    eid = np.arange(k, dtype=np.int64)
+    # E is sorted lexicographically, so listing (E1 -> E0) before (E0 -> E1) leaves every row of the
+    # stable sort with its neighbours in increasing order (the link condition merges sorted rows).
+    nbr_ptr, nbr, nbr_edge = _csr(
+        np.concatenate([E[:, 1], E[:, 0]]), np.concatenate([E[:, 0], E[:, 1]]), np.concatenate([eid, eid]), N
+    )
+    fid = np.repeat(np.arange(m, dtype=np.int64), 3)
+    vf_ptr, _, vf = _csr(F.ravel(), fid, fid, N)
+    keep, rem, edge, pos, moved, ra, rb, rv = _select_collapses(
+        order, st.V, F, E, topo.EO, nbr_ptr, nbr, nbr_edge, vf_ptr, vf, fixed, bnd, st.rest, max_len,
+        cos_normal, angle_floor,
+    )
+    q = len(keep)
+    if not q:
+        return 0
+    ops = np.arange(q, dtype=np.int64)
+    vmap = np.arange(N, dtype=np.int64)
+    vmap[rem] = keep
+    live = np.ones(m, dtype=bool)
+    live[topo.EF[edge].ravel()] = False
+    face_map = np.cumsum(live) - 1
+    face_map[~live] = -1
+    F_new = vmap[F][live]
+    V_new = st.V.copy()
+    V_new[keep[moved]] = pos[moved]
+    touched = np.full(N, -1, dtype=np.int64)  # faces whose geometry changes
+    touched[rem] = ops
+    touched[keep[moved]] = ops[moved]
+    face_op = touched[F].max(axis=1)
+    star = np.full(N, -1, dtype=np.int64)
+    star[keep] = ops
+    new_op = star[F_new].max(axis=1)
+    new_faces = np.flatnonzero(new_op >= 0)
+    # Per-vertex data at the merged position (midpoint: interpolate; onto a fixed vertex: keep its own).
+    km, rm = keep[moved], rem[moved]
+    st.rest_H = st.rest_H.copy()
+    st.rest_H[km] = 0.5 * (st.rest_H[km] + st.rest_H[rm])
+    st.fields = {name: x.copy() for name, x in st.fields.items()}
+    for x in st.fields.values():
+        x[km] = _interp_field(x, km, rm)
+    st.alive = st.alive.copy()
+    st.alive[rem] = False
+    st.commit(V_new, F_new, ra, rb, rv, face_map, face_op, new_op[new_faces], new_faces, q)
+    return q
+
+
+def _flip_pass(st: _State, max_len: float, max_dihedral: float, angle_floor: float) -> int:
+    topo = st.topo
+    E, EF, EO, FE, F, V = topo.E, topo.EF, topo.EO, topo.FE, topo.F, st.V
+    N = st.n
+    val = np.bincount(E.ravel(), minlength=N)
+    bnd = topo.boundary_vertices
+    ideal = np.where(bnd, 4, 6)
+    pre, dv = _flip_prefilter(V, E, EO, ideal, val)
+    ie = np.flatnonzero(pre)
+    if not len(ie):
+        return 0
+    a, b, c0, c1, dv = E[ie, 0], E[ie, 1], EO[ie, 0], EO[ie, 1], dv[ie]
+    f0, f1 = EF[ie, 0], EF[ie, 1]
+    q_old = np.minimum(_min_angles(V[a], V[b], V[c0]), _min_angles(V[b], V[a], V[c1]))
+    q_new = np.minimum(_min_angles(V[a], V[c1], V[c0]), _min_angles(V[b], V[c0], V[c1]))
+    gain = q_new - q_old
+    n_old = _angle_between(np.cross(V[b] - V[a], V[c0] - V[a]), np.cross(V[a] - V[b], V[c1] - V[b]))
+    n_new = _angle_between(np.cross(V[c1] - V[a], V[c0] - V[a]), np.cross(V[c0] - V[b], V[c1] - V[b]))
+    # Rest quad, laid flat: corner opposite the edge in f0 / f1 gives the side edges through FE.
+    i0 = np.argmax(FE[f0] == ie[:, None], axis=1)
+    i1 = np.argmax(FE[f1] == ie[:, None], axis=1)
+    R = st.rest
+    l_b0, l_a0 = R[FE[f0, (i0 + 1) % 3]], R[FE[f0, (i0 + 2) % 3]]
+    l_a1, l_b1 = R[FE[f1, (i1 + 1) % 3]], R[FE[f1, (i1 + 2) % 3]]
+    diag, convex = unfolded_diagonal(R[ie], l_a0, l_b0, l_a1, l_b1)
+    keys = topo.keys
+    new_key = edge_keys(c0, c1, N)
+    dup = keys[np.minimum(np.searchsorted(keys, new_key), len(keys) - 1)] == new_key
+    valid = (
+        convex & ~dup & (c0 != c1)
+        & (n_old <= max_dihedral) & (n_new <= max_dihedral)
+        & (np.linalg.norm(V[c0] - V[c1], axis=1) <= max_len)
+    )
+    c = np.flatnonzero(valid & ((dv < 0) | (gain > FLIP_MIN_GAIN)))
+    if not len(c):
+        return 0
+    c = c[np.lexsort((ie[c], -gain[c], dv[c]))]  # best valence first, then best angle gain
+    _, first = np.unique(new_key[c], return_index=True)
+    c = c[np.sort(first)]  # two flips must not create the same edge
+    ok = _select_flips(a[c], b[c], c0[c], c1[c], f0[c], f1[c], q_old[c], q_new[c], val, ideal, bnd,
+                       angle_floor, FLIP_MIN_GAIN, len(F))
+    c = c[ok]
+    if not len(c):
+        return 0
+    q, m = len(c), len(F)
+    F_new = F.copy()
+    F_new[f0[c]] = np.stack([a[c], c1[c], c0[c]], axis=1)
+    F_new[f1[c]] = np.stack([b[c], c0[c], c1[c]], axis=1)
+    ops = np.arange(q, dtype=np.int64)
+    face_op = np.full(m, -1, dtype=np.int64)
+    face_op[f0[c]] = ops
+    face_op[f1[c]] = ops
+    st.commit(
+        V, F_new, c0[c], c1[c], diag[c], np.arange(m, dtype=np.int64), face_op,
+        np.concatenate([ops, ops]), np.concatenate([f0[c], f1[c]]), q,
+    )
+    return q
+
+
+# --------------------------------------------------------------------------------------------------
+# Public API
+
+
+def _quality(V: np.ndarray, topo: Topology) -> dict:
+    F = topo.F
+    min_angle = float(np.degrees(_face_min_angle(V, F))) if len(F) else float("nan")
+    val = np.bincount(topo.E.ravel(), minlength=topo.n_vertices)
+    used = np.zeros(topo.n_vertices, dtype=bool)
+    used[F.ravel()] = True
+    interior = used & ~topo.boundary_vertices
+    vi = val[interior]
+    return {
+        "min_angle_deg": min_angle,
+        "max_valence": int(vi.max()) if len(vi) else 0,
+        "mean_valence": float(vi.mean()) if len(vi) else float("nan"),
+    }
+
+
+def mesh_quality(V: np.ndarray, F: np.ndarray) -> dict:
+    """Triangle and valence quality of a mesh.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int
+
+    Returns
+    -------
+    dict
+        ``min_angle_deg`` (smallest interior angle of any face), ``max_valence`` and ``mean_valence``
+        over interior vertices (vertices used by a face and not on a boundary).
+    """
+    V = np.asarray(V, dtype=np.float64)
+    return _quality(V, build_topology(F, len(V)))
+
+
+def reorder(V: np.ndarray, F: np.ndarray, *, edges: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Cache-friendly, deterministic vertex and face order.
+
+    Vertices follow reverse Cuthill–McKee on the vertex adjacency (small bandwidth: neighbours get
+    nearby indices); faces are sorted by their smallest new vertex index (stable, so ties keep their
+    order). Corners within a face are not rotated, so orientation and barycentrics are unchanged.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int
+    edges : (k, 2) int, optional
+        ``build_topology(F, n).E`` if already known.
+
+    Returns
+    -------
+    vertex_perm : (n,) int64
+        New vertex ``i`` is old vertex ``vertex_perm[i]``: ``V_new = V[vertex_perm]``.
+    face_perm : (m,) int64
+        ``F_new = inverse[F[face_perm]]`` with ``inverse[vertex_perm] = arange(n)``.
+    """
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    n = len(V)
+    F = np.asarray(F, dtype=np.int64)
+    E = build_topology(F, n).E if edges is None else np.asarray(edges, dtype=np.int64)
+    vertex_perm = reverse_cuthill_mckee(vertex_adjacency(E, n), symmetric_mode=True).astype(np.int64)
+    inverse = np.empty(n, dtype=np.int64)
+    inverse[vertex_perm] = np.arange(n, dtype=np.int64)
+    face_perm = np.argsort(inverse[F].min(axis=1), kind="stable").astype(np.int64)
+    return vertex_perm, face_perm
+
+
+def remesh(
+    V: np.ndarray,
+    F: np.ndarray,
+    rest_len: np.ndarray,
+    rest_H: np.ndarray,
+    target: float,
+    *,
+    fields: dict[str, np.ndarray] | None = None,
+    anchor_face: np.ndarray | None = None,
+    anchor_bary: np.ndarray | None = None,
+    locked: np.ndarray | None = None,
+    max_passes: int = 10,
+    split_ratio: float = 4 / 3,
+    collapse_ratio: float = 4 / 5,
+    operations: tuple[str, ...] = OPERATIONS,
+    angle_floor_deg: float = 30.0,
+    max_normal_change_deg: float = 30.0,
+    max_flip_dihedral_deg: float = 30.0,
+    reorder: bool = True,
+) -> RemeshResult:
+    """Split, collapse and flip edges until current lengths are near ``target``, carrying the rest state.
+
+    Each pass runs one batch of each operation in ``operations`` (split, then collapse, then flip);
+    passes stop when one changes nothing or after ``max_passes``.
+
+    - split: edges longer than ``split_ratio * target``, longest first, no two in the same face, and
+      only an edge that is the longest candidate of both its faces (a triangle's sides go before the
+      medians created by splitting one of them, which flips then turn into a 1-to-4 split). The new
+      vertex is the current midpoint.
+    - collapse: interior edges shorter than ``collapse_ratio * target``, shortest first, no endpoint
+      in the closed 1-ring of another collapse of the batch; link condition; the opposite vertices
+      keep valence >= 3 (>= 2 on a boundary). Boundary and locked vertices stay where they are: an
+      edge with one such endpoint collapses onto it, with two it is skipped, so the boundary keeps
+      its shape (splits only add vertices on it). Otherwise the merged vertex is the midpoint.
+      Rejected if it would turn a face by more than ``max_normal_change_deg``, create an edge longer
+      than ``split_ratio * target`` or push the smallest angle of the faces it changes below
+      ``min(angle_floor_deg, their smallest angle before)``.
+    - flip: interior edges, no two sharing a face, never creating an existing edge, with the old and
+      the new pair of faces both within ``max_flip_dihedral_deg`` of flat (creases are kept), a new
+      edge no longer than ``split_ratio * target``, and a strictly convex rest quad. Flipped when it
+      lowers the valence deviation (ideal 6 inside, 4 on the boundary) without pushing the pair's
+      smallest angle below ``min(angle_floor_deg, before)``, or when the edge is not locally Delaunay
+      (opposite angles sum past pi) and flipping raises that smallest angle without raising the
+      valence deviation (or does, if the pair is already below the floor). Candidates are taken best
+      valence gain first, then best angle gain, with valences updated after each accepted flip.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int
+        Consistently oriented manifold faces.
+    rest_len : (k,) float64
+        Rest lengths aligned with ``build_topology(F, n).E``.
+    rest_H : (n,) float64
+        Rest mean curvature.
+    target : float
+        Target edge length ``h``.
+    fields : dict of str to (n, ...) arrays, optional
+        Per-vertex fields (float, bool or integer dtypes).
+    anchor_face : (p,) int, optional
+    anchor_bary : (p, 3) float64, optional
+        Surface-attached points.
+    locked : (n,) bool, optional
+        Vertices never removed or moved.
+    max_passes : int
+    split_ratio, collapse_ratio : float
+    operations : tuple of str
+        Subset of ``("split", "collapse", "flip")``.
+    angle_floor_deg, max_normal_change_deg, max_flip_dihedral_deg : float
+        Quality guards, see above.
+    reorder : bool
+        Renumber vertices and faces with :func:`reorder` at the end. Skipped (and the input returned
+        as copies) when no operation applied, so repeated calls on a settled mesh keep its numbering.
+
+    Returns
+    -------
+    RemeshResult
+        Removed vertices are dropped; everything per vertex, per edge and per face, and the anchors,
+        follow the final numbering.
+    """
+    V = np.array(V, dtype=np.float64)
+    F = np.array(F, dtype=np.int64)
+    n = len(V)
+    if V.ndim != 2 or V.shape[1] != 3 or F.ndim != 2 or F.shape[1] != 3:
+        raise ValueError("remesh: V must be (n, 3) and F (m, 3)")
+    if not np.isfinite(target) or target <= 0:
+        raise ValueError(f"remesh: target must be a positive length, got {target}")
+    if not 0 <= collapse_ratio < split_ratio:
+        raise ValueError("remesh: need 0 <= collapse_ratio < split_ratio")
+    unknown = set(operations) - set(OPERATIONS)
+    if unknown:
+        raise ValueError(f"remesh: unknown operations {sorted(unknown)}, choose from {OPERATIONS}")
+    rest_len = np.array(rest_len, dtype=np.float64)
+    rest_H = np.array(rest_H, dtype=np.float64)
+    if rest_H.shape != (n,):
+        raise ValueError(f"remesh: rest_H must be ({n},), got {rest_H.shape}")
+    fields = {k: np.array(x) for k, x in (fields or {}).items()}
+    for k, x in fields.items():
+        if x.shape[:1] != (n,):
+            raise ValueError(f"remesh: field {k!r} must have {n} rows, got shape {x.shape}")
+        if not (x.dtype == np.bool_ or np.issubdtype(x.dtype, np.number)):
+            raise TypeError(f"remesh: field {k!r} has unsupported dtype {x.dtype}")
+    anchor_face = np.zeros(0, np.int64) if anchor_face is None else np.array(anchor_face, dtype=np.int64)
+    anchor_bary = np.zeros((0, 3)) if anchor_bary is None else np.array(anchor_bary, dtype=np.float64)
+    if anchor_bary.shape != (len(anchor_face), 3):
+        raise ValueError("remesh: anchor_bary must be (p, 3) with p = len(anchor_face)")
+    if len(anchor_face) and (anchor_face.min() < 0 or anchor_face.max() >= len(F)):
+        raise ValueError("remesh: anchor_face out of range")
+    locked_in = locked
+    locked = np.zeros(n, dtype=bool) if locked is None else np.array(locked, dtype=bool)
+    if locked.shape != (n,):
+        raise ValueError(f"remesh: locked must be ({n},), got {locked.shape}")
+
+    st = _State(V, F, rest_len, rest_H, fields, locked, anchor_face, anchor_bary)
+    if rest_len.shape != (len(st.topo.E),):
+        raise ValueError(f"remesh: rest_len must be aligned with the {len(st.topo.E)} edges, got {rest_len.shape}")
+
+    max_len = split_ratio * target
+    min_len = collapse_ratio * target
+    cos_normal = float(np.cos(np.radians(max_normal_change_deg)))
+    floor = float(np.radians(angle_floor_deg))
+    max_dihedral = float(np.radians(max_flip_dihedral_deg))
+    counts = {"splits": 0, "collapses": 0, "flips": 0}
+    passes = 0
+    converged = False
+    while passes < max_passes:
+        passes += 1
+        done = 0
+        if "split" in operations:
+            k = _split_pass(st, max_len)
+            counts["splits"] += k
+            done += k
+        if "collapse" in operations:
+            k = _collapse_pass(st, min_len, max_len, cos_normal, floor)
+            counts["collapses"] += k
+            done += k
+        if "flip" in operations:
+            k = _flip_pass(st, max_len, max_dihedral, floor)
+            counts["flips"] += k
+            done += k
+        if not done:
+            converged = True
+            break
+
+    changed = counts["splits"] + counts["collapses"] + counts["flips"] > 0
+    V, F, rest, E = st.V, st.topo.F, st.rest, st.topo.E
+    rest_H, fields, lk = st.rest_H, st.fields, st.locked
+    a_face, a_bary = st.anchor_face, st.anchor_bary
+    if changed:
+        # Drop collapsed vertices, then renumber: one vertex map and one face map for everything.
+        old_of_new = np.flatnonzero(st.alive)
+        new_of_old = np.full(st.n, -1, dtype=np.int64)
+        new_of_old[old_of_new] = np.arange(len(old_of_new), dtype=np.int64)
+        face_perm = np.arange(len(F), dtype=np.int64)
+        if reorder:
+            vperm, face_perm = _reorder(V[old_of_new], new_of_old[F], edges=np.sort(new_of_old[E], axis=1))
+            old_of_new = old_of_new[vperm]
+            new_of_old[old_of_new] = np.arange(len(old_of_new), dtype=np.int64)
+        n_out = len(old_of_new)
+        F = new_of_old[F[face_perm]]
+        face_new = np.empty(len(face_perm), dtype=np.int64)
+        face_new[face_perm] = np.arange(len(face_perm), dtype=np.int64)
+        a_face = face_new[a_face]
+        V = V[old_of_new]
+        rest_H = rest_H[old_of_new]
+        fields = {k: x[old_of_new] for k, x in fields.items()}
+        lk = lk[old_of_new]
+        E = np.sort(new_of_old[E], axis=1)
+        o = np.argsort(edge_keys(E[:, 0], E[:, 1], n_out), kind="stable")
+        rest = rest[o]
+        topo = build_topology(F, n_out)
+        if not np.array_equal(topo.E, E[o]):
+            raise AssertionError("remesh: edge set changed while renumbering")
+    else:
+        topo = st.topo
+    stats = dict(counts)
+    stats.update(passes=passes, converged=converged, n_vertices=len(V), n_faces=len(F))
+    stats.update(_quality(V, topo))
+    return RemeshResult(
+        V=V, F=F, rest_len=rest, rest_H=rest_H, fields=fields, anchor_face=a_face, anchor_bary=a_bary,
+        stats=stats, locked=None if locked_in is None else lk,
+    )
+
+
+_reorder = reorder  # the function, reachable inside remesh() whose keyword shadows its name

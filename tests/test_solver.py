@@ -1,0 +1,121 @@
+"""Solver behaviour: both minimisers agree, stop rules are honest, constraints are exact."""
+
+import numpy as np
+import pytest
+
+from growcli import growth
+from growcli.mechanics.constraints import Attachments
+from growcli.mechanics.objective import Material, Objective
+from growcli.mechanics.solver import Preconditioner, SolverOptions, line_search, solve, stiffness_matrix
+from growcli.mesh import vertex_normals
+from growcli.primitives import disc
+from growcli.surface import Surface
+
+
+def centre_grown_disc(edge=0.12, factor=1.3, seed=0):
+    """A flat disc whose centre grows: it must buckle into a bump (a non-trivial minimum)."""
+    surf = Surface.from_mesh(*disc(1.0, edge))
+    N = vertex_normals(surf.V, surf.F)
+    w = np.exp(-np.sum(surf.V[:, :2] ** 2, axis=1) / 0.15)
+    logM = growth.log_tensor(factor, factor, 0.0, growth.tangent_frames(N), N, weight=w)
+    rest, H = growth.grow(surf.V, surf.F, surf.topo.E, surf.rest_len, surf.rest_H, logM, 1.0)
+    V0 = growth.perturb(surf.V, N, 1e-4 * edge, np.random.default_rng(seed))
+    return surf, rest, H, V0
+
+
+def test_lbfgs_and_ncg_reach_the_same_minimum():
+    surf, rest, H, V0 = centre_grown_disc()
+    obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
+    reports = {}
+    for method in ("lbfgs", "ncg"):
+        V, rep = solve(obj, V0.copy(), SolverOptions(method=method, tol=1e-13, force_tol=1e-8, max_iterations=20000))
+        reports[method] = rep
+        assert rep.stop in ("force", "energy", "stalled")
+        assert np.ptp(V[:, 2]) > 0.05  # it buckled out of plane
+    assert reports["lbfgs"].energy == pytest.approx(reports["ncg"].energy, rel=1e-5)
+    assert reports["lbfgs"].iterations < reports["ncg"].iterations
+
+
+def test_stop_rules_are_reported():
+    surf, rest, H, V0 = centre_grown_disc()
+    obj = Objective(surf.topo, rest, H, Material())
+    _, rep = solve(obj, V0, SolverOptions(max_iterations=3))
+    assert rep.stop == "max_iterations" and rep.iterations == 3
+    assert rep.max_force > 0 and np.isfinite(rep.energy)
+    # already at equilibrium: no iteration at all
+    rest_obj = Objective(surf.topo, surf.rest_len, surf.rest_H, Material())
+    _, rep = solve(rest_obj, surf.V, SolverOptions())
+    assert rep.stop == "force" and rep.iterations == 0
+
+
+def test_solver_does_not_stall_at_machine_precision():
+    """Asked for an impossible force tolerance, the solve still ends, on its own, at the minimum."""
+    surf, rest, H, V0 = centre_grown_disc(edge=0.2)
+    obj = Objective(surf.topo, rest, H, Material())
+    V1, ref = solve(obj, V0.copy(), SolverOptions(tol=1e-14, force_tol=1e-9, max_iterations=20000))
+    V2, rep = solve(obj, V1, SolverOptions(tol=0.0, force_tol=0.0, max_iterations=2000))
+    assert rep.stop in ("energy", "stalled")
+    assert rep.iterations < 2000
+    assert rep.energy <= ref.energy * (1 + 1e-12)
+
+
+def test_line_search_satisfies_strong_wolfe_on_a_quadratic():
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((12, 12))
+    A = A @ A.T + 12 * np.eye(12)
+    b = rng.standard_normal(12)
+
+    def fun(X):
+        x = X.ravel()
+        return 0.5 * x @ A @ x - b @ x, (A @ x - b).reshape(X.shape)
+
+    X = np.zeros((4, 3))
+    f0, G0 = fun(X)
+    P = -G0 * 50.0  # badly scaled on purpose: the search must bracket and zoom
+    res, evals = line_search(fun, X, f0, G0, P, c1=1e-4, c2=0.1)
+    d0 = float(np.vdot(G0, P))
+    assert res is not None and evals < 20
+    assert res.f <= f0 + 1e-4 * res.alpha * d0
+    assert abs(res.d) <= 0.1 * abs(d0)
+
+
+def test_attachments_hold_exactly():
+    surf, rest, H, V0 = centre_grown_disc()
+    rim = np.flatnonzero(surf.topo.boundary_vertices)
+    pins, planes, lines = rim[0::3], rim[1::3], rim[2::3]
+    n = np.array([0.3, 0.1, 1.0])
+    d = np.array([1.0, -0.5, 0.2])
+    att = Attachments.build(len(V0), [("pin", pins, None), ("plane", planes, n), ("line", lines, d)])
+    obj = Objective(surf.topo, rest, H, Material(thickness=0.02), attachments=att)
+    V, rep = solve(obj, V0.copy(), SolverOptions(max_iterations=3000))
+    assert np.array_equal(V[pins], V0[pins])
+    nn = n / np.linalg.norm(n)
+    assert np.abs((V[planes] - V0[planes]) @ nn).max() < 1e-12
+    dd = d / np.linalg.norm(d)
+    off = V[lines] - V0[lines]
+    assert np.abs(off - np.outer(off @ dd, dd)).max() < 1e-12
+    assert np.abs(V[planes] - V0[planes]).max() > 1e-4  # but they did move where allowed
+
+
+def test_attachment_validation():
+    with pytest.raises(ValueError, match="out of range"):
+        Attachments.build(3, [("pin", [5], None)])
+    with pytest.raises(ValueError, match="non-zero direction"):
+        Attachments.build(3, [("plane", [0], [0, 0, 0])])
+    with pytest.raises(ValueError, match="unknown attachment"):
+        Attachments.build(3, [("glue", [0], None)])
+    both = Attachments.build(3, [("plane", [1], [0, 0, 1]), ("plane", [1], [1, 0, 0])])
+    np.testing.assert_allclose(both.P[0], np.diag([0.0, 1.0, 0.0]), atol=1e-15)  # two planes: a line
+
+
+def test_preconditioner_is_symmetric_positive_definite():
+    surf, rest, H, _ = centre_grown_disc(edge=0.25)
+    obj = Objective(surf.topo, rest, H, Material())
+    A = stiffness_matrix(obj).toarray()
+    assert np.allclose(A, A.T)
+    assert np.linalg.eigvalsh(A).min() > 0
+    R = np.random.default_rng(1).standard_normal((len(A), 3))
+    X = Preconditioner(obj)(R)
+    # a backward-stable solve: small residual relative to |A| |X| (A is nearly singular on purpose:
+    # free-floating meshes have rigid modes, held only by a tiny diagonal)
+    assert np.abs(A @ X - R).max() < 1e-10 * np.abs(A).max() * np.abs(X).max()
