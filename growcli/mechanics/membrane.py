@@ -119,7 +119,7 @@ def prepare(F: np.ndarray, FE: np.ndarray, rest_len: np.ndarray, young: float, p
                           rest_sq=np.ascontiguousarray(rest_sq), rest_area=area, clamped=clamped)
 
 
-@nb.njit(cache=True, fastmath=False)
+@nb.njit(cache=True)
 def _membrane_kernel(V, F, K, rest_sq, G):
     E = 0.0
     for t in range(F.shape[0]):

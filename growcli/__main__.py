@@ -1,0 +1,7 @@
+"""``python -m growcli`` is the ``growcli`` command."""
+
+import sys
+
+from growcli.cli import main
+
+sys.exit(main())

@@ -1,0 +1,197 @@
+"""The ``growcli`` command line: parses, loads recipes and dispatches; no simulation here.
+
+Exit codes (DESIGN §3): 0 done; 1 a run that failed, or an internal error; 2 a bad recipe or bad
+usage; 3 a batch where some variants failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+from collections.abc import Sequence
+
+from growcli import __version__
+from growcli.recipe import RecipeError, load_recipe
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+MAX_FRAME = 999_999  # beyond this a frame spec is surely a typo (and would be a huge list)
+
+_FRAME_ITEM = re.compile(r"(\d+)(?:-(\d+)(?:x(\d+))?)?")
+
+
+def parse_frames_spec(spec: str) -> tuple[int, ...]:
+    """Frame numbers (1-based) selected by a spec such as ``5``, ``1-100x2`` or ``1,3,9-12``.
+
+    ``A-B`` is inclusive, ``A-BxS`` takes every S-th frame from A. Returns the sorted, unique
+    numbers; raises ValueError with a message for anything else.
+    """
+    if not spec.strip():
+        raise ValueError("empty frame spec (expected e.g. 5, 1-100x2 or 1,3,9-12)")
+    frames: set[int] = set()
+    for item in spec.split(","):
+        m = _FRAME_ITEM.fullmatch(item.strip())
+        if not m:
+            raise ValueError(
+                f"{item.strip()!r} is not a frame, range or stepped range (expected e.g. 5, 1-100 or 1-100x2)"
+            )
+        a = int(m[1])
+        b = int(m[2]) if m[2] else a
+        step = int(m[3]) if m[3] else 1
+        if a < 1:
+            raise ValueError(f"{item.strip()!r}: frames are numbered from 1")
+        if b < a:
+            raise ValueError(f"{item.strip()!r}: the range ends before it starts")
+        if step < 1:
+            raise ValueError(f"{item.strip()!r}: the step must be at least 1")
+        if b > MAX_FRAME:
+            raise ValueError(f"{item.strip()!r}: frame numbers go up to {MAX_FRAME}")
+        frames.update(range(a, b + 1, step))
+    return tuple(sorted(frames))
+
+
+class _Parser(argparse.ArgumentParser):
+    """Usage errors raise instead of exiting, so ``main`` returns the code."""
+
+    def error(self, message: str):
+        raise _UsageError(self, message)
+
+
+class _UsageError(Exception):
+    def __init__(self, parser: argparse.ArgumentParser, message: str):
+        self.parser, self.message = parser, message
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="growcli", description="Grow shapes from YAML recipes (Combaz & Neyret 2006).")
+    p.add_argument("--version", action="version", version=f"growcli {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    def overrides(q: argparse.ArgumentParser) -> None:
+        q.add_argument(
+            "--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
+            help="override a recipe field (repeatable), e.g. --set mesh.edge=0.05 --set output.formats=[ply,obj]",
+        )
+
+    v = sub.add_parser("validate", help="check recipes without running them")
+    v.add_argument("recipes", nargs="+", metavar="RECIPE")
+    overrides(v)
+
+    r = sub.add_parser("run", help="grow a recipe")
+    r.add_argument("recipe", metavar="RECIPE")
+    r.add_argument(
+        "-o", "--output", default="outputs", metavar="DIR", help="results go to DIR/<name>/ (default: outputs)"
+    )
+    r.add_argument("--seed", type=int, default=None, metavar="N", help="replace the recipe's seed")
+    overrides(r)
+    r.add_argument("--frames", default=None, metavar="SPEC", help="write only these frames, e.g. 1-100x2 or 1,3,9-12")
+    r.add_argument("--quiet", action="store_true", help="no progress output")
+    r.add_argument(
+        "--log-format", choices=("text", "json"), default="text", help="progress as text or one JSON event per line"
+    )
+    r.add_argument("--resume", action="store_true", help="continue a killed run from its last checkpoint")
+
+    d = sub.add_parser("render", help="preview pictures of existing meshes or run folders")
+    d.add_argument("targets", nargs="+", metavar="MESH_OR_DIR")
+    d.add_argument("-o", "--output", default=None, metavar="PATH")
+    d.add_argument("--format", choices=("png", "exr"), default="png")
+    d.add_argument("--size", type=int, default=512, metavar="PIXELS")
+
+    b = sub.add_parser("batch", help="run many recipes or variants")
+    b.add_argument("recipes", nargs="+", metavar="RECIPE")
+    b.add_argument("-o", "--output", default="outputs", metavar="DIR")
+    b.add_argument("-j", "--jobs", type=int, default=1, metavar="N")
+    return p
+
+
+def _print_diagnostics(err: RecipeError) -> None:
+    for d in err.diagnostics:
+        print(d, file=sys.stderr)
+
+
+def _validate(args: argparse.Namespace) -> int:
+    bad = False
+    for path in args.recipes:
+        try:
+            load_recipe(path, args.overrides)
+        except RecipeError as e:
+            _print_diagnostics(e)
+            bad = True
+        else:
+            print(f"OK {path}")
+    return EXIT_USAGE if bad else EXIT_OK
+
+
+def _run(args: argparse.Namespace) -> int:
+    frames = None
+    if args.frames is not None:
+        try:
+            frames = parse_frames_spec(args.frames)
+        except ValueError as e:
+            print(f"growcli run: --frames {args.frames}: {e}", file=sys.stderr)
+            return EXIT_USAGE
+    try:
+        recipe = load_recipe(args.recipe, args.overrides, seed=args.seed)
+    except RecipeError as e:
+        _print_diagnostics(e)
+        return EXIT_USAGE
+    if frames is not None:
+        n = len(recipe.time.frame_steps())
+        if frames[-1] > n:
+            past = f"frame {frames[-1]} is past the last frame (the recipe makes {n})"
+            print(f"growcli run: --frames {args.frames}: {past}", file=sys.stderr)
+            return EXIT_USAGE
+    args.frames_spec, args.frames = args.frames, frames
+    try:
+        from growcli.simulate import run_recipe
+    except ModuleNotFoundError as e:
+        if e.name != "growcli.simulate":
+            raise  # a missing dependency inside the engine is a bug, not a missing engine
+        print("growcli run: the simulation engine is not available in this build", file=sys.stderr)
+        return EXIT_USAGE
+    # Contract: run_recipe(recipe, args) returns the exit code (0 done, 1 failed). args.frames is
+    # the parsed frame numbers or None, args.frames_spec the text given.
+    code = run_recipe(recipe, args)
+    if not isinstance(code, int):
+        raise TypeError(f"run_recipe returned {code!r}, expected an exit code")
+    return code
+
+
+def _not_built(name: str):
+    def handler(args: argparse.Namespace) -> int:
+        print(f"growcli {name}: not built yet", file=sys.stderr)
+        return EXIT_USAGE
+
+    return handler
+
+
+_COMMANDS = {"validate": _validate, "run": _run, "render": _not_built("render"), "batch": _not_built("batch")}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as e:
+        e.parser.print_usage(sys.stderr)
+        print(f"{e.parser.prog}: error: {e.message}", file=sys.stderr)
+        return EXIT_USAGE
+    except SystemExit as e:  # --help and --version
+        return e.code if isinstance(e.code, int) else EXIT_OK
+    try:
+        return _COMMANDS[args.command](args)
+    except KeyboardInterrupt:
+        print("growcli: interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:  # noqa: BLE001 - the last line of defence: a message, not a traceback
+        if os.environ.get("GROWCLI_DEBUG"):
+            raise
+        what = f"{type(e).__name__}: {e}"
+        print(f"growcli: internal error: {what} (set GROWCLI_DEBUG=1 for the traceback)", file=sys.stderr)
+        return EXIT_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

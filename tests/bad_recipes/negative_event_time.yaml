@@ -1,0 +1,8 @@
+# expect: 8:10 events.0.at | got the integer -1 (expected >= 0)
+name: t
+mesh: {shape: icosphere, radius: 1.0, edge: 0.2}
+time: {duration: 1.0, step: 0.1}
+tools:
+  - spot: {name: tip, at: {apex: [0, 0, 1]}, radius: 0.3, growth: {d1: 1.1, d2: 1.1}}
+events:
+  - {at: -1, stop: {tool: tip}}

@@ -1,0 +1,4 @@
+# expect: 4:1 - | tab character
+name: t
+mesh:
+	shape: disc
