@@ -106,10 +106,10 @@ def build_objective(surf: Surface, cfg: EngineConfig) -> Objective:
                      vertex_stiffness=stiff)
 
 
-def relax(surf: Surface, cfg: EngineConfig) -> tuple[Surface, SolveReport]:
+def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = None) -> tuple[Surface, SolveReport]:
     """Solve for the equilibrium shape of ``surf``'s reference state (no growth, no remeshing)."""
     obj = build_objective(surf, cfg)
-    V, report = solve(obj, surf.V, cfg.solver)
+    V, report = solve(obj, surf.V, cfg.solver, rng)
     if cfg.colliders:
         from .mechanics.colliders import project_out
 
@@ -151,7 +151,7 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     grown = Surface(V=V, F=surf.F, rest_len=rest_len, rest_H=rest_H, fields=dict(surf.fields),
                     anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary)
     grown.__dict__["topo"] = topo
-    grown, report = relax(grown, cfg)
+    grown, report = relax(grown, cfg, rng)
     if cfg.plasticity is not None:
         a, k = cfg.plasticity
         grown.rest_len = growth.plasticity(grown.rest_len, edge_lengths(grown.V, topo.E), a, k)

@@ -119,3 +119,21 @@ def test_preconditioner_is_symmetric_positive_definite():
     # a backward-stable solve: small residual relative to |A| |X| (A is nearly singular on purpose:
     # free-floating meshes have rigid modes, held only by a tiny diagonal)
     assert np.abs(A @ X - R).max() < 1e-10 * np.abs(A).max() * np.abs(X).max()
+
+
+def test_compressed_flat_sheet_escapes_the_saddle():
+    """Exactly flat and centre-grown, the sheet is an equilibrium that every stop rule accepts; the
+    stability probe must find that it is a saddle and buckle it, deterministically."""
+    surf, rest, H, _ = centre_grown_disc(factor=1.15)
+    obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
+    flat, rep0 = solve(obj, surf.V.copy(), SolverOptions(escapes=0))
+    assert np.abs(flat[:, 2]).max() == 0.0  # nothing breaks the symmetry
+    bumped, rep1 = solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=np.random.default_rng(5))
+    assert rep1.escapes >= 1
+    assert rep1.energy < 0.5 * rep0.energy
+    assert np.ptp(bumped[:, 2]) > 0.05
+    again, _ = solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=np.random.default_rng(5))
+    assert again.tobytes() == bumped.tobytes()
+    # a stable shape is left exactly where the minimiser put it
+    stable, rep2 = solve(obj, bumped, SolverOptions(escapes=2), rng=np.random.default_rng(5))
+    assert rep2.escapes == 0

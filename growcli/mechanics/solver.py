@@ -18,13 +18,16 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, replace
 
+import numba as nb
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from threadpoolctl import threadpool_limits
 
 from .objective import Objective
 
 METHODS = ("lbfgs", "ncg")
+PROBE_ITERATIONS = 60
 
 
 @dataclass(frozen=True)
@@ -44,6 +47,8 @@ class SolverOptions:
         Follower-pressure re-linearisations per solve (1 when there is no follower load).
     history : int
         L-BFGS memory.
+    escapes : int
+        Saddle escapes allowed per solve (0 disables the stability check).
     """
 
     method: str = "lbfgs"
@@ -52,12 +57,13 @@ class SolverOptions:
     max_iterations: int = 500
     substeps: int = 4
     history: int = 10
+    escapes: int = 2
 
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f"solver method must be one of {', '.join(METHODS)}")
-        if self.max_iterations < 1 or self.substeps < 1 or self.history < 1:
-            raise ValueError("max_iterations, substeps and history must be >= 1")
+        if self.max_iterations < 1 or self.substeps < 1 or self.history < 1 or self.escapes < 0:
+            raise ValueError("max_iterations, substeps and history must be >= 1, escapes >= 0")
 
 
 @dataclass(frozen=True)
@@ -70,10 +76,12 @@ class SolveReport:
     max_force: float
     stop: str
     seconds: float
+    escapes: int = 0
 
     def as_dict(self) -> dict:
         return {"iterations": self.iterations, "evaluations": self.evaluations, "energy": self.energy,
-                "max_force": self.max_force, "stop": self.stop, "seconds": self.seconds}
+                "max_force": self.max_force, "stop": self.stop, "escapes": self.escapes,
+                "seconds": self.seconds}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -83,10 +91,15 @@ class SolveReport:
 def stiffness_matrix(obj: Objective) -> sp.csc_matrix:
     """``(n, n)`` constant SPD stiffness approximating the energy Hessian (one block per axis).
 
-    Membrane: edge ``e`` of face ``t`` contributes ``4 K_t[i,i] l̄_i²`` (the Hessian of
-    ``½ K s²`` along the edge at rest) to a graph Laplacian. Bending: ``D Lᵀ Ā⁻¹ L`` with ``L`` the
-    cotan Laplacian of the rest triangles. Attached vertices get a dominating diagonal so the
-    preconditioned step leaves them put; a tiny diagonal makes free-floating meshes definite.
+    The membrane's edge stiffnesses as a graph Laplacian (Liu, Bouaziz & Kavan 2017): edge ``e`` of
+    face ``t`` contributes ``4 K_t[i,i] l̄_i²``, the Hessian of ``½ K s²`` along the edge at rest.
+    Bending is left out: adding its bilaplacian changed no iteration count in the benchmarks but
+    tripled the factor's fill. Attached vertices get a dominating diagonal so the preconditioned step
+    leaves them put; a tiny diagonal makes free-floating meshes definite.
+
+    Measured alternatives, kept out: the anisotropic Gauss-Newton/projected-Newton ``(3n, 3n)``
+    matrix cut iterations ~10x on a buckled disc, but SuperLU took seconds to factor it (fill 26M
+    for 30k unknowns) and it misleads the solver at a flat start, where it leaves z soft.
     """
     topo = obj.topo
     n = topo.n_vertices
@@ -94,21 +107,10 @@ def stiffness_matrix(obj: Objective) -> sp.csc_matrix:
     w_face = 4.0 * np.einsum("tii->ti", mp.K) * mp.rest_sq  # (m, 3), per edge opposite each corner
     w_edge = np.bincount(topo.FE.ravel(), w_face.ravel(), len(topo.E))
     A = _laplacian(topo.E, np.maximum(w_edge, 0.0), n)
-    # cotan weights of the rest triangles, ½ cot of the corner opposite each edge
-    area = np.maximum(mp.rest_area, 1e-300)
-    l2 = mp.rest_sq
-    cot = (l2[:, [1, 2, 0]] + l2[:, [2, 0, 1]] - l2) / (4.0 * area[:, None])
-    w_cot = np.bincount(topo.FE.ravel(), 0.5 * np.maximum(cot, 0.0).ravel(), len(topo.E))
-    Lc = _laplacian(topo.E, w_cot, n)
-    Av = np.bincount(topo.F.ravel(), np.repeat(area / 3.0, 3), n)
-    Minv = sp.diags(1.0 / np.maximum(Av, 1e-300 + Av.mean() * 1e-9))
-    D = obj.bending.D * (1.0 if obj.vertex_stiffness is None else float(np.mean(obj.vertex_stiffness)))
-    A = A + D * (Lc.T @ Minv @ Lc)
     diag = A.diagonal()
     scale = float(diag.mean()) if n else 1.0
     extra = np.full(n, 1e-9 * scale)
-    pinned = obj.attachments.vertices
-    extra[pinned] += 1e6 * scale
+    extra[obj.attachments.vertices] += 1e6 * scale
     return (A + sp.diags(extra)).tocsc()
 
 
@@ -267,7 +269,7 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
     f, G = obj(V)
     evals = 1
     fmax_stop = options.force_tol * obj.force_scale
-    S, Y, RHO = [], [], []
+    hist = _History(options.history, V.size) if lbfgs else None
     P_prev = None
     G_prev = None
     stop = "max_iterations"
@@ -277,7 +279,7 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
     else:
         for it in range(1, options.max_iterations + 1):
             if lbfgs:
-                P = -_two_loop(G, S, Y, RHO, precond, obj)
+                P = -_two_loop(G, hist, precond, obj)
             else:
                 if P_prev is None:
                     P = -G
@@ -286,7 +288,8 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
                     P = -G + beta * P_prev
             if float(np.vdot(P, G)) >= 0:  # not a descent direction: restart from steepest descent
                 P = -G if not lbfgs else -obj.attachments.project(precond(G))
-                S.clear(); Y.clear(); RHO.clear()
+                if lbfgs:
+                    hist.clear()
                 if float(np.vdot(P, G)) >= 0:
                     P = -G
             if lbfgs:
@@ -308,9 +311,7 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
             y = res.G - G
             sy = float(np.vdot(s, y))
             if lbfgs and sy > 1e-300:
-                S.append(s); Y.append(y); RHO.append(1.0 / sy)
-                if len(S) > options.history:
-                    S.pop(0); Y.pop(0); RHO.pop(0)
+                hist.push(s, y, sy)
             f_old = f
             V, f, G_prev, G = res.V, res.f, G, res.G
             P_prev = P
@@ -324,34 +325,144 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
                           stop=stop, seconds=time.perf_counter() - t0)
 
 
-def _two_loop(G, S, Y, RHO, precond, obj):
-    q = G.copy()
-    alphas = []
-    for s, y, rho in zip(reversed(S), reversed(Y), reversed(RHO)):
-        a = rho * float(np.vdot(s, q))
-        alphas.append(a)
-        q -= a * y
-    r = obj.attachments.project(precond(q))
-    for (s, y, rho), a in zip(zip(S, Y, RHO), reversed(alphas)):
-        b = rho * float(np.vdot(y, r))
-        r += (a - b) * s
-    return obj.attachments.project(r)
+class _History:
+    """L-BFGS pairs ``(s, y)`` in a ring buffer of flat arrays, so the two-loop recursion runs in one
+    compiled pass instead of dozens of temporary numpy arrays per iteration."""
+
+    def __init__(self, m: int, size: int):
+        self.S = np.empty((m, size))
+        self.Y = np.empty((m, size))
+        self.rho = np.empty(m)
+        self.alpha = np.empty(m)
+        self.count = 0
+        self.head = 0  # slot of the next pair
+
+    def clear(self) -> None:
+        self.count = 0
+
+    def push(self, s: np.ndarray, y: np.ndarray, sy: float) -> None:
+        self.S[self.head] = s.ravel()
+        self.Y[self.head] = y.ravel()
+        self.rho[self.head] = 1.0 / sy
+        self.head = (self.head + 1) % len(self.rho)
+        self.count = min(self.count + 1, len(self.rho))
+
+    def order(self) -> np.ndarray:
+        """Slots from the oldest pair to the newest."""
+        m = len(self.rho)
+        return (self.head - self.count + np.arange(self.count)) % m
 
 
-def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions()) -> tuple[np.ndarray, SolveReport]:
+@nb.njit(cache=True)
+def _two_loop_first(q, S, Y, rho, alpha, order):
+    for j in range(order.shape[0] - 1, -1, -1):
+        k = order[j]
+        a = rho[k] * np.dot(S[k], q)
+        alpha[k] = a
+        q -= a * Y[k]
+
+
+@nb.njit(cache=True)
+def _two_loop_second(r, S, Y, rho, alpha, order):
+    for j in range(order.shape[0]):
+        k = order[j]
+        b = rho[k] * np.dot(Y[k], r)
+        r += (alpha[k] - b) * S[k]
+
+
+def _two_loop(G, hist: _History, precond, obj):
+    order = hist.order()
+    q = G.ravel().copy()
+    _two_loop_first(q, hist.S, hist.Y, hist.rho, hist.alpha, order)
+    r = obj.attachments.project(precond(q.reshape(G.shape))).ravel()
+    _two_loop_second(r, hist.S, hist.Y, hist.rho, hist.alpha, order)
+    return obj.attachments.project(r.reshape(G.shape))
+
+
+def _compressed(obj: Objective, V: np.ndarray, threshold: float = 1e-4) -> bool:
+    """Whether some edge is shorter than its rest length by more than ``threshold`` (relative)."""
+    from ..mesh import edge_lengths
+
+    return bool(np.any(edge_lengths(V, obj.topo.E) < (1.0 - threshold) * obj.rest_len))
+
+
+def smooth_probe(obj: Objective, V: np.ndarray, rng: np.random.Generator, wavelength: float = 6.0) -> np.ndarray:
+    """``(n, 3)`` a smooth, seeded normal displacement concentrated where the sheet is compressed.
+
+    White noise is a poor seed for buckling: the solver damps its rough part at once and the smooth
+    part, the one that can grow, is tiny. Diffusing the noise over ``wavelength`` edge lengths keeps
+    mostly the soft modes. Unit maximum amplitude.
+    """
+    from ..mesh import edge_lengths, vertex_normals
+    from .pressure import compression
+
+    n = len(V)
+    E = obj.topo.E
+    comp = compression(V, E, obj.rest_len)
+    tau = (wavelength * obj.edge_scale) ** 2
+    w = 1.0 / np.maximum(edge_lengths(V, E), 1e-300) ** 2
+    L = _laplacian(E, w, n)
+    phi = spla.splu((sp.identity(n) + tau * L).tocsc()).solve(rng.standard_normal(n))
+    phi *= comp / max(float(comp.max()), 1e-300)
+    D = phi[:, None] * vertex_normals(V, obj.topo.F)
+    obj.attachments.project(D)
+    return D / max(float(np.abs(D).max()), 1e-300)
+
+
+def escape_saddle(obj: Objective, V: np.ndarray, f: float, options: SolverOptions, precond: Preconditioner,
+                  rng: np.random.Generator) -> tuple[np.ndarray, SolveReport] | None:
+    """Test a compressed equilibrium for instability, and leave it if it is a saddle.
+
+    A compressed flat sheet is an equilibrium: every stop rule is met there, yet the sheet should
+    buckle. Nudge it by a smooth probe (:func:`smooth_probe`, 5% of an edge) and minimise again; a
+    saddle falls into a lower state, a stable shape returns to its own. Returns the lower state, or
+    ``None`` (the caller keeps ``V``, so a stable result does not depend on the probe).
+    """
+    probe = smooth_probe(obj, V, rng)
+    # a saddle shows itself within a few dozen iterations (the energy drops below f); a stable
+    # shape would only crawl back, so the trial is capped
+    trial = replace(options, max_iterations=min(options.max_iterations, PROBE_ITERATIONS))
+    Vp, rep = minimize(obj, V + 0.05 * obj.edge_scale * probe, trial, precond)
+    if rep.energy < f - (options.tol * abs(f) + obj.energy_floor) * 10.0:
+        return minimize(obj, Vp, options, precond)
+    return None
+
+
+def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
+          rng: np.random.Generator | None = None) -> tuple[np.ndarray, SolveReport]:
     """Quasi-static equilibrium of ``obj`` from ``V``, re-linearising follower loads per sub-step.
 
+    After the last sub-step, a compressed shape is checked for stability and moved off a saddle if
+    it sits on one (:func:`escape_saddle`, up to ``options.escapes`` times); ``rng`` seeds the
+    probes (default: a generator seeded with 0), so results stay deterministic.
+
     Returns the final shape and a report whose counts sum over the sub-steps and whose stop rule,
-    energy and force are those of the last sub-step.
+    energy and force are those of the last minimisation.
     """
+    with threadpool_limits(1):  # the loop is sequential; BLAS threads only add overhead
+        return _solve(obj, V, options, rng)
+
+
+def _solve(obj, V, options, rng):
     t0 = time.perf_counter()
-    precond = Preconditioner(obj) if options.method == "lbfgs" else None
+    precond = Preconditioner(obj)
     substeps = options.substeps if (obj.uses_follower or obj.contact is not None) else 1
-    its = evals = 0
+    its = evals = escapes = 0
     report = None
     for _ in range(substeps):
         obj.linearise(V)
         V, report = minimize(obj, V, options, precond)
         its += report.iterations
         evals += report.evaluations
-    return V, replace(report, iterations=its, evaluations=evals, seconds=time.perf_counter() - t0)
+    rng = np.random.default_rng(0) if rng is None else rng
+    while escapes < options.escapes and report.stop != "max_iterations" and _compressed(obj, V):
+        moved = escape_saddle(obj, V, report.energy, options, precond, rng)
+        if moved is None:
+            break
+        escapes += 1
+        V, rep = moved
+        its += rep.iterations
+        evals += rep.evaluations
+        report = rep
+    return V, replace(report, iterations=its, evaluations=evals, escapes=escapes,
+                      seconds=time.perf_counter() - t0)

@@ -1,0 +1,184 @@
+"""growcli benchmarks: `make bench`.
+
+Every figure is printed with a ratio against a baseline measured in the same run (these machines
+are shared and noisy), and quoted as a median. Results also go to outputs/bench/bench.json as a list
+of {"name", "value", "unit", "target", "met"} records.
+
+    python bench/bench.py [--quick] [--only NAME ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import sys
+import time
+from pathlib import Path
+
+for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(var, "1")
+
+import numpy as np  # noqa: E402
+
+from growcli import growth  # noqa: E402
+from growcli.mechanics import bending, membrane  # noqa: E402
+from growcli.mechanics.objective import Material, Objective  # noqa: E402
+from growcli.mechanics.solver import SolverOptions, solve  # noqa: E402
+from growcli.mesh import vertex_normals  # noqa: E402
+from growcli.primitives import disc, icosphere, rectangle  # noqa: E402
+from growcli.simulate import EngineConfig, RemeshOptions, step  # noqa: E402
+from growcli.surface import Surface  # noqa: E402
+
+OUT = Path(__file__).resolve().parent.parent / "outputs" / "bench" / "bench.json"
+
+
+def median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def bench_throughput(quick: bool) -> list[dict]:
+    """Membrane + hinge bending energy and gradient, numba kernels vs plain vectorised numpy."""
+    V, F = rectangle(1.0, 1.0, 0.0044 if not quick else 0.01)
+    surf = Surface.from_mesh(V, F)
+    rng = np.random.default_rng(0)
+    X = V + 1e-3 * rng.standard_normal(V.shape)
+    mp = membrane.prepare(F, surf.topo.FE, surf.rest_len * 1.01, 1.0, 0.3, 0.01)
+    bp = bending.prepare(surf.topo, surf.rest_len, surf.rest_H, 1.0, 0.3, 0.01)
+    G = np.zeros_like(X)
+
+    def kernels():
+        G[:] = 0.0
+        membrane.energy(X, mp, G)
+        bending.energy(X, bp, G)
+
+    def plain():
+        membrane.energy_numpy(X, mp)
+        bending.hinge_energy_numpy(X, bp)
+
+    kernels()  # compile / load the cache
+    E1 = membrane.energy(X, mp)[0] + bending.energy(X, bp)[0]
+    E2 = membrane.energy_numpy(X, mp)[0] + bending.hinge_energy_numpy(X, bp)[0]
+    assert abs(E1 - E2) <= 1e-9 * abs(E2), "kernels and numpy disagree"
+    t_k = median_time(kernels, 31)
+    t_n = median_time(plain, 7)
+    m = len(F)
+    rate = m / t_k / 1e6
+    ratio = t_n / t_k
+    print(f"throughput: {m} triangles, kernels {t_k * 1e3:.2f} ms ({rate:.1f} M tri/s), "
+          f"numpy {t_n * 1e3:.1f} ms ({m / t_n / 1e6:.2f} M tri/s): {ratio:.1f}x numpy")
+    return [
+        {"name": "throughput", "value": rate, "unit": "M triangles/s", "target": ">= 15", "met": rate >= 15},
+        {"name": "throughput_vs_numpy", "value": ratio, "unit": "x", "target": ">= 5", "met": ratio >= 5},
+    ]
+
+
+def bench_speedup_vs_ncg(quick: bool) -> list[dict]:
+    """Centre of a flat ~10k-triangle disc grows 30% over 10 steps; each step is solved from the same
+    state by both methods to the same tolerance. The trajectory follows the default solver."""
+    edge = 0.026 if not quick else 0.05
+    surf = Surface.from_mesh(*disc(1.0, edge))
+    steps = 10 if not quick else 3
+    w = np.exp(-np.sum(surf.V[:, :2] ** 2, axis=1) / 0.1)
+    rate = 1.3 ** (1.0 / 1.0)
+    opts = {m: SolverOptions(method=m, tol=1e-9, force_tol=1e-6, max_iterations=100000) for m in ("lbfgs", "ncg")}
+    mat = Material(thickness=0.01)
+    rng = np.random.default_rng(0)
+    t = {"lbfgs": 0.0, "ncg": 0.0}
+    worse = 0
+    ncg_capped = 0
+    for i in range(steps):
+        N = vertex_normals(surf.V, surf.F)
+        logM = growth.log_tensor(rate, rate, 0.0, growth.tangent_frames(N), N, weight=w)
+        rest, H = growth.grow(surf.V, surf.F, surf.topo.E, surf.rest_len, surf.rest_H, logM, 1.0 / steps)
+        V0 = growth.perturb(surf.V, N, 1e-6 * edge, rng)
+        obj = Objective(surf.topo, rest, H, mat)
+        res = {}
+        for m in ("lbfgs", "ncg"):
+            t0 = time.perf_counter()
+            res[m] = solve(obj, V0.copy(), opts[m])
+            t[m] += time.perf_counter() - t0
+        (Vl, rl), (_, rn) = res["lbfgs"], res["ncg"]
+        worse += rl.energy > rn.energy + 1e-9 * abs(rn.energy) + obj.energy_floor
+        ncg_capped += rn.stop == "max_iterations"
+        print(f"  step {i + 1}: lbfgs {rl.iterations} it {rl.seconds:.2f}s E={rl.energy:.6e} ({rl.stop}) | "
+              f"ncg {rn.iterations} it {rn.seconds:.2f}s E={rn.energy:.6e} ({rn.stop})")
+        surf = Surface(V=Vl, F=surf.F, rest_len=rest, rest_H=H, fields=surf.fields)
+    ratio = t["ncg"] / t["lbfgs"]
+    print(f"speedup_vs_ncg: {len(surf.F)} triangles, {steps} steps: lbfgs {t['lbfgs']:.2f}s, ncg {t['ncg']:.2f}s "
+          f"-> {ratio:.1f}x; steps where lbfgs ended higher: {worse}; ncg capped: {ncg_capped}")
+    return [{"name": "speedup_vs_ncg", "value": ratio, "unit": "x", "target": ">= 10 with energy <= ncg",
+             "met": bool(ratio >= 10 and worse == 0)}]
+
+
+def bench_icosphere(quick: bool) -> list[dict]:
+    """~20k-triangle icosphere, a growth patch at the top, follower pressure and remeshing, 50 steps."""
+    edge = 0.052 if not quick else 0.12
+    surf = Surface.from_mesh(*icosphere(1.0, edge))
+    steps = 50 if not quick else 5
+    cfg = EngineConfig(material=Material(thickness=0.01, pressure=0.002), remesh=RemeshOptions(target=edge),
+                       solver=SolverOptions(max_iterations=500, substeps=2))
+    rng = np.random.default_rng(0)
+    apex = np.array([0.0, 0.0, 1.0])
+    # baseline: the same machine's speed at the numpy membrane, to compare runs across machines
+    base = bench_unit()
+    t0 = time.perf_counter()
+    iters = 0
+    for i in range(steps):
+        N = vertex_normals(surf.V, surf.F)
+        d = np.linalg.norm(surf.V / np.linalg.norm(surf.V, axis=1, keepdims=True) - apex, axis=1)
+        w = np.exp(-(d / 0.35) ** 2)
+        logM = growth.log_tensor(1.6, 1.6, 0.0, growth.tangent_frames(N), N, weight=w)
+        surf, rep = step(surf, logM, 0.1, cfg, rng, i)
+        iters += rep.solve.iterations
+        if not np.isfinite(surf.V).all():
+            raise SystemExit("icosphere benchmark diverged")
+    wall = time.perf_counter() - t0
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(f"icosphere_50_steps: {steps} steps, {len(surf.F)} final triangles, {iters} solver iterations, "
+          f"{wall:.1f}s ({wall / base:.0f} numpy-membrane units), peak RSS {peak_mb:.0f} MB")
+    return [
+        {"name": "icosphere_50_steps", "value": wall, "unit": "s", "target": "< 60", "met": wall < 60},
+        {"name": "icosphere_50_steps_peak_rss", "value": peak_mb, "unit": "MB", "target": "reported", "met": True},
+    ]
+
+
+def bench_unit() -> float:
+    """Median seconds of a fixed numpy workload: the in-run baseline for absolute timings."""
+    V, F = rectangle(1.0, 1.0, 0.01)
+    surf = Surface.from_mesh(V, F)
+    mp = membrane.prepare(F, surf.topo.FE, surf.rest_len * 1.01, 1.0, 0.3, 0.01)
+    return median_time(lambda: membrane.energy_numpy(V, mp), 15)
+
+
+BENCHES = {"throughput": bench_throughput, "speedup_vs_ncg": bench_speedup_vs_ncg, "icosphere": bench_icosphere}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small sizes, for a smoke test")
+    ap.add_argument("--only", nargs="*", choices=sorted(BENCHES), help="run only these")
+    args = ap.parse_args(argv)
+    records = []
+    for name, fn in BENCHES.items():
+        if args.only and name not in args.only:
+            continue
+        records.extend(fn(args.quick))
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    tmp = OUT.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(records, indent=2) + "\n")
+    os.replace(tmp, OUT)
+    print(f"wrote {OUT}")
+    for r in records:
+        print(f"  {'ok ' if r['met'] else 'MISS'} {r['name']}: {r['value']:.3g} {r['unit']} (target {r['target']})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
