@@ -94,10 +94,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--resume", action="store_true", help="continue a killed run from its last checkpoint")
 
     d = sub.add_parser("render", help="preview pictures of existing meshes or run folders")
-    d.add_argument("targets", nargs="+", metavar="MESH_OR_DIR")
-    d.add_argument("-o", "--output", default=None, metavar="PATH")
-    d.add_argument("--format", choices=("png", "exr"), default="png")
-    d.add_argument("--size", type=int, default=512, metavar="PIXELS")
+    d.add_argument("targets", nargs="+", metavar="MESH_OR_DIR", help="mesh files, or run folders (with manifest.json)")
+    d.add_argument(
+        "-o", "--output", default=None, metavar="OUT",
+        help="folder for the pictures, or the picture's file name when there is one (default: next to each mesh)",
+    )
+    d.add_argument("--format", choices=("png", "exr"), default=None, help="png (8-bit sRGB, default) or exr (half, linear)")
+    d.add_argument("--size", type=int, default=512, metavar="PIXELS", help="width and height (default: 512)")
+    d.add_argument("--frames", action="store_true", help="for a run folder, also render every frame's mesh")
+    d.add_argument("--attribute", default=None, metavar="NAME", help="colour by this per-vertex attribute (PLY, GLB)")
 
     b = sub.add_parser("batch", help="run many recipes or variants")
     b.add_argument("recipes", nargs="+", metavar="RECIPE")
@@ -167,7 +172,13 @@ def _not_built(name: str):
     return handler
 
 
-_COMMANDS = {"validate": _validate, "run": _run, "render": _not_built("render"), "batch": _not_built("batch")}
+def _render(args: argparse.Namespace) -> int:
+    from growcli.preview import render_command
+
+    return render_command(args)
+
+
+_COMMANDS = {"validate": _validate, "run": _run, "render": _render, "batch": _not_built("batch")}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

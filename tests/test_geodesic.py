@@ -1,0 +1,159 @@
+"""Heat-method geodesic distances, radial directions and closest points (growcli.geodesic)."""
+
+import time
+
+import numpy as np
+import pytest
+
+from growcli.geodesic import HeatSolver, closest_points, cotan_laplacian, distances, radial_directions
+from growcli.mesh import vertex_normals
+from growcli.primitives import disc, icosphere, rectangle
+
+
+def vertex_source(F, v):
+    f = int(np.flatnonzero((F == v).any(axis=1))[0])
+    return f, (F[f] == v).astype(float)
+
+
+@pytest.fixture(scope="module")
+def sphere20k():
+    V, F = icosphere(1.0, frequency=32)
+    assert len(F) == 20480
+    t0 = time.perf_counter()
+    solver = HeatSolver(V, F)
+    return V, F, solver, time.perf_counter() - t0
+
+
+def test_cotan_laplacian_is_symmetric_and_kills_constants_and_linear_functions_on_flat_meshes():
+    V, F = rectangle(1.0, 0.5, 0.1)
+    L = cotan_laplacian(V, F)
+    assert abs(L - L.T).max() < 1e-12
+    assert np.abs(L @ np.ones(len(V))).max() < 1e-12
+    from growcli.mesh import build_topology
+
+    inner = ~build_topology(F, len(V)).boundary_vertices
+    x = V[:, 0] + 2 * V[:, 1]  # harmonic: zero at interior vertices
+    assert np.abs((L @ x)[inner]).max() < 1e-10
+    assert np.abs((L @ x)[~inner]).max() > 1e-3  # the boundary flux: the check can fail
+
+
+def test_sphere_vertex_source_against_great_circle(sphere20k):
+    V, F, solver, _ = sphere20k
+    f, b = vertex_source(F, 0)
+    d = solver.distance([f], [b])[0]
+    exact = np.arccos(np.clip(V @ V[0], -1, 1))
+    err = np.abs(d - exact)
+    near = exact < np.pi / 2
+    # measured: near mean 0.0033 max 0.0080; whole sphere mean 0.0045 max 0.0139 (at the antipode)
+    assert err[near].mean() < 0.004 and err[near].max() < 0.010
+    assert err.mean() < 0.0055 and err.max() < 0.017
+    assert d[0] < 0.005 and d.argmin() in F[f]  # the source is (nearly) the minimum
+
+
+def test_sphere_source_inside_a_face(sphere20k):
+    V, F, solver, _ = sphere20k
+    f, b = 123, np.array([0.2, 0.3, 0.5])
+    p = b @ V[F[f]]
+    p /= np.linalg.norm(p)
+    d = solver.distance([f], [b])[0]
+    exact = np.arccos(np.clip(V @ p, -1, 1))
+    err = np.abs(d - exact)
+    # measured: near mean 0.0033 max 0.0095, all max 0.0113 (without the offset calibration the
+    # mean near error was 0.018)
+    assert err[exact < np.pi / 2].mean() < 0.004
+    assert err.max() < 0.015
+
+
+def test_sphere_cost(sphere20k):
+    V, F, solver, build = sphere20k
+    t0 = time.perf_counter()
+    solver.distance(*vertex_source(F, 7))
+    one = time.perf_counter() - t0
+    # measured: build 0.12 s, one source 0.016 s (2 shared cores: generous bounds)
+    assert build < 1.5
+    assert one < 0.3
+
+
+def test_several_sources_match_one_at_a_time():
+    V, F = icosphere(1.0, frequency=12)
+    rng = np.random.default_rng(4)
+    faces = rng.integers(0, len(F), 3)
+    bary = rng.dirichlet(np.ones(3), 3)
+    D = distances(V, F, faces, bary)
+    assert D.shape == (3, len(V))
+    solver = HeatSolver(V, F)
+    for j in range(3):
+        np.testing.assert_allclose(D[j], solver.distance(faces[j:j + 1], bary[j:j + 1])[0], atol=1e-12)
+    # the union of separate points: the ridges between them are rounded over about one edge (0.09)
+    U = solver.distance(faces, bary, union=True)
+    assert U.shape == (len(V),)
+    err = np.abs(U - D.min(axis=0))
+    assert err.mean() < 0.04 and err.max() < 0.12  # measured: mean 0.031, max 0.11
+
+
+def test_union_distance_to_a_sampled_curve():
+    V, F = icosphere(1.0, frequency=12)
+    a = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    f, b = closest_points(V, F, np.c_[np.cos(a), np.sin(a), 0 * a], candidates=8)
+    U = distances(V, F, f, b, union=True)
+    exact = np.abs(np.arcsin(np.clip(V[:, 2], -1, 1)))  # distance to the equator
+    err = np.abs(U - exact)
+    # measured: mean 0.0034, max 0.018 (at the poles, the cut locus); 0.008 within 0.5 of the curve
+    assert err.mean() < 0.005 and err.max() < 0.025
+    assert err[exact < 0.5].max() < 0.012
+
+
+@pytest.mark.parametrize("centre, mean_tol, max_tol", [((0, 0, 0), 0.001, 0.008), ((0.5, 0.2, 0), 0.008, 0.02)])
+def test_flat_disc_against_euclidean(centre, mean_tol, max_tol):
+    V, F = disc(1.0, 0.05)
+    f, b = closest_points(V, F, np.array([centre], float))
+    d = distances(V, F, f, b)[0]
+    err = np.abs(d - np.linalg.norm(V - np.array(centre), axis=1))
+    # measured: centre mean 0.0005 max 0.0052; (0.5, 0.2) mean 0.0057 max 0.0151
+    assert err.mean() < mean_tol and err.max() < max_tol
+
+
+def test_radial_directions_follow_great_circles(sphere20k):
+    V, F, solver, _ = sphere20k
+    d = solver.distance(*vertex_source(F, 0))[0]
+    R = radial_directions(V, F, d)
+    s = V[0]
+    T = -(s - (V @ s)[:, None] * V)  # tangent of the great circle from s, pointing away from it
+    T /= np.maximum(np.linalg.norm(T, axis=1, keepdims=True), 1e-12)
+    exact = np.arccos(np.clip(V @ s, -1, 1))
+    m = (exact > 0.2) & (exact < np.pi - 0.2)
+    ang = np.degrees(np.arccos(np.clip((R * T).sum(1), -1, 1)))
+    # measured: mean 0.38°, max 1.0°
+    assert ang[m].mean() < 0.6 and ang[m].max() < 2.0
+    assert np.allclose(np.linalg.norm(R[m], axis=1), 1.0)
+    assert np.abs((R * vertex_normals(V, F)).sum(1)).max() < 1e-12  # tangent
+
+
+def test_closest_points_exact_and_candidate_modes():
+    V, F = icosphere(1.0, frequency=8)
+    rng = np.random.default_rng(0)
+    P = rng.normal(size=(60, 3))
+    P *= (rng.uniform(0.85, 1.15, 60) / np.linalg.norm(P, axis=1))[:, None]
+    f1, b1 = closest_points(V, F, P)
+    f2, b2 = closest_points(V, F, P, candidates=8)
+    X1 = np.einsum("qi,qij->qj", b1, V[F[f1]])
+    X2 = np.einsum("qi,qij->qj", b2, V[F[f2]])
+    assert np.allclose(X1, X2)
+    assert np.all(b1 >= 0) and np.allclose(b1.sum(1), 1)
+    d = np.linalg.norm(X1 - P, axis=1)
+    # no vertex, and no point of a sampled face, is closer than the answer
+    assert np.all(d <= np.linalg.norm(P[:, None] - V[None], axis=2).min(1) + 1e-12)
+    W = rng.dirichlet(np.ones(3), 20)
+    S = np.einsum("si,fij->fsj", W, V[F]).reshape(-1, 3)
+    assert np.all(d <= np.linalg.norm(P[:, None] - S[None], axis=2).min(1) + 1e-12)
+
+
+def test_closest_points_on_a_plane_is_the_orthogonal_projection():
+    V, F = rectangle(2.0, 1.0, 0.1)
+    P = np.array([[0.3, 0.1, 0.5], [-0.7, -0.2, -0.3], [0.05, 0.4, 2.0]])
+    f, b = closest_points(V, F, P)
+    X = np.einsum("qi,qij->qj", b, V[F[f]])
+    assert np.allclose(X, P * [1, 1, 0], atol=1e-12)
+    # outside the rectangle: the nearest boundary point
+    f, b = closest_points(V, F, np.array([[3.0, 0.2, 0.1]]))
+    assert np.allclose(np.einsum("qi,qij->qj", b, V[F[f]]), [[1.0, 0.2, 0.0]], atol=1e-12)
