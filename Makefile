@@ -25,5 +25,13 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py
 
+# The main job on a shipped recipe: mesh, frames, preview and manifest under outputs/demo/.
+demo: $(STAMP)
+	$(BIN)/growcli run recipes/demo.yaml -o outputs
+	@echo "mesh:     outputs/demo/demo.ply (and .glb)"
+	@echo "frames:   outputs/demo/frames/"
+	@echo "preview:  outputs/demo/demo.png"
+	@echo "manifest: outputs/demo/manifest.json"
+
 clean:
 	rm -rf $(VENV) .numba_cache outputs/bench

@@ -150,9 +150,9 @@ def _run(args: argparse.Namespace) -> int:
             return EXIT_USAGE
     args.frames_spec, args.frames = args.frames, frames
     try:
-        from growcli.simulate import run_recipe
+        from growcli.run import run_recipe
     except ModuleNotFoundError as e:
-        if e.name != "growcli.simulate":
+        if e.name != "growcli.run":
             raise  # a missing dependency inside the engine is a bug, not a missing engine
         print("growcli run: the simulation engine is not available in this build", file=sys.stderr)
         return EXIT_USAGE

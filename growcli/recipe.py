@@ -795,7 +795,9 @@ class Remesh(_Model):
     # Split above split_ratio·edge, collapse below collapse_ratio·edge; 1 in between keeps the
     # target inside the accepted band (so split_ratio > collapse_ratio always holds).
     split_ratio: Annotated[float, Field(gt=1)] = 4 / 3
-    collapse_ratio: Annotated[float, Field(gt=0, lt=1)] = 0.8
+    # 0.6, not Botsch & Kobbelt's 0.8: the halves of a split edge (2/3 h) must not be collapse
+    # candidates, or splits and collapses undo each other and every collapse strains the rest state.
+    collapse_ratio: Annotated[float, Field(gt=0, lt=1)] = 0.6
     every: PosInt = 1
 
 

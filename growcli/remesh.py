@@ -13,13 +13,15 @@ The rest state is transported, never measured again:
 - split (rest ``L̄``): halves ``L̄/2``; new edge to an opposite vertex: the median of the *rest*
   triangle (Stewart), ``m² = (2a² + 2b² − c²)/4``;
 - flip: the new diagonal of the two rest triangles unfolded into the plane;
-- collapse: the two pairs of merged edges average their rest lengths, the other edges of the removed
-  vertex keep theirs.
+- collapse: every edge that moves with the merged vertex keeps its rest-to-current ratio
+  ``L̄ / L`` (its rest length is scaled by how much the move changed its current length), and the
+  two pairs of merged edges average their carried rest lengths.
 
-On a flat mesh whose rest lengths equal its current lengths, splits and flips are exact. A collapse to
-the midpoint of edge ``(u, v)`` moves the ends of the edges it rewires by ``|uv|/2``, so one collapse
-changes ``|L̄ − L|`` of the edges around it by at most ``collapse_ratio · h / 2``, and the collapses of
-one pass touch disjoint sets of edges. Later passes can add up on the same edge.
+Keeping the ratio, not the rest length, matters for collapses: the merged vertex moves by
+``|uv|/2``, and an edge that kept its rest length would gain a strain of up to
+``collapse_ratio · h / 2`` out of nothing (measured: it multiplied a relaxed dome's membrane energy by
+10^5). With the ratio a relaxed mesh stays relaxed through every operation on a flat region: splits,
+flips and collapses are exact there.
 
 Per-vertex fields are interpolated (float: mean of the two endpoints; bool: AND; integer: the value
 of the first endpoint ``E[e, 0]``, or of the vertex that is kept). Surface-attached points
@@ -420,6 +422,14 @@ def _collapse_geometry_ok(keep, rem, pos, moved, V, F, nbr_ptr, nbr, vf_ptr, vf,
 
 
 @njit(cache=True)
+def _carried(rest, old, new, x):
+    """Rest length of edge ``(old, x)`` once ``old`` moves to ``new``: same rest/current ratio."""
+    lo = np.sqrt((old[0] - x[0]) ** 2 + (old[1] - x[1]) ** 2 + (old[2] - x[2]) ** 2)
+    ln = np.sqrt((new[0] - x[0]) ** 2 + (new[1] - x[1]) ** 2 + (new[2] - x[2]) ** 2)
+    return rest * ln / lo if lo > 0.0 else rest
+
+
+@njit(cache=True)
 def _select_collapses(
     order, V, F, E, EO, nbr_ptr, nbr, nbr_edge, vf_ptr, vf, fixed, boundary, rest, max_len, cos_normal,
     angle_floor,
@@ -500,20 +510,30 @@ def _select_collapses(
         pos_o[q] = pos
         moved_o[q] = moved
         q += 1
+        # Rewired edges of the removed vertex; the merged pairs average what each side carries.
         for t in range(nbr_ptr[rem], nbr_ptr[rem + 1]):
             x = nbr[t]
             if x == keep:
                 continue
-            val = rest[nbr_edge[t]]
-            if x == c0 or x == c1:  # merged pair: average
+            val = _carried(rest[nbr_edge[t]], V[rem], pos, V[x])
+            if x == c0 or x == c1:
                 for tk in range(nbr_ptr[keep], nbr_ptr[keep + 1]):
                     if nbr[tk] == x:
-                        val = 0.5 * (val + rest[nbr_edge[tk]])
+                        val = 0.5 * (val + _carried(rest[nbr_edge[tk]], V[keep], pos, V[x]))
                         break
             ra[r] = keep
             rb[r] = x
             rv[r] = val
             r += 1
+        if moved:  # the kept vertex's own edges moved with it
+            for tk in range(nbr_ptr[keep], nbr_ptr[keep + 1]):
+                x = nbr[tk]
+                if x == rem or x == c0 or x == c1:
+                    continue
+                ra[r] = keep
+                rb[r] = x
+                rv[r] = _carried(rest[nbr_edge[tk]], V[keep], pos, V[x])
+                r += 1
     return keep_o[:q], rem_o[:q], edge_o[:q], pos_o[:q], moved_o[:q], ra[:r], rb[:r], rv[:r]
 
 
@@ -867,7 +887,7 @@ def remesh(
     locked: np.ndarray | None = None,
     max_passes: int = 10,
     split_ratio: float = 4 / 3,
-    collapse_ratio: float = 4 / 5,
+    collapse_ratio: float = 0.6,
     operations: tuple[str, ...] = OPERATIONS,
     angle_floor_deg: float = 30.0,
     max_normal_change_deg: float = 30.0,

@@ -25,7 +25,7 @@ class RemeshOptions:
 
     target: float
     split_ratio: float = 4.0 / 3.0
-    collapse_ratio: float = 4.0 / 5.0
+    collapse_ratio: float = 0.6  # below split_ratio / 2: see growcli.recipe.Remesh
     every: int = 1
 
     def __post_init__(self):

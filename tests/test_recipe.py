@@ -496,24 +496,23 @@ def test_validate_many_files(tmp_path, capsys):
     assert "poisson_half.yaml:4:33: material.poisson" in err and f"{tmp_path / 'missing.yaml'}: cannot read" in err
 
 
-@pytest.mark.parametrize("command, target", [("render", "outputs/demo"), ("batch", "recipes/demo.yaml")])
-def test_unbuilt_commands(command, target, capsys):
-    assert main([command, target]) == 2
-    assert f"growcli {command}: not built yet" in capsys.readouterr().err
+def test_unbuilt_batch_command_says_so(capsys):
+    assert main(["batch", "recipes/demo.yaml"]) == 2
+    assert "growcli batch: not built yet" in capsys.readouterr().err
 
 
 @pytest.fixture
 def fake_engine(monkeypatch):
-    """A stand-in growcli.simulate recording what the CLI hands it."""
+    """A stand-in growcli.run recording what the CLI hands it."""
     calls = []
-    mod = types.ModuleType("growcli.simulate")
+    mod = types.ModuleType("growcli.run")
 
     def run_recipe(recipe, args):
         calls.append((recipe, args))
         return mod.code
 
     mod.run_recipe, mod.code = run_recipe, 0
-    monkeypatch.setitem(sys.modules, "growcli.simulate", mod)
+    monkeypatch.setitem(sys.modules, "growcli.run", mod)
     return mod, calls
 
 
@@ -534,14 +533,14 @@ def test_run_stops_before_the_engine_on_bad_input(fake_engine, capsys):
     _, calls = fake_engine
     assert main(["run", str(BAD / "bad_lod.yaml")]) == 2
     assert main(["run", str(DEMO), "--frames", "2-x"]) == 2
-    assert main(["run", str(DEMO), "--frames", "5"]) == 2  # the demo makes 4 frames
+    assert main(["run", str(DEMO), "--frames", "7"]) == 2  # the demo makes 6 frames
     err = capsys.readouterr().err
-    assert "output.lod.1" in err and "--frames 2-x:" in err and "frame 5 is past the last frame (the recipe makes 4)" in err
+    assert "output.lod.1" in err and "--frames 2-x:" in err and "frame 7 is past the last frame (the recipe makes 6)" in err
     assert calls == []
 
 
 def test_run_without_engine(monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "growcli.simulate", None)  # makes the import fail
+    monkeypatch.setitem(sys.modules, "growcli.run", None)  # makes the import fail
     assert main(["run", str(DEMO)]) == 2
     assert "growcli run: the simulation engine is not available in this build" in capsys.readouterr().err
 

@@ -148,18 +148,16 @@ def test_relaxed_planar_mesh_stays_relaxed_through_splits_and_flips(scale):
     assert np.max(np.abs(r.rest_len - L2) / L2) < 1e-9
 
 
-def test_relaxed_planar_mesh_collapse_error_is_bounded():
-    # One collapse moves the ends of the edges it rewires by half the collapsed edge, so after one
-    # pass (each edge is touched by at most one collapse) |L̄ − L| <= collapse_ratio * target / 2.
+def test_relaxed_planar_mesh_stays_relaxed_through_collapses():
+    # A collapse moves the merged vertex by half the collapsed edge; carrying each moved edge's
+    # rest/current ratio (not its rest length) keeps a relaxed flat mesh exactly relaxed.
     V, F = grid()
     L = relaxed(V, F)
     target = 1.6 * L.mean()
-    r = remesh(V, F, L, np.zeros(len(V)), target, operations=("collapse",), max_passes=1)
+    r = remesh(V, F, L, np.zeros(len(V)), target, operations=("collapse",), max_passes=3, collapse_ratio=0.8)
     assert r.stats["collapses"] > 10
     err = np.abs(r.rest_len - lengths(r))
-    assert err.max() <= 0.5 * (4 / 5) * target + 1e-12
-    assert err.max() > 1e-3 * target  # the bound is not vacuous: collapses do strain the mesh
-    assert np.mean(err < 1e-12) > 0.3  # edges away from every collapse keep their rest length exactly
+    assert err.max() < 1e-12 * target
 
 
 # ----------------------------------------------------------------------------------------------
@@ -188,7 +186,8 @@ def test_closed_mesh_remesh_topology_and_lengths(case):
     V, F = make(3)
     L = relaxed(V, F)
     target = scale * relaxed(*sphere(3)).mean()  # the unstretched mean edge
-    r = remesh(V, F, L, np.zeros(len(V)), target)
+    # Botsch & Kobbelt's 4/5 (the engine's default is 0.6) so that coarsening really collapses
+    r = remesh(V, F, L, np.zeros(len(V)), target, collapse_ratio=0.8)
     s = r.stats
     topo = build_topology(r.F, len(r.V))  # raises on non-manifold or inconsistent orientation
     assert topo.is_closed

@@ -128,3 +128,26 @@ def test_same_seed_bit_identical_and_seed_matters():
     a, b, c = run(1), run(1), run(2)
     assert a.tobytes() == b.tobytes()
     assert a.tobytes() != c.tobytes()
+
+
+@pytest.mark.parametrize("target, collapse", [(0.06, 0.6), (0.11, 0.8)])
+def test_relaxed_dome_remeshed_is_still_relaxed(target, collapse):
+    """Splits, flips (refining) and collapses (coarsening) carry the rest state: the remeshed dome's
+    energy barely moves against the energy the growth put in, and relaxing it again changes little."""
+    from growcli.simulate import RemeshOptions, build_objective, remesh_surface
+
+    surf = Surface.from_mesh(*disc(1.0, 0.08))
+    surf.rest_len = cap_rest_lengths(surf.V, surf.topo.E, 1.0)
+    surf.V = growth.perturb(surf.V, vertex_normals(surf.V, surf.F), 1e-6, np.random.default_rng(3))
+    cfg = EngineConfig(material=Material(thickness=0.005), solver=SolverOptions(max_iterations=5000))
+    scale = build_objective(surf, cfg)(surf.V)[0]  # the energy the metric change puts in
+    for _ in range(2):
+        surf, _ = relax(surf, cfg)
+    before = build_objective(surf, cfg).terms(surf.V)
+    out, stats = remesh_surface(surf, RemeshOptions(target=target, collapse_ratio=collapse))
+    assert stats["splits"] + stats["collapses"] + stats["flips"] > 50
+    after = build_objective(out, cfg).terms(out.V)
+    assert abs(after["membrane"] - before["membrane"]) < 1e-4 * scale
+    assert abs(sum(after.values()) - sum(before.values())) < 3e-3 * scale
+    again, _ = relax(out, cfg)
+    assert fit_sphere(again.V)[1] == pytest.approx(fit_sphere(surf.V)[1], rel=0.01)

@@ -1,0 +1,374 @@
+"""`growcli run`: a recipe through the time loop, into a run folder.
+
+Per step: growth field from the tools -> :func:`growcli.simulate.step` (grow, solve, plasticity,
+remesh) -> events -> frames. Every frame writes its mesh (when ``--frames`` selects it), a
+manifest entry and a checkpoint of the full state, so ``--resume`` continues a killed run and ends
+byte-identical to an uninterrupted one.
+
+Layout of ``DIR/<name>/``: ``manifest.json``, ``<name>.<fmt>`` (final mesh per format),
+``<name>.lod<r>.<fmt>``, ``<name>.png`` (preview), ``frames/<name>.0001.ply`` ...,
+``checkpoint.npz``. A fresh run into a folder that holds an earlier run first moves that run to
+``DIR/<name>.previous/`` (replacing an older one there), so nothing is lost by accident.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import io
+from . import recipe as rc
+from .mechanics import colliders as col
+from .mechanics.objective import Material
+from .mechanics.solver import SolverOptions
+from .mesh import MeshError, edge_lengths
+from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
+from .surface import Surface
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+CHECKPOINT = "checkpoint.npz"
+
+
+class RunFailed(Exception):
+    """A run that cannot go on (diverged, over a budget): exit 1 with the reason."""
+
+
+class SetupError(Exception):
+    """A recipe that validated but does not fit its mesh (exit 2)."""
+
+
+# ------------------------------------------------------------------------------------------------
+# Recipe -> engine
+
+
+def initial_surface(recipe: rc.Recipe) -> Surface:
+    """The recipe's initial mesh at rest."""
+    from .primitives import load_mesh, make_primitive
+
+    m = recipe.mesh
+    try:
+        if isinstance(m, rc.FileMesh):
+            V, F = load_mesh(m.file)
+        else:
+            params = m.model_dump(exclude={"shape"})
+            V, F = make_primitive(m.shape, **params)
+    except (MeshError, ValueError, FileNotFoundError) as e:
+        raise SetupError(f"mesh: {e}") from e
+    return Surface.from_mesh(V, F)
+
+
+def engine_config(recipe: rc.Recipe) -> EngineConfig:
+    """The engine settings a recipe asks for."""
+    m, s, r = recipe.material, recipe.solver, recipe.remesh
+    material = Material(young=m.young, poisson=m.poisson, thickness=m.thickness, bending=m.bending,
+                        pressure=m.pressure, pressure_mode=m.pressure_mode, compression_gain=m.compression_pressure)
+    solver = SolverOptions(method=s.method, tol=s.tolerance, force_tol=s.force_tolerance,
+                           max_iterations=s.max_iterations, substeps=s.substeps)
+    remesh = (RemeshOptions(target=r.edge, split_ratio=r.split_ratio, collapse_ratio=r.collapse_ratio, every=r.every)
+              if r.enabled else None)
+    c = recipe.contact
+    contact = ContactOptions(distance=c.distance, stiffness=c.stiffness, rings=c.rings) if c.enabled else None
+    plast = None if m.plasticity is None else (m.plasticity.threshold, m.plasticity.rate)
+    return EngineConfig(material=material, solver=solver, plasticity=plast, curvature_plasticity=m.curvature_plasticity,
+                        remesh=remesh, perturbation=s.perturbation, contact=contact,
+                        colliders=tuple(build_collider(c) for c in recipe.colliders))
+
+
+def build_collider(c) -> col.Collider:
+    """A recipe collider entry as an engine collider."""
+    if isinstance(c, rc.PlaneCollider):
+        return col.Plane(point=c.plane.point, normal=c.plane.normal)
+    if isinstance(c, rc.SphereCollider):
+        return col.Sphere(center=c.sphere.center, radius=c.sphere.radius)
+    if isinstance(c, rc.BoxCollider):
+        return col.Box(center=c.box.center, half_extents=0.5 * np.asarray(c.box.size, dtype=float))
+    return col.Capsule(a=c.capsule.a, b=c.capsule.b, radius=c.capsule.radius)
+
+
+def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
+    """Mark attached vertices in the ``attach_*`` fields (remeshing carries them)."""
+    from .tools import region_mask, selector_point
+
+    n = len(surf.V)
+    fields = dict(surf.fields)
+    for i, entry in enumerate(recipe.constraints):
+        kind = next(k for k in ("pin", "plane", "line") if getattr(entry, k, None) is not None)
+        body = getattr(entry, kind)
+        where = f"constraints.{i}.{kind}.select"
+        try:
+            if isinstance(body.select, (rc.PointSel, rc.ApexSel, rc.VertexSel)):
+                f, b = selector_point(body.select, surf.V, surf.F, where)
+                mask = np.zeros(n, dtype=bool)
+                mask[surf.F[f, int(np.argmax(b))]] = True  # the corner nearest the point
+            else:
+                mask = region_mask(body.select, surf.V, surf.F, where).astype(bool)
+        except ValueError as e:
+            raise SetupError(str(e)) from e
+        if not mask.any():
+            raise SetupError(f"{where}: selects no vertex")
+        name = f"attach_{kind}"
+        fields[name] = fields.get(name, np.zeros(n, dtype=bool)) | mask
+        if kind != "pin":
+            d = np.asarray(body.normal if kind == "plane" else body.direction, dtype=float)
+            dirs = fields.get("attach_dir", np.zeros((n, 3)))
+            dirs[mask] = d / np.linalg.norm(d)
+            fields["attach_dir"] = dirs
+    out = Surface(V=surf.V, F=surf.F, rest_len=surf.rest_len, rest_H=surf.rest_H, fields=fields,
+                  anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary)
+    out.__dict__["topo"] = surf.topo
+    return out
+
+
+def vertex_attributes(surf: Surface, tools, names) -> dict[str, np.ndarray]:
+    """Per-vertex output attributes: growth rate, strain, age, rest/current length ratio."""
+    out = {}
+    if not names:
+        return out
+    topo = surf.topo
+    n = len(surf.V)
+    L = edge_lengths(surf.V, topo.E)
+    deg = np.bincount(topo.E.ravel(), minlength=n).astype(float)
+
+    def vmean(x):
+        return (np.bincount(topo.E[:, 0], x, n) + np.bincount(topo.E[:, 1], x, n)) / np.maximum(deg, 1)
+
+    for name in names:
+        if name == "growth":
+            out[name] = tools.fields(surf)["growth"]
+        elif name == "strain":
+            out[name] = vmean(L / surf.rest_len - 1.0)
+        elif name == "age":
+            out[name] = surf.fields.get("age", np.zeros(n))
+        elif name == "rest_ratio":
+            out[name] = vmean(surf.rest_len / L)
+    return out
+
+
+# ------------------------------------------------------------------------------------------------
+# Checkpoints
+
+
+def _checkpoint_arrays(surf: Surface) -> dict[str, np.ndarray]:
+    arrays = {"V": surf.V, "F": surf.F, "rest_len": surf.rest_len, "rest_H": surf.rest_H,
+              "anchor_face": surf.anchor_face, "anchor_bary": surf.anchor_bary}
+    for k, v in surf.fields.items():
+        arrays["field." + k.replace(":", "..")] = np.asarray(v)
+    return arrays
+
+
+def _surface_from_checkpoint(arrays: dict[str, np.ndarray]) -> Surface:
+    fields = {k[len("field."):].replace("..", ":"): v for k, v in arrays.items() if k.startswith("field.")}
+    return Surface(V=arrays["V"], F=arrays["F"], rest_len=arrays["rest_len"], rest_H=arrays["rest_H"],
+                   fields=fields, anchor_face=arrays["anchor_face"], anchor_bary=arrays["anchor_bary"])
+
+
+# ------------------------------------------------------------------------------------------------
+# Progress
+
+
+class Progress:
+    """Progress on stderr: a bar on a terminal, a line per frame otherwise, JSON events, or nothing."""
+
+    def __init__(self, total: int, quiet: bool, fmt: str):
+        self.quiet, self.fmt = quiet, fmt
+        self.bar = None
+        if not quiet and fmt == "text" and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="step", file=sys.stderr, dynamic_ncols=True)
+
+    def event(self, kind: str, **data) -> None:
+        if self.quiet:
+            return
+        if self.fmt == "json":
+            print(json.dumps({"event": kind, **data}, sort_keys=True, default=float), file=sys.stderr, flush=True)
+        elif kind == "step" and self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix(t=f"{data['time']:.3g}", verts=data["vertices"], it=data["iterations"])
+        elif kind in ("frame", "done", "failed", "resume", "event"):
+            line = " ".join(f"{k}={v}" for k, v in data.items())
+            if self.bar is not None:
+                self.bar.write(f"{kind}: {line}")
+            else:
+                print(f"{kind}: {line}", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+# ------------------------------------------------------------------------------------------------
+# The run
+
+
+@dataclass
+class _Totals:
+    iterations: int = 0
+    seconds: float = 0.0
+    stop: str = ""
+    energy: float = float("nan")
+
+
+def run_recipe(recipe: rc.Recipe, args) -> int:
+    """Run ``recipe`` as ``growcli run`` asks (``args``: output, frames, quiet, log_format, resume).
+
+    Returns the exit code: 0 done, 1 failed (reason in the manifest and on stderr), 2 a recipe that
+    does not fit its mesh or a resume that cannot be done.
+    """
+    out_dir = Path(args.output) / recipe.name
+    progress = Progress(recipe.time.n_steps, args.quiet, args.log_format)
+    try:
+        return _run(recipe, args, out_dir, progress)
+    except SetupError as e:
+        print(f"growcli run: {recipe.source}: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    finally:
+        progress.close()
+
+
+def _run(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
+    from .tools import ToolSet
+
+    cfg = engine_config(recipe)
+    t = recipe.time
+    frame_steps = t.frame_steps()
+    wanted = set(args.frames) if args.frames else set(range(1, len(frame_steps) + 1))
+    manifest_path = out_dir / "manifest.json"
+    if args.resume:
+        surf, tools, rng, start, manifest, derivation = _resume(recipe, out_dir, manifest_path)
+        progress.event("resume", step=start, of=t.n_steps)
+    else:
+        surf = initial_surface(recipe)
+        try:
+            tools, surf = ToolSet.from_recipe(recipe, surf)
+        except (ValueError, NotImplementedError) as e:
+            raise SetupError(str(e)) from e
+        surf = apply_constraints(recipe, surf)
+        rng = np.random.default_rng(recipe.seed)
+        start = 0
+        derivation = []
+        _set_aside(out_dir, recipe.name)
+        manifest = io.Manifest(manifest_path, name=recipe.name, recipe_path=recipe.source,
+                               recipe_sha256=recipe.sha256, seed=recipe.seed, parameters=recipe.resolved(),
+                               versions=io.versions(), command=["growcli", *sys.argv[1:]])
+    limits = recipe.limits
+    t_start = time.perf_counter()
+    since = _Totals()
+    try:
+        for k in range(start + 1, t.n_steps + 1):
+            t0, t1 = (k - 1) * t.step, k * t.step
+            logM = tools.log_metric(surf, t0, t.step)
+            stiff = tools.stiffness(surf)
+            if stiff is not None:
+                surf.fields["stiffness"] = stiff
+            surf, rep = step(surf, logM, t.step, cfg, rng, k - 1)
+            for record in tools.apply_events(surf, t0, t1, rng):
+                derivation.append(record)
+                progress.event("event", **record)
+            since.iterations += rep.solve.iterations
+            since.seconds += rep.seconds
+            since.stop, since.energy = rep.solve.stop, rep.solve.energy
+            progress.event("step", step=k, time=t1, vertices=len(surf.V), energy=rep.solve.energy,
+                           iterations=rep.solve.iterations, stop=rep.solve.stop, seconds=rep.seconds)
+            _check_budgets(surf, rep, limits, time.perf_counter() - t_start, cfg)
+            if k in frame_steps:
+                index = frame_steps.index(k) + 1
+                _write_frame(recipe, out_dir, surf, tools, index, t1, since, manifest, index in wanted, progress)
+                io.save_checkpoint(out_dir / CHECKPOINT, _checkpoint_arrays(surf),
+                                   {"step": k, "rng": rng.bit_generator.state, "tools": tools.state(),
+                                    "events": derivation})
+                since = _Totals()
+    except RunFailed as e:
+        manifest.fail(str(e))
+        progress.event("failed", reason=str(e))
+        print(f"growcli run: {recipe.name} failed: {e}", file=sys.stderr)
+        return EXIT_FAILED
+    final, extra = _write_outputs(recipe, out_dir, surf, tools)
+    manifest.finish(final, extra={**extra, "events": derivation})
+    progress.event("done", final=str(final), frames=str(out_dir / "frames"), manifest=str(manifest_path))
+    return EXIT_OK
+
+
+def _set_aside(out_dir: Path, name: str) -> None:
+    if not out_dir.exists():
+        return
+    if not any(out_dir.iterdir()):
+        return
+    prev = out_dir.with_name(name + ".previous")
+    if prev.exists():
+        shutil.rmtree(prev)
+    out_dir.rename(prev)
+
+
+def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
+    from .tools import ToolSet
+
+    try:
+        manifest = io.Manifest.load(manifest_path)
+        arrays, meta = io.load_checkpoint(out_dir / CHECKPOINT)
+    except (FileNotFoundError, ValueError) as e:
+        raise SetupError(f"--resume: {e}") from e
+    data = manifest.as_dict()
+    if data["recipe_sha256"] != recipe.sha256 or data["parameters"] != json.loads(json.dumps(recipe.resolved())):
+        raise SetupError("--resume: the recipe or its overrides changed since the run started")
+    if data["status"] == "done":
+        raise SetupError(f"--resume: {out_dir} is already complete")
+    surf = _surface_from_checkpoint(arrays)
+    tools = ToolSet.restore(recipe, meta["tools"])
+    rng = np.random.default_rng()
+    rng.bit_generator.state = meta["rng"]
+    return surf, tools, rng, int(meta["step"]), manifest, list(meta["events"])
+
+
+def _check_budgets(surf: Surface, rep, limits, elapsed: float, cfg: EngineConfig) -> None:
+    if not np.isfinite(surf.V).all() or not math.isfinite(rep.solve.energy):
+        raise RunFailed("the solve diverged (non-finite positions or energy)")
+    m = cfg.material
+    area_scale = float(np.sum(surf.rest_len**2))  # ~ 2.3x the rest area: a size scale, not exact
+    if abs(rep.solve.energy) > 1e6 * m.young * m.thickness * area_scale:
+        raise RunFailed(f"energy blow-up ({rep.solve.energy:.3g}): strains far beyond any material")
+    if len(surf.V) > limits.max_vertices:
+        raise RunFailed(f"vertex budget exceeded: {len(surf.V)} > limits.max_vertices = {limits.max_vertices}")
+    if elapsed > limits.max_seconds:
+        raise RunFailed(f"time budget exceeded: {elapsed:.0f} s > limits.max_seconds = {limits.max_seconds:g}")
+
+
+def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, write, progress) -> None:
+    path = io.frame_path(out_dir, recipe.name, index, "ply")
+    if write:
+        io.write_mesh(path, surf.V, surf.F, vertex_attributes(surf, tools, recipe.output.attributes))
+        pv = recipe.output.preview
+        if pv.enabled and pv.every_frame:
+            from .preview import render, write_image
+
+            write_image(path.with_suffix("." + pv.format), render(surf.V, surf.F, size=pv.size))
+        manifest.add_frame(index=index, time=time_, path=path, vertices=len(surf.V), faces=len(surf.F),
+                           energy=since.energy, iterations=since.iterations, stop=since.stop, seconds=since.seconds)
+        progress.event("frame", index=index, time=round(time_, 9), vertices=len(surf.V), path=str(path))
+
+
+def _write_outputs(recipe, out_dir, surf, tools) -> tuple[Path, dict]:
+    out = recipe.output
+    attrs = vertex_attributes(surf, tools, out.attributes)
+    paths = []
+    for fmt in out.formats:
+        p = out_dir / f"{recipe.name}.{fmt}"
+        io.write_mesh(p, surf.V, surf.F, attrs if fmt in io.ATTRIBUTE_FORMATS else None)
+        paths.append(p)
+    extra = {"outputs": paths, "vertices": len(surf.V), "faces": len(surf.F)}
+    if out.lod:
+        extra["lods"] = io.write_lods(out_dir, recipe.name, surf.V, surf.F, out.lod, out.formats)
+    if out.preview.enabled:
+        from .preview import render, write_image
+
+        pv = out_dir / f"{recipe.name}.{out.preview.format}"
+        write_image(pv, render(surf.V, surf.F, size=out.preview.size))
+        extra["preview"] = pv
+    return paths[0], extra

@@ -1,0 +1,146 @@
+"""`growcli run` end to end: promised files, manifest schema, resume, determinism, failures."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from growcli import io
+from growcli.cli import main
+
+RECIPE = """\
+name: tiny
+seed: {seed}
+mesh: {{shape: icosphere, radius: 1.0, edge: 0.35}}
+material: {{thickness: 0.03, pressure: 0.01}}
+time: {{duration: 0.8, step: 0.2, frames: {{every: 0.4}}}}
+tools:
+  - spot: {{name: tip, at: {{apex: [0, 0, 1]}}, radius: 0.9, kernel: smooth, growth: {{d1: 1.6, d2: 1.6}}}}
+events:
+  - {{at: 0.4, split: {{tool: tip, into: 2, spread: 0.3}}}}
+output: {{formats: [ply, obj, glb, stl], attributes: [growth, strain, age, rest_ratio], lod: [0.5],
+          preview: {{size: 64}}}}
+"""
+
+
+def write_recipe(tmp_path, seed=3, **subs):
+    text = RECIPE.format(seed=seed)
+    for k, v in subs.items():
+        text = text.replace(k, v)
+    p = tmp_path / f"tiny{seed}.yaml"
+    p.write_text(text)
+    return p
+
+
+def run(recipe, out, *extra):
+    return main(["run", str(recipe), "-o", str(out), "--quiet", *extra])
+
+
+def mesh_bytes(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.suffix in (".ply", ".obj", ".glb", ".stl", ".png")}
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("run")
+    recipe = write_recipe(tmp)
+    assert run(recipe, tmp / "out") == 0
+    return recipe, tmp / "out" / "tiny"
+
+
+def test_run_writes_every_promised_file(finished):
+    _, d = finished
+    for name in ["manifest.json", "tiny.ply", "tiny.obj", "tiny.glb", "tiny.stl", "tiny.png", "tiny.lod0.5.ply",
+                 "frames/tiny.0001.ply", "frames/tiny.0002.ply", "checkpoint.npz"]:
+        assert (d / name).is_file(), name
+    V, F, attrs = io.read_mesh(d / "tiny.ply")
+    assert set(attrs) == {"growth", "strain", "age", "rest_ratio"}
+    assert np.allclose(attrs["age"], 0.8)
+    assert attrs["growth"].max() > 0.1  # the spot grew
+    assert np.linalg.norm(V, axis=1).max() > 1.1
+
+
+def test_manifest_is_valid_and_complete(finished):
+    recipe, d = finished
+    m = json.loads((d / "manifest.json").read_text())
+    assert io.validate_manifest(m) == []
+    assert m["status"] == "done" and m["final"] == "tiny.ply" and m["seed"] == 3
+    import hashlib
+
+    assert m["recipe_sha256"] == hashlib.sha256(recipe.read_bytes()).hexdigest()
+    assert [f["index"] for f in m["frames"]] == [1, 2]
+    assert [f["time"] for f in m["frames"]] == pytest.approx([0.4, 0.8])
+    for f in m["frames"]:
+        assert f["iterations"] > 0 and f["vertices"] > 0 and f["stop"] in ("force", "energy", "stalled", "max_iterations")
+    assert m["parameters"]["mesh"]["edge"] == 0.35
+    assert [e["action"] if "action" in e else e for e in m["extra"]["events"]]
+
+
+def test_same_seed_identical_other_seed_differs(finished, tmp_path):
+    recipe, d = finished
+    assert run(recipe, tmp_path / "again") == 0
+    assert mesh_bytes(tmp_path / "again" / "tiny") == mesh_bytes(d)
+    other = write_recipe(tmp_path, seed=4)
+    assert run(other, tmp_path / "other") == 0
+    assert (tmp_path / "other" / "tiny" / "tiny.ply").read_bytes() != (d / "tiny.ply").read_bytes()
+
+
+def test_killed_then_resumed_equals_uninterrupted(finished, tmp_path, monkeypatch):
+    recipe, d = finished
+    real = io.save_checkpoint
+
+    def killed_after_first_checkpoint(*a, **k):
+        real(*a, **k)
+        raise KeyboardInterrupt  # as if the process died right after frame 1
+
+    monkeypatch.setattr(io, "save_checkpoint", killed_after_first_checkpoint)
+    assert run(recipe, tmp_path / "k") == 130  # the CLI reports the interrupt
+    monkeypatch.setattr(io, "save_checkpoint", real)
+    part = tmp_path / "k" / "tiny"
+    assert json.loads((part / "manifest.json").read_text())["status"] == "running"
+    assert not (part / "tiny.ply").exists()
+    assert run(recipe, tmp_path / "k", "--resume") == 0
+    assert mesh_bytes(part) == mesh_bytes(d)
+    m = json.loads((part / "manifest.json").read_text())
+    assert m["status"] == "done" and [f["index"] for f in m["frames"]] == [1, 2]
+
+
+def test_resume_refuses_a_changed_recipe_or_a_finished_run(finished, tmp_path, capsys):
+    recipe, d = finished
+    assert run(recipe, d.parent, "--resume") == 2
+    assert "already complete" in capsys.readouterr().err
+    changed = write_recipe(tmp_path, **{"edge: 0.35": "edge: 0.4"})
+    assert run(changed, d.parent, "--resume") == 2
+
+
+def test_vertex_budget_fails_cleanly_keeping_frames(tmp_path, capsys):
+    recipe = write_recipe(tmp_path, **{"output:": "limits: {max_vertices: 60}\noutput:"})
+    assert run(recipe, tmp_path / "o") == 1
+    m = json.loads((tmp_path / "o" / "tiny" / "manifest.json").read_text())
+    assert m["status"] == "failed" and "vertex budget" in m["reason"]
+    assert "vertex budget" in capsys.readouterr().err
+
+
+def test_frames_option_writes_only_those_frames(tmp_path):
+    recipe = write_recipe(tmp_path)
+    assert run(recipe, tmp_path / "f", "--frames", "2") == 0
+    d = tmp_path / "f" / "tiny"
+    assert not (d / "frames" / "tiny.0001.ply").exists() and (d / "frames" / "tiny.0002.ply").exists()
+
+
+def test_rerun_sets_the_earlier_run_aside(finished, tmp_path):
+    recipe, _ = finished
+    assert run(recipe, tmp_path / "r") == 0
+    first = (tmp_path / "r" / "tiny" / "tiny.ply").read_bytes()
+    assert run(recipe, tmp_path / "r") == 0
+    assert (tmp_path / "r" / "tiny.previous" / "tiny.ply").read_bytes() == first
+
+
+def test_json_log_format(tmp_path, capsys):
+    recipe = write_recipe(tmp_path)
+    assert main(["run", str(recipe), "-o", str(tmp_path / "j"), "--log-format", "json"]) == 0
+    lines = [json.loads(x) for x in capsys.readouterr().err.strip().splitlines()]
+    kinds = [x["event"] for x in lines]
+    assert kinds.count("step") == 4 and kinds.count("frame") == 2 and kinds[-1] == "done"
