@@ -119,7 +119,7 @@ def bench_speedup_vs_ncg(quick: bool) -> list[dict]:
 
 def bench_icosphere(quick: bool) -> list[dict]:
     """~20k-triangle icosphere, a growth patch at the top, follower pressure and remeshing, 50 steps."""
-    edge = 0.052 if not quick else 0.12
+    edge = 0.037 if not quick else 0.12
     surf = Surface.from_mesh(*icosphere(1.0, edge))
     steps = 50 if not quick else 5
     cfg = EngineConfig(material=Material(thickness=0.01, pressure=0.002), remesh=RemeshOptions(target=edge),

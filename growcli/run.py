@@ -349,8 +349,14 @@ def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, wr
             from .preview import render, write_image
 
             write_image(path.with_suffix("." + pv.format), render(surf.V, surf.F, size=pv.size))
+        from .mechanics.contact import count_intersections
+        from .remesh import mesh_quality
+
+        q = mesh_quality(surf.V, surf.F)
         manifest.add_frame(index=index, time=time_, path=path, vertices=len(surf.V), faces=len(surf.F),
-                           energy=since.energy, iterations=since.iterations, stop=since.stop, seconds=since.seconds)
+                           energy=since.energy, iterations=since.iterations, stop=since.stop, seconds=since.seconds,
+                           intersections=count_intersections(surf.V, surf.F),
+                           min_angle_deg=q["min_angle_deg"], max_valence=q["max_valence"])
         progress.event("frame", index=index, time=round(time_, 9), vertices=len(surf.V), path=str(path))
 
 

@@ -74,6 +74,7 @@ def test_manifest_is_valid_and_complete(finished):
     assert [f["time"] for f in m["frames"]] == pytest.approx([0.4, 0.8])
     for f in m["frames"]:
         assert f["iterations"] > 0 and f["vertices"] > 0 and f["stop"] in ("force", "energy", "stalled", "max_iterations")
+        assert f["intersections"] == 0 and f["min_angle_deg"] > 20 and 5 <= f["max_valence"] <= 9
     assert m["parameters"]["mesh"]["edge"] == 0.35
     assert [e["action"] if "action" in e else e for e in m["extra"]["events"]]
 
