@@ -40,7 +40,6 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationError, model_validator
 
-from .mesh import MeshError
 
 __all__ = [
     "ATTRIBUTE_FORMATS",
@@ -307,17 +306,10 @@ def read_mesh(path) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     growcli.mesh.MeshError
         If the file cannot be parsed or holds no triangles; the message starts with the path.
     """
-    import trimesh  # heavy import, only needed here
+    from .primitives import read_trimesh
 
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such mesh file")
-    try:
-        mesh = trimesh.load(str(path), process=False, force="mesh")
-    except Exception as exc:  # trimesh raises many types for malformed files
-        raise MeshError(f"{path}: cannot read mesh: {exc}") from exc
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise MeshError(f"{path}: the file holds no triangle mesh")
+    mesh = read_trimesh(path)
     V = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
     F = np.ascontiguousarray(mesh.faces, dtype=np.int64)
     if path.suffix.lower() == ".stl":  # STL repeats each corner per face: share equal positions

@@ -611,6 +611,33 @@ def check_mesh(V: np.ndarray, F: np.ndarray, *, area_tol: float = 1e-10) -> None
         )
 
 
+def read_trimesh(path):
+    """``trimesh.Trimesh`` of a mesh file, unprocessed (no merging, no reordering).
+
+    The one place files become meshes: :func:`load_mesh` (simulation input) and
+    :func:`growcli.io.read_mesh` (outputs, with attributes) both start here.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` is not a file.
+    MeshError
+        If trimesh cannot parse it or it holds no triangles; the message starts with the path.
+    """
+    import trimesh  # heavy import, only needed here
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such mesh file")
+    try:
+        mesh = trimesh.load(str(path), process=False, force="mesh")
+    except Exception as exc:  # trimesh raises many types for malformed files
+        raise MeshError(f"{path}: cannot read mesh: {exc}") from exc
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise MeshError(f"{path}: the file holds no triangle mesh")
+    return mesh
+
+
 def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
     """Read a triangle mesh with trimesh (no processing) and :func:`check_mesh` it.
 
@@ -633,17 +660,8 @@ def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
         If the file cannot be parsed, holds no triangles, or fails :func:`check_mesh`; the message
         starts with the path.
     """
-    import trimesh  # heavy import, only needed here
-
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"mesh file not found: {path}")
-    try:
-        mesh = trimesh.load(str(path), process=False, force="mesh")
-    except Exception as exc:  # trimesh raises many types for malformed files
-        raise MeshError(f"{path}: cannot read mesh: {exc}") from exc
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise MeshError(f"{path}: file holds no triangle geometry")
+    mesh = read_trimesh(path)
     V = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
     F = np.ascontiguousarray(mesh.faces, dtype=np.int64)
     try:

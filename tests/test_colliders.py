@@ -1,4 +1,5 @@
 import numpy as np
+from fd import fd_gradient
 import pytest
 
 from growcli.mechanics.colliders import (
@@ -24,17 +25,6 @@ COLLIDERS = {
     "box": Box(center=[0.1, 0.2, -0.1], half_extents=[0.5, 0.8, 0.3], rotation=ROT),
     "capsule": Capsule(a=[-0.4, 0.1, 0.0], b=[0.5, -0.3, 0.4], radius=0.35),
 }
-
-
-def fd_gradient(f, X, h):
-    G = np.zeros_like(X)
-    for idx in np.ndindex(X.shape):
-        Xp = X.copy()
-        Xm = X.copy()
-        Xp[idx] += h
-        Xm[idx] -= h
-        G[idx] = (f(Xp) - f(Xm)) / (2 * h)
-    return G
 
 
 def box_local_sdf(L, h):

@@ -1,4 +1,5 @@
 import numpy as np
+from fd import fd_gradient
 import pytest
 import scipy.sparse as sp
 import trimesh
@@ -62,17 +63,6 @@ def brute_pairs(V, F, r, rings):
     D = np.linalg.norm(V[:, None] - V[None], axis=2)
     i, j = np.nonzero(np.triu((D < r) & (hops > rings), 1))
     return np.column_stack([i, j])
-
-
-def fd_gradient(f, X, h):
-    G = np.zeros_like(X)
-    for idx in np.ndindex(X.shape):
-        Xp = X.copy()
-        Xm = X.copy()
-        Xp[idx] += h
-        Xm[idx] -= h
-        G[idx] = (f(Xp) - f(Xm)) / (2 * h)
-    return G
 
 
 # ------------------------------------------------------------------------------------------------

@@ -461,7 +461,7 @@ def test_load_rejects_duplicate_faces_in_obj(tmp_path):
 def test_load_rejects_empty_and_garbage(tmp_path):
     empty = tmp_path / "points.obj"
     empty.write_text("v 0 0 0\nv 1 0 0\n")
-    with pytest.raises(MeshError, match="no triangle geometry"):
+    with pytest.raises(MeshError, match="no triangle mesh"):
         load_mesh(empty)
     garbage = tmp_path / "garbage.ply"
     garbage.write_text("hello\n")
