@@ -145,3 +145,29 @@ def test_json_log_format(tmp_path, capsys):
     lines = [json.loads(x) for x in capsys.readouterr().err.strip().splitlines()]
     kinds = [x["event"] for x in lines]
     assert kinds.count("step") == 4 and kinds.count("frame") == 2 and kinds[-1] == "done"
+
+
+def test_sigkilled_process_resumes_byte_identical(tmp_path):
+    """A real kill: the run process gets SIGKILL after its first checkpoint, then --resume."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    recipe = write_recipe(tmp_path, **{"duration: 0.8": "duration: 1.6"})
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    cmd = [sys.executable, "-m", "growcli", "run", str(recipe), "--quiet"]
+    assert subprocess.run(cmd + ["-o", str(tmp_path / "whole")], env=env).returncode == 0
+    proc = subprocess.Popen(cmd + ["-o", str(tmp_path / "killed")], env=env)
+    ckpt = tmp_path / "killed" / "tiny" / "checkpoint.npz"
+    deadline = time.time() + 120
+    while not ckpt.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.01)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    part = tmp_path / "killed" / "tiny"
+    if (part / "tiny.ply").exists():
+        pytest.skip("the run finished before the kill landed")
+    assert subprocess.run(cmd + ["-o", str(tmp_path / "killed"), "--resume"], env=env).returncode == 0
+    assert mesh_bytes(part) == mesh_bytes(tmp_path / "whole" / "tiny")
