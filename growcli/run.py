@@ -261,6 +261,7 @@ def _run(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
     limits = recipe.limits
     t_start = time.perf_counter()
     since = _Totals()
+    k = start
     try:
         for k in range(start + 1, t.n_steps + 1):
             t0, t1 = (k - 1) * t.step, k * t.step
@@ -290,6 +291,9 @@ def _run(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
         progress.event("failed", reason=str(e))
         print(f"growcli run: {recipe.name} failed: {e}", file=sys.stderr)
         return EXIT_FAILED
+    except Exception as e:  # a bug or an engine error: the manifest must not claim the run goes on
+        manifest.fail(f"internal error at step {k}: {type(e).__name__}: {e}")
+        raise
     final, extra = _write_outputs(recipe, out_dir, surf, tools)
     manifest.finish(final, extra={**extra, "events": derivation})
     progress.event("done", final=str(final), frames=str(out_dir / "frames"), manifest=str(manifest_path))

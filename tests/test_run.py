@@ -171,3 +171,16 @@ def test_sigkilled_process_resumes_byte_identical(tmp_path):
         pytest.skip("the run finished before the kill landed")
     assert subprocess.run(cmd + ["-o", str(tmp_path / "killed"), "--resume"], env=env).returncode == 0
     assert mesh_bytes(part) == mesh_bytes(tmp_path / "whole" / "tiny")
+
+
+def test_engine_error_marks_the_manifest_failed(tmp_path, monkeypatch):
+    import growcli.run as run_mod
+
+    def broken_step(*a, **k):
+        raise FloatingPointError("simulated engine fault")
+
+    monkeypatch.setattr(run_mod, "step", broken_step)
+    monkeypatch.delenv("GROWCLI_DEBUG", raising=False)
+    assert run(write_recipe(tmp_path), tmp_path / "e") == 1  # the CLI reports an internal error
+    m = json.loads((tmp_path / "e" / "tiny" / "manifest.json").read_text())
+    assert m["status"] == "failed" and "simulated engine fault" in m["reason"]
