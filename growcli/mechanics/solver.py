@@ -272,6 +272,7 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
     hist = _History(options.history, V.size) if lbfgs else None
     P_prev = None
     G_prev = None
+    alpha = 1.0  # last accepted step (NCG's next initial guess)
     stop = "max_iterations"
     it = 0
     if _max_force(G) <= fmax_stop:
