@@ -184,3 +184,37 @@ def test_engine_error_marks_the_manifest_failed(tmp_path, monkeypatch):
     assert run(write_recipe(tmp_path), tmp_path / "e") == 1  # the CLI reports an internal error
     m = json.loads((tmp_path / "e" / "tiny" / "manifest.json").read_text())
     assert m["status"] == "failed" and "simulated engine fault" in m["reason"]
+
+
+CONSTRAINED = """\
+name: sheet
+seed: 2
+mesh: {shape: disc, radius: 1.0, edge: 0.2}
+material: {thickness: 0.02, pressure: -0.002}
+time: {duration: 0.6, step: 0.2}
+tools:
+  - spot: {name: c, at: {point: [0, 0, 0]}, radius: 0.8, kernel: smooth, growth: {d1: 1.5, d2: 1.5}}
+constraints:
+  - pin: {select: {boundary: {within: 0.05}}}
+  - plane: {select: {vertex: 0}, normal: [1, 0, 0]}
+colliders:
+  - sphere: {center: [0, 0, -0.55], radius: 0.5}
+contact: {enabled: true}
+remesh: {enabled: false}
+"""
+
+
+def test_constraints_colliders_and_contact_from_a_recipe(tmp_path):
+    """Pinned rim holds, the centre vertex stays in its plane, nothing ends inside the collider."""
+    from growcli.primitives import disc
+
+    p = tmp_path / "sheet.yaml"
+    p.write_text(CONSTRAINED)
+    assert run(p, tmp_path / "c") == 0
+    V, F, _ = io.read_mesh(tmp_path / "c" / "sheet" / "sheet.ply")
+    V0, _ = disc(1.0, 0.2)
+    rim = np.linalg.norm(V0[:, :2], axis=1) > 1.0 - 0.05 - 1e-9
+    np.testing.assert_allclose(V[rim], V0[rim], atol=1e-6)  # float32 PLY precision
+    assert abs(V[0, 0] - V0[0, 0]) < 1e-6
+    assert np.linalg.norm(V - [0, 0, -0.55], axis=1).min() >= 0.5 - 1e-6
+    assert np.ptp(V[:, 2]) > 0.02  # the pinned, grown sheet had to leave the plane
