@@ -79,6 +79,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("recipes", nargs="+", metavar="RECIPE")
     overrides(v)
 
+    sub.add_parser("tools", help="list every growth tool with its fields and defaults (from the schema)")
+
     r = sub.add_parser("run", help="grow a recipe")
     r.add_argument("recipe", metavar="RECIPE")
     r.add_argument(
@@ -92,6 +94,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--log-format", choices=("text", "json"), default="text", help="progress as text or one JSON event per line"
     )
     r.add_argument("--resume", action="store_true", help="continue a killed run from its last checkpoint")
+    r.add_argument(
+        "--explain", action="store_true", help="print the rules' derivation (time, tool, rule, action, result) on stdout"
+    )
 
     d = sub.add_parser("render", help="preview pictures of existing meshes or run folders")
     d.add_argument("targets", nargs="+", metavar="MESH_OR_DIR", help="mesh files, or run folders (with manifest.json)")
@@ -104,10 +109,31 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--frames", action="store_true", help="for a run folder, also render every frame's mesh")
     d.add_argument("--attribute", default=None, metavar="NAME", help="colour by this per-vertex attribute (PLY, GLB)")
 
-    b = sub.add_parser("batch", help="run many recipes or variants")
-    b.add_argument("recipes", nargs="+", metavar="RECIPE")
-    b.add_argument("-o", "--output", default="outputs", metavar="DIR")
-    b.add_argument("-j", "--jobs", type=int, default=1, metavar="N")
+    b = sub.add_parser("batch", help="grow many variants of a recipe (seeds x its sweep: section)")
+    b.add_argument("recipe", metavar="RECIPE")
+    b.add_argument("--variants", type=int, default=1, metavar="N", help="seeds per sweep point (default: 1)")
+    b.add_argument(
+        "-o", "--output", default="outputs", metavar="DIR", help="variants go to DIR/<name>/v0000/ ... (default: outputs)"
+    )
+    b.add_argument("-j", "--workers", type=int, default=1, metavar="K", help="worker processes (default: 1)")
+    b.add_argument("--seed", type=int, default=None, metavar="S", help="batch seed (default: the recipe's seed)")
+    overrides(b)
+    b.add_argument("--dry-run", action="store_true", help="print the plan (seeds, parameters, folders); run nothing")
+    b.add_argument("--only", default=None, metavar="SPEC", help="run only these variants, e.g. 17 or 0-9 or 1,3,5")
+    b.add_argument(
+        "--shard", default=None, metavar="I/N",
+        help="run variants k with k %% N == I (default from SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT)",
+    )
+    b.add_argument(
+        "--scheduler", default="local", metavar="WHERE",
+        help="local (process pool, default), dask-local (a LocalCluster on 127.0.0.1) or dask://HOST:PORT",
+    )
+    b.add_argument("--no-contact-sheet", action="store_true", help="do not write contact_sheet.png")
+    b.add_argument(
+        "--usd", action="store_true",
+        help="also write <name>.usda: a variant set over the variants' time-sampled meshes (needs growcli[usd])",
+    )
+    b.add_argument("--quiet", action="store_true", help="no progress output")
     return p
 
 
@@ -172,13 +198,26 @@ def _not_built(name: str):
     return handler
 
 
+def _batch(args: argparse.Namespace) -> int:
+    from growcli.batch import batch_command
+
+    return batch_command(args)
+
+
+def _tools(args: argparse.Namespace) -> int:
+    from growcli.recipe import describe_tools
+
+    print(describe_tools(), end="")
+    return EXIT_OK
+
+
 def _render(args: argparse.Namespace) -> int:
     from growcli.preview import render_command
 
     return render_command(args)
 
 
-_COMMANDS = {"validate": _validate, "run": _run, "render": _render, "batch": _not_built("batch")}
+_COMMANDS = {"validate": _validate, "tools": _tools, "run": _run, "render": _render, "batch": _batch}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -713,11 +713,13 @@ class Manifest:
         self._data.update(status="done", reason=None, final=self._rel(final))
         self._write()
 
-    def fail(self, reason: str) -> None:
-        """Mark the run ``failed`` with a reason; frames already recorded are kept."""
+    def fail(self, reason: str, *, extra: dict | None = None) -> None:
+        """Mark the run ``failed`` with a reason; frames already recorded are kept, and ``extra``
+        (what the run learnt before failing, e.g. its derivation) is merged into ``extra``."""
         reason = str(reason).strip()
         if not reason:
             raise ValueError("a failed run needs a reason")
+        self._data["extra"].update(self._json(dict(extra or {})))
         self._data.update(status="failed", reason=reason, final=None)
         self._write()
 

@@ -17,9 +17,11 @@ reported path can be pasted into an override. Units and defaults are documented 
 
 from __future__ import annotations
 
+import copy
 import difflib
 import hashlib
 import json
+import math
 import re
 import types
 from collections.abc import Iterable, Sequence
@@ -1233,7 +1235,107 @@ class Output(_Model):
         return self
 
 
-_rules_field, _rules_type = _not_yet("rules are", 5)
+# --------------------------------------------------------------------------------------------
+# Rules (issue 5): L-system-like productions acting on spots; semantics in growcli/rules.py
+# --------------------------------------------------------------------------------------------
+
+
+class Bounds(_Model):
+    """A condition ``min <= value <= max`` (either side optional, not both)."""
+
+    min: float | None = None
+    max: float | None = None
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.min is None and self.max is None:
+            raise _check("", "a condition needs min, max or both")
+        if self.min is not None and self.max is not None and self.min > self.max:
+            raise _check("max", f"max {self.max:g} is below min {self.min:g} (expected min <= max)")
+        return self
+
+
+class RuleSplit(_Model):
+    into: Annotated[int, Field(ge=2, le=16)]
+    angle: Annotated[float, Field(gt=0, le=180)] | None = None  # None: 360 / into, evenly around
+    spread: PosFloat
+    divergence: float | None = None  # None: a random phase from the tool's stream
+
+    @model_validator(mode="after")
+    def _fits(self):
+        if self.angle is not None and self.angle * self.into > 360 * (1 + 1e-9):
+            raise _check("angle", f"{self.into} children {self.angle:g} deg apart go past a full turn"
+                                  f" (expected angle <= {360 / self.into:g})")
+        return self
+
+
+class RuleSpawn(_Model):
+    name: Name = "leaf"
+    distance: PosFloat
+    arc: Annotated[float, Field(gt=0, le=360)] = 180.0
+    heading: float = 0.0
+    divergence: float = 0.0
+    plane: Literal["normal", "vertical"] = "normal"
+    radius: PosFloat
+    kernel: Kernel = "gaussian"
+    d_tangent: PosFloat = 1.0
+    d_normal: PosFloat = 1.0
+    normalize: Normalize | None = None
+    duration: PosFloat | None = None  # None: the leaf curve grows until the end of the run
+
+
+class RuleSet(_Model):
+    growth: TensorGrowth | None = None
+    radius: PosFloat | None = None
+    twist: float | None = None
+    symbol: Name | None = None
+
+    @model_validator(mode="after")
+    def _some(self):
+        if self.growth is None and self.radius is None and self.twist is None and self.symbol is None:
+            raise _check("", "set needs at least one of: growth, radius, twist, symbol")
+        return self
+
+
+RULE_ACTIONS = ("split", "spawn", "stop", "set")
+
+
+class Production(_Model):
+    match: Name
+    age: Bounds | None = None
+    time: Bounds | None = None
+    depth: Bounds | None = None
+    height: HeightBand | None = None
+    tools: Bounds | None = None
+    weight: PosFloat = 1.0
+    split: RuleSplit | None = None
+    spawn: RuleSpawn | None = None
+    stop: Literal[True] | None = None
+    set: RuleSet | None = None
+
+    @model_validator(mode="after")
+    def _one_action(self):
+        given = [a for a in RULE_ACTIONS if getattr(self, a) is not None]
+        if len(given) != 1:
+            has = f" (has: {', '.join(given)})" if given else ""
+            raise _check("", f"a production needs exactly one action: {', '.join(RULE_ACTIONS)}{has}")
+        return self
+
+    @property
+    def action(self) -> str:
+        return next(a for a in RULE_ACTIONS if getattr(self, a) is not None)
+
+
+class RuleLimits(_Model):
+    max_depth: Annotated[int, Field(ge=0)] = 6
+    max_tools: PosInt = 64
+    on_limit: Literal["stop", "prune"] = "stop"
+
+
+class Rules(_Model):
+    limits: RuleLimits = Field(default_factory=RuleLimits)
+    productions: Annotated[list[Production], Field(min_length=1)]
+
 
 
 class Recipe(_Model):
@@ -1254,7 +1356,7 @@ class Recipe(_Model):
     colliders: list[Collider] = []
     contact: Contact = Field(default_factory=Contact)
     events: list[Event] = []
-    rules: _rules_type = _rules_field
+    rules: Rules | None = None
     limits: Limits = Field(default_factory=Limits)
     output: Output = Field(default_factory=Output)
 
@@ -1563,6 +1665,36 @@ def _cross_checks(tree: _Tree, ctx: dict) -> list[Diagnostic]:
             alive[c] = "spot"
             if name in radius:
                 radius[c] = radius[name]
+    out += _rule_checks(tree, data, kinds, typed_tools, ctx)
+    return out
+
+
+def _rule_checks(tree: _Tree, data: dict, kinds: dict[str, str], typed_tools: dict[str, Any], ctx: dict) -> list[Diagnostic]:
+    """Productions against the tools: ``match`` names a spot (or a symbol a ``set`` gives), a
+    split's ``spread`` fits in the matched spot's radius."""
+    rules = data.get("rules")
+    raw = rules.get("productions") if isinstance(rules, dict) else None
+    if not isinstance(raw, list):
+        return []
+    typed = [(i, _typed(Production, p, ctx)) for i, p in enumerate(raw)]
+    symbols = {n for n, k in kinds.items() if k == "spot"}
+    symbols |= {p.set.symbol for _, p in typed if p is not None and p.set is not None and p.set.symbol}
+    out = []
+    for i, p in typed:
+        if p is None:
+            continue
+        mpath = ("rules", "productions", i, "match")
+        if p.match in kinds and kinds[p.match] != "spot":
+            out.append(tree.diag(mpath, f"rules act on spots, and {p.match!r} is a {kinds[p.match]}"))
+        elif p.match not in symbols:
+            known = ", ".join(sorted(symbols)) or "none"
+            out.append(tree.diag(mpath, f"unknown symbol {p.match!r} ({_did_you_mean(p.match, symbols)}"
+                                        f"symbols are spot names and set.symbol values: {known})"))
+        spot = typed_tools.get(p.match)
+        if p.split is not None and isinstance(spot, Spot) and p.split.spread > spot.radius:
+            message = (f"spread {p.split.spread:g} is larger than the radius of {p.match!r} ({spot.radius:g})"
+                       " (expected spread <= radius)")
+            out.append(tree.diag(("rules", "productions", i, "split", "spread"), message))
     return out
 
 
@@ -1623,8 +1755,11 @@ def load_recipe(path: str | Path, overrides: Sequence[str] = (), seed: int | Non
         labels.append(f"--seed {seed}")
         diags += _set(tree, ("seed",), seed, None, labels[-1])
         applied.append(f"seed={seed}")
+    sweep = _take_sweep(tree)  # read by growcli batch only (load_family); checked here
     recipe, more = _validate(tree, path.parent)
     diags += more
+    if sweep is not _NO_SWEEP and not diags:
+        diags += _sweep_blocks(tree, sweep)[1]
     if diags:
         raise RecipeError(_ordered(diags, label, labels))
     assert recipe is not None
@@ -1632,3 +1767,383 @@ def load_recipe(path: str | Path, overrides: Sequence[str] = (), seed: int | Non
     recipe._sha256 = hashlib.sha256(raw).hexdigest()
     recipe._overrides = tuple(applied)
     return recipe
+
+
+# --------------------------------------------------------------------------------------------
+# Sweeps (``growcli batch``): the ``sweep:`` section
+# --------------------------------------------------------------------------------------------
+#
+# ``sweep:`` is read by ``growcli batch`` only (``growcli run`` grows the recipe without it, and
+# ``growcli validate`` checks it). It has up to three blocks, combined as a cartesian product
+# (grid x list x random, in that order, the last one varying fastest):
+#
+#   grid:   {field.path: [v1, v2, ...], ...}        every combination of the lists
+#   list:   [{field.path: v, ...}, ...]              explicit parameter sets
+#   random: {samples: N, seed: S, fields: {field.path: {uniform|loguniform: [lo, hi]
+#            | integers: [lo, hi] | choice: [v1, ...]}}}
+#
+# Field paths are those of ``--set``; each value is validated like an override, and reported at
+# the line of the sweep entry that gave it.
+
+SWEEP_BLOCKS = ("grid", "list", "random")
+SWEEP_DISTRIBUTIONS = ("uniform", "loguniform", "integers", "choice")
+MAX_SWEEP_POINTS = 100_000
+_NOT_SWEPT = {
+    "name": "the name sets the batch folder (expected a field that changes the shape)",
+    "seed": "seeds are set per variant (use --variants N and --seed)",
+    "sweep": "a sweep cannot sweep itself",
+}
+
+
+@dataclass(frozen=True)
+class _Assign:
+    target: tuple  # field path in the recipe
+    value: Any
+    src: tuple  # path of the value inside the recipe tree (under ``sweep``), for positions
+    copy_children: bool = True
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One combination of swept values: ``values`` pairs dotted field paths with values."""
+
+    assigns: tuple[_Assign, ...] = ()
+
+    @property
+    def values(self) -> tuple[tuple[str, Any], ...]:
+        return tuple((_path_str(a.target), a.value) for a in self.assigns)
+
+    def overrides(self) -> list[str]:
+        """The point as ``--set`` texts (JSON values are YAML flow values)."""
+        return [f"{p}={json.dumps(v, ensure_ascii=False)}" for p, v in self.values]
+
+
+def _take_sweep(tree: _Tree) -> Any:
+    """Remove and return the raw ``sweep`` section (``_NO_SWEEP`` when there is none)."""
+    if isinstance(tree.data, dict) and "sweep" in tree.data:
+        return tree.data.pop("sweep")
+    return _NO_SWEEP
+
+
+_NO_SWEEP = object()
+
+
+def _sweep_path(tree: _Tree, key: Any, kpath: tuple) -> tuple[tuple | None, list[Diagnostic]]:
+    """A sweep key (``mesh.edge``) as a field path, or a diagnostic at the key."""
+    text = str(key).strip()
+    parts = text.split(".")
+    if not text or any(not p for p in parts):
+        message = f"{text!r} is not a key path (expected names joined by '.', e.g. mesh.edge)"
+        return None, [tree.diag(kpath, message, "key")]
+    path = tuple(int(p) if p.isdigit() else p for p in parts)
+    if path[0] in _NOT_SWEPT:
+        return None, [tree.diag(kpath, f"{text!r} cannot be swept: {_NOT_SWEPT[path[0]]}", "key")]
+    return path, []
+
+
+def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]], list[Diagnostic]]:
+    """The sweep's blocks as lists of partial points (one list per block, in block order)."""
+    import numpy as np  # only sweeps need it
+
+    diags: list[Diagnostic] = []
+    S = ("sweep",)
+    if raw is None:
+        return [], []
+    if not isinstance(raw, dict):
+        message = f"got {_describe(raw)} (expected a mapping with any of: {', '.join(SWEEP_BLOCKS)})"
+        return [], [tree.diag(S, message)]
+    for k in raw:
+        if k not in SWEEP_BLOCKS:
+            hint = _did_you_mean(str(k), SWEEP_BLOCKS)
+            diags.append(tree.diag(S + (k,), f"unknown key {k!r} ({hint}expected one of: {', '.join(SWEEP_BLOCKS)})", "key"))
+    blocks: list[list[tuple[_Assign, ...]]] = []
+    seen: dict[tuple, tuple] = {}  # field path -> block that sweeps it
+
+    def claim(path: tuple, kpath: tuple, block: str) -> bool:
+        owner = seen.setdefault(path, (block, kpath))
+        if owner[0] != block:
+            where = tree.pos(owner[1], "key")
+            diags.append(tree.diag(kpath, f"{_path_str(path)} is already swept by {owner[0]} (line {where.line})", "key"))
+            return False
+        return True
+
+    if "grid" in raw:
+        G = S + ("grid",)
+        grid = raw["grid"]
+        if not isinstance(grid, dict) or not grid:
+            diags.append(tree.diag(G, f"got {_describe(grid)} (expected a mapping of field paths to lists of values)"))
+        else:
+            axes = []
+            for key, values in grid.items():
+                path, d = _sweep_path(tree, key, G + (key,))
+                diags += d
+                if path is None or not claim(path, G + (key,), "grid"):
+                    continue
+                if not isinstance(values, list) or not values:
+                    diags.append(tree.diag(G + (key,), f"got {_describe(values)} (expected a non-empty list of values to try)"))
+                    continue
+                axes.append([_Assign(path, v, G + (key, j)) for j, v in enumerate(values)])
+            import itertools
+
+            blocks.append([tuple(c) for c in itertools.product(*axes)])
+
+    if "list" in raw:
+        L = S + ("list",)
+        items = raw["list"]
+        if not isinstance(items, list) or not items:
+            diags.append(tree.diag(L, f"got {_describe(items)} (expected a non-empty list of parameter sets)"))
+        else:
+            points = []
+            for i, item in enumerate(items):
+                if not isinstance(item, dict) or not item:
+                    diags.append(tree.diag(L + (i,), f"got {_describe(item)} (expected a mapping of field paths to values)"))
+                    continue
+                point = []
+                for key, v in item.items():
+                    path, d = _sweep_path(tree, key, L + (i, key))
+                    diags += d
+                    if path is not None and claim(path, L + (i, key), "list"):
+                        point.append(_Assign(path, v, L + (i, key)))
+                points.append(tuple(point))
+            blocks.append(points)
+
+    if "random" in raw:
+        R = S + ("random",)
+        rnd = raw["random"]
+        if not isinstance(rnd, dict):
+            diags.append(tree.diag(R, f"got {_describe(rnd)} (expected a mapping with samples, fields and seed)"))
+        else:
+            for k in rnd:
+                if k not in ("samples", "seed", "fields"):
+                    hint = _did_you_mean(str(k), ("samples", "seed", "fields"))
+                    diags.append(tree.diag(R + (k,), f"unknown key {k!r} ({hint}expected one of: samples, seed, fields)", "key"))
+            samples, seed, fields = rnd.get("samples"), rnd.get("seed", 0), rnd.get("fields")
+            ok = True
+            for what, v in (("samples", samples), ("seed", seed)):
+                low = 1 if what == "samples" else 0
+                if what == "samples" and v is None:
+                    diags.append(tree.diag(R + (what,), "missing required key 'samples'", "missing"))
+                    ok = False
+                elif isinstance(v, bool) or not isinstance(v, int):
+                    diags.append(tree.diag(R + (what,), f"got {_describe(v)} (expected an integer)"))
+                    ok = False
+                elif v < low or (what == "samples" and v > MAX_SWEEP_POINTS):
+                    bound = f">= {low}" if v < low else f"<= {MAX_SWEEP_POINTS}"
+                    diags.append(tree.diag(R + (what,), f"got the integer {v} (expected {bound})"))
+                    ok = False
+            specs = []
+            if not isinstance(fields, dict) or not fields:
+                kind = "missing" if fields is None else "value"
+                message = ("missing required key 'fields'" if fields is None
+                           else f"got {_describe(fields)} (expected a mapping of field paths to distributions)")
+                diags.append(tree.diag(R + ("fields",), message, kind))
+                ok = False
+            else:
+                for key, spec in fields.items():
+                    F = R + ("fields", key)
+                    path, d = _sweep_path(tree, key, F)
+                    diags += d
+                    if path is None or not claim(path, F, "random"):
+                        ok = False
+                        continue
+                    problem = _distribution_problem(spec)
+                    if problem:
+                        diags.append(tree.diag(F, problem))
+                        ok = False
+                        continue
+                    specs.append((path, F, spec))
+            if ok:
+                points = []
+                for i in range(samples):
+                    rng = np.random.default_rng(np.random.SeedSequence(entropy=seed, spawn_key=(i,)))
+                    point = []
+                    for path, F, spec in specs:
+                        (dist, arg), = spec.items()
+                        if dist == "uniform":
+                            point.append(_Assign(path, float(rng.uniform(arg[0], arg[1])), F, False))
+                        elif dist == "loguniform":
+                            v = float(np.exp(rng.uniform(np.log(arg[0]), np.log(arg[1]))))
+                            point.append(_Assign(path, v, F, False))
+                        elif dist == "integers":
+                            point.append(_Assign(path, int(rng.integers(arg[0], arg[1], endpoint=True)), F, False))
+                        else:
+                            j = int(rng.integers(len(arg)))
+                            point.append(_Assign(path, arg[j], F + ("choice", j)))
+                    points.append(tuple(point))
+                blocks.append(points)
+    total = 1
+    for b in blocks:
+        total *= len(b)
+    if total > MAX_SWEEP_POINTS:
+        diags.append(tree.diag(S, f"the sweep makes {total} combinations (expected at most {MAX_SWEEP_POINTS})"))
+    return blocks, diags
+
+
+def _distribution_problem(spec: Any) -> str:
+    """Why ``spec`` is not a random-sweep distribution ('' if it is one)."""
+    names = ", ".join(SWEEP_DISTRIBUTIONS)
+    if not isinstance(spec, dict) or len(spec) != 1:
+        return f"got {_describe(spec)} (expected a mapping with exactly one of: {names})"
+    (dist, arg), = spec.items()
+    if dist not in SWEEP_DISTRIBUTIONS:
+        return f"unknown distribution {dist!r} ({_did_you_mean(str(dist), SWEEP_DISTRIBUTIONS)}expected one of: {names})"
+    if dist == "choice":
+        return "" if isinstance(arg, list) and arg else f"choice: got {_describe(arg)} (expected a non-empty list)"
+    want = int if dist == "integers" else (int, float)
+    if not (isinstance(arg, list) and len(arg) == 2 and all(isinstance(x, want) and not isinstance(x, bool) for x in arg)):
+        kind = "integers" if dist == "integers" else "numbers"
+        return f"{dist}: got {_describe(arg)} (expected [low, high], two {kind})"
+    lo, hi = arg
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return f"{dist}: got [{lo}, {hi}] (expected finite numbers)"
+    if dist == "integers" and lo > hi:
+        return f"integers: got [{lo}, {hi}] (expected low <= high)"
+    if dist != "integers" and not lo < hi:
+        return f"{dist}: got [{lo:g}, {hi:g}] (expected low < high)"
+    if dist == "loguniform" and lo <= 0:
+        return f"loguniform: got [{lo:g}, {hi:g}] (expected 0 < low)"
+    return ""
+
+
+def _copy_tree(tree: _Tree) -> _Tree:
+    out = _Tree(tree.file)
+    out.data = copy.deepcopy(tree.data)
+    out.values, out.keys, out.bad = dict(tree.values), dict(tree.keys), set(tree.bad)
+    return out
+
+
+def _apply_point(tree: _Tree, point: SweepPoint) -> list[Diagnostic]:
+    """Set the point's values in ``tree`` (a copy), positions taken from the sweep entries."""
+    diags: list[Diagnostic] = []
+    for a in point.assigns:
+        vpos = tree.values.get(a.src) or tree.pos(a.src)
+        kpos = tree.keys.get(a.src) or tree.keys.get(a.src[:-1]) or vpos  # a grid value: its field's key
+        src_values = {k: v for k, v in tree.values.items() if k[: len(a.src)] == a.src} if a.copy_children else {}
+        src_keys = {k: v for k, v in tree.keys.items() if k[: len(a.src)] == a.src} if a.copy_children else {}
+        bad = any(b[: len(a.src)] == a.src for b in tree.bad)
+        for d in _set(tree, a.target, copy.deepcopy(a.value), None, tree.file):
+            diags.append(Diagnostic(kpos.file, kpos.line, kpos.col, d.path, d.message))
+        n = len(a.src)
+        tree.values[a.target], tree.keys[a.target] = vpos, kpos
+        for k, v in src_values.items():
+            tree.values[a.target + k[n:]] = v
+        for k, v in src_keys.items():
+            if len(k) > n:
+                tree.keys[a.target + k[n:]] = v
+        if bad:
+            tree.bad.add(a.target)
+    return diags
+
+
+class RecipeFamily:
+    """A recipe and its sweep, as ``growcli batch`` reads them: :func:`load_family`."""
+
+    def __init__(self, base: Recipe, tree: _Tree, points: list[SweepPoint], labels: list[str], applied: list[str],
+                 base_dir: Path):  # fmt: skip
+        self.base, self.points = base, points
+        self._tree, self._labels, self._applied, self._base_dir = tree, labels, applied, base_dir
+
+    @property
+    def swept(self) -> bool:
+        return bool(self.points and self.points[0].assigns)
+
+    def variant(self, point: int, seed: int) -> Recipe:
+        """The recipe of sweep point ``point`` with ``seed``; raises RecipeError."""
+        tree = _copy_tree(self._tree)
+        p = self.points[point]
+        diags = _apply_point(tree, p)
+        label = f"--seed {seed}"
+        diags += _set(tree, ("seed",), seed, None, label)
+        recipe, more = _validate(tree, self._base_dir)
+        diags += more
+        if diags:
+            raise RecipeError(_ordered(diags, tree.file, [*self._labels, label]))
+        recipe._source, recipe._sha256 = self.base.source, self.base.sha256
+        recipe._overrides = (*self._applied, *p.overrides(), f"seed={seed}")
+        return recipe
+
+
+def load_family(path: str | Path, overrides: Sequence[str] = ()) -> RecipeFamily:
+    """Read a recipe, its ``--set`` overrides and its ``sweep:`` section, and check every sweep
+    point (each point validated as a whole recipe: errors point at the sweep entry's line).
+
+    Raises
+    ------
+    RecipeError
+        with every problem found.
+    """
+    path = Path(path)
+    label = str(path)
+    base = load_recipe(path, overrides)  # the recipe itself, without the sweep
+    tree, diags = _parse(path.read_bytes(), label)
+    assert tree is not None and not diags  # load_recipe read the same bytes
+    for text in overrides:
+        _apply_override(tree, text)
+    labels = [f"--set {text}" for text in overrides]
+    raw = _take_sweep(tree)
+    if raw is _NO_SWEEP:
+        return RecipeFamily(base, tree, [SweepPoint()], labels, list(overrides), path.parent)
+    blocks, diags = _sweep_blocks(tree, raw)
+    points: list[SweepPoint] = []
+    if not diags:
+        import itertools
+
+        for combo in itertools.product(*blocks):
+            point = SweepPoint(tuple(a for part in combo for a in part))
+            t = _copy_tree(tree)
+            diags += _apply_point(t, point)
+            diags += _validate(t, path.parent)[1]
+            points.append(point)
+    if diags:
+        raise RecipeError(_ordered(diags, label, labels))
+    return RecipeFamily(base, tree, points or [SweepPoint()], labels, list(overrides), path.parent)
+
+
+# --------------------------------------------------------------------------------------------
+# `growcli tools`: the tool reference, generated from the schema so it cannot drift
+# --------------------------------------------------------------------------------------------
+
+
+def _schema_type(prop: dict, defs: dict) -> str:
+    """One-line description of a JSON-schema property."""
+    if "$ref" in prop:
+        name = prop["$ref"].rsplit("/", 1)[-1]
+        keys = ", ".join(defs.get(name, {}).get("properties", {}))
+        return f"{{{keys}}}"
+    for union in ("oneOf", "anyOf"):
+        if union in prop:
+            alts = [_schema_type(p, defs) for p in prop[union] if p.get("type") != "null"]
+            text = " | ".join(alts)
+            return text + (" or null" if any(p.get("type") == "null" for p in prop[union]) else "")
+    if "enum" in prop:
+        return " | ".join(map(str, prop["enum"]))
+    t = prop.get("type", "any")
+    if t == "array":
+        return f"list of {_schema_type(prop.get('items', {}), defs)}"
+    bounds = [f"{op} {prop[k]}" for k, op in (("exclusiveMinimum", ">"), ("minimum", ">="),
+                                               ("exclusiveMaximum", "<"), ("maximum", "<=")) if k in prop]
+    return t + (f" ({', '.join(bounds)})" if bounds else "")
+
+
+def describe_tools() -> str:
+    """Every growth tool with its fields, types and defaults (``growcli tools``)."""
+    out = []
+    for kind, model in (("spot", Spot), ("curve", Curve), ("surface", Surface)):
+        schema = model.model_json_schema()
+        defs = schema.get("$defs", {})
+        required = set(schema.get("required", []))
+        out.append(f"{kind}:  (docs/recipes.md, tools)")
+        for name, prop in schema["properties"].items():
+            field = model.model_fields[name]
+            if field.exclude:  # reserved keys of planned features
+                out.append(f"  {name:<12} not supported yet")
+                continue
+            if name in required:
+                default = "required"
+            elif field.default_factory is not None:
+                default = f"default {json.dumps(field.default_factory().model_dump(mode='json'))}"
+            else:
+                default = f"default {json.dumps(field.default) if field.default is not None else 'none'}"
+            out.append(f"  {name:<12} {_schema_type(prop, defs)}  [{default}]")
+        out.append("")
+    return "\n".join(out).rstrip() + "\n"

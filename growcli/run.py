@@ -1,9 +1,9 @@
 """`growcli run`: a recipe through the time loop, into a run folder.
 
 Per step: growth field from the tools -> :func:`growcli.simulate.step` (grow, solve, plasticity,
-remesh) -> events -> frames. Every frame writes its mesh (when ``--frames`` selects it), a
-manifest entry and a checkpoint of the full state, so ``--resume`` continues a killed run and ends
-byte-identical to an uninterrupted one.
+remesh) -> events -> rules (:mod:`growcli.rules`) -> frames. Every frame writes its mesh (when
+``--frames`` selects it), a manifest entry and a checkpoint of the full state, so ``--resume``
+continues a killed run and ends byte-identical to an uninterrupted one.
 
 Layout of ``DIR/<name>/``: ``manifest.json``, ``<name>.<fmt>`` (final mesh per format),
 ``<name>.lod<r>.<fmt>``, ``<name>.png`` (preview), ``frames/<name>.0001.ply`` ...,
@@ -225,7 +225,7 @@ def run_recipe(recipe: rc.Recipe, args) -> int:
     out_dir = Path(args.output) / recipe.name
     progress = Progress(recipe.time.n_steps, args.quiet, args.log_format)
     try:
-        return _run(recipe, args, out_dir, progress)
+        return run_into(recipe, args, out_dir, progress)
     except SetupError as e:
         print(f"growcli run: {recipe.source}: {e}", file=sys.stderr)
         return EXIT_USAGE
@@ -233,7 +233,12 @@ def run_recipe(recipe: rc.Recipe, args) -> int:
         progress.close()
 
 
-def _run(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
+def run_into(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
+    """The run itself, into ``out_dir`` (``growcli batch`` gives each variant its own folder).
+
+    Returns 0 done or 1 failed; raises :class:`SetupError` for a recipe that does not fit its mesh
+    or a resume that cannot be done.
+    """
     from .tools import ToolSet
 
     cfg = engine_config(recipe)
@@ -242,7 +247,7 @@ def _run(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
     wanted = set(args.frames) if args.frames else set(range(1, len(frame_steps) + 1))
     manifest_path = out_dir / "manifest.json"
     if args.resume:
-        surf, tools, rng, start, manifest, derivation = _resume(recipe, out_dir, manifest_path)
+        surf, tools, rng, start, manifest, derivation, rule_log = _resume(recipe, out_dir, manifest_path)
         progress.event("resume", step=start, of=t.n_steps)
     else:
         surf = initial_surface(recipe)
@@ -254,11 +259,17 @@ def _run(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
         rng = np.random.default_rng(recipe.seed)
         start = 0
         derivation = []
+        rule_log = []  # the rules' derivation (growcli/rules.py), kept in the checkpoint for --resume
         _set_aside(out_dir, recipe.name)
         manifest = io.Manifest(manifest_path, name=recipe.name, recipe_path=recipe.source,
                                recipe_sha256=recipe.sha256, seed=recipe.seed, parameters=recipe.resolved(),
                                versions=io.versions(), command=["growcli", *sys.argv[1:]])
     limits = recipe.limits
+    engine = None
+    if recipe.rules is not None:
+        from .rules import RuleEngine
+
+        engine = RuleEngine(recipe)
     t_start = time.perf_counter()
     since = _Totals()
     k = start
@@ -273,6 +284,11 @@ def _run(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
             for record in tools.apply_events(surf, t0, t1, rng):
                 derivation.append(record)
                 progress.event("event", **record)
+            if engine is not None:
+                fired = len(rule_log)
+                _apply_rules(engine, tools, surf, t1, rule_log)
+                for record in rule_log[fired:]:
+                    progress.event("rule", **record)
             since.iterations += rep.solve.iterations
             since.seconds += rep.seconds
             since.stop, since.energy = rep.solve.stop, rep.solve.energy
@@ -284,10 +300,11 @@ def _run(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
                 _write_frame(recipe, out_dir, surf, tools, index, t1, since, manifest, index in wanted, progress)
                 io.save_checkpoint(out_dir / CHECKPOINT, _checkpoint_arrays(surf),
                                    {"step": k, "rng": rng.bit_generator.state, "tools": tools.state(),
-                                    "events": derivation})
+                                    "events": derivation, "derivation": rule_log})
                 since = _Totals()
     except RunFailed as e:
-        manifest.fail(str(e))
+        _explain(args, rule_log)
+        manifest.fail(str(e), extra={"events": derivation, **({"derivation": rule_log} if engine else {})})
         progress.event("failed", reason=str(e))
         print(f"growcli run: {recipe.name} failed: {e}", file=sys.stderr)
         return EXIT_FAILED
@@ -295,7 +312,9 @@ def _run(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
         manifest.fail(f"internal error at step {k}: {type(e).__name__}: {e}")
         raise
     final, extra = _write_outputs(recipe, out_dir, surf, tools)
-    manifest.finish(final, extra={**extra, "events": derivation})
+    rules_extra = {} if engine is None else {"derivation": rule_log, "tips": sum(s.enabled for s in tools.spots)}
+    manifest.finish(final, extra={**extra, "events": derivation, **rules_extra})
+    _explain(args, rule_log)
     progress.event("done", final=str(final), frames=str(out_dir / "frames"), manifest=str(manifest_path))
     return EXIT_OK
 
@@ -328,7 +347,30 @@ def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
     tools = ToolSet.restore(recipe, meta["tools"])
     rng = np.random.default_rng()
     rng.bit_generator.state = meta["rng"]
-    return surf, tools, rng, int(meta["step"]), manifest, list(meta["events"])
+    return surf, tools, rng, int(meta["step"]), manifest, list(meta["events"]), list(meta.get("derivation", []))
+
+
+def _apply_rules(engine, tools, surf: Surface, t: float, log: list[dict]) -> None:
+    """Append one step's rule firings to ``log``; a rule that cannot go on (a budget with
+    ``on_limit: stop``) fails the run, after the firings before it in the step are logged."""
+    from .rules import RuleFailed
+
+    try:
+        log += engine.apply(tools, surf, t)
+    except RuleFailed as e:
+        log += getattr(e, "records", [])
+        raise RunFailed(str(e)) from e
+
+
+def _explain(args, rule_log: list[dict]) -> None:
+    """``--explain``: the derivation, one firing per line, on stdout."""
+    if not getattr(args, "explain", False):
+        return
+    from .rules import format_record
+
+    for rec in rule_log:
+        print(format_record(rec))
+    sys.stdout.flush()
 
 
 def _check_budgets(surf: Surface, rep, limits, elapsed: float, cfg: EngineConfig) -> None:

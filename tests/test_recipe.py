@@ -338,7 +338,7 @@ def test_resolved_round_trip(tmp_path, text):
     assert r2.resolved() == res
     # Defaults are filled in, not left out.
     assert res["remesh"]["edge"] == r.mesh.edge and res["tools"][0]["spot"]["enabled"] is True
-    assert "rules" not in res and "texture" not in json.dumps(res)
+    assert res["rules"] is None and "texture" not in json.dumps(res)
 
 
 def test_sha256_is_of_the_file_bytes(tmp_path):
@@ -391,7 +391,7 @@ def test_set_errors_name_the_override():
         ("name.first=x", "name is the string 'demo', not a mapping or list"),
         ("mesh.edge=[1, 2", "cannot read the value"),
         ("mesh={shape: disc, edge: 0.1, edge: 0.2}", "duplicate key 'edge'"),
-        ("rules=[]", "rules are not supported yet"),
+        ("rules=[]", "got a list of 0 items (expected a mapping)"),
     ],
 )
 def test_bad_overrides(override, words):
@@ -494,11 +494,6 @@ def test_validate_many_files(tmp_path, capsys):
     out, err = capsys.readouterr()
     assert out == f"OK {DEMO}\n"
     assert "poisson_half.yaml:4:33: material.poisson" in err and f"{tmp_path / 'missing.yaml'}: cannot read" in err
-
-
-def test_unbuilt_batch_command_says_so(capsys):
-    assert main(["batch", "recipes/demo.yaml"]) == 2
-    assert "growcli batch: not built yet" in capsys.readouterr().err
 
 
 @pytest.fixture
@@ -688,3 +683,16 @@ def test_random_overrides_never_crash(key, value):
 def test_step_count_is_bounded(tmp_path):
     d = diagnostics(write(tmp_path, "name: m\nmesh: {shape: disc, edge: 0.1}\ntime: {duration: 1e4, step: 1e-3}\n"))
     assert [(x.line, x.path) for x in d] == [(3, "time.step")] and "more than 1,000,000" in d[0].message
+
+
+def test_tools_command_lists_every_field_from_the_schema(capsys):
+    from growcli import recipe as rc
+
+    assert main(["tools"]) == 0
+    out = capsys.readouterr().out
+    for kind, model in (("spot", rc.Spot), ("curve", rc.Curve), ("surface", rc.Surface)):
+        assert f"{kind}:" in out
+        for name in model.model_fields:
+            assert f"  {name} " in out, (kind, name)
+    assert 'kernel       gaussian | smooth | linear | constant  [default "gaussian"]' in out
+    assert "radius       number (> 0)  [required]" in out
