@@ -67,12 +67,17 @@ A split replaces a spot by ``into`` spots named ``<name>.1 …``, with the paren
 :func:`growcli.growth.tangent_frames` of the anchor's normal (``φ`` uniform
 in ``[0, 2π)``, jitter ``j_k`` uniform in ``±π/(2N)``, drawn from the run's generator), each anchored at
 the closest surface point.
+
+Rules (:mod:`growcli.rules`) drive spots through :meth:`ToolSet.split_spot` (given azimuths),
+:meth:`ToolSet.spawn_curve` (a leaf curve around a spot's apex, built like ``around``) and per-spot
+``params`` overrides (:meth:`ToolSet.spot_spec`); every spot carries its birth time, lineage,
+heading and symbol in the state, so a resumed run goes on with the same tools.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -348,15 +353,21 @@ def around_points(around: rc.Around, closed: bool, V: np.ndarray, F: np.ndarray,
     bary : (P, 3) float64
     """
     apex = _apex_vertex(V, around.apex)
+    return around_vertex_points(apex, around.distance, around.arc, around.heading, around.plane, closed, V, F, where)
+
+
+def around_vertex_points(apex: int, distance: float, arc: float, heading: float, plane: str, closed: bool,
+                         V: np.ndarray, F: np.ndarray, where: str = "around") -> tuple[np.ndarray, np.ndarray]:
+    """:func:`around_points` around a given apex vertex (the fields of ``recipe.Around`` spelt out)."""
     fa, ba = _vertex_point(F, apex)
     VN = vertex_normals(V, F)
-    nref = VN[apex] if around.plane == "normal" else np.array([0.0, 0.0, 1.0])
+    nref = VN[apex] if plane == "normal" else np.array([0.0, 0.0, 1.0])
     e1 = growth.tangent_frames(nref[None])[0]
     e2 = np.cross(nref, e1)
     D = HeatSolver(V, F).distance([fa], [ba])[0]
     topo = build_topology(F, len(V))
     E = topo.E
-    s = around.distance
+    s = distance
     cross = (D[E[:, 0]] - s) * (D[E[:, 1]] - s) < 0
     if cross.sum() < 3:
         raise ValueError(f"{where}.distance: no geodesic circle of radius {s:g} around the apex fits on the mesh "
@@ -369,12 +380,12 @@ def around_points(around: rc.Around, closed: bool, V: np.ndarray, F: np.ndarray,
     o = np.argsort(az, kind="stable")
     az, X = az[o], X[o]
     h = float(edge_lengths(V, E).mean())
-    span = np.radians(around.arc) * s
+    span = np.radians(arc) * s
     P = min(256, max(8, math.ceil(span / h) + (0 if closed else 1)))
     if closed:
-        targets = around.heading + 360.0 * np.arange(P) / P
+        targets = heading + 360.0 * np.arange(P) / P
     else:
-        targets = around.heading + np.linspace(-around.arc / 2, around.arc / 2, P)
+        targets = heading + np.linspace(-arc / 2, arc / 2, P)
     # interpolate along the isoline by azimuth (cyclically), then snap onto the surface
     az_ext = np.concatenate([az - 360.0, az, az + 360.0])
     X_ext = np.concatenate([X, X, X])
@@ -526,6 +537,20 @@ class _LiveSpot:
     root: str  # the recipe spot whose parameters it has (itself, or the ancestor it split from)
     anchor: int
     enabled: bool
+    # For the rules (growcli/rules.py): when it was created (its age is t - born), its lineage
+    # (recipe tool index, then the child index of every split from that root; depth = len - 1), the
+    # heading (degrees) its next split or leaf is turned by, its symbol (None: root), per-spot
+    # overrides of the root's spot parameters, and the rule engine's own per-spot state.
+    born: float = 0.0
+    lineage: tuple[int, ...] = ()
+    heading: float = 0.0
+    symbol: str | None = None
+    params: dict = field(default_factory=dict)
+    rule_state: dict = field(default_factory=dict)
+
+    @property
+    def depth(self) -> int:
+        return max(len(self.lineage) - 1, 0)
 
 
 @dataclass
@@ -533,6 +558,7 @@ class _LiveCurve:
     name: str
     anchors: list[int]
     enabled: bool
+    spec: dict | None = None  # a curve spawned by a rule: its recipe.Curve fields (JSON), else the recipe's
 
 
 @dataclass
@@ -568,9 +594,13 @@ class ToolSet:
         self.spots = spots
         self.curves = curves
         self.surfaces = surfaces
+        self._spot_specs: dict[str, rc.Spot] = {}  # cache of spot_spec
         self.fired = set(fired)
         self.last = last
         self._check_supported()
+        for c in curves:  # leaves spawned by rules (validated as recipe curves; no recipe path)
+            if c.spec is not None:
+                self._specs[c.name] = rc.Curve.model_validate(c.spec)
         # events in firing order: time, then list order
         self._events = sorted(range(len(recipe.events)), key=lambda i: (recipe.events[i].at, i))
 
@@ -635,7 +665,7 @@ class ToolSet:
             where = f"tools.{i}.{kind}"
             if kind == "spot":
                 f, b = selector_point(body.at, V, F, f"{where}.at")
-                spots.append(_LiveSpot(body.name, body.name, add(f, b)[0], body.enabled))
+                spots.append(_LiveSpot(body.name, body.name, add(f, b)[0], body.enabled, lineage=(i,)))
             elif kind == "curve":
                 if body.points is not None:
                     pts = [selector_point(s, V, F, f"{where}.points.{j}") for j, s in enumerate(body.points)]
@@ -664,8 +694,11 @@ class ToolSet:
         """JSON-able state: live tools (split children included), flags, fired events, last interval."""
         return {
             "version": self.STATE_VERSION,
-            "spots": [{"name": s.name, "root": s.root, "anchor": s.anchor, "enabled": s.enabled} for s in self.spots],
-            "curves": [{"name": c.name, "anchors": list(c.anchors), "enabled": c.enabled} for c in self.curves],
+            "spots": [{"name": s.name, "root": s.root, "anchor": s.anchor, "enabled": s.enabled, "born": s.born,
+                       "lineage": list(s.lineage), "heading": s.heading, "symbol": s.symbol, "params": s.params,
+                       "rule_state": s.rule_state} for s in self.spots],
+            "curves": [{"name": c.name, "anchors": list(c.anchors), "enabled": c.enabled,
+                        **({"spec": c.spec} if c.spec is not None else {})} for c in self.curves],
             "surfaces": [{"name": s.name, "enabled": s.enabled} for s in self.surfaces],
             "fired": sorted(self.fired),
             "last": None if self.last is None else [float(self.last[0]), float(self.last[1])],
@@ -680,8 +713,13 @@ class ToolSet:
         for s in state["spots"]:
             if s["root"] not in names:
                 raise ValueError(f"tool state refers to spot {s['root']!r}, which the recipe does not define")
-        spots = [_LiveSpot(s["name"], s["root"], int(s["anchor"]), bool(s["enabled"])) for s in state["spots"]]
-        curves = [_LiveCurve(c["name"], [int(a) for a in c["anchors"]], bool(c["enabled"])) for c in state["curves"]]
+        # the rule fields are absent from states written before rules existed
+        spots = [_LiveSpot(s["name"], s["root"], int(s["anchor"]), bool(s["enabled"]), float(s.get("born", 0.0)),
+                           tuple(int(k) for k in s.get("lineage", ())), float(s.get("heading", 0.0)),
+                           s.get("symbol"), dict(s.get("params", {})), dict(s.get("rule_state", {})))
+                 for s in state["spots"]]
+        curves = [_LiveCurve(c["name"], [int(a) for a in c["anchors"]], bool(c["enabled"]), c.get("spec"))
+                  for c in state["curves"]]
         surfaces = [_LiveSurface(s["name"], bool(s["enabled"])) for s in state["surfaces"]]
         last = None if state["last"] is None else (float(state["last"][0]), float(state["last"][1]))
         return cls(recipe, spots, curves, surfaces, {int(i) for i in state["fired"]}, last)
@@ -735,7 +773,7 @@ class ToolSet:
         # spots: one heat factorisation for all of them, one solve per spot
         active = []
         for s in self.spots:
-            spec = self._specs[s.root]
+            spec = self.spot_spec(s)
             a = float(mean_intensity(spec.activation, t, dt)) if s.enabled else 0.0
             if a > 0:
                 active.append((s, spec, a))
@@ -866,28 +904,100 @@ class ToolSet:
             elif action == "split":
                 if not isinstance(item, _LiveSpot):
                     raise ValueError(f"events.{i}.split.tool: only spots split, and {body.tool!r} is not one")
-                rec.update(self._split(surface, item, body.into, body.spread, rng))
+                rec.update(self._split(surface, item, body.into, body.spread, rng, float(ev.at)))
             records.append(rec)
         return records
 
-    def _split(self, surface: Surface, spot: _LiveSpot, into: int, spread: float, rng: np.random.Generator) -> dict:
+    def _split(self, surface: Surface, spot: _LiveSpot, into: int, spread: float, rng: np.random.Generator,
+               t: float = 0.0) -> dict:
+        phase = rng.uniform(0.0, 2.0 * np.pi)
+        jitter = rng.uniform(-0.5, 0.5, into) * (np.pi / into)
+        phi = phase + 2.0 * np.pi * np.arange(into) / into + jitter
+        return self.split_spot(surface, spot, phi, spread, t)
+
+    def split_spot(self, surface: Surface, spot: _LiveSpot, phi: np.ndarray, spread: float, t: float,
+                   heading: float | None = None) -> dict:
+        """Replace ``spot`` by one child per azimuth ``phi`` (radians from the anchor's
+        :func:`growcli.growth.tangent_frames` direction), ``spread`` away from its anchor.
+
+        Children are named ``<name>.1 …``, keep the parent's symbol, parameters and enabled flag,
+        extend its lineage by their index, are born at ``t`` and take ``heading`` (degrees; default
+        the parent's). Appends their anchors to ``surface`` in place; returns the split's record.
+        """
         V, F = surface.V, surface.F
+        into = len(phi)
         f0, b0 = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
         P = b0 @ V[F[f0]]
         n = _point_normals(V, F, np.array([f0]), b0[None])[0]
         e1 = growth.tangent_frames(n[None])[0]
         e2 = np.cross(n, e1)
-        phase = rng.uniform(0.0, 2.0 * np.pi)
-        jitter = rng.uniform(-0.5, 0.5, into) * (np.pi / into)
-        phi = phase + 2.0 * np.pi * np.arange(into) / into + jitter
         Q = P + spread * (np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2)
         faces, barys = closest_points(V, F, Q, candidates=_CANDIDATES)
         first = len(surface.anchor_face)
         surface.anchor_face = np.concatenate([surface.anchor_face, faces])
         surface.anchor_bary = np.concatenate([surface.anchor_bary, barys])
-        children = [_LiveSpot(f"{spot.name}.{k + 1}", spot.root, first + k, spot.enabled) for k in range(into)]
+        children = [_LiveSpot(f"{spot.name}.{k + 1}", spot.root, first + k, spot.enabled, float(t),
+                              (*spot.lineage, k), spot.heading if heading is None else float(heading), spot.symbol,
+                              dict(spot.params)) for k in range(into)]
         at = self.spots.index(spot)
         self.spots[at:at + 1] = children
         pts = np.einsum("pi,pij->pj", barys, V[F[faces]])
         return {"children": [c.name for c in children], "anchors": [c.anchor for c in children],
                 "points": pts.tolist()}
+
+    # ---- rules (growcli/rules.py) ------------------------------------------------------------
+
+    def spot_spec(self, spot: _LiveSpot) -> rc.Spot:
+        """The spot parameters ``spot`` grows with: its root's, with ``spot.params`` overriding
+        (``growth``, ``radius``, ``twist``: what a rule's ``set`` changes)."""
+        if not spot.params:
+            return self._specs[spot.root]
+        key = f"{spot.root}|{sorted(spot.params.items())!r}"
+        spec = self._spot_specs.get(key)
+        if spec is None:
+            base = self._specs[spot.root].model_dump()
+            spec = self._spot_specs[key] = rc.Spot.model_validate({**base, **spot.params})
+        return spec
+
+    def spot_point(self, surface: Surface, spot: _LiveSpot) -> tuple[np.ndarray, np.ndarray]:
+        """``(position (3,), unit normal (3,))`` of a spot's anchor on ``surface``."""
+        f, b = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
+        P = b @ surface.V[surface.F[f]]
+        return P, _point_normals(surface.V, surface.F, np.array([f]), b[None])[0]
+
+    def spawn_curve(self, surface: Surface, spot: _LiveSpot, spec: dict, distance: float, arc: float,
+                    heading: float, plane: str, where: str = "spawn") -> dict:
+        """Add a hot curve around the apex vertex nearest ``spot``'s anchor, as :func:`around_points`
+        builds one (geodesic circle of radius ``distance``, ``arc`` degrees centred on ``heading``).
+
+        ``spec`` holds the curve's growth fields (``recipe.Curve`` minus ``name``, ``points``,
+        ``around``, ``closed``); the curve is named ``<spot>.<spec name><k>`` and its spec is kept in
+        the state. Appends its anchors to ``surface`` in place; returns the record.
+
+        Raises
+        ------
+        ValueError
+            The circle does not fit on the mesh.
+        """
+        V, F = surface.V, surface.F
+        f0, b0 = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
+        apex = int(F[f0, int(np.argmax(b0))])
+        closed = arc >= 360.0
+        faces, barys = around_vertex_points(apex, distance, arc, heading, plane, closed, V, F, where)
+        base = spec.get("name", "curve")
+        taken = {c.name for c in self.curves}
+        k = 1
+        while f"{spot.name}.{base}{k}" in taken:
+            k += 1
+        name = f"{spot.name}.{base}{k}"
+        nrm = vertex_normals(V, F)[apex]
+        full = {**spec, "name": name, "closed": closed,
+                "around": {"apex": [float(x) for x in nrm], "distance": float(distance), "arc": float(arc),
+                           "heading": float(heading), "plane": plane}}
+        self._specs[name] = rc.Curve.model_validate(full)
+        first = len(surface.anchor_face)
+        surface.anchor_face = np.concatenate([surface.anchor_face, faces])
+        surface.anchor_bary = np.concatenate([surface.anchor_bary, barys])
+        curve = _LiveCurve(name, list(range(first, first + len(faces))), True, self._specs[name].model_dump(mode="json"))
+        self.curves.append(curve)
+        return {"curve": name, "anchors": len(faces)}
