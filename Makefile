@@ -35,3 +35,21 @@ demo: $(STAMP)
 
 clean:
 	rm -rf $(VENV) .numba_cache outputs/bench
+
+# The paper's figure 2 as shipped recipes (docs/gallery.md): every gallery recipe at gallery quality
+# into outputs/gallery/<name>/, its preview into docs/gallery/<name>.png, and each run's wall time and
+# final vertex count into outputs/gallery/timings.txt.
+GALLERY := sphere_spot_isotropic sphere_spot_anisotropic sphere_spot_branching pumpkin rim_leaf flower unmade_bed tablecloth
+.PHONY: gallery
+gallery: $(STAMP)
+	@mkdir -p docs/gallery outputs/gallery
+	@: > outputs/gallery/timings.txt
+	@for r in $(GALLERY); do \
+	  echo "gallery: $$r"; \
+	  t0=$$(date +%s.%N); \
+	  $(BIN)/growcli run recipes/$$r.yaml -o outputs/gallery --quiet || exit 1; \
+	  t1=$$(date +%s.%N); \
+	  $(BIN)/growcli render outputs/gallery/$$r/$$r.ply -o docs/gallery/$$r.png || exit 1; \
+	  $(BIN)/python -c "import json,sys; m=json.load(open(sys.argv[1])); print(f'{sys.argv[2]}: {float(sys.argv[4])-float(sys.argv[3]):.1f} s wall, {m[\"frames\"][-1][\"vertices\"]} vertices')" \
+	    outputs/gallery/$$r/manifest.json $$r $$t0 $$t1 | tee -a outputs/gallery/timings.txt; \
+	done

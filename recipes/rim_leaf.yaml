@@ -1,0 +1,22 @@
+# Paper figure 2(c), middle: a leaf grown only at its edge. A flat disc gets isotropic growth in a
+# band along its boundary (a hot surface on the region within 0.15 of the boundary): the rim gains
+# circumference the flat interior cannot accommodate, so the edge ruffles into waves (a saddle-like,
+# "lettuce" rim; Klein, Efrati & Sharon 2007). Thinner sheets (lower bending stiffness) make more,
+# shorter waves: the several wave frequencies of the leaves in fig. 2(c).
+# Test: several waves along the rim (sign changes of z), and more of them when the thickness falls.
+name: rim_leaf
+seed: 1
+description: A disc grown only at its edge ruffles into waves (fig. 2c).
+
+mesh: {shape: disc, radius: 1.0, edge: 0.035}
+material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.0}
+time: {duration: 2.0, step: 0.1, frames: {every: 0.5}}
+solver: {perturbation: 1.0e-4}     # seeded noise so the flat sheet leaves its unstable flat state
+
+tools:
+  - surface:
+      name: rim
+      region: {boundary: {within: 0.15}}
+      growth: {d1: 1.25, d2: 1.25, angle: 0}
+
+output: {formats: [ply], attributes: [growth, strain], preview: true}

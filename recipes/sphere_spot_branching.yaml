@@ -1,0 +1,25 @@
+# Paper figure 2(a), fourth shape: branching. An anisotropic hot spot (radial growth) grows a stalk at the top of a sphere; at
+# t = 1 it splits into three spots placed `spread` away from it in seeded directions, and each child
+# keeps growing its own tip.
+# Test: the final shape has as many tips (local maxima of the distance to the sphere's centre, far
+# apart) as the split produces spots.
+name: sphere_spot_branching
+seed: 1
+description: A hot spot that splits into three grows three branches (fig. 2a).
+
+mesh: {shape: icosphere, radius: 1.0, edge: 0.06}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.01}
+time: {duration: 4.0, step: 0.1, frames: {every: 0.5}}
+
+tools:
+  - spot:
+      name: tip
+      at: {apex: [0, 0, 1]}
+      radius: 0.3
+      kernel: smooth
+      growth: {d1: 2.0, d2: 1.2, angle: 0}    # mostly radial: each spot grows a finger
+
+events:
+  - {at: 1.0, split: {tool: tip, into: 3, spread: 0.3}}   # children tip.1, tip.2, tip.3
+
+output: {formats: [ply], attributes: [growth, strain], preview: true}

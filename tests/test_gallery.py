@@ -1,0 +1,276 @@
+"""The gallery recipes (paper fig. 2, issue 4): each one, at a reduced size, grows the shape property
+that makes it what it is, measured on the output mesh.
+
+Reduced sizes come from ``--set`` overrides (coarser ``mesh.edge``); the recipes' own values are the
+gallery quality of ``make gallery``. Every run is in-process through the CLI, one per test (module
+fixtures share a run between tests).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from growcli import io
+from growcli.cli import main
+from growcli.mesh import build_topology
+
+RECIPES = Path(__file__).resolve().parent.parent / "recipes"
+
+
+def grow(tmp: Path, recipe: str, *sets: str, tag: str = "run") -> tuple[np.ndarray, np.ndarray]:
+    """Run ``recipes/<recipe>.yaml`` with overrides into ``tmp/tag``; the final mesh ``(V, F)``."""
+    out = tmp / tag
+    args = ["run", str(RECIPES / f"{recipe}.yaml"), "-o", str(out), "--quiet",
+            "--set", "output.preview=false", "--set", "output.attributes=[]"]
+    for s in sets:
+        args += ["--set", s]
+    assert main(args) == 0
+    V, F, _ = io.read_mesh(out / recipe / f"{recipe}.ply")
+    return V, np.asarray(F, dtype=np.int64)
+
+
+# ---- measurements ----------------------------------------------------------------------------
+
+
+def boundary_loops(V: np.ndarray, F: np.ndarray) -> list[np.ndarray]:
+    """Vertex loops of the mesh boundary, each in walking order."""
+    topo = build_topology(F, len(V))
+    E = topo.E[topo.boundary_edges]
+    nxt: dict[int, list[int]] = {}
+    for a, b in E:
+        nxt.setdefault(int(a), []).append(int(b))
+        nxt.setdefault(int(b), []).append(int(a))
+    seen: set[int] = set()
+    loops = []
+    for start in nxt:
+        if start in seen:
+            continue
+        loop, prev, cur = [start], -1, start
+        seen.add(start)
+        while True:
+            cand = [w for w in nxt[cur] if w != prev and w not in seen]
+            if not cand:
+                break
+            prev, cur = cur, cand[0]
+            seen.add(cur)
+            loop.append(cur)
+        loops.append(np.array(loop))
+    return loops
+
+
+def loop_length(V: np.ndarray, loop: np.ndarray) -> float:
+    P = V[loop]
+    return float(np.linalg.norm(P - np.roll(P, -1, axis=0), axis=1).sum())
+
+
+def sign_changes(x: np.ndarray) -> int:
+    """Sign changes of a cyclic sequence (zeros skipped)."""
+    s = np.sign(x[x != 0])
+    return int(np.count_nonzero(s != np.roll(s, -1)))
+
+
+def cyclic_maxima(r: np.ndarray, prominence: float) -> int:
+    """Local maxima of a cyclic sequence that stand ``prominence`` above the minima on both sides."""
+    n = len(r)
+    count = 0
+    for i in range(n):
+        if r[i] < r[(i - 1) % n] or r[i] < r[(i + 1) % n] or r[i] == r[(i + 1) % n]:
+            continue
+        # walk both ways until a higher value or a full turn; the lowest value passed on each side
+        ok = True
+        for step in (-1, 1):
+            lo, j = r[i], i
+            for _ in range(n - 1):
+                j = (j + step) % n
+                if r[j] > r[i]:
+                    break
+                lo = min(lo, r[j])
+            ok &= r[i] - lo >= prominence
+        count += ok
+    return count
+
+
+def tips(V: np.ndarray, sep: float, prominence: float) -> np.ndarray:
+    """Tips: vertices whose distance to the origin is the largest within ``sep`` and exceeds the
+    median of that distance over the shell ``[sep, 2 sep]`` around them by ``prominence``."""
+    from scipy.spatial import cKDTree
+
+    r = np.linalg.norm(V, axis=1)
+    tree = cKDTree(V)
+    out: list[int] = []
+    for i in np.argsort(-r):
+        if any(np.linalg.norm(V[i] - V[j]) < 2 * sep for j in out):
+            continue
+        near = tree.query_ball_point(V[i], sep)
+        if r[i] < r[near].max():
+            continue
+        shell = [j for j in tree.query_ball_point(V[i], 2 * sep) if np.linalg.norm(V[j] - V[i]) >= sep]
+        if shell and r[i] - np.median(r[shell]) >= prominence:
+            out.append(int(i))
+    return np.array(out, dtype=np.int64)
+
+
+def radius_profile(V: np.ndarray, z0: float, z1: float, bins: int) -> tuple[np.ndarray, np.ndarray]:
+    """Largest horizontal radius of the vertices in each of ``bins`` slices of ``z`` in [z0, z1]."""
+    edges = np.linspace(z0, z1, bins + 1)
+    r = np.hypot(V[:, 0], V[:, 1])
+    k = np.clip(np.digitize(V[:, 2], edges) - 1, -1, bins)
+    prof = np.array([r[k == b].max() if np.any(k == b) else np.nan for b in range(bins)])
+    return 0.5 * (edges[1:] + edges[:-1]), prof
+
+
+def equator_radius(V: np.ndarray, band: float, bins: int) -> np.ndarray:
+    """Mean horizontal radius of the vertices with ``|z| < band``, per azimuth bin."""
+    m = np.abs(V[:, 2]) < band
+    phi = np.arctan2(V[m, 1], V[m, 0])
+    r = np.hypot(V[m, 0], V[m, 1])
+    k = ((phi + np.pi) / (2 * np.pi) * bins).astype(int) % bins
+    out = np.array([r[k == b].mean() if np.any(k == b) else np.nan for b in range(bins)])
+    assert not np.isnan(out).any(), "empty azimuth bin: sample band too thin for this mesh"
+    return out
+
+
+# ---- (a) sphere + hot spot -------------------------------------------------------------------
+
+SPOT_SMALL = ("mesh.edge=0.12",)
+
+
+def bulge(V: np.ndarray) -> tuple[float, float]:
+    """``(rise, width)`` of a bulge grown at the top of the unit sphere: how far the apex rose above
+    ``z = 1``, and the largest horizontal radius of the surface at half that rise above ``z = 1``."""
+    rise = float(V[:, 2].max() - 1.0)
+    z = 1.0 + 0.5 * rise
+    band = np.abs(V[:, 2] - z) < 0.06
+    return rise, float(np.hypot(V[band, 0], V[band, 1]).max())
+
+
+def test_isotropic_spot_grows_a_round_bulb(tmp_path):
+    V, F = grow(tmp_path, "sphere_spot_isotropic", *SPOT_SMALL)
+    rise, width = bulge(V)
+    assert rise > 0.5  # a bulb, not a dimple
+    assert width > 0.4 * rise  # a round bulb (radius ~ half its rise), not a horn (< 0.3)
+    # round about its axis: each horizontal slice through the bulb is a circle
+    for z in np.linspace(1.0, 1.0 + 0.8 * rise, 4):
+        band = np.abs(V[:, 2] - z) < 0.05
+        r = np.hypot(V[band, 0], V[band, 1])
+        outer = r > 0.7 * r.max()
+        assert r[outer].std() < 0.08 * r[outer].mean(), z
+
+
+def test_anisotropic_spot_bulge_is_longer_along_d1(tmp_path):
+    V, _ = grow(tmp_path, "sphere_spot_anisotropic", *SPOT_SMALL, tag="d1_radial")
+    # the same spot with d1 and d2 swapped: the large factor around the anchor instead of along
+    W, _ = grow(tmp_path, "sphere_spot_anisotropic", *SPOT_SMALL,
+                "tools.0.spot.growth={d1: 1.1, d2: 1.8, angle: 0}", tag="d1_around")
+    rise, width = bulge(V)
+    rise_s, width_s = bulge(W)
+    assert rise > 0.6 and rise > 2.0 * rise_s  # much more length along the meridians (d1 radial)
+    assert width < 0.3 * rise  # a horn: much longer than wide (the isotropic bulb: > 0.4)
+    assert width_s > width  # the swapped spot spreads around instead
+
+
+@pytest.mark.parametrize("into", [3, 2])
+def test_branching_spot_has_one_tip_per_split_spot(tmp_path, into):
+    V, _ = grow(tmp_path, "sphere_spot_branching", "mesh.edge=0.09", f"events.0.split.into={into}")
+    T = tips(V, sep=0.15, prominence=0.1)
+    assert len(T) == into, V[T]
+    assert np.all(V[T, 2] > 1.0)  # all on the grown top
+
+
+# ---- (c) painted surfaces ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("lines", [8, 5])
+def test_pumpkin_has_as_many_lobes_as_rigid_lines(tmp_path, lines):
+    V, _ = grow(tmp_path, "pumpkin", "mesh.edge=0.1", "time.duration=1.5", f"tools.0.surface.region.sector.repeat={lines}")
+    r = equator_radius(V, band=0.15, bins=72)
+    # lobes: maxima of the equatorial radius standing clear of the ribs between them
+    assert cyclic_maxima(r, prominence=0.01 * r.mean()) == lines, np.round(r, 3)
+    # the ribs are the minima, on the painted lines (sector centres at 360 k / lines degrees)
+    phi = np.degrees(-np.pi + (np.arange(72) + 0.5) * 2 * np.pi / 72)
+    for k in range(lines):
+        near = np.abs((phi - 360.0 * k / lines + 180.0) % 360.0 - 180.0) <= 360.0 / lines / 4
+        assert r[near].min() < r.mean(), k
+
+
+def rim_waves(V: np.ndarray, F: np.ndarray) -> int:
+    """Waves along a disc's rim: half the sign changes of ``z − mean z`` around the boundary."""
+    (loop,) = boundary_loops(V, F)
+    z = V[loop, 2]
+    return sign_changes(z - z.mean()) // 2
+
+
+@pytest.fixture(scope="module")
+def rim_leaves(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("rim")
+    return {th: grow(tmp, "rim_leaf", "mesh.edge=0.075", f"material.thickness={th}", tag=f"t{th}")
+            for th in (0.02, 0.01, 0.005)}
+
+
+def test_rim_leaf_ruffles_with_several_waves(rim_leaves):
+    V, F = rim_leaves[0.01]  # the recipe's thickness
+    (loop,) = boundary_loops(V, F)
+    assert rim_waves(V, F) >= 3
+    # the rim grew (1.25**2 in the band) but the interior did not: the edge is out of plane
+    assert loop_length(V, loop) > 1.3 * 2 * np.pi
+    assert np.ptp(V[loop, 2]) > 0.2
+
+
+def test_rim_leaf_has_more_waves_when_thinner(rim_leaves):
+    waves = [rim_waves(*rim_leaves[th]) for th in (0.02, 0.01, 0.005)]
+    assert waves[0] < waves[1] < waves[2], waves
+
+
+def test_tablecloth_top_keeps_its_length_while_the_bottom_grows(tmp_path):
+    V, F = grow(tmp_path, "tablecloth", "mesh.edge=0.08")
+    loops = sorted(boundary_loops(V, F), key=lambda l: V[l, 2].mean())
+    assert len(loops) == 2
+    bottom, top = loops
+    circle = 2 * np.pi * 1.0
+    # the top circle (zero growth, free to slide and shrink in its plane) keeps its length ...
+    assert loop_length(V, top) == pytest.approx(circle, rel=0.03)
+    # ... the hem grew around by the painted 1.3 per unit time over 2 units (1.69)
+    assert loop_length(V, bottom) > 1.5 * circle
+    # and, having nowhere to go, it falls into folds (waves of the hem's distance to the axis)
+    r = np.hypot(V[bottom, 0], V[bottom, 1])
+    assert sign_changes(r - r.mean()) // 2 >= 3
+
+
+# ---- (d) collider ----------------------------------------------------------------------------------
+
+
+def test_unmade_bed_folds_rise_and_nothing_is_inside_the_mattress(tmp_path):
+    V, F = grow(tmp_path, "unmade_bed", "mesh.edge=0.1", "time.step=0.25", "time.frames={every: 0.5}")
+    centre, half = np.array([0.0, 0.0, -0.31]), np.array([0.9, 0.6, 0.3])  # the recipe's box collider
+    depth = np.min(half - np.abs(V - centre), axis=1)  # > 0: inside the box, by this much
+    assert depth.max() <= 1e-6  # (PLY stores float32)
+    # the painted bands buckle up (the mattress blocks them going down) ...
+    for cx in (-0.45, 0.2, 0.7):
+        band = (np.abs(V[:, 0] - cx) < 0.15) & (np.abs(V[:, 1]) < 0.3)
+        assert V[band, 2].max() > 0.05, cx  # 5x the gap to the mattress
+    # ... while the unpainted sheet near the tucked-in edge stays down on the mattress
+    flat = (np.abs(V[:, 0] + 0.8) < 0.05) & (np.abs(V[:, 1]) < 0.3)
+    assert V[flat, 2].max() < 0.03
+
+
+def test_flower_grows_one_petal_per_rim_spot(tmp_path):
+    V, F = grow(tmp_path, "flower", "mesh.edge=0.08")
+    (loop,) = boundary_loops(V, F)
+    phi = np.arctan2(V[loop, 1], V[loop, 0])
+    r = np.hypot(V[loop, 0], V[loop, 1])
+    bins = ((phi + np.pi) / (2 * np.pi) * 60).astype(int) % 60
+    rb = np.array([r[bins == k].max() for k in range(60)])
+    assert cyclic_maxima(rb, prominence=0.05) == 5, np.round(rb, 2)
+    for k in range(5):  # the petals are at the spots (azimuths 90 + 72 k), grown out of the disc
+        d = np.array([np.cos(np.radians(90 + 72 * k)), np.sin(np.radians(90 + 72 * k)), 0.0])
+        tip = loop[np.argmax(V[loop] @ d)]
+        assert V[tip] @ d > 1.1, k
+    # between two petals the rim stays near the disc's radius (it did not grow there)
+    assert rb.min() < 1.02
+    # the petals' extra length bends the rim out of the plane (to a side the test does not check:
+    # the recipe does not control it)
+    assert np.ptp(V[loop, 2]) > 0.2
+
