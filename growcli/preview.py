@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from .io import atomic_write, read_mesh, validate_manifest
+from .io import Manifest, atomic_write, read_mesh
 from .mesh import MeshError, face_normals, vertex_normals
 
 __all__ = ["BACKGROUND", "IMAGE_FORMATS", "render", "render_command", "write_image"]
@@ -358,15 +358,10 @@ def _run_meshes(folder: Path, with_frames: bool) -> list[Path]:
     manifest_path = folder / "manifest.json"
     if not manifest_path.is_file():
         raise _InputError(f"{folder}: not a run folder (no manifest.json); give a mesh file or a run folder")
-    import json
-
     try:
-        data = json.loads(manifest_path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise _InputError(f"{manifest_path}: not valid JSON: {exc}") from None
-    errors = validate_manifest(data)
-    if errors:
-        raise _InputError(f"{manifest_path}: invalid manifest: " + "; ".join(errors[:5]))
+        data = Manifest.load(manifest_path).as_dict()
+    except ValueError as exc:  # not JSON, or not the documented schema
+        raise _InputError(str(exc)) from None
     frames = [folder / fr["path"] for fr in data["frames"]]
     meshes = []
     if data["final"] is not None:
