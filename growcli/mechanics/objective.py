@@ -14,6 +14,7 @@ import numpy as np
 
 from ..mesh import Topology, rest_triangle_areas
 from . import bending, membrane, pressure
+from .colliders import collider_energy
 from .constraints import Attachments
 
 PRESSURE_MODES = ("follower", "volume")
@@ -148,8 +149,6 @@ class Objective:
         if m.pressure_mode == "volume" and m.pressure:
             E += pressure.volume_energy(V, self.topo.F, m.pressure, G)[0]
         if self.colliders:
-            from .colliders import collider_energy
-
             Ec, Gc = collider_energy(V, self.colliders, self.collider_stiffness)
             E += Ec
             G += Gc
