@@ -92,6 +92,19 @@ def build_collider(c) -> col.Collider:
     return col.Capsule(a=c.capsule.a, b=c.capsule.b, radius=c.capsule.radius)
 
 
+def check_colliders_clear(colliders, V: np.ndarray) -> None:
+    """Refuse a start inside a collider: the cheapest way out of the penalty is often to carry the
+    whole free sheet away from the solid, not to push it to the nearest surface."""
+    for i, c in enumerate(colliders):
+        d, _ = c.signed_distance(V)
+        inside = np.flatnonzero(d < 0)
+        if len(inside):
+            v = int(inside[0])
+            kind = type(c).__name__.lower()
+            raise SetupError(f"colliders.{i}.{kind}: {len(inside)} vertices of the initial mesh start inside it "
+                             f"(first: vertex {v} at {np.round(V[v], 4).tolist()}); move the collider or the mesh")
+
+
 def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
     """Mark attached vertices in the ``attach_*`` fields (remeshing carries them)."""
     from .tools import region_mask, selector_point
@@ -256,6 +269,7 @@ def run_into(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
         except (ValueError, NotImplementedError) as e:
             raise SetupError(str(e)) from e
         surf = apply_constraints(recipe, surf)
+        check_colliders_clear(cfg.colliders, surf.V)
         rng = np.random.default_rng(recipe.seed)
         start = 0
         derivation = []

@@ -218,3 +218,13 @@ def test_constraints_colliders_and_contact_from_a_recipe(tmp_path):
     assert abs(V[0, 0] - V0[0, 0]) < 1e-6
     assert np.linalg.norm(V - [0, 0, -0.55], axis=1).min() >= 0.5 - 1e-6
     assert np.ptp(V[:, 2]) > 0.02  # the pinned, grown sheet had to leave the plane
+
+
+def test_a_mesh_starting_inside_a_collider_is_refused(tmp_path, capsys):
+    p = tmp_path / "inside.yaml"
+    p.write_text(CONSTRAINED.replace("sphere: {center: [0, 0, -0.55], radius: 0.5}",
+                                     "capsule: {a: [0, 0, -1], b: [0, 0, 1], radius: 0.3}"))
+    assert run(p, tmp_path / "i") == 2
+    err = capsys.readouterr().err
+    assert "colliders.0.capsule:" in err and "start inside it" in err and "Traceback" not in err
+    assert not (tmp_path / "i" / "sheet").exists()  # refused before anything was written
