@@ -228,3 +228,11 @@ def test_a_mesh_starting_inside_a_collider_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "colliders.0.capsule:" in err and "start inside it" in err and "Traceback" not in err
     assert not (tmp_path / "i" / "sheet").exists()  # refused before anything was written
+
+
+def test_pressure_on_a_free_open_sheet_is_refused(tmp_path, capsys):
+    p = tmp_path / "free.yaml"
+    text = CONSTRAINED.split("constraints:")[0]  # the same sheet, nothing holding it
+    p.write_text(text)
+    assert run(p, tmp_path / "f") == 2
+    assert "material.pressure: an open sheet under pressure" in capsys.readouterr().err
