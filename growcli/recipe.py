@@ -44,6 +44,7 @@ from pydantic import (
     ValidationError,
     ValidationInfo,
     field_validator,
+    model_serializer,
     model_validator,
 )
 from pydantic_core import PydanticCustomError
@@ -1024,7 +1025,78 @@ class Curve(_Tool):
         return self
 
 
-_tex_field, _tex_type = _not_yet("texture values are", 4)
+TEXTURE_CHANNELS = ("r", "g", "b", "a")
+
+
+def _channel_shorthand(v: Any) -> Any:
+    # `d1: r` is short for `d1: {channel: r}` (the value's default range)
+    return {"channel": v} if isinstance(v, str) else v
+
+
+class TextureChannel(_Model):
+    channel: Literal[TEXTURE_CHANNELS]  # type: ignore[valid-type]
+    range: Annotated[list[float], Field(min_length=2, max_length=2)] | None = None  # None: the value's default
+
+
+TexChannel = Annotated[TextureChannel, BeforeValidator(_channel_shorthand)]
+
+
+class TextureChannels(_Model):
+    d1: TexChannel | None = None
+    d2: TexChannel | None = None
+    angle: TexChannel | None = None
+    intensity: TexChannel | None = None
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        names = [k for k in ("d1", "d2", "angle", "intensity") if getattr(self, k) is not None]
+        if not names:
+            raise _check("", "a texture needs at least one of: d1, d2, angle, intensity")
+        for k in ("d1", "d2"):
+            ch = getattr(self, k)
+            if ch is not None and ch.range is not None and min(ch.range) <= 0:
+                raise _check(f"{k}.range", f"got {ch.range} (expected expansion factors > 0)")
+        ch = self.intensity
+        if ch is not None and ch.range is not None and not all(0 <= x <= 1 for x in ch.range):
+            raise _check("intensity.range", f"got {ch.range} (expected intensities in [0, 1])")
+        return self
+
+
+def _size2(v: Any) -> Any:
+    # one number: the same size along both texture directions
+    return [v, v] if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+
+
+def _pair_positive(v: list[float]) -> list[float]:
+    if min(v) <= 0:
+        raise _check("", f"got {v} (expected sizes > 0)")
+    return v
+
+
+class Texture(_Model):
+    file: Path = Field(description="image file, relative to the recipe's folder")
+    projection: Literal["planar", "cylindrical", "spherical", "uv"] = "planar"
+    axis: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+    center: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    size: Annotated[
+        list[float], BeforeValidator(_size2), Field(min_length=2, max_length=2), AfterValidator(_pair_positive)
+    ] = Field(default_factory=lambda: [1.0, 1.0])
+    offset: Annotated[list[float], Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [0.0, 0.0])
+    channels: TextureChannels
+    wrap: Literal["repeat", "clamp"] = "repeat"
+
+    @field_validator("file", mode="before")
+    @classmethod
+    def _resolve(cls, v: Any, info: ValidationInfo) -> Path:
+        if not isinstance(v, str) or not v:
+            raise _check("", f"got {_describe(v)} (expected a file path)")
+        base = Path((info.context or {}).get("base_dir", "."))
+        p = (base / v).resolve()
+        if not p.is_file():
+            raise _check("", f"texture file not found: {p}")
+        return p
+
+
 _expr_field, _expr_type = _not_yet("procedural fields are", 4)
 _interp_field, _interp_type = _not_yet("Laplace interpolation of painted values is", 4)
 
@@ -1037,7 +1109,7 @@ class Surface(_Tool):
     pace: PosFloat | None = None  # None: no end
     rigid: bool = False
     stiffness: PosFloat = 1.0
-    texture: _tex_type = _tex_field
+    texture: Texture | None = None  # per-vertex values painted from an image (growcli/textures.py)
     field: _expr_type = _expr_field
     interpolate: _interp_type = _interp_field
 
@@ -1045,9 +1117,20 @@ class Surface(_Tool):
     def _growth(self):
         if self.rigid and self.growth is not None:
             raise _check("growth", "a rigid surface does not grow (remove growth or rigid)")
-        if not self.rigid and self.growth is None:
+        if self.rigid and self.texture is not None:
+            raise _check("texture", "a rigid surface does not grow (remove texture or rigid)")
+        painted = self.texture is not None and self.texture.channels.d1 is not None and self.texture.channels.d2 is not None
+        if not self.rigid and self.growth is None and not painted:
             raise _check("growth", "missing required key 'growth' (a surface that is not rigid needs growth)")
         return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        # an absent texture is left out of resolved recipes (they stay as they were before textures)
+        out = handler(self)
+        if self.texture is None and isinstance(out, dict):
+            out.pop("texture", None)
+        return out
 
 
 class SpotTool(_Model):

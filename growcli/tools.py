@@ -54,7 +54,10 @@ Tools:
   the global one are multiplied by ``1 − mask``, the largest mask of the enabled rigid tools), for the
   whole run (a time window on a rigid tool is refused). ``stiffness`` (of any surface tool) multiplies
   Young's modulus by ``1 + mask · (stiffness − 1)``: :meth:`ToolSet.stiffness`, for the
-  ``stiffness`` field the engine reads.
+  ``stiffness`` field the engine reads. A ``texture`` (:mod:`growcli.textures`) is sampled once, on
+  the initial mesh's vertex positions, into fields ``tex:<name>:<value>`` carried like the mask; its
+  painted ``d1``/``d2``/``angle`` replace the constants of ``growth`` per vertex and its painted
+  ``intensity`` multiplies the weight.
 
 ``frame_dir`` is the painted tangent direction of surfaces and of the global tensor growth: on the
 initial mesh :func:`growcli.growth.tangent_frames` of the vertex normals (``+x`` on a flat sheet in
@@ -571,6 +574,23 @@ class _LiveSurface:
         return f"mask:{self.name}"
 
 
+def _texture_fields(body: rc.Surface, V: np.ndarray, uv: np.ndarray | None, where: str) -> dict[str, np.ndarray]:
+    """The ``tex:<name>:<value>`` fields of a surface tool's texture, sampled on the initial mesh."""
+    from . import textures
+
+    tex = body.texture
+    if tex.projection == "uv" and uv is None:
+        raise ValueError(f"{where}.projection: the mesh has no UV coordinates (uv projection needs a mesh "
+                         "with UVs; the primitives have none: use planar, cylindrical or spherical)")
+    try:
+        values = textures.vertex_values(tex, V, uv)
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from e
+    if any(np.any(values[k] <= 0) for k in ("d1", "d2") if k in values):
+        raise ValueError(f"{where}.channels: a painted expansion factor is <= 0 (expected a range > 0)")
+    return {textures.field_name(body.name, k): v for k, v in values.items()}
+
+
 def _not_supported(where: str, what: str):
     raise NotImplementedError(f"{where}: {what} not supported yet")
 
@@ -676,6 +696,8 @@ class ToolSet:
             elif kind == "surface":
                 live = _LiveSurface(body.name, body.enabled)
                 fields[live.field] = region_mask(body.region, V, F, f"{where}.region").astype(np.float64)
+                if body.texture is not None:
+                    fields.update(_texture_fields(body, V, fields.get("uv"), f"{where}.texture"))
                 surfaces.append(live)
                 need_frame = True
             else:
@@ -835,10 +857,27 @@ class ToolSet:
                 continue
             end = np.inf if spec.pace is None else spec.time_offset + 1.0 / spec.pace
             a = float(mean_intensity(spec.activation, t, dt, spec.time_offset, end)) * spec.intensity
-            idx = np.flatnonzero(mask * a > 0)
+            if spec.texture is None:
+                idx = np.flatnonzero(mask * a > 0)
+                if len(idx):
+                    gg = spec.growth
+                    logM[idx] += growth.log_tensor(gg.d1, gg.d2, np.radians(gg.angle), frame[idx], N[idx],
+                                                   mask[idx] * a)
+                continue
+            # painted values (growcli/textures.py): the texture's channels replace the constants
+            gg = spec.growth or rc.TensorGrowth(d1=1.0, d2=1.0)
+            tex = {k: surface.fields.get(f"tex:{s.name}:{k}") for k in ("d1", "d2", "angle", "intensity")}
+            w = mask * a
+            if tex["intensity"] is not None:
+                w = w * np.asarray(tex["intensity"], dtype=np.float64)
+            idx = np.flatnonzero(w > 0)
             if len(idx):
-                gg = spec.growth
-                logM[idx] += growth.log_tensor(gg.d1, gg.d2, np.radians(gg.angle), frame[idx], N[idx], mask[idx] * a)
+                def value(k: str, const: float):
+                    return const if tex[k] is None else np.asarray(tex[k], dtype=np.float64)[idx]
+
+                d1, d2 = value("d1", gg.d1), value("d2", gg.d2)
+                ang = np.radians(value("angle", gg.angle))
+                logM[idx] += growth.log_tensor(d1, d2, ang, frame[idx], N[idx], w[idx])
         if rigid.any():
             logM *= (1.0 - rigid)[:, None, None]
         return logM, frame

@@ -1,4 +1,4 @@
-# expect: 6:82 tools.0.surface.texture | texture values are not supported yet (issue 4)
+# expect: 6:82 tools.0.surface.texture | got the string 'leaf.png' (expected a mapping)
 name: t
 mesh: {shape: icosphere, radius: 1.0, edge: 0.2}
 time: {duration: 1.0, step: 0.1}
