@@ -76,7 +76,9 @@ def test_manifest_is_valid_and_complete(finished):
         assert f["iterations"] > 0 and f["vertices"] > 0 and f["stop"] in ("force", "energy", "stalled", "max_iterations")
         assert f["intersections"] == 0 and f["min_angle_deg"] > 20 and 5 <= f["max_valence"] <= 9
     assert m["parameters"]["mesh"]["edge"] == 0.35
-    assert [e["action"] if "action" in e else e for e in m["extra"]["events"]]
+    (split,) = m["extra"]["events"]  # the recipe's one event fired once, as recorded
+    assert split["event"] == "split" and split["tool"] == "tip" and split["t"] == pytest.approx(0.4)
+    assert len(split["children"]) == 2
 
 
 def test_same_seed_identical_other_seed_differs(finished, tmp_path):
