@@ -143,10 +143,7 @@ def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
             dirs = fields.get("attach_dir", np.zeros((n, 3)))
             dirs[mask] = d / np.linalg.norm(d)
             fields["attach_dir"] = dirs
-    out = Surface(V=surf.V, F=surf.F, rest_len=surf.rest_len, rest_H=surf.rest_H, fields=fields,
-                  anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary)
-    out.__dict__["topo"] = surf.topo
-    return out
+    return surf.with_(fields=fields)
 
 
 def vertex_attributes(surf: Surface, tools, names) -> dict[str, np.ndarray]:

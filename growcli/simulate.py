@@ -114,10 +114,7 @@ def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = No
         from .mechanics.colliders import project_out
 
         V = project_out(V, cfg.colliders)
-    out = Surface(V=V, F=surf.F, rest_len=surf.rest_len, rest_H=surf.rest_H, fields=surf.fields,
-                  anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary)
-    out.__dict__["topo"] = surf.topo
-    return out, report
+    return surf.with_(V=V), report
 
 
 def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.random.Generator,
@@ -148,9 +145,7 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
         V = growth.perturb(V, vertex_normals(V, surf.F), cfg.perturbation * float(rest_len.mean()), rng)
         locked = surf.locked()
         V[locked] = surf.V[locked]
-    grown = Surface(V=V, F=surf.F, rest_len=rest_len, rest_H=rest_H, fields=dict(surf.fields),
-                    anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary)
-    grown.__dict__["topo"] = topo
+    grown = surf.with_(V=V, rest_len=rest_len, rest_H=rest_H, fields=dict(surf.fields))
     grown, report = relax(grown, cfg, rng)
     if cfg.plasticity is not None:
         a, k = cfg.plasticity

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -65,6 +65,14 @@ class Surface:
         s = cls(V=V, F=F, rest_len=L, rest_H=H, fields={"age": np.zeros(len(V))})
         s.__dict__["topo"] = topo
         return s
+
+    def with_(self, **changes) -> "Surface":
+        """A copy with some attributes replaced (the arrays are shared, not copied). The cached
+        topology carries over unless ``F`` changes, so the engine never rebuilds it needlessly."""
+        out = replace(self, **changes)
+        if "F" not in changes and "topo" in self.__dict__:
+            out.__dict__["topo"] = self.topo
+        return out
 
     def attachments(self) -> Attachments:
         """Attachments from the ``attach_*`` fields (direction in ``attach_dir``)."""

@@ -704,10 +704,7 @@ class ToolSet:
                 _not_supported(where, f"tool kind {kind!r} is")
         if need_frame and "frame_dir" not in fields:
             fields["frame_dir"] = growth.tangent_frames(vertex_normals(V, F))
-        out = Surface(V=V, F=F, rest_len=surface.rest_len, rest_H=surface.rest_H, fields=fields,
-                      anchor_face=np.concatenate(faces), anchor_bary=np.concatenate(barys))
-        if "topo" in surface.__dict__:
-            out.__dict__["topo"] = surface.topo
+        out = surface.with_(fields=fields, anchor_face=np.concatenate(faces), anchor_bary=np.concatenate(barys))
         return cls(recipe, spots, curves, surfaces, set(), None), out
 
     # ---- state -----------------------------------------------------------------------------
