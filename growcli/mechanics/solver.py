@@ -410,7 +410,7 @@ def smooth_probe(obj: Objective, V: np.ndarray, rng: np.random.Generator, wavele
     return D / max(float(np.abs(D).max()), 1e-300)
 
 
-def escape_saddle(obj: Objective, V: np.ndarray, f: float, options: SolverOptions, precond: Preconditioner,
+def escape_saddle(obj: Objective, V: np.ndarray, f: float, options: SolverOptions, precond: Preconditioner | None,
                   rng: np.random.Generator) -> tuple[np.ndarray, SolveReport] | None:
     """Test a compressed equilibrium for instability, and leave it if it is a saddle.
 
@@ -446,7 +446,8 @@ def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(
 
 def _solve(obj, V, options, rng):
     t0 = time.perf_counter()
-    precond = Preconditioner(obj)
+    # NCG never reads it (nor does its saddle probe): don't factorise for it
+    precond = Preconditioner(obj) if options.method == "lbfgs" else None
     substeps = options.substeps if (obj.uses_follower or obj.contact is not None) else 1
     its = evals = escapes = 0
     report = None
