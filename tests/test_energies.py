@@ -150,6 +150,49 @@ def test_follower_compression_term():
     assert np.abs(base.force).max() == 0 and np.abs(more.force).max() > 0
 
 
+def test_balanced_follower_load_has_no_net_force_or_torque():
+    """A free open sheet's load is balanced; what is left still pushes the compressed part out."""
+    V, F, rng = irregular_disc(7)
+    V = V + 0.05 * rng.standard_normal(V.shape)  # not flat, so the load has a torque too
+    topo = build_topology(F, len(V))
+    rest = edge_lengths(V, topo.E)
+    rest[: len(rest) // 3] *= 1.2
+    raw = pressure.follower_load(V, F, 0.3, 2.0, topo.E, rest)
+    bal = pressure.follower_load(V, F, 0.3, 2.0, topo.E, rest, balanced=True)
+    r = V - V.mean(axis=0)
+    assert np.abs(raw.force.sum(axis=0)).max() > 1e-3  # there was something to remove
+    assert np.abs(bal.force.sum(axis=0)).max() < 1e-12
+    assert np.abs(np.cross(r, raw.force).sum(axis=0)).max() > 1e-3
+    # no net force, so the torque is the same about every point
+    assert np.abs(np.cross(r, bal.force).sum(axis=0)).max() < 1e-12
+    # the compressed part is still pushed out more than the rest
+    comp = pressure.compression(V, topo.E, rest) > 0
+    n = pressure.vertex_area_normals(V, F)
+    push = np.einsum("ij,ij->i", bal.force, n) / np.einsum("ij,ij->i", n, n)
+    assert push[comp].mean() > push[~comp].mean()
+    # the differential part is untouched: balancing a uniform load on a flat sheet leaves nothing
+    Vf, Ff = disc(1.0, 0.2)
+    flat = pressure.follower_load(Vf, Ff, 0.5, balanced=True)
+    assert np.abs(flat.force).max() < 1e-12
+
+
+def test_objective_balances_pressure_only_on_a_sheet_nothing_holds():
+    from growcli.mechanics.constraints import Attachments
+
+    V, F, _ = irregular_disc(9)
+    topo = build_topology(F, len(V))
+    rest = edge_lengths(V, topo.E)
+    mat = Material(thickness=0.02, pressure=0.1)
+    free = Objective(topo, rest, np.zeros(len(V)), mat)
+    held = Objective(topo, rest, np.zeros(len(V)), mat, attachments=Attachments.build(len(V), [("pin", [0], None)]))
+    assert free.free_sheet and not held.free_sheet
+    Vb = V + np.array([0, 0, 0.1]) * (V[:, :1] ** 2)  # bent, so the raw load has a net force
+    free.linearise(Vb)
+    held.linearise(Vb)
+    assert np.abs(free.follower.force.sum(axis=0)).max() < 1e-12
+    assert np.abs(held.follower.force.sum(axis=0)).max() > 1e-4
+
+
 def test_volume_pressure_gradient():
     V, F, rng = irregular_sphere(6)
     assert fd_check(lambda X: pressure.volume_energy(X, F, 0.3), V, rng) < 1e-7

@@ -119,6 +119,11 @@ class Objective:
         self.follower = None
 
     @property
+    def free_sheet(self) -> bool:
+        """An open mesh that nothing holds: no attachment, no collider (its follower load is balanced)."""
+        return not self.topo.is_closed and not len(self.attachments.vertices) and not self.colliders
+
+    @property
     def uses_follower(self) -> bool:
         m = self.material
         return m.pressure_mode == "follower" and (m.pressure != 0.0 or m.compression_gain != 0.0)
@@ -128,7 +133,7 @@ class Objective:
         m = self.material
         if self.uses_follower:
             self.follower = pressure.follower_load(V, self.topo.F, m.pressure, m.compression_gain,
-                                                   self.topo.E, self.rest_len)
+                                                   self.topo.E, self.rest_len, balanced=self.free_sheet)
         if self.contact is not None:
             self.contact.update(V)
 

@@ -9,6 +9,11 @@ sub-step it is an exact potential; re-linearising makes it follow the surface as
 chooses the side a fold bulges to. ``compression_v`` is the mean over the vertex's edges of
 ``max(0, 1 − L/L̄)`` (how much shorter than rest they are).
 
+A free open sheet (no attachment, no collider) feels a net force and torque from that load, so it
+has no equilibrium: the solver would carry it away. There the load is *balanced*: the area-weighted
+mean force and the net torque about the area centroid are removed (:func:`balance`), which leaves
+the differential push (compressed parts out, the rest back), the part that shapes the sheet.
+
 Volume pressure for closed meshes: ``E_V = −p · Volume(x)``, an exact potential.
 """
 
@@ -55,8 +60,31 @@ def compression(V: np.ndarray, E: np.ndarray, rest_len: np.ndarray) -> np.ndarra
     return np.divide(num, deg, out=np.zeros(n), where=deg > 0)
 
 
+def balance(force: np.ndarray, X: np.ndarray, area: np.ndarray) -> np.ndarray:
+    """``force`` minus the area-weighted uniform force and rigid rotation field that carry its net
+    force and its net torque about the area centroid, so the result has neither.
+
+    Parameters
+    ----------
+    force : (n, 3) float64
+    X : (n, 3) float64
+        Positions the torque is taken at.
+    area : (n,) float64
+        Vertex weights (areas), > 0 somewhere.
+    """
+    a = area / area.sum()
+    out = force - a[:, None] * force.sum(axis=0)
+    r = X - a @ X
+    torque = np.cross(r, out).sum(axis=0)
+    # inertia J = Σ a (|r|² I − r rᵀ): Σ r × (a ω × r) = J ω; pinv for a sheet degenerate to a line
+    J = np.eye(3) * float(np.einsum("i,ij,ij->", a, r, r)) - np.einsum("i,ij,ik->jk", a, r, r)
+    omega = np.linalg.pinv(J) @ torque
+    return out - a[:, None] * np.cross(omega, r)
+
+
 def follower_load(V: np.ndarray, F: np.ndarray, pressure: float, compression_gain: float = 0.0,
-                  E: np.ndarray | None = None, rest_len: np.ndarray | None = None) -> FollowerLoad:
+                  E: np.ndarray | None = None, rest_len: np.ndarray | None = None,
+                  balanced: bool = False) -> FollowerLoad:
     """Linearise the follower pressure at ``V``.
 
     Parameters
@@ -67,11 +95,17 @@ def follower_load(V: np.ndarray, F: np.ndarray, pressure: float, compression_gai
         Global pressure ``p`` (force per area; positive pushes along the normals).
     compression_gain : float
         ``c``; needs ``E : (k, 2)`` and ``rest_len : (k,)``.
+    balanced : bool
+        Remove the load's net force and torque (:func:`balance`), for a sheet nothing holds.
     """
     p = np.full(len(V), float(pressure))
     if compression_gain:
         p = p + compression_gain * compression(V, E, rest_len)
-    return FollowerLoad(X0=V.copy(), force=p[:, None] * vertex_area_normals(V, F))
+    AN = vertex_area_normals(V, F)
+    force = p[:, None] * AN
+    if balanced:
+        force = balance(force, V, np.linalg.norm(AN, axis=1))
+    return FollowerLoad(X0=V.copy(), force=force)
 
 
 def follower_energy(V: np.ndarray, load: FollowerLoad, G: np.ndarray | None = None) -> tuple[float, np.ndarray]:
