@@ -40,6 +40,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationError, model_validator
 
+from .mesh import merge_equal_vertices
 
 __all__ = [
     "ATTRIBUTE_FORMATS",
@@ -272,18 +273,6 @@ def write_mesh(path, V, F, attributes: Mapping[str, np.ndarray] | None = None) -
     atomic_write_bytes(path, _export_mesh(fmt, V, F, attrs))
 
 
-def _merge_equal_vertices(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Merge bit-equal vertices, keeping first-occurrence order.
-
-    Returns ``V : (n', 3) float64`` and ``F : (m, 3) int64`` re-indexed.
-    """
-    _, first, inverse = np.unique(V, axis=0, return_index=True, return_inverse=True)
-    order = np.argsort(first, kind="stable")  # unique rows in the order they first appear
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    return V[first[order]], rank[inverse.reshape(-1)][F]
-
-
 def read_mesh(path) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """Read a mesh file with trimesh, with its per-vertex attributes.
 
@@ -313,7 +302,8 @@ def read_mesh(path) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     V = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
     F = np.ascontiguousarray(mesh.faces, dtype=np.int64)
     if path.suffix.lower() == ".stl":  # STL repeats each corner per face: share equal positions
-        V, F = _merge_equal_vertices(V, F)
+        keep, new = merge_equal_vertices(V)
+        V, F = V[keep], new[F]
     n = len(V)
     attributes: dict[str, np.ndarray] = {}
     raw = mesh.metadata.get("_ply_raw")

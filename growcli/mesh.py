@@ -31,6 +31,27 @@ def edge_keys(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
     return np.minimum(a, b) * np.int64(n) + np.maximum(a, b)
 
 
+def merge_equal_vertices(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge bit-equal vertices, keeping first-occurrence order.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+
+    Returns
+    -------
+    keep : (n',) int64
+        The first copy of each distinct position, in order: the merged vertices are ``V[keep]``.
+    new : (n,) int64
+        Each old vertex's merged index (re-index faces with ``new[F]``).
+    """
+    _, first, inverse = np.unique(V, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")  # unique rows in the order they first appear
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return first[order], rank[inverse.reshape(-1)]
+
+
 @dataclass(frozen=True)
 class Topology:
     """Connectivity derived from ``F`` alone (see module docstring for the conventions)."""

@@ -35,7 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from .mesh import MeshError, build_topology, face_areas
+from .mesh import MeshError, build_topology, face_areas, merge_equal_vertices
 
 __all__ = [
     "MAX_FACES",
@@ -46,6 +46,7 @@ __all__ = [
     "icosphere",
     "load_mesh",
     "make_primitive",
+    "primitive_uv",
     "rectangle",
     "triangle",
 ]
@@ -630,7 +631,17 @@ def read_trimesh(path):
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such mesh file")
     try:
-        mesh = trimesh.load(str(path), process=False, force="mesh")
+        loaded = trimesh.load(str(path), process=False)
+        # Materials are dropped before a scene is flattened: copying them needs Pillow (not a
+        # dependency) and only their UVs are used. The UVs move to vertex_attributes["uv"].
+        parts = loaded.geometry.values() if isinstance(loaded, trimesh.Scene) else [loaded]
+        for g in parts:
+            uv = getattr(getattr(g, "visual", None), "uv", None)
+            if isinstance(g, trimesh.Trimesh) and uv is not None:
+                g.visual = trimesh.visual.ColorVisuals(g)
+                if len(uv) == len(g.vertices):
+                    g.vertex_attributes["uv"] = np.asarray(uv, dtype=np.float64)
+        mesh = loaded.to_mesh() if isinstance(loaded, trimesh.Scene) else loaded
     except Exception as exc:  # trimesh raises many types for malformed files
         raise MeshError(f"{path}: cannot read mesh: {exc}") from exc
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
@@ -638,19 +649,40 @@ def read_trimesh(path):
     return mesh
 
 
-def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
+def _weld(V: np.ndarray, F: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Merge bit-equal vertices (first-occurrence order); a merged vertex whose copies disagree on
+    their UV gets a NaN UV (a seam)."""
+    keep, new = merge_equal_vertices(V)
+    out_uv = uv[keep].copy()
+    seam = np.zeros(len(keep), dtype=bool)
+    np.logical_or.at(seam, new, np.any(uv != out_uv[new], axis=1))
+    out_uv[seam] = np.nan
+    return V[keep], new[F], out_uv
+
+
+def load_mesh(path, uv: bool = False):
     """Read a triangle mesh with trimesh (no processing) and :func:`check_mesh` it.
+
+    Files with UVs (OBJ ``vt``, PLY ``s, t``, glTF ``TEXCOORD_0``) store a vertex that has several UVs
+    (on a seam of the UV map) as copies at the same position; they are welded back, or the surface
+    would tear along the seam. Vertices at bit-equal positions are merged then, and those whose
+    copies have different UVs get ``NaN`` UVs (the ``uv`` projection refuses such a map,
+    :func:`growcli.textures.uv_problem`).
 
     Parameters
     ----------
     path : str or os.PathLike
         Any format trimesh reads (PLY, OBJ, STL, GLB, ...); scenes are concatenated, polygons
         triangulated.
+    uv : bool
+        Also return the UVs.
 
     Returns
     -------
     V : (n, 3) float64
     F : (m, 3) int64
+    uv : (n, 2) float64 or None
+        Only with ``uv=True``; ``None`` when the file has none.
 
     Raises
     ------
@@ -664,8 +696,41 @@ def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
     mesh = read_trimesh(path)
     V = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
     F = np.ascontiguousarray(mesh.faces, dtype=np.int64)
+    tex = mesh.vertex_attributes.get("uv")
+    if tex is not None:
+        tex = np.asarray(tex, dtype=np.float64)
+        if tex.shape != (len(V), 2) or not np.isfinite(tex).all():
+            raise MeshError(f"{path}: the UVs are malformed (expected ({len(V)}, 2) finite numbers, "
+                            f"got shape {tex.shape})")
+        V, F, tex = _weld(V, F, tex)
     try:
         check_mesh(V, F)
     except MeshError as exc:
         raise MeshError(f"{path}: {exc}") from None
-    return V, F
+    return (V, F, tex) if uv else (V, F)
+
+
+def primitive_uv(shape: str, V: np.ndarray, **params) -> np.ndarray | None:
+    """Natural UVs ``(n, 2)`` of a primitive's vertices ``V`` (built with ``params``), or ``None``.
+
+    ``disc``, ``rectangle``, ``triangle``: planar, the shape's bounding square / rectangle mapped onto
+    ``[0, 1]²`` (``u`` along ``+x``, ``v`` along ``+y``); seam-free, so remeshing interpolates them
+    exactly. ``cylinder``: ``u`` the azimuth from ``+x`` (one turn = 1, in ``[0, 1)``), ``v = z /
+    height``; ``u`` jumps from ~1 back to 0 across the ``+x`` side (exact at the vertices, where
+    textures are sampled). ``icosphere``: none (no UV map of a sphere is free of seams and poles;
+    the ``spherical`` projection serves it).
+    """
+    V = np.asarray(V, dtype=np.float64)
+    if shape == "disc":
+        r = params.get("radius", 1.0)
+        return np.stack([V[:, 0] / (2 * r) + 0.5, V[:, 1] / (2 * r) + 0.5], axis=1)
+    if shape == "rectangle":
+        return np.stack([V[:, 0] / params["width"] + 0.5, V[:, 1] / params["height"] + 0.5], axis=1)
+    if shape == "triangle":
+        size = params["size"]
+        h = size * math.sqrt(3.0) / 6.0  # inradius: the base is at y = -h, the top corner at 2h
+        return np.stack([V[:, 0] / size + 0.5, (V[:, 1] + h) / (3.0 * h)], axis=1)
+    if shape == "cylinder":
+        u = np.mod(np.arctan2(V[:, 1], V[:, 0]), 2.0 * math.pi) / (2.0 * math.pi)
+        return np.stack([np.where(u >= 1.0, 0.0, u), V[:, 2] / params["height"]], axis=1)
+    return None

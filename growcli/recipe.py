@@ -49,6 +49,8 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from . import expr
+
 __all__ = [
     "Diagnostic",
     "RecipeError",
@@ -917,11 +919,53 @@ class NearRegion(_Model):
     near: Near
 
 
-_mask_field, _mask_type = _not_yet("mask regions (a texture) are", 4)
+TEXTURE_CHANNELS = ("r", "g", "b", "a")
+
+
+def _size2(v: Any) -> Any:
+    # one number: the same size along both texture directions
+    return [v, v] if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+
+
+def _pair_positive(v: list[float]) -> list[float]:
+    if min(v) <= 0:
+        raise _check("", f"got {v} (expected sizes > 0)")
+    return v
+
+
+class ImageProjection(_Model):
+    """An image and how surface points find their texel: shared by textures and mask regions
+    (growcli/textures.py)."""
+
+    file: Path = Field(description="image file, relative to the recipe's folder")
+    projection: Literal["planar", "cylindrical", "spherical", "uv"] = "planar"
+    axis: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+    center: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    size: Annotated[
+        list[float], BeforeValidator(_size2), Field(min_length=2, max_length=2), AfterValidator(_pair_positive)
+    ] = Field(default_factory=lambda: [1.0, 1.0])
+    offset: Annotated[list[float], Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [0.0, 0.0])
+    wrap: Literal["repeat", "clamp"] = "repeat"
+
+    @field_validator("file", mode="before")
+    @classmethod
+    def _resolve(cls, v: Any, info: ValidationInfo) -> Path:
+        if not isinstance(v, str) or not v:
+            raise _check("", f"got {_describe(v)} (expected a file path)")
+        base = Path((info.context or {}).get("base_dir", "."))
+        p = (base / v).resolve()
+        if not p.is_file():
+            raise _check("", f"texture file not found: {p}")
+        return p
+
+
+class MaskImage(ImageProjection):
+    channel: Literal[TEXTURE_CHANNELS] = "r"  # type: ignore[valid-type]
+    threshold: UnitFloat | None = None  # None: a soft mask (the channel value); else 1 where value >= threshold
 
 
 class MaskRegion(_Model):
-    mask: _mask_type = _mask_field
+    mask: MaskImage
 
 
 _REGIONS = [
@@ -1025,9 +1069,6 @@ class Curve(_Tool):
         return self
 
 
-TEXTURE_CHANNELS = ("r", "g", "b", "a")
-
-
 def _channel_shorthand(v: Any) -> Any:
     # `d1: r` is short for `d1: {channel: r}` (the value's default range)
     return {"channel": v} if isinstance(v, str) else v
@@ -1062,43 +1103,111 @@ class TextureChannels(_Model):
         return self
 
 
-def _size2(v: Any) -> Any:
-    # one number: the same size along both texture directions
-    return [v, v] if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+class Texture(ImageProjection):
+    channels: TextureChannels
 
 
-def _pair_positive(v: list[float]) -> list[float]:
-    if min(v) <= 0:
-        raise _check("", f"got {v} (expected sizes > 0)")
+def _expression(v: Any) -> Any:
+    # a number is a constant expression (handy with --set); the text is kept as written
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return repr(v)
     return v
 
 
-class Texture(_Model):
-    file: Path = Field(description="image file, relative to the recipe's folder")
-    projection: Literal["planar", "cylindrical", "spherical", "uv"] = "planar"
-    axis: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+def _parsed(v: str) -> str:
+    try:
+        expr.parse(v)
+    except expr.ExprError as e:
+        raise _check("", e.oneline()) from None
+    return v
+
+
+Expression = Annotated[str, BeforeValidator(_expression), AfterValidator(_parsed)]
+FIELD_VALUES = ("d1", "d2", "angle", "intensity", "time_offset", "pace")
+
+
+class Procedural(_Model):
+    """Per-vertex values as expressions of the material position, distance and time (growcli/procedural.py)."""
+
+    d1: Expression | None = None
+    d2: Expression | None = None
+    angle: Expression | None = None
+    intensity: Expression | None = None
+    time_offset: Expression | None = None
+    pace: Expression | None = None
+    source: Selector | None = None  # where d (geodesic distance) is measured from
     center: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
-    size: Annotated[
-        list[float], BeforeValidator(_size2), Field(min_length=2, max_length=2), AfterValidator(_pair_positive)
-    ] = Field(default_factory=lambda: [1.0, 1.0])
-    offset: Annotated[list[float], Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [0.0, 0.0])
-    channels: TextureChannels
-    wrap: Literal["repeat", "clamp"] = "repeat"
+    axis: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
 
-    @field_validator("file", mode="before")
-    @classmethod
-    def _resolve(cls, v: Any, info: ValidationInfo) -> Path:
-        if not isinstance(v, str) or not v:
-            raise _check("", f"got {_describe(v)} (expected a file path)")
-        base = Path((info.context or {}).get("base_dir", "."))
-        p = (base / v).resolve()
-        if not p.is_file():
-            raise _check("", f"texture file not found: {p}")
-        return p
+    def expressions(self) -> dict[str, str]:
+        """The values given, ``{value: text}`` in :data:`FIELD_VALUES` order."""
+        return {k: getattr(self, k) for k in FIELD_VALUES if getattr(self, k) is not None}
+
+    @model_validator(mode="after")
+    def _uses(self):
+        given = self.expressions()
+        if not given:
+            raise _check("", f"a field needs at least one of: {', '.join(FIELD_VALUES)}")
+        for k, text in given.items():
+            ex = expr.parse(text)
+            if "d" in ex.names and self.source is None:
+                raise _check(k, "uses d, the geodesic distance from source, but there is no source"
+                                " (add source: a selector, e.g. {apex: [0, 0, 1]})")
+            if k in ("time_offset", "pace") and "t" in ex.names:
+                raise _check(k, f"{k} may not depend on t (it sets when each vertex grows)")
+            if ex.constant:  # the same everywhere: check its value now
+                try:
+                    value = float(expr.evaluate(ex, {}, 1)[0])
+                except expr.ExprError as e:
+                    raise _check(k, e.oneline()) from None
+                if k in ("d1", "d2", "pace") and value <= 0:
+                    raise _check(k, f"{text!r} is {value:g} (expected > 0)")
+        return self
 
 
-_expr_field, _expr_type = _not_yet("procedural fields are", 4)
-_interp_field, _interp_type = _not_yet("Laplace interpolation of painted values is", 4)
+class PaintedPoint(_Model):
+    """Values painted at one surface point, spread over the surface by :class:`Interpolate`."""
+
+    at: Selector
+    d1: PosFloat | None = None
+    d2: PosFloat | None = None
+    angle: float | None = None  # degrees from the painted frame; 0 when d1, d2 are given without it
+    intensity: UnitFloat | None = None
+
+    @model_validator(mode="after")
+    def _values(self):
+        if (self.d1 is None) != (self.d2 is None):
+            raise _check("d2" if self.d2 is None else "d1", "d1 and d2 are painted together (give both)")
+        if self.d1 is None and self.angle is not None:
+            raise _check("angle", "an angle needs d1 and d2 (the tensor it orients)")
+        if self.d1 is None and self.intensity is None:
+            raise _check("", "a painted point needs d1 and d2, intensity, or both")
+        if self.d1 is not None and self.angle is None:
+            self.angle = 0.0
+        return self
+
+    def painted(self) -> tuple[str, ...]:
+        """The values this point paints, among ``d1, d2, angle, intensity``."""
+        tensor = ("d1", "d2", "angle") if self.d1 is not None else ()
+        return tensor + (("intensity",) if self.intensity is not None else ())
+
+
+class Interpolate(_Model):
+    """Sparse painted values spread by harmonic (Laplace) interpolation (growcli/painting.py)."""
+
+    points: Annotated[list[PaintedPoint], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _same_values(self):
+        first = self.points[0].painted()
+        for i, p in enumerate(self.points[1:], 1):
+            if p.painted() != first:
+                raise _check(f"points.{i}", f"paints {', '.join(p.painted())} but points.0 paints {', '.join(first)} "
+                             "(every point paints the same values)")
+        return self
+
+    def painted(self) -> tuple[str, ...]:
+        return self.points[0].painted()
 
 
 class Surface(_Tool):
@@ -1110,8 +1219,8 @@ class Surface(_Tool):
     rigid: bool = False
     stiffness: PosFloat = 1.0
     texture: Texture | None = None  # per-vertex values painted from an image (growcli/textures.py)
-    field: _expr_type = _expr_field
-    interpolate: _interp_type = _interp_field
+    field: Procedural | None = None  # per-vertex values from expressions (growcli/procedural.py)
+    interpolate: Interpolate | None = None  # sparse painted values, spread by Laplace interpolation
 
     @model_validator(mode="after")
     def _growth(self):
@@ -1119,7 +1228,23 @@ class Surface(_Tool):
             raise _check("growth", "a rigid surface does not grow (remove growth or rigid)")
         if self.rigid and self.texture is not None:
             raise _check("texture", "a rigid surface does not grow (remove texture or rigid)")
-        painted = self.texture is not None and self.texture.channels.d1 is not None and self.texture.channels.d2 is not None
+        if self.rigid and self.interpolate is not None:
+            raise _check("interpolate", "a rigid surface does not grow (remove interpolate or rigid)")
+        if self.rigid and self.field is not None:
+            raise _check("field", "a rigid surface does not grow (remove field or rigid)")
+        mapped = () if self.texture is None else tuple(
+            k for k in ("d1", "d2", "angle", "intensity") if getattr(self.texture.channels, k) is not None)
+        spread = () if self.interpolate is None else self.interpolate.painted()
+        both = [k for k in mapped if k in spread]
+        if both:
+            raise _check("interpolate", f"the texture and interpolate both paint {', '.join(both)} (keep one source "
+                         "per value)")
+        computed = () if self.field is None else tuple(self.field.expressions())
+        for k in computed:
+            if k in mapped + spread:
+                source = "the texture" if k in mapped else "interpolate"
+                raise _check(f"field.{k}", f"{source} and field both paint {k} (keep one source per value)")
+        painted = {"d1", "d2"} <= set(mapped + spread + computed)
         if not self.rigid and self.growth is None and not painted:
             raise _check("growth", "missing required key 'growth' (a surface that is not rigid needs growth)")
         return self
@@ -1128,8 +1253,10 @@ class Surface(_Tool):
     def _dump(self, handler):
         # an absent texture is left out of resolved recipes (they stay as they were before textures)
         out = handler(self)
-        if self.texture is None and isinstance(out, dict):
-            out.pop("texture", None)
+        if isinstance(out, dict):
+            for key in ("texture", "interpolate", "field"):
+                if getattr(self, key) is None:
+                    out.pop(key, None)
         return out
 
 

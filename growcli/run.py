@@ -50,18 +50,21 @@ class SetupError(Exception):
 
 def initial_surface(recipe: rc.Recipe) -> Surface:
     """The recipe's initial mesh at rest."""
-    from .primitives import load_mesh, make_primitive
+    from .primitives import load_mesh, make_primitive, primitive_uv
 
     m = recipe.mesh
     try:
         if isinstance(m, rc.FileMesh):
-            V, F = load_mesh(m.file)
+            V, F, uv = load_mesh(m.file, uv=True)
         else:
             params = m.model_dump(exclude={"shape"})
             V, F = make_primitive(m.shape, **params)
+            uv = primitive_uv(m.shape, V, **params)
     except (MeshError, ValueError, FileNotFoundError) as e:
         raise SetupError(f"mesh: {e}") from e
-    return Surface.from_mesh(V, F)
+    surf = Surface.from_mesh(V, F)
+    # the UVs (for `projection: uv`, read on the initial mesh only) are carried like any field
+    return surf if uv is None else surf.with_(fields={**surf.fields, "uv": uv})
 
 
 def engine_config(recipe: rc.Recipe) -> EngineConfig:
@@ -131,7 +134,8 @@ def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
                 mask = np.zeros(n, dtype=bool)
                 mask[surf.F[f, int(np.argmax(b))]] = True  # the corner nearest the point
             else:
-                mask = region_mask(body.select, surf.V, surf.F, where).astype(bool)
+                # a soft mask region selects where it is at least one half
+                mask = region_mask(body.select, surf.V, surf.F, where, surf.fields.get("uv")) >= 0.5
         except ValueError as e:
             raise SetupError(str(e)) from e
         if not mask.any():
@@ -298,7 +302,10 @@ def run_into(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
     try:
         for k in range(start + 1, t.n_steps + 1):
             t0, t1 = (k - 1) * t.step, k * t.step
-            logM = tools.log_metric(surf, t0, t.step)
+            try:
+                logM = tools.log_metric(surf, t0, t.step)
+            except ValueError as e:  # a painted value gone bad mid-run (a field at a remeshed vertex)
+                raise RunFailed(str(e)) from e
             stiff = tools.stiffness(surf)
             if stiff is not None:
                 surf.fields["stiffness"] = stiff

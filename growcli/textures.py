@@ -21,8 +21,12 @@ cylindrical     ``s = azimuth / 2π`` (azimuth of ``q`` around ``a`` from ``u`` 
                 ``[0, 2π)``), ``t = (q·a − offset[1]) / size[1]``
 spherical       ``s = azimuth / 2π`` as above, ``t = 1 − polar / π`` (``polar`` the angle from ``+a``:
                 ``t = 0`` at the ``−a`` pole, ``1`` at the ``+a`` pole)
-uv              the mesh's per-vertex ``uv`` field (none of the primitives has one: refused at setup)
+uv              the mesh's per-vertex ``uv`` field ``(n, 2)``: ``s = u``, ``t = v`` (meshes read from
+                files with UVs, and the flat primitives and the cylinder: :func:`growcli.primitives.primitive_uv`)
 =============== ==================================================================================
+
+Mask regions (``region: {mask: ...}``) sample one channel the same way: the mask is the clipped
+value ``c`` (soft), or ``1`` where ``c >= threshold`` and ``0`` elsewhere (:func:`mask_values`).
 
 Channel mapping: a channel value ``c``, clipped to ``[0, 1]`` (float images may hold more), maps to ``lo + c · (hi − lo)`` of the value's
 ``range``. A one-channel (grey) image gives that channel for ``r``, ``g`` and ``b``; a missing alpha
@@ -46,6 +50,8 @@ __all__ = [
     "project",
     "channel_index",
     "vertex_values",
+    "mask_values",
+    "uv_problem",
     "field_name",
 ]
 
@@ -56,7 +62,8 @@ _CACHE: dict[str, np.ndarray] = {}
 
 
 def field_name(tool: str, value: str) -> str:
-    """Name of the surface field holding a tool's sampled ``value`` (one of :data:`VALUES`)."""
+    """Name of the surface field holding a tool's painted ``value`` (one of :data:`VALUES`): sampled
+    from its texture, or spread from its ``interpolate`` points (:mod:`growcli.painting`)."""
     return f"tex:{tool}:{value}"
 
 
@@ -126,6 +133,18 @@ def _basis(axis) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return a, u, np.cross(a, u)
 
 
+def uv_problem(uv: np.ndarray | None) -> str | None:
+    """Why a mesh's ``uv`` field cannot serve the ``uv`` projection (``None``: it can)."""
+    if uv is None:
+        return ("the mesh has no UV coordinates (uv projection needs a mesh with UVs: a file with UVs or a disc, "
+                "rectangle, triangle or cylinder; an icosphere has none: use spherical)")
+    seams = int(np.count_nonzero(~np.isfinite(np.asarray(uv, dtype=np.float64)).all(axis=1)))
+    if seams:  # growcli.primitives.load_mesh marks the vertices a file gives several UVs
+        return (f"the mesh's UV map has seams ({seams} vertices have several UVs in the file; uv projection needs "
+                "a seam-free map: use planar, cylindrical or spherical)")
+    return None
+
+
 def project(P: np.ndarray, projection: str, axis=(0.0, 0.0, 1.0), center=(0.0, 0.0, 0.0),
             size=(1.0, 1.0), offset=(0.0, 0.0), uv: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Texture coordinates ``(s, t)`` of points ``P : (n, 3)`` (module notes).
@@ -133,12 +152,13 @@ def project(P: np.ndarray, projection: str, axis=(0.0, 0.0, 1.0), center=(0.0, 0
     Raises
     ------
     ValueError
-        ``uv`` projection without a ``uv`` array, or an unknown projection.
+        ``uv`` projection without a ``uv`` array or with seams (non-finite rows), or an unknown projection.
     """
     P = np.asarray(P, dtype=np.float64)
     if projection == "uv":
-        if uv is None:
-            raise ValueError("the mesh has no UV coordinates (uv projection needs a mesh with UVs)")
+        problem = uv_problem(uv)
+        if problem:
+            raise ValueError(problem)
         uv = np.asarray(uv, dtype=np.float64)
         return uv[:, 0].copy(), uv[:, 1].copy()
     a, u, v = _basis(axis)
@@ -174,20 +194,33 @@ def channel_index(channel: str, n_channels: int) -> int:
     return i
 
 
+def _lookup(spec, P: np.ndarray, uv: np.ndarray | None) -> np.ndarray:
+    """``(n, C)`` samples at ``P`` of the image of ``spec`` (a ``recipe.ImageProjection``), through its projection."""
+    img = read_image(spec.file)
+    s, t = project(P, spec.projection, spec.axis, spec.center, spec.size, spec.offset, uv)
+    return sample(img, s, t, spec.wrap)
+
+
 def vertex_values(tex, P: np.ndarray, uv: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Per-vertex values ``{value: (n,) float64}`` of a recipe texture (``recipe.Texture``) at ``P``.
 
     Only the values ``tex.channels`` maps are returned, each ``lo + c · (hi − lo)``.
     """
-    img = read_image(tex.file)
-    s, t = project(P, tex.projection, tex.axis, tex.center, tex.size, tex.offset, uv)
-    px = sample(img, s, t, tex.wrap)
+    px = _lookup(tex, P, uv)
     out = {}
     for name in VALUES:
         ch = getattr(tex.channels, name)
         if ch is None:
             continue
         lo, hi = ch.range if ch.range is not None else DEFAULT_RANGES[name]
-        c = np.clip(px[:, channel_index(ch.channel, img.shape[2])], 0.0, 1.0)
+        c = np.clip(px[:, channel_index(ch.channel, px.shape[1])], 0.0, 1.0)
         out[name] = lo + c * (hi - lo)
     return out
+
+
+def mask_values(mask, P: np.ndarray, uv: np.ndarray | None = None) -> np.ndarray:
+    """``(n,) float64`` in [0, 1]: a mask region's (``recipe.MaskImage``) channel at ``P``, clipped,
+    or ``1`` where it is ``>= mask.threshold`` and ``0`` elsewhere."""
+    px = _lookup(mask, P, uv)
+    c = np.clip(px[:, channel_index(mask.channel, px.shape[1])], 0.0, 1.0)
+    return c if mask.threshold is None else (c >= mask.threshold).astype(np.float64)

@@ -48,7 +48,8 @@ Tools:
   plane from its first tangent (:func:`growcli.growth.tangent_frames`: ``+x`` for a ``+z`` normal),
   about one per edge length and at least 8.
 - **Surface**: the region is resolved **once**, on the initial mesh (it is painted on the material,
-  paper §4.3), into a float mask field ``mask:<name>`` that remeshing carries; ``(d1, d2, angle)``
+  paper §4.3), into a float mask field ``mask:<name>`` that remeshing carries (0/1, or soft values
+  in [0, 1] for a ``mask`` image region); ``(d1, d2, angle)``
   with ``angle`` from the painted frame direction ``frame_dir``; weight ``mask · intensity · Ī``;
   a vertex grows while ``0 ≤ (t − t0)·pace < 1``. Rigid: no growth at all (every tool's growth and
   the global one are multiplied by ``1 − mask``, the largest mask of the enabled rigid tools), for the
@@ -57,7 +58,12 @@ Tools:
   ``stiffness`` field the engine reads. A ``texture`` (:mod:`growcli.textures`) is sampled once, on
   the initial mesh's vertex positions, into fields ``tex:<name>:<value>`` carried like the mask; its
   painted ``d1``/``d2``/``angle`` replace the constants of ``growth`` per vertex and its painted
-  ``intensity`` multiplies the weight.
+  ``intensity`` multiplies the weight. ``interpolate`` (:mod:`growcli.painting`) spreads values
+  painted at a few points over the initial mesh by harmonic interpolation into the same fields
+  (each value comes from one source: the schema refuses a texture and points painting the same).
+  ``field`` (:mod:`growcli.procedural`) gives values as expressions of material variables: stored
+  like a texture's (``field:<name>:<value>``) when they do not depend on ``t``, else evaluated at
+  each step's midpoint; a ``time_offset`` or ``pace`` expression makes the window per vertex.
 
 ``frame_dir`` is the painted tangent direction of surfaces and of the global tensor growth: on the
 initial mesh :func:`growcli.growth.tangent_frames` of the vertex normals (``+x`` on a flat sheet in
@@ -84,7 +90,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import growth
+from . import growth, procedural
 from . import recipe as rc
 from .geodesic import HeatSolver, closest_points, radial_directions
 from .mesh import build_topology, edge_lengths, vertex_normals
@@ -272,8 +278,11 @@ def _unit(v) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def region_mask(region, V: np.ndarray, F: np.ndarray, where: str = "region") -> np.ndarray:
-    """``(n,) bool`` vertices of a region (docs/recipes.md, "Selectors and regions").
+def region_mask(region, V: np.ndarray, F: np.ndarray, where: str = "region",
+                uv: np.ndarray | None = None) -> np.ndarray:
+    """``(n,) bool`` vertices of a region (docs/recipes.md, "Selectors and regions"), or for a ``mask``
+    region ``(n,) float64`` in [0, 1] (:func:`growcli.textures.mask_values`; ``uv`` the mesh's UVs,
+    for its ``uv`` projection). Constraints select where it is ``>= 0.5``.
 
     ``boundary`` and ``near`` use the geodesic (heat) distance; ``sector`` angles are measured around
     the axis through the origin from the ``+x`` side (``+y`` if the axis is ``x``), counter-clockwise
@@ -321,6 +330,10 @@ def region_mask(region, V: np.ndarray, F: np.ndarray, where: str = "region") -> 
     if isinstance(region, rc.NearRegion):
         f, b = selector_point(region.near.at, V, F, f"{where}.near.at")
         return HeatSolver(V, F).distance([f], [b])[0] <= region.near.radius
+    if isinstance(region, rc.MaskRegion):
+        from . import textures
+
+        return _sampled(textures.mask_values, region.mask, V, uv, f"{where}.mask")
     raise NotImplementedError(f"{where}: region {type(region).__name__} not supported yet")
 
 
@@ -578,17 +591,48 @@ def _texture_fields(body: rc.Surface, V: np.ndarray, uv: np.ndarray | None, wher
     """The ``tex:<name>:<value>`` fields of a surface tool's texture, sampled on the initial mesh."""
     from . import textures
 
-    tex = body.texture
-    if tex.projection == "uv" and uv is None:
-        raise ValueError(f"{where}.projection: the mesh has no UV coordinates (uv projection needs a mesh "
-                         "with UVs; the primitives have none: use planar, cylindrical or spherical)")
-    try:
-        values = textures.vertex_values(tex, V, uv)
-    except ValueError as e:
-        raise ValueError(f"{where}: {e}") from e
+    values = _sampled(textures.vertex_values, body.texture, V, uv, where)
     if any(np.any(values[k] <= 0) for k in ("d1", "d2") if k in values):
         raise ValueError(f"{where}.channels: a painted expansion factor is <= 0 (expected a range > 0)")
     return {textures.field_name(body.name, k): v for k, v in values.items()}
+
+
+def _sampled(fn, spec: rc.ImageProjection, V: np.ndarray, uv: np.ndarray | None, where: str):
+    """``fn(spec, V, uv)`` (a :mod:`growcli.textures` sampler), its errors prefixed with ``where``."""
+    from . import textures
+
+    problem = textures.uv_problem(uv) if spec.projection == "uv" else None
+    if problem:
+        raise ValueError(f"{where}.projection: {problem}")
+    try:
+        return fn(spec, V, uv)
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from e
+
+
+def _interpolated_fields(body: rc.Surface, V: np.ndarray, F: np.ndarray, fields: dict, where: str) -> dict:
+    """The ``tex:<name>:<value>`` fields of a surface tool's ``interpolate`` (:mod:`growcli.painting`),
+    spread on the initial mesh from the nearest vertex of each painted point."""
+    from . import painting, textures
+
+    pts = body.interpolate.points
+    seen: dict[int, int] = {}
+    vertices = []
+    for j, p in enumerate(pts):
+        f, b = selector_point(p.at, V, F, f"{where}.points.{j}.at")
+        v = int(F[f, int(np.argmax(b))])
+        if v in seen:
+            raise ValueError(f"{where}.points.{j}.at: lands on vertex {v}, like points.{seen[v]} (paint points at "
+                             "least an edge apart)")
+        seen[v] = j
+        vertices.append(v)
+    values = {k: np.array([getattr(p, k) for p in pts], dtype=np.float64) for k in body.interpolate.painted()}
+    N = vertex_normals(V, F)
+    try:
+        out = painting.painted_fields(V, F, N, fields["frame_dir"], np.array(vertices), values)
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from e
+    return {textures.field_name(body.name, k): v for k, v in out.items()}
 
 
 def _not_supported(where: str, what: str):
@@ -695,9 +739,16 @@ class ToolSet:
                 curves.append(_LiveCurve(body.name, ids, body.enabled))
             elif kind == "surface":
                 live = _LiveSurface(body.name, body.enabled)
-                fields[live.field] = region_mask(body.region, V, F, f"{where}.region").astype(np.float64)
+                fields[live.field] = region_mask(body.region, V, F, f"{where}.region",
+                                                 fields.get("uv")).astype(np.float64)
                 if body.texture is not None:
                     fields.update(_texture_fields(body, V, fields.get("uv"), f"{where}.texture"))
+                if body.interpolate is not None:
+                    if "frame_dir" not in fields:  # the painted frame the interpolated angles refer to
+                        fields["frame_dir"] = growth.tangent_frames(vertex_normals(V, F))
+                    fields.update(_interpolated_fields(body, V, F, fields, f"{where}.interpolate"))
+                if body.field is not None:  # expressions: stored values or material variables
+                    fields.update(procedural.setup(body, recipe, V, F, fields, fields[live.field], where))
                 surfaces.append(live)
                 need_frame = True
             else:
@@ -854,16 +905,25 @@ class ToolSet:
                 continue
             end = np.inf if spec.pace is None else spec.time_offset + 1.0 / spec.pace
             a = float(mean_intensity(spec.activation, t, dt, spec.time_offset, end)) * spec.intensity
-            if spec.texture is None:
+            computed = {}
+            if spec.field is not None:  # expressions (growcli/procedural.py), at the step's midpoint
+                computed = procedural.values(spec, self.recipe.seed, surface.fields, mask, t + 0.5 * dt,
+                                             self._paths[s.name])
+                if "time_offset" in computed or "pace" in computed:  # a per-vertex window: `a` is (n,)
+                    t0, pace = computed.pop("time_offset", spec.time_offset), computed.pop("pace", spec.pace)
+                    end = np.inf if pace is None else t0 + 1.0 / pace
+                    a = mean_intensity(spec.activation, t, dt, t0, end) * spec.intensity
+            if spec.texture is None and spec.interpolate is None and spec.field is None:
                 idx = np.flatnonzero(mask * a > 0)
                 if len(idx):
                     gg = spec.growth
                     logM[idx] += growth.log_tensor(gg.d1, gg.d2, np.radians(gg.angle), frame[idx], N[idx],
                                                    mask[idx] * a)
                 continue
-            # painted values (growcli/textures.py): the texture's channels replace the constants
+            # painted values (a texture's channels, interpolated points) replace the constants
             gg = spec.growth or rc.TensorGrowth(d1=1.0, d2=1.0)
             tex = {k: surface.fields.get(f"tex:{s.name}:{k}") for k in ("d1", "d2", "angle", "intensity")}
+            tex.update(computed)
             w = mask * a
             if tex["intensity"] is not None:
                 w = w * np.asarray(tex["intensity"], dtype=np.float64)

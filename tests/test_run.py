@@ -188,6 +188,21 @@ def test_engine_error_marks_the_manifest_failed(tmp_path, monkeypatch):
     assert m["status"] == "failed" and "simulated engine fault" in m["reason"]
 
 
+def test_a_painted_value_gone_bad_mid_run_fails_the_run_with_its_reason(tmp_path, monkeypatch, capsys):
+    """A procedural field can only fail mid-run at a vertex remeshing made (setup checks the
+    initial mesh at every step): the run fails with the field's message, not an internal error."""
+    from growcli.tools import ToolSet
+
+    def bad(self, surface, t, dt):
+        raise ValueError("tools.0.surface.field.d1: d1 is -1 at vertex 7")
+
+    monkeypatch.setattr(ToolSet, "log_metric", bad)
+    assert run(write_recipe(tmp_path), tmp_path / "b") == 1
+    m = json.loads((tmp_path / "b" / "tiny" / "manifest.json").read_text())
+    assert m["status"] == "failed" and m["reason"].endswith("d1 is -1 at vertex 7")
+    assert "internal error" not in capsys.readouterr().err
+
+
 CONSTRAINED = """\
 name: sheet
 seed: 2
