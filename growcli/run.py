@@ -95,16 +95,6 @@ def build_collider(c) -> col.Collider:
     return col.Capsule(a=c.capsule.a, b=c.capsule.b, radius=c.capsule.radius)
 
 
-def check_held(recipe: rc.Recipe, surf: Surface) -> None:
-    """Refuse pressure on a free open sheet: its load has a net force, so there is no equilibrium
-    and the solver can only carry the sheet away until the energy blows up."""
-    m = recipe.material
-    if (m.pressure or m.compression_pressure) and not surf.topo.is_closed \
-            and not recipe.constraints and not recipe.colliders:
-        raise SetupError("material.pressure: an open sheet under pressure with nothing holding it has no "
-                         "equilibrium (the load has a net force); add constraints or colliders, or use a closed mesh")
-
-
 def check_colliders_clear(colliders, V: np.ndarray) -> None:
     """Refuse a start inside a collider: the cheapest way out of the penalty is often to carry the
     whole free sheet away from the solid, not to push it to the nearest surface."""
@@ -281,7 +271,6 @@ def run_into(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
             raise SetupError(str(e)) from e
         surf = apply_constraints(recipe, surf)
         check_colliders_clear(cfg.colliders, surf.V)
-        check_held(recipe, surf)
         rng = np.random.default_rng(recipe.seed)
         start = 0
         derivation = []

@@ -3,7 +3,8 @@
 # radially (d1 along the direction away from the spot, d2 barely around it), so five petals push out
 # of the disc and, having more length than the flat disc can hold, bend out of its plane.
 # Limitation: the side each petal bends to is left to the seeded symmetry-breaking noise -- the paper's
-# petals all curl the same way; a follower pressure to choose the side makes this open sheet diverge.
+# petals all curl the same way; a compression pressure (balanced on this free sheet, 2e-4 to 0.1)
+# does not make them curl one way either: they twist or fold over.
 # Test: the rim has as many petals (maxima of its distance to the centre) as spots, each grown well
 # beyond the disc, and the rim leaves the plane.
 name: flower

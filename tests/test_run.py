@@ -247,9 +247,16 @@ def test_a_mesh_starting_inside_a_collider_is_refused(tmp_path, capsys):
     assert not (tmp_path / "i" / "sheet").exists()  # refused before anything was written
 
 
-def test_pressure_on_a_free_open_sheet_is_refused(tmp_path, capsys):
+def test_pressure_on_a_free_open_sheet_is_balanced(tmp_path):
+    """Nothing holds the sheet, so its follower load is balanced (growcli/mechanics/pressure.py):
+    the growing dome settles where it is instead of being carried away by the net force."""
     p = tmp_path / "free.yaml"
-    text = CONSTRAINED.split("constraints:")[0]  # the same sheet, nothing holding it
-    p.write_text(text)
-    assert run(p, tmp_path / "f") == 2
-    assert "material.pressure: an open sheet under pressure" in capsys.readouterr().err
+    p.write_text(CONSTRAINED.split("constraints:")[0])  # the same sheet, nothing holding it
+    assert run(p, tmp_path / "f") == 0
+    m = json.loads((tmp_path / "f" / "sheet" / "manifest.json").read_text())
+    assert m["status"] == "done"
+    V, F, _ = io.read_mesh(tmp_path / "f" / "sheet" / "sheet.ply")
+    assert np.abs(V.mean(axis=0)).max() < 0.2  # the disc (radius 1) has not drifted
+    assert np.ptp(V[:, 2]) > 0.05  # and the grown centre has left the plane
+
+
