@@ -38,10 +38,11 @@ Tools:
   heat method's rounding of an open curve's ends (up to 1.4 edges too far there), which matters on
   bands a few edges wide. ``u`` is that of the closest point of the sampled curve; the along direction
   is interpolated in ``u`` between the control points' tangents (mean of the adjacent segment
-  directions); the curvature is the geodesic part (projected into the surface's tangent plane) of the
+  directions); the curvature ``κ = 1/ρ`` is that in space (not its geodesic part: a circle round a
+  stem is a geodesic, yet a band folding out of it into a flange must lengthen by ``r_eff / ρ``) of the
   circle through three consecutive control points, interpolated likewise, at the ends of an open
   curve their neighbour's. ``dT`` along, ``dN`` across; with ``normalize``
-  ``dT = max(1 + λ (dN − 1) r_eff κ_g, 10⁻³)``.
+  ``dT = max(1 + λ (dN − 1) r_eff κ, 10⁻³)``.
   ``intensity``, ``time_offset`` and ``pace`` are 1D textures of ``u`` (docs/recipes.md).
   ``around`` places its control points on the geodesic circle of radius ``distance`` around the
   apex vertex (isoline of the heat distance), at evenly spaced azimuths measured in the reference
@@ -412,18 +413,18 @@ def around_vertex_points(apex: int, distance: float, arc: float, heading: float,
     return closest_points(V, F, Q, candidates=_CANDIDATES)
 
 
-def polyline_curvature(P: np.ndarray, N: np.ndarray, closed: bool) -> np.ndarray:
-    """``(p,)`` geodesic curvature at the vertices of a polyline lying on a surface.
+def polyline_curvature(P: np.ndarray, N: np.ndarray | None, closed: bool) -> np.ndarray:
+    """``(p,)`` curvature at the vertices of a polyline: in space, or its geodesic part on a surface.
 
     The curvature vector of the circle through each point and its two neighbours (exact for points on
-    a circle), with its component along the surface normal ``N`` removed; 0 at the ends of an open
-    polyline and where three points are collinear.
+    a circle), with its component along the surface normal ``N`` removed when ``N`` is given; 0 at
+    the ends of an open polyline and where three points are collinear.
 
     Parameters
     ----------
     P : (p, 3) float64
-    N : (p, 3) float64
-        Unit surface normals at the points.
+    N : (p, 3) float64 or None
+        Unit surface normals at the points (geodesic curvature), or None (curvature in space).
     closed : bool
     """
     p = len(P)
@@ -440,9 +441,10 @@ def polyline_curvature(P: np.ndarray, N: np.ndarray, closed: bool) -> np.ndarray
                  - np.einsum("i,ij->ij", np.einsum("ij,ij->i", b, b), a), axb) / np.where(ok, den, 1.0)[:, None]
     cc = np.einsum("ij,ij->i", c, c)
     k = np.where((ok & (cc > 0))[:, None], c / np.where(cc > 0, cc, 1.0)[:, None], 0.0)  # towards the centre, 1/R
-    n = N[idx]
-    kg = k - np.einsum("ij,ij->i", k, n)[:, None] * n
-    out[idx] = np.linalg.norm(kg, axis=1)
+    if N is not None:
+        n = N[idx]
+        k = k - np.einsum("ij,ij->i", k, n)[:, None] * n
+    out[idx] = np.linalg.norm(k, axis=1)
     return out
 
 
@@ -482,12 +484,11 @@ class _CurveFrame:
     kappa: np.ndarray  # (q,)
 
 
-def _curve_frame(V, F, VN, face, bary, closed: bool, radius: float, solver: HeatSolver, h: float) -> _CurveFrame:
+def _curve_frame(V, F, face, bary, closed: bool, radius: float, solver: HeatSolver, h: float) -> _CurveFrame:
     """Sample the curve through the anchored control points; distance, ``u``, tangent, curvature."""
     from scipy.spatial import cKDTree
 
     P = np.einsum("pi,pij->pj", bary, V[F[face]])
-    Nc = _point_normals(V, F, face, bary, VN)
     p = len(P)
     S = p if closed else p - 1  # segments
     seg = P[(np.arange(S) + 1) % p] - P[np.arange(S)]
@@ -498,7 +499,10 @@ def _curve_frame(V, F, VN, face, bary, closed: bool, radius: float, solver: Heat
     Tc[np.arange(S)] += segdir
     Tc[(np.arange(S) + 1) % p] += segdir
     Tc /= np.maximum(np.linalg.norm(Tc, axis=1, keepdims=True), 1e-300)
-    kc = polyline_curvature(P, Nc, closed)
+    # The normalisation's rho is the curve's radius of curvature in space, not its geodesic one: a
+    # circle round a stem (or at the folded rim of a growing cap) is a geodesic, yet the band must
+    # lengthen by r_eff / rho to fold out into a flat flange (paper §4.2: a plane at lambda = 1).
+    kc = polyline_curvature(P, None, closed)
     if not closed and p >= 3:  # ends: the neighbour's value
         kc[0], kc[-1] = kc[1], kc[-2]
     # samples at most half an edge apart, projected onto the surface; u runs 0 -> 1 along them
@@ -869,7 +873,7 @@ class ToolSet:
                 continue
             if h is None:
                 h = float(edge_lengths(V, surface.topo.E).mean())
-            fr = _curve_frame(V, F, N, surface.anchor_face[c.anchors], surface.anchor_bary[c.anchors],
+            fr = _curve_frame(V, F, surface.anchor_face[c.anchors], surface.anchor_bary[c.anchors],
                               bool(spec.closed), spec.radius, heat(), h)
             if len(fr.idx) == 0:
                 continue

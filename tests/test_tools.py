@@ -460,6 +460,27 @@ def test_around_curve_is_normalised_to_keep_a_circle_flat():
     assert np.allclose(rate(L, np.c_[V[:, :2], 0 * r] / np.maximum(r, 1e-9)[:, None])[on], 1.5, atol=0.01)
 
 
+def test_normalisation_uses_the_curvature_in_space_on_a_stem():
+    # a ring round a cylinder is a geodesic (no geodesic curvature), yet to fold out into a flat flange
+    # it must lengthen by r_eff / R: the normalisation's rho is the ring's radius in space
+    from growcli.primitives import cylinder
+
+    R = 0.5
+    V, F = cylinder(R, 1.0, 0.05)
+    a = np.radians(np.arange(0, 360, 15))
+    pts = [{"point": [R * np.cos(x), R * np.sin(x), 0.5]} for x in a]
+    curve = {"curve": {"name": "ring", "points": pts, "closed": True, "radius": 0.1, "kernel": "smooth",
+                       "d_normal": 1.5, "normalize": {"factor": 1}}}
+    ts, surf = ToolSet.from_recipe(make_recipe([curve], mesh={"shape": "cylinder", "radius": R, "edge": 0.05}),
+                                   Surface.from_mesh(V, F))
+    L = ts.log_metric(surf, 0, 0.25)
+    on = np.abs(V[:, 2] - 0.5) < 0.01
+    r = np.hypot(V[:, 0], V[:, 1])
+    around = np.c_[-V[:, 1], V[:, 0], 0 * r] / r[:, None]
+    # the 24-gon through the points has the circle's curvature 1 / R (r_eff = radius / 2, smooth kernel)
+    assert np.allclose(rate(L, around)[on], 1 + 0.5 * 0.05 / R, atol=0.003)
+    assert np.allclose(rate(L, np.tile([0.0, 0.0, 1.0], (len(V), 1)))[on], 1.5, atol=0.01)
+
 def test_half_circle_around_curve_spans_its_arc():
     V, F = disc(1.0, 0.05)
     curve = {"curve": {"name": "leaf", "around": {"apex": [0, 0, 1], "distance": 0.4, "arc": 180, "heading": 90},
