@@ -1,18 +1,29 @@
-# Paper figure 2(f): a cabbage leaf grown from an expansion texture shipped with the recipe. A flat
-# disc is painted, through a planar projection of recipes/textures/cabbage_leaf.png, with isotropic
-# expansion that rises from none at the centre to most at the rim and is modulated by nine "veins"
-# around it. The rim gains more length than the interior can accommodate: the flat disc buckles into
-# a saddle-shaped cup, a few large waves along its edge (thinner sheets give more, smaller ones).
-# The texture is a 64 x 64 8-bit RGB image (r = g = b), generated with numpy + OpenImageIO:
-#   texel centre (u, v) in [-1, 1]^2 (v up), r = min(|(u, v)|, 1), theta = atan2(v, u),
-#   value = r^2 * (0.75 + 0.25 * (0.5 + 0.5 cos(9 theta)))
-# Test (tests/test_textures.py): the rim grows more than the centre, and the leaf leaves the plane.
+# Paper figure 2(f): a cabbage (savoy) leaf grown from an expansion texture shipped with the recipe.
+# A flat, very thin disc is painted, through a planar projection of recipes/textures/cabbage_leaf.png,
+# with isotropic expansion: a rim term, none inside r = 0.4, rising steeply (exponentially, length
+# 0.045) to its most at the rim and cut by ten radial veins that grow much less, plus blisters
+# (smoothed noise, clipped at 0) all over the lamina between the veins. The rim gains far more length
+# than the interior can take, in a band only ~0.1 wide, so it ruffles into many short waves that fold
+# over (a thick sheet makes fewer, longer ones), and the blisters crinkle the lamina (the veins are
+# painted but do not stand out at this mesh size).
+# The texture is a 128 x 128 8-bit grey image, generated with numpy + scipy + OpenImageIO:
+#   texel centre (u, v) in [-1, 1]^2 (v up, row 0 at the top), r = min(|(u, v)|, 1), theta = atan2(v, u)
+#   rim   = exp((r - 1) / 0.045) where r > 0.4, else 0
+#   vein  = exp(-(r * dtheta / 0.035)^2), dtheta = theta minus the nearest multiple of 36 degrees
+#   blist = max(b / std(b), 0) / 2.5, b = scipy.ndimage.gaussian_filter(
+#             numpy.random.default_rng(3).standard_normal((128, 128)), 3, mode="wrap")
+#   value = rim * (1 - 0.85 vein) + 0.3 * blist * (1 - vein) * (r < 0.97), clipped to [0, 1], to 8 bits
+# The solves of this thin sheet end on the iteration cap (500 per step; with a cap of 2000 the first
+# frame still used all its 10 000): the leaf keeps creeping into finer folds, so a frame is the
+# shape after those iterations, not an equilibrium.
+# Test (tests/test_gallery.py): the rim grows ~2.3x; at least 9 rim waves (sign changes of the height
+# above a fitted quadric, along the rim) at the recipe's thickness, more than at 10x the thickness.
 name: cabbage_leaf
 seed: 1
-description: A disc painted with an expansion texture rising to the rim crinkles like a cabbage leaf (fig. 2f).
+description: A thin disc painted with an expansion texture rising steeply to the rim crinkles like a cabbage leaf (fig. 2f).
 
-mesh: {shape: disc, radius: 1.0, edge: 0.04}
-material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.0}
+mesh: {shape: disc, radius: 1.0, edge: 0.03}
+material: {young: 1.0, poisson: 0.3, thickness: 0.002, bending: hinge, pressure: 0.0}
 time: {duration: 2.0, step: 0.1, frames: {every: 0.5}}
 solver: {perturbation: 1.0e-4}     # seeded noise so the flat sheet leaves its unstable flat state
 
@@ -26,8 +37,8 @@ tools:
         size: 2.0                   # one tile covers the disc's bounding square
         offset: [-1.0, -1.0]
         wrap: clamp
-        channels:                   # red: isotropic expansion, 1 (none) to 1.3 per unit time
-          d1: {channel: r, range: [1.0, 1.3]}
-          d2: {channel: r, range: [1.0, 1.3]}
+        channels:                   # grey: isotropic expansion, 1 (none) to 1.6 per unit time
+          d1: {channel: r, range: [1.0, 1.6]}
+          d2: {channel: r, range: [1.0, 1.6]}
 
 output: {formats: [ply], attributes: [growth, strain], preview: true}

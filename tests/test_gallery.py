@@ -180,6 +180,53 @@ def test_branching_spot_has_one_tip_per_split_spot(tmp_path, into):
     assert np.all(V[T, 2] > 1.0)  # all on the grown top
 
 
+# ---- (b) hot curves ----------------------------------------------------------------------------
+
+
+def stem_and_cap(V: np.ndarray, F: np.ndarray, bins: int = 48) -> tuple[float, float, float]:
+    """``(stem, cap, twist)`` of a mushroom grown up ``+z`` from the 0.3 sphere of the recipes.
+
+    ``stem``: median distance of the stem's vertices (``-0.5 < z < 0``) to their mean ``(x, y)``;
+    ``cap``: mean over ``bins`` azimuths (about the cap's own centre) of the cap's (``z > 0.45``)
+    largest distance to its axis; ``twist``: RMS of the azimuthal component of the cap's unit normals,
+    0 on a surface of revolution, large on pleats (whose sides face round the axis).
+    """
+    from growcli.mesh import vertex_normals
+
+    z = V[:, 2]
+    st = (z > -0.5) & (z < 0.0)
+    stem = float(np.median(np.hypot(*(V[st, :2] - V[st, :2].mean(axis=0)).T)))
+    cap = z > 0.45
+    q = V[:, :2] - V[cap, :2].mean(axis=0)
+    r = np.hypot(q[:, 0], q[:, 1])
+    k = ((np.arctan2(q[cap, 1], q[cap, 0]) + np.pi) / (2 * np.pi) * bins).astype(int) % bins
+    widest = np.array([r[cap][k == b].max() for b in range(bins)])
+    m = cap & (r > 0.1)  # not on the axis, where the azimuth is undefined
+    ephi = np.c_[-q[m, 1], q[m, 0]] / r[m, None]
+    n_phi = np.einsum("ij,ij->i", vertex_normals(V, F)[m, :2], ephi)
+    return stem, float(widest.mean()), float(np.sqrt(np.mean(n_phi**2)))
+
+
+@pytest.fixture(scope="module")
+def mushrooms(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("mushroom")
+    return {name: grow(tmp, name, "mesh.edge=0.08", tag=name) for name in ("mushroom", "mushroom_normalized")}
+
+
+def test_mushroom_caps_are_wider_than_the_stem(mushrooms):
+    for name, (V, F) in mushrooms.items():
+        stem, cap, _ = stem_and_cap(V, F)
+        assert stem == pytest.approx(0.3, abs=0.05), name  # the extruded stem keeps the sphere's radius
+        assert cap > 1.8 * stem, (name, stem, cap)  # the ring folded out into a cap (a collar: < 1.3)
+
+
+def test_normalised_mushroom_cap_is_smooth_and_the_constant_rate_one_pleated(mushrooms):
+    smooth = stem_and_cap(*mushrooms["mushroom_normalized"])[2]
+    pleated = stem_and_cap(*mushrooms["mushroom"])[2]
+    assert smooth < 0.15  # close to a surface of revolution
+    assert pleated > 0.25 and pleated > 2.5 * smooth, (smooth, pleated)
+
+
 # ---- (c) painted surfaces ------------------------------------------------------------------------
 
 
@@ -274,3 +321,37 @@ def test_flower_grows_one_petal_per_rim_spot(tmp_path):
     # the recipe does not control it)
     assert np.ptp(V[loop, 2]) > 0.2
 
+
+
+# ---- (f) expansion texture ---------------------------------------------------------------------
+
+
+def rim_waves_above_quadric(V: np.ndarray, F: np.ndarray) -> int:
+    """Waves along a disc's rim after removing its overall cup or saddle: half the sign changes,
+    around the boundary, of the height above the least-squares quadric ``z(x, y)`` of all vertices."""
+    (loop,) = boundary_loops(V, F)
+    x, y = V[:, 0], V[:, 1]
+    A = np.c_[np.ones_like(x), x, y, x * x, x * y, y * y]
+    coef = np.linalg.lstsq(A, V[:, 2], rcond=None)[0]
+    return sign_changes((V[:, 2] - A @ coef)[loop]) // 2
+
+
+@pytest.fixture(scope="module")
+def cabbage_leaves(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("cabbage")
+    return {th: grow(tmp, "cabbage_leaf", "mesh.edge=0.08", f"material.thickness={th}", tag=f"t{th}")
+            for th in (0.002, 0.02)}
+
+
+def test_cabbage_leaf_rim_grows_and_crinkles_into_many_waves(cabbage_leaves):
+    V, F = cabbage_leaves[0.002]  # the recipe's thickness
+    (loop,) = boundary_loops(V, F)
+    # the texture paints up to 1.6x per unit time at the rim (2.56x over the run), less on the veins
+    assert 2.0 < loop_length(V, loop) / (2 * np.pi) < 2.56  # measured 2.29
+    assert rim_waves_above_quadric(V, F) >= 9  # measured 10; the old smooth r^2 texture: 4
+    assert np.ptp(V[:, 2]) > 0.3  # measured 0.88
+
+
+def test_cabbage_leaf_has_more_waves_than_a_thick_one(cabbage_leaves):
+    thin, thick = (rim_waves_above_quadric(*cabbage_leaves[th]) for th in (0.002, 0.02))
+    assert thin > thick, (thin, thick)  # measured 10 > 7

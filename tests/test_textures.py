@@ -291,22 +291,3 @@ def test_texture_recipe_is_deterministic_and_round_trips(tmp_path):
         runs.append(ts.log_metric(surf, 0.0, 0.25))
     assert np.array_equal(runs[0], runs[1])
     assert 0 < np.count_nonzero(np.abs(runs[0]).sum(axis=(1, 2))) < len(runs[0])  # the left half of the image
-
-
-def test_cabbage_leaf_recipe_grows_its_rim_and_leaves_the_plane(tmp_path):
-    """recipes/cabbage_leaf.yaml (fig. 2f) at a reduced size: its shipped texture paints growth that
-    rises to the rim, so the rim lengthens (by 1.3^0.75 to 1.3 per unit time) and the disc buckles."""
-    from growcli import io
-
-    recipe = Path(__file__).resolve().parent.parent / "recipes" / "cabbage_leaf.yaml"
-    out = tmp_path / "out"
-    assert main(["run", str(recipe), "-o", str(out), "--quiet", "--set", "mesh.edge=0.1", "--set", "time.duration=1.0",
-                 "--set", "output.preview=false", "--set", "output.attributes=[]"]) == 0
-    V, F, _ = io.read_mesh(out / "cabbage_leaf" / "cabbage_leaf.ply")
-    F = np.asarray(F, dtype=np.int64)
-    E = np.sort(np.r_[F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]], axis=1)
-    edges, count = np.unique(E, axis=0, return_counts=True)
-    rim = edges[count == 1]
-    rim_growth = np.linalg.norm(V[rim[:, 0]] - V[rim[:, 1]], axis=1).sum() / (2 * np.pi)
-    assert 1.15 < rim_growth < 1.32  # measured 1.258
-    assert np.ptp(V[:, 2]) > 0.2  # measured 1.04: it cups and crinkles
