@@ -188,9 +188,38 @@ def volume(V: np.ndarray, F: np.ndarray) -> float:
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
 
 
+#: Growth can break the triangle inequality of a rest triangle; such a triangle is replaced by the
+#: nearest valid, nearly flat one, its longest edge at most ``1 − MIN_REST_SLACK`` times the sum of
+#: the other two, so every rest quantity built on it (stiffness, areas, hinge weights) stays finite.
+MIN_REST_SLACK = 1e-3
+
+
+def clamp_rest_triangles(rest_len_face: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rest triangles made valid (see :data:`MIN_REST_SLACK`).
+
+    Parameters
+    ----------
+    rest_len_face : (m, 3) float64
+        Rest length of the edge opposite each corner.
+
+    Returns
+    -------
+    L : (m, 3) float64
+        The lengths, each at most ``(1 − MIN_REST_SLACK)`` times the sum of the other two.
+    clamped : (m,) bool
+        Triangles that were changed.
+    """
+    L = np.array(rest_len_face, dtype=np.float64)
+    limit = (1.0 - MIN_REST_SLACK) * (L.sum(axis=1, keepdims=True) - L)
+    bad = L > limit
+    return np.minimum(L, limit), bad.any(axis=1)
+
+
 def rest_triangle_areas(Lbar: np.ndarray, FE: np.ndarray) -> np.ndarray:
-    """``(m,)`` areas of the rest triangles from rest edge lengths (Heron, clamped at zero)."""
-    a, b, c = Lbar[FE[:, 0]], Lbar[FE[:, 1]], Lbar[FE[:, 2]]
+    """``(m,)`` areas of the rest triangles from rest edge lengths (Heron, on the clamped triangles
+    of :func:`clamp_rest_triangles`: a broken triangle has a small area, never zero)."""
+    L, _ = clamp_rest_triangles(Lbar[FE])
+    a, b, c = L[:, 0], L[:, 1], L[:, 2]
     s2 = (a + b + c) * (-a + b + c) * (a - b + c) * (a + b - c)
     return 0.25 * np.sqrt(np.maximum(s2, 0.0))
 

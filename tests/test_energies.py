@@ -88,6 +88,27 @@ def test_membrane_clamps_invalid_rest_triangles():
 
 
 @pytest.mark.parametrize("form", bending.FORMS)
+def test_bending_weights_stay_finite_on_broken_rest_triangles(form):
+    """A rest triangle exactly on (or past) its triangle inequality has zero Heron area; the hinge
+    weights 3D|ē|²/Ā_e must use the membrane's clamped triangle, or they reach 1e290 (an anisotropic
+    spot grown around its circles diverged this way)."""
+    V, F, rng = irregular_disc(3)
+    topo = build_topology(F, len(V))
+    rest = edge_lengths(V, topo.E)
+    interior = np.flatnonzero(topo.interior_edges)
+    f = topo.EF[interior[0], 0]
+    a, b, c = topo.FE[f]
+    rest[c] = rest[a] + rest[b]  # degenerate: zero area before the clamp
+    P = bending.prepare(topo, rest, np.zeros(len(V)), 1.0, 0.3, 0.02, form=form)
+    ok = bending.prepare(topo, edge_lengths(V, topo.E), np.zeros(len(V)), 1.0, 0.3, 0.02, form=form)
+    assert np.all(np.isfinite(P.weight)) and P.weight.max() < 1e4 * ok.weight.max()
+    assert np.all(P.hinge_area > 0)
+    E, _ = bending.energy(V, P)
+    assert np.isfinite(E)
+    assert fd_check(lambda X: bending.energy(X, P), V, rng) < 1e-5
+
+
+@pytest.mark.parametrize("form", bending.FORMS)
 @pytest.mark.parametrize("mesh", [irregular_sphere, irregular_disc])
 def test_bending_gradient(form, mesh):
     V, F, rng = mesh()

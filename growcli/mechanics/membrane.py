@@ -13,9 +13,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-# Relative slack kept in the triangle inequality of rest triangles: a zero-area rest triangle has
-# no finite stiffness (its strain is undefined).
-MIN_REST_SLACK = 1e-3
+from ..mesh import clamp_rest_triangles
 
 
 @dataclass(frozen=True)
@@ -53,9 +51,8 @@ def lame_plane_stress(young: float, poisson: float, thickness: float) -> tuple[f
 def rest_layout(rest_len_face: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     """Lay rest triangles flat from their edge lengths, clamping invalid ones.
 
-    A triangle whose longest edge exceeds ``(1 − MIN_REST_SLACK)`` times the sum of the other two
-    (growth can break the triangle inequality) gets that edge shortened to the limit: the nearest
-    valid, nearly flat triangle, whose stiffness stays finite.
+    Invalid triangles are clamped by :func:`growcli.mesh.clamp_rest_triangles` (the nearest valid,
+    nearly flat triangle, whose stiffness stays finite).
 
     Parameters
     ----------
@@ -70,11 +67,7 @@ def rest_layout(rest_len_face: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]
     clamped : int
         Number of triangles that were clamped.
     """
-    L = np.array(rest_len_face, dtype=np.float64)
-    total = L.sum(axis=1, keepdims=True)
-    limit = (1.0 - MIN_REST_SLACK) * (total - L)
-    bad = L > limit
-    L = np.minimum(L, limit)
+    L, bad = clamp_rest_triangles(rest_len_face)
     l0, l1, l2 = L[:, 0], L[:, 1], L[:, 2]
     x = (l2**2 + l1**2 - l0**2) / (2.0 * l2)
     y = np.sqrt(np.maximum(l1**2 - x**2, 0.0))
@@ -82,7 +75,7 @@ def rest_layout(rest_len_face: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]
     P[:, 1, 0] = l2
     P[:, 2, 0] = x
     P[:, 2, 1] = y
-    return P, 0.5 * l2 * y, int(bad.any(axis=1).sum())
+    return P, 0.5 * l2 * y, int(bad.sum())
 
 
 def prepare(F: np.ndarray, FE: np.ndarray, rest_len: np.ndarray, young: float, poisson: float,
