@@ -1024,6 +1024,17 @@ class Spot(_Tool):
     kernel: Kernel = "gaussian"
     growth: TensorGrowth
     twist: float = 0.0
+    # None: `angle` from the radial direction (geodesic polar frame); a direction: from that world
+    # direction projected into each tangent plane (a spot that is not symmetric about its anchor)
+    frame: Direction | None = None
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        # the default frame is left out of resolved recipes (they stay as they were before frames)
+        out = handler(self)
+        if self.frame is None and isinstance(out, dict):
+            out.pop("frame", None)
+        return out
 
 
 class Normalize(_Model):

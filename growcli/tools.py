@@ -29,7 +29,11 @@ Tools:
 
 - **Spot**: anchored at a surface point; weight ``w(d / radius) · Ī``; ``(d1, d2, angle)`` in the
   geodesic polar frame, ``d1`` at ``angle + twist · t`` (degrees) from the radial direction (the
-  gradient of ``d``) towards the circumferential one (``n × radial``).
+  gradient of ``d``) towards the circumferential one (``n × radial``); with ``frame`` (a world
+  direction) from that direction projected into each tangent plane instead. A polar-frame spot is
+  symmetric about its anchor, so it grows a surface of revolution whatever its twist (the sheared
+  metric is isometric to an unsheared one); a fixed frame makes it elongate along ``d1``, and a
+  twist then winds that elongation round as the spot grows.
 - **Curve**: control points anchored on the surface; the curve is the polyline through their current
   positions, each segment cut into pieces of at most half an edge whose ends are projected onto the
   surface (the sampled curve). ``d`` is the Euclidean distance to the sampled curve, on the vertices
@@ -860,7 +864,12 @@ class ToolSet:
                 if len(idx) == 0:
                     continue
                 # an isotropic tensor ignores its frame: skip the gradient
-                R = radial_directions(V, F, d) if spec.growth.d1 != spec.growth.d2 else np.zeros_like(V)
+                if spec.growth.d1 == spec.growth.d2:
+                    R = np.zeros_like(V)
+                elif spec.frame is None:
+                    R = radial_directions(V, F, d)
+                else:  # log_tensor projects it into each tangent plane
+                    R = np.broadcast_to(_unit(spec.frame), V.shape)
                 ang = np.radians(spec.growth.angle + spec.twist * t_mid)
                 logM[idx] += growth.log_tensor(spec.growth.d1, spec.growth.d2, ang, R[idx], N[idx], w[idx])
         # curves

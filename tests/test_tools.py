@@ -158,6 +158,28 @@ def test_anisotropic_spot_frame_is_radial_then_circumferential():
     assert np.median(c90 / r90) == pytest.approx(np.log(1.6) / np.log(1.1), rel=0.03)
 
 
+def test_spot_with_a_fixed_frame_grows_along_that_direction_and_twists_it():
+    surf = sphere(0.15)
+    V = surf.V
+    N = vertex_normals(V, surf.F)
+
+    def along(a):  # unit tangent: world direction a projected into each tangent plane
+        T = a - (N @ a)[:, None] * N
+        return T / np.linalg.norm(T, axis=1, keepdims=True)
+
+    u = along(np.array([1.0, 0, 0]))
+    w = np.cross(N, u)  # a quarter turn about the normal
+    cap = V[:, 2] > 0.85
+    for twist, t, angle in ((0, 0.0, 0.0), (30, 2.875, 90.0)):  # angle + twist * (t + dt/2)
+        recipe = make_recipe([spot(growth={"d1": 1.6, "d2": 1.1, "angle": 0}, frame=[1, 0, 0], twist=twist)])
+        ts, s = ToolSet.from_recipe(recipe, surf)
+        L = ts.log_metric(s, t, 0.25)
+        first, second = (u, w) if angle == 0 else (w, u)
+        ratio = np.log(rate(L, first))[cap] / np.log(rate(L, second))[cap]
+        # d1 along the frame direction everywhere on the cap (not radially, which would mix x and y)
+        assert np.allclose(ratio, np.log(1.6) / np.log(1.1), rtol=0.02), (twist, ratio.min(), ratio.max())
+
+
 def test_anisotropic_bulge_is_longer_along_d1():
     """d1 radial (angle 0) stretches the bulge out along its meridians: it rises higher than the same
     growth laid around it (angle 90), and its radial rest lengths grow more than the circumferential."""
