@@ -180,6 +180,27 @@ def test_branching_spot_has_one_tip_per_split_spot(tmp_path, into):
     assert np.all(V[T, 2] > 1.0)  # all on the grown top
 
 
+def handedness(V: np.ndarray, F: np.ndarray, z_min: float = 1.1) -> float:
+    """``mean(n_φ n_z)`` over the vertices above ``z_min``: a pseudo-scalar (a mirror through the z
+    axis flips it), 0 for any shape with a mirror plane through the axis."""
+    from growcli.mesh import vertex_normals
+
+    N = vertex_normals(V, F)
+    r = np.hypot(V[:, 0], V[:, 1])
+    sel = (V[:, 2] > z_min) & (r > 1e-9)
+    e_phi = np.c_[-V[sel, 1], V[sel, 0], np.zeros(sel.sum())] / r[sel, None]
+    return float(np.mean(np.einsum("ij,ij->i", N[sel], e_phi) * N[sel, 2]))
+
+
+def test_twisted_spot_winds_one_way_or_the_other_with_its_twist(tmp_path):
+    small = ("mesh.edge=0.08", "time.duration=4.0")
+    h = {tw: handedness(*grow(tmp_path, "sphere_spot_twisted", *small, f"tools.0.spot.twist={tw}", tag=str(tw)))
+         for tw in (25, -25, 0)}
+    # measured 0.034, -0.025 and -0.0011
+    assert h[25] > 0 > h[-25]
+    assert min(abs(h[25]), abs(h[-25])) > 10 * abs(h[0])
+
+
 # ---- (b) hot curves ----------------------------------------------------------------------------
 
 
@@ -355,3 +376,38 @@ def test_cabbage_leaf_rim_grows_and_crinkles_into_many_waves(cabbage_leaves):
 def test_cabbage_leaf_has_more_waves_than_a_thick_one(cabbage_leaves):
     thin, thick = (rim_waves_above_quadric(*cabbage_leaves[th]) for th in (0.002, 0.02))
     assert thin > thick, (thin, thick)  # measured 10 > 7
+
+
+# ---- (b) leaf from a stem ----------------------------------------------------------------------
+
+
+def blade(V: np.ndarray) -> dict:
+    """The blade a hot curve grew at the tip of the 0.3 stem of the mushroom recipes.
+
+    ``stem``: median distance of the stem's vertices (``-0.5 < z < 0``) to their mean ``(x, y)``
+    (the axis). The blade is what lies above the stem's tip when it started (``z > 0.7``) or further
+    than 1.2 stem radii from the axis; ``extents``: its 5-95 % ranges along its principal axes,
+    smallest first (robust to a stray spike), ``axes`` those axes (columns); ``side``: the fraction
+    of its vertices on the ``+x`` side of the axis.
+    """
+    z = V[:, 2]
+    st = (z > -0.5) & (z < 0.0)
+    axis = V[st, :2].mean(axis=0)
+    stem = float(np.median(np.hypot(*(V[st, :2] - axis).T)))
+    b = (z > 0.7) | (np.hypot(*(V[:, :2] - axis).T) > 1.2 * stem)
+    X = V[b] - V[b].mean(axis=0)
+    axes = np.linalg.eigh(np.cov(X.T))[1]
+    Q = X @ axes
+    extents = np.percentile(Q, 95, axis=0) - np.percentile(Q, 5, axis=0)
+    return {"stem": stem, "extents": extents, "axes": axes, "side": float(np.mean(V[b, 0] > axis[0]))}
+
+
+def test_leaf_blade_is_thin_long_and_on_one_side_of_the_stem(tmp_path):
+    V, _ = grow(tmp_path, "leaf_from_stem", "mesh.edge=0.06")
+    m = blade(V)
+    stem, (thin, _, long) = m["stem"], m["extents"]
+    assert stem == pytest.approx(0.3, abs=0.05)  # the extruded stem keeps the sphere's radius
+    assert abs(m["axes"][1, 0]) > 0.9  # thinnest across the hot curve's x-z plane (measured 1.00)
+    assert long > 2.5 * stem, (long, stem)  # measured 3.5x
+    assert thin < 0.35 * long and thin < 1.25 * stem, (thin, long, stem)  # measured 0.29x and 1.03x
+    assert m["side"] > 0.85  # out to +x only, where the curve runs (measured 0.94)
