@@ -626,6 +626,13 @@ class Triangle(_Primitive):
         return {"size": self.size}
 
 
+def _recipe_file(v: Any, info: ValidationInfo) -> Path:
+    """A file named in a recipe, resolved against the recipe's folder (not checked to exist)."""
+    if not isinstance(v, str) or not v:
+        raise _check("", f"got {_describe(v)} (expected a file path)")
+    return (Path((info.context or {}).get("base_dir", ".")) / v).resolve()
+
+
 class FileMesh(_Model):
     file: Path = Field(description="mesh file, relative to the recipe's folder")
     edge: PosFloat
@@ -633,10 +640,7 @@ class FileMesh(_Model):
     @field_validator("file", mode="before")
     @classmethod
     def _resolve(cls, v: Any, info: ValidationInfo) -> Path:
-        if not isinstance(v, str) or not v:
-            raise _check("", f"got {_describe(v)} (expected a file path)")
-        base = Path((info.context or {}).get("base_dir", "."))
-        p = (base / v).resolve()
+        p = _recipe_file(v, info)
         if p.suffix.lower() not in MESH_SUFFIXES:
             suffix = p.suffix or "(no suffix)"
             raise _check("", f"unsupported mesh format {suffix!r} (expected one of: {', '.join(MESH_SUFFIXES)})")
@@ -950,10 +954,7 @@ class ImageProjection(_Model):
     @field_validator("file", mode="before")
     @classmethod
     def _resolve(cls, v: Any, info: ValidationInfo) -> Path:
-        if not isinstance(v, str) or not v:
-            raise _check("", f"got {_describe(v)} (expected a file path)")
-        base = Path((info.context or {}).get("base_dir", "."))
-        p = (base / v).resolve()
+        p = _recipe_file(v, info)
         if not p.is_file():
             raise _check("", f"texture file not found: {p}")
         return p
