@@ -163,9 +163,9 @@ def test_spot_with_a_fixed_frame_grows_along_that_direction_and_twists_it():
     V = surf.V
     N = vertex_normals(V, surf.F)
 
-    def along(a):  # unit tangent: world direction a projected into each tangent plane
+    def along(a):  # unit tangent: world direction a projected into each tangent plane (0 where normal)
         T = a - (N @ a)[:, None] * N
-        return T / np.linalg.norm(T, axis=1, keepdims=True)
+        return T / np.maximum(np.linalg.norm(T, axis=1, keepdims=True), 1e-12)
 
     u = along(np.array([1.0, 0, 0]))
     w = np.cross(N, u)  # a quarter turn about the normal
