@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from pydantic import BaseModel
 
 from growcli import __version__, recipe as R
+from growcli.recipe import blocks as _blocks, schema as _schema, sections as _sections, tool_schema as _tool_schema, yamltree as _yamltree
 from growcli.cli import main, parse_frames_spec
 from growcli.recipe import Diagnostic, Recipe, RecipeError, load_recipe
 
@@ -156,8 +157,8 @@ def test_all_errors_reported_in_file_order():
 
 
 def _scalar(text: str):
-    node = yaml.compose(f"v: {text}", Loader=R._Loader)
-    return R._scalar(node.value[0][1])
+    node = yaml.compose(f"v: {text}", Loader=_yamltree._Loader)
+    return _yamltree._scalar(node.value[0][1])
 
 
 @pytest.mark.parametrize(
@@ -563,7 +564,8 @@ def test_internal_errors_are_reported_not_raised(fake_engine, monkeypatch, capsy
 
 def test_docs_name_every_field():
     docs = (ROOT / "docs" / "recipes.md").read_text()
-    models = [m for m in vars(R).values() if isinstance(m, type) and issubclass(m, BaseModel) and m.__module__ == R.__name__]
+    models = [m for mod in (_blocks, _sections, _tool_schema, _schema) for m in vars(mod).values()
+              if isinstance(m, type) and issubclass(m, BaseModel) and m.__module__ == mod.__name__]
     missing = sorted({f"{m.__name__}.{f}" for m in models for f in m.model_fields if f"`{f}`" not in docs})
     assert not missing, missing
     for shape in R.SHAPES:

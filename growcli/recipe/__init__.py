@@ -1,0 +1,162 @@
+"""Recipes (this package): strict YAML loading with positions, the schema, ``--set`` overrides, and diagnostics.
+
+A recipe is read in three steps, each reporting every problem it finds with ``file:line:col``:
+
+1. YAML → a plain tree of dicts, lists and scalars, with the position of every key and value
+   (:class:`_Tree`). Scalars are resolved with the YAML 1.2 core schema (``1e-3`` is a float,
+   ``yes``/``on`` are strings) and duplicate keys are errors.
+2. ``--set key.path=value`` overrides are applied onto that tree; whatever they touch is reported
+   under the override's own text instead of a file position.
+3. The tree is validated against the pydantic models below (types, ranges, unknown keys), then a
+   few checks that need several sections at once (events against tools and duration, ...).
+
+Paths in messages use the same dotted syntax as ``--set`` (``tools.0.spot.radius``), so a
+reported path can be pasted into an override. Units and defaults are documented in
+``docs/recipes.md``; ``tests/test_recipe.py`` keeps the two in step.
+"""
+
+from __future__ import annotations
+
+from .blocks import (  # noqa: F401 - the package's public names
+    MESH_SUFFIXES,
+    NAME_PATTERN,
+    Direction,
+    Kernel,
+    Name,
+    NonNegFloat,
+    PosFloat,
+    PosInt,
+    Size3,
+    UnitFloat,
+    Vec3,
+)
+from .loading import (  # noqa: F401 - the package's public names
+    RecipeFamily,
+    load_family,
+    load_recipe,
+)
+from .reference import (  # noqa: F401 - the package's public names
+    describe_tools,
+)
+from .schema import (  # noqa: F401 - the package's public names
+    ATTRIBUTE_FORMATS,
+    FORMATS,
+    RULE_ACTIONS,
+    Bounds,
+    BoxCollider,
+    Capsule,
+    CapsuleCollider,
+    Collider,
+    Constraint,
+    Contact,
+    Event,
+    HalfSpace,
+    Limits,
+    LineAttach,
+    LineConstraint,
+    Output,
+    Pin,
+    PinConstraint,
+    PlaneAttach,
+    PlaneCollider,
+    PlaneConstraint,
+    Preview,
+    Production,
+    Recipe,
+    RuleLimits,
+    Rules,
+    RuleSet,
+    RuleSpawn,
+    RuleSplit,
+    SphereCollider,
+    Split,
+    SplitEvent,
+    StartEvent,
+    StopEvent,
+    ToolRef,
+    event_action,
+)
+from .sections import (  # noqa: F401 - the package's public names
+    MAX_STEPS,
+    OPEN_SHAPES,
+    SHAPES,
+    TEXTURE_CHANNELS,
+    AllRegion,
+    ApexSel,
+    Ball,
+    BoundaryBand,
+    BoundaryRegion,
+    Box,
+    BoxRegion,
+    Cylinder,
+    Disc,
+    FileMesh,
+    Frames,
+    FramesCount,
+    FramesEvery,
+    Growth,
+    HeightBand,
+    HeightRegion,
+    Icosphere,
+    ImageProjection,
+    MaskImage,
+    MaskRegion,
+    Material,
+    Mesh,
+    Near,
+    NearRegion,
+    Plasticity,
+    PointSel,
+    Rectangle,
+    Region,
+    Remesh,
+    SectorBand,
+    SectorRegion,
+    Select,
+    Selector,
+    Solver,
+    SphereRegion,
+    TensorGrowth,
+    Time,
+    Triangle,
+    UniformGrowth,
+    VertexSel,
+    VerticesRegion,
+)
+from .sweeps import (  # noqa: F401 - the package's public names
+    MAX_SWEEP_POINTS,
+    SWEEP_BLOCKS,
+    SWEEP_DISTRIBUTIONS,
+    SweepPoint,
+)
+from .tool_schema import (  # noqa: F401 - the package's public names
+    FIELD_VALUES,
+    Activation,
+    Around,
+    Curve,
+    CurveTool,
+    Expression,
+    Interpolate,
+    Keys,
+    Normalize,
+    PaintedPoint,
+    Procedural,
+    Spot,
+    SpotTool,
+    Surface,
+    SurfaceTool,
+    TexChannel,
+    Texture,
+    TextureChannel,
+    TextureChannels,
+    Tool,
+    Window,
+    tool_body,
+    tool_kind,
+)
+from .yamltree import (  # noqa: F401 - the package's public names
+    Diagnostic,
+    RecipeError,
+)
+
+__all__ = ["Diagnostic", "RecipeError", "Recipe", "load_recipe", "MESH_SUFFIXES"]

@@ -1,0 +1,368 @@
+"""Schema: constraints, colliders, contact, events, limits, output, rules and the whole
+:class:`Recipe`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (
+    Discriminator,
+    Field,
+    PrivateAttr,
+    Tag,
+    model_validator,
+)
+
+from .blocks import (
+    Direction,
+    Kernel,
+    Name,
+    NonNegFloat,
+    PosFloat,
+    PosInt,
+    Vec3,
+    _check,
+    _keyed,
+    _Model,
+    _one_of,
+    _tag,
+)
+from .sections import (
+    Ball,
+    Box,
+    Growth,
+    HeightBand,
+    Material,
+    Mesh,
+    Remesh,
+    Select,
+    Solver,
+    TensorGrowth,
+    Time,
+)
+from .tool_schema import Normalize, Tool, tool_body
+
+# --------------------------------------------------------------------------------------------
+# Constraints, colliders, contact, events, limits, output
+# --------------------------------------------------------------------------------------------
+
+
+class Pin(_Model):
+    select: Select
+
+
+class PlaneAttach(_Model):
+    select: Select
+    normal: Direction
+
+
+class LineAttach(_Model):
+    select: Select
+    direction: Direction
+
+
+class PinConstraint(_Model):
+    pin: Pin
+
+
+class PlaneConstraint(_Model):
+    plane: PlaneAttach
+
+
+class LineConstraint(_Model):
+    line: LineAttach
+
+
+Constraint = _keyed([("pin", PinConstraint), ("plane", PlaneConstraint), ("line", LineConstraint)], what="constraint")
+
+
+class HalfSpace(_Model):
+    point: Vec3
+    normal: Direction
+
+
+class Capsule(_Model):
+    a: Vec3
+    b: Vec3
+    radius: PosFloat
+
+
+class PlaneCollider(_Model):
+    plane: HalfSpace
+
+
+class SphereCollider(_Model):
+    sphere: Ball
+
+
+class BoxCollider(_Model):
+    box: Box
+
+
+class CapsuleCollider(_Model):
+    capsule: Capsule
+
+
+Collider = _keyed(
+    [("plane", PlaneCollider), ("sphere", SphereCollider), ("box", BoxCollider), ("capsule", CapsuleCollider)],
+    what="collider",
+)
+
+
+class Contact(_Model):
+    """Self-contact: folds repel instead of passing through each other."""
+
+    enabled: bool = False
+    distance: PosFloat | None = None  # default: half of mesh.edge
+    stiffness: PosFloat = 10.0  # relative to young · thickness / edge
+    rings: Annotated[int, Field(ge=0)] = 3
+
+
+class Split(_Model):
+    tool: Name
+    into: Annotated[int, Field(ge=2)]
+    spread: PosFloat
+
+
+class ToolRef(_Model):
+    tool: Name
+
+
+class SplitEvent(_Model):
+    at: NonNegFloat
+    split: Split
+
+
+class StopEvent(_Model):
+    at: NonNegFloat
+    stop: ToolRef
+
+
+class StartEvent(_Model):
+    at: NonNegFloat
+    start: ToolRef
+
+
+Event = _keyed([("split", SplitEvent), ("stop", StopEvent), ("start", StartEvent)], what="event")
+
+
+def event_action(ev: SplitEvent | StopEvent | StartEvent) -> str:
+    return {SplitEvent: "split", StopEvent: "stop", StartEvent: "start"}[type(ev)]
+
+
+class Limits(_Model):
+    max_vertices: PosInt = 200_000
+    max_seconds: PosFloat = 3600.0
+
+
+FORMATS = ("ply", "obj", "glb", "stl")
+ATTRIBUTE_FORMATS = ("ply", "glb")
+
+
+class Preview(_Model):
+    enabled: bool = True
+    format: Literal["png", "exr"] = "png"
+    size: Annotated[int, Field(ge=16, le=8192)] = 512
+    every_frame: bool = False
+
+
+def _pick_preview(v: Any) -> str | None:
+    if isinstance(v, bool):
+        return _tag("bool")
+    return _tag("preview") if isinstance(v, (dict, Preview)) else None
+
+
+class Output(_Model):
+    formats: Annotated[list[Literal[FORMATS]], Field(min_length=1)] = ["ply"]  # type: ignore[valid-type]
+    attributes: list[Literal["growth", "strain", "age", "rest_ratio"]] = []
+    lod: list[Annotated[float, Field(gt=0, lt=1)]] = []
+    preview: Annotated[
+        Union[Annotated[bool, Tag(_tag("bool"))], Annotated[Preview, Tag(_tag("preview"))]],
+        Discriminator(
+            _pick_preview,
+            custom_error_type=_one_of("preview", []),
+            custom_error_message="expected true, false or a mapping",
+        ),
+    ] = Field(default_factory=lambda: Preview(enabled=False))
+
+    @model_validator(mode="after")
+    def _lists(self):
+        if isinstance(self.preview, bool):  # shorthand: `preview: true` is `preview: {}`
+            self.preview = Preview(enabled=self.preview)
+        for name in ("formats", "attributes", "lod"):
+            items = getattr(self, name)
+            for j, x in enumerate(items):
+                if x in items[:j]:
+                    raise _check(f"{name}.{j}", f"{x!r} is listed twice (expected each value once)")
+        if self.attributes and not set(self.formats) & set(ATTRIBUTE_FORMATS):
+            raise _check(
+                "attributes",
+                f"attributes are written only to {' and '.join(ATTRIBUTE_FORMATS)}"
+                f" (formats has {', '.join(self.formats)})",
+            )
+        return self
+
+
+# --------------------------------------------------------------------------------------------
+# Rules (issue 5): L-system-like productions acting on spots; semantics in growcli/rules.py
+# --------------------------------------------------------------------------------------------
+
+
+class Bounds(_Model):
+    """A condition ``min <= value <= max`` (either side optional, not both)."""
+
+    min: float | None = None
+    max: float | None = None
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.min is None and self.max is None:
+            raise _check("", "a condition needs min, max or both")
+        if self.min is not None and self.max is not None and self.min > self.max:
+            raise _check("max", f"max {self.max:g} is below min {self.min:g} (expected min <= max)")
+        return self
+
+
+class RuleSplit(_Model):
+    into: Annotated[int, Field(ge=2, le=16)]
+    angle: Annotated[float, Field(gt=0, le=180)] | None = None  # None: 360 / into, evenly around
+    spread: PosFloat
+    divergence: float | None = None  # None: a random phase from the tool's stream
+
+    @model_validator(mode="after")
+    def _fits(self):
+        if self.angle is not None and self.angle * self.into > 360 * (1 + 1e-9):
+            raise _check("angle", f"{self.into} children {self.angle:g} deg apart go past a full turn"
+                                  f" (expected angle <= {360 / self.into:g})")
+        return self
+
+
+class RuleSpawn(_Model):
+    name: Name = "leaf"
+    distance: PosFloat
+    arc: Annotated[float, Field(gt=0, le=360)] = 180.0
+    heading: float = 0.0
+    divergence: float = 0.0
+    plane: Literal["normal", "vertical"] = "normal"
+    radius: PosFloat
+    kernel: Kernel = "gaussian"
+    d_tangent: PosFloat = 1.0
+    d_normal: PosFloat = 1.0
+    normalize: Normalize | None = None
+    duration: PosFloat | None = None  # None: the leaf curve grows until the end of the run
+
+
+class RuleSet(_Model):
+    growth: TensorGrowth | None = None
+    radius: PosFloat | None = None
+    twist: float | None = None
+    symbol: Name | None = None
+
+    @model_validator(mode="after")
+    def _some(self):
+        if self.growth is None and self.radius is None and self.twist is None and self.symbol is None:
+            raise _check("", "set needs at least one of: growth, radius, twist, symbol")
+        return self
+
+
+RULE_ACTIONS = ("split", "spawn", "stop", "set")
+
+
+class Production(_Model):
+    match: Name
+    age: Bounds | None = None
+    time: Bounds | None = None
+    depth: Bounds | None = None
+    height: HeightBand | None = None
+    tools: Bounds | None = None
+    weight: PosFloat = 1.0
+    split: RuleSplit | None = None
+    spawn: RuleSpawn | None = None
+    stop: Literal[True] | None = None
+    set: RuleSet | None = None
+
+    @model_validator(mode="after")
+    def _one_action(self):
+        given = [a for a in RULE_ACTIONS if getattr(self, a) is not None]
+        if len(given) != 1:
+            has = f" (has: {', '.join(given)})" if given else ""
+            raise _check("", f"a production needs exactly one action: {', '.join(RULE_ACTIONS)}{has}")
+        return self
+
+    @property
+    def action(self) -> str:
+        return next(a for a in RULE_ACTIONS if getattr(self, a) is not None)
+
+
+class RuleLimits(_Model):
+    max_depth: Annotated[int, Field(ge=0)] = 6
+    max_tools: PosInt = 64
+    on_limit: Literal["stop", "prune"] = "stop"
+
+
+class Rules(_Model):
+    limits: RuleLimits = Field(default_factory=RuleLimits)
+    productions: Annotated[list[Production], Field(min_length=1)]
+
+
+
+class Recipe(_Model):
+    """A validated recipe. Built by :func:`load_recipe`, which also sets ``source`` and
+    ``sha256``; :meth:`resolved` gives every value with defaults filled in."""
+
+    name: Name
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
+    description: str | None = None
+    mesh: Mesh
+    material: Material = Field(default_factory=Material)
+    time: Time
+    solver: Solver = Field(default_factory=Solver)
+    remesh: Remesh = Field(default_factory=Remesh)
+    growth: Growth | None = None
+    tools: list[Tool] = []
+    constraints: list[Constraint] = []
+    colliders: list[Collider] = []
+    contact: Contact = Field(default_factory=Contact)
+    events: list[Event] = []
+    rules: Rules | None = None
+    limits: Limits = Field(default_factory=Limits)
+    output: Output = Field(default_factory=Output)
+
+    _source: Path | None = PrivateAttr(default=None)
+    _sha256: str | None = PrivateAttr(default=None)
+    _overrides: tuple[str, ...] = PrivateAttr(default=())
+
+    @model_validator(mode="after")
+    def _defaults(self):
+        if self.remesh.edge is None:
+            self.remesh.edge = self.mesh.edge
+        if self.contact.distance is None:
+            self.contact.distance = 0.5 * self.mesh.edge
+        return self
+
+    @property
+    def source(self) -> Path | None:
+        """The recipe file this was loaded from."""
+        return self._source
+
+    @property
+    def sha256(self) -> str | None:
+        """SHA-256 of the recipe file's bytes (overrides not included: see ``overrides``)."""
+        return self._sha256
+
+    @property
+    def overrides(self) -> tuple[str, ...]:
+        """The ``--set`` overrides applied, in order (``--seed N`` appears as ``seed=N``)."""
+        return self._overrides
+
+    def resolved(self) -> dict[str, Any]:
+        """Every parameter, defaults filled in, as JSON-ready data (for the manifest). It
+        validates back to an equal recipe."""
+        return self.model_dump(mode="json")
+
+    def tool_names(self) -> list[str]:
+        return [tool_body(t).name for t in self.tools]
+
+

@@ -1,0 +1,468 @@
+"""Schema: the mesh, material, time, solver, remesh, engine-level growth, selectors, regions and
+activation sections (the tool models build on the last three).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+
+from .blocks import (
+    MESH_SUFFIXES,
+    Direction,
+    NonNegFloat,
+    PosFloat,
+    PosInt,
+    Size3,
+    UnitFloat,
+    Vec3,
+    _check,
+    _keyed,
+    _Model,
+    _one_of,
+    _tag,
+)
+from .yamltree import _describe
+
+# --------------------------------------------------------------------------------------------
+# Mesh
+# --------------------------------------------------------------------------------------------
+
+SHAPES = ("icosphere", "disc", "rectangle", "cylinder", "triangle")
+
+
+class _Primitive(_Model):
+    shape: str  # narrowed to a Literal by each shape; declared here so it is dumped first
+    edge: PosFloat = Field(description="target edge length of the initial mesh")
+
+    def _extents(self) -> dict[str, float]:
+        """The sizes ``edge`` may not exceed (the limits of growcli.primitives)."""
+        raise NotImplementedError
+
+    @model_validator(mode="after")
+    def _edge_fits(self):
+        for what, size in self._extents().items():
+            if self.edge > size:
+                raise _check(
+                    "edge",
+                    f"edge {self.edge:g} is larger than the {self.shape}'s {what} ({size:g}) (expected edge <= {what})",
+                )
+        return self
+
+
+class Icosphere(_Primitive):
+    shape: Literal["icosphere"]
+    radius: PosFloat = 1.0
+
+    def _extents(self):
+        return {"diameter": 2 * self.radius}
+
+
+class Disc(_Primitive):
+    shape: Literal["disc"]
+    radius: PosFloat = 1.0
+
+    def _extents(self):
+        return {"diameter": 2 * self.radius}
+
+
+class Rectangle(_Primitive):
+    shape: Literal["rectangle"]
+    width: PosFloat = 1.0
+    height: PosFloat = 1.0
+
+    def _extents(self):
+        return {"smaller side": min(self.width, self.height)}
+
+
+class Cylinder(_Primitive):
+    """An open tube along +z from z=0 to z=height."""
+
+    shape: Literal["cylinder"]
+    radius: PosFloat = 1.0
+    height: PosFloat = 1.0
+
+    def _extents(self):
+        return {"height": self.height, "diameter": 2 * self.radius}
+
+
+class Triangle(_Primitive):
+    """An equilateral triangle of side ``size``."""
+
+    shape: Literal["triangle"]
+    size: PosFloat = 1.0
+
+    def _extents(self):
+        return {"size": self.size}
+
+
+def _recipe_file(v: Any, info: ValidationInfo) -> Path:
+    """A file named in a recipe, resolved against the recipe's folder (not checked to exist)."""
+    if not isinstance(v, str) or not v:
+        raise _check("", f"got {_describe(v)} (expected a file path)")
+    return (Path((info.context or {}).get("base_dir", ".")) / v).resolve()
+
+
+class FileMesh(_Model):
+    file: Path = Field(description="mesh file, relative to the recipe's folder")
+    edge: PosFloat
+
+    @field_validator("file", mode="before")
+    @classmethod
+    def _resolve(cls, v: Any, info: ValidationInfo) -> Path:
+        p = _recipe_file(v, info)
+        if p.suffix.lower() not in MESH_SUFFIXES:
+            suffix = p.suffix or "(no suffix)"
+            raise _check("", f"unsupported mesh format {suffix!r} (expected one of: {', '.join(MESH_SUFFIXES)})")
+        if not p.is_file():
+            raise _check("", f"mesh file not found: {p}")
+        return p
+
+
+class _UnknownShape(_Model):
+    # Chosen when `shape` is present but not a known shape: reports just that, at mesh.shape.
+    model_config = ConfigDict(extra="allow", strict=True)
+    shape: Literal[SHAPES]  # type: ignore[valid-type]
+
+
+def _pick_mesh(v: Any) -> str | None:
+    if isinstance(v, BaseModel):  # serialising
+        return _tag(getattr(v, "shape", "file"))
+    if not isinstance(v, dict):
+        return _tag("icosphere")
+    if "shape" in v and "file" in v:
+        return None
+    if "shape" in v:
+        return _tag(v["shape"]) if v["shape"] in SHAPES else _tag("shape")
+    return _tag("file") if "file" in v else None
+
+
+Mesh = Annotated[
+    Union[
+        Annotated[Icosphere, Tag(_tag("icosphere"))],
+        Annotated[Disc, Tag(_tag("disc"))],
+        Annotated[Rectangle, Tag(_tag("rectangle"))],
+        Annotated[Cylinder, Tag(_tag("cylinder"))],
+        Annotated[Triangle, Tag(_tag("triangle"))],
+        Annotated[FileMesh, Tag(_tag("file"))],
+        Annotated[_UnknownShape, Tag(_tag("shape"))],
+    ],
+    Discriminator(
+        _pick_mesh,
+        custom_error_type=_one_of("mesh", ["shape", "file"]),
+        custom_error_message="expected exactly one of: shape, file",
+    ),
+]
+OPEN_SHAPES = ("disc", "rectangle", "cylinder", "triangle")
+
+# --------------------------------------------------------------------------------------------
+# Material, time, solver, remesh, engine-level growth
+# --------------------------------------------------------------------------------------------
+
+
+class Plasticity(_Model):
+    threshold: NonNegFloat
+    rate: UnitFloat
+
+
+class Material(_Model):
+    young: PosFloat = 1.0
+    poisson: Annotated[float, Field(ge=0, lt=0.5)] = 0.3
+    thickness: PosFloat = 0.02
+    bending: Literal["hinge", "mean_curvature"] = "hinge"
+    pressure: float = 0.0
+    pressure_mode: Literal["follower", "volume"] = "follower"
+    compression_pressure: NonNegFloat = 0.0
+    plasticity: Plasticity | None = None
+    curvature_plasticity: UnitFloat = 0.0
+
+
+class FramesEvery(_Model):
+    every: PosFloat
+
+
+class FramesCount(_Model):
+    count: PosInt
+
+
+Frames = _keyed([("every", FramesEvery), ("count", FramesCount)], what="frames")
+
+_STEP_TOL = 1e-9
+MAX_STEPS = 1_000_000  # each step is a full solve: more is a typo, and would not fit in memory as frame lists
+
+
+def _whole(x: float) -> int | None:
+    """``x`` as an int if it is one up to rounding noise."""
+    n = round(x)
+    return n if abs(x - n) <= _STEP_TOL * max(1.0, abs(x)) else None
+
+
+class Time(_Model):
+    duration: PosFloat
+    step: PosFloat
+    frames: Frames | None = None  # default: one frame at the end
+
+    @model_validator(mode="after")
+    def _steps(self):
+        # Frame times on the step grid keep the time loop in integer steps: a resumed run and an
+        # uninterrupted one write frames at exactly the same steps.
+        if self.step > self.duration:
+            raise _check(
+                "step", f"step {self.step:g} is longer than duration {self.duration:g} (expected step <= duration)"
+            )
+        n = _whole(self.duration / self.step)
+        if n is None:
+            raise _check(
+                "step",
+                f"duration {self.duration:g} is not a whole number of steps of {self.step:g}"
+                " (expected duration / step to be an integer)",
+            )
+        if n > MAX_STEPS:
+            raise _check("step", f"duration / step is {n:,} steps, more than {MAX_STEPS:,} (expected a larger step)")
+        if self.frames is None:
+            self.frames = FramesEvery(every=self.duration)
+        if isinstance(self.frames, FramesEvery):
+            every = self.frames.every
+            if every > self.duration * (1 + _STEP_TOL):
+                raise _check(
+                    "frames.every",
+                    f"every {every:g} is longer than duration {self.duration:g} (expected every <= duration)",
+                )
+            if _whole(every / self.step) is None:
+                raise _check(
+                    "frames.every",
+                    f"every {every:g} is not a whole number of steps of {self.step:g}"
+                    " (expected a multiple of time.step)",
+                )
+        elif self.frames.count > n:
+            raise _check(
+                "frames.count",
+                f"count {self.frames.count} is more than the {n} steps (expected count <= duration / step)",
+            )
+        return self
+
+    @property
+    def n_steps(self) -> int:
+        """Number of growth steps, ``duration / step``."""
+        return round(self.duration / self.step)
+
+    def frame_steps(self) -> tuple[int, ...]:
+        """Step numbers (1-based, after that step) at which frames 1, 2, … are written."""
+        n = self.n_steps
+        if isinstance(self.frames, FramesCount):
+            c = self.frames.count
+            return tuple((2 * k * n + c) // (2 * c) for k in range(1, c + 1))  # nearest step, exact
+        m = round(self.frames.every / self.step)
+        return tuple(range(m, n + 1, m))
+
+    def frame_times(self) -> tuple[float, ...]:
+        return tuple(s * self.step for s in self.frame_steps())
+
+
+class Solver(_Model):
+    method: Literal["lbfgs", "ncg"] = "lbfgs"
+    tolerance: PosFloat = 1e-9
+    force_tolerance: PosFloat = 1e-6
+    max_iterations: PosInt = 500
+    substeps: PosInt = 4
+    perturbation: NonNegFloat = 1e-6
+
+
+class Remesh(_Model):
+    enabled: bool = True
+    edge: PosFloat | None = None  # default: mesh.edge
+    # Split above split_ratio·edge, collapse below collapse_ratio·edge; 1 in between keeps the
+    # target inside the accepted band (so split_ratio > collapse_ratio always holds).
+    split_ratio: Annotated[float, Field(gt=1)] = 4 / 3
+    # 0.6, not Botsch & Kobbelt's 0.8: the halves of a split edge (2/3 h) must not be collapse
+    # candidates, or splits and collapses undo each other and every collapse strains the rest state.
+    collapse_ratio: Annotated[float, Field(gt=0, lt=1)] = 0.6
+    every: PosInt = 1
+
+
+class UniformGrowth(_Model):
+    uniform: PosFloat
+
+
+class TensorGrowth(_Model):
+    d1: PosFloat
+    d2: PosFloat
+    angle: float = 0.0
+
+
+Growth = _keyed(
+    [("uniform", UniformGrowth), (("d1", "d2", "angle"), TensorGrowth)], default=TensorGrowth, what="growth"
+)
+
+# --------------------------------------------------------------------------------------------
+# Selectors and regions
+# --------------------------------------------------------------------------------------------
+
+
+class PointSel(_Model):
+    point: Vec3
+
+
+class ApexSel(_Model):
+    apex: Direction
+
+
+class VertexSel(_Model):
+    vertex: Annotated[int, Field(ge=0)]
+
+
+_SELECTORS = [("point", PointSel), ("apex", ApexSel), ("vertex", VertexSel)]
+Selector = _keyed(_SELECTORS, what="selector")
+
+
+class AllRegion(_Model):
+    all: bool
+
+    @model_validator(mode="after")
+    def _true(self):
+        if not self.all:
+            raise _check("all", "all: false selects nothing (expected true)")
+        return self
+
+
+class BoundaryBand(_Model):
+    within: PosFloat
+
+
+class BoundaryRegion(_Model):
+    boundary: BoundaryBand
+
+
+class HeightBand(_Model):
+    axis: Direction = [0.0, 0.0, 1.0]
+    min: float | None = None
+    max: float | None = None
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.min is None and self.max is None:
+            raise _check("", "a height band needs min, max or both")
+        if self.min is not None and self.max is not None and self.min >= self.max:
+            raise _check("max", f"max {self.max:g} is not above min {self.min:g} (expected min < max)")
+        return self
+
+
+class HeightRegion(_Model):
+    height: HeightBand
+
+
+class SectorBand(_Model):
+    axis: Direction = [0.0, 0.0, 1.0]
+    center: float = 0.0
+    width: Annotated[float, Field(gt=0, le=360)]
+    repeat: PosInt = 1
+
+
+class SectorRegion(_Model):
+    sector: SectorBand
+
+
+class Ball(_Model):
+    center: Vec3
+    radius: PosFloat
+
+
+class SphereRegion(_Model):
+    sphere: Ball
+
+
+class Box(_Model):
+    center: Vec3
+    size: Size3
+
+
+class BoxRegion(_Model):
+    box: Box
+
+
+class VerticesRegion(_Model):
+    vertices: Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=1)]
+
+
+class Near(_Model):
+    at: Selector
+    radius: PosFloat
+
+
+class NearRegion(_Model):
+    near: Near
+
+
+TEXTURE_CHANNELS = ("r", "g", "b", "a")
+
+
+def _size2(v: Any) -> Any:
+    # one number: the same size along both texture directions
+    return [v, v] if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+
+
+def _pair_positive(v: list[float]) -> list[float]:
+    if min(v) <= 0:
+        raise _check("", f"got {v} (expected sizes > 0)")
+    return v
+
+
+class ImageProjection(_Model):
+    """An image and how surface points find their texel: shared by textures and mask regions
+    (growcli/textures.py)."""
+
+    file: Path = Field(description="image file, relative to the recipe's folder")
+    projection: Literal["planar", "cylindrical", "spherical", "uv"] = "planar"
+    axis: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+    center: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    size: Annotated[
+        list[float], BeforeValidator(_size2), Field(min_length=2, max_length=2), AfterValidator(_pair_positive)
+    ] = Field(default_factory=lambda: [1.0, 1.0])
+    offset: Annotated[list[float], Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [0.0, 0.0])
+    wrap: Literal["repeat", "clamp"] = "repeat"
+
+    @field_validator("file", mode="before")
+    @classmethod
+    def _resolve(cls, v: Any, info: ValidationInfo) -> Path:
+        p = _recipe_file(v, info)
+        if not p.is_file():
+            raise _check("", f"texture file not found: {p}")
+        return p
+
+
+class MaskImage(ImageProjection):
+    channel: Literal[TEXTURE_CHANNELS] = "r"  # type: ignore[valid-type]
+    threshold: UnitFloat | None = None  # None: a soft mask (the channel value); else 1 where value >= threshold
+
+
+class MaskRegion(_Model):
+    mask: MaskImage
+
+
+_REGIONS = [
+    ("all", AllRegion),
+    ("boundary", BoundaryRegion),
+    ("height", HeightRegion),
+    ("sector", SectorRegion),
+    ("sphere", SphereRegion),
+    ("box", BoxRegion),
+    ("vertices", VerticesRegion),
+    ("near", NearRegion),
+    ("mask", MaskRegion),
+]
+Region = _keyed(_REGIONS, what="region")
+Select = _keyed(_SELECTORS + _REGIONS, what="selection")
+

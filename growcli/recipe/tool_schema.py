@@ -1,0 +1,343 @@
+"""Schema: the growth tools (spot, curve, surface) and the ``tools`` list entry.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    AfterValidator,
+    BeforeValidator,
+    Field,
+    model_serializer,
+    model_validator,
+)
+
+from .. import expr
+from .blocks import (
+    Direction,
+    Kernel,
+    Name,
+    NonNegFloat,
+    PosFloat,
+    UnitFloat,
+    Vec3,
+    _check,
+    _keyed,
+    _Model,
+)
+from .sections import TEXTURE_CHANNELS, ImageProjection, Region, Selector, TensorGrowth
+
+# --------------------------------------------------------------------------------------------
+# Tools
+# --------------------------------------------------------------------------------------------
+
+
+class Window(_Model):
+    start: NonNegFloat = 0.0
+    duration: PosFloat | None = None  # None: until the end of the run
+
+
+class Keys(_Model):
+    keys: Annotated[list[Annotated[list[float], Field(min_length=2, max_length=2)]], Field(min_length=1)]
+    interpolation: Literal["linear", "smooth", "step"] = "linear"
+
+    @model_validator(mode="after")
+    def _keys(self):
+        for i, (t, v) in enumerate(self.keys):
+            if t < 0:
+                raise _check(f"keys.{i}", f"time {t:g} is negative (expected >= 0)")
+            if not 0 <= v <= 1:
+                raise _check(f"keys.{i}", f"intensity {v:g} is outside [0, 1]")
+            if i and t <= self.keys[i - 1][0]:
+                before = self.keys[i - 1][0]
+                raise _check(f"keys.{i}", f"time {t:g} does not come after {before:g} (expected increasing times)")
+        return self
+
+
+Activation = _keyed([("keys", Keys), (("start", "duration"), Window)], default=Window, what="activation")
+
+
+class _Tool(_Model):
+    name: Name
+    enabled: bool = True  # a disabled tool waits for a `start` event
+    activation: Activation = Field(default_factory=Window)
+
+
+class Spot(_Tool):
+    at: Selector
+    radius: PosFloat
+    kernel: Kernel = "gaussian"
+    growth: TensorGrowth
+    twist: float = 0.0
+    # None: `angle` from the radial direction (geodesic polar frame); a direction: from that world
+    # direction projected into each tangent plane (a spot that is not symmetric about its anchor)
+    frame: Direction | None = None
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        # the default frame is left out of resolved recipes (they stay as they were before frames)
+        out = handler(self)
+        if self.frame is None and isinstance(out, dict):
+            out.pop("frame", None)
+        return out
+
+
+class Normalize(_Model):
+    factor: NonNegFloat = 1.0
+
+
+class Around(_Model):
+    apex: Direction
+    distance: PosFloat
+    arc: Annotated[float, Field(gt=0, le=360)] = 360.0
+    heading: float = 0.0
+    plane: Literal["normal", "vertical"] = "normal"
+
+
+class Curve(_Tool):
+    points: Annotated[list[Selector], Field(min_length=2)] | None = None
+    around: Around | None = None
+    closed: bool | None = None  # default: False for points, arc == 360 for around
+    radius: PosFloat
+    kernel: Kernel = "gaussian"
+    d_tangent: PosFloat = 1.0
+    d_normal: PosFloat = 1.0
+    normalize: Normalize | None = None
+    intensity: Annotated[list[UnitFloat], Field(min_length=1)] | None = None
+    time_offset: Annotated[list[float], Field(min_length=1)] | None = None
+    pace: Annotated[list[PosFloat], Field(min_length=1)] | None = None
+
+    @model_validator(mode="after")
+    def _shape(self):
+        if (self.points is None) == (self.around is None):
+            raise _check("", "a curve needs exactly one of: points, around")
+        if self.around is not None:
+            full = self.around.arc == 360
+            if self.closed is not None and self.closed != full:
+                raise _check(
+                    "closed",
+                    f"closed: {str(self.closed).lower()} contradicts around.arc {self.around.arc:g}"
+                    " (an arc closes only at 360; remove closed)",
+                )
+            self.closed = full
+        elif self.closed is None:
+            self.closed = False
+        return self
+
+
+def _channel_shorthand(v: Any) -> Any:
+    # `d1: r` is short for `d1: {channel: r}` (the value's default range)
+    return {"channel": v} if isinstance(v, str) else v
+
+
+class TextureChannel(_Model):
+    channel: Literal[TEXTURE_CHANNELS]  # type: ignore[valid-type]
+    range: Annotated[list[float], Field(min_length=2, max_length=2)] | None = None  # None: the value's default
+
+
+TexChannel = Annotated[TextureChannel, BeforeValidator(_channel_shorthand)]
+
+
+class TextureChannels(_Model):
+    d1: TexChannel | None = None
+    d2: TexChannel | None = None
+    angle: TexChannel | None = None
+    intensity: TexChannel | None = None
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        names = [k for k in ("d1", "d2", "angle", "intensity") if getattr(self, k) is not None]
+        if not names:
+            raise _check("", "a texture needs at least one of: d1, d2, angle, intensity")
+        for k in ("d1", "d2"):
+            ch = getattr(self, k)
+            if ch is not None and ch.range is not None and min(ch.range) <= 0:
+                raise _check(f"{k}.range", f"got {ch.range} (expected expansion factors > 0)")
+        ch = self.intensity
+        if ch is not None and ch.range is not None and not all(0 <= x <= 1 for x in ch.range):
+            raise _check("intensity.range", f"got {ch.range} (expected intensities in [0, 1])")
+        return self
+
+
+class Texture(ImageProjection):
+    channels: TextureChannels
+
+
+def _expression(v: Any) -> Any:
+    # a number is a constant expression (handy with --set); the text is kept as written
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return repr(v)
+    return v
+
+
+def _parsed(v: str) -> str:
+    try:
+        expr.parse(v)
+    except expr.ExprError as e:
+        raise _check("", e.oneline()) from None
+    return v
+
+
+Expression = Annotated[str, BeforeValidator(_expression), AfterValidator(_parsed)]
+FIELD_VALUES = ("d1", "d2", "angle", "intensity", "time_offset", "pace")
+
+
+class Procedural(_Model):
+    """Per-vertex values as expressions of the material position, distance and time (growcli/procedural.py)."""
+
+    d1: Expression | None = None
+    d2: Expression | None = None
+    angle: Expression | None = None
+    intensity: Expression | None = None
+    time_offset: Expression | None = None
+    pace: Expression | None = None
+    source: Selector | None = None  # where d (geodesic distance) is measured from
+    center: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    axis: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+
+    def expressions(self) -> dict[str, str]:
+        """The values given, ``{value: text}`` in :data:`FIELD_VALUES` order."""
+        return {k: getattr(self, k) for k in FIELD_VALUES if getattr(self, k) is not None}
+
+    @model_validator(mode="after")
+    def _uses(self):
+        given = self.expressions()
+        if not given:
+            raise _check("", f"a field needs at least one of: {', '.join(FIELD_VALUES)}")
+        for k, text in given.items():
+            ex = expr.parse(text)
+            if "d" in ex.names and self.source is None:
+                raise _check(k, "uses d, the geodesic distance from source, but there is no source"
+                                " (add source: a selector, e.g. {apex: [0, 0, 1]})")
+            if k in ("time_offset", "pace") and "t" in ex.names:
+                raise _check(k, f"{k} may not depend on t (it sets when each vertex grows)")
+            if ex.constant:  # the same everywhere: check its value now
+                try:
+                    value = float(expr.evaluate(ex, {}, 1)[0])
+                except expr.ExprError as e:
+                    raise _check(k, e.oneline()) from None
+                if k in ("d1", "d2", "pace") and value <= 0:
+                    raise _check(k, f"{text!r} is {value:g} (expected > 0)")
+        return self
+
+
+class PaintedPoint(_Model):
+    """Values painted at one surface point, spread over the surface by :class:`Interpolate`."""
+
+    at: Selector
+    d1: PosFloat | None = None
+    d2: PosFloat | None = None
+    angle: float | None = None  # degrees from the painted frame; 0 when d1, d2 are given without it
+    intensity: UnitFloat | None = None
+
+    @model_validator(mode="after")
+    def _values(self):
+        if (self.d1 is None) != (self.d2 is None):
+            raise _check("d2" if self.d2 is None else "d1", "d1 and d2 are painted together (give both)")
+        if self.d1 is None and self.angle is not None:
+            raise _check("angle", "an angle needs d1 and d2 (the tensor it orients)")
+        if self.d1 is None and self.intensity is None:
+            raise _check("", "a painted point needs d1 and d2, intensity, or both")
+        if self.d1 is not None and self.angle is None:
+            self.angle = 0.0
+        return self
+
+    def painted(self) -> tuple[str, ...]:
+        """The values this point paints, among ``d1, d2, angle, intensity``."""
+        tensor = ("d1", "d2", "angle") if self.d1 is not None else ()
+        return tensor + (("intensity",) if self.intensity is not None else ())
+
+
+class Interpolate(_Model):
+    """Sparse painted values spread by harmonic (Laplace) interpolation (growcli/painting.py)."""
+
+    points: Annotated[list[PaintedPoint], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _same_values(self):
+        first = self.points[0].painted()
+        for i, p in enumerate(self.points[1:], 1):
+            if p.painted() != first:
+                raise _check(f"points.{i}", f"paints {', '.join(p.painted())} but points.0 paints {', '.join(first)} "
+                             "(every point paints the same values)")
+        return self
+
+    def painted(self) -> tuple[str, ...]:
+        return self.points[0].painted()
+
+
+class Surface(_Tool):
+    region: Region
+    growth: TensorGrowth | None = None
+    intensity: UnitFloat = 1.0
+    time_offset: float = 0.0
+    pace: PosFloat | None = None  # None: no end
+    rigid: bool = False
+    stiffness: PosFloat = 1.0
+    texture: Texture | None = None  # per-vertex values painted from an image (growcli/textures.py)
+    field: Procedural | None = None  # per-vertex values from expressions (growcli/procedural.py)
+    interpolate: Interpolate | None = None  # sparse painted values, spread by Laplace interpolation
+
+    @model_validator(mode="after")
+    def _growth(self):
+        if self.rigid and self.growth is not None:
+            raise _check("growth", "a rigid surface does not grow (remove growth or rigid)")
+        if self.rigid and self.texture is not None:
+            raise _check("texture", "a rigid surface does not grow (remove texture or rigid)")
+        if self.rigid and self.interpolate is not None:
+            raise _check("interpolate", "a rigid surface does not grow (remove interpolate or rigid)")
+        if self.rigid and self.field is not None:
+            raise _check("field", "a rigid surface does not grow (remove field or rigid)")
+        mapped = () if self.texture is None else tuple(
+            k for k in ("d1", "d2", "angle", "intensity") if getattr(self.texture.channels, k) is not None)
+        spread = () if self.interpolate is None else self.interpolate.painted()
+        both = [k for k in mapped if k in spread]
+        if both:
+            raise _check("interpolate", f"the texture and interpolate both paint {', '.join(both)} (keep one source "
+                         "per value)")
+        computed = () if self.field is None else tuple(self.field.expressions())
+        for k in computed:
+            if k in mapped + spread:
+                source = "the texture" if k in mapped else "interpolate"
+                raise _check(f"field.{k}", f"{source} and field both paint {k} (keep one source per value)")
+        painted = {"d1", "d2"} <= set(mapped + spread + computed)
+        if not self.rigid and self.growth is None and not painted:
+            raise _check("growth", "missing required key 'growth' (a surface that is not rigid needs growth)")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        # an absent texture is left out of resolved recipes (they stay as they were before textures)
+        out = handler(self)
+        if isinstance(out, dict):
+            for key in ("texture", "interpolate", "field"):
+                if getattr(self, key) is None:
+                    out.pop(key, None)
+        return out
+
+
+class SpotTool(_Model):
+    spot: Spot
+
+
+class CurveTool(_Model):
+    curve: Curve
+
+
+class SurfaceTool(_Model):
+    surface: Surface
+
+
+Tool = _keyed([("spot", SpotTool), ("curve", CurveTool), ("surface", SurfaceTool)], what="tool")
+
+
+def tool_body(entry: SpotTool | CurveTool | SurfaceTool) -> Spot | Curve | Surface:
+    """The tool inside a ``tools`` entry."""
+    return getattr(entry, tool_kind(entry))
+
+
+def tool_kind(entry: SpotTool | CurveTool | SurfaceTool) -> str:
+    return {SpotTool: "spot", CurveTool: "curve", SurfaceTool: "surface"}[type(entry)]
+
+
