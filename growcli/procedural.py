@@ -40,25 +40,17 @@ import numpy as np
 
 from . import expr
 from . import recipe as rc
+from .fields import UV, distance_field, value_field
 from .growth import tangent_frames
+from .selectors import selector_point
 
-__all__ = ["CHECK_TIMES", "MATERIAL", "distance_field", "material_variables", "setup", "value_field", "values"]
+__all__ = ["CHECK_TIMES", "MATERIAL", "material_variables", "setup", "values"]
 
 MATERIAL = "material:xyz"  # (n, 3) initial positions, carried
 CHECK_TIMES = 1000  # step midpoints a time-dependent expression is tried at, at setup
 _POSITIONAL = frozenset({"x", "y", "z", "h", "r", "rho", "theta", "phi"})
 _POSITIVE = ("d1", "d2", "pace")
 _BUDGET = 1 << 20  # vertex × time samples of the setup check, evaluated at once
-
-
-def value_field(tool: str, value: str) -> str:
-    """The surface field holding a tool's stored ``value`` (an expression without ``t``)."""
-    return f"field:{tool}:{value}"
-
-
-def distance_field(tool: str) -> str:
-    """The surface field holding a tool's material geodesic distance ``d``."""
-    return f"field:{tool}:d"
 
 
 @functools.lru_cache(maxsize=64)
@@ -86,7 +78,7 @@ def material_variables(P: np.ndarray, center, axis, names) -> dict[str, np.ndarr
 def _env(names, P, spec: rc.Procedural, fields: dict, tool: str, idx: np.ndarray) -> dict[str, np.ndarray]:
     env = material_variables(P[idx], spec.center, spec.axis, names) if names & _POSITIONAL else {}
     if names & {"u", "v"}:
-        uv = np.asarray(fields["uv"], dtype=np.float64)[idx]
+        uv = np.asarray(fields[UV], dtype=np.float64)[idx]
         env["u"], env["v"] = uv[:, 0], uv[:, 1]
     if "d" in names:
         env["d"] = np.asarray(fields[distance_field(tool)], dtype=np.float64)[idx]
@@ -158,15 +150,13 @@ def setup(body: rc.Surface, recipe: rc.Recipe, V: np.ndarray, F: np.ndarray, fie
         ``u``/``v`` on a mesh without UVs, a source that does not fit the mesh, an evaluation error
         or a value out of its domain in the region, with the field path.
     """
-    from .tools import selector_point  # tools imports this module
-
     spec = body.field
     where = f"{where}.field"
     parsed = {k: expr.parse(text) for k, text in spec.expressions().items()}
     used = frozenset().union(*(ex.names for ex in parsed.values()))
     n = len(V)
     out: dict[str, np.ndarray] = {}
-    if used & {"u", "v"} and "uv" not in fields:
+    if used & {"u", "v"} and UV not in fields:
         k = next(k for k, ex in parsed.items() if ex.names & {"u", "v"})
         raise ValueError(f"{where}.{k}: u and v are the mesh's UV coordinates, and the mesh has none (an "
                          "icosphere has none, nor a mesh file without them: use x, y, z, r, theta, phi… instead)")

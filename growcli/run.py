@@ -25,6 +25,7 @@ import numpy as np
 
 from . import io
 from . import recipe as rc
+from .fields import UV
 from .mechanics import colliders as col
 from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
@@ -64,7 +65,7 @@ def initial_surface(recipe: rc.Recipe) -> Surface:
         raise SetupError(f"mesh: {e}") from e
     surf = Surface.from_mesh(V, F)
     # the UVs (for `projection: uv`, read on the initial mesh only) are carried like any field
-    return surf if uv is None else surf.with_(fields={**surf.fields, "uv": uv})
+    return surf if uv is None else surf.with_(fields={**surf.fields, UV: uv})
 
 
 def engine_config(recipe: rc.Recipe) -> EngineConfig:
@@ -110,7 +111,7 @@ def check_colliders_clear(colliders, V: np.ndarray) -> None:
 
 def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
     """Mark attached vertices in the ``attach_*`` fields (remeshing carries them)."""
-    from .tools import region_mask, selector_point
+    from .selectors import region_mask, selector_point
 
     n = len(surf.V)
     fields = dict(surf.fields)
@@ -125,7 +126,7 @@ def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
                 mask[surf.F[f, int(np.argmax(b))]] = True  # the corner nearest the point
             else:
                 # a soft mask region selects where it is at least one half
-                mask = region_mask(body.select, surf.V, surf.F, where, surf.fields.get("uv")) >= 0.5
+                mask = region_mask(body.select, surf.V, surf.F, where, surf.fields.get(UV)) >= 0.5
         except ValueError as e:
             raise SetupError(str(e)) from e
         if not mask.any():

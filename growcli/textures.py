@@ -52,19 +52,12 @@ __all__ = [
     "vertex_values",
     "mask_values",
     "uv_problem",
-    "field_name",
 ]
 
 VALUES = ("d1", "d2", "angle", "intensity")
 DEFAULT_RANGES = {"d1": (1.0, 2.0), "d2": (1.0, 2.0), "angle": (0.0, 180.0), "intensity": (0.0, 1.0)}
 
 _CACHE: dict[str, np.ndarray] = {}
-
-
-def field_name(tool: str, value: str) -> str:
-    """Name of the surface field holding a tool's painted ``value`` (one of :data:`VALUES`): sampled
-    from its texture, or spread from its ``interpolate`` points (:mod:`growcli.painting`)."""
-    return f"tex:{tool}:{value}"
 
 
 def read_image(path: str | Path) -> np.ndarray:

@@ -131,6 +131,8 @@ from .sweeps import (  # noqa: F401 - the package's public names
 )
 from .tool_schema import (  # noqa: F401 - the package's public names
     FIELD_VALUES,
+    TOOL_KIND_OF_BODY,
+    TOOL_KINDS,
     Activation,
     Around,
     Curve,

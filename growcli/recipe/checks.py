@@ -13,7 +13,7 @@ from pydantic import (
 from .messages import _did_you_mean
 from .schema import Event, Production, event_action
 from .sections import _STEP_TOL, OPEN_SHAPES, Material, Mesh, Time
-from .tool_schema import Spot, Tool, Window, tool_body
+from .tool_schema import TOOL_KINDS, Spot, Tool, Window, tool_body
 from .yamltree import Diagnostic, _Tree
 
 # --------------------------------------------------------------------------------------------
@@ -66,7 +66,7 @@ def _cross_checks(tree: _Tree, ctx: dict) -> list[Diagnostic]:
         if not (isinstance(entry, dict) and len(entry) == 1):
             continue
         (kind, body), = entry.items()
-        if kind not in ("spot", "curve", "surface") or not isinstance(body, dict):
+        if kind not in TOOL_KINDS or not isinstance(body, dict):
             continue
         if not isinstance(body.get("name"), str):
             continue

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 
-from .tool_schema import Curve, Spot, Surface
+from .tool_schema import TOOL_KINDS
 
 # --------------------------------------------------------------------------------------------
 # `growcli tools`: the tool reference, generated from the schema so it cannot drift
@@ -36,7 +36,7 @@ def _schema_type(prop: dict, defs: dict) -> str:
 def describe_tools() -> str:
     """Every growth tool with its fields, types and defaults (``growcli tools``)."""
     out = []
-    for kind, model in (("spot", Spot), ("curve", Curve), ("surface", Surface)):
+    for kind, (_, model) in TOOL_KINDS.items():
         schema = model.model_json_schema()
         defs = schema.get("$defs", {})
         required = set(schema.get("required", []))

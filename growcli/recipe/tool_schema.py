@@ -329,7 +329,17 @@ class SurfaceTool(_Model):
     surface: Surface
 
 
-Tool = _keyed([("spot", SpotTool), ("curve", CurveTool), ("surface", SurfaceTool)], what="tool")
+# The tool kinds: recipe key -> (``tools`` list entry, tool body). A new kind adds its two models above
+# and one line here (and its live kind in growcli/tools/registry.py).
+TOOL_KINDS: dict[str, tuple[type[_Model], type[_Tool]]] = {
+    "spot": (SpotTool, Spot),
+    "curve": (CurveTool, Curve),
+    "surface": (SurfaceTool, Surface),
+}
+_KIND_OF_ENTRY = {entry: kind for kind, (entry, _) in TOOL_KINDS.items()}
+TOOL_KIND_OF_BODY = {body: kind for kind, (_, body) in TOOL_KINDS.items()}
+
+Tool = _keyed([(kind, entry) for kind, (entry, _) in TOOL_KINDS.items()], what="tool")
 
 
 def tool_body(entry: SpotTool | CurveTool | SurfaceTool) -> Spot | Curve | Surface:
@@ -338,6 +348,4 @@ def tool_body(entry: SpotTool | CurveTool | SurfaceTool) -> Spot | Curve | Surfa
 
 
 def tool_kind(entry: SpotTool | CurveTool | SurfaceTool) -> str:
-    return {SpotTool: "spot", CurveTool: "curve", SurfaceTool: "surface"}[type(entry)]
-
-
+    return _KIND_OF_ENTRY[type(entry)]

@@ -1,0 +1,43 @@
+"""Names of the per-vertex fields a :class:`~growcli.surface.Surface` carries (``Surface.fields``).
+
+Remeshing carries every field (interpolated at new vertices); the outputs write some of them as
+vertex attributes (docs/manifest.md). One vocabulary, spelled here only:
+
+- ``uv`` : (n, 2) texture coordinates of a file mesh or primitive (``projection: uv``).
+- ``frame_dir`` : (n, 3) the painted tangent direction of surface tools and tensor ``growth``,
+  re-projected into the tangent planes at each step (:mod:`growcli.tools.toolset`).
+- ``mask:<tool>`` : (n,) a surface tool's region, 0..1 (:func:`mask_field`).
+- ``tex:<tool>:<value>`` : (n,) a value painted by a texture or by ``interpolate`` points
+  (:func:`texture_field`).
+- ``field:<tool>:<value>`` : (n,) a procedural value stored at setup, and ``field:<tool>:d`` the
+  material geodesic distance its expressions read (:func:`value_field`, :func:`distance_field`).
+
+``growth`` is not carried: it is the output attribute :meth:`ToolSet.fields` computes.
+"""
+
+from __future__ import annotations
+
+UV = "uv"
+FRAME_DIR = "frame_dir"
+GROWTH = "growth"
+
+
+def mask_field(tool: str) -> str:
+    """The field holding surface tool ``tool``'s region mask."""
+    return f"mask:{tool}"
+
+
+def texture_field(tool: str, value: str) -> str:
+    """The field holding a tool's painted ``value`` (one of :data:`growcli.textures.VALUES`): sampled
+    from its texture, or spread from its ``interpolate`` points (:mod:`growcli.painting`)."""
+    return f"tex:{tool}:{value}"
+
+
+def value_field(tool: str, value: str) -> str:
+    """The field holding a tool's stored procedural ``value`` (an expression without ``t``)."""
+    return f"field:{tool}:{value}"
+
+
+def distance_field(tool: str) -> str:
+    """The field holding a tool's material geodesic distance ``d``."""
+    return f"field:{tool}:d"

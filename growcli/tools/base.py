@@ -1,0 +1,116 @@
+"""The interface every tool kind implements, and the contexts :class:`~growcli.tools.ToolSet` hands it.
+
+A tool kind (spot, curve, surface) is one :class:`ToolKind` subclass in its own module, registered in
+``growcli/tools/registry.py``, plus its schema entry in ``growcli/recipe/tool_schema.py``
+(``TOOL_KINDS``). The kind turns a recipe tool into a *live* tool on the initial surface
+(:meth:`ToolKind.setup`), adds its tools' growth to the log metric of each interval
+(:meth:`ToolKind.contribute`), and writes and reads its live tools in the checkpoint state
+(:meth:`ToolKind.state`, :meth:`ToolKind.restore`). Live tools are plain dataclasses with at least
+``name`` and ``enabled``; :mod:`growcli.rules` edits the spots' in place.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from ..geodesic import HeatSolver
+from ..mesh import vertex_normals
+from ..surface import Surface
+
+if TYPE_CHECKING:
+    from .toolset import ToolSet
+
+CANDIDATES = 16  # nearest vertices whose faces are searched for a closest point during the run
+
+
+def point_normals(V: np.ndarray, F: np.ndarray, face: np.ndarray, bary: np.ndarray,
+                  VN: np.ndarray | None = None) -> np.ndarray:
+    """``(p, 3)`` unit normals at surface points: barycentric blend of the vertex normals."""
+    VN = vertex_normals(V, F) if VN is None else VN
+    N = np.einsum("pi,pij->pj", bary, VN[F[face]])
+    return N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
+
+
+def not_supported(where: str, what: str):
+    raise NotImplementedError(f"{where}: {what} not supported yet")
+
+
+@dataclass
+class SetupContext:
+    """What :meth:`ToolKind.setup` may read and extend on the initial mesh.
+
+    ``fields`` is the new surface's per-vertex fields (:mod:`growcli.fields`), to add to; ``add``
+    appends surface points ``(faces (p,), barycentrics (p, 3))`` to the anchors and returns their
+    indices.
+    """
+
+    recipe: Any  # recipe.Recipe
+    V: np.ndarray
+    F: np.ndarray
+    fields: dict[str, np.ndarray]
+    add: Callable[[Any, Any], list[int]]
+
+
+@dataclass
+class GrowthContext:
+    """One interval ``[t, t + dt]`` of :meth:`ToolSet.log_metric`.
+
+    ``logM : (n, 3, 3)`` is the sum the kinds add to, in registry order; ``frame : (n, 3)`` the
+    painted frame (or None); ``rigid : (n,)`` the largest mask of the enabled rigid tools, applied
+    after every kind has contributed. :meth:`heat` is one heat-method factorisation shared by all.
+    """
+
+    surface: Surface
+    t: float
+    dt: float
+    N: np.ndarray
+    logM: np.ndarray
+    frame: np.ndarray | None
+    rigid: np.ndarray
+    _solver: HeatSolver | None = field(default=None, repr=False)
+
+    @property
+    def V(self) -> np.ndarray:
+        return self.surface.V
+
+    @property
+    def F(self) -> np.ndarray:
+        return self.surface.F
+
+    def heat(self) -> HeatSolver:
+        if self._solver is None:
+            self._solver = HeatSolver(self.V, self.F)
+        return self._solver
+
+
+class ToolKind(ABC):
+    """One kind of growth tool. Subclasses set ``name`` and ``state_key`` and implement the four methods."""
+
+    name: ClassVar[str]  # the recipe key (``spot``) and the prefix of error paths
+    state_key: ClassVar[str]  # the key of its live tools in the checkpoint state (``spots``)
+    needs_frame: ClassVar[bool] = False  # its tools read the painted frame ``frame_dir``
+
+    def check(self, spec: Any, where: str) -> None:
+        """Refuse a recipe tool this kind cannot run (``NotImplementedError`` with its path)."""
+
+    @abstractmethod
+    def setup(self, index: int, body: Any, where: str, ctx: SetupContext) -> Any:
+        """The live tool of recipe tool ``index`` (``body`` its schema model), resolved on the
+        initial mesh; may add fields and anchors through ``ctx``. Raises ValueError with ``where``."""
+
+    @abstractmethod
+    def contribute(self, tools: ToolSet, live: list, ctx: GrowthContext) -> None:
+        """Add the growth of the live tools ``live`` over the interval to ``ctx.logM``."""
+
+    @abstractmethod
+    def state(self, live: Any) -> dict:
+        """A live tool as JSON."""
+
+    @abstractmethod
+    def restore(self, state: dict, names: set[str]) -> Any:
+        """The live tool :meth:`state` wrote; ``names`` are the recipe's tool names."""

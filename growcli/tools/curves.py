@@ -1,0 +1,298 @@
+"""Curves: growth along a polyline of anchored control points (paper §4.2).
+
+Control points are anchored on the surface; the curve is the polyline through their current
+positions, each segment cut into pieces of at most half an edge whose ends are projected onto the
+surface (the sampled curve). ``d`` is the Euclidean distance to the sampled curve, on the vertices
+whose geodesic (heat) distance to it is within ``radius`` plus two edges: the geodesic test keeps
+growth from leaking onto a fold that touches the curve in space, and the Euclidean value avoids the
+heat method's rounding of an open curve's ends (up to 1.4 edges too far there), which matters on
+bands a few edges wide. ``u`` is that of the closest point of the sampled curve; the along direction
+is interpolated in ``u`` between the control points' tangents (mean of the adjacent segment
+directions); the curvature ``κ = 1/ρ`` is that in space (not its geodesic part: a circle round a
+stem is a geodesic, yet a band folding out of it into a flange must lengthen by ``r_eff / ρ``) of the
+circle through three consecutive control points, interpolated likewise, at the ends of an open
+curve their neighbour's. ``dT`` along, ``dN`` across; with ``normalize``
+``dT = max(1 + λ (dN − 1) r_eff κ, 10⁻³)``.
+``intensity``, ``time_offset`` and ``pace`` are 1D textures of ``u`` (docs/recipes.md).
+``around`` places its control points on the geodesic circle of radius ``distance`` around the
+apex vertex (isoline of the heat distance), at evenly spaced azimuths measured in the reference
+plane from its first tangent (:func:`growcli.growth.tangent_frames`: ``+x`` for a ``+z`` normal),
+about one per edge length and at least 8.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import growth
+from .. import recipe as rc
+from ..geodesic import HeatSolver, closest_points
+from ..mesh import build_topology, edge_lengths, vertex_normals
+from ..selectors import apex_vertex, selector_point, vertex_point
+from .base import CANDIDATES, GrowthContext, SetupContext, ToolKind
+from .kernels import effective_radius, kernel_weight, mean_intensity
+
+MIN_NORMALIZED_RATE = 1e-3  # floor of a normalised dT (a strongly shrinking, tightly curved curve)
+
+
+def around_points(around: rc.Around, closed: bool, V: np.ndarray, F: np.ndarray,
+                  where: str = "around") -> tuple[np.ndarray, np.ndarray]:
+    """Control points of an ``around`` curve: on the geodesic circle of radius ``distance``.
+
+    Parameters
+    ----------
+    around : recipe.Around
+    closed : bool
+        ``arc == 360``: ``P`` points at azimuths ``heading + 360 j / P``; otherwise ``P`` points from
+        ``heading − arc/2`` to ``heading + arc/2``.
+    V : (n, 3) float64
+    F : (m, 3) int64
+
+    Returns
+    -------
+    face : (P,) int64
+    bary : (P, 3) float64
+    """
+    apex = apex_vertex(V, around.apex)
+    return around_vertex_points(apex, around.distance, around.arc, around.heading, around.plane, closed, V, F, where)
+
+
+def around_vertex_points(apex: int, distance: float, arc: float, heading: float, plane: str, closed: bool,
+                         V: np.ndarray, F: np.ndarray, where: str = "around") -> tuple[np.ndarray, np.ndarray]:
+    """:func:`around_points` around a given apex vertex (the fields of ``recipe.Around`` spelt out)."""
+    fa, ba = vertex_point(F, apex)
+    VN = vertex_normals(V, F)
+    nref = VN[apex] if plane == "normal" else np.array([0.0, 0.0, 1.0])
+    e1 = growth.tangent_frames(nref[None])[0]
+    e2 = np.cross(nref, e1)
+    D = HeatSolver(V, F).distance([fa], [ba])[0]
+    topo = build_topology(F, len(V))
+    E = topo.E
+    s = distance
+    cross = (D[E[:, 0]] - s) * (D[E[:, 1]] - s) < 0
+    if cross.sum() < 3:
+        raise ValueError(f"{where}.distance: no geodesic circle of radius {s:g} around the apex fits on the mesh "
+                         f"(the furthest point is at {float(np.max(D[np.isfinite(D)])):g})")
+    a, b = E[cross, 0], E[cross, 1]
+    lam = (s - D[a]) / (D[b] - D[a])
+    X = (1 - lam)[:, None] * V[a] + lam[:, None] * V[b]
+    rel = X - V[apex]
+    az = np.degrees(np.arctan2(rel @ e2, rel @ e1))
+    o = np.argsort(az, kind="stable")
+    az, X = az[o], X[o]
+    h = float(edge_lengths(V, E).mean())
+    span = np.radians(arc) * s
+    P = min(256, max(8, math.ceil(span / h) + (0 if closed else 1)))
+    if closed:
+        targets = heading + 360.0 * np.arange(P) / P
+    else:
+        targets = heading + np.linspace(-arc / 2, arc / 2, P)
+    # interpolate along the isoline by azimuth (cyclically), then snap onto the surface
+    az_ext = np.concatenate([az - 360.0, az, az + 360.0])
+    X_ext = np.concatenate([X, X, X])
+    tw = (targets + 180.0) % 360.0 - 180.0
+    j = np.clip(np.searchsorted(az_ext, tw), 1, len(az_ext) - 1)
+    w = (tw - az_ext[j - 1]) / np.maximum(az_ext[j] - az_ext[j - 1], 1e-300)
+    Q = (1 - w)[:, None] * X_ext[j - 1] + w[:, None] * X_ext[j]
+    return closest_points(V, F, Q, candidates=CANDIDATES)
+
+
+def polyline_curvature(P: np.ndarray, N: np.ndarray | None, closed: bool) -> np.ndarray:
+    """``(p,)`` curvature at the vertices of a polyline: in space, or its geodesic part on a surface.
+
+    The curvature vector of the circle through each point and its two neighbours (exact for points on
+    a circle), with its component along the surface normal ``N`` removed when ``N`` is given; 0 at
+    the ends of an open polyline and where three points are collinear.
+
+    Parameters
+    ----------
+    P : (p, 3) float64
+    N : (p, 3) float64 or None
+        Unit surface normals at the points (geodesic curvature), or None (curvature in space).
+    closed : bool
+    """
+    p = len(P)
+    out = np.zeros(p)
+    if p < 3:
+        return out
+    idx = np.arange(p) if closed else np.arange(1, p - 1)
+    a = P[(idx - 1) % p] - P[idx]
+    b = P[(idx + 1) % p] - P[idx]
+    axb = np.cross(a, b)
+    den = 2.0 * np.einsum("ij,ij->i", axb, axb)
+    ok = den > 1e-300
+    c = np.cross(np.einsum("i,ij->ij", np.einsum("ij,ij->i", a, a), b)
+                 - np.einsum("i,ij->ij", np.einsum("ij,ij->i", b, b), a), axb) / np.where(ok, den, 1.0)[:, None]
+    cc = np.einsum("ij,ij->i", c, c)
+    k = np.where((ok & (cc > 0))[:, None], c / np.where(cc > 0, cc, 1.0)[:, None], 0.0)  # towards the centre, 1/R
+    if N is not None:
+        n = N[idx]
+        k = k - np.einsum("ij,ij->i", k, n)[:, None] * n
+    out[idx] = np.linalg.norm(k, axis=1)
+    return out
+
+
+def sample_texture(values, u: np.ndarray, n_points: int, closed: bool) -> np.ndarray:
+    """A 1D texture along a curve at parameters ``u`` in [0, 1] (docs/recipes.md, curve).
+
+    One value: a constant. ``n_points`` values: one per control point, at ``u = k / segments`` (a
+    closed curve wraps back to the first). Any other length ``L``: samples at ``u = j / (L − 1)``.
+    Linear in between.
+    """
+    v = np.asarray(values, dtype=np.float64)
+    if len(v) == 1:
+        return np.full(np.shape(u), v[0])
+    if len(v) == n_points:
+        if closed:
+            return np.interp(u, np.arange(len(v) + 1) / len(v), np.append(v, v[0]))
+        return np.interp(u, np.arange(len(v)) / (len(v) - 1), v)
+    return np.interp(u, np.linspace(0.0, 1.0, len(v)), v)
+
+
+def normalized_tangent_rate(d_normal, kappa, r_eff: float, factor: float) -> np.ndarray:
+    """The paper's regularity normalisation ``dT = 1 + λ (dN − 1) r_eff / ρ`` with ``1/ρ = κ``.
+
+    Floored at ``MIN_NORMALIZED_RATE`` (a shrinking ``dN < 1`` on a tight curve would make it <= 0).
+    """
+    return np.maximum(1.0 + factor * (np.asarray(d_normal) - 1.0) * r_eff * np.asarray(kappa), MIN_NORMALIZED_RATE)
+
+
+@dataclass
+class _CurveFrame:
+    """Per-vertex data of a curve on the current surface (only the vertices within its radius)."""
+
+    idx: np.ndarray  # (q,) vertices
+    dist: np.ndarray  # (q,)
+    u: np.ndarray  # (q,)
+    tangent: np.ndarray  # (q, 3)
+    kappa: np.ndarray  # (q,)
+
+
+def _curve_frame(V, F, face, bary, closed: bool, radius: float, solver: HeatSolver, h: float) -> _CurveFrame:
+    """Sample the curve through the anchored control points; distance, ``u``, tangent, curvature."""
+    from scipy.spatial import cKDTree
+
+    P = np.einsum("pi,pij->pj", bary, V[F[face]])
+    p = len(P)
+    S = p if closed else p - 1  # segments
+    seg = P[(np.arange(S) + 1) % p] - P[np.arange(S)]
+    L = np.linalg.norm(seg, axis=1)
+    segdir = seg / np.maximum(L, 1e-300)[:, None]
+    # control-point tangents: the mean of the adjacent segment directions
+    Tc = np.zeros_like(P)
+    Tc[np.arange(S)] += segdir
+    Tc[(np.arange(S) + 1) % p] += segdir
+    Tc /= np.maximum(np.linalg.norm(Tc, axis=1, keepdims=True), 1e-300)
+    # The normalisation's rho is the curve's radius of curvature in space, not its geodesic one: a
+    # circle round a stem (or at the folded rim of a growing cap) is a geodesic, yet the band must
+    # lengthen by r_eff / rho to fold out into a flat flange (paper §4.2: a plane at lambda = 1).
+    kc = polyline_curvature(P, None, closed)
+    if not closed and p >= 3:  # ends: the neighbour's value
+        kc[0], kc[-1] = kc[1], kc[-2]
+    # samples at most half an edge apart, projected onto the surface; u runs 0 -> 1 along them
+    pieces = np.maximum(1, np.ceil(2.0 * L / h)).astype(np.int64)
+    k = np.repeat(np.arange(S), pieces)
+    frac = (np.arange(pieces.sum()) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / np.repeat(pieces, pieces)
+    X = (1 - frac)[:, None] * P[k] + frac[:, None] * P[(k + 1) % p]
+    sf, sb = closest_points(V, F, np.vstack([X, P[-1:]]) if not closed else X, candidates=CANDIDATES)
+    Xs = np.einsum("pi,pij->pj", sb, V[F[sf]])
+    us = (k + frac) / S
+    if not closed:
+        us = np.append(us, 1.0)
+    else:  # close the sampled polyline
+        Xs, us = np.vstack([Xs, Xs[:1]]), np.append(us, 1.0)
+    # The geodesic (heat) distance decides which sheet is near the curve, so growth cannot leak onto
+    # a fold that touches it in space; inside that band the distance is the Euclidean one to the
+    # sampled polyline, which the heat method's rounding of the curve's ends (about one edge) would
+    # otherwise distort on narrow bands.
+    d_geo = solver.distance(sf, sb, union=True)
+    idx = np.flatnonzero(d_geo <= radius + 2.0 * h)
+    Y = V[idx]
+    _, near = cKDTree(Xs).query(Y, k=min(2, len(Xs)))
+    near = np.asarray(near).reshape(len(idx), -1)
+    cand = np.concatenate([near - 1, near], axis=1).clip(0, len(Xs) - 2)  # segments (j, j + 1) by start j
+    A, B = Xs[cand], Xs[cand + 1]
+    AB = B - A
+    tau = np.clip(np.einsum("qcj,qcj->qc", Y[:, None] - A, AB) / np.maximum(np.einsum("qcj,qcj->qc", AB, AB), 1e-300),
+                  0.0, 1.0)
+    dist = np.linalg.norm(A + tau[..., None] * AB - Y[:, None], axis=2)
+    best = np.argmin(dist, axis=1)
+    rows = np.arange(len(idx))
+    c, tb = cand[rows, best], tau[rows, best]
+    u = (1 - tb) * us[c] + tb * us[c + 1]
+    d = dist[rows, best]
+    keep = d <= radius
+    idx, u, d = idx[keep], u[keep], d[keep]
+    kk = np.minimum((u * S).astype(np.int64), S - 1)
+    ff = u * S - kk
+    k1 = (kk + 1) % p
+    T = (1 - ff)[:, None] * Tc[kk] + ff[:, None] * Tc[k1]
+    return _CurveFrame(idx=idx, dist=d, u=u, tangent=T, kappa=(1 - ff) * kc[kk] + ff * kc[k1])
+
+
+@dataclass
+class LiveCurve:
+    name: str
+    anchors: list[int]
+    enabled: bool
+    spec: dict | None = None  # a curve spawned by a rule: its recipe.Curve fields (JSON), else the recipe's
+
+
+class CurveKind(ToolKind):
+    name = "curve"
+    state_key = "curves"
+
+    def setup(self, index: int, body: rc.Curve, where: str, ctx: SetupContext) -> LiveCurve:
+        V, F = ctx.V, ctx.F
+        if body.points is not None:
+            pts = [selector_point(s, V, F, f"{where}.points.{j}") for j, s in enumerate(body.points)]
+            ids = ctx.add([p[0] for p in pts], [p[1] for p in pts])
+        else:
+            ids = ctx.add(*around_points(body.around, body.closed, V, F, f"{where}.around"))
+        return LiveCurve(body.name, ids, body.enabled)
+
+    def contribute(self, tools, live: list[LiveCurve], ctx: GrowthContext) -> None:
+        surface, V, F, N, logM, t, dt = ctx.surface, ctx.V, ctx.F, ctx.N, ctx.logM, ctx.t, ctx.dt
+        h = None
+        for c in live:
+            spec = tools.specs[c.name]
+            if not c.enabled:
+                continue
+            if spec.time_offset is None and spec.pace is None and float(mean_intensity(spec.activation, t, dt)) == 0:
+                continue
+            if h is None:
+                h = float(edge_lengths(V, surface.topo.E).mean())
+            fr = _curve_frame(V, F, surface.anchor_face[c.anchors], surface.anchor_bary[c.anchors],
+                              bool(spec.closed), spec.radius, ctx.heat(), h)
+            if len(fr.idx) == 0:
+                continue
+            p = len(c.anchors)
+            t0 = np.zeros(len(fr.idx))
+            if spec.time_offset is not None:
+                t0 = sample_texture(spec.time_offset, fr.u, p, spec.closed)
+            end = np.full(len(fr.idx), np.inf)
+            if spec.pace is not None:
+                end = t0 + 1.0 / sample_texture(spec.pace, fr.u, p, spec.closed)
+            w = kernel_weight(spec.kernel, fr.dist / spec.radius) * mean_intensity(spec.activation, t, dt, t0, end)
+            if spec.intensity is not None:
+                w = w * sample_texture(spec.intensity, fr.u, p, spec.closed)
+            keep = w > 0
+            if not keep.any():
+                continue
+            if spec.normalize is not None:
+                dT = normalized_tangent_rate(spec.d_normal, fr.kappa[keep], effective_radius(spec.kernel, spec.radius),
+                                             spec.normalize.factor)
+            else:
+                dT = spec.d_tangent
+            idx = fr.idx[keep]
+            logM[idx] += growth.log_tensor(dT, spec.d_normal, 0.0, fr.tangent[keep], N[idx], w[keep])
+
+    def state(self, c: LiveCurve) -> dict:
+        return {"name": c.name, "anchors": list(c.anchors), "enabled": c.enabled,
+                **({"spec": c.spec} if c.spec is not None else {})}
+
+    def restore(self, c: dict, names: set[str]) -> LiveCurve:
+        return LiveCurve(c["name"], [int(a) for a in c["anchors"]], bool(c["enabled"]), c.get("spec"))

@@ -1,0 +1,95 @@
+"""Spots: growth around one anchored surface point (paper §4.1).
+
+A spot is anchored at a surface point; weight ``w(d / radius) · Ī``; ``(d1, d2, angle)`` in the
+geodesic polar frame, ``d1`` at ``angle + twist · t`` (degrees) from the radial direction (the
+gradient of ``d``) towards the circumferential one (``n × radial``); with ``frame`` (a world
+direction) from that direction projected into each tangent plane instead. A polar-frame spot is
+symmetric about its anchor, so it grows a surface of revolution whatever its twist (the sheared
+metric is isometric to an unsheared one); a fixed frame makes it elongate along ``d1``, and a
+twist then winds that elongation round as the spot grows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import growth
+from .. import recipe as rc
+from ..geodesic import radial_directions
+from ..selectors import selector_point, unit
+from .base import GrowthContext, SetupContext, ToolKind
+from .kernels import kernel_weight, mean_intensity
+
+
+@dataclass
+class LiveSpot:
+    name: str
+    root: str  # the recipe spot whose parameters it has (itself, or the ancestor it split from)
+    anchor: int
+    enabled: bool
+    # For the rules (growcli/rules.py): when it was created (its age is t - born), its lineage
+    # (recipe tool index, then the child index of every split from that root; depth = len - 1), the
+    # heading (degrees) its next split or leaf is turned by, its symbol (None: root), per-spot
+    # overrides of the root's spot parameters, and the rule engine's own per-spot state.
+    born: float = 0.0
+    lineage: tuple[int, ...] = ()
+    heading: float = 0.0
+    symbol: str | None = None
+    params: dict = field(default_factory=dict)
+    rule_state: dict = field(default_factory=dict)
+
+    @property
+    def depth(self) -> int:
+        return max(len(self.lineage) - 1, 0)
+
+
+class SpotKind(ToolKind):
+    name = "spot"
+    state_key = "spots"
+
+    def setup(self, index: int, body: rc.Spot, where: str, ctx: SetupContext) -> LiveSpot:
+        f, b = selector_point(body.at, ctx.V, ctx.F, f"{where}.at")
+        return LiveSpot(body.name, body.name, ctx.add(f, b)[0], body.enabled, lineage=(index,))
+
+    def contribute(self, tools, live: list[LiveSpot], ctx: GrowthContext) -> None:
+        surface, V, F, N, logM, t, dt = ctx.surface, ctx.V, ctx.F, ctx.N, ctx.logM, ctx.t, ctx.dt
+        t_mid = t + 0.5 * dt
+        # spots: one heat factorisation for all of them, one solve per spot
+        active = []
+        for s in live:
+            spec = tools.spot_spec(s)
+            a = float(mean_intensity(spec.activation, t, dt)) if s.enabled else 0.0
+            if a > 0:
+                active.append((s, spec, a))
+        if active:
+            anchors = np.array([s.anchor for s, _, _ in active])
+            D = ctx.heat().distance(surface.anchor_face[anchors], surface.anchor_bary[anchors])
+            for (s, spec, a), d in zip(active, D):
+                w = kernel_weight(spec.kernel, d / spec.radius) * a
+                idx = np.flatnonzero(w > 0)
+                if len(idx) == 0:
+                    continue
+                # an isotropic tensor ignores its frame: skip the gradient
+                if spec.growth.d1 == spec.growth.d2:
+                    R = np.zeros_like(V)
+                elif spec.frame is None:
+                    R = radial_directions(V, F, d)
+                else:  # log_tensor projects it into each tangent plane
+                    R = np.broadcast_to(unit(spec.frame), V.shape)
+                ang = np.radians(spec.growth.angle + spec.twist * t_mid)
+                logM[idx] += growth.log_tensor(spec.growth.d1, spec.growth.d2, ang, R[idx], N[idx], w[idx])
+
+    def state(self, s: LiveSpot) -> dict:
+        return {"name": s.name, "root": s.root, "anchor": s.anchor, "enabled": s.enabled, "born": s.born,
+                "lineage": list(s.lineage), "heading": s.heading, "symbol": s.symbol, "params": s.params,
+                "rule_state": s.rule_state}
+
+    def restore(self, s: dict, names: set[str]) -> LiveSpot:
+        if s["root"] not in names:
+            raise ValueError(f"tool state refers to spot {s['root']!r}, which the recipe does not define")
+        # the rule fields are absent from states written before rules existed
+        return LiveSpot(s["name"], s["root"], int(s["anchor"]), bool(s["enabled"]), float(s.get("born", 0.0)),
+                        tuple(int(k) for k in s.get("lineage", ())), float(s.get("heading", 0.0)),
+                        s.get("symbol"), dict(s.get("params", {})), dict(s.get("rule_state", {})))

@@ -1,0 +1,172 @@
+"""Surface tools: growth painted on a region of the material (paper §4.3).
+
+The region is resolved **once**, on the initial mesh (it is painted on the material,
+paper §4.3), into a float mask field ``mask:<name>`` that remeshing carries (0/1, or soft values
+in [0, 1] for a ``mask`` image region); ``(d1, d2, angle)``
+with ``angle`` from the painted frame direction ``frame_dir``; weight ``mask · intensity · Ī``;
+a vertex grows while ``0 ≤ (t − t0)·pace < 1``. Rigid: no growth at all (every tool's growth and
+the global one are multiplied by ``1 − mask``, the largest mask of the enabled rigid tools), for the
+whole run (a time window on a rigid tool is refused). ``stiffness`` (of any surface tool) multiplies
+Young's modulus by ``1 + mask · (stiffness − 1)``: :meth:`ToolSet.stiffness`, for the
+``stiffness`` field the engine reads. A ``texture`` (:mod:`growcli.textures`) is sampled once, on
+the initial mesh's vertex positions, into fields ``tex:<name>:<value>`` carried like the mask; its
+painted ``d1``/``d2``/``angle`` replace the constants of ``growth`` per vertex and its painted
+``intensity`` multiplies the weight. ``interpolate`` (:mod:`growcli.painting`) spreads values
+painted at a few points over the initial mesh by harmonic interpolation into the same fields
+(each value comes from one source: the schema refuses a texture and points painting the same).
+``field`` (:mod:`growcli.procedural`) gives values as expressions of material variables: stored
+like a texture's (``field:<name>:<value>``) when they do not depend on ``t``, else evaluated at
+each step's midpoint; a ``time_offset`` or ``pace`` expression makes the window per vertex.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import growth, procedural
+from .. import recipe as rc
+from ..fields import FRAME_DIR, UV, mask_field, texture_field
+from ..mesh import vertex_normals
+from ..selectors import region_mask, sampled, selector_point
+from .base import GrowthContext, SetupContext, ToolKind, not_supported
+from .kernels import mean_intensity
+
+
+@dataclass
+class LiveSurface:
+    name: str
+    enabled: bool
+
+    @property
+    def field(self) -> str:
+        return mask_field(self.name)
+
+
+def _texture_fields(body: rc.Surface, V: np.ndarray, uv: np.ndarray | None, where: str) -> dict[str, np.ndarray]:
+    """The ``tex:<name>:<value>`` fields of a surface tool's texture, sampled on the initial mesh."""
+    from .. import textures
+
+    values = sampled(textures.vertex_values, body.texture, V, uv, where)
+    if any(np.any(values[k] <= 0) for k in ("d1", "d2") if k in values):
+        raise ValueError(f"{where}.channels: a painted expansion factor is <= 0 (expected a range > 0)")
+    return {texture_field(body.name, k): v for k, v in values.items()}
+
+
+def _interpolated_fields(body: rc.Surface, V: np.ndarray, F: np.ndarray, fields: dict, where: str) -> dict:
+    """The ``tex:<name>:<value>`` fields of a surface tool's ``interpolate`` (:mod:`growcli.painting`),
+    spread on the initial mesh from the nearest vertex of each painted point."""
+    from .. import painting
+
+    pts = body.interpolate.points
+    seen: dict[int, int] = {}
+    vertices = []
+    for j, p in enumerate(pts):
+        f, b = selector_point(p.at, V, F, f"{where}.points.{j}.at")
+        v = int(F[f, int(np.argmax(b))])
+        if v in seen:
+            raise ValueError(f"{where}.points.{j}.at: lands on vertex {v}, like points.{seen[v]} (paint points at "
+                             "least an edge apart)")
+        seen[v] = j
+        vertices.append(v)
+    values = {k: np.array([getattr(p, k) for p in pts], dtype=np.float64) for k in body.interpolate.painted()}
+    N = vertex_normals(V, F)
+    try:
+        out = painting.painted_fields(V, F, N, fields[FRAME_DIR], np.array(vertices), values)
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from e
+    return {texture_field(body.name, k): v for k, v in out.items()}
+
+
+class SurfaceKind(ToolKind):
+    name = "surface"
+    state_key = "surfaces"
+    needs_frame = True
+
+    def check(self, spec: rc.Surface, where: str) -> None:
+        if spec.rigid:
+            # rigidity (growth suppression and stiffness) is a material property for the whole run
+            if not (isinstance(spec.activation, rc.Window) and spec.activation.start == 0
+                    and spec.activation.duration is None):
+                not_supported(f"{where}.activation", "an activation curve on a rigid surface is")
+            if spec.time_offset != 0 or spec.pace is not None:
+                not_supported(f"{where}.time_offset", "a time window (time_offset, pace) on a rigid surface is")
+            if spec.intensity != 1:
+                not_supported(f"{where}.intensity", "a partial intensity on a rigid surface is")
+
+    def setup(self, index: int, body: rc.Surface, where: str, ctx: SetupContext) -> LiveSurface:
+        V, F, fields = ctx.V, ctx.F, ctx.fields
+        live = LiveSurface(body.name, body.enabled)
+        fields[live.field] = region_mask(body.region, V, F, f"{where}.region",
+                                         fields.get(UV)).astype(np.float64)
+        if body.texture is not None:
+            fields.update(_texture_fields(body, V, fields.get(UV), f"{where}.texture"))
+        if body.interpolate is not None:
+            if FRAME_DIR not in fields:  # the painted frame the interpolated angles refer to
+                fields[FRAME_DIR] = growth.tangent_frames(vertex_normals(V, F))
+            fields.update(_interpolated_fields(body, V, F, fields, f"{where}.interpolate"))
+        if body.field is not None:  # expressions: stored values or material variables
+            fields.update(procedural.setup(body, ctx.recipe, V, F, fields, fields[live.field], where))
+        return live
+
+    def contribute(self, tools, live: list[LiveSurface], ctx: GrowthContext) -> None:
+        surface, N, logM, t, dt, frame = ctx.surface, ctx.N, ctx.logM, ctx.t, ctx.dt, ctx.frame
+        for s in live:
+            spec = tools.specs[s.name]
+            if not s.enabled:
+                continue
+            mask = np.asarray(surface.fields[s.field], dtype=np.float64)
+            if spec.rigid:
+                ctx.rigid = np.maximum(ctx.rigid, mask)
+                continue
+            end = np.inf if spec.pace is None else spec.time_offset + 1.0 / spec.pace
+            a = float(mean_intensity(spec.activation, t, dt, spec.time_offset, end)) * spec.intensity
+            computed = {}
+            if spec.field is not None:  # expressions (growcli/procedural.py), at the step's midpoint
+                computed = procedural.values(spec, tools.recipe.seed, surface.fields, mask, t + 0.5 * dt,
+                                             tools.paths[s.name])
+                if "time_offset" in computed or "pace" in computed:  # a per-vertex window: `a` is (n,)
+                    t0, pace = computed.pop("time_offset", spec.time_offset), computed.pop("pace", spec.pace)
+                    end = np.inf if pace is None else t0 + 1.0 / pace
+                    a = mean_intensity(spec.activation, t, dt, t0, end) * spec.intensity
+            if spec.texture is None and spec.interpolate is None and spec.field is None:
+                idx = np.flatnonzero(mask * a > 0)
+                if len(idx):
+                    gg = spec.growth
+                    logM[idx] += growth.log_tensor(gg.d1, gg.d2, np.radians(gg.angle), frame[idx], N[idx],
+                                                   mask[idx] * a)
+                continue
+            # painted values (a texture's channels, interpolated points) replace the constants
+            gg = spec.growth or rc.TensorGrowth(d1=1.0, d2=1.0)
+            tex = {k: surface.fields.get(texture_field(s.name, k)) for k in ("d1", "d2", "angle", "intensity")}
+            tex.update(computed)
+            w = mask * a
+            if tex["intensity"] is not None:
+                w = w * np.asarray(tex["intensity"], dtype=np.float64)
+            idx = np.flatnonzero(w > 0)
+            if len(idx):
+                def value(k: str, const: float):
+                    return const if tex[k] is None else np.asarray(tex[k], dtype=np.float64)[idx]
+
+                d1, d2 = value("d1", gg.d1), value("d2", gg.d2)
+                ang = np.radians(value("angle", gg.angle))
+                logM[idx] += growth.log_tensor(d1, d2, ang, frame[idx], N[idx], w[idx])
+
+    def stiffness(self, tools, live: list[LiveSurface], surface) -> np.ndarray | None:
+        """``(n,)`` stiffness multiplier, ``Π (1 + mask · (stiffness − 1))`` over enabled surface
+        tools; ``None`` when every multiplier is 1."""
+        out = None
+        for s in live:
+            spec = tools.specs[s.name]
+            if not s.enabled or spec.stiffness == 1.0:
+                continue
+            m = 1.0 + np.asarray(surface.fields[s.field], dtype=np.float64) * (spec.stiffness - 1.0)
+            out = m if out is None else out * m
+        return out
+
+    def state(self, s: LiveSurface) -> dict:
+        return {"name": s.name, "enabled": s.enabled}
+
+    def restore(self, s: dict, names: set[str]) -> LiveSurface:
+        return LiveSurface(s["name"], bool(s["enabled"]))

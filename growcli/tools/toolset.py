@@ -1,0 +1,349 @@
+"""The tool set: a recipe's ``growth``, ``tools`` and ``events`` as a growth field (paper §4).
+
+:class:`ToolSet` turns them into the per-vertex log metric ``logM : (n, 3, 3)`` the engine's
+:func:`growcli.simulate.step` takes, one interval ``[t, t + dt]`` at a time. The recipe's global
+``growth`` comes first; then each tool kind of the registry (:mod:`growcli.tools.registry`) adds its
+tools' weighted log metrics (:mod:`growcli.growth`); rigid regions then cancel all of it.
+
+``frame_dir`` is the painted tangent direction of surfaces and of the global tensor growth: on the
+initial mesh :func:`growcli.growth.tangent_frames` of the vertex normals (``+x`` on a flat sheet in
+``z = 0``, the axis of a cylinder around ``z``), then carried with the surface: each
+:meth:`ToolSet.log_metric` re-projects it into the current tangent planes and stores it back.
+
+Events (``split``, ``stop``, ``start``) fire once each, in time order (list order at equal times).
+A split replaces a spot by ``into`` spots named ``<name>.1 …``, with the parent's parameters, placed
+``spread`` away from its anchor in its tangent plane at azimuths ``φ + 2πk/N + j_k`` from
+:func:`growcli.growth.tangent_frames` of the anchor's normal (``φ`` uniform
+in ``[0, 2π)``, jitter ``j_k`` uniform in ``±π/(2N)``, drawn from the run's generator), each anchored at
+the closest surface point.
+
+Rules (:mod:`growcli.rules`) drive spots through :meth:`ToolSet.split_spot` (given azimuths),
+:meth:`ToolSet.spawn_curve` (a leaf curve around a spot's apex, built like ``around``) and per-spot
+``params`` overrides (:meth:`ToolSet.spot_spec`); every spot carries its birth time, lineage,
+heading and symbol in the state, so a resumed run goes on with the same tools.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import growth
+from .. import recipe as rc
+from ..fields import FRAME_DIR, GROWTH
+from ..geodesic import closest_points
+from ..mesh import vertex_normals
+from ..surface import Surface
+from .base import CANDIDATES, GrowthContext, SetupContext, point_normals
+from .curves import LiveCurve, around_vertex_points
+from .registry import KIND, KINDS, kind_of
+from .spots import LiveSpot
+from .surfaces import LiveSurface
+
+_TOL = 1e-9  # relative tolerance on event times
+
+
+class ToolSet:
+    """The growth tools of a recipe, their anchors and their event-driven state.
+
+    Build with :meth:`from_recipe` (on the initial surface), or :meth:`restore` from :meth:`state`.
+    Per-vertex data (masks, the painted frame) lives in ``Surface.fields`` and anchors in
+    ``Surface.anchor_face/anchor_bary``, so remeshing carries them; the ToolSet itself holds only
+    indices, names and flags: ``live[kind]`` the live tools of each kind (:attr:`spots`,
+    :attr:`curves`, :attr:`surfaces`), which :mod:`growcli.rules` edits.
+    """
+
+    STATE_VERSION = 1
+
+    def __init__(self, recipe: rc.Recipe, live: dict[str, list], fired: set[int], last: tuple[float, float] | None):
+        self.recipe = recipe
+        self.specs = {rc.tool_body(t).name: rc.tool_body(t) for t in recipe.tools}  # name -> recipe tool model
+        self.paths = {rc.tool_body(t).name: f"tools.{i}.{rc.tool_kind(t)}" for i, t in enumerate(recipe.tools)}
+        self.live = {k.name: list(live.get(k.name, [])) for k in KINDS}
+        self._spot_specs: dict[str, rc.Spot] = {}  # cache of spot_spec
+        self.fired = set(fired)
+        self.last = last
+        for name, spec in self.specs.items():
+            kind_of(spec).check(spec, self.paths[name])
+        for c in self.curves:  # leaves spawned by rules (validated as recipe curves; no recipe path)
+            if c.spec is not None:
+                self.specs[c.name] = rc.Curve.model_validate(c.spec)
+        # events in firing order: time, then list order
+        self._events = sorted(range(len(recipe.events)), key=lambda i: (recipe.events[i].at, i))
+
+    @property
+    def spots(self) -> list[LiveSpot]:
+        return self.live["spot"]
+
+    @property
+    def curves(self) -> list[LiveCurve]:
+        return self.live["curve"]
+
+    @property
+    def surfaces(self) -> list[LiveSurface]:
+        return self.live["surface"]
+
+    # ---- construction ----------------------------------------------------------------------
+
+    @classmethod
+    def from_recipe(cls, recipe: rc.Recipe, surface: Surface) -> tuple["ToolSet", Surface]:
+        """Resolve every tool on the **initial** surface.
+
+        Spot and curve anchors are appended to ``surface.anchor_face/anchor_bary`` (after any already
+        there); surface regions become ``mask:<name>`` fields; ``frame_dir`` is added when a surface
+        tool or a tensor ``growth`` needs a painted direction.
+
+        Returns
+        -------
+        ToolSet, Surface
+            The new surface shares ``V``, ``F`` and the reference state with ``surface``.
+
+        Raises
+        ------
+        ValueError
+            A selector or region that does not fit the mesh (vertex out of range, boundary band on a
+            closed mesh, ``around`` circle larger than the surface), message prefixed with the field path.
+        NotImplementedError
+            A recipe field this module does not implement, with its path.
+        """
+        V, F = surface.V, surface.F
+        faces = [np.asarray(surface.anchor_face, dtype=np.int64)]
+        barys = [np.asarray(surface.anchor_bary, dtype=np.float64).reshape(-1, 3)]
+        count = len(faces[0])
+        fields = dict(surface.fields)
+        live: dict[str, list] = {k.name: [] for k in KINDS}
+
+        def add(f, b) -> list[int]:
+            nonlocal count
+            f = np.atleast_1d(np.asarray(f, dtype=np.int64))
+            b = np.asarray(b, dtype=np.float64).reshape(-1, 3)
+            faces.append(f)
+            barys.append(b)
+            ids = list(range(count, count + len(f)))
+            count += len(f)
+            return ids
+
+        ctx = SetupContext(recipe, V, F, fields, add)
+        need_frame = isinstance(recipe.growth, rc.TensorGrowth)
+        for i, entry in enumerate(recipe.tools):
+            kind = KIND[rc.tool_kind(entry)]
+            live[kind.name].append(kind.setup(i, rc.tool_body(entry), f"tools.{i}.{kind.name}", ctx))
+            need_frame = need_frame or kind.needs_frame
+        if need_frame and FRAME_DIR not in fields:
+            fields[FRAME_DIR] = growth.tangent_frames(vertex_normals(V, F))
+        out = surface.with_(fields=fields, anchor_face=np.concatenate(faces), anchor_bary=np.concatenate(barys))
+        return cls(recipe, live, set(), None), out
+
+    # ---- state -----------------------------------------------------------------------------
+
+    def state(self) -> dict:
+        """JSON-able state: live tools (split children included), flags, fired events, last interval."""
+        return {
+            "version": self.STATE_VERSION,
+            **{k.state_key: [k.state(x) for x in self.live[k.name]] for k in KINDS},
+            "fired": sorted(self.fired),
+            "last": None if self.last is None else [float(self.last[0]), float(self.last[1])],
+        }
+
+    @classmethod
+    def restore(cls, recipe: rc.Recipe, state: dict) -> "ToolSet":
+        """The ToolSet :meth:`state` described, for the same recipe (the surface comes from the checkpoint)."""
+        if state.get("version") != cls.STATE_VERSION:
+            raise ValueError(f"tool state version {state.get('version')!r} (expected {cls.STATE_VERSION})")
+        names = {rc.tool_body(t).name for t in recipe.tools}
+        live = {k.name: [k.restore(x, names) for x in state[k.state_key]] for k in KINDS}
+        last = None if state["last"] is None else (float(state["last"][0]), float(state["last"][1]))
+        return cls(recipe, live, {int(i) for i in state["fired"]}, last)
+
+    # ---- growth field ----------------------------------------------------------------------
+
+    def log_metric(self, surface: Surface, t: float, dt: float) -> np.ndarray:
+        """The growth field for ``[t, t + dt]``: ``(n, 3, 3)`` log metric per unit time.
+
+        Intensities are averaged exactly over the interval (module notes). Also re-projects
+        ``surface.fields["frame_dir"]`` into the current tangent planes (the carried painted frame)
+        and remembers the interval for :meth:`fields`.
+        """
+        logM, frame = self._compute(surface, t, dt)
+        if frame is not None:
+            surface.fields[FRAME_DIR] = frame
+        self.last = (float(t), float(dt))
+        return logM
+
+    def _compute(self, surface: Surface, t: float, dt: float) -> tuple[np.ndarray, np.ndarray | None]:
+        V, F = surface.V, surface.F
+        n = len(V)
+        N = vertex_normals(V, F)
+        logM = np.zeros((n, 3, 3))
+        frame = None
+        if FRAME_DIR in surface.fields:
+            fd = np.asarray(surface.fields[FRAME_DIR], dtype=np.float64)
+            fd = fd - np.einsum("ij,ij->i", fd, N)[:, None] * N
+            norm = np.linalg.norm(fd, axis=1, keepdims=True)
+            # a direction that fell onto the normal (the surface turned by 90° in one step) restarts
+            frame = np.where(norm > 1e-6, fd / np.where(norm > 1e-6, norm, 1.0), growth.tangent_frames(N))
+        g = self.recipe.growth
+        if frame is None and (self.surfaces or isinstance(g, rc.TensorGrowth)):
+            frame = growth.tangent_frames(N)  # a surface built without from_recipe's frame_dir
+        if isinstance(g, rc.UniformGrowth):
+            logM += growth.uniform_log_tensor(N, g.uniform)
+        elif isinstance(g, rc.TensorGrowth):
+            logM += growth.log_tensor(g.d1, g.d2, np.radians(g.angle), frame, N)
+
+        ctx = GrowthContext(surface, t, dt, N, logM, frame, np.zeros(n))
+        for kind in KINDS:
+            kind.contribute(self, self.live[kind.name], ctx)
+        if ctx.rigid.any():
+            logM *= (1.0 - ctx.rigid)[:, None, None]
+        return logM, frame
+
+    def fields(self, surface: Surface) -> dict[str, np.ndarray]:
+        """Per-vertex output attributes on ``surface``.
+
+        ``growth``: mean linear growth rate ``exp(tr(logM) / 4) − 1`` per unit time (``√(d1 d2) − 1``
+        for one tool at full weight) of the last interval given to :meth:`log_metric` (zeros before).
+        """
+        if self.last is None:
+            return {GROWTH: np.zeros(len(surface.V))}
+        logM, _ = self._compute(surface, *self.last)
+        return {GROWTH: np.exp(np.trace(logM, axis1=1, axis2=2) / 4.0) - 1.0}
+
+    def stiffness(self, surface: Surface) -> np.ndarray | None:
+        """``(n,)`` stiffness multiplier, ``Π (1 + mask · (stiffness − 1))`` over enabled surface
+        tools; ``None`` when every multiplier is 1."""
+        return KIND["surface"].stiffness(self, self.surfaces, surface)
+
+    # ---- events ----------------------------------------------------------------------------
+
+    def _find(self, name: str):
+        for group in (self.spots, self.curves, self.surfaces):
+            for item in group:
+                if item.name == name:
+                    return item
+        raise ValueError(f"no tool named {name!r} exists now")
+
+    def apply_events(self, surface: Surface, t0: float, t1: float, rng: np.random.Generator) -> list[dict]:
+        """Fire the events due by ``t1`` (``at <= t1``, up to rounding) not fired yet, in time order.
+
+        For a loop that calls it once per step with ``(t, t + dt]`` this fires exactly the events
+        with ``t0 < at <= t1`` (and those at 0 on the first call). Splits append their children's
+        anchors to ``surface.anchor_face/anchor_bary`` **in place** and draw from ``rng``.
+
+        Returns
+        -------
+        list of dict
+            One JSON-able record per event: ``{"t", "event", "tool", ...}`` (splits add
+            ``children``, ``anchors`` and ``points``).
+        """
+        records = []
+        tol = _TOL * max(1.0, abs(t1))
+        for i in self._events:
+            ev = self.recipe.events[i]
+            if i in self.fired or ev.at > t1 + tol:
+                continue
+            self.fired.add(i)
+            action = rc.event_action(ev)
+            body = getattr(ev, action)
+            item = self._find(body.tool)
+            rec = {"t": float(ev.at), "event": action, "tool": body.tool}
+            if action in ("stop", "start"):
+                item.enabled = action == "start"
+            elif action == "split":
+                if not isinstance(item, LiveSpot):
+                    raise ValueError(f"events.{i}.split.tool: only spots split, and {body.tool!r} is not one")
+                rec.update(self._split(surface, item, body.into, body.spread, rng, float(ev.at)))
+            records.append(rec)
+        return records
+
+    def _split(self, surface: Surface, spot: LiveSpot, into: int, spread: float, rng: np.random.Generator,
+               t: float = 0.0) -> dict:
+        phase = rng.uniform(0.0, 2.0 * np.pi)
+        jitter = rng.uniform(-0.5, 0.5, into) * (np.pi / into)
+        phi = phase + 2.0 * np.pi * np.arange(into) / into + jitter
+        return self.split_spot(surface, spot, phi, spread, t)
+
+    def split_spot(self, surface: Surface, spot: LiveSpot, phi: np.ndarray, spread: float, t: float,
+                   heading: float | None = None) -> dict:
+        """Replace ``spot`` by one child per azimuth ``phi`` (radians from the anchor's
+        :func:`growcli.growth.tangent_frames` direction), ``spread`` away from its anchor.
+
+        Children are named ``<name>.1 …``, keep the parent's symbol, parameters and enabled flag,
+        extend its lineage by their index, are born at ``t`` and take ``heading`` (degrees; default
+        the parent's). Appends their anchors to ``surface`` in place; returns the split's record.
+        """
+        V, F = surface.V, surface.F
+        into = len(phi)
+        f0, b0 = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
+        P = b0 @ V[F[f0]]
+        n = point_normals(V, F, np.array([f0]), b0[None])[0]
+        e1 = growth.tangent_frames(n[None])[0]
+        e2 = np.cross(n, e1)
+        Q = P + spread * (np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2)
+        faces, barys = closest_points(V, F, Q, candidates=CANDIDATES)
+        first = len(surface.anchor_face)
+        surface.anchor_face = np.concatenate([surface.anchor_face, faces])
+        surface.anchor_bary = np.concatenate([surface.anchor_bary, barys])
+        children = [LiveSpot(f"{spot.name}.{k + 1}", spot.root, first + k, spot.enabled, float(t),
+                              (*spot.lineage, k), spot.heading if heading is None else float(heading), spot.symbol,
+                              dict(spot.params)) for k in range(into)]
+        at = self.spots.index(spot)
+        self.spots[at:at + 1] = children
+        pts = np.einsum("pi,pij->pj", barys, V[F[faces]])
+        return {"children": [c.name for c in children], "anchors": [c.anchor for c in children],
+                "points": pts.tolist()}
+
+    # ---- rules (growcli/rules.py) ------------------------------------------------------------
+
+    def spot_spec(self, spot: LiveSpot) -> rc.Spot:
+        """The spot parameters ``spot`` grows with: its root's, with ``spot.params`` overriding
+        (``growth``, ``radius``, ``twist``: what a rule's ``set`` changes)."""
+        if not spot.params:
+            return self.specs[spot.root]
+        key = f"{spot.root}|{sorted(spot.params.items())!r}"
+        spec = self._spot_specs.get(key)
+        if spec is None:
+            base = self.specs[spot.root].model_dump()
+            spec = self._spot_specs[key] = rc.Spot.model_validate({**base, **spot.params})
+        return spec
+
+    def spot_point(self, surface: Surface, spot: LiveSpot) -> tuple[np.ndarray, np.ndarray]:
+        """``(position (3,), unit normal (3,))`` of a spot's anchor on ``surface``."""
+        f, b = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
+        P = b @ surface.V[surface.F[f]]
+        return P, point_normals(surface.V, surface.F, np.array([f]), b[None])[0]
+
+    def spawn_curve(self, surface: Surface, spot: LiveSpot, spec: dict, distance: float, arc: float,
+                    heading: float, plane: str, where: str = "spawn") -> dict:
+        """Add a hot curve around the apex vertex nearest ``spot``'s anchor, as :func:`around_points`
+        builds one (geodesic circle of radius ``distance``, ``arc`` degrees centred on ``heading``).
+
+        ``spec`` holds the curve's growth fields (``recipe.Curve`` minus ``name``, ``points``,
+        ``around``, ``closed``); the curve is named ``<spot>.<spec name><k>`` and its spec is kept in
+        the state. Appends its anchors to ``surface`` in place; returns the record.
+
+        Raises
+        ------
+        ValueError
+            The circle does not fit on the mesh.
+        """
+        V, F = surface.V, surface.F
+        f0, b0 = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
+        apex = int(F[f0, int(np.argmax(b0))])
+        closed = arc >= 360.0
+        faces, barys = around_vertex_points(apex, distance, arc, heading, plane, closed, V, F, where)
+        base = spec.get("name", "curve")
+        taken = {c.name for c in self.curves}
+        k = 1
+        while f"{spot.name}.{base}{k}" in taken:
+            k += 1
+        name = f"{spot.name}.{base}{k}"
+        nrm = vertex_normals(V, F)[apex]
+        full = {**spec, "name": name, "closed": closed,
+                "around": {"apex": [float(x) for x in nrm], "distance": float(distance), "arc": float(arc),
+                           "heading": float(heading), "plane": plane}}
+        self.specs[name] = rc.Curve.model_validate(full)
+        first = len(surface.anchor_face)
+        surface.anchor_face = np.concatenate([surface.anchor_face, faces])
+        surface.anchor_bary = np.concatenate([surface.anchor_bary, barys])
+        curve = LiveCurve(name, list(range(first, first + len(faces))), True, self.specs[name].model_dump(mode="json"))
+        self.curves.append(curve)
+        return {"curve": name, "anchors": len(faces)}
