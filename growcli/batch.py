@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import re
 import shutil
@@ -34,12 +33,13 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 from . import recipe as rc
+from .contact_sheet import Tile, write_contact_sheet
+from .exitcodes import Exit
+from .options import RunOptions
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_SOME_FAILED = 0, 1, 2, 3
 RECORDS = "batch.jsonl"
 SUMMARY = "batch_summary.json"
 CONTACT_SHEET = "contact_sheet.png"
@@ -315,8 +315,9 @@ def _call_hook(task: dict) -> None:
 
 
 def _compatible(manifest: dict, recipe: rc.Recipe) -> bool:
-    return (manifest.get("recipe_sha256") == recipe.sha256
-            and manifest.get("parameters") == json.loads(json.dumps(recipe.resolved())))
+    from .run import manifest_matches  # the engine is imported in the workers only
+
+    return manifest_matches(manifest, recipe)
 
 
 def run_variant(task: dict) -> dict:
@@ -341,18 +342,17 @@ def run_variant(task: dict) -> dict:
     elif folder.exists():
         shutil.rmtree(folder)  # a partial or failed attempt, never a finished one (the parent checks)
     _call_hook(task)
-    args = SimpleNamespace(output=str(folder.parent), frames=None, frames_spec=None, quiet=True,
-                           log_format="text", resume=resume, explain=False)
+    args = RunOptions(output=str(folder.parent), quiet=True, resume=resume)
     progress = runmod.Progress(recipe.time.n_steps, True, "text")
     reason = None
     try:
         code = runmod.run_into(recipe, args, folder, progress)
     except runmod.SetupError as e:
-        code, reason = EXIT_USAGE, str(e)
+        code, reason = Exit.USAGE, str(e)
     finally:
         progress.close()
     m = _manifest_status(folder) or {}
-    status = "done" if code == EXIT_OK and m.get("status") == "done" else "failed"
+    status = "done" if code == Exit.OK and m.get("status") == "done" else "failed"
     if status == "failed" and reason is None:
         reason = m.get("reason") or f"growcli run exited with {code}"
     return {"index": task["index"], "status": status, "reason": reason, "resumed": resume,
@@ -560,138 +560,12 @@ def summarise(plan: Plan, records: dict[int, dict], started: float, ran: int, wo
     }
 
 
-# 3x5 digits for labels when no font is available (1 = ink).
-_DIGITS = {
-    "0": "111101101101111", "1": "010110010010111", "2": "111001111100111", "3": "111001111001111",
-    "4": "101101111001001", "5": "111100111001111", "6": "111100111101111", "7": "111001001001001",
-    "8": "111101111101111", "9": "111101111001111", " ": "000000000000000", "-": "000000111000000",
-}
-
-
-def _draw_digits(img, text: str, x: int, y: int, scale: int = 2) -> None:
-    """Draw ``text`` (digits, space, '-') into an (h, w, 3) uint8 array with the 3x5 font."""
-    for i, ch in enumerate(text):
-        bits = _DIGITS.get(ch, _DIGITS[" "])
-        for r in range(5):
-            for c in range(3):
-                if bits[r * 3 + c] == "1":
-                    y0, x0 = y + r * scale, x + (i * 4 + c) * scale
-                    img[y0:y0 + scale, x0:x0 + scale] = 255
-
-
-def _tile_picture(plan: Plan, v: Variant, size: int):
-    """The variant's preview as (size, size, 3) sRGB uint8, or None if it has none."""
-    import numpy as np
-    import OpenImageIO as oiio
-
-    folder = plan.root / v.folder
-    m = _manifest_status(folder)
-    if not m or m.get("status") != "done":
-        return None
-    pv = (m.get("extra") or {}).get("preview")
-    if pv and (folder / pv).is_file():
-        src = oiio.ImageBuf(str(folder / pv))
-        if src.has_error:
-            return None
-        small = oiio.ImageBufAlgo.resize(src, roi=oiio.ROI(0, size, 0, size, 0, 1, 0, src.nchannels))
-        px = small.get_pixels(oiio.UINT8)
-        if px.shape[2] == 4:  # over a black background
-            a = px[..., 3:4].astype(np.float32) / 255.0
-            px = np.rint(px[..., :3] * a).astype(np.uint8)
-        return np.ascontiguousarray(px[..., :3])
-    from . import io
-    from .preview import linear_to_srgb, render
-
-    final = m.get("final")
-    if not final or not (folder / final).is_file():
-        return None
-    V, F, _ = io.read_mesh(folder / final)
-    rgba = render(V, F, size=size)
-    return np.rint(linear_to_srgb(np.clip(rgba[..., :3], 0, 1)) * 255).astype(np.uint8)
-
-
 def contact_sheet(plan: Plan, path: Path, tile: int = 128, use_font: bool = True) -> Path:
-    """Every variant's preview in a grid, labelled ``v0017`` and its seed (missing or failed
-    variants are dark tiles). Text with OpenImageIO's render_text when its font is found, else
-    with a built-in digit font."""
-    import numpy as np
-    import OpenImageIO as oiio
-
-    from . import io
-
-    n = len(plan.variants)
-    cols = math.ceil(math.sqrt(n))
-    rows = math.ceil(n / cols)
-    label_h = 28
-    pad = 4
-    cw, ch = tile + 2 * pad, tile + label_h + 2 * pad
-    sheet = np.full((rows * ch, cols * cw, 3), 24, dtype=np.uint8)
-    for v in plan.variants:
-        r, c = divmod(v.index, cols)
-        y, x = r * ch + pad, c * cw + pad
-        pic = _tile_picture(plan, v, tile)
-        if pic is None:
-            sheet[y:y + tile, x:x + tile] = 60
-        else:
-            sheet[y:y + tile, x:x + tile] = pic
-    font = find_font() if use_font else None
-    if not _font_works(font):
-        font = None
-        for v in plan.variants:
-            _label_digits(sheet, v, cols, cw, ch, pad, tile)
-    buf = oiio.ImageBuf(oiio.ImageSpec(sheet.shape[1], sheet.shape[0], 3, oiio.UINT8))
-    buf.set_pixels(oiio.ROI(0, sheet.shape[1], 0, sheet.shape[0], 0, 1, 0, 3), sheet)
-    if font:
-        for v in plan.variants:
-            r, c = divmod(v.index, cols)
-            x, y = c * cw + pad, r * ch + pad + tile
-            oiio.ImageBufAlgo.render_text(buf, x + 1, y + 12, v.folder, 12, font, [1, 1, 1])
-            oiio.ImageBufAlgo.render_text(buf, x + 1, y + 25, f"s {v.seed}", 9, font, [0.75, 0.75, 0.75])
-    buf.specmod().attribute("oiio:ColorSpace", "sRGB")
-
-    def write(tmp: Path) -> None:
-        if not buf.write(str(tmp), oiio.UINT8):
-            raise OSError(f"{path}: OpenImageIO failed to write: {buf.geterror()}")
-
-    io.atomic_write(path, write)
-    return path
-
-
-FONT_DIRS = ("/usr/share/fonts", "/usr/local/share/fonts", "~/.fonts", "~/.local/share/fonts",
-             "/System/Library/Fonts", "/Library/Fonts", "C:/Windows/Fonts")
-
-
-def find_font() -> str | None:
-    """A monospace TrueType font for labels, or None: OpenImageIO is given a file path, since
-    finding fonts by name depends on how it was built."""
-    for d in FONT_DIRS:
-        root = Path(d).expanduser()
-        if root.is_dir():
-            for name in ("DejaVuSansMono.ttf", "LiberationMono-Regular.ttf", "Menlo.ttc", "consola.ttf"):
-                hits = sorted(root.rglob(name))
-                if hits:
-                    return str(hits[0])
-    return None
-
-
-def _font_works(font: str | None) -> bool:
-    """Whether OpenImageIO renders text with ``font``."""
-    import OpenImageIO as oiio
-
-    if font is None:
-        return False
-    scratch = oiio.ImageBuf(oiio.ImageSpec(16, 16, 3, oiio.UINT8))
-    ok = oiio.ImageBufAlgo.render_text(scratch, 1, 12, "0", 12, font, [1, 1, 1])
-    scratch.geterror()  # clear the message of a failed attempt
-    oiio.geterror()
-    return bool(ok) and bool(scratch.get_pixels(oiio.UINT8).any())
-
-
-def _label_digits(sheet, v: Variant, cols, cw, ch, pad, tile) -> None:
-    r, c = divmod(v.index, cols)
-    x, y = c * cw + pad, r * ch + pad + tile
-    _draw_digits(sheet, str(v.index), x + 1, y + 3, 2)
-    _draw_digits(sheet, str(v.seed)[: (tile - 2) // 4], x + 1, y + 17, 1)
+    """Every variant's preview in a grid (:func:`growcli.contact_sheet.write_contact_sheet`), labelled
+    ``v0017`` and its seed; missing or failed variants are dark tiles."""
+    tiles = [Tile(v.index, v.folder, v.seed, plan.root / v.folder, _manifest_status(plan.root / v.folder))
+             for v in plan.variants]
+    return write_contact_sheet(tiles, path, tile, use_font)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -718,11 +592,11 @@ def batch_command(args) -> int:
         return _batch(args)
     except BatchUsageError as e:
         print(f"growcli batch: {e}", file=sys.stderr)
-        return EXIT_USAGE
+        return Exit.USAGE
     except rc.RecipeError as e:
         for d in e.diagnostics:
             print(d, file=sys.stderr)
-        return EXIT_USAGE
+        return Exit.USAGE
 
 
 def _batch(args) -> int:
@@ -752,7 +626,7 @@ def _batch(args) -> int:
     states = {k: variant_state(plan, plan.variants[k], recipes[k], records) for k in plan.selected}
     if args.dry_run:
         _print_plan(plan, states, args.overrides)
-        return EXIT_OK
+        return Exit.OK
     started = time.time()
     say = (lambda *a: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
 
@@ -824,4 +698,4 @@ def _batch(args) -> int:
               f" -> {plan.root / SUMMARY}", file=sys.stderr)
     for f in failed:
         print(f"growcli batch: {f['folder']} failed: {f['reason']}", file=sys.stderr)
-    return EXIT_SOME_FAILED if failed else EXIT_OK
+    return Exit.SOME_FAILED if failed else Exit.OK

@@ -1,7 +1,7 @@
 """The ``growcli`` command line: parses, loads recipes and dispatches; no simulation here.
 
-Exit codes (DESIGN §3): 0 done; 1 a run that failed, or an internal error; 2 a bad recipe or bad
-usage; 3 a batch where some variants failed.
+Exit codes (docs/model.md §3, growcli/exitcodes.py): 0 done; 1 a run that failed, or an internal
+error; 2 a bad recipe or bad usage; 3 a batch where some variants failed.
 """
 
 from __future__ import annotations
@@ -13,9 +13,10 @@ import sys
 from collections.abc import Sequence
 
 from growcli import __version__
+from growcli.exitcodes import Exit
+from growcli.options import RunOptions
 from growcli.recipe import RecipeError, load_recipe
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 MAX_FRAME = 999_999  # beyond this a frame spec is surely a typo (and would be a huge list)
 
 _FRAME_ITEM = re.compile(r"(\d+)(?:-(\d+)(?:x(\d+))?)?")
@@ -152,7 +153,7 @@ def _validate(args: argparse.Namespace) -> int:
             bad = True
         else:
             print(f"OK {path}")
-    return EXIT_USAGE if bad else EXIT_OK
+    return Exit.USAGE if bad else Exit.OK
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -162,29 +163,29 @@ def _run(args: argparse.Namespace) -> int:
             frames = parse_frames_spec(args.frames)
         except ValueError as e:
             print(f"growcli run: --frames {args.frames}: {e}", file=sys.stderr)
-            return EXIT_USAGE
+            return Exit.USAGE
     try:
         recipe = load_recipe(args.recipe, args.overrides, seed=args.seed)
     except RecipeError as e:
         _print_diagnostics(e)
-        return EXIT_USAGE
+        return Exit.USAGE
     if frames is not None:
         n = len(recipe.time.frame_steps())
         if frames[-1] > n:
             past = f"frame {frames[-1]} is past the last frame (the recipe makes {n})"
             print(f"growcli run: --frames {args.frames}: {past}", file=sys.stderr)
-            return EXIT_USAGE
-    args.frames_spec, args.frames = args.frames, frames
+            return Exit.USAGE
     try:
         from growcli.run import run_recipe
     except ModuleNotFoundError as e:
         if e.name != "growcli.run":
             raise  # a missing dependency inside the engine is a bug, not a missing engine
         print("growcli run: the simulation engine is not available in this build", file=sys.stderr)
-        return EXIT_USAGE
-    # Contract: run_recipe(recipe, args) returns the exit code (0 done, 1 failed). args.frames is
-    # the parsed frame numbers or None, args.frames_spec the text given.
-    code = run_recipe(recipe, args)
+        return Exit.USAGE
+    options = RunOptions(output=args.output, frames=frames, frames_spec=args.frames, quiet=args.quiet,
+                         log_format=args.log_format, resume=args.resume, explain=args.explain)
+    # Contract: run_recipe(recipe, options) returns the exit code (0 done, 1 failed).
+    code = run_recipe(recipe, options)
     if not isinstance(code, int):
         raise TypeError(f"run_recipe returned {code!r}, expected an exit code")
     return code
@@ -193,7 +194,7 @@ def _run(args: argparse.Namespace) -> int:
 def _not_built(name: str):
     def handler(args: argparse.Namespace) -> int:
         print(f"growcli {name}: not built yet", file=sys.stderr)
-        return EXIT_USAGE
+        return Exit.USAGE
 
     return handler
 
@@ -208,7 +209,7 @@ def _tools(args: argparse.Namespace) -> int:
     from growcli.recipe import describe_tools
 
     print(describe_tools(), end="")
-    return EXIT_OK
+    return Exit.OK
 
 
 def _render(args: argparse.Namespace) -> int:
@@ -227,20 +228,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _UsageError as e:
         e.parser.print_usage(sys.stderr)
         print(f"{e.parser.prog}: error: {e.message}", file=sys.stderr)
-        return EXIT_USAGE
+        return Exit.USAGE
     except SystemExit as e:  # --help and --version
-        return e.code if isinstance(e.code, int) else EXIT_OK
+        return e.code if isinstance(e.code, int) else Exit.OK
     try:
         return _COMMANDS[args.command](args)
     except KeyboardInterrupt:
         print("growcli: interrupted", file=sys.stderr)
         return 130
-    except Exception as e:  # noqa: BLE001 - the last line of defence: a message, not a traceback
+    except Exception as e:  # the last line of defence: a message, not a traceback
         if os.environ.get("GROWCLI_DEBUG"):
             raise
         what = f"{type(e).__name__}: {e}"
         print(f"growcli: internal error: {what} (set GROWCLI_DEBUG=1 for the traceback)", file=sys.stderr)
-        return EXIT_FAILED
+        return Exit.FAILED
 
 
 if __name__ == "__main__":

@@ -25,15 +25,16 @@ import numpy as np
 
 from . import io
 from . import recipe as rc
+from .exitcodes import Exit
 from .fields import UV
 from .mechanics import colliders as col
 from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
 from .mesh import MeshError, edge_lengths
+from .options import RunOptions
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 CHECKPOINT = "checkpoint.npz"
 
 
@@ -231,7 +232,7 @@ class _Totals:
     energy: float = float("nan")
 
 
-def run_recipe(recipe: rc.Recipe, args) -> int:
+def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
     """Run ``recipe`` as ``growcli run`` asks (``args``: output, frames, quiet, log_format, resume).
 
     Returns the exit code: 0 done, 1 failed (reason in the manifest and on stderr), 2 a recipe that
@@ -243,12 +244,12 @@ def run_recipe(recipe: rc.Recipe, args) -> int:
         return run_into(recipe, args, out_dir, progress)
     except SetupError as e:
         print(f"growcli run: {recipe.source}: {e}", file=sys.stderr)
-        return EXIT_USAGE
+        return Exit.USAGE
     finally:
         progress.close()
 
 
-def run_into(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
+def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress) -> int:
     """The run itself, into ``out_dir`` (``growcli batch`` gives each variant its own folder).
 
     Returns 0 done or 1 failed; raises :class:`SetupError` for a recipe that does not fit its mesh
@@ -326,7 +327,7 @@ def run_into(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
         manifest.fail(str(e), extra={"events": derivation, **({"derivation": rule_log} if engine else {})})
         progress.event("failed", reason=str(e))
         print(f"growcli run: {recipe.name} failed: {e}", file=sys.stderr)
-        return EXIT_FAILED
+        return Exit.FAILED
     except Exception as e:  # a bug or an engine error: the manifest must not claim the run goes on
         manifest.fail(f"internal error at step {k}: {type(e).__name__}: {e}")
         raise
@@ -335,7 +336,7 @@ def run_into(recipe: rc.Recipe, args, out_dir: Path, progress: Progress) -> int:
     manifest.finish(final, extra={**extra, "events": derivation, **rules_extra})
     _explain(args, rule_log)
     progress.event("done", final=str(final), frames=str(out_dir / "frames"), manifest=str(manifest_path))
-    return EXIT_OK
+    return Exit.OK
 
 
 def _set_aside(out_dir: Path, name: str) -> None:
@@ -349,6 +350,13 @@ def _set_aside(out_dir: Path, name: str) -> None:
     out_dir.rename(prev)
 
 
+def manifest_matches(manifest: dict, recipe: rc.Recipe) -> bool:
+    """Whether a run folder's manifest (as a dict) was written for this recipe file and these
+    resolved parameters: the condition to resume it (``--resume``, and ``growcli batch``)."""
+    return (manifest.get("recipe_sha256") == recipe.sha256
+            and manifest.get("parameters") == json.loads(json.dumps(recipe.resolved())))
+
+
 def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
     from .tools import ToolSet
 
@@ -358,7 +366,7 @@ def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
     except (FileNotFoundError, ValueError) as e:
         raise SetupError(f"--resume: {e}") from e
     data = manifest.as_dict()
-    if data["recipe_sha256"] != recipe.sha256 or data["parameters"] != json.loads(json.dumps(recipe.resolved())):
+    if not manifest_matches(data, recipe):
         raise SetupError("--resume: the recipe or its overrides changed since the run started")
     if data["status"] == "done":
         raise SetupError(f"--resume: {out_dir} is already complete")
@@ -381,9 +389,9 @@ def _apply_rules(engine, tools, surf: Surface, t: float, log: list[dict]) -> Non
         raise RunFailed(str(e)) from e
 
 
-def _explain(args, rule_log: list[dict]) -> None:
+def _explain(args: RunOptions, rule_log: list[dict]) -> None:
     """``--explain``: the derivation, one firing per line, on stdout."""
-    if not getattr(args, "explain", False):
+    if not args.explain:
         return
     from .rules import format_record
 
