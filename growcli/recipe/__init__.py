@@ -156,7 +156,7 @@ from .tool_schema import (  # noqa: F401 - the package's public names
     tool_body,
     tool_kind,
 )
-from .yamltree import (  # noqa: F401 - the package's public names
+from .yamltree import (
     Diagnostic,
     RecipeError,
 )

@@ -179,7 +179,7 @@ class Output(_Model):
     attributes: list[Literal["growth", "strain", "age", "rest_ratio"]] = []
     lod: list[Annotated[float, Field(gt=0, lt=1)]] = []
     preview: Annotated[
-        Union[Annotated[bool, Tag(_tag("bool"))], Annotated[Preview, Tag(_tag("preview"))]],
+        Union[Annotated[bool, Tag(_tag("bool"))], Annotated[Preview, Tag(_tag("preview"))]],  # noqa: UP007 - tagged members
         Discriminator(
             _pick_preview,
             custom_error_type=_one_of("preview", []),

@@ -151,7 +151,7 @@ def _pick_mesh(v: Any) -> str | None:
 
 
 Mesh = Annotated[
-    Union[
+    Union[  # noqa: UP007 - tagged members
         Annotated[Icosphere, Tag(_tag("icosphere"))],
         Annotated[Disc, Tag(_tag("disc"))],
         Annotated[Rectangle, Tag(_tag("rectangle"))],

@@ -14,16 +14,13 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from ..geodesic import HeatSolver
 from ..mesh import vertex_normals
 from ..surface import Surface
-
-if TYPE_CHECKING:
-    from .toolset import ToolSet
 
 CANDIDATES = 16  # nearest vertices whose faces are searched for a closest point during the run
 
@@ -104,8 +101,9 @@ class ToolKind(ABC):
         initial mesh; may add fields and anchors through ``ctx``. Raises ValueError with ``where``."""
 
     @abstractmethod
-    def contribute(self, tools: ToolSet, live: list, ctx: GrowthContext) -> None:
-        """Add the growth of the live tools ``live`` over the interval to ``ctx.logM``."""
+    def contribute(self, tools: Any, live: list, ctx: GrowthContext) -> None:
+        """Add the growth of the live tools ``live`` over the interval to ``ctx.logM``; ``tools`` is
+        the :class:`~growcli.tools.ToolSet` (its ``specs``, ``paths``, ``spot_spec``)."""
 
     @abstractmethod
     def state(self, live: Any) -> dict:
