@@ -1,13 +1,16 @@
 """The total energy of a surface against its reference state, as the solver sees it.
 
 ``E = E_membrane + E_bending + E_pressure (+ colliders + self-contact)``, with attachments applied
-as projections of the gradient. Everything that depends only on the rest state is prepared once in
-the constructor; :meth:`Objective.linearise` refreshes what follows the shape between sub-steps
-(the follower load, the contact candidate pairs).
+as projections of the gradient. Each term is an :class:`EnergyTerm` (a name, its energy adding its
+gradient, an optional :meth:`EnergyTerm.linearise`); :attr:`Objective.energy_terms` lists those a
+surface needs. Everything that depends only on the rest state is prepared once in the constructor;
+:meth:`Objective.linearise` refreshes what follows the shape between sub-steps (the follower load,
+the contact candidate pairs).
 """
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,6 +67,97 @@ class Material:
             raise ValueError(f"pressure_mode must be one of {', '.join(PRESSURE_MODES)}")
 
 
+class EnergyTerm(ABC):
+    """One term of the energy. ``load`` terms are summed apart, into ``Objective.terms()['loads']``:
+    the elastic terms' sum plus the loads' sum is the order the total is rounded in."""
+
+    name: str = ""
+    load: bool = False
+
+    @abstractmethod
+    def energy(self, V: np.ndarray, G: np.ndarray | None) -> float:
+        """The term's energy at ``V : (n, 3)``; adds its gradient into ``G : (n, 3)`` when given
+        (load terms are always given one)."""
+
+    def linearise(self, V: np.ndarray) -> None:  # most terms do not follow the shape: nothing to do
+        """Freeze what follows the shape at ``V``, the start of a solver sub-step."""
+
+
+class _Membrane(EnergyTerm):
+    name = "membrane"
+
+    def __init__(self, params: membrane.MembraneParams):
+        self.params = params
+
+    def energy(self, V, G):
+        return membrane.energy(V, self.params, G)[0]
+
+
+class _Bending(EnergyTerm):
+    name = "bending"
+
+    def __init__(self, params: bending.BendingParams):
+        self.params = params
+
+    def energy(self, V, G):
+        return bending.energy(V, self.params, G)[0]
+
+
+class _Follower(EnergyTerm):
+    """The follower pressure, re-linearised per sub-step (:func:`pressure.follower_load`)."""
+
+    name, load = "follower", True
+
+    def __init__(self, obj: Objective):
+        self.obj = obj
+        self.follower: pressure.FollowerLoad | None = None
+
+    def linearise(self, V):
+        o, m = self.obj, self.obj.material
+        self.follower = pressure.follower_load(V, o.topo.F, m.pressure, m.compression_gain, o.topo.E, o.rest_len,
+                                               balanced=o.free_sheet)
+
+    def energy(self, V, G):
+        return 0.0 if self.follower is None else pressure.follower_energy(V, self.follower, G)[0]
+
+
+class _Volume(EnergyTerm):
+    name, load = "volume", True
+
+    def __init__(self, F: np.ndarray, p: float):
+        self.F, self.p = F, p
+
+    def energy(self, V, G):
+        return pressure.volume_energy(V, self.F, self.p, G)[0]
+
+
+class _Colliders(EnergyTerm):
+    name, load = "colliders", True
+
+    def __init__(self, colliders: tuple, stiffness: float):
+        self.colliders, self.stiffness = colliders, stiffness
+
+    def energy(self, V, G):
+        Ec, Gc = collider_energy(V, self.colliders, self.stiffness)
+        G += Gc
+        return Ec
+
+
+class _Contact(EnergyTerm):
+    name, load = "contact", True
+
+    def __init__(self, contact):
+        self.contact = contact
+
+    def linearise(self, V):
+        self.contact.update(V)
+
+    def energy(self, V, G):
+        Ec, Gc = self.contact.energy(V)
+        G += Gc
+        return Ec
+
+
 @dataclass
 class Objective:
     """Energy and gradient of one rest state, for the quasi-static solver.
@@ -116,7 +210,22 @@ class Objective:
         self.energy_floor = 1e-14 * m.young * m.thickness * area
         if self.collider_stiffness is None:
             self.collider_stiffness = 1e3 * m.young * m.thickness / h
-        self.follower = None
+        self._follower = _Follower(self) if self.uses_follower else None
+        terms: list[EnergyTerm | None] = [
+            _Membrane(self.membrane),
+            _Bending(self.bending),
+            self._follower,
+            _Volume(t.F, m.pressure) if m.pressure_mode == "volume" and m.pressure else None,
+            _Colliders(self.colliders, self.collider_stiffness) if self.colliders else None,
+            _Contact(self.contact) if self.contact is not None else None,
+        ]
+        #: the terms of this surface's energy, in the order they are summed
+        self.energy_terms: list[EnergyTerm] = [x for x in terms if x is not None]
+
+    @property
+    def follower(self) -> pressure.FollowerLoad | None:
+        """The follower load of the last :meth:`linearise` (None before it, or without one)."""
+        return None if self._follower is None else self._follower.follower
 
     @property
     def free_sheet(self) -> bool:
@@ -130,41 +239,31 @@ class Objective:
 
     def linearise(self, V: np.ndarray) -> None:
         """Freeze the shape-following parts at ``V : (n, 3)``, the start of a sub-step."""
-        m = self.material
-        if self.uses_follower:
-            self.follower = pressure.follower_load(V, self.topo.F, m.pressure, m.compression_gain,
-                                                   self.topo.E, self.rest_len, balanced=self.free_sheet)
-        if self.contact is not None:
-            self.contact.update(V)
+        for term in self.energy_terms:
+            term.linearise(V)
 
     def __call__(self, V: np.ndarray) -> tuple[float, np.ndarray]:
         """Total energy and its projected gradient ``(n, 3)`` at ``V``."""
         G = np.zeros_like(V)
-        E, _ = membrane.energy(V, self.membrane, G)
-        E += bending.energy(V, self.bending, G)[0]
+        E = None
+        for term in self.energy_terms:
+            if not term.load:
+                e = term.energy(V, G)
+                E = e if E is None else E + e
         E += self._loads(V, G)
         self.attachments.project(G)
         return E, G
 
     def _loads(self, V: np.ndarray, G: np.ndarray) -> float:
-        m = self.material
         E = 0.0
-        if self.follower is not None:
-            E += pressure.follower_energy(V, self.follower, G)[0]
-        if m.pressure_mode == "volume" and m.pressure:
-            E += pressure.volume_energy(V, self.topo.F, m.pressure, G)[0]
-        if self.colliders:
-            Ec, Gc = collider_energy(V, self.colliders, self.collider_stiffness)
-            E += Ec
-            G += Gc
-        if self.contact is not None:
-            Ec, Gc = self.contact.energy(V)
-            E += Ec
-            G += Gc
+        for term in self.energy_terms:
+            if term.load:
+                E += term.energy(V, G)
         return E
 
     def terms(self, V: np.ndarray) -> dict[str, float]:
-        """Energy per term at ``V`` (for reports and frame attributes)."""
-        out = {"membrane": membrane.energy(V, self.membrane)[0], "bending": bending.energy(V, self.bending)[0]}
+        """Energy of each elastic term by name (``membrane``, ``bending``) and of the load terms
+        together (``loads``) at ``V``, for reports and frame attributes."""
+        out = {term.name: term.energy(V, None) for term in self.energy_terms if not term.load}
         out["loads"] = self._loads(V, np.zeros_like(V))
         return out
