@@ -191,14 +191,6 @@ def _run(args: argparse.Namespace) -> int:
     return code
 
 
-def _not_built(name: str):
-    def handler(args: argparse.Namespace) -> int:
-        print(f"growcli {name}: not built yet", file=sys.stderr)
-        return Exit.USAGE
-
-    return handler
-
-
 def _batch(args: argparse.Namespace) -> int:
     from growcli.batch import batch_command
 

@@ -9,7 +9,6 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import (
     AfterValidator,
     BaseModel,
-    BeforeValidator,
     ConfigDict,
     Discriminator,
     Field,
@@ -59,17 +58,6 @@ def _positive3(v: list[float]) -> list[float]:
 Vec3 = Annotated[list[float], AfterValidator(_vec3)]
 Direction = Annotated[list[float], AfterValidator(_vec3), AfterValidator(_nonzero)]
 Size3 = Annotated[list[float], AfterValidator(_vec3), AfterValidator(_positive3)]
-
-
-def _not_yet(what: str, issue: int):
-    """A key that is reserved for a planned feature: accepted by name, rejected with a clear
-    message, and left out of resolved recipes."""
-
-    def reject(v: Any) -> Any:
-        message = f"{what} not supported yet (issue {issue})"
-        raise PydanticCustomError("not_supported", "{message}", {"message": message})
-
-    return Field(default=None, exclude=True), Annotated[Any, BeforeValidator(reject)]
 
 
 _TAGS: set[str] = set()  # union tags, stripped from pydantic locs to give user paths

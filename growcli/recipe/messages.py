@@ -100,7 +100,7 @@ def _message(err: dict) -> tuple[str, str]:
                 return f"unknown key {k!r} here ({hint}{expected})", "value"
         has = f" (has: {', '.join(map(str, v))})" if v else ""
         return f"needs exactly one of: {', '.join(choices)}{has}", "value"
-    if typ in ("check", "not_supported"):
+    if typ == "check":
         return ctx["message"], "value"
     if typ in ("float_type", "int_type"):
         want = "a number" if typ == "float_type" else "an integer"

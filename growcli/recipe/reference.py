@@ -43,9 +43,6 @@ def describe_tools() -> str:
         out.append(f"{kind}:  (docs/recipes.md, tools)")
         for name, prop in schema["properties"].items():
             field = model.model_fields[name]
-            if field.exclude:  # reserved keys of planned features
-                out.append(f"  {name:<12} not supported yet")
-                continue
             if name in required:
                 default = "required"
             elif field.default_factory is not None:

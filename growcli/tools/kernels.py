@@ -58,7 +58,7 @@ def kernel_weight(kind: str, x: np.ndarray) -> np.ndarray:
     elif kind == "gaussian":
         w = (np.exp(-4.5 * xc**2) - _G1) / (1.0 - _G1)
     else:
-        raise NotImplementedError(f"kernel {kind!r} not supported yet (expected one of {', '.join(KERNELS)})")
+        raise ValueError(f"unknown kernel {kind!r} (expected one of {', '.join(KERNELS)})")
     return np.where(inside, w, 0.0)
 
 
@@ -71,7 +71,7 @@ def effective_radius(kind: str, radius: float) -> float:
     if kind == "gaussian":
         integral = math.sqrt(math.pi / 4.5) / 2.0 * math.erf(math.sqrt(4.5))
         return radius * (integral - _G1) / (1.0 - _G1)
-    raise NotImplementedError(f"kernel {kind!r} not supported yet (expected one of {', '.join(KERNELS)})")
+    raise ValueError(f"unknown kernel {kind!r} (expected one of {', '.join(KERNELS)})")
 
 
 def activation_integral(act: rc.Window | rc.Keys, t: np.ndarray) -> np.ndarray:
@@ -96,7 +96,7 @@ def activation_integral(act: rc.Window | rc.Keys, t: np.ndarray) -> np.ndarray:
         with np.errstate(invalid="ignore"):
             return np.clip(t - act.start, 0.0, end)
     if not isinstance(act, rc.Keys):
-        raise NotImplementedError(f"activation {type(act).__name__} not supported yet")
+        raise TypeError(f"{type(act).__name__} is not an activation (expected recipe.Window or recipe.Keys)")
     kt = np.array([k[0] for k in act.keys], dtype=np.float64)
     kv = np.array([k[1] for k in act.keys], dtype=np.float64)
     mean_g, G = {
