@@ -1,4 +1,4 @@
-"""Sparse painted values spread over a surface by Laplace interpolation (DESIGN §2, issue 4).
+"""Sparse painted values spread over a surface by Laplace interpolation (docs/model.md §2).
 
 A surface tool's ``interpolate`` (docs/recipes.md, "interpolate") paints values at a few points; they
 are spread once, on the **initial** mesh, into per-vertex fields that remeshing carries (the same

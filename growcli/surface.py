@@ -18,7 +18,7 @@ ATTACH_FIELDS = ("attach_pin", "attach_plane", "attach_line")
 
 @dataclass
 class Surface:
-    """A triangle mesh with its reference state (DESIGN §1).
+    """A triangle mesh with its reference state (docs/model.md §1).
 
     Attributes
     ----------

@@ -2,7 +2,7 @@
 # tangential growth painted at the bottom -- circumferential only (d2 across the cylinder's axis,
 # d1 = 1 along it) -- and none on a top band, which is rigid: the circle resting on the table keeps
 # its length. Between them the growth is interpolated by hand, in bands of decreasing intensity
-# (Laplace interpolation of painted values is not built yet). The extra hem length has nowhere to go
+# (an `interpolate` of painted points would do it smoothly). The extra hem length has nowhere to go
 # but out of the cylinder: the bottom flares and falls into folds. The top circle lies on the table:
 # it may only move in the plane z = 1 (free to shrink, grow or slide in that plane).
 # Test: the top circle keeps its length while the bottom one grows (and waves).

@@ -7,7 +7,7 @@ Two minimisers share one strong-Wolfe line search and one set of stop rules:
   matrix (Liu, Bouaziz & Kavan 2017): the membrane's edge stiffnesses as a weighted graph Laplacian
   plus the bending stiffness as a cotan bilaplacian, factorised once per rest state with SuperLU.
 
-Stop rules (DESIGN §1), checked after every iteration, first match wins:
+Stop rules (docs/model.md §1), checked after every iteration, first match wins:
 ``force`` (largest vertex force ≤ ``force_tol · Y t h̄``), ``energy`` (relative energy change ≤
 ``tol``), ``max_iterations``; ``stalled`` when the line search can make no progress at machine
 precision (the energy has converged as far as float64 can tell).
