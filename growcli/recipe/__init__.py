@@ -1,14 +1,16 @@
-"""Recipes (this package): strict YAML loading with positions, the schema, ``--set`` overrides, and diagnostics.
+"""Recipes: strict YAML loading with positions, the schema, ``--set`` overrides, and diagnostics.
 
 A recipe is read in three steps, each reporting every problem it finds with ``file:line:col``:
 
 1. YAML → a plain tree of dicts, lists and scalars, with the position of every key and value
-   (:class:`_Tree`). Scalars are resolved with the YAML 1.2 core schema (``1e-3`` is a float,
+   (``yamltree._Tree``). Scalars are resolved with the YAML 1.2 core schema (``1e-3`` is a float,
    ``yes``/``on`` are strings) and duplicate keys are errors.
 2. ``--set key.path=value`` overrides are applied onto that tree; whatever they touch is reported
    under the override's own text instead of a file position.
-3. The tree is validated against the pydantic models below (types, ranges, unknown keys), then a
-   few checks that need several sections at once (events against tools and duration, ...).
+3. The tree is validated against the pydantic models (``blocks``, ``sections``, ``tool_schema``,
+   ``schema``: types, ranges, unknown keys), then a few checks that need several sections at once
+   (``checks``: events against tools and duration, ...). ``loading`` runs the three steps,
+   ``sweeps`` reads ``sweep:``, ``messages`` words pydantic's errors, ``reference`` is ``growcli tools``.
 
 Paths in messages use the same dotted syntax as ``--set`` (``tools.0.spot.radius``), so a
 reported path can be pasted into an override. Units and defaults are documented in
@@ -17,7 +19,8 @@ reported path can be pasted into an override. Units and defaults are documented 
 
 from __future__ import annotations
 
-from .blocks import (  # noqa: F401 - the package's public names
+# The package's public names, so that callers write ``from growcli import recipe as rc``.
+from .blocks import (  # noqa: F401
     MESH_SUFFIXES,
     NAME_PATTERN,
     Direction,
@@ -30,15 +33,15 @@ from .blocks import (  # noqa: F401 - the package's public names
     UnitFloat,
     Vec3,
 )
-from .loading import (  # noqa: F401 - the package's public names
+from .loading import (  # noqa: F401
     RecipeFamily,
     load_family,
     load_recipe,
 )
-from .reference import (  # noqa: F401 - the package's public names
+from .reference import (  # noqa: F401
     describe_tools,
 )
-from .schema import (  # noqa: F401 - the package's public names
+from .schema import (  # noqa: F401
     ATTRIBUTE_FORMATS,
     FORMATS,
     RULE_ACTIONS,
@@ -76,7 +79,7 @@ from .schema import (  # noqa: F401 - the package's public names
     ToolRef,
     event_action,
 )
-from .sections import (  # noqa: F401 - the package's public names
+from .sections import (  # noqa: F401
     MAX_STEPS,
     OPEN_SHAPES,
     SHAPES,
@@ -123,13 +126,13 @@ from .sections import (  # noqa: F401 - the package's public names
     VertexSel,
     VerticesRegion,
 )
-from .sweeps import (  # noqa: F401 - the package's public names
+from .sweeps import (  # noqa: F401
     MAX_SWEEP_POINTS,
     SWEEP_BLOCKS,
     SWEEP_DISTRIBUTIONS,
     SweepPoint,
 )
-from .tool_schema import (  # noqa: F401 - the package's public names
+from .tool_schema import (  # noqa: F401
     FIELD_VALUES,
     TOOL_KIND_OF_BODY,
     TOOL_KINDS,
