@@ -3,6 +3,9 @@ PY ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# The Khronos glTF validator (npm, run with node) that tests/test_pipeline.py runs on every GLB.
+TOOLS := .tools
+GLTF_VALIDATOR_VERSION := 2.0.0-dev.3.10
 # One BLAS thread: the solver loop is sequential and the machines are shared.
 export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
@@ -17,6 +20,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
+	npm install --silent --no-audit --no-fund --prefix $(TOOLS) gltf-validator@$(GLTF_VALIDATOR_VERSION)
 	touch $(STAMP)
 
 test: $(STAMP)
@@ -34,7 +38,7 @@ demo: $(STAMP)
 	@echo "manifest: outputs/demo/manifest.json"
 
 clean:
-	rm -rf $(VENV) .numba_cache outputs/bench
+	rm -rf $(VENV) $(TOOLS) .numba_cache outputs/bench
 
 # The paper's figure 2 as shipped recipes (docs/gallery.md): every gallery recipe at gallery quality
 # into outputs/gallery/<name>/, its preview into docs/gallery/<name>.png, and each run's wall time and

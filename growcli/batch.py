@@ -334,7 +334,7 @@ def run_variant(task: dict) -> dict:
     t0 = time.perf_counter()
     resume = False
     m = _manifest_status(folder)
-    if m is not None and m.get("status") == "running" and (folder / runmod.CHECKPOINT).is_file() and _compatible(m, recipe):
+    if m is not None and m.get("status") in ("running", "interrupted") and (folder / runmod.CHECKPOINT).is_file() and _compatible(m, recipe):
         resume = True
         for p in folder.rglob(".*"):  # temporary files of a write that was killed
             if p.is_file() and _is_temp(p):

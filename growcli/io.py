@@ -30,9 +30,11 @@ import math
 import os
 import platform
 import re
+import struct
 import tempfile
 import zipfile
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from io import BytesIO
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -52,7 +54,11 @@ __all__ = [
     "atomic_write",
     "atomic_write_bytes",
     "atomic_write_json",
+    "FileInfo",
+    "Y_UP_FORMATS",
+    "Z_UP_TO_Y_UP",
     "frame_path",
+    "glb_json",
     "load_checkpoint",
     "lod_path",
     "read_mesh",
@@ -77,6 +83,37 @@ _PLY_RESERVED = frozenset(
 _CHECKPOINT_KEY = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*")
 _META_KEY = "__meta__"
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)  # earliest zip timestamp: fixed, so archives are reproducible
+
+#: Rotation from the recipe frame (Z up) to the Y-up frame of glTF and OBJ: ``(x, y, z) -> (x, z, -y)``,
+#: a -90 degree turn about +X (what Blender's glTF and OBJ exporters do), so winding is kept.
+Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+#: Formats written Y up (rotated by :data:`Z_UP_TO_Y_UP`); the others keep the recipe's Z up.
+Y_UP_FORMATS = ("glb", "obj")
+
+
+@dataclass(frozen=True)
+class FileInfo:
+    """What a mesh file records about itself: the length unit and where it came from.
+
+    Attributes
+    ----------
+    meters_per_unit : float
+        Metres per recipe length unit (``output.meters_per_unit``). GLB positions are multiplied by
+        it (glTF is in metres); the other formats keep recipe units and record it as a comment.
+    provenance : dict of str to str or int
+        ``name``, ``recipe_sha256``, ``seed``, ``growcli`` (version), ``time``: whatever the run
+        knows; written as PLY and OBJ comments and GLB ``asset.extras.growcli``.
+    """
+
+    meters_per_unit: float = 1.0
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+
+    def extras(self) -> dict[str, Any]:
+        return {**{k: self.provenance[k] for k in sorted(self.provenance)}, "meters_per_unit": self.meters_per_unit}
+
+    def comment_lines(self, up: str = "Z") -> list[str]:
+        lines = [f"growcli {k} {v}" for k, v in self.extras().items()]
+        return lines + [f"growcli up_axis {up}"]
 
 
 # --------------------------------------------------------------------------------------------------
@@ -224,27 +261,134 @@ def _checked_attributes(attributes: Mapping[str, np.ndarray] | None, n: int) -> 
     return out
 
 
-def _export_mesh(fmt: str, V: np.ndarray, F: np.ndarray, attributes: dict[str, np.ndarray]) -> bytes:
+def _open_surface(F: np.ndarray) -> bool:
+    """True if some edge has a single face: the surface is an open sheet (a disc, a leaf)."""
+    e = np.sort(F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, counts = np.unique(e[:, 0] * (int(F.max()) + 1) + e[:, 1], return_counts=True)
+    return bool((counts == 1).any())
+
+
+def _ply_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
+    fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
+    if uv is not None:
+        fields += [("s", "<f4"), ("t", "<f4")]
+    fields += [(name, "<f4") for name in attributes]
+    data = np.empty(len(V), dtype=fields)
+    data["x"], data["y"], data["z"] = V.T
+    if uv is not None:
+        data["s"], data["t"] = uv.T
+    for name, values in attributes.items():
+        data[name] = values
+    faces = np.empty(len(F), dtype=[("n", "u1"), ("i", "<i4", (3,))])
+    faces["n"], faces["i"] = 3, F
+    header = ["ply", "format binary_little_endian 1.0"]
+    header += [f"comment {line}" for line in info.comment_lines()]
+    header.append(f"element vertex {len(V)}")
+    header += [f"property float {name}" for name, _ in fields]
+    header += [f"element face {len(F)}", "property list uchar int vertex_indices", "end_header"]
+    return ("\n".join(header) + "\n").encode("ascii") + data.tobytes() + faces.tobytes()
+
+
+def _obj_bytes(V, F, uv, info: FileInfo) -> bytes:
+    lines = [f"# {line}" for line in info.comment_lines(up="Y")]
+    P = V @ Z_UP_TO_Y_UP.T
+    lines += [f"v {x:.8f} {y:.8f} {z:.8f}" for x, y, z in P.tolist()]
+    if uv is None:
+        lines += [f"f {a} {b} {c}" for a, b, c in (F + 1).tolist()]
+    else:
+        lines += [f"vt {u:.8f} {v:.8f}" for u, v in uv.tolist()]
+        lines += [f"f {a}/{a} {b}/{b} {c}/{c}" for a, b, c in (F + 1).tolist()]
+    return ("\n".join(lines) + "\n").encode("ascii")
+
+
+# glTF constants (glTF 2.0 specification, section 5)
+_GL_FLOAT, _GL_UNSIGNED_INT = 5126, 5125
+_GL_ARRAY_BUFFER, _GL_ELEMENT_ARRAY_BUFFER = 34962, 34963
+#: Base colour of the one glTF material: the clay of the previews, linear RGB.
+_CLAY = [0.604, 0.404, 0.300, 1.0]
+
+
+def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
+    """Binary glTF 2.0: one node, one mesh, one material, one buffer; Y up, metres (see module notes)."""
+    from .mesh import vertex_normals
+
+    P = (V @ Z_UP_TO_Y_UP.T * info.meters_per_unit).astype(np.float32)
+    N = (vertex_normals(V, F) @ Z_UP_TO_Y_UP.T).astype(np.float32)
+    norm = np.linalg.norm(N, axis=1, keepdims=True)
+    # glTF requires unit normals: a vertex without area (none in a valid mesh) gets +Y
+    N = np.where(norm > 0.5, N / np.where(norm > 0, norm, 1), np.float32([0, 1, 0])).astype(np.float32)
+    blob = bytearray()
+    views: list[dict] = []
+    accessors: list[dict] = []
+
+    def add(arr: np.ndarray, kind: str, component: int, target: int, bounds: bool = False) -> int:
+        raw = np.ascontiguousarray(arr).tobytes()
+        views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(raw), "target": target})
+        blob.extend(raw + b"\0" * (-len(raw) % 4))
+        acc = {"bufferView": len(views) - 1, "componentType": component, "count": len(arr), "type": kind}
+        if bounds:
+            acc["min"], acc["max"] = arr.min(axis=0).tolist(), arr.max(axis=0).tolist()
+        accessors.append(acc)
+        return len(accessors) - 1
+
+    attrs = {"POSITION": add(P, "VEC3", _GL_FLOAT, _GL_ARRAY_BUFFER, bounds=True),
+             "NORMAL": add(N, "VEC3", _GL_FLOAT, _GL_ARRAY_BUFFER)}
+    if uv is not None:  # glTF puts the texture origin at the top left: t = 1 - v
+        st = np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=1).astype(np.float32)
+        attrs["TEXCOORD_0"] = add(st, "VEC2", _GL_FLOAT, _GL_ARRAY_BUFFER)
+    for name, values in attributes.items():
+        attrs[f"_{name}"] = add(values, "SCALAR", _GL_FLOAT, _GL_ARRAY_BUFFER)
+    indices = add(F.astype(np.uint32).ravel(), "SCALAR", _GL_UNSIGNED_INT, _GL_ELEMENT_ARRAY_BUFFER)
+    from . import __version__
+
+    name = str(info.provenance.get("name", "mesh"))
+    doc = {
+        "asset": {"version": "2.0", "generator": f"growcli {__version__}", "extras": {"growcli": info.extras()}},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0, "name": name}],
+        "meshes": [{"name": name, "primitives": [{"attributes": attrs, "indices": indices, "material": 0, "mode": 4}]}],
+        "materials": [{"name": "growcli_clay", "doubleSided": _open_surface(F),
+                       "pbrMetallicRoughness": {"baseColorFactor": _CLAY, "metallicFactor": 0.0,
+                                                "roughnessFactor": 0.8}}],
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"byteLength": len(blob)}],
+    }
+    text = json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False).encode("utf-8")
+    text += b" " * (-len(text) % 4)
+    total = 12 + 8 + len(text) + 8 + len(blob)
+    out = bytearray(struct.pack("<4sII", b"glTF", 2, total))
+    out += struct.pack("<I4s", len(text), b"JSON") + text
+    out += struct.pack("<I4s", len(blob), b"BIN\0") + blob
+    return bytes(out)
+
+
+def _export_mesh(fmt: str, V, F, attributes: dict[str, np.ndarray], uv, info: FileInfo) -> bytes:
     """File bytes of a mesh in ``fmt`` (arguments already checked)."""
+    if fmt == "ply":
+        return _ply_bytes(V, F, attributes, uv, info)
+    if fmt == "glb":
+        return _glb_bytes(V, F, attributes, uv, info)
+    if fmt == "obj":
+        return _obj_bytes(V, F, uv, info)
     import trimesh  # heavy import, only needed here
 
-    kept = attributes if fmt in ATTRIBUTE_FORMATS else {}
-    mesh = trimesh.Trimesh(vertices=V, faces=F, vertex_attributes=kept, process=False, validate=False)
-    # Every option that trimesh would otherwise decide from its cache state is fixed here.
-    if fmt == "ply":
-        data = mesh.export(file_type="ply", encoding="binary", vertex_normal=False, include_attributes=True)
-    elif fmt == "glb":
-        data = mesh.export(file_type="glb", include_normals=True)
-    elif fmt == "obj":
-        data = mesh.export(
-            file_type="obj", include_normals=False, include_color=False, include_texture=False, digits=8
-        )
-    else:
-        data = mesh.export(file_type="stl")
-    return data.encode("utf-8") if isinstance(data, str) else bytes(data)
+    mesh = trimesh.Trimesh(vertices=V, faces=F, process=False, validate=False)
+    return bytes(mesh.export(file_type="stl"))
 
 
-def write_mesh(path, V, F, attributes: Mapping[str, np.ndarray] | None = None) -> None:
+def _checked_uv(uv, n: int) -> np.ndarray | None:
+    if uv is None:
+        return None
+    uv = np.asarray(uv)
+    if uv.shape != (n, 2) or not np.issubdtype(uv.dtype, np.floating) or not np.isfinite(uv).all():
+        raise ValueError(f"uv must be ({n}, 2) finite floats, got shape {uv.shape} dtype {uv.dtype}")
+    return uv.astype(np.float64, copy=False)
+
+
+def write_mesh(path, V, F, attributes: Mapping[str, np.ndarray] | None = None, *, uv=None,
+               info: FileInfo | None = None) -> None:
     """Write a triangle mesh, atomically, in the format given by the suffix of ``path``.
 
     Parameters
@@ -252,7 +396,8 @@ def write_mesh(path, V, F, attributes: Mapping[str, np.ndarray] | None = None) -
     path : str or os.PathLike
         Ends in ``.ply``, ``.obj``, ``.glb`` or ``.stl`` (any case).
     V : (n, 3) float
-        Finite vertex positions.
+        Finite vertex positions in the recipe frame (Z up, model units); GLB and OBJ are rotated
+        to Y up and GLB scaled to metres on the way out (module notes).
     F : (m, 3) int
         Faces, ``m >= 1``, indices in ``0 .. n-1``.
     attributes : dict of str to (n,) float, optional
@@ -260,6 +405,12 @@ def write_mesh(path, V, F, attributes: Mapping[str, np.ndarray] | None = None) -
         (custom attribute ``_NAME``); OBJ and STL cannot hold them and ignore them. Names start
         with a letter, then letters, digits or ``_``; PLY's own names (``x``, ``nx``, ``red``,
         ...) are refused.
+    uv : (n, 2) float, optional
+        Texture coordinates, origin at the bottom left: PLY ``s, t``, OBJ ``vt``, GLB
+        ``TEXCOORD_0`` (stored as ``(u, 1 - v)``, glTF's origin being the top left). STL ignores them.
+    info : FileInfo, optional
+        Units and provenance written into the file (PLY comments, OBJ comments, GLB
+        ``asset.extras.growcli``).
 
     Raises
     ------
@@ -270,23 +421,39 @@ def write_mesh(path, V, F, attributes: Mapping[str, np.ndarray] | None = None) -
     fmt = _mesh_format(path)
     V, F = _checked_mesh(V, F)
     attrs = _checked_attributes(attributes, len(V))
-    atomic_write_bytes(path, _export_mesh(fmt, V, F, attrs))
+    atomic_write_bytes(path, _export_mesh(fmt, V, F, attrs, _checked_uv(uv, len(V)), info or FileInfo()))
 
 
-def read_mesh(path) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-    """Read a mesh file with trimesh, with its per-vertex attributes.
+def glb_json(path) -> dict:
+    """The JSON chunk of a GLB file (``asset``, ``accessors``, ...)."""
+    data = Path(path).read_bytes()
+    magic, _, _ = struct.unpack_from("<4sII", data, 0)
+    length, kind = struct.unpack_from("<I4s", data, 12)
+    if magic != b"glTF" or kind != b"JSON":
+        raise ValueError(f"{path}: not a binary glTF file")
+    return json.loads(data[20:20 + length].decode("utf-8"))
+
+
+def read_mesh(path, uv: bool = False):
+    """Read a mesh file with trimesh, with its per-vertex attributes, in the recipe frame.
 
     Parameters
     ----------
     path : str or os.PathLike
         Any format trimesh reads; attributes are read back from PLY vertex properties and GLB
-        custom attributes (``_NAME`` is returned as ``NAME``).
+        custom attributes (``_NAME`` is returned as ``NAME``). GLB and OBJ files are Y up by
+        convention: they are turned back to Z up with :data:`Z_UP_TO_Y_UP`, and a GLB written by
+        growcli is scaled back from metres to recipe units (its ``asset.extras.growcli``).
+    uv : bool
+        Also return the texture coordinates (origin at the bottom left).
 
     Returns
     -------
     V : (n, 3) float64
     F : (m, 3) int64
     attributes : dict of str to (n,) float64
+    uv : (n, 2) float64 or None
+        Only with ``uv=True``.
 
     Raises
     ------
@@ -301,9 +468,15 @@ def read_mesh(path) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     mesh = read_trimesh(path)
     V = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
     F = np.ascontiguousarray(mesh.faces, dtype=np.int64)
-    if path.suffix.lower() == ".stl":  # STL repeats each corner per face: share equal positions
+    fmt = path.suffix.lower().lstrip(".")
+    if fmt == "stl":  # STL repeats each corner per face: share equal positions
         keep, new = merge_equal_vertices(V)
         V, F = V[keep], new[F]
+    if fmt in Y_UP_FORMATS or fmt == "gltf":
+        V = V @ Z_UP_TO_Y_UP  # the inverse (transpose) of the rotation, applied to row vectors
+    if fmt == "glb":
+        extras = glb_json(path).get("asset", {}).get("extras", {}).get("growcli", {})
+        V = V / float(extras.get("meters_per_unit", 1.0))
     n = len(V)
     attributes: dict[str, np.ndarray] = {}
     raw = mesh.metadata.get("_ply_raw")
@@ -317,7 +490,12 @@ def read_mesh(path) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         values = np.asarray(values)
         if key.startswith("_") and len(values) == n and values.size == n:
             attributes[key[1:]] = values.reshape(n).astype(np.float64)
-    return V, F, dict(sorted(attributes.items()))
+    attributes = dict(sorted(attributes.items()))
+    if not uv:
+        return V, F, attributes
+    tex = mesh.vertex_attributes.get("uv")
+    tex = None if tex is None or np.shape(tex) != (n, 2) else np.asarray(tex, dtype=np.float64)
+    return V, F, attributes, tex
 
 
 def frame_path(out_dir, name: str, index: int, fmt: str = "ply") -> Path:
@@ -333,17 +511,19 @@ def frame_path(out_dir, name: str, index: int, fmt: str = "ply") -> Path:
 
 
 def lod_path(out_dir, name: str, ratio: float, fmt: str = "ply") -> Path:
-    """Path of the LOD keeping ``ratio`` of the faces: ``out_dir/<name>.lod0.25.ply``.
+    """Path of the LOD keeping ``ratio`` of the faces: ``out_dir/<name>.lod25pct.ply`` for 0.25.
 
-    The ratio is written as Python's shortest repr of the float (``0.25``, ``0.1``).
+    The share is written in percent (up to 6 significant digits) followed by letters, so that no
+    sequence tool (fileseq, Houdini, Blender) reads a LOD as a frame of the ``<name>`` sequence.
     """
     if fmt not in FORMATS:
         raise ValueError(f"unknown mesh format {fmt!r} (expected one of {', '.join(FORMATS)})")
-    return Path(out_dir) / f"{name}.lod{float(ratio)!r}.{fmt}"
+    return Path(out_dir) / f"{name}.lod{float(ratio) * 100:.6g}pct.{fmt}"
 
 
-def write_lods(out_dir, name: str, V, F, ratios, formats) -> list[Path]:
-    """Simplified versions of a mesh (quadric decimation by fast-simplification).
+def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[str, np.ndarray] | None = None,
+               *, uv=None, info: FileInfo | None = None) -> list[Path]:
+    """Simplified versions of a mesh (quadric decimation by fast-simplification), with its attributes.
 
     Parameters
     ----------
@@ -358,6 +538,11 @@ def write_lods(out_dir, name: str, V, F, ratios, formats) -> list[Path]:
         is too coarse.
     formats : sequence of str
         Formats from :data:`FORMATS`; each LOD is written in each.
+    attributes : dict of str to (n,) float, optional
+    uv : (n, 2) float, optional
+        Carried to each LOD vertex as the mean over the full-resolution vertices merged into it
+        (the decimation's vertex map), as :func:`write_mesh` writes them.
+    info : FileInfo, optional
 
     Returns
     -------
@@ -367,21 +552,37 @@ def write_lods(out_dir, name: str, V, F, ratios, formats) -> list[Path]:
     import fast_simplification  # heavy import, only needed here
 
     V, F = _checked_mesh(V, F)
+    attrs = _checked_attributes(attributes, len(V))
+    uv = _checked_uv(uv, len(V))
     formats = list(formats)
     for fmt in formats:
         if fmt not in FORMATS:
             raise ValueError(f"unknown mesh format {fmt!r} (expected one of {', '.join(FORMATS)})")
+    names = [lod_path(out_dir, name, r).name for r in ratios]
+    if len(set(names)) != len(names):
+        raise ValueError(f"LOD ratios {list(ratios)} give the same file name twice")
     written: list[Path] = []
     for ratio in ratios:
         ratio = float(ratio)
         if not 0.0 < ratio < 1.0:
             raise ValueError(f"LOD ratio must be in (0, 1), got {ratio!r}")
-        Vs, Fs = fast_simplification.simplify(
-            np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.int32), target_reduction=1.0 - ratio
-        )
+        P, T = np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.int32)
+        _, _, collapses = fast_simplification.simplify(P, T, target_reduction=1.0 - ratio, return_collapses=True)
+        Vs, Fs, owner = fast_simplification.replay_simplification(P, T, collapses)
+        owner = np.asarray(owner, dtype=np.int64)
+        weight = np.bincount(owner, minlength=len(Vs)).astype(np.float64)
+
+        def carried(x: np.ndarray) -> np.ndarray:
+            x = x.reshape(len(V), -1).astype(np.float64)
+            cols = [np.bincount(owner, x[:, j], minlength=len(Vs)) for j in range(x.shape[1])]
+            return np.stack(cols, axis=1) / np.maximum(weight, 1.0)[:, None]
+
+        lod_attrs = {k: carried(x)[:, 0] for k, x in attrs.items()}
+        lod_uv = None if uv is None else carried(uv)
         for fmt in formats:
             path = lod_path(out_dir, name, ratio, fmt)
-            write_mesh(path, Vs, Fs)
+            write_mesh(path, np.asarray(Vs, dtype=np.float64), np.asarray(Fs, dtype=np.int64), lod_attrs,
+                       uv=lod_uv, info=info)
             written.append(path)
     return written
 
@@ -503,7 +704,7 @@ def versions() -> dict[str, str]:
     return out
 
 
-_Status = Literal["running", "done", "failed"]
+_Status = Literal["running", "done", "failed", "interrupted"]
 # A path relative to the manifest's folder, with POSIX separators.
 _RelPath = Annotated[str, StringConstraints(pattern=r"^[^/\\][^\\]*$")]
 
@@ -550,10 +751,10 @@ class ManifestModel(BaseModel):
             raise ValueError("frames must be in strictly increasing index order")
         if self.status == "done" and self.final is None:
             raise ValueError("a done run must name its final mesh")
-        if self.status == "failed" and not self.reason:
-            raise ValueError("a failed run must give a reason")
-        if self.status != "failed" and self.reason is not None:
-            raise ValueError(f"reason is only set on a failed run (status is {self.status})")
+        if self.status in ("failed", "interrupted") and not self.reason:
+            raise ValueError(f"a{'n' * (self.status == 'interrupted')} {self.status} run must give a reason")
+        if self.status not in ("failed", "interrupted") and self.reason is not None:
+            raise ValueError(f"reason is only set on a failed or interrupted run (status is {self.status})")
         return self
 
 
@@ -654,7 +855,7 @@ class Manifest:
 
     @property
     def status(self) -> str:
-        """``running``, ``done`` or ``failed``."""
+        """``running``, ``done``, ``failed`` or ``interrupted``."""
         return self._data["status"]
 
     @property
@@ -701,6 +902,19 @@ class Manifest:
         totals, ...) is merged into the manifest's ``extra`` object."""
         self._data["extra"].update(self._json(dict(extra or {})))
         self._data.update(status="done", reason=None, final=self._rel(final))
+        self._write()
+
+    def interrupt(self, reason: str) -> None:
+        """Mark the run ``interrupted`` (stopped by a signal, resumable): ``reason`` says by what."""
+        reason = str(reason).strip()
+        if not reason:
+            raise ValueError("an interrupted run needs a reason")
+        self._data.update(status="interrupted", reason=reason, final=None)
+        self._write()
+
+    def resume(self) -> None:
+        """Mark a run that ``--resume`` continues ``running`` again."""
+        self._data.update(status="running", reason=None, final=None)
         self._write()
 
     def fail(self, reason: str, *, extra: dict | None = None) -> None:

@@ -82,6 +82,9 @@ class RemeshResult:
         :func:`mesh_quality` entries of the result.
     locked : (n',) bool or None
         The input's locked vertices in the output numbering (``None`` if none were given).
+    born : (n',) bool
+        Vertices this call created (by splits), so callers can stamp what interpolation cannot
+        give them, such as their birth time.
     """
 
     V: np.ndarray
@@ -93,6 +96,7 @@ class RemeshResult:
     anchor_bary: np.ndarray
     stats: dict
     locked: np.ndarray | None = field(default=None)
+    born: np.ndarray | None = field(default=None)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -654,6 +658,7 @@ def remesh(
         rest_H = rest_H[old_of_new]
         fields = {k: x[old_of_new] for k, x in fields.items()}
         lk = lk[old_of_new]
+        born = old_of_new >= n  # splits append their vertices after the input's n
         E = np.sort(new_of_old[E], axis=1)
         o = np.argsort(edge_keys(E[:, 0], E[:, 1], n_out), kind="stable")
         rest = rest[o]
@@ -662,12 +667,13 @@ def remesh(
             raise AssertionError("remesh: edge set changed while renumbering")
     else:
         topo = st.topo
+        born = np.zeros(n, dtype=bool)
     stats = dict(counts)
     stats.update(passes=passes, converged=converged, n_vertices=len(V), n_faces=len(F))
     stats.update(_quality(V, topo))
     return RemeshResult(
         V=V, F=F, rest_len=rest, rest_H=rest_H, fields=fields, anchor_face=a_face, anchor_bary=a_bary,
-        stats=stats, locked=None if locked_in is None else lk,
+        stats=stats, locked=None if locked_in is None else lk, born=born,
     )
 
 

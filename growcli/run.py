@@ -6,9 +6,15 @@ remesh) -> events -> rules (:mod:`growcli.rules`) -> frames. Every frame writes 
 continues a killed run and ends byte-identical to an uninterrupted one.
 
 Layout of ``DIR/<name>/``: ``manifest.json``, ``<name>.<fmt>`` (final mesh per format),
-``<name>.lod<r>.<fmt>``, ``<name>.png`` (preview), ``frames/<name>.0001.ply`` ...,
-``checkpoint.npz``. A fresh run into a folder that holds an earlier run first moves that run to
-``DIR/<name>.previous/`` (replacing an older one there), so nothing is lost by accident.
+``<name>.lod25pct.<fmt>``, ``<name>.png`` (preview), ``frames/<name>.0001.<fmt>`` ... (every
+format), ``checkpoint.npz``. A fresh run into a folder that holds an earlier run first moves that run
+to ``DIR/<name>.previous/`` (replacing an older one there), so nothing is lost by accident.
+
+SIGINT and SIGTERM (what render-farm schedulers send on pre-emption) stop the run at the end of the
+step under way: the state is checkpointed there, the manifest says ``interrupted``, and the exit
+code is 130 or 143; ``--resume`` continues byte-identical. A second signal stops at once (the last
+frame's checkpoint stays). stdout gets the paths written, one per line, or one JSON object with
+``--log-format json``; progress and messages go to stderr.
 """
 
 from __future__ import annotations
@@ -16,9 +22,11 @@ from __future__ import annotations
 import json
 import math
 import shutil
+import signal
 import sys
+import threading
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +54,38 @@ class SetupError(Exception):
     """A recipe that validated but does not fit its mesh (exit 2)."""
 
 
+class Interrupted(KeyboardInterrupt):
+    """The run was stopped by a signal (exit code ``128 + signum``)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class _Signals:
+    """SIGINT and SIGTERM while a run goes on: the first asks the loop to stop after the step under
+    way (which checkpoints there), a second stops at once. Installed only in the main thread."""
+
+    def __init__(self):
+        self.pending: int | None = None
+        self._old: dict[int, object] = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for s in (signal.SIGINT, signal.SIGTERM):
+                self._old[s] = signal.signal(s, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        for s, h in self._old.items():
+            signal.signal(s, h)
+
+    def _handle(self, signum, frame):
+        if self.pending is not None:
+            raise Interrupted(signum)
+        self.pending = signum
+
+
 # ------------------------------------------------------------------------------------------------
 # Recipe -> engine
 
@@ -65,8 +105,12 @@ def initial_surface(recipe: rc.Recipe) -> Surface:
     except (MeshError, ValueError, FileNotFoundError) as e:
         raise SetupError(f"mesh: {e}") from e
     surf = Surface.from_mesh(V, F)
-    # the UVs (for `projection: uv`, read on the initial mesh only) are carried like any field
-    return surf if uv is None else surf.with_(fields={**surf.fields, UV: uv})
+    fields = dict(surf.fields)
+    if not isinstance(m, rc.FileMesh):
+        fields["origin"] = surf.V.copy()  # where the output UVs come from (growcli/uvs.py)
+    if uv is not None:  # `projection: uv` reads them on the initial mesh; a file's are also written
+        fields[UV] = uv
+    return surf.with_(fields=fields)
 
 
 def engine_config(recipe: rc.Recipe) -> EngineConfig:
@@ -142,8 +186,9 @@ def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
     return surf.with_(fields=fields)
 
 
-def vertex_attributes(surf: Surface, tools, names) -> dict[str, np.ndarray]:
-    """Per-vertex output attributes: growth rate, strain, age, rest/current length ratio."""
+def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np.ndarray]:
+    """Per-vertex output attributes: growth rate, strain, age (``time_`` less the vertex's birth
+    time: 0 for a vertex a split made at ``time_``), rest/current length ratio."""
     out = {}
     if not names:
         return out
@@ -161,7 +206,7 @@ def vertex_attributes(surf: Surface, tools, names) -> dict[str, np.ndarray]:
         elif name == "strain":
             out[name] = vmean(L / surf.rest_len - 1.0)
         elif name == "age":
-            out[name] = surf.fields.get("age", np.zeros(n))
+            out[name] = time_ - surf.fields.get("birth", np.zeros(n))
         elif name == "rest_ratio":
             out[name] = vmean(surf.rest_len / L)
     return out
@@ -226,35 +271,85 @@ class Progress:
 
 @dataclass
 class _Totals:
+    """Solver totals since the last frame (kept in the checkpoint: a run may stop between frames)."""
+
     iterations: int = 0
     seconds: float = 0.0
     stop: str = ""
     energy: float = float("nan")
+
+    def as_json(self) -> dict:
+        d = asdict(self)
+        d["energy"] = d["energy"] if math.isfinite(d["energy"]) else None
+        return d
+
+    @classmethod
+    def from_json(cls, d: dict | None) -> _Totals:
+        if not d:
+            return cls()
+        return cls(iterations=int(d["iterations"]), seconds=float(d["seconds"]), stop=str(d["stop"]),
+                   energy=float("nan") if d["energy"] is None else float(d["energy"]))
 
 
 def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
     """Run ``recipe`` as ``growcli run`` asks (``args``: output, frames, quiet, log_format, resume).
 
     Returns the exit code: 0 done, 1 failed (reason in the manifest and on stderr), 2 a recipe that
-    does not fit its mesh or a resume that cannot be done.
+    does not fit its mesh or a resume that cannot be done, 130 / 143 stopped by SIGINT / SIGTERM.
     """
     out_dir = Path(args.output) / recipe.name
     progress = Progress(recipe.time.n_steps, args.quiet, args.log_format)
+    written: list[Path] = []
+    code = Exit.USAGE
     try:
-        return run_into(recipe, args, out_dir, progress)
+        with _Signals() as signals:
+            code = run_into(recipe, args, out_dir, progress, written=written, signals=signals)
     except SetupError as e:
         print(f"growcli run: {recipe.source}: {e}", file=sys.stderr)
         return Exit.USAGE
+    except KeyboardInterrupt as e:
+        signum = getattr(e, "signum", signal.SIGINT)
+        print(f"growcli run: {recipe.name} interrupted by {signal.Signals(signum).name}; continue with --resume",
+              file=sys.stderr)
+        code = 128 + int(signum)
     finally:
         progress.close()
+    _print_written(args, out_dir, written, code)
+    return code
 
 
-def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress) -> int:
+def _print_written(args: RunOptions, out_dir: Path, written: list[Path], code: int) -> None:
+    """The files this process wrote, on stdout (``--explain`` puts the derivation there instead)."""
+    if args.explain:
+        return
+    manifest = out_dir / "manifest.json"
+    paths = [str(p) for p in dict.fromkeys([*written, manifest] if manifest.is_file() else written)]
+    if args.log_format == "json":
+        status = json.loads(manifest.read_text(encoding="utf-8"))["status"] if manifest.is_file() else None
+        print(json.dumps({"exit_code": code, "manifest": str(manifest), "status": status, "written": paths},
+                         sort_keys=True))
+    else:
+        for p in paths:
+            print(p)
+    sys.stdout.flush()
+
+
+def _save_state(out_dir: Path, surf: Surface, k: int, rng, tools, derivation, rule_log, since) -> None:
+    io.save_checkpoint(out_dir / CHECKPOINT, _checkpoint_arrays(surf),
+                       {"step": k, "rng": rng.bit_generator.state, "tools": tools.state(), "events": derivation,
+                        "derivation": rule_log, "since": since.as_json()})
+
+
+def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, *, written: list[Path] | None = None,
+             signals: _Signals | None = None) -> int:
     """The run itself, into ``out_dir`` (``growcli batch`` gives each variant its own folder).
 
     Returns 0 done or 1 failed; raises :class:`SetupError` for a recipe that does not fit its mesh
-    or a resume that cannot be done.
+    or a resume that cannot be done, and :class:`Interrupted` (a ``KeyboardInterrupt``) after
+    marking the manifest ``interrupted`` when ``signals`` got a signal or the user pressed Ctrl-C.
+    ``written`` collects the paths of the files written.
     """
+    written = [] if written is None else written
     from .tools import ToolSet
 
     cfg = engine_config(recipe)
@@ -263,7 +358,7 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
     wanted = set(args.frames) if args.frames else set(range(1, len(frame_steps) + 1))
     manifest_path = out_dir / "manifest.json"
     if args.resume:
-        surf, tools, rng, start, manifest, derivation, rule_log = _resume(recipe, out_dir, manifest_path)
+        surf, tools, rng, start, manifest, derivation, rule_log, since = _resume(recipe, out_dir, manifest_path)
         progress.event("resume", step=start, of=t.n_steps)
     else:
         surf = initial_surface(recipe)
@@ -275,6 +370,7 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         check_colliders_clear(cfg.colliders, surf.V)
         rng = np.random.default_rng(recipe.seed)
         start = 0
+        since = _Totals()
         derivation = []
         rule_log = []  # the rules' derivation (growcli/rules.py), kept in the checkpoint for --resume
         _set_aside(out_dir, recipe.name)
@@ -288,7 +384,6 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
 
         engine = RuleEngine(recipe)
     t_start = time.perf_counter()
-    since = _Totals()
     k = start
     try:
         for k in range(start + 1, t.n_steps + 1):
@@ -300,7 +395,7 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
             stiff = tools.stiffness(surf)
             if stiff is not None:
                 surf.fields["stiffness"] = stiff
-            surf, rep = step(surf, logM, t.step, cfg, rng, k - 1)
+            surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1)
             for record in tools.apply_events(surf, t0, t1, rng):
                 derivation.append(record)
                 progress.event("event", **record)
@@ -317,11 +412,18 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
             _check_budgets(surf, rep, limits, time.perf_counter() - t_start, cfg)
             if k in frame_steps:
                 index = frame_steps.index(k) + 1
-                _write_frame(recipe, out_dir, surf, tools, index, t1, since, manifest, index in wanted, progress)
-                io.save_checkpoint(out_dir / CHECKPOINT, _checkpoint_arrays(surf),
-                                   {"step": k, "rng": rng.bit_generator.state, "tools": tools.state(),
-                                    "events": derivation, "derivation": rule_log})
+                written += _write_frame(recipe, out_dir, surf, tools, index, t1, since, manifest, index in wanted,
+                                        progress)
                 since = _Totals()
+                _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since)
+            elif signals is not None and signals.pending is not None:
+                _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since)
+            if signals is not None and signals.pending is not None and k < t.n_steps:
+                raise Interrupted(signals.pending)
+    except KeyboardInterrupt as e:  # the checkpoint on disk is this step's, or the last frame's
+        what = signal.Signals(getattr(e, "signum", signal.SIGINT)).name
+        manifest.interrupt(f"{what} after step {k} of {t.n_steps}; resume with --resume")
+        raise
     except RunFailed as e:
         _explain(args, rule_log)
         manifest.fail(str(e), extra={"events": derivation, **({"derivation": rule_log} if engine else {})})
@@ -331,7 +433,8 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
     except Exception as e:  # a bug or an engine error: the manifest must not claim the run goes on
         manifest.fail(f"internal error at step {k}: {type(e).__name__}: {e}")
         raise
-    final, extra = _write_outputs(recipe, out_dir, surf, tools)
+    final, extra = _write_outputs(recipe, out_dir, surf, tools, t.n_steps * t.step)
+    written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
     rules_extra = {} if engine is None else {"derivation": rule_log, "tips": sum(s.enabled for s in tools.spots)}
     manifest.finish(final, extra={**extra, "events": derivation, **rules_extra})
     _explain(args, rule_log)
@@ -360,6 +463,8 @@ def manifest_matches(manifest: dict, recipe: rc.Recipe) -> bool:
 def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
     from .tools import ToolSet
 
+    if not manifest_path.is_file():
+        raise SetupError(f"--resume: {out_dir} holds no run to resume (no manifest.json); run without --resume")
     try:
         manifest = io.Manifest.load(manifest_path)
         arrays, meta = io.load_checkpoint(out_dir / CHECKPOINT)
@@ -374,7 +479,10 @@ def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
     tools = ToolSet.restore(recipe, meta["tools"])
     rng = np.random.default_rng()
     rng.bit_generator.state = meta["rng"]
-    return surf, tools, rng, int(meta["step"]), manifest, list(meta["events"]), list(meta.get("derivation", []))
+    manifest.resume()
+    since = _Totals.from_json(meta.get("since"))
+    return (surf, tools, rng, int(meta["step"]), manifest, list(meta["events"]), list(meta.get("derivation", [])),
+            since)
 
 
 def _apply_rules(engine, tools, surf: Surface, t: float, log: list[dict]) -> None:
@@ -413,37 +521,67 @@ def _check_budgets(surf: Surface, rep, limits, elapsed: float, cfg: EngineConfig
         raise RunFailed(f"time budget exceeded: {elapsed:.0f} s > limits.max_seconds = {limits.max_seconds:g}")
 
 
-def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, write, progress) -> None:
-    path = io.frame_path(out_dir, recipe.name, index, "ply")
-    if write:
-        io.write_mesh(path, surf.V, surf.F, vertex_attributes(surf, tools, recipe.output.attributes))
-        pv = recipe.output.preview
-        if pv.enabled and pv.every_frame:
-            from .preview import render, write_image
+def file_info(recipe: rc.Recipe, time_: float) -> io.FileInfo:
+    """Units and provenance written into every mesh file of a run."""
+    from . import __version__
 
-            write_image(path.with_suffix("." + pv.format), render(surf.V, surf.F, size=pv.size))
-        from .mechanics.contact import count_intersections
-        from .remesh import mesh_quality
-
-        q = mesh_quality(surf.V, surf.F)
-        manifest.add_frame(index=index, time=time_, path=path, vertices=len(surf.V), faces=len(surf.F),
-                           energy=since.energy, iterations=since.iterations, stop=since.stop, seconds=since.seconds,
-                           intersections=count_intersections(surf.V, surf.F),
-                           min_angle_deg=q["min_angle_deg"], max_valence=q["max_valence"])
-        progress.event("frame", index=index, time=round(time_, 9), vertices=len(surf.V), path=str(path))
+    return io.FileInfo(meters_per_unit=recipe.output.meters_per_unit,
+                       provenance={"name": recipe.name, "recipe_sha256": recipe.sha256, "seed": int(recipe.seed),
+                                   "growcli": __version__, "time": round(float(time_), 12)})
 
 
-def _write_outputs(recipe, out_dir, surf, tools) -> tuple[Path, dict]:
+def surface_uv(recipe: rc.Recipe, surf: Surface) -> np.ndarray | None:
+    """The UVs written for ``surf`` (:func:`growcli.uvs.output_uv`)."""
+    from .uvs import output_uv
+
+    m = recipe.mesh
+    if isinstance(m, rc.FileMesh):
+        return output_uv(None, {}, surf.fields)
+    return output_uv(m.shape, m.model_dump(exclude={"shape"}), surf.fields)
+
+
+def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, write, progress) -> list[Path]:
+    if not write:
+        return []
+    attrs = vertex_attributes(surf, tools, recipe.output.attributes, time_)
+    uv, info = surface_uv(recipe, surf), file_info(recipe, time_)
+    paths = [io.frame_path(out_dir, recipe.name, index, fmt) for fmt in recipe.output.formats]
+    for path in paths:
+        io.write_mesh(path, surf.V, surf.F, attrs, uv=uv, info=info)
+    path = paths[0]
+    extra = {"files": paths} if len(paths) > 1 else {}
+    pv = recipe.output.preview
+    if pv.enabled and pv.every_frame:
+        from .preview import render, write_image
+
+        picture = path.with_suffix("." + pv.format)
+        write_image(picture, render(surf.V, surf.F, size=pv.size))
+        paths.append(picture)
+    from .mechanics.contact import count_intersections
+    from .remesh import mesh_quality
+
+    q = mesh_quality(surf.V, surf.F)
+    manifest.add_frame(index=index, time=time_, path=path, vertices=len(surf.V), faces=len(surf.F),
+                       energy=since.energy, iterations=since.iterations, stop=since.stop, seconds=since.seconds,
+                       intersections=count_intersections(surf.V, surf.F),
+                       min_angle_deg=q["min_angle_deg"], max_valence=q["max_valence"], **extra)
+    progress.event("frame", index=index, time=round(time_, 9), vertices=len(surf.V), path=str(path))
+    return paths
+
+
+def _write_outputs(recipe, out_dir, surf, tools, time_: float) -> tuple[Path, dict]:
     out = recipe.output
-    attrs = vertex_attributes(surf, tools, out.attributes)
+    attrs = vertex_attributes(surf, tools, out.attributes, time_)
+    uv, info = surface_uv(recipe, surf), file_info(recipe, time_)
     paths = []
     for fmt in out.formats:
         p = out_dir / f"{recipe.name}.{fmt}"
-        io.write_mesh(p, surf.V, surf.F, attrs if fmt in io.ATTRIBUTE_FORMATS else None)
+        io.write_mesh(p, surf.V, surf.F, attrs, uv=uv, info=info)
         paths.append(p)
     extra = {"outputs": paths, "vertices": len(surf.V), "faces": len(surf.F)}
     if out.lod:
-        extra["lods"] = io.write_lods(out_dir, recipe.name, surf.V, surf.F, out.lod, out.formats)
+        extra["lods"] = io.write_lods(out_dir, recipe.name, surf.V, surf.F, out.lod, out.formats, attrs, uv=uv,
+                                      info=info)
     if out.preview.enabled:
         from .preview import render, write_image
 

@@ -118,7 +118,7 @@ def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = No
 
 
 def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.random.Generator,
-         step_index: int = 0) -> tuple[Surface, StepReport]:
+         step_index: int = 0, time_end: float | None = None) -> tuple[Surface, StepReport]:
     """One growth step: grow -> perturb -> solve -> plasticity -> remesh.
 
     Parameters
@@ -132,6 +132,9 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
         The run's generator (symmetry breaking); same seed, same result.
     step_index : int
         Remeshing runs on steps where ``step_index % remesh.every == 0``.
+    time_end : float, optional
+        Recipe time at the end of the step (default ``(step_index + 1) * dt``): the birth time
+        (field ``birth``) of the vertices this step's remeshing creates.
 
     Returns
     -------
@@ -153,10 +156,10 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     if cfg.curvature_plasticity:
         H = bending.mean_curvature(grown.V, topo, grown.rest_len)
         grown.rest_H = growth.curvature_plasticity(grown.rest_H, H, cfg.curvature_plasticity)
-    grown.fields["age"] = grown.fields.get("age", np.zeros(len(grown.V))) + dt
     remesh_stats: dict = {}
     if cfg.remesh is not None and step_index % cfg.remesh.every == 0:
-        grown, remesh_stats = remesh_surface(grown, cfg.remesh)
+        born_at = (step_index + 1) * dt if time_end is None else time_end
+        grown, remesh_stats = remesh_surface(grown, cfg.remesh, born_at)
     inter = None
     if cfg.count_intersections:
         from .mechanics.contact import count_intersections
@@ -166,13 +169,19 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
                              seconds=time.perf_counter() - t0)
 
 
-def remesh_surface(surf: Surface, opts: RemeshOptions) -> tuple[Surface, dict]:
-    """Remesh ``surf`` to ``opts.target``, carrying its reference state, fields and anchors."""
+def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None) -> tuple[Surface, dict]:
+    """Remesh ``surf`` to ``opts.target``, carrying its reference state, fields and anchors.
+
+    Fields are interpolated (a collapse's merged vertex gets the mean ``birth``), except that the
+    vertices a split creates are born at ``time`` (field ``birth``, when given and present)."""
     from .remesh import remesh
 
     res = remesh(surf.V, surf.F, surf.rest_len, surf.rest_H, opts.target, fields=surf.fields,
                  anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary, locked=surf.locked(),
                  split_ratio=opts.split_ratio, collapse_ratio=opts.collapse_ratio)
-    out = Surface(V=res.V, F=res.F, rest_len=res.rest_len, rest_H=res.rest_H, fields=res.fields,
+    fields = res.fields
+    if time is not None and "birth" in fields and res.born.any():
+        fields["birth"] = np.where(res.born, float(time), fields["birth"])
+    out = Surface(V=res.V, F=res.F, rest_len=res.rest_len, rest_H=res.rest_H, fields=fields,
                   anchor_face=res.anchor_face, anchor_bary=res.anchor_bary)
     return out, res.stats

@@ -31,7 +31,7 @@ class Surface:
     rest_H : (n,) float64
         Rest mean curvature per vertex.
     fields : dict of str to (n, ...) arrays
-        Per-vertex fields (growth parameters, age, attachment masks...).
+        Per-vertex fields (growth parameters, birth time, attachment masks...).
     anchor_face : (p,) int64
         Surface-attached points (tool anchors, curve control points): their face...
     anchor_bary : (p, 3) float64
@@ -62,7 +62,7 @@ class Surface:
         hinges, _ = bending.hinge_table(topo)
         theta = bending.dihedral_angles(V, hinges)
         H = bending.mean_curvature(V, topo, L) if np.abs(theta).max(initial=0.0) > flat_tol else np.zeros(len(V))
-        s = cls(V=V, F=F, rest_len=L, rest_H=H, fields={"age": np.zeros(len(V))})
+        s = cls(V=V, F=F, rest_len=L, rest_H=H, fields={"birth": np.zeros(len(V))})
         s.__dict__["topo"] = topo
         return s
 

@@ -1,17 +1,21 @@
 """USD export (optional extra ``growcli[usd]``, needs ``usd-core``): a run as one time-sampled mesh,
 a batch as one stage with a variant set.
 
-- :func:`export_run`: ``/<name>`` is a ``Mesh`` whose points, face counts and face indices are
-  time-sampled, one sample per frame (time code = frame number, 1-based), so the topology may
-  change from frame to frame as remeshing does. Per-vertex attributes found in the frame files
-  (``growth``, ``strain``, ...) become time-sampled ``primvars:<name>`` (vertex interpolation), and
-  the recipe time of each frame is ``growcli:time``. A run without frame files gets its final mesh
-  at time code 1.
+- :func:`export_run`: ``/<name>`` is an ``Xform`` of model kind ``component`` (the stage's default
+  prim) holding the ``Mesh`` ``/<name>/mesh``, whose points, normals, extent, face counts and face
+  indices are time-sampled, one sample per frame (time code = frame number, 1-based), so the
+  topology may change from frame to frame as remeshing does. Per-vertex attributes found in the
+  frame files (``growth``, ``strain``, ...) become time-sampled ``primvars:<name>`` (vertex
+  interpolation), the texture coordinates ``primvars:st`` (``texCoord2f[]``, vertex), and the recipe
+  time of each frame is ``growcli:time``. ``doubleSided`` is true when the surface is an open sheet.
+  A run without frame files gets its final mesh at time code 1.
 - :func:`export_batch`: one file per variant (``usd/v0017.usdc``) and a stage ``<name>.usda`` whose
-  prim ``/<name>`` has a variant set ``variant`` with one variant per finished variant, each
-  referencing that file, with the seed and sweep values as custom data.
+  prim ``/<name>`` (kind ``component``) has a variant set ``variant`` with one variant per finished
+  variant, each referencing that file's ``/<name>/mesh``, with the seed and sweep values as custom data.
 
-Both files are written atomically; up axis Z, the model units of the recipe.
+Both files are written atomically, in the recipe frame: ``upAxis`` Z, points in recipe units with
+``metersPerUnit`` = ``output.meters_per_unit`` (docs/manifest.md, "Axes and units"). The layer's
+``customLayerData`` holds the provenance: ``growcli`` version, ``recipe_sha256``, ``seed``.
 """
 
 from __future__ import annotations
@@ -36,6 +40,30 @@ def _pxr():
     return Sdf, Usd, UsdGeom, Vt
 
 
+def validation_errors(path) -> list[str]:
+    """Every problem usd-core's validation framework (all registered validators, ``usdchecker``'s
+    rules) finds in the stage at ``path``; empty for a clean stage."""
+    from pxr import Usd, UsdValidation
+
+    stage = Usd.Stage.Open(str(path))
+    validators = UsdValidation.ValidationRegistry().GetOrLoadAllValidators()
+    errors = UsdValidation.ValidationContext(validators).Validate(stage)
+    return [f"{e.GetIdentifier()}: {e.GetMessage()}" for e in errors if not e.HasNoError()]
+
+
+def _stage_metadata(stage, manifest: dict) -> None:
+    """Axes, units and provenance of a stage written from a run's manifest."""
+    _, _, UsdGeom, _ = _pxr()
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
+    mpu = float(manifest.get("parameters", {}).get("output", {}).get("meters_per_unit", 1.0))
+    UsdGeom.SetStageMetersPerUnit(stage, mpu)
+    stage.GetRootLayer().customLayerData = {
+        "growcli": {"version": str(manifest.get("versions", {}).get("growcli", "")),
+                    "recipe_sha256": str(manifest["recipe_sha256"]), "seed": int(manifest["seed"]),
+                    "name": str(manifest["name"])},
+    }
+
+
 def _prim_name(name: str) -> str:
     """A valid USD prim name from a run name (letters, digits, '_'; not starting with a digit)."""
     out = "".join(c if c.isalnum() or c == "_" else "_" for c in name)
@@ -49,6 +77,13 @@ def _frames(run_dir: Path, manifest: dict) -> list[tuple[int, float, Path]]:
         last = manifest["frames"][-1]["time"] if manifest.get("frames") else 0.0
         frames = [(1, last, run_dir / manifest["final"])]
     return frames
+
+
+def _open(F: np.ndarray) -> bool:
+    """True if the mesh has a boundary edge (an open sheet, seen from both sides)."""
+    e = np.sort(np.asarray(F)[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, counts = np.unique(e, axis=0, return_counts=True)
+    return bool((counts == 1).any())
 
 
 def _write_stage(path: Path, build) -> Path:
@@ -78,30 +113,47 @@ def export_run(run_dir, out_path=None) -> Path:
     frames = _frames(run_dir, manifest)
     if not frames:
         raise ValueError(f"{run_dir}: no frame or final mesh to export")
-    meshes = [(i, t, *io.read_mesh(p)) for i, t, p in frames]
+    meshes = [(i, t, *io.read_mesh(p, uv=True)) for i, t, p in frames]
 
     def build(stage) -> None:
-        UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
+        from pxr import Kind, Usd as _Usd
+
+        from .mesh import vertex_normals
+
+        _stage_metadata(stage, manifest)
         stage.SetStartTimeCode(meshes[0][0])
         stage.SetEndTimeCode(meshes[-1][0])
         stage.SetTimeCodesPerSecond(24)
-        mesh = UsdGeom.Mesh.Define(stage, "/" + _prim_name(name))
-        stage.SetDefaultPrim(mesh.GetPrim())
+        root = UsdGeom.Xform.Define(stage, "/" + _prim_name(name))
+        stage.SetDefaultPrim(root.GetPrim())
+        _Usd.ModelAPI(root.GetPrim()).SetKind(Kind.Tokens.component)
+        root.GetPrim().SetCustomDataByKey("growcli:seed", int(manifest["seed"]))
+        root.GetPrim().SetCustomDataByKey("growcli:recipe_sha256", str(manifest["recipe_sha256"]))
+        mesh = UsdGeom.Mesh.Define(stage, root.GetPath().AppendChild("mesh"))
         mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
         mesh.CreateOrientationAttr(UsdGeom.Tokens.rightHanded)
+        mesh.CreateDoubleSidedAttr(any(_open(F) for _, _, _, F, _, _ in meshes))
         points, counts, indices, extent = (mesh.CreatePointsAttr(), mesh.CreateFaceVertexCountsAttr(),
                                            mesh.CreateFaceVertexIndicesAttr(), mesh.CreateExtentAttr())
+        normals = mesh.CreateNormalsAttr()
+        mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
         t_attr = mesh.GetPrim().CreateAttribute("growcli:time", Sdf.ValueTypeNames.Double)
         pv_api = UsdGeom.PrimvarsAPI(mesh)
         primvars = {}
-        for index, time, V, F, attrs in meshes:
+        st = None
+        for index, time, V, F, attrs, uv in meshes:
             V = np.asarray(V, dtype=np.float64)
             F = np.asarray(F, dtype=np.int32)
             points.Set(Vt.Vec3fArray.FromNumpy(V.astype(np.float32)), index)
+            normals.Set(Vt.Vec3fArray.FromNumpy(vertex_normals(V, F).astype(np.float32)), index)
             counts.Set(Vt.IntArray.FromNumpy(np.full(len(F), 3, dtype=np.int32)), index)
             indices.Set(Vt.IntArray.FromNumpy(F.ravel()), index)
             extent.Set(Vt.Vec3fArray.FromNumpy(np.stack([V.min(0), V.max(0)]).astype(np.float32)), index)
             t_attr.Set(float(time), index)
+            if uv is not None:
+                if st is None:
+                    st = pv_api.CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex)
+                st.Set(Vt.Vec2fArray.FromNumpy(uv.astype(np.float32)), index)
             for aname, values in sorted(attrs.items()):
                 values = np.asarray(values)
                 if values.ndim != 1 or len(values) != len(V):
@@ -110,8 +162,6 @@ def export_run(run_dir, out_path=None) -> Path:
                     primvars[aname] = pv_api.CreatePrimvar(_prim_name(aname), Sdf.ValueTypeNames.FloatArray,
                                                            UsdGeom.Tokens.vertex)
                 primvars[aname].Set(Vt.FloatArray.FromNumpy(values.astype(np.float32)), index)
-        mesh.GetPrim().SetCustomDataByKey("growcli:seed", int(manifest["seed"]))
-        mesh.GetPrim().SetCustomDataByKey("growcli:recipe_sha256", str(manifest["recipe_sha256"]))
 
     return _write_stage(out, build)
 
@@ -121,7 +171,7 @@ def export_batch(root, variants, out_path=None) -> Path:
 
     ``variants``: (folder, seed, sweep values dict) of each variant to include, in order; each
     one's run is exported to ``<root>/usd/<folder>.usdc`` first."""
-    _, Usd, UsdGeom, _ = _pxr()
+    Sdf, Usd, UsdGeom, _ = _pxr()
     root = Path(root)
     name = root.name
     out = Path(out_path) if out_path is not None else root / f"{name}.usda"
@@ -132,21 +182,32 @@ def export_batch(root, variants, out_path=None) -> Path:
     if not files:
         raise ValueError(f"{root}: no finished variant to export")
 
+    manifest = json.loads((root / variants[0][0] / "manifest.json").read_text(encoding="utf-8"))
+
     def build(stage) -> None:
-        UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
+        from pxr import Kind
+
+        _stage_metadata(stage, manifest)
+        data = dict(stage.GetRootLayer().customLayerData)
+        del data["growcli"]["seed"]  # each variant has its own, in its custom data
+        stage.GetRootLayer().customLayerData = data
         first = Usd.Stage.Open(str(files[0][3]))
         stage.SetStartTimeCode(first.GetStartTimeCode())
         stage.SetEndTimeCode(first.GetEndTimeCode())
         stage.SetTimeCodesPerSecond(first.GetTimeCodesPerSecond())
         prim = stage.DefinePrim("/" + _prim_name(name), "Xform")
         stage.SetDefaultPrim(prim)
+        # one asset whose variants are the runs: a component over the variants' meshes
+        Usd.ModelAPI(prim).SetKind(Kind.Tokens.component)
         vset = prim.GetVariantSets().AddVariantSet("variant")
         for folder, seed, sweep, f in files:
             vset.AddVariant(folder)
             vset.SetVariantSelection(folder)
             with vset.GetVariantEditContext():
                 child = stage.DefinePrim(prim.GetPath().AppendChild("mesh"))
-                child.GetReferences().AddReference("./" + Path(f).relative_to(out.parent).as_posix())
+                # the run's mesh prim itself (not its component root: components do not nest)
+                child.GetReferences().AddReference("./" + Path(f).relative_to(out.parent).as_posix(),
+                                                   Sdf.Path(f"/{_prim_name(manifest['name'])}/mesh"))
                 child.SetCustomDataByKey("growcli:seed", int(seed))
                 child.SetCustomDataByKey("growcli:sweep", json.dumps(sweep, sort_keys=True))
         vset.SetVariantSelection(files[0][0])

@@ -131,7 +131,7 @@ def test_frame_path_naming(tmp_path):
 def test_lods_face_counts_names_and_reproducibility(tmp_path):
     V, F = disc(1.0, 0.03)  # about 8000 faces, open: the boundary must not stop the decimation
     paths = gio.write_lods(tmp_path / "a", "d", V, F, [0.25, 0.1], ["ply", "glb"])
-    assert [p.name for p in paths] == ["d.lod0.25.ply", "d.lod0.25.glb", "d.lod0.1.ply", "d.lod0.1.glb"]
+    assert [p.name for p in paths] == ["d.lod25pct.ply", "d.lod25pct.glb", "d.lod10pct.ply", "d.lod10pct.glb"]
     for path, ratio in zip(paths, [0.25, 0.25, 0.1, 0.1]):
         _, Fl, _ = gio.read_mesh(path)
         assert abs(len(Fl) - ratio * len(F)) <= 0.05 * ratio * len(F), (path.name, len(Fl))

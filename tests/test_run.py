@@ -52,12 +52,14 @@ def finished(tmp_path_factory):
 
 def test_run_writes_every_promised_file(finished):
     _, d = finished
-    for name in ["manifest.json", "tiny.ply", "tiny.obj", "tiny.glb", "tiny.stl", "tiny.png", "tiny.lod0.5.ply",
+    for name in ["manifest.json", "tiny.ply", "tiny.obj", "tiny.glb", "tiny.stl", "tiny.png", "tiny.lod50pct.ply",
                  "frames/tiny.0001.ply", "frames/tiny.0002.ply", "checkpoint.npz"]:
         assert (d / name).is_file(), name
     V, F, attrs = io.read_mesh(d / "tiny.ply")
     assert set(attrs) == {"growth", "strain", "age", "rest_ratio"}
-    assert np.allclose(attrs["age"], 0.8)
+    # age is the time since each point was made: 0.8 for the initial vertices, less for later ones
+    assert attrs["age"].max() == pytest.approx(0.8) and attrs["age"].min() >= 0.0
+    assert np.unique(np.round(attrs["age"], 6)).size > 1
     assert attrs["growth"].max() > 0.1  # the spot grew
     assert np.linalg.norm(V, axis=1).max() > 1.1
 
@@ -102,7 +104,8 @@ def test_killed_then_resumed_equals_uninterrupted(finished, tmp_path, monkeypatc
     assert run(recipe, tmp_path / "k") == 130  # the CLI reports the interrupt
     monkeypatch.setattr(io, "save_checkpoint", real)
     part = tmp_path / "k" / "tiny"
-    assert json.loads((part / "manifest.json").read_text())["status"] == "running"
+    m = json.loads((part / "manifest.json").read_text())
+    assert m["status"] == "interrupted" and "SIGINT" in m["reason"] and io.validate_manifest(m) == []
     assert not (part / "tiny.ply").exists()
     assert run(recipe, tmp_path / "k", "--resume") == 0
     assert mesh_bytes(part) == mesh_bytes(d)

@@ -178,6 +178,9 @@ class Output(_Model):
     formats: Annotated[list[Literal[FORMATS]], Field(min_length=1)] = ["ply"]  # type: ignore[valid-type]
     attributes: list[Literal["growth", "strain", "age", "rest_ratio"]] = []
     lod: list[Annotated[float, Field(gt=0, lt=1)]] = []
+    # metres per recipe length unit (docs/manifest.md, "Axes and units"): GLB is scaled to metres,
+    # USD records it as metersPerUnit, the other formats as a comment
+    meters_per_unit: PosFloat = 1.0
     preview: Annotated[
         Union[Annotated[bool, Tag(_tag("bool"))], Annotated[Preview, Tag(_tag("preview"))]],  # noqa: UP007 - tagged members
         Discriminator(
