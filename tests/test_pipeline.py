@@ -1,0 +1,380 @@
+"""Run outputs as pipeline tools see them: the Khronos glTF validator, usd-core's validators, axes
+and units, per-vertex age and UVs through remeshing, sequence naming, provenance, signals, stdout."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from growcli import io
+from growcli.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+VALIDATOR = ROOT / ".tools" / "node_modules" / "gltf-validator"
+MPU = 0.01  # the runs below are in centimetres
+
+# A sphere whose spot raises a tip towards +Z (the recipe's up), remeshed as it grows.
+RECIPE = f"""\
+name: pipe
+seed: 5
+mesh: {{shape: icosphere, radius: 1.0, edge: 0.35}}
+material: {{thickness: 0.03, pressure: 0.01}}
+time: {{duration: 0.8, step: 0.2, frames: {{every: 0.4}}}}
+tools:
+  - spot: {{name: tip, at: {{apex: [0, 0, 1]}}, radius: 0.9, kernel: smooth, growth: {{d1: 1.6, d2: 1.6}}}}
+output: {{formats: [ply, obj, glb], attributes: [age, growth], lod: [0.5], meters_per_unit: {MPU}}}
+"""
+
+# Uniform isotropic growth: the shape only scales, so the initial point each vertex came from is
+# known without the mesh's help (the direction of its position on a sphere, position / scale on a disc).
+UNIFORM = """\
+name: {name}
+seed: 1
+mesh: {mesh}
+material: {{thickness: 0.03}}
+time: {{duration: 0.75, step: 0.25}}
+tools:
+  - surface: {{name: all, region: {{all: true}}, growth: {{d1: 1.6, d2: 1.6}}}}
+output: {{formats: [ply, glb, obj], attributes: [age]}}
+"""
+
+
+def write(tmp: Path, text: str, name: str = "pipe.yaml") -> Path:
+    p = tmp / name
+    p.write_text(text)
+    return p
+
+
+def run(recipe: Path, out: Path, *extra: str) -> int:
+    return main(["run", str(recipe), "-o", str(out), "--quiet", *extra])
+
+
+def mesh_bytes(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.suffix in (".ply", ".obj", ".glb", ".stl", ".png")}
+
+
+@pytest.fixture(scope="module")
+def pipe(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("pipe")
+    recipe = write(tmp, RECIPE)
+    assert run(recipe, tmp / "out") == 0
+    return recipe, tmp / "out" / "pipe"
+
+
+def gltf_validate(paths: list[Path]) -> list[dict]:
+    node = shutil.which("node")
+    assert node, "node is needed for the glTF validator (make install sets it up)"
+    assert VALIDATOR.is_dir(), f"{VALIDATOR} is missing: run `make install` (it installs gltf-validator with npm)"
+    p = subprocess.run([node, str(ROOT / "tests" / "gltf_validate.mjs"), str(VALIDATOR), *map(str, paths)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout)
+
+
+# ------------------------------------------------------------------------------------------------
+# Validators
+
+
+def test_every_glb_passes_the_khronos_validator_without_errors_or_warnings(pipe):
+    _, d = pipe
+    glbs = sorted(d.rglob("*.glb"))
+    assert {p.name for p in glbs} == {"pipe.glb", "pipe.lod50pct.glb", "pipe.0001.glb", "pipe.0002.glb"}
+    for report in gltf_validate(glbs):
+        problems = [m for m in report["messages"] if m["severity"] <= 1]
+        assert report["errors"] == 0 and report["warnings"] == 0, (report["file"], problems)
+
+
+def test_the_validator_test_would_catch_a_bad_file(pipe, tmp_path):
+    """The validator run above can fail: a GLB whose position bounds are wrong is an error."""
+    _, d = pipe
+    data = bytearray((d / "pipe.glb").read_bytes())
+    doc = io.glb_json(d / "pipe.glb")
+    position = doc["accessors"][doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]]
+    old = json.dumps(position["max"], separators=(",", ":")).encode()
+    new = json.dumps([x + 1.0 for x in position["max"]], separators=(",", ":")).encode()[:len(old)].ljust(len(old))
+    i = data.index(old)
+    data[i:i + len(old)] = new
+    bad = tmp_path / "bad.glb"
+    bad.write_bytes(bytes(data))
+    (report,) = gltf_validate([bad])
+    assert report["errors"] > 0
+
+
+def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
+    pytest.importorskip("pxr")
+    from pxr import Kind, Usd, UsdGeom
+
+    from growcli import usd
+
+    _, d = pipe
+    run_stage = usd.export_run(d, tmp_path / "run.usda")
+    # a batch of two variants (copies of the run: the stage layout is what is checked)
+    root = tmp_path / "pipe"
+    for v in ("v0000", "v0001"):
+        shutil.copytree(d, root / v)
+    batch_stage = usd.export_batch(root, [("v0000", 5, {}), ("v0001", 5, {})])
+    stages = [run_stage, batch_stage, root / "usd" / "v0000.usdc", root / "usd" / "v0001.usdc"]
+    for path in stages:
+        assert usd.validation_errors(path) == [], path
+    stage = Usd.Stage.Open(str(run_stage))
+    assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
+    assert UsdGeom.GetStageMetersPerUnit(stage) == pytest.approx(MPU)
+    root_prim = stage.GetDefaultPrim()
+    assert Usd.ModelAPI(root_prim).GetKind() == Kind.Tokens.component
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/pipe/mesh"))
+    assert mesh.GetDoubleSidedAttr().Get() is False  # a closed sphere
+    assert mesh.GetNormalsInterpolation() == UsdGeom.Tokens.vertex
+    V, F, _ = io.read_mesh(d / "frames" / "pipe.0002.ply")
+    N = np.asarray(mesh.GetNormalsAttr().Get(2))
+    assert N.shape == V.shape and np.allclose(np.linalg.norm(N, axis=1), 1, atol=1e-5)
+    assert np.einsum("ij,ij->i", N, V - V.mean(0)).min() > 0  # outward on this star-shaped surface
+    ext = np.asarray(mesh.GetExtentAttr().Get(2))
+    assert np.allclose(ext, [V.min(0), V.max(0)], atol=1e-6)
+    st = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("st")
+    assert st.GetTypeName() == "texCoord2f[]" and len(st.Get(2)) == len(V)
+    data = stage.GetRootLayer().customLayerData["growcli"]
+    m = json.loads((d / "manifest.json").read_text())
+    assert data["recipe_sha256"] == m["recipe_sha256"] and data["seed"] == 5 and data["version"]
+    batch = Usd.Stage.Open(str(batch_stage))
+    assert UsdGeom.GetStageMetersPerUnit(batch) == pytest.approx(MPU)
+    assert Usd.ModelAPI(batch.GetDefaultPrim()).GetKind() == Kind.Tokens.component
+
+
+def test_usd_validator_test_would_catch_a_stage_without_units(tmp_path):
+    pytest.importorskip("pxr")
+    from pxr import Usd, UsdGeom
+
+    from growcli import usd
+
+    stage = Usd.Stage.CreateNew(str(tmp_path / "bare.usda"))
+    UsdGeom.Mesh.Define(stage, "/m")
+    stage.SetDefaultPrim(stage.GetPrimAtPath("/m"))
+    stage.GetRootLayer().Save()
+    assert any("metersPerUnit" in e for e in usd.validation_errors(tmp_path / "bare.usda"))
+
+
+def test_an_open_sheet_is_double_sided_in_glb_and_usd(tmp_path):
+    pytest.importorskip("pxr")
+    from pxr import Usd, UsdGeom
+
+    from growcli import usd
+
+    recipe = write(tmp_path, UNIFORM.format(name="sheet", mesh="{shape: disc, radius: 1.0, edge: 0.3}"), "s.yaml")
+    assert run(recipe, tmp_path / "o", "--set", "time.duration=0.25") == 0
+    d = tmp_path / "o" / "sheet"
+    assert io.glb_json(d / "sheet.glb")["materials"][0]["doubleSided"] is True
+    stage = Usd.Stage.Open(str(usd.export_run(d)))
+    assert UsdGeom.Mesh(stage.GetPrimAtPath("/sheet/mesh")).GetDoubleSidedAttr().Get() is True
+
+
+# ------------------------------------------------------------------------------------------------
+# Axes and units
+
+
+def test_glb_world_up_is_plus_y_and_matches_the_ply_rotated(pipe):
+    _, d = pipe
+    V, F, _ = io.read_mesh(d / "pipe.ply")  # the recipe frame: Z up, centimetres
+    scene = trimesh.load(d / "pipe.glb", process=False)
+    (world,) = [g.copy().apply_transform(scene.graph.get(node)[0]) for node in scene.graph.nodes_geometry
+                for g in [scene.geometry[scene.graph.get(node)[1]]]]
+    G = np.asarray(world.vertices)
+    expected = np.stack([V[:, 0], V[:, 2], -V[:, 1]], axis=1) * MPU  # (x, y, z) -> (x, z, -y), metres
+    assert np.abs(G - expected).max() < 1e-6
+    assert np.array_equal(np.asarray(world.faces), F)  # same winding: a rotation, not a mirror
+    tip = int(np.argmax(V[:, 2]))
+    assert V[tip, 2] > 1.2  # the spot raised a tip along the recipe's +Z ...
+    assert int(np.argmax(G[:, 1])) == tip and G[tip, 1] == pytest.approx(V[tip, 2] * MPU, rel=1e-6)  # ... up in glTF
+    # the OBJ is Y up too (what Blender, Houdini and Maya assume), in recipe units
+    obj = trimesh.load(d / "pipe.obj", process=False)
+    assert np.abs(np.asarray(obj.vertices) - expected / MPU).max() < 1e-6
+    # and every reader in growcli turns them back to the recipe frame
+    for fmt in ("glb", "obj"):
+        V2, F2, _ = io.read_mesh(d / f"pipe.{fmt}")
+        assert np.abs(V2 - V).max() < 1e-5 and np.array_equal(F2, F)
+
+
+# ------------------------------------------------------------------------------------------------
+# Age
+
+
+def test_age_is_time_since_birth_and_zero_for_freshly_split_vertices(pipe):
+    _, d = pipe
+    _, _, a = io.read_mesh(d / "pipe.ply")
+    age = a["age"]
+    assert age.max() == pytest.approx(0.8)  # the initial vertices
+    assert age.min() >= 0 and np.ptp(age) > 0.2 and np.unique(np.round(age, 6)).size >= 3
+    # the tip grew, so it was refined later: its vertices are younger than the unstretched bottom
+    V, _, _ = io.read_mesh(d / "pipe.ply")
+    assert age[V[:, 2] > 1.0].mean() < age[V[:, 2] < -0.5].mean()
+
+
+def test_split_vertices_are_born_at_the_split_time_and_collapses_average():
+    from growcli.primitives import disc
+    from growcli.simulate import RemeshOptions, remesh_surface
+    from growcli.surface import Surface
+
+    V, F = disc(1.0, 0.2)
+    surf = Surface.from_mesh(V, F)
+    birth = np.linspace(0.0, 0.5, len(V))
+    surf = surf.with_(V=1.6 * surf.V, fields={"birth": birth})  # stretched: every edge needs a split
+    out, stats = remesh_surface(surf, RemeshOptions(target=0.2), time=2.0)
+    assert stats["splits"] > 0
+    new = out.fields["birth"] == 2.0
+    assert new.sum() >= stats["splits"] - stats["collapses"]  # every split vertex (some may collapse)
+    old = out.fields["birth"][~new]
+    assert old.min() >= 0.0 and old.max() <= 0.5  # carried, merged by averaging: within the old range
+    age = 2.0 - out.fields["birth"]
+    assert (age[new] == 0).all() and (age[~new] > 0).all()
+
+
+# ------------------------------------------------------------------------------------------------
+# UVs
+
+
+@pytest.fixture(scope="module")
+def uniform(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("uniform")
+    out = {}
+    for name, mesh in (("ball", "{shape: icosphere, radius: 1.0, edge: 0.3}"),
+                       ("sheet", "{shape: disc, radius: 1.0, edge: 0.25}")):
+        recipe = write(tmp, UNIFORM.format(name=name, mesh=mesh), f"{name}.yaml")
+        assert run(recipe, tmp / "o") == 0
+        out[name] = tmp / "o" / name
+    return out
+
+
+# Stated tolerance: the UV of a vertex is within 2e-3 (0.2 % of the texture) of the UV of the
+# initial-surface point it came from, away from the sphere's poles where longitude is undefined.
+UV_TOL = 2e-3
+
+
+def test_uvs_survive_remeshing_on_a_sphere(uniform):
+    from growcli.uvs import sphere_uv
+
+    d = uniform["ball"]
+    m = json.loads((d / "manifest.json").read_text())
+    assert m["frames"][-1]["vertices"] > 2 * 92  # remeshing refined it (92 vertices at the start)
+    for fmt in ("ply", "glb", "obj"):
+        V, F, _, uv = io.read_mesh(d / f"ball.{fmt}", uv=True)
+        assert uv is not None and uv.shape == (len(V), 2)
+        truth = sphere_uv(V)  # uniform growth: the point came from the initial sphere along its direction
+        du = np.abs(uv[:, 0] - truth[:, 0])
+        du = np.minimum(du, 1 - du)  # u wraps around
+        away = np.abs(V[:, 2]) < 0.95 * np.linalg.norm(V, axis=1)
+        assert du[away].max() < UV_TOL and np.abs(uv[:, 1] - truth[:, 1]).max() < UV_TOL, fmt
+
+
+def test_uvs_survive_remeshing_on_a_disc(uniform):
+    from growcli.primitives import primitive_uv
+
+    d = uniform["sheet"]
+    V, F, a, uv = io.read_mesh(d / "sheet.ply", uv=True)
+    V0, _ = __import__("growcli.primitives", fromlist=["disc"]).disc(1.0, 0.25)
+    assert len(V) > 2 * len(V0) and np.ptp(a["age"]) > 0  # remeshing made vertices after the start
+    scale = 1.6 ** 0.75  # lengths grow by d**t and a free flat sheet grows without stress
+    assert np.abs(V[:, 2]).max() < 1e-6  # it stayed flat
+    truth = primitive_uv("disc", V / scale, radius=1.0)
+    assert np.abs(uv - truth).max() < UV_TOL
+
+
+# ------------------------------------------------------------------------------------------------
+# Frame sequences, LODs, provenance
+
+
+def test_frames_in_every_format_and_lods_outside_the_sequence(pipe):
+    fileseq = pytest.importorskip("fileseq")
+    _, d = pipe
+    m = json.loads((d / "manifest.json").read_text())
+    for fmt in ("ply", "obj", "glb"):
+        seqs = fileseq.findSequencesOnDisk(str(d / "frames" / f"pipe.#.{fmt}"))
+        assert len(seqs) == 1 and list(seqs[0].frameSet()) == [1, 2] and seqs[0].zfill() == 4
+        assert seqs[0].format("{basename}{padding}{extension}") == f"pipe.#.{fmt}"
+        # Houdini's $F4 and Blender's #### both expand to four digits: pipe.0001.<fmt>
+        assert (d / "frames" / f"pipe.{1:04d}.{fmt}").is_file()
+    assert [f["files"] for f in m["frames"]][0] == [f"frames/pipe.0001.{x}" for x in ("ply", "obj", "glb")]
+    for seq in fileseq.findSequencesOnDisk(str(d)):
+        assert seq.frameSet() is None, f"{seq} reads as a frame sequence"
+    V, F, a, uv = io.read_mesh(d / "pipe.lod50pct.ply", uv=True)
+    assert set(a) == {"age", "growth"} and uv is not None and len(uv) == len(V)
+    Vf, _, af = io.read_mesh(d / "pipe.ply")
+    assert a["age"].min() >= af["age"].min() - 1e-6 and a["age"].max() <= af["age"].max() + 1e-6
+
+
+def test_provenance_in_glb_ply_and_obj(pipe):
+    recipe, d = pipe
+    m = json.loads((d / "manifest.json").read_text())
+    extras = io.glb_json(d / "pipe.glb")["asset"]["extras"]["growcli"]
+    assert extras["recipe_sha256"] == m["recipe_sha256"] and extras["seed"] == 5
+    assert extras["growcli"] == m["versions"]["growcli"] and extras["meters_per_unit"] == MPU
+    header = (d / "pipe.ply").read_bytes().split(b"end_header\n")[0].decode()
+    assert f"comment growcli recipe_sha256 {m['recipe_sha256']}\n" in header
+    assert "comment growcli seed 5\n" in header and "comment growcli up_axis Z\n" in header
+    assert f"comment growcli meters_per_unit {MPU}\n" in header
+    obj = (d / "pipe.obj").read_text().splitlines()
+    assert f"# growcli recipe_sha256 {m['recipe_sha256']}" in obj and "# growcli up_axis Y" in obj
+
+
+# ------------------------------------------------------------------------------------------------
+# Signals and stdout
+
+
+def test_sigterm_checkpoints_marks_interrupted_exits_143_and_resumes_identical(pipe, tmp_path):
+    recipe, d = pipe
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    cmd = [sys.executable, "-m", "growcli", "run", str(recipe), "--quiet", "-o", str(tmp_path / "t")]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    part = tmp_path / "t" / "pipe"
+    deadline = time.time() + 120
+    while not (part / "frames" / "pipe.0001.ply").exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=300)
+    if proc.returncode == 0:
+        pytest.skip("the run finished before the signal landed")
+    assert proc.returncode == 143, err
+    m = json.loads((part / "manifest.json").read_text())
+    assert m["status"] == "interrupted" and "SIGTERM" in m["reason"] and io.validate_manifest(m) == []
+    assert "SIGTERM" in err and "--resume" in err
+    assert str(part / "manifest.json") in out.splitlines()  # what it wrote, on stdout
+    assert (part / "checkpoint.npz").is_file() and not (part / "pipe.ply").exists()
+    p = subprocess.run(cmd + ["--resume"], env=env, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert mesh_bytes(part) == mesh_bytes(d)
+    assert json.loads((part / "manifest.json").read_text())["status"] == "done"
+
+
+def test_stdout_lists_the_files_written_and_json_gives_one_object(pipe, tmp_path, capsys):
+    recipe, _ = pipe
+    assert main(["run", str(recipe), "-o", str(tmp_path / "a"), "--quiet", "--set", "time.duration=0.4"]) == 0
+    cap = capsys.readouterr()
+    lines = cap.out.splitlines()
+    d = tmp_path / "a" / "pipe"
+    assert lines[-1] == str(d / "manifest.json") and all(Path(x).is_file() for x in lines)
+    assert {str(d / f"pipe.{f}") for f in ("ply", "obj", "glb")} <= set(lines)
+    assert str(d / "frames" / "pipe.0001.glb") in lines and cap.err == ""
+    assert main(["run", str(recipe), "-o", str(tmp_path / "b"), "--log-format", "json",
+                 "--set", "time.duration=0.4"]) == 0
+    cap = capsys.readouterr()
+    (obj,) = [json.loads(x) for x in cap.out.splitlines()]
+    assert obj["status"] == "done" and obj["exit_code"] == 0
+    assert obj["manifest"] == str(tmp_path / "b" / "pipe" / "manifest.json") and len(obj["written"]) == len(lines)
+    assert all(json.loads(x)["event"] for x in cap.err.splitlines())  # progress stays on stderr
+
+
+def test_resume_without_a_manifest_says_so(pipe, tmp_path, capsys):
+    recipe, _ = pipe
+    assert run(recipe, tmp_path / "none", "--resume") == 2
+    err = capsys.readouterr().err
+    assert "no manifest.json" in err and "Errno" not in err
