@@ -628,7 +628,14 @@ def _batch(args) -> int:
         _print_plan(plan, states, args.overrides)
         return Exit.OK
     started = time.time()
-    say = (lambda *a: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    log_json = getattr(args, "log_format", "text") == "json"
+
+    def say(msg: str, **data) -> None:
+        """Progress on stderr: the message, or one JSON event per line with ``--log-format json``."""
+        if args.quiet:
+            return
+        line = json.dumps({"event": "batch", "message": msg, **data}, sort_keys=True) if log_json else msg
+        print(line, file=sys.stderr, flush=True)
 
     def record(v: Variant, result: dict, attempts: int, adopted: bool = False) -> None:
         r = recipes[v.index]
@@ -641,9 +648,10 @@ def _batch(args) -> int:
         append_record(records_path, rec)
         records[v.index] = rec
         if rec["status"] == "done":
-            say(f"{v.folder} done ({rec['seconds']:.1f} s{', resumed' if rec['resumed'] else ''})")
+            say(f"{v.folder} done ({rec['seconds']:.1f} s{', resumed' if rec['resumed'] else ''})",
+                folder=v.folder, status="done", seconds=rec["seconds"], resumed=rec["resumed"])
         else:
-            say(f"{v.folder} failed: {rec['reason']}")
+            say(f"{v.folder} failed: {rec['reason']}", folder=v.folder, status="failed", reason=rec["reason"])
 
     tasks = []
     for k in plan.selected:
@@ -651,7 +659,7 @@ def _batch(args) -> int:
         state, detail = states[k]
         folder = plan.root / v.folder
         if state == "done":
-            say(f"{v.folder} already done (verified), skipped")
+            say(f"{v.folder} already done (verified), skipped", folder=v.folder, status="done", skipped=True)
             continue
         if state == "adopt":
             record(v, {"status": "done", "files": file_records(folder)}, 0, adopted=True)
@@ -693,9 +701,27 @@ def _batch(args) -> int:
             usd.export_batch(plan.root, finished)
     failed = [f for f in summary["failed"] if f["index"] in set(plan.selected)]
     done = sum(1 for k in plan.selected if records.get(k, {}).get("status") == "done")
-    if not args.quiet:
-        print(f"growcli batch: {done} of {len(plan.selected)} selected variants done, {len(failed)} failed"
-              f" -> {plan.root / SUMMARY}", file=sys.stderr)
+    say(f"growcli batch: {done} of {len(plan.selected)} selected variants done, {len(failed)} failed"
+        f" -> {plan.root / SUMMARY}", done=done, failed=len(failed), summary=str(plan.root / SUMMARY))
     for f in failed:
         print(f"growcli batch: {f['folder']} failed: {f['reason']}", file=sys.stderr)
-    return Exit.SOME_FAILED if failed else Exit.OK
+    code = Exit.SOME_FAILED if failed else Exit.OK
+    _print_written(plan, [by_index[t["index"]] for t in tasks], records, code, log_json, args)
+    return code
+
+
+def _print_written(plan: Plan, ran: list[Variant], records: dict, code: int, log_json: bool, args) -> None:
+    """stdout: the manifest of every variant run now and done, then the batch's own files."""
+    paths = [plan.root / v.folder / "manifest.json" for v in ran if records.get(v.index, {}).get("status") == "done"]
+    paths += [plan.root / RECORDS, plan.root / SUMMARY]
+    if not args.no_contact_sheet:
+        paths.append(plan.root / CONTACT_SHEET)
+    if args.usd:
+        paths.append(plan.root / f"{plan.root.name}.usda")
+    paths = [str(p) for p in paths if p.is_file()]
+    if log_json:
+        print(json.dumps({"exit_code": code, "summary": str(plan.root / SUMMARY), "written": paths}, sort_keys=True))
+    else:
+        for p in paths:
+            print(p)
+    sys.stdout.flush()

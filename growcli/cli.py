@@ -135,6 +135,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write <name>.usda: a variant set over the variants' time-sampled meshes (needs growcli[usd])",
     )
     b.add_argument("--quiet", action="store_true", help="no progress output")
+    b.add_argument(
+        "--log-format", choices=("text", "json"), default="text",
+        help="progress on stderr as text or one JSON event per line; stdout: the files written (one JSON object)",
+    )
     return p
 
 

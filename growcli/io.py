@@ -268,6 +268,39 @@ def _open_surface(F: np.ndarray) -> bool:
     return bool((counts == 1).any())
 
 
+def unwrap_seam(F: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-corner UVs for faces that cross the ``u = 0 / 1`` seam of a wrapped map.
+
+    A per-vertex map that goes round a cylinder or a sphere jumps from ``u ~ 1`` back to 0; a face
+    with corners on both sides would interpolate ``u`` the long way round, across the whole texture.
+    Each such corner with ``u < 0.5`` instead uses a copy of its vertex whose ``u`` is one more (the
+    same texel under glTF's default ``REPEAT`` wrapping).
+
+    Parameters
+    ----------
+    F : (m, 3) int64
+    uv : (n, 2) float64
+
+    Returns
+    -------
+    src : (k,) int64
+        The vertices that get a copy; copy ``j`` is vertex ``n + j``.
+    F_uv : (m, 3) int64
+        ``F`` with the crossing faces' low corners pointing at the copies.
+    uv_all : (n + k, 2) float64
+        ``uv`` followed by the copies' UVs.
+    """
+    u = uv[F, 0]
+    cross = (u.max(axis=1) - u.min(axis=1)) > 0.5
+    low = cross[:, None] & (u < 0.5)
+    src = np.unique(F[low])
+    copy = np.full(len(uv), -1, dtype=np.int64)
+    copy[src] = len(uv) + np.arange(len(src))
+    F_uv = F.copy()
+    F_uv[low] = copy[F[low]]
+    return src, F_uv, np.concatenate([uv, uv[src] + [1.0, 0.0]])
+
+
 def _ply_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
     fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
     if uv is not None:
@@ -296,8 +329,9 @@ def _obj_bytes(V, F, uv, info: FileInfo) -> bytes:
     if uv is None:
         lines += [f"f {a} {b} {c}" for a, b, c in (F + 1).tolist()]
     else:
-        lines += [f"vt {u:.8f} {v:.8f}" for u, v in uv.tolist()]
-        lines += [f"f {a}/{a} {b}/{b} {c}/{c}" for a, b, c in (F + 1).tolist()]
+        _, F_uv, uv_all = unwrap_seam(F, uv)  # OBJ indexes UVs per corner: no vertex is copied
+        lines += [f"vt {u:.8f} {v:.8f}" for u, v in uv_all.tolist()]
+        lines += [f"f {a}/{x} {b}/{y} {c}/{z}" for (a, b, c), (x, y, z) in zip((F + 1).tolist(), (F_uv + 1).tolist())]
     return ("\n".join(lines) + "\n").encode("ascii")
 
 
@@ -312,8 +346,13 @@ def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
     """Binary glTF 2.0: one node, one mesh, one material, one buffer; Y up, metres (see module notes)."""
     from .mesh import vertex_normals
 
+    N = vertex_normals(V, F)  # of the connected surface, before any seam copy: smooth across the seam
+    if uv is not None:  # glTF attributes are per vertex: faces across the seam use copies
+        src, F, uv = unwrap_seam(F, uv)
+        V, N = np.concatenate([V, V[src]]), np.concatenate([N, N[src]])
+        attributes = {k: np.concatenate([x, x[src]]) for k, x in attributes.items()}
     P = (V @ Z_UP_TO_Y_UP.T * info.meters_per_unit).astype(np.float32)
-    N = (vertex_normals(V, F) @ Z_UP_TO_Y_UP.T).astype(np.float32)
+    N = (N @ Z_UP_TO_Y_UP.T).astype(np.float32)
     norm = np.linalg.norm(N, axis=1, keepdims=True)
     # glTF requires unit normals: a vertex without area (none in a valid mesh) gets +Y
     N = np.where(norm > 0.5, N / np.where(norm > 0, norm, 1), np.float32([0, 1, 0])).astype(np.float32)
@@ -469,7 +508,9 @@ def read_mesh(path, uv: bool = False):
     V = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
     F = np.ascontiguousarray(mesh.faces, dtype=np.int64)
     fmt = path.suffix.lower().lstrip(".")
-    if fmt == "stl":  # STL repeats each corner per face: share equal positions
+    keep = None
+    # STL repeats each corner per face, GLB and OBJ copy the vertices on a UV seam: share equal positions
+    if fmt in ("stl", "glb", "obj"):
         keep, new = merge_equal_vertices(V)
         V, F = V[keep], new[F]
     if fmt in Y_UP_FORMATS or fmt == "gltf":
@@ -486,15 +527,24 @@ def read_mesh(path, uv: bool = False):
             column = data[name]
             if name not in _PLY_RESERVED and column.shape == (n,):
                 attributes[name] = column.astype(np.float64)
+    n_file = len(mesh.vertices)
     for key, values in mesh.vertex_attributes.items():  # GLB: custom attributes `_NAME`
         values = np.asarray(values)
-        if key.startswith("_") and len(values) == n and values.size == n:
-            attributes[key[1:]] = values.reshape(n).astype(np.float64)
+        if key.startswith("_") and len(values) == n_file and values.size == n_file:
+            values = values.reshape(n_file)
+            attributes[key[1:]] = (values if keep is None else values[keep]).astype(np.float64)
     attributes = dict(sorted(attributes.items()))
     if not uv:
         return V, F, attributes
     tex = mesh.vertex_attributes.get("uv")
-    tex = None if tex is None or np.shape(tex) != (n, 2) else np.asarray(tex, dtype=np.float64)
+    if tex is not None and np.shape(tex) == (n_file, 2):
+        tex = np.asarray(tex, dtype=np.float64)
+        if keep is not None:  # a seam copy's u is its vertex's + 1 (unwrap_seam): keep the smallest
+            u = np.full(len(keep), np.inf)
+            np.minimum.at(u, new, tex[:, 0])
+            tex = np.stack([u, tex[keep, 1]], axis=1)
+    else:
+        tex = None
     return V, F, attributes, tex
 
 

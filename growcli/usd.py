@@ -6,7 +6,8 @@ a batch as one stage with a variant set.
   indices are time-sampled, one sample per frame (time code = frame number, 1-based), so the
   topology may change from frame to frame as remeshing does. Per-vertex attributes found in the
   frame files (``growth``, ``strain``, ...) become time-sampled ``primvars:<name>`` (vertex
-  interpolation), the texture coordinates ``primvars:st`` (``texCoord2f[]``, vertex), and the recipe
+  interpolation), the texture coordinates ``primvars:st`` (``texCoord2f[]``, indexed faceVarying, so
+  faces across the seam of a wrapped map are right), and the recipe
   time of each frame is ``growcli:time``. ``doubleSided`` is true when the surface is an open sheet.
   A run without frame files gets its final mesh at time code 1.
 - :func:`export_batch`: one file per variant (``usd/v0017.usdc``) and a stage ``<name>.usda`` whose
@@ -150,10 +151,12 @@ def export_run(run_dir, out_path=None) -> Path:
             indices.Set(Vt.IntArray.FromNumpy(F.ravel()), index)
             extent.Set(Vt.Vec3fArray.FromNumpy(np.stack([V.min(0), V.max(0)]).astype(np.float32)), index)
             t_attr.Set(float(time), index)
-            if uv is not None:
+            if uv is not None:  # per corner (indexed), so faces across the u seam of a wrapped map use u + 1
                 if st is None:
-                    st = pv_api.CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex)
-                st.Set(Vt.Vec2fArray.FromNumpy(uv.astype(np.float32)), index)
+                    st = pv_api.CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying)
+                _, F_uv, uv_all = io.unwrap_seam(F.astype(np.int64), uv)
+                st.Set(Vt.Vec2fArray.FromNumpy(uv_all.astype(np.float32)), index)
+                st.SetIndices(Vt.IntArray.FromNumpy(F_uv.astype(np.int32).ravel()), index)
             for aname, values in sorted(attrs.items()):
                 values = np.asarray(values)
                 if values.ndim != 1 or len(values) != len(V):

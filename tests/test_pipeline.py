@@ -143,7 +143,14 @@ def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
     ext = np.asarray(mesh.GetExtentAttr().Get(2))
     assert np.allclose(ext, [V.min(0), V.max(0)], atol=1e-6)
     st = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("st")
-    assert st.GetTypeName() == "texCoord2f[]" and len(st.Get(2)) == len(V)
+    assert st.GetTypeName() == "texCoord2f[]" and st.GetInterpolation() == UsdGeom.Tokens.faceVarying
+    _, _, _, uv = io.read_mesh(d / "frames" / "pipe.0002.ply", uv=True)
+    corner_uv = np.asarray(st.ComputeFlattened(2))  # (3 m, 2): the seam's corners have u + 1
+    assert corner_uv.shape == (3 * len(F), 2) and np.allclose(np.mod(corner_uv, 1.0), uv[F].reshape(-1, 2) % 1.0, atol=1e-6)
+    spans = np.ptp(corner_uv.reshape(-1, 3, 2)[:, :, 0], axis=1)
+    polar = (np.abs(V[:, 2] - V[:, 2].mean()) > 0.9 * np.linalg.norm(V - V.mean(0), axis=1))[F].any(axis=1)
+    wraps = np.ptp(uv[F][:, :, 0], axis=1) > 0.5
+    assert wraps.any() and spans[~polar].max() < 0.25  # no face interpolates u the long way round
     data = stage.GetRootLayer().customLayerData["growcli"]
     m = json.loads((d / "manifest.json").read_text())
     assert data["recipe_sha256"] == m["recipe_sha256"] and data["seed"] == 5 and data["version"]
@@ -189,16 +196,18 @@ def test_glb_world_up_is_plus_y_and_matches_the_ply_rotated(pipe):
     scene = trimesh.load(d / "pipe.glb", process=False)
     (world,) = [g.copy().apply_transform(scene.graph.get(node)[0]) for node in scene.graph.nodes_geometry
                 for g in [scene.geometry[scene.graph.get(node)[1]]]]
-    G = np.asarray(world.vertices)
+    G, Fg = np.asarray(world.vertices), np.asarray(world.faces)
     expected = np.stack([V[:, 0], V[:, 2], -V[:, 1]], axis=1) * MPU  # (x, y, z) -> (x, z, -y), metres
-    assert np.abs(G - expected).max() < 1e-6
-    assert np.array_equal(np.asarray(world.faces), F)  # same winding: a rotation, not a mirror
+    assert len(G) >= len(V) and np.abs(G[:len(V)] - expected).max() < 1e-6  # then the UV seam's copies
+    # same triangles, same corner order (winding): a rotation, not a mirror
+    assert len(Fg) == len(F) and np.abs(G[Fg] - expected[F]).max() < 1e-6
     tip = int(np.argmax(V[:, 2]))
     assert V[tip, 2] > 1.2  # the spot raised a tip along the recipe's +Z ...
-    assert int(np.argmax(G[:, 1])) == tip and G[tip, 1] == pytest.approx(V[tip, 2] * MPU, rel=1e-6)  # ... up in glTF
+    assert G[:, 1].max() == pytest.approx(V[tip, 2] * MPU, rel=1e-6)  # ... up in glTF
+    assert np.allclose(G[np.argmax(G[:, 1])], expected[tip], atol=1e-7)
     # the OBJ is Y up too (what Blender, Houdini and Maya assume), in recipe units
     obj = trimesh.load(d / "pipe.obj", process=False)
-    assert np.abs(np.asarray(obj.vertices) - expected / MPU).max() < 1e-6
+    assert np.abs(np.asarray(obj.vertices)[np.asarray(obj.faces)] - expected[F] / MPU).max() < 1e-6
     # and every reader in growcli turns them back to the recipe frame
     for fmt in ("glb", "obj"):
         V2, F2, _ = io.read_mesh(d / f"pipe.{fmt}")
@@ -378,3 +387,19 @@ def test_resume_without_a_manifest_says_so(pipe, tmp_path, capsys):
     assert run(recipe, tmp_path / "none", "--resume") == 2
     err = capsys.readouterr().err
     assert "no manifest.json" in err and "Errno" not in err
+
+
+def test_batch_json_log_and_stdout(tmp_path, capsys):
+    recipe = write(tmp_path, UNIFORM.format(name="sheet", mesh="{shape: disc, radius: 1.0, edge: 0.3}"), "s.yaml")
+    args = ["batch", str(recipe), "-o", str(tmp_path / "b"), "--set", "time.duration=0.25", "--no-contact-sheet"]
+    assert main([*args, "--log-format", "json"]) == 0
+    cap = capsys.readouterr()
+    events = [json.loads(x) for x in cap.err.splitlines()]
+    assert events and all(e["event"] == "batch" for e in events)
+    assert any(e.get("folder") == "v0000" and e.get("status") == "done" for e in events)
+    (obj,) = [json.loads(x) for x in cap.out.splitlines()]
+    root = tmp_path / "b" / "sheet"
+    assert obj["exit_code"] == 0 and obj["written"] == [str(root / "v0000" / "manifest.json"),
+                                                        str(root / "batch.jsonl"), str(root / "batch_summary.json")]
+    assert main(args) == 0  # a rerun skips the done variant: only the batch files are written
+    assert capsys.readouterr().out.splitlines() == [str(root / "batch.jsonl"), str(root / "batch_summary.json")]
