@@ -16,7 +16,7 @@ Layout of ``DIR/<name>/``::
 A rerun skips variants whose record says done and whose files still have the recorded sizes and
 SHA-256, resumes interrupted ones from their checkpoint, and redoes the rest. A worker that dies
 (killed process) has its variant retried once, then reported failed. Exit codes: 0 all selected
-variants done, 2 bad recipe or usage, 3 some variants failed (reasons listed), 130 interrupted.
+variants done, 2 bad recipe or usage, 3 some variants failed (reasons listed), 130 interrupted (143 on SIGTERM).
 """
 
 from __future__ import annotations

@@ -227,11 +227,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return Exit.USAGE
     except SystemExit as e:  # --help and --version
         return e.code if isinstance(e.code, int) else Exit.OK
+    from growcli.signals import exit_code, sigterm_interrupts
+
     try:
-        return _COMMANDS[args.command](args)
-    except KeyboardInterrupt:
+        with sigterm_interrupts():  # a scheduler's SIGTERM stops any command as Ctrl-C does (exit 143)
+            return _COMMANDS[args.command](args)
+    except KeyboardInterrupt as e:
         print("growcli: interrupted", file=sys.stderr)
-        return 130
+        return exit_code(e)
     except Exception as e:  # the last line of defence: a message, not a traceback
         if os.environ.get("GROWCLI_DEBUG"):
             raise

@@ -7,20 +7,33 @@ either the previous complete file or the new complete file, never a partial one,
 (except after a kill, which leaves a hidden ``.NAME.*.tmp*`` file, never a half-written output).
 Parent folders are created as needed.
 
-Same inputs give byte-identical files: the mesh writers embed no time or version, attributes are
-written in sorted name order, and checkpoints are zip archives with fixed timestamps.
+Same inputs give byte-identical files: the mesh writers embed no date (only the provenance of
+:class:`FileInfo`: recipe SHA-256, seed, growcli version, recipe time), attributes are written in
+sorted name order, and checkpoints are zip archives with fixed timestamps.
 
-Mesh formats (trimesh writers)
+Axes and units (docs/manifest.md, "Axes and units"): positions come in the recipe frame, Z up, in
+recipe units. PLY and STL keep it; GLB (glTF 2.0 is +Y up and in metres) and OBJ (Y up by
+convention: Blender, Houdini and Maya read it so) are rotated by :data:`Z_UP_TO_Y_UP`, and GLB is
+scaled by ``FileInfo.meters_per_unit``. :func:`read_mesh` undoes both.
+
+Mesh formats (PLY, OBJ and GLB written here, STL by trimesh)
     ``ply``
-        Binary little-endian, float32 positions, int32 faces, each per-vertex attribute as a
-        float32 vertex property named after it.
+        Binary little-endian, float32 positions, int32 faces, UVs as ``s, t``, each per-vertex
+        attribute as a float32 vertex property named after it, provenance as ``comment`` lines.
     ``glb``
-        Binary glTF 2.0, float32 positions and vertex normals, each attribute as the custom vertex
-        attribute ``_NAME`` (glTF's convention for application-specific data), float32 scalar.
+        Binary glTF 2.0, one node, mesh and material (``doubleSided`` for an open sheet), float32
+        positions, unit vertex normals, ``TEXCOORD_0``, each attribute as the custom vertex
+        attribute ``_NAME`` (glTF's convention for application-specific data), float32 scalar;
+        provenance in ``asset.extras.growcli``.
     ``obj``
-        Text, positions with 8 decimals, no normals, no attributes (OBJ has no place for them).
+        Text, positions with 8 decimals, ``vt`` UVs, no attributes (OBJ has no place for them),
+        provenance as ``#`` comments.
     ``stl``
         Binary, float32, per-face normals only, no attributes (STL has no place for them).
+
+UV maps that wrap around (cylinder, sphere) jump from ``u ~ 1`` to 0 on a seam: OBJ and USD index
+UVs per corner and GLB copies the seam's vertices, so faces across it use ``u + 1``
+(:func:`unwrap_seam`); PLY keeps one UV per vertex.
 """
 
 from __future__ import annotations

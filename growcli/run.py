@@ -24,7 +24,6 @@ import math
 import shutil
 import signal
 import sys
-import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -40,6 +39,7 @@ from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
 from .mesh import MeshError, edge_lengths
 from .options import RunOptions
+from .signals import Interrupted, StopRequests, exit_code
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
 
@@ -52,38 +52,6 @@ class RunFailed(Exception):
 
 class SetupError(Exception):
     """A recipe that validated but does not fit its mesh (exit 2)."""
-
-
-class Interrupted(KeyboardInterrupt):
-    """The run was stopped by a signal (exit code ``128 + signum``)."""
-
-    def __init__(self, signum: int):
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-class _Signals:
-    """SIGINT and SIGTERM while a run goes on: the first asks the loop to stop after the step under
-    way (which checkpoints there), a second stops at once. Installed only in the main thread."""
-
-    def __init__(self):
-        self.pending: int | None = None
-        self._old: dict[int, object] = {}
-
-    def __enter__(self):
-        if threading.current_thread() is threading.main_thread():
-            for s in (signal.SIGINT, signal.SIGTERM):
-                self._old[s] = signal.signal(s, self._handle)
-        return self
-
-    def __exit__(self, *exc):
-        for s, h in self._old.items():
-            signal.signal(s, h)
-
-    def _handle(self, signum, frame):
-        if self.pending is not None:
-            raise Interrupted(signum)
-        self.pending = signum
 
 
 # ------------------------------------------------------------------------------------------------
@@ -302,16 +270,15 @@ def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
     written: list[Path] = []
     code = Exit.USAGE
     try:
-        with _Signals() as signals:
+        with StopRequests() as signals:
             code = run_into(recipe, args, out_dir, progress, written=written, signals=signals)
     except SetupError as e:
         print(f"growcli run: {recipe.source}: {e}", file=sys.stderr)
         return Exit.USAGE
     except KeyboardInterrupt as e:
-        signum = getattr(e, "signum", signal.SIGINT)
-        print(f"growcli run: {recipe.name} interrupted by {signal.Signals(signum).name}; continue with --resume",
+        code = exit_code(e)
+        print(f"growcli run: {recipe.name} interrupted by {signal.Signals(code - 128).name}; continue with --resume",
               file=sys.stderr)
-        code = 128 + int(signum)
     finally:
         progress.close()
     _print_written(args, out_dir, written, code)
@@ -340,8 +307,8 @@ def _save_state(out_dir: Path, surf: Surface, k: int, rng, tools, derivation, ru
                         "derivation": rule_log, "since": since.as_json()})
 
 
-def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, *, written: list[Path] | None = None,
-             signals: _Signals | None = None) -> int:
+def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, *,
+             written: list[Path] | None = None, signals: StopRequests | None = None) -> int:
     """The run itself, into ``out_dir`` (``growcli batch`` gives each variant its own folder).
 
     Returns 0 done or 1 failed; raises :class:`SetupError` for a recipe that does not fit its mesh

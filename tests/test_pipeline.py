@@ -403,3 +403,24 @@ def test_batch_json_log_and_stdout(tmp_path, capsys):
                                                         str(root / "batch.jsonl"), str(root / "batch_summary.json")]
     assert main(args) == 0  # a rerun skips the done variant: only the batch files are written
     assert capsys.readouterr().out.splitlines() == [str(root / "batch.jsonl"), str(root / "batch_summary.json")]
+
+
+def test_sigterm_stops_a_batch_with_143_and_a_rerun_finishes_it(pipe, tmp_path):
+    recipe, d = pipe
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    cmd = [sys.executable, "-m", "growcli", "batch", str(recipe), "--quiet", "--no-contact-sheet",
+           "-o", str(tmp_path / "b")]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    ckpt = tmp_path / "b" / "pipe" / "v0000" / "checkpoint.npz"
+    deadline = time.time() + 120
+    while not ckpt.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the batch finished before the signal landed")
+    assert proc.returncode == 143, err
+    p = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    rec = [json.loads(x) for x in (tmp_path / "b" / "pipe" / "batch.jsonl").read_text().splitlines()]
+    assert rec[-1]["status"] == "done" and rec[-1]["resumed"] is True
