@@ -174,11 +174,13 @@ def parameter_differences(base: dict, variant: dict) -> dict[str, Any]:
 
 
 def variant_command(plan: Plan, v: Variant, overrides) -> list[str]:
-    """A ``growcli run`` command line that grows this variant by itself (into DIR/<name>/)."""
+    """A ``growcli run`` command line that grows this variant by itself, into
+    ``DIR/<name>.runs/vNNNN/<name>/``: beside the batch, never into it (``-o DIR`` would make the
+    run set the whole batch folder aside as an earlier run)."""
     cmd = ["growcli", "run", str(plan.recipe_path), "--seed", str(v.seed)]
     for text in (*overrides, *plan.family.points[v.point].overrides()):
         cmd += ["--set", text]
-    return cmd
+    return cmd + ["-o", str(plan.root.with_name(plan.root.name + ".runs") / v.folder)]
 
 
 # ------------------------------------------------------------------------------------------------
