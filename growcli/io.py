@@ -72,6 +72,8 @@ __all__ = [
     "Z_UP_TO_Y_UP",
     "frame_path",
     "glb_json",
+    "is_open_sheet",
+    "unwrap_seam",
     "load_checkpoint",
     "lod_path",
     "read_mesh",
@@ -274,10 +276,11 @@ def _checked_attributes(attributes: Mapping[str, np.ndarray] | None, n: int) -> 
     return out
 
 
-def _open_surface(F: np.ndarray) -> bool:
-    """True if some edge has a single face: the surface is an open sheet (a disc, a leaf)."""
-    e = np.sort(F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    _, counts = np.unique(e[:, 0] * (int(F.max()) + 1) + e[:, 1], return_counts=True)
+def is_open_sheet(F: np.ndarray) -> bool:
+    """True if some edge has a single face: an open sheet (a disc, a leaf), seen from both sides.
+    Counts edges directly, so it also holds for the non-manifold meshes a decimation may make."""
+    e = np.sort(np.asarray(F)[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, counts = np.unique(e[:, 0] * (int(e.max()) + 1) + e[:, 1], return_counts=True)
     return bool((counts == 1).any())
 
 
@@ -360,6 +363,7 @@ def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
     from .mesh import vertex_normals
 
     N = vertex_normals(V, F)  # of the connected surface, before any seam copy: smooth across the seam
+    open_sheet = is_open_sheet(F)  # seen from both sides
     if uv is not None:  # glTF attributes are per vertex: faces across the seam use copies
         src, F, uv = unwrap_seam(F, uv)
         V, N = np.concatenate([V, V[src]]), np.concatenate([N, N[src]])
@@ -400,7 +404,7 @@ def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
         "scenes": [{"nodes": [0]}],
         "nodes": [{"mesh": 0, "name": name}],
         "meshes": [{"name": name, "primitives": [{"attributes": attrs, "indices": indices, "material": 0, "mode": 4}]}],
-        "materials": [{"name": "growcli_clay", "doubleSided": _open_surface(F),
+        "materials": [{"name": "growcli_clay", "doubleSided": open_sheet,
                        "pbrMetallicRoughness": {"baseColorFactor": _CLAY, "metallicFactor": 0.0,
                                                 "roughnessFactor": 0.8}}],
         "accessors": accessors,

@@ -389,7 +389,7 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
                 raise Interrupted(signals.pending)
     except KeyboardInterrupt as e:  # the checkpoint on disk is this step's, or the last frame's
         what = signal.Signals(getattr(e, "signum", signal.SIGINT)).name
-        manifest.interrupt(f"{what} after step {k} of {t.n_steps}; resume with --resume")
+        manifest.interrupt(f"{what} at step {k} of {t.n_steps}; resume with --resume")
         raise
     except RunFailed as e:
         _explain(args, rule_log)

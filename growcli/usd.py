@@ -80,13 +80,6 @@ def _frames(run_dir: Path, manifest: dict) -> list[tuple[int, float, Path]]:
     return frames
 
 
-def _open(F: np.ndarray) -> bool:
-    """True if the mesh has a boundary edge (an open sheet, seen from both sides)."""
-    e = np.sort(np.asarray(F)[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    _, counts = np.unique(e, axis=0, return_counts=True)
-    return bool((counts == 1).any())
-
-
 def _write_stage(path: Path, build) -> Path:
     _, Usd, _, _ = _pxr()
 
@@ -133,7 +126,8 @@ def export_run(run_dir, out_path=None) -> Path:
         mesh = UsdGeom.Mesh.Define(stage, root.GetPath().AppendChild("mesh"))
         mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
         mesh.CreateOrientationAttr(UsdGeom.Tokens.rightHanded)
-        mesh.CreateDoubleSidedAttr(any(_open(F) for _, _, _, F, _, _ in meshes))
+        # an open sheet is seen from both sides
+        mesh.CreateDoubleSidedAttr(any(io.is_open_sheet(F) for _, _, _, F, _, _ in meshes))
         points, counts, indices, extent = (mesh.CreatePointsAttr(), mesh.CreateFaceVertexCountsAttr(),
                                            mesh.CreateFaceVertexIndicesAttr(), mesh.CreateExtentAttr())
         normals = mesh.CreateNormalsAttr()
