@@ -6,6 +6,7 @@ STAMP := $(VENV)/.installed
 # The Khronos glTF validator (npm, run with node) that tests/test_pipeline.py runs on every GLB.
 TOOLS := .tools
 GLTF_VALIDATOR_VERSION := 2.0.0-dev.3.10
+GLTF_VALIDATOR := $(TOOLS)/.gltf-validator-$(GLTF_VALIDATOR_VERSION)
 # One BLAS thread: the solver loop is sequential and the machines are shared.
 export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
@@ -16,12 +17,17 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+# The validator is an order-only prerequisite: installed with the stamp, and again if .tools/ is
+# removed or the pinned version changes, without redoing the Python install.
+$(STAMP): pyproject.toml | $(GLTF_VALIDATOR)
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
-	npm install --silent --no-audit --no-fund --prefix $(TOOLS) gltf-validator@$(GLTF_VALIDATOR_VERSION)
 	touch $(STAMP)
+
+$(GLTF_VALIDATOR):
+	npm install --silent --no-audit --no-fund --prefix $(TOOLS) gltf-validator@$(GLTF_VALIDATOR_VERSION)
+	touch $(GLTF_VALIDATOR)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
