@@ -264,9 +264,9 @@ def uniform(tmp_path_factory):
     return out
 
 
-# Stated tolerance: the UV of a vertex is within 2e-3 (0.2 % of the texture) of the UV of the
+# Stated tolerance: the UV of a vertex is within 5e-4 (0.05 % of the texture) of the UV of the
 # initial-surface point it came from, away from the sphere's poles where longitude is undefined.
-UV_TOL = 2e-3
+UV_TOL = 5e-4  # measured: 8e-5 on both shapes
 
 
 def test_uvs_survive_remeshing_on_a_sphere(uniform):
