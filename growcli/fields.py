@@ -4,6 +4,10 @@ Remeshing carries every field (interpolated at new vertices); the outputs write 
 vertex attributes (docs/manifest.md). One vocabulary, spelled here only:
 
 - ``uv`` : (n, 2) texture coordinates of a file mesh or primitive (``projection: uv``).
+- ``birth`` : (n,) the time each vertex was created (0 for the initial mesh, the step's end time
+  for a split's new vertex, the mean of the two for a collapse); the output ``age`` is ``t - birth``.
+- ``origin`` : (n, 3) the initial-surface point a primitive's vertex came from, where its output
+  UVs are computed (:mod:`growcli.uvs`).
 - ``frame_dir`` : (n, 3) the painted tangent direction of surface tools and tensor ``growth``,
   re-projected into the tangent planes at each step (:mod:`growcli.tools.toolset`).
 - ``mask:<tool>`` : (n,) a surface tool's region, 0..1 (:func:`mask_field`).
@@ -18,6 +22,8 @@ vertex attributes (docs/manifest.md). One vocabulary, spelled here only:
 from __future__ import annotations
 
 UV = "uv"
+BIRTH = "birth"
+ORIGIN = "origin"
 FRAME_DIR = "frame_dir"
 GROWTH = "growth"
 

@@ -33,7 +33,7 @@ import numpy as np
 from . import io
 from . import recipe as rc
 from .exitcodes import Exit
-from .fields import UV
+from .fields import BIRTH, ORIGIN, UV
 from .mechanics import colliders as col
 from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
@@ -75,7 +75,7 @@ def initial_surface(recipe: rc.Recipe) -> Surface:
     surf = Surface.from_mesh(V, F)
     fields = dict(surf.fields)
     if not isinstance(m, rc.FileMesh):
-        fields["origin"] = surf.V.copy()  # where the output UVs come from (growcli/uvs.py)
+        fields[ORIGIN] = surf.V.copy()  # where the output UVs come from (growcli/uvs.py)
     if uv is not None:  # `projection: uv` reads them on the initial mesh; a file's are also written
         fields[UV] = uv
     return surf.with_(fields=fields)
@@ -174,7 +174,7 @@ def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np
         elif name == "strain":
             out[name] = vmean(L / surf.rest_len - 1.0)
         elif name == "age":
-            out[name] = time_ - surf.fields.get("birth", np.zeros(n))
+            out[name] = time_ - surf.fields.get(BIRTH, np.zeros(n))
         elif name == "rest_ratio":
             out[name] = vmean(surf.rest_len / L)
     return out

@@ -15,6 +15,7 @@ from . import growth
 from .mechanics import bending
 from .mechanics.objective import Material, Objective
 from .mechanics.solver import SolverOptions, SolveReport, solve
+from .fields import BIRTH
 from .mesh import edge_lengths, vertex_normals
 from .surface import Surface
 
@@ -180,8 +181,8 @@ def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None
                  anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary, locked=surf.locked(),
                  split_ratio=opts.split_ratio, collapse_ratio=opts.collapse_ratio)
     fields = res.fields
-    if time is not None and "birth" in fields and res.born.any():
-        fields["birth"] = np.where(res.born, float(time), fields["birth"])
+    if time is not None and BIRTH in fields and res.born.any():
+        fields[BIRTH] = np.where(res.born, float(time), fields[BIRTH])
     out = Surface(V=res.V, F=res.F, rest_len=res.rest_len, rest_H=res.rest_H, fields=fields,
                   anchor_face=res.anchor_face, anchor_bary=res.anchor_bary)
     return out, res.stats

@@ -9,6 +9,7 @@ import numpy as np
 
 from .mechanics import bending
 from .mechanics.constraints import Attachments
+from .fields import BIRTH
 from .mesh import Topology, build_topology, edge_lengths
 
 # Per-vertex attachment fields; bool fields survive remeshing by AND (see growcli.remesh), so a
@@ -62,7 +63,7 @@ class Surface:
         hinges, _ = bending.hinge_table(topo)
         theta = bending.dihedral_angles(V, hinges)
         H = bending.mean_curvature(V, topo, L) if np.abs(theta).max(initial=0.0) > flat_tol else np.zeros(len(V))
-        s = cls(V=V, F=F, rest_len=L, rest_H=H, fields={"birth": np.zeros(len(V))})
+        s = cls(V=V, F=F, rest_len=L, rest_H=H, fields={BIRTH: np.zeros(len(V))})
         s.__dict__["topo"] = topo
         return s
 

@@ -21,6 +21,8 @@ import math
 
 import numpy as np
 
+from .fields import ORIGIN, UV
+
 __all__ = ["output_uv", "sphere_uv"]
 
 
@@ -65,11 +67,11 @@ def output_uv(shape: str | None, params: dict, fields: dict) -> np.ndarray | Non
     from .primitives import primitive_uv
 
     if shape is None:
-        uv = fields.get("uv")
+        uv = fields.get(UV)
         if uv is None or not np.isfinite(uv).all():
             return None
         return np.asarray(uv, dtype=np.float64)
-    origin = fields.get("origin")
+    origin = fields.get(ORIGIN)
     if origin is None:
         return None
     if shape == "icosphere":

@@ -4,7 +4,6 @@ and units, per-vertex age and UVs through remeshing, sequence naming, provenance
 from __future__ import annotations
 
 import json
-import math
 import os
 import shutil
 import signal

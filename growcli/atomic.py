@@ -1,0 +1,107 @@
+"""Atomic file writes: a reader sees the previous complete file or the new one, never a part.
+
+The bytes go to a temporary file in the destination's folder, which is fsynced and then renamed over
+the destination (``os.replace``). A failure (full disk, exception, kill) leaves the previous file
+untouched and no temporary file behind, except after a kill, which leaves a hidden
+``.NAME.*.tmp*`` file, never a half-written output. Parent folders are created as needed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+__all__ = ["atomic_write", "atomic_write_bytes", "atomic_write_json"]
+
+
+def _file_mode() -> int:
+    """Mode for new files, ``0o666`` less the umask (``mkstemp`` alone would give ``0o600``)."""
+    try:  # read the umask without changing it (os.umask would, briefly, for every thread)
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return 0o666 & ~int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def _fsync_dir(folder: Path) -> None:
+    """Make a rename in ``folder`` durable (not possible on every platform: best effort)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write(path, write: Callable[[Path], None]) -> None:
+    """Produce the file ``path`` atomically with ``write(tmp)``, which writes to the path ``tmp``.
+
+    ``tmp`` is a new empty file in the same folder, with the same suffix as ``path`` (so writers
+    that pick a format from the extension, such as OpenImageIO, pick the right one). After
+    ``write`` returns, ``tmp`` is fsynced and renamed to ``path``. If anything raises, ``tmp`` is
+    removed and ``path`` is left as it was.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination; its folder is created if missing.
+    write : callable
+        ``write(tmp: Path) -> None``.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}", dir=path.parent)
+    tmp = Path(tmp_name)
+    try:
+        os.fchmod(fd, _file_mode())
+        os.close(fd)
+        fd = -1
+        write(tmp)
+        fd = os.open(tmp, os.O_RDONLY)
+        os.fsync(fd)
+        os.close(fd)
+        fd = -1
+        os.replace(tmp, path)
+    except BaseException:
+        if fd >= 0:
+            os.close(fd)
+        tmp.unlink(missing_ok=True)
+        raise
+    _fsync_dir(path.parent)
+
+
+def atomic_write_bytes(path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (see :func:`atomic_write`)."""
+    data = bytes(data)
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as f:
+            f.write(data)
+
+    atomic_write(path, write)
+
+
+def atomic_write_json(path, obj) -> None:
+    """Write ``obj`` as strict JSON (sorted keys, indent 2, trailing newline) atomically.
+
+    Raises
+    ------
+    ValueError
+        If ``obj`` holds NaN or infinity, which JSON cannot represent.
+    TypeError
+        If ``obj`` holds something JSON cannot represent.
+    """
+    text = json.dumps(obj, sort_keys=True, indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+    atomic_write_bytes(path, text.encode("utf-8"))
