@@ -25,9 +25,10 @@ al. §3.2.3; one more factorisation): on a flat disc this cuts the error against
 distance four to seven times for sources off the centre.
 ``L`` has the constants as null space: the right-hand side is projected onto its range (zero sum) and
 ``L + εM`` factorised, which leaves the solution's constant part at zero instead of amplifying it.
-Factorisations use SuperLU with diagonal pivots (both matrices are symmetric and, on a
-Delaunay-like mesh, M-matrices, whose elimination then involves no cancellation: the tiny far-field
-heat values keep their relative precision, which is what the normalised gradient needs).
+Factorisations are Cholesky (:mod:`growcli.cholesky`): both matrices are symmetric positive definite
+and, on a Delaunay-like mesh, M-matrices, whose factors then have off-diagonal entries of one sign,
+so the triangular solves involve no cancellation: the tiny far-field heat values keep their relative
+precision, which is what the normalised gradient needs.
 
 Accuracy and cost, measured on this machine (``tests/test_geodesic.py`` asserts bounds on them): unit
 icosphere with 20,480 faces (10,242 vertices, mean edge 0.035), one vertex source, against the
@@ -45,8 +46,8 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
+from .cholesky import factor as _factor
 from .mesh import build_topology, edge_lengths, face_areas, face_normals, vertex_areas, vertex_normals
 
 __all__ = ["HeatSolver", "distances", "radial_directions", "closest_points", "cotan_laplacian"]
@@ -86,10 +87,9 @@ def cotan_laplacian(V: np.ndarray, F: np.ndarray) -> sp.csr_matrix:
     return (sp.diags(np.asarray(W.sum(axis=1)).ravel()) - W).tocsr()
 
 
-def _factor(A: sp.spmatrix):
-    """SuperLU factorisation of a symmetric matrix, diagonal pivots (see module notes)."""
-    return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                     options={"SymmetricMode": True})
+def _scatter(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """``(n, s)`` sums of the rows of ``values : (r, s)`` by ``index : (r,)`` (``np.add.at``, faster)."""
+    return np.stack([np.bincount(index, values[:, j], n) for j in range(values.shape[1])], axis=1)
 
 
 def _face_gradients(V: np.ndarray, F: np.ndarray, N: np.ndarray, A: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -159,7 +159,7 @@ class HeatSolver:
             ek = V[F[:, k]] - V[F[:, i]]  # opposite corner j
             c = 0.5 * (cot[:, k, None] * np.einsum("fd,fds->fs", ej, X)
                        + cot[:, j, None] * np.einsum("fd,fds->fs", ek, X))
-            np.add.at(out, F[:, i], c)
+            out += _scatter(F[:, i], c, len(V))
         return out
 
     def _offsets(self, f: np.ndarray, b: np.ndarray, phi: np.ndarray, cols: np.ndarray) -> np.ndarray:
@@ -263,9 +263,7 @@ def radial_directions(V: np.ndarray, F: np.ndarray, dist: np.ndarray) -> np.ndar
     A = face_areas(V, F)
     d = np.where(np.isfinite(dist), dist, 0.0)[:, None]
     g = _face_gradients(V, F, N, np.maximum(A, 1e-300), d)[:, :, 0] * A[:, None]
-    G = np.zeros_like(V)
-    for i in range(3):
-        np.add.at(G, F[:, i], g)
+    G = sum(_scatter(F[:, i], g, len(V)) for i in range(3))
     VN = vertex_normals(V, F)
     G -= np.einsum("ij,ij->i", G, VN)[:, None] * VN
     norm = np.linalg.norm(G, axis=1, keepdims=True)

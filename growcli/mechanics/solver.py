@@ -5,7 +5,7 @@ Two minimisers share one strong-Wolfe line search and one set of stop rules:
 - ``ncg``: the paper's nonlinear conjugate gradient (Polak-Ribière+, restarts when not a descent);
 - ``lbfgs`` (default): L-BFGS whose initial inverse Hessian is a prefactored constant stiffness
   matrix (Liu, Bouaziz & Kavan 2017): the membrane's edge stiffnesses as a weighted graph Laplacian
-  plus the bending stiffness as a cotan bilaplacian, factorised once per rest state with SuperLU.
+  (bending left out, see :func:`stiffness_matrix`), factorised once per rest state (CHOLMOD).
 
 Stop rules (docs/model.md §1), checked after every iteration, first match wins:
 ``force`` (largest vertex force ≤ ``force_tol · Y t h̄``), ``energy`` (relative energy change ≤
@@ -21,9 +21,9 @@ from dataclasses import dataclass, replace
 import numba as nb
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
+from .. import cholesky
 from .objective import Objective
 
 METHODS = ("lbfgs", "ncg")
@@ -121,13 +121,13 @@ def _laplacian(E: np.ndarray, w: np.ndarray, n: int) -> sp.csr_matrix:
 
 
 class Preconditioner:
-    """``M⁻¹`` applied to ``(n, 3)`` arrays: the factorised :func:`stiffness_matrix`."""
+    """``M⁻¹`` applied to ``(n, 3)`` arrays: the Cholesky-factorised :func:`stiffness_matrix`."""
 
     def __init__(self, obj: Objective):
-        self.lu = spla.splu(stiffness_matrix(obj), permc_spec="MMD_AT_PLUS_A")
+        self.factor = cholesky.factor(stiffness_matrix(obj))
 
     def __call__(self, R: np.ndarray) -> np.ndarray:
-        return self.lu.solve(R)
+        return self.factor.solve(R)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -380,11 +380,32 @@ def _two_loop(G, hist: _History, precond, obj):
     return obj.attachments.project(r.reshape(G.shape))
 
 
-def _compressed(obj: Objective, V: np.ndarray, threshold: float = 1e-4) -> bool:
-    """Whether some edge is shorter than its rest length by more than ``threshold`` (relative)."""
-    from ..mesh import edge_lengths
+FLAT_ANGLE = 1e-3  # rad: a hinge bent less than this is flat for the saddle test
 
-    return bool(np.any(edge_lengths(V, obj.topo.E) < (1.0 - threshold) * obj.rest_len))
+
+def can_buckle(obj: Objective, V: np.ndarray, threshold: float = 1e-4) -> bool:
+    """Whether ``V`` may be a flat-sheet saddle: an edge compressed by more than ``threshold``
+    (relative) with an end where the sheet is flat (every hinge there bent less than ``FLAT_ANGLE``).
+
+    A compressed flat sheet is an equilibrium by symmetry, since in-plane stress has no normal
+    component there; on a curved shell it has one, and the minimiser itself follows the shape out
+    of compression. On the gallery, probes of curved compressed states found a lower energy in 4
+    of 262 trials, each by < 10⁻⁴ relative; probes of flat ones in both trials, by 55-59 %
+    (docs/engine.md, "Saddle escapes").
+    """
+    from ..mesh import edge_lengths
+    from .bending import dihedral_angles
+
+    E = obj.topo.E
+    short = edge_lengths(V, E) < (1.0 - threshold) * obj.rest_len
+    if not short.any():
+        return False
+    hinges = obj.bending.hinges
+    bent = np.abs(dihedral_angles(V, hinges)) >= FLAT_ANGLE
+    n = len(V)
+    curved = (np.bincount(hinges[:, 0], bent, n) + np.bincount(hinges[:, 1], bent, n)) > 0
+    ends = E[short].ravel()
+    return bool(np.any(~curved[ends]))
 
 
 def smooth_probe(obj: Objective, V: np.ndarray, rng: np.random.Generator, wavelength: float = 6.0) -> np.ndarray:
@@ -403,7 +424,7 @@ def smooth_probe(obj: Objective, V: np.ndarray, rng: np.random.Generator, wavele
     tau = (wavelength * obj.edge_scale) ** 2
     w = 1.0 / np.maximum(edge_lengths(V, E), 1e-300) ** 2
     L = _laplacian(E, w, n)
-    phi = spla.splu((sp.identity(n) + tau * L).tocsc()).solve(rng.standard_normal(n))
+    phi = cholesky.factor(sp.identity(n) + tau * L).solve(rng.standard_normal(n))
     phi *= comp / max(float(comp.max()), 1e-300)
     D = phi[:, None] * vertex_normals(V, obj.topo.F)
     obj.attachments.project(D)
@@ -433,9 +454,10 @@ def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(
           rng: np.random.Generator | None = None) -> tuple[np.ndarray, SolveReport]:
     """Quasi-static equilibrium of ``obj`` from ``V``, re-linearising follower loads per sub-step.
 
-    After the last sub-step, a compressed shape is checked for stability and moved off a saddle if
-    it sits on one (:func:`escape_saddle`, up to ``options.escapes`` times); ``rng`` seeds the
-    probes (default: a generator seeded with 0), so results stay deterministic.
+    After the last sub-step, a shape that may sit on a flat-sheet saddle (:func:`can_buckle`) is
+    checked for stability and moved off the saddle if it sits on one (:func:`escape_saddle`, up to
+    ``options.escapes`` times); ``rng`` seeds the probes (default: a generator seeded with 0), so
+    results stay deterministic.
 
     Returns the final shape and a report whose counts sum over the sub-steps and whose stop rule,
     energy and force are those of the last minimisation.
@@ -457,7 +479,7 @@ def _solve(obj, V, options, rng):
         its += report.iterations
         evals += report.evaluations
     rng = np.random.default_rng(0) if rng is None else rng
-    while escapes < options.escapes and report.stop != "max_iterations" and _compressed(obj, V):
+    while escapes < options.escapes and report.stop != "max_iterations" and can_buckle(obj, V):
         moved = escape_saddle(obj, V, report.energy, options, precond, rng)
         if moved is None:
             break

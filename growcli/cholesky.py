@@ -1,0 +1,41 @@
+"""Sparse Cholesky factorisation of symmetric positive definite matrices (CHOLMOD, via cholespy).
+
+The engine's one sparse direct solver: the solver's preconditioner, the saddle probe's smoothing
+and the heat method's systems all go through :func:`factor`. CHOLMOD's supernodal factorisation
+(AMD ordering) is about twice as fast to build as SuperLU's LU of the same matrices and its solves
+three to four times faster (docs/engine.md, "Where the time goes"). The wheel bundles a reference
+BLAS, so it runs on one thread whatever the environment says, and its results are reproducible.
+"""
+
+from __future__ import annotations
+
+import cholespy
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = ["Cholesky", "factor"]
+
+
+class Cholesky:
+    """``A⁻¹`` for one SPD matrix ``A : (n, n)``, applied to ``(n,)`` or ``(n, k)`` arrays."""
+
+    def __init__(self, A: sp.spmatrix):
+        L = sp.tril(A, format="csc")  # CHOLMOD reads the lower triangle of a symmetric matrix
+        L.sum_duplicates()
+        L.sort_indices()
+        self.n = L.shape[0]
+        self._solver = cholespy.CholeskySolverD(self.n, L.indptr.astype(np.int32), L.indices.astype(np.int32),
+                                                np.ascontiguousarray(L.data, dtype=np.float64),
+                                                cholespy.MatrixType.CSC)
+
+    def solve(self, B: np.ndarray) -> np.ndarray:
+        """``A⁻¹ B`` for ``B : (n,)`` or ``(n, k)`` float64; ``B`` is not modified."""
+        B = np.ascontiguousarray(B, dtype=np.float64)
+        X = np.empty_like(B)
+        self._solver.solve(B, X)
+        return X
+
+
+def factor(A: sp.spmatrix) -> Cholesky:
+    """Cholesky factor of the SPD matrix ``A : (n, n)`` (only its lower triangle is read)."""
+    return Cholesky(A)
