@@ -118,7 +118,9 @@ def bench_speedup_vs_ncg(quick: bool) -> list[dict]:
 
 
 def bench_icosphere(quick: bool) -> list[dict]:
-    """~20k-triangle icosphere, a growth patch at the top, follower pressure and remeshing, 50 steps."""
+    """~20k-triangle icosphere, a growth patch at the top, follower pressure and remeshing, 50 steps.
+
+    Also the share of the stepping wall time spent inside energy + gradient evaluations."""
     edge = 0.037 if not quick else 0.12
     surf = Surface.from_mesh(*icosphere(1.0, edge))
     steps = 50 if not quick else 5
@@ -130,6 +132,7 @@ def bench_icosphere(quick: bool) -> list[dict]:
     base = bench_unit()
     t0 = time.perf_counter()
     iters = 0
+    t_energy = 0.0
     for i in range(steps):
         N = vertex_normals(surf.V, surf.F)
         d = np.linalg.norm(surf.V / np.linalg.norm(surf.V, axis=1, keepdims=True) - apex, axis=1)
@@ -137,16 +140,109 @@ def bench_icosphere(quick: bool) -> list[dict]:
         logM = growth.log_tensor(1.6, 1.6, 0.0, growth.tangent_frames(N), N, weight=w)
         surf, rep = step(surf, logM, 0.1, cfg, rng, i)
         iters += rep.solve.iterations
+        t_energy += rep.solve.energy_seconds
         if not np.isfinite(surf.V).all():
             raise SystemExit("icosphere benchmark diverged")
     wall = time.perf_counter() - t0
+    share = t_energy / wall
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(f"icosphere_50_steps: {steps} steps, {len(surf.F)} final triangles, {iters} solver iterations, "
-          f"{wall:.1f}s ({wall / base:.0f} numpy-membrane units), peak RSS {peak_mb:.0f} MB")
+          f"{wall:.1f}s ({wall / base:.0f} numpy-membrane units), peak RSS {peak_mb:.0f} MB; "
+          f"energy + gradient {t_energy:.1f}s = {share:.2f} of the stepping time")
     return [
-        {"name": "icosphere_50_steps", "value": wall, "unit": "s", "target": "< 60", "met": wall < 60},
+        {"name": "icosphere_50_steps", "value": wall, "unit": "s", "target": "< 30", "met": wall < 30},
         {"name": "icosphere_50_steps_peak_rss", "value": peak_mb, "unit": "MB", "target": "reported", "met": True},
+        {"name": "energy_share_icosphere", "value": share, "unit": "fraction", "target": ">= 0.5",
+         "met": share >= 0.5},
     ]
+
+
+GALLERY_RECIPE = "rim_leaf"
+
+
+def bench_energy_share_recipe(quick: bool) -> list[dict]:
+    """A shipped gallery recipe through `growcli run`'s own code path (in this process): the share of
+    its stepping time (growth field + engine step + events) spent in energy + gradient evaluations.
+    Writing frames and outputs is not stepping and is left out."""
+    import tempfile
+
+    import growcli.run as run_mod
+    from growcli.cli import main as cli_main
+    from growcli.tools import ToolSet
+
+    acc = {"stepping": 0.0, "energy": 0.0, "steps": 0}
+
+    def timed(fn, energy=False):
+        def wrapper(*a, **k):
+            t = time.perf_counter()
+            out = fn(*a, **k)
+            acc["stepping"] += time.perf_counter() - t
+            if energy:
+                acc["energy"] += out[1].solve.energy_seconds
+                acc["steps"] += 1
+            return out
+        return wrapper
+
+    saved = (run_mod.step, ToolSet.log_metric, ToolSet.stiffness, ToolSet.apply_events)
+    run_mod.step = timed(run_mod.step, energy=True)
+    ToolSet.log_metric = timed(ToolSet.log_metric)
+    ToolSet.stiffness = timed(ToolSet.stiffness)
+    ToolSet.apply_events = timed(ToolSet.apply_events)
+    recipe = Path(__file__).resolve().parent.parent / "recipes" / f"{GALLERY_RECIPE}.yaml"
+    extra = ["--set", "time.duration=0.5"] if quick else []
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            code = cli_main(["run", str(recipe), "-o", tmp, "--quiet", *extra])
+    finally:
+        run_mod.step, ToolSet.log_metric, ToolSet.stiffness, ToolSet.apply_events = saved
+    if code != 0:
+        raise SystemExit(f"growcli run {recipe.name} failed ({code})")
+    share = acc["energy"] / acc["stepping"]
+    print(f"energy_share_recipe: {GALLERY_RECIPE}, {acc['steps']} steps, stepping {acc['stepping']:.1f}s, "
+          f"energy + gradient {acc['energy']:.1f}s = {share:.2f}")
+    return [{"name": "energy_share_recipe", "value": share, "unit": f"fraction ({GALLERY_RECIPE})",
+             "target": ">= 0.5", "met": share >= 0.5}]
+
+
+def bench_large_disc(quick: bool) -> list[dict]:
+    """A ~100k-triangle flat disc whose centre grows 30% in 10 steps, default solver tolerances.
+
+    Runs in a fresh process so its peak RSS is its own."""
+    import subprocess
+
+    cmd = [sys.executable, __file__, "--large-disc-child"] + (["--quick"] if quick else [])
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True)
+    print(out.stdout, end="")
+    rec = json.loads(out.stdout.strip().splitlines()[-1])
+    wall, peak_mb = rec["wall"], rec["peak_mb"]
+    return [
+        {"name": "large_disc", "value": wall, "unit": f"s ({rec['triangles']} triangles)", "target": "<= 120",
+         "met": wall <= 120},
+        {"name": "large_disc_peak_rss", "value": peak_mb, "unit": "MB", "target": "< 2048", "met": peak_mb < 2048},
+    ]
+
+
+def large_disc_child(quick: bool) -> None:
+    edge = 0.0085 if not quick else 0.03
+    surf = Surface.from_mesh(*disc(1.0, edge))
+    steps = 10
+    w = np.exp(-np.sum(surf.V[:, :2] ** 2, axis=1) / 0.1)
+    cfg = EngineConfig(material=Material(thickness=0.01))
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    its = []
+    for i in range(steps):
+        N = vertex_normals(surf.V, surf.F)
+        logM = growth.log_tensor(1.3, 1.3, 0.0, growth.tangent_frames(N), N, weight=w)
+        surf, rep = step(surf, logM, 1.0 / steps, cfg, rng, i)
+        its.append(f"{rep.solve.iterations}{rep.solve.stop[0]}")
+        if not np.isfinite(surf.V).all():
+            raise SystemExit("large disc benchmark diverged")
+    wall = time.perf_counter() - t0
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(f"large_disc: {len(surf.F)} triangles, {steps} steps, iterations (stop) {' '.join(its)}, "
+          f"{wall:.1f}s, peak RSS {peak_mb:.0f} MB, rise {np.ptp(surf.V[:, 2]):.3f}")
+    print(json.dumps({"wall": wall, "peak_mb": peak_mb, "triangles": len(surf.F)}))
 
 
 def bench_unit() -> float:
@@ -157,14 +253,19 @@ def bench_unit() -> float:
     return median_time(lambda: membrane.energy_numpy(V, mp), 15)
 
 
-BENCHES = {"throughput": bench_throughput, "speedup_vs_ncg": bench_speedup_vs_ncg, "icosphere": bench_icosphere}
+BENCHES = {"throughput": bench_throughput, "speedup_vs_ncg": bench_speedup_vs_ncg, "icosphere": bench_icosphere,
+           "energy_share_recipe": bench_energy_share_recipe, "large_disc": bench_large_disc}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small sizes, for a smoke test")
     ap.add_argument("--only", nargs="*", choices=sorted(BENCHES), help="run only these")
+    ap.add_argument("--large-disc-child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.large_disc_child:
+        large_disc_child(args.quick)
+        return 0
     records = []
     for name, fn in BENCHES.items():
         if args.only and name not in args.only:

@@ -77,11 +77,12 @@ class SolveReport:
     stop: str
     seconds: float
     escapes: int = 0
+    energy_seconds: float = 0.0  # of ``seconds``, inside energy + gradient evaluations
 
     def as_dict(self) -> dict:
         return {"iterations": self.iterations, "evaluations": self.evaluations, "energy": self.energy,
                 "max_force": self.max_force, "stop": self.stop, "escapes": self.escapes,
-                "seconds": self.seconds}
+                "seconds": self.seconds, "energy_seconds": self.energy_seconds}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -266,7 +267,16 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
     lbfgs = options.method == "lbfgs"
     if lbfgs and precond is None:
         precond = Preconditioner(obj)
-    f, G = obj(V)
+    t_energy = 0.0
+
+    def fun(X):
+        nonlocal t_energy
+        t = time.perf_counter()
+        out = obj(X)
+        t_energy += time.perf_counter() - t
+        return out
+
+    f, G = fun(V)
     evals = 1
     fmax_stop = options.force_tol * obj.force_scale
     hist = _History(options.history, V.size) if lbfgs else None
@@ -301,7 +311,7 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
             else:
                 # Nocedal & Wright (3.60): expect the same first-order change as last iteration
                 alpha0 = alpha * float(np.vdot(G_prev, P_prev)) / float(np.vdot(G, P))
-            res, n_ls = line_search(obj, V, f, G, P, alpha0=alpha0, c2=0.9 if lbfgs else 0.1,
+            res, n_ls = line_search(fun, V, f, G, P, alpha0=alpha0, c2=0.9 if lbfgs else 0.1,
                                     eps_f=1e-12 * abs(f) + obj.energy_floor * 1e-6)
             evals += n_ls
             if res is None:
@@ -323,7 +333,7 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
                 stop = "energy"
                 break
     return V, SolveReport(iterations=it, evaluations=evals, energy=float(f), max_force=_max_force(G),
-                          stop=stop, seconds=time.perf_counter() - t0)
+                          stop=stop, seconds=time.perf_counter() - t0, energy_seconds=t_energy)
 
 
 class _History:
@@ -432,13 +442,20 @@ def smooth_probe(obj: Objective, V: np.ndarray, rng: np.random.Generator, wavele
 
 
 def escape_saddle(obj: Objective, V: np.ndarray, f: float, options: SolverOptions, precond: Preconditioner | None,
-                  rng: np.random.Generator) -> tuple[np.ndarray, SolveReport] | None:
+                  rng: np.random.Generator) -> tuple[tuple[np.ndarray, SolveReport] | None, SolveReport]:
     """Test a compressed equilibrium for instability, and leave it if it is a saddle.
 
     A compressed flat sheet is an equilibrium: every stop rule is met there, yet the sheet should
     buckle. Nudge it by a smooth probe (:func:`smooth_probe`, 5% of an edge) and minimise again; a
-    saddle falls into a lower state, a stable shape returns to its own. Returns the lower state, or
-    ``None`` (the caller keeps ``V``, so a stable result does not depend on the probe).
+    saddle falls into a lower state, a stable shape returns to its own.
+
+    Returns
+    -------
+    moved : (V, SolveReport) or None
+        The lower state and the report of its minimisation, or ``None`` (the caller keeps ``V``, so
+        a stable result does not depend on the probe).
+    trial : SolveReport
+        The capped trial minimisation from the nudged shape (its work counts either way).
     """
     probe = smooth_probe(obj, V, rng)
     # a saddle shows itself within a few dozen iterations (the energy drops below f); a stable
@@ -446,8 +463,8 @@ def escape_saddle(obj: Objective, V: np.ndarray, f: float, options: SolverOption
     trial = replace(options, max_iterations=min(options.max_iterations, PROBE_ITERATIONS))
     Vp, rep = minimize(obj, V + 0.05 * obj.edge_scale * probe, trial, precond)
     if rep.energy < f - (options.tol * abs(f) + obj.energy_floor) * 10.0:
-        return minimize(obj, Vp, options, precond)
-    return None
+        return minimize(obj, Vp, options, precond), rep
+    return None, rep
 
 
 def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
@@ -472,21 +489,27 @@ def _solve(obj, V, options, rng):
     precond = Preconditioner(obj) if options.method == "lbfgs" else None
     substeps = options.substeps if (obj.uses_follower or obj.contact is not None) else 1
     its = evals = escapes = 0
+    t_energy = 0.0
     report = None
     for _ in range(substeps):
         obj.linearise(V)
         V, report = minimize(obj, V, options, precond)
         its += report.iterations
         evals += report.evaluations
+        t_energy += report.energy_seconds
     rng = np.random.default_rng(0) if rng is None else rng
     while escapes < options.escapes and report.stop != "max_iterations" and can_buckle(obj, V):
-        moved = escape_saddle(obj, V, report.energy, options, precond, rng)
+        moved, trial = escape_saddle(obj, V, report.energy, options, precond, rng)
+        its += trial.iterations
+        evals += trial.evaluations
+        t_energy += trial.energy_seconds
         if moved is None:
             break
         escapes += 1
         V, rep = moved
         its += rep.iterations
         evals += rep.evaluations
+        t_energy += rep.energy_seconds
         report = rep
     return V, replace(report, iterations=its, evaluations=evals, escapes=escapes,
-                      seconds=time.perf_counter() - t0)
+                      seconds=time.perf_counter() - t0, energy_seconds=t_energy)
