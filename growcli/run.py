@@ -8,7 +8,8 @@ continues a killed run and ends byte-identical to an uninterrupted one.
 Layout of ``DIR/<name>/``: ``manifest.json``, ``<name>.<fmt>`` (final mesh per format),
 ``<name>.lod25pct.<fmt>``, ``<name>.png`` (preview), ``frames/<name>.0001.<fmt>`` ... (every
 format), ``checkpoint.npz``. A fresh run into a folder that holds an earlier run first moves that run
-to ``DIR/<name>.previous/`` (replacing an older one there), so nothing is lost by accident.
+to ``DIR/<name>.previous/`` (replacing an older one there), so nothing is lost by accident; a folder
+there that is not an earlier run of that recipe is never touched (the run refuses to start).
 
 SIGINT and SIGTERM (what render-farm schedulers send on pre-emption) stop the run at the end of the
 step under way: the state is checkpointed there, the manifest says ``interrupted``, and the exit
@@ -410,14 +411,33 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
 
 
 def _set_aside(out_dir: Path, name: str) -> None:
-    if not out_dir.exists():
+    """Keep an earlier run in ``out_dir`` as ``<folder>.previous``, replacing an older one there.
+
+    Only folders growcli made for a run of ``name`` are moved or deleted (a ``manifest.json`` that
+    names it): anything else at those paths is the user's, and the run refuses to start instead.
+    """
+    if not out_dir.exists() and not out_dir.is_symlink():
         return
-    if not any(out_dir.iterdir()):
+    if out_dir.is_dir() and not out_dir.is_symlink() and not any(out_dir.iterdir()):
         return
-    prev = out_dir.with_name(name + ".previous")
+    prev = out_dir.with_name(out_dir.name + ".previous")
+    for d in (out_dir, prev):
+        if (d is out_dir or d.exists() or d.is_symlink()) and not _is_run_folder(d, name):
+            raise SetupError(f"{d} is not an earlier growcli run of {name!r} (no manifest.json naming it): "
+                             "refusing to move or delete it; choose another -o")
     if prev.exists():
         shutil.rmtree(prev)
     out_dir.rename(prev)
+
+
+def _is_run_folder(d: Path, name: str) -> bool:
+    if d.is_symlink() or not d.is_dir():
+        return False
+    try:  # by its name only: a manifest of an older schema still marks growcli's own folder
+        data = json.loads((d / "manifest.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and data.get("name") == name
 
 
 def manifest_matches(manifest: dict, recipe: rc.Recipe) -> bool:

@@ -1,6 +1,7 @@
 """`growcli run` end to end: promised files, manifest schema, resume, determinism, failures."""
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -142,6 +143,24 @@ def test_rerun_sets_the_earlier_run_aside(finished, tmp_path):
     first = (tmp_path / "r" / "tiny" / "tiny.ply").read_bytes()
     assert run(recipe, tmp_path / "r") == 0
     assert (tmp_path / "r" / "tiny.previous" / "tiny.ply").read_bytes() == first
+
+
+@pytest.mark.parametrize("where", ["tiny", "tiny.previous"])
+def test_a_folder_that_is_not_an_earlier_run_is_never_moved_or_deleted(tmp_path, capsys, where):
+    recipe = write_recipe(tmp_path)
+    out = tmp_path / "o"
+    assert run(recipe, out) == 0  # a real earlier run in o/tiny
+    mine = out / where
+    if where == "tiny":
+        shutil.rmtree(mine)
+    mine.mkdir()
+    (mine / "notes.txt").write_text("the user's own")
+    before = sorted(str(p.relative_to(out)) for p in out.rglob("*"))
+    assert run(recipe, out) == 2
+    err = capsys.readouterr().err
+    assert f"{mine} is not an earlier growcli run of 'tiny'" in err and "Traceback" not in err
+    assert sorted(str(p.relative_to(out)) for p in out.rglob("*")) == before
+    assert (mine / "notes.txt").read_text() == "the user's own"
 
 
 def test_json_log_format(tmp_path, capsys):

@@ -17,6 +17,8 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from .yamltree import _describe
+
 # --------------------------------------------------------------------------------------------
 # Schema building blocks
 # --------------------------------------------------------------------------------------------
@@ -55,6 +57,18 @@ def _positive3(v: list[float]) -> list[float]:
     return v
 
 
+def _run_stem(v: str) -> str:
+    # The run's folder, its files and its set-aside copy are named after it, so it must be a plain
+    # file stem: "." or ".." would resolve to -o itself or its parent, and "x.previous" is where the
+    # earlier run of "x" is kept.
+    if v.startswith(".") or v.endswith(".previous") or len(v) > RUN_NAME_MAX:
+        raise _check("", f"got {_describe(v)} (expected a file stem of at most {RUN_NAME_MAX} characters "
+                         "that does not start with '.' nor end in '.previous')")
+    return v
+
+
+RUN_NAME_MAX = 64
+RunName = Annotated[Name, AfterValidator(_run_stem)]
 Vec3 = Annotated[list[float], AfterValidator(_vec3)]
 Direction = Annotated[list[float], AfterValidator(_vec3), AfterValidator(_nonzero)]
 Size3 = Annotated[list[float], AfterValidator(_vec3), AfterValidator(_positive3)]

@@ -22,6 +22,7 @@ from .blocks import (
     NonNegFloat,
     PosFloat,
     PosInt,
+    RunName,
     Vec3,
     _check,
     _keyed,
@@ -315,7 +316,7 @@ class Recipe(_Model):
     """A validated recipe. Built by :func:`load_recipe`, which also sets ``source`` and
     ``sha256``; :meth:`resolved` gives every value with defaults filled in."""
 
-    name: Name
+    name: RunName
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
     description: str | None = None
     mesh: Mesh
