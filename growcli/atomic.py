@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["atomic_write", "atomic_write_bytes", "atomic_write_json"]
+__all__ = ["atomic_write", "atomic_write_bytes", "atomic_write_json", "is_temp", "remove_temps"]
 
 
 def _file_mode() -> int:
@@ -43,6 +44,31 @@ def _fsync_dir(folder: Path) -> None:
         pass
     finally:
         os.close(fd)
+
+
+# atomic_write's temporary name: "." + the final name + mkstemp's 8 random characters + ".tmp" +
+# the final suffix; matched exactly, so cleaning up never removes a file growcli did not make.
+_TEMP = re.compile(r"^\.(?P<name>.+)\.[A-Za-z0-9_]{8}\.tmp(?P<suffix>\.[^.]*)?$")
+
+
+def is_temp(path) -> bool:
+    """Whether ``path`` is a temporary file left by an :func:`atomic_write` that was killed."""
+    m = _TEMP.match(Path(path).name)
+    return m is not None and Path(m["name"]).suffix == (m["suffix"] or "")
+
+
+def remove_temps(folder) -> list[Path]:
+    """Delete the temporary files killed :func:`atomic_write` calls left under ``folder``.
+
+    Returns
+    -------
+    list of Path
+        The files removed.
+    """
+    gone = [p for p in sorted(Path(folder).rglob(".*")) if p.is_file() and not p.is_symlink() and is_temp(p)]
+    for p in gone:
+        p.unlink()
+    return gone
 
 
 def atomic_write(path, write: Callable[[Path], None]) -> None:

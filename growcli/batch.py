@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from . import recipe as rc
+from . import io, recipe as rc
 from .contact_sheet import Tile, write_contact_sheet
 from .exitcodes import Exit
 from .options import RunOptions
@@ -195,16 +195,11 @@ def sha256_file(path: Path) -> str:
     return h.hexdigest()
 
 
-def _is_temp(p: Path) -> bool:
-    # io.atomic_write's temporary files: ".<name>.<random>.tmp<suffix>"
-    return p.name.startswith(".") and ".tmp" in p.name
-
-
 def file_records(folder: Path) -> dict[str, dict[str, Any]]:
     """Size and SHA-256 of every file under ``folder`` (relative POSIX paths, sorted)."""
     out = {}
     for p in sorted(folder.rglob("*")):
-        if p.is_file() and not _is_temp(p):
+        if p.is_file() and not io.is_temp(p):
             out[p.relative_to(folder).as_posix()] = {"size": p.stat().st_size, "sha256": sha256_file(p)}
     return out
 
@@ -338,9 +333,6 @@ def run_variant(task: dict) -> dict:
     m = _manifest_status(folder)
     if m is not None and m.get("status") in ("running", "interrupted") and (folder / runmod.CHECKPOINT).is_file() and _compatible(m, recipe):
         resume = True
-        for p in folder.rglob(".*"):  # temporary files of a write that was killed
-            if p.is_file() and _is_temp(p):
-                p.unlink()
     elif folder.exists():
         shutil.rmtree(folder)  # a partial or failed attempt, never a finished one (the parent checks)
     _call_hook(task)
@@ -689,7 +681,6 @@ def _batch(args) -> int:
         else:
             run_dask(tasks, args.workers, scheduler, report)
     summary = summarise(plan, records, started, len(tasks), args.workers, scheduler)
-    from . import io
 
     io.atomic_write_json(plan.root / SUMMARY, summary)
     if not args.no_contact_sheet:

@@ -22,7 +22,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationError, model_validator
 
-from .atomic import atomic_write, atomic_write_bytes, atomic_write_json
+from .atomic import atomic_write, atomic_write_bytes, atomic_write_json, is_temp, remove_temps
 from .meshfile import (
     ATTRIBUTE_FORMATS,
     FORMATS,
@@ -49,6 +49,8 @@ __all__ = [
     "atomic_write",
     "atomic_write_bytes",
     "atomic_write_json",
+    "is_temp",
+    "remove_temps",
     "FileInfo",
     "Y_UP_FORMATS",
     "Z_UP_TO_Y_UP",

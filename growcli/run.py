@@ -462,6 +462,7 @@ def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
         raise SetupError("--resume: the recipe or its overrides changed since the run started")
     if data["status"] == "done":
         raise SetupError(f"--resume: {out_dir} is already complete")
+    io.remove_temps(out_dir)  # the killed write's, so the folder ends as an uninterrupted run's
     surf = _surface_from_checkpoint(arrays)
     tools = ToolSet.restore(recipe, meta["tools"])
     rng = np.random.default_rng()

@@ -401,6 +401,18 @@ def test_bad_overrides(override, words):
     assert words in d[0].message
 
 
+def test_an_override_nested_too_deeply_is_refused():
+    d = diagnostics(DEMO, "seed=" + "[" * 3000 + "1" + "]" * 3000)
+    assert len(d) == 1 and d[0].message == "the value is nested too deeply"
+
+
+def test_messages_quote_a_bounded_excerpt_of_huge_input(capsys):
+    key = "k" * 100_000
+    assert main(["validate", str(DEMO), "--set", f"{key}=1"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown key" in err and len(err) < 2000 and "Traceback" not in err
+
+
 def test_override_replaces_positions_of_the_old_value():
     # The file's mesh is replaced whole: an error inside the new one is the override's, not the file's.
     d = diagnostics(DEMO, "mesh={shape: disc, radius: -1, edge: 0.1}")

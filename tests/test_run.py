@@ -1,6 +1,7 @@
 """`growcli run` end to end: promised files, manifest schema, resume, determinism, failures."""
 
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -112,6 +113,35 @@ def test_killed_then_resumed_equals_uninterrupted(finished, tmp_path, monkeypatc
     assert mesh_bytes(part) == mesh_bytes(d)
     m = json.loads((part / "manifest.json").read_text())
     assert m["status"] == "done" and [f["index"] for f in m["frames"]] == [1, 2]
+
+
+def test_resume_removes_the_killed_writes_temporaries_and_only_those(finished, tmp_path, monkeypatch):
+    import tempfile
+
+    recipe, d = finished
+    real = io.save_checkpoint
+
+    def killed_after_first_checkpoint(*a, **k):
+        real(*a, **k)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(io, "save_checkpoint", killed_after_first_checkpoint)
+    assert run(recipe, tmp_path / "k") == 130
+    monkeypatch.setattr(io, "save_checkpoint", real)
+    part = tmp_path / "k" / "tiny"
+    # What a SIGKILL inside atomic_write leaves: its temporary, named as atomic_write names it.
+    for final in (part / "frames" / "tiny.0002.ply", part / "checkpoint.npz", part / "tiny.png"):
+        fd, _ = tempfile.mkstemp(prefix=f".{final.name}.", suffix=f".tmp{final.suffix}", dir=final.parent)
+        os.close(fd)
+    assert len(list(part.rglob(".*.tmp*"))) == 3
+    assert run(recipe, tmp_path / "k", "--resume") == 0
+
+    def listing(folder):
+        return sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
+
+    assert listing(part) == listing(d)
+    (part / ".notes.tmp").write_text("not growcli's")  # a look-alike the user made stays
+    assert io.remove_temps(part) == [] and (part / ".notes.tmp").exists()
 
 
 def test_resume_refuses_a_changed_recipe_or_a_finished_run(finished, tmp_path, capsys):

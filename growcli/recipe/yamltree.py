@@ -29,17 +29,19 @@ class Diagnostic:
     message: str
 
     def __str__(self) -> str:
-        file, message = _oneline(self.file), _oneline(self.message)
+        file, path, message = _oneline(self.file), _oneline(self.path), _oneline(self.message, 500)
         where = file if self.line is None else f"{file}:{self.line}:{self.col}"
-        return f"{where}: {self.path}: {message}" if self.path else f"{where}: {message}"
+        return f"{where}: {path}: {message}" if path else f"{where}: {message}"
 
 
 _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
 
 
-def _oneline(text: str) -> str:
-    """``text`` with control characters escaped: one diagnostic, one line."""
-    return _CONTROL.sub(lambda m: repr(m[0])[1:-1], text)
+def _oneline(text: str, limit: int = 200) -> str:
+    """``text`` with control characters escaped and cut to ``limit`` characters: one diagnostic is
+    one short line, however long the key, value or ``--set`` argument it quotes."""
+    text = _CONTROL.sub(lambda m: repr(m[0])[1:-1], text)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _describe(v: Any) -> str:
@@ -399,6 +401,8 @@ def _apply_override(tree: _Tree, text: str) -> list[Diagnostic]:
     except yaml.YAMLError as e:
         problem = getattr(e, "problem", None) or str(e)
         return [Diagnostic(label, None, None, key, f"cannot read the value: {problem}")]
+    except RecursionError:  # PyYAML's composer recurses once per level
+        return [Diagnostic(label, None, None, key, "the value is nested too deeply")]
     conv = _Converter(vtree, label, located=False)
     try:
         value = None if node is None else conv.convert(node, path)
