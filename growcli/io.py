@@ -213,6 +213,13 @@ class FrameModel(BaseModel):
     seconds: float = Field(ge=0)
 
 
+def _text(s: str) -> str:
+    """``s`` as valid UTF-8 text: a file name or argument that is not UTF-8 reaches Python with
+    surrogate escapes, which JSON cannot carry; each undecodable byte becomes U+FFFD (the recipe
+    itself stays identified by its SHA-256)."""
+    return s.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+
+
 class ManifestModel(BaseModel):
     """Schema of ``manifest.json`` (documented field by field in ``docs/manifest.md``)."""
 
@@ -309,7 +316,7 @@ class Manifest:
             "seed": seed,
             "parameters": self._json(parameters),
             "versions": self._json(versions),
-            "command": [str(c) for c in command],
+            "command": [_text(str(c)) for c in command],
             "final": None,
             "frames": [],
             "extra": {},
@@ -425,7 +432,7 @@ class Manifest:
 
     def _rel(self, p) -> str:
         base = os.path.abspath(self.path.parent)
-        return Path(os.path.relpath(os.path.abspath(p), base)).as_posix()
+        return _text(Path(os.path.relpath(os.path.abspath(p), base)).as_posix())
 
     @staticmethod
     def _number(x) -> float | None:
@@ -448,6 +455,8 @@ class Manifest:
             return int(obj)
         if isinstance(obj, (float, np.floating)):
             return self._number(obj)
-        if obj is None or isinstance(obj, str):
+        if isinstance(obj, str):
+            return _text(obj)
+        if obj is None:
             return obj
         raise TypeError(f"cannot store {type(obj).__name__} {obj!r} in the manifest")

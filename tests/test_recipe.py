@@ -401,6 +401,16 @@ def test_bad_overrides(override, words):
     assert words in d[0].message
 
 
+def test_a_mesh_path_in_a_symlink_loop_is_a_recipe_error(tmp_path, capsys):
+    (tmp_path / "a.ply").symlink_to(tmp_path / "b.ply")
+    (tmp_path / "b.ply").symlink_to(tmp_path / "a.ply")
+    r = tmp_path / "r.yaml"
+    r.write_text("name: x\nmesh: {file: a.ply, edge: 0.2}\ntime: {duration: 1.0, step: 0.1}\n")
+    assert main(["validate", str(r)]) == 2
+    err = capsys.readouterr().err
+    assert f"{r}:2:14: mesh.file: cannot resolve" in err and "symlink loop" in err and "internal" not in err
+
+
 def test_an_override_nested_too_deeply_is_refused():
     d = diagnostics(DEMO, "seed=" + "[" * 3000 + "1" + "]" * 3000)
     assert len(d) == 1 and d[0].message == "the value is nested too deeply"

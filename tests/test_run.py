@@ -193,6 +193,22 @@ def test_a_folder_that_is_not_an_earlier_run_is_never_moved_or_deleted(tmp_path,
     assert (mine / "notes.txt").read_text() == "the user's own"
 
 
+def test_a_recipe_file_name_that_is_not_utf8_runs_and_resumes(tmp_path):
+    src = write_recipe(tmp_path)
+    odd = Path(os.fsdecode(os.fsencode(str(tmp_path)) + b"/odd\xffname.yaml"))
+    odd.write_bytes(src.read_bytes())
+    assert run(odd, tmp_path / "o") == 0
+    m = json.loads((tmp_path / "o" / "tiny" / "manifest.json").read_text(encoding="utf-8"))
+    assert m["recipe_path"].endswith("odd\ufffdname.yaml") and m["status"] == "done"
+    # A real process: Python's own stderr escapes what the file name cannot encode.
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "growcli", "run", str(odd), "-o", str(tmp_path / "o"), "--resume"]
+    done = subprocess.run(cmd, capture_output=True)
+    assert done.returncode == 2 and b"already complete" in done.stderr and b"Traceback" not in done.stderr
+
+
 def test_json_log_format(tmp_path, capsys):
     recipe = write_recipe(tmp_path)
     assert main(["run", str(recipe), "-o", str(tmp_path / "j"), "--log-format", "json"]) == 0

@@ -113,7 +113,13 @@ def _recipe_file(v: Any, info: ValidationInfo) -> Path:
     """A file named in a recipe, resolved against the recipe's folder (not checked to exist)."""
     if not isinstance(v, str) or not v:
         raise _check("", f"got {_describe(v)} (expected a file path)")
-    return (Path((info.context or {}).get("base_dir", ".")) / v).resolve()
+    p = Path((info.context or {}).get("base_dir", ".")) / v
+    try:
+        return p.resolve()
+    except RuntimeError:  # what Python before 3.13 raises for a symlink loop
+        raise _check("", f"cannot resolve {str(p)!r}: a symlink loop") from None
+    except OSError as e:
+        raise _check("", f"cannot resolve {str(p)!r}: {e.strerror or e}") from None
 
 
 class FileMesh(_Model):
