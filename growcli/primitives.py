@@ -217,6 +217,64 @@ def _stitch(a: np.ndarray, ta: np.ndarray, b: np.ndarray, tb: np.ndarray, closed
 # --------------------------------------------------------------------------------------------------
 
 
+# The grid counts each builder derives from its sizes and target edge, shared with mesh_size so
+# a recipe's mesh can be sized (and refused) before anything is allocated.
+def _icosphere_n(radius: float, edge: float) -> int:
+    return _count(_SPHERE_SIDE * radius / edge)
+
+
+def _disc_n(radius: float, edge: float) -> int:
+    return _count(_DISC_SIDE * radius / edge)
+
+
+def _rectangle_n(width: float, height: float, edge: float) -> tuple[int, int]:
+    nx = _count(width / edge)
+    # Row spacing sqrt(3)/2 of the column spacing makes the triangles equilateral.
+    return nx, _count(height / (_SQRT3_2 * width / nx))
+
+
+def _cylinder_n(radius: float, height: float, edge: float) -> tuple[int, int]:
+    k = _count(2.0 * math.pi * radius / edge, minimum=3)
+    chord = 2.0 * radius * math.sin(math.pi / k)
+    return k, _count(height / (_SQRT3_2 * chord))
+
+
+def mesh_size(shape: str, edge: float, **sizes: float) -> tuple[int, int]:
+    """The vertex and face counts :func:`make_primitive` gives for these parameters, without
+    building anything.
+
+    Parameters
+    ----------
+    shape : str
+        One of :data:`PRIMITIVES`.
+    edge : float
+        Target edge length (> 0).
+    **sizes
+        The shape's sizes (``radius``, ``width``, ``height``, ``size``), all > 0.
+
+    Returns
+    -------
+    (int, int)
+        ``(vertices, faces)``.
+    """
+    if shape == "icosphere":
+        n = _icosphere_n(sizes["radius"], edge)
+        return 10 * n * n + 2, 20 * n * n
+    if shape == "disc":
+        n = _disc_n(sizes["radius"], edge)
+        return 3 * n * (n + 1) + 1, 6 * n * n
+    if shape == "rectangle":
+        nx, ny = _rectangle_n(sizes["width"], sizes["height"], edge)
+        return (ny // 2 + 1) * (nx + 1) + (ny + 1) // 2 * (nx + 2), ny * (2 * nx + 1)
+    if shape == "cylinder":
+        k, nz = _cylinder_n(sizes["radius"], sizes["height"], edge)
+        return (nz + 1) * k, 2 * k * nz
+    if shape == "triangle":
+        n = _count(sizes["size"] / edge)
+        return (n + 1) * (n + 2) // 2, n * n
+    raise ValueError(f"unknown primitive {shape!r}; expected one of {', '.join(PRIMITIVES)}")
+
+
 def icosphere(
     radius: float,
     edge: float | None = None,
@@ -258,7 +316,7 @@ def icosphere(
     if edge is not None:
         edge = _positive(shape, "edge", edge)
         _edge_fits(shape, edge, 2.0 * radius, "sphere's diameter")
-        n = _count(_SPHERE_SIDE * radius / edge)
+        n = _icosphere_n(radius, edge)
     elif subdivisions is not None:
         s = _integer(shape, "subdivisions", subdivisions, 0)
         _check_faces(shape, 20 * 4**s)
@@ -314,7 +372,7 @@ def disc(radius: float, edge: float) -> tuple[np.ndarray, np.ndarray]:
     radius = _positive(shape, "radius", radius)
     edge = _positive(shape, "edge", edge)
     _edge_fits(shape, edge, 2.0 * radius, "disc's diameter")
-    N = _count(_DISC_SIDE * radius / edge)
+    N = _disc_n(radius, edge)
     _check_faces(shape, 6 * N * N)
 
     ring = np.arange(1, N + 1)
@@ -363,9 +421,7 @@ def rectangle(width: float, height: float, edge: float) -> tuple[np.ndarray, np.
     height = _positive(shape, "height", height)
     edge = _positive(shape, "edge", edge)
     _edge_fits(shape, edge, min(width, height), "rectangle's smaller side")
-    nx = _count(width / edge)
-    # Row spacing sqrt(3)/2 of the column spacing makes the triangles equilateral.
-    ny = _count(height / (_SQRT3_2 * width / nx))
+    nx, ny = _rectangle_n(width, height, edge)
     _check_faces(shape, ny * (2 * nx + 1))
 
     even = width * (np.arange(nx + 1) / nx - 0.5)
@@ -410,9 +466,7 @@ def cylinder(radius: float, height: float, edge: float) -> tuple[np.ndarray, np.
     edge = _positive(shape, "edge", edge)
     _edge_fits(shape, edge, height, "cylinder's height")
     _edge_fits(shape, edge, 2.0 * radius, "cylinder's diameter")
-    k = _count(2.0 * math.pi * radius / edge, minimum=3)
-    chord = 2.0 * radius * math.sin(math.pi / k)
-    nz = _count(height / (_SQRT3_2 * chord))
+    k, nz = _cylinder_n(radius, height, edge)
     _check_faces(shape, 2 * k * nz)
 
     j = np.repeat(np.arange(nz + 1), k)

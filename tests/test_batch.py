@@ -418,7 +418,7 @@ def test_killing_the_whole_batch_then_rerunning_gives_the_uninterrupted_files(re
 
 
 def test_failed_variants_exit_3_with_reasons_and_others_finish(tmp_path, capsys):
-    recipe = write(tmp_path, RECIPE + "sweep:\n  list:\n    - {limits.max_vertices: 20}\n    - {limits.max_vertices: 100000}\n")
+    recipe = write(tmp_path, RECIPE + "sweep:\n  list:\n    - {limits.max_vertices: 100}\n    - {limits.max_vertices: 100000}\n")
     assert main(["batch", str(recipe), "-o", str(tmp_path / "f"), "--variants", "1"]) == 3
     err = capsys.readouterr().err
     assert "v0000 failed: vertex budget exceeded" in err

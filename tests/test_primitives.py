@@ -21,6 +21,7 @@ from growcli.primitives import (
     icosphere,
     load_mesh,
     make_primitive,
+    mesh_size,
     rectangle,
     triangle,
 )
@@ -469,3 +470,17 @@ def test_load_rejects_empty_and_garbage(tmp_path):
         load_mesh(garbage)
     with pytest.raises(FileNotFoundError):
         load_mesh(tmp_path / "missing.ply")
+
+
+@pytest.mark.parametrize("edge", [0.013, 0.07, 0.2, 0.33, 0.5])
+@pytest.mark.parametrize("shape, sizes", [
+    ("icosphere", {"radius": 1.0}), ("disc", {"radius": 0.7}), ("rectangle", {"width": 1.3, "height": 0.6}),
+    ("rectangle", {"width": 0.6, "height": 1.1}), ("cylinder", {"radius": 0.4, "height": 1.5}),
+    ("triangle", {"size": 0.9}),
+])
+def test_mesh_size_is_the_built_meshs_counts(shape, sizes, edge):
+    extents = [2 * v if k == "radius" else v for k, v in sizes.items()]
+    if edge > min(extents):
+        pytest.skip("edge larger than the shape")
+    V, F = make_primitive(shape, edge=edge, **sizes)
+    assert mesh_size(shape, edge, **sizes) == (len(V), len(F))

@@ -153,7 +153,7 @@ def test_resume_refuses_a_changed_recipe_or_a_finished_run(finished, tmp_path, c
 
 
 def test_vertex_budget_fails_cleanly_keeping_frames(tmp_path, capsys):
-    recipe = write_recipe(tmp_path, **{"output:": "limits: {max_vertices: 60}\noutput:"})
+    recipe = write_recipe(tmp_path, **{"output:": "limits: {max_vertices: 100}\noutput:"})
     assert run(recipe, tmp_path / "o") == 1
     m = json.loads((tmp_path / "o" / "tiny" / "manifest.json").read_text())
     assert m["status"] == "failed" and "vertex budget" in m["reason"]
@@ -207,6 +207,24 @@ def test_a_recipe_file_name_that_is_not_utf8_runs_and_resumes(tmp_path):
     cmd = [sys.executable, "-m", "growcli", "run", str(odd), "-o", str(tmp_path / "o"), "--resume"]
     done = subprocess.run(cmd, capture_output=True)
     assert done.returncode == 2 and b"already complete" in done.stderr and b"Traceback" not in done.stderr
+
+
+def test_a_mesh_over_the_vertex_budget_is_refused_before_it_is_built(tmp_path):
+    """edge 0.0015 on a unit sphere is 6.5M vertices: refused at its line, in bounded time and memory."""
+    import resource
+    import subprocess
+    import sys
+    import time
+
+    recipe = write_recipe(tmp_path, **{"edge: 0.35": "edge: 0.0015"})
+    t0 = time.monotonic()
+    done = subprocess.run([sys.executable, "-m", "growcli", "run", str(recipe), "-o", str(tmp_path / "o")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and time.monotonic() - t0 < 60
+    assert f"{recipe}:3:45: mesh.edge: edge 0.0015 makes 6,448,092 vertices" in done.stderr
+    assert "limits.max_vertices" in done.stderr and "Traceback" not in done.stderr
+    assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss < 500 * 1024  # KiB: no mesh was built
+    assert not (tmp_path / "o").exists()
 
 
 def test_json_log_format(tmp_path, capsys):

@@ -42,6 +42,7 @@ from .sections import (
     Solver,
     TensorGrowth,
     Time,
+    _Primitive,
 )
 from .tool_schema import Normalize, Tool, tool_body
 
@@ -337,6 +338,17 @@ class Recipe(_Model):
     _source: Path | None = PrivateAttr(default=None)
     _sha256: str | None = PrivateAttr(default=None)
     _overrides: tuple[str, ...] = PrivateAttr(default=())
+
+    @model_validator(mode="after")
+    def _mesh_within_budget(self):
+        # Refused before anything is built: an edge far below the shape's size would allocate
+        # gigabytes in the primitive builder before the per-step vertex budget could see it.
+        if isinstance(self.mesh, _Primitive):
+            n, cap = self.mesh.vertex_count(), self.limits.max_vertices
+            if n > cap:
+                raise _check("mesh.edge", f"edge {self.mesh.edge:g} makes {n:,} vertices on this {self.mesh.shape}, "
+                                          f"over limits.max_vertices = {cap:,} (raise it, e.g. --set limits.max_vertices={n})")
+        return self
 
     @model_validator(mode="after")
     def _defaults(self):

@@ -35,6 +35,7 @@ from .blocks import (
     _one_of,
     _tag,
 )
+from ..primitives import mesh_size
 from .yamltree import _describe
 
 # --------------------------------------------------------------------------------------------
@@ -51,6 +52,11 @@ class _Primitive(_Model):
     def _extents(self) -> dict[str, float]:
         """The sizes ``edge`` may not exceed (the limits of growcli.primitives)."""
         raise NotImplementedError
+
+    def vertex_count(self) -> int:
+        """The initial mesh's vertex count (exact, computed without building it)."""
+        sizes = self.model_dump(exclude={"shape", "edge"})
+        return mesh_size(self.shape, self.edge, **sizes)[0]
 
     @model_validator(mode="after")
     def _edge_fits(self):
