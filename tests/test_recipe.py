@@ -411,9 +411,17 @@ def test_a_mesh_path_in_a_symlink_loop_is_a_recipe_error(tmp_path, capsys):
     assert f"{r}:2:14: mesh.file: cannot resolve" in err and "symlink loop" in err and "internal" not in err
 
 
+def test_a_recipe_over_the_size_limit_is_refused_unread(tmp_path, capsys):
+    r = tmp_path / "big.yaml"
+    r.write_text(DEMO.read_text() + "# " + "x" * R.MAX_RECIPE_BYTES + "\n")
+    assert main(["validate", str(r)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"{r}:1:1: the recipe is ") and f"(at most {R.MAX_RECIPE_BYTES:,}" in err
+
+
 def test_an_override_nested_too_deeply_is_refused():
     d = diagnostics(DEMO, "seed=" + "[" * 3000 + "1" + "]" * 3000)
-    assert len(d) == 1 and d[0].message == "the value is nested too deeply"
+    assert len(d) == 1 and d[0].message == "the value is nested more than 32 levels deep"
 
 
 def test_messages_quote_a_bounded_excerpt_of_huge_input(capsys):

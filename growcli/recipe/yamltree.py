@@ -115,6 +115,26 @@ _Loader.add_implicit_resolver(
 )
 
 _MAX_NODES = 100_000  # guards against alias bombs; real recipes have a few hundred nodes
+MAX_RECIPE_BYTES = 1 << 20  # a recipe names its meshes and textures; it never holds them
+MAX_NESTING = 32  # levels of lists and mappings; real recipes use five or six
+
+
+def _too_deep(text: str) -> yaml.Mark | None:
+    """Where ``text`` first nests deeper than :data:`MAX_NESTING`, found by scanning tokens, which
+    is iterative: PyYAML's composer recurses per level and would exhaust the stack first."""
+    depth = 0
+    try:
+        for tok in yaml.scan(text, Loader=_Loader):
+            if isinstance(tok, (yaml.FlowSequenceStartToken, yaml.FlowMappingStartToken,
+                                yaml.BlockSequenceStartToken, yaml.BlockMappingStartToken)):
+                depth += 1
+                if depth > MAX_NESTING:
+                    return tok.start_mark
+            elif isinstance(tok, (yaml.FlowSequenceEndToken, yaml.FlowMappingEndToken, yaml.BlockEndToken)):
+                depth -= 1
+    except yaml.YAMLError:
+        return None  # reported, with its position, by the composer
+    return None
 
 
 def _scalar(node: yaml.ScalarNode) -> Any:
@@ -308,12 +328,17 @@ def _parse(raw: bytes, label: str) -> tuple[_Tree | None, list[Diagnostic]]:
         line = raw.count(b"\n", 0, e.start) + 1
         col = e.start - (raw.rfind(b"\n", 0, e.start) + 1) + 1
         return None, [Diagnostic(label, line, col, "", "not UTF-8 text (a recipe must be UTF-8 encoded)")]
+    if len(raw) > MAX_RECIPE_BYTES:
+        message = f"the recipe is {len(raw):,} bytes (at most {MAX_RECIPE_BYTES:,}: it names its meshes and textures, it does not hold them)"
+        return None, [Diagnostic(label, 1, 1, "", message)]
+    deep = _too_deep(text)
+    if deep is not None:
+        p = _mark_pos(label, deep)
+        return None, [Diagnostic(label, p.line, p.col, "", f"the YAML is nested more than {MAX_NESTING} levels deep")]
     try:
         node = yaml.compose(text, Loader=_Loader)
     except yaml.YAMLError as e:
         return None, [_yaml_error(e, text, label)]
-    except RecursionError:
-        return None, [Diagnostic(label, 1, 1, "", "the YAML is nested too deeply")]
     if node is None:
         return None, [Diagnostic(label, 1, 1, "", "the recipe is empty (expected a mapping with name, mesh and time)")]
     if not isinstance(node, yaml.MappingNode):
@@ -396,20 +421,20 @@ def _apply_override(tree: _Tree, text: str) -> list[Diagnostic]:
         return [Diagnostic(label, None, None, "", message)]
     path = tuple(int(p) if p.isdigit() else p for p in parts)
     vtree = _Tree(label)
+    if len(raw) > MAX_RECIPE_BYTES:
+        return [Diagnostic(label, None, None, key, f"the value is {len(raw):,} characters (at most {MAX_RECIPE_BYTES:,})")]
+    if _too_deep(raw) is not None:
+        return [Diagnostic(label, None, None, key, f"the value is nested more than {MAX_NESTING} levels deep")]
     try:
         node = yaml.compose(raw, Loader=_Loader)
     except yaml.YAMLError as e:
         problem = getattr(e, "problem", None) or str(e)
         return [Diagnostic(label, None, None, key, f"cannot read the value: {problem}")]
-    except RecursionError:  # PyYAML's composer recurses once per level
-        return [Diagnostic(label, None, None, key, "the value is nested too deeply")]
     conv = _Converter(vtree, label, located=False)
     try:
         value = None if node is None else conv.convert(node, path)
     except _TooLarge:
         return [Diagnostic(label, None, None, key, "the value is too large")]
-    except RecursionError:
-        return [Diagnostic(label, None, None, key, "the value is nested too deeply")]
     return conv.diags + _set(tree, path, value, vtree, label)
 
 
