@@ -12,6 +12,7 @@ Layout of ``DIR/<name>/``::
     batch.jsonl              one JSON line per finished attempt (appended atomically)
     batch_summary.json       the state of every variant of the plan (rewritten atomically)
     contact_sheet.png        every variant's preview, labelled with its number and seed
+    .batch.lock              held while a shard rebuilds the summary, sheet and stage from the journal
 
 A rerun skips variants whose record says done and whose files still have the recorded sizes and
 SHA-256, resumes interrupted ones from their checkpoint, and redoes the rest. A worker that dies
@@ -21,6 +22,8 @@ variants done, 2 bad recipe or usage, 3 some variants failed (reasons listed), 1
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
@@ -42,6 +45,7 @@ from .options import RunOptions
 
 RECORDS = "batch.jsonl"
 SUMMARY = "batch_summary.json"
+LOCK = ".batch.lock"
 CONTACT_SHEET = "contact_sheet.png"
 MAX_ATTEMPTS = 2  # a variant whose worker died is retried once
 HOOK_ENV = "GROWCLI_BATCH_TEST_HOOK"  # "module:function" called in the worker before each attempt (fault injection)
@@ -235,6 +239,17 @@ def append_record(path: Path, record: dict[str, Any]) -> None:
         os.fsync(fd)
     finally:
         os.close(fd)
+
+
+@contextlib.contextmanager
+def _batch_lock(root: Path):
+    """An exclusive lock on the batch folder, held across processes (shards) on one file system."""
+    fd = os.open(root / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 def read_records(path: Path) -> dict[int, dict[str, Any]]:
@@ -680,18 +695,21 @@ def _batch(args) -> int:
             run_local(tasks, args.workers, report)
         else:
             run_dask(tasks, args.workers, scheduler, report)
-    summary = summarise(plan, records, started, len(tasks), args.workers, scheduler)
+    # Shards of one batch may finish at once: what they write for the whole batch is rebuilt from
+    # the journal (every shard's records) under one lock, so the last writer's view is complete.
+    with _batch_lock(plan.root):
+        records = read_records(records_path)
+        summary = summarise(plan, records, started, len(tasks), args.workers, scheduler)
+        io.atomic_write_json(plan.root / SUMMARY, summary)
+        if not args.no_contact_sheet:
+            contact_sheet(plan, plan.root / CONTACT_SHEET)
+        if args.usd:
+            from . import usd
 
-    io.atomic_write_json(plan.root / SUMMARY, summary)
-    if not args.no_contact_sheet:
-        contact_sheet(plan, plan.root / CONTACT_SHEET)
-    if args.usd:
-        from . import usd
-
-        finished = [(v.folder, v.seed, dict(plan.family.points[v.point].values)) for v in plan.variants
-                    if records.get(v.index, {}).get("status") == "done" and records[v.index].get("seed") == v.seed]
-        if finished:
-            usd.export_batch(plan.root, finished)
+            finished = [(v.folder, v.seed, dict(plan.family.points[v.point].values)) for v in plan.variants
+                        if records.get(v.index, {}).get("status") == "done" and records[v.index].get("seed") == v.seed]
+            if finished:
+                usd.export_batch(plan.root, finished)
     failed = [f for f in summary["failed"] if f["index"] in set(plan.selected)]
     done = sum(1 for k in plan.selected if records.get(k, {}).get("status") == "done")
     say(f"growcli batch: {done} of {len(plan.selected)} selected variants done, {len(failed)} failed"

@@ -508,3 +508,21 @@ def test_usd_export_of_a_batch_is_a_variant_set_of_time_sampled_meshes(reference
             assert np.array_equal(np.asarray(mesh.GetFaceVertexIndicesAttr().Get(frame)), F.ravel())
             assert np.asarray(mesh.GetFaceVertexCountsAttr().Get(frame)).tolist() == [3] * len(F)
         assert mesh.GetPrim().GetAttribute("growcli:time").Get(2) == pytest.approx(0.4)
+
+
+def test_shards_finishing_together_leave_a_summary_of_every_shards_variants(tmp_path, monkeypatch):
+    """Shard 0/2 finishes while shard 1/2 is running: the summary 1/2 writes last must count both."""
+    recipe = write(tmp_path)
+    out = tmp_path / "s"
+    real = bt.run_local
+    others = []
+
+    def meanwhile_the_other_shard_finishes(*a, **k):
+        monkeypatch.setattr(bt, "run_local", real)  # the other shard runs its own variants plainly
+        others.append(batch(recipe, out, "--variants", "4", "--shard", "0/2", "--no-contact-sheet"))
+        return real(*a, **k)
+
+    monkeypatch.setattr(bt, "run_local", meanwhile_the_other_shard_finishes)
+    assert batch(recipe, out, "--variants", "4", "--shard", "1/2", "--no-contact-sheet") == 0 and others == [0]
+    s = json.loads((out / "tiny" / "batch_summary.json").read_text())
+    assert s["done"] == 4 and not s["missing"] and len(bt.read_records(out / "tiny" / "batch.jsonl")) == 4
