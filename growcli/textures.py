@@ -46,6 +46,8 @@ __all__ = [
     "VALUES",
     "DEFAULT_RANGES",
     "read_image",
+    "image_problem",
+    "MAX_TEXTURE_PIXELS",
     "sample",
     "project",
     "channel_index",
@@ -59,6 +61,28 @@ DEFAULT_RANGES = {"d1": (1.0, 2.0), "d2": (1.0, 2.0), "angle": (0.0, 180.0), "in
 
 _CACHE: dict[str, np.ndarray] = {}
 
+#: Largest texture read, in pixels (16.8 M: 4096 x 4096, 268 MB as RGBA float32). A growth map is
+#: sampled at mesh vertices, far fewer than this; a small compressed file can declare billions.
+MAX_TEXTURE_PIXELS = 4096 * 4096
+
+
+def image_problem(path: str | Path) -> str | None:
+    """Why the image at ``path`` cannot be used as a texture, from its header alone (no pixels are
+    decoded), or None: unreadable, or more than :data:`MAX_TEXTURE_PIXELS` pixels."""
+    import OpenImageIO as oiio
+
+    inp = oiio.ImageInput.open(str(path))
+    if inp is None:
+        return f"cannot read {path} as an image: {oiio.geterror().strip() or 'unknown format'}"
+    try:
+        spec = inp.spec()
+        w, h = spec.width, spec.height
+    finally:
+        inp.close()
+    if w * h > MAX_TEXTURE_PIXELS:
+        return f"{path} is {w} x {h} pixels, over the {MAX_TEXTURE_PIXELS:,}-pixel texture limit (4096 x 4096)"
+    return None
+
 
 def read_image(path: str | Path) -> np.ndarray:
     """``(H, W, C)`` float32 pixels of an image file, read once per resolved path (then cached).
@@ -66,12 +90,17 @@ def read_image(path: str | Path) -> np.ndarray:
     Raises
     ------
     ValueError
-        The file cannot be read as an image (OpenImageIO's message).
+        The file cannot be read as an image (OpenImageIO's message), or is larger than
+        :data:`MAX_TEXTURE_PIXELS`.
     """
     key = str(Path(path).resolve())
     img = _CACHE.get(key)
     if img is None:
         import OpenImageIO as oiio
+
+        problem = image_problem(key)
+        if problem is not None:
+            raise ValueError(f"cannot read texture {key}: {problem}")
 
         # channels as stored: OpenImageIO would otherwise premultiply colour by alpha (PNG, TIFF)
         config = oiio.ImageSpec()

@@ -291,3 +291,27 @@ def test_texture_recipe_is_deterministic_and_round_trips(tmp_path):
         runs.append(ts.log_metric(surf, 0.0, 0.25))
     assert np.array_equal(runs[0], runs[1])
     assert 0 < np.count_nonzero(np.abs(runs[0]).sum(axis=(1, 2))) < len(runs[0])  # the left half of the image
+
+
+def test_an_image_over_the_pixel_limit_is_refused_from_its_header(tmp_path, capsys):
+    import resource
+    import subprocess
+    import sys
+
+    import OpenImageIO as oiio
+
+    from growcli.textures import MAX_TEXTURE_PIXELS
+
+    w, h = 5000, 4000  # 20 M pixels, a 20 kB PNG
+    assert w * h > MAX_TEXTURE_PIXELS
+    oiio.ImageBuf(oiio.ImageSpec(w, h, 1, oiio.UINT8)).write(str(tmp_path / "bomb.png"))
+    r = tmp_path / "r.yaml"
+    r.write_text("name: x\nmesh: {shape: disc, radius: 1.0, edge: 0.2}\ntime: {duration: 1.0, step: 0.1}\n"
+                 "tools:\n  - surface: {name: s, region: {all: true},\n"
+                 "      texture: {file: bomb.png, projection: planar, channels: {d1: r}}}\n")
+    done = subprocess.run([sys.executable, "-m", "growcli", "run", str(r), "-o", str(tmp_path / "o")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert f"{r}:6:23: tools.0.surface.texture.file: " in done.stderr and "5000 x 4000 pixels" in done.stderr
+    assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss < 400 * 1024  # KiB: nothing decoded
+    assert not (tmp_path / "o").exists()

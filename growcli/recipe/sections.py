@@ -36,6 +36,7 @@ from .blocks import (
     _tag,
 )
 from ..primitives import mesh_size
+from ..textures import image_problem
 from .yamltree import _describe
 
 # --------------------------------------------------------------------------------------------
@@ -452,6 +453,9 @@ class ImageProjection(_Model):
         p = _recipe_file(v, info)
         if not p.is_file():
             raise _check("", f"texture file not found: {p}")
+        problem = image_problem(p)  # the header only: a decompression bomb is refused unread
+        if problem is not None:
+            raise _check("", problem)
         return p
 
 
