@@ -33,7 +33,7 @@ import sys
 import time
 import uuid
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -276,10 +276,22 @@ def _manifest_status(folder: Path) -> dict[str, Any] | None:
         return None
 
 
-def variant_state(plan: Plan, v: Variant, recipe: rc.Recipe, records: dict[int, dict]) -> tuple[str, str]:
+class _Recipes(dict):
+    """Variant number -> its recipe, validated on first use (a plan may hold many thousands)."""
+
+    def __init__(self, plan: Plan):
+        super().__init__()
+        self.plan = plan
+
+    def __missing__(self, k: int) -> rc.Recipe:
+        r = self[k] = self.plan.recipe(self.plan.variants[k])
+        return r
+
+
+def variant_state(plan: Plan, v: Variant, recipes: Mapping[int, rc.Recipe], records: dict[int, dict]) -> tuple[str, str]:
     """(state, detail): ``done`` (verified), ``adopt`` (a finished run without a record),
     ``corrupt`` (finished but its files changed, or a run of other parameters), ``partial``,
-    ``failed`` or ``missing``."""
+    ``failed`` or ``missing``. ``recipes`` is read only for a folder that holds a finished run."""
     folder = plan.root / v.folder
     m = _manifest_status(folder)
     rec = records.get(v.index)
@@ -288,7 +300,7 @@ def variant_state(plan: Plan, v: Variant, recipe: rc.Recipe, records: dict[int, 
             return "failed", rec.get("reason") or ""
         return ("partial", "no manifest") if folder.exists() else ("missing", "")
     if m.get("status") == "done":
-        if not _compatible(m, recipe):
+        if not _compatible(m, recipes[v.index]):
             return "corrupt", "it holds a finished run of other parameters or another seed"
         if rec is not None and rec.get("status") == "done" and rec.get("seed") == v.seed:
             problem = verify_files(folder, rec.get("files", {}))
@@ -581,18 +593,21 @@ def contact_sheet(plan: Plan, path: Path, tile: int = 128, use_font: bool = True
 # The command
 
 
-def _print_plan(plan: Plan, states: dict[int, tuple[str, str]], overrides) -> None:
+def _print_plan(plan: Plan, recipes: Mapping[int, rc.Recipe], records: dict[int, dict]) -> None:
+    """The plan, a line per variant as its state is found (a long plan streams)."""
     base = plan.family.base.resolved()
     print(f"batch {plan.name}: {len(plan.variants)} variants ({plan.points} sweep point{'s' * (plan.points != 1)}"
           f" x {plan.replicas} seed{'s' * (plan.replicas != 1)}), {len(plan.selected)} selected")
     print(f"recipe {plan.recipe_path} sha256 {plan.sha256}, batch seed {plan.batch_seed}")
-    print(f"output {plan.root}/")
+    print(f"output {plan.root}/", flush=True)
+    texts: dict[int, str] = {}  # per sweep point: parameter_differences leaves the seed out
     for k in plan.selected:
         v = plan.variants[k]
-        diffs = parameter_differences(base, plan.recipe(v).resolved())
-        state = states[k][0]
-        text = " ".join(f"{p}={json.dumps(x)}" for p, x in diffs.items()) or "(base parameters)"
-        print(f"  {v.folder}  seed {v.seed:<19d}  {state:<7s}  {plan.root / v.folder}/  {text}")
+        if v.point not in texts:
+            diffs = parameter_differences(base, plan.recipe(v).resolved())
+            texts[v.point] = " ".join(f"{p}={json.dumps(x)}" for p, x in diffs.items()) or "(base parameters)"
+        state = variant_state(plan, v, recipes, records)[0]
+        print(f"  {v.folder}  seed {v.seed:<19d}  {state:<7s}  {plan.root / v.folder}/  {texts[v.point]}")
 
 
 def batch_command(args) -> int:
@@ -626,16 +641,24 @@ def _batch(args) -> int:
         except ImportError as e:
             raise BatchUsageError(f"--usd: {e}") from None
     family = rc.load_family(args.recipe, args.overrides)
+    total = len(family.points) * args.variants
+    if total > args.max_variants:
+        raise BatchUsageError(f"--variants {args.variants} x {len(family.points)} sweep point"
+                              f"{'s' * (len(family.points) != 1)} = {total:,} variants, over --max-variants "
+                              f"{args.max_variants:,} (raise it to run a plan this large)")
     plan = make_plan(family, replicas=args.variants, batch_seed=args.seed, output=args.output, only=args.only,
                      shard=args.shard)
-    # every selected variant must validate before anything runs
-    recipes = {k: plan.recipe(plan.variants[k]) for k in plan.selected}
+    # Every sweep point must validate before anything runs; the variants of one point differ only in
+    # their seed, so the others' recipes are built when they are needed.
+    for v in plan.variants[: plan.points]:
+        plan.recipe(v)
+    recipes = _Recipes(plan)
     records_path = plan.root / RECORDS
     records = read_records(records_path)
-    states = {k: variant_state(plan, plan.variants[k], recipes[k], records) for k in plan.selected}
     if args.dry_run:
-        _print_plan(plan, states, args.overrides)
+        _print_plan(plan, recipes, records)
         return Exit.OK
+    states = {k: variant_state(plan, plan.variants[k], recipes, records) for k in plan.selected}
     started = time.time()
     log_json = getattr(args, "log_format", "text") == "json"
 

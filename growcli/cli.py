@@ -120,6 +120,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=None, metavar="S", help="batch seed (default: the recipe's seed)")
     overrides(b)
     b.add_argument("--dry-run", action="store_true", help="print the plan (seeds, parameters, folders); run nothing")
+    b.add_argument("--max-variants", type=int, default=100_000, metavar="N",
+                   help="refuse a plan of more than N variants (default: 100000)")
     b.add_argument("--only", default=None, metavar="SPEC", help="run only these variants, e.g. 17 or 0-9 or 1,3,5")
     b.add_argument(
         "--shard", default=None, metavar="I/N",

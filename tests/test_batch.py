@@ -526,3 +526,25 @@ def test_shards_finishing_together_leave_a_summary_of_every_shards_variants(tmp_
     assert batch(recipe, out, "--variants", "4", "--shard", "1/2", "--no-contact-sheet") == 0 and others == [0]
     s = json.loads((out / "tiny" / "batch_summary.json").read_text())
     assert s["done"] == 4 and not s["missing"] and len(bt.read_records(out / "tiny" / "batch.jsonl")) == 4
+
+
+def test_a_plan_over_max_variants_is_refused_before_any_variant_is_made(tmp_path, capsys):
+    recipe = write(tmp_path)
+    t0 = time.monotonic()
+    assert main(["batch", str(recipe), "-o", str(tmp_path / "o"), "--variants", "100000000000", "--dry-run"]) == 2
+    err = capsys.readouterr().err
+    assert "100,000,000,000 variants, over --max-variants 100,000" in err and time.monotonic() - t0 < 10
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_long_dry_run_validates_each_sweep_point_once(tmp_path, capsys, monkeypatch):
+    from growcli import recipe as rc
+
+    recipe = write(tmp_path, RECIPE + "sweep:\n  list:\n    - {material.thickness: 0.03}\n    - {material.thickness: 0.04}\n")
+    calls = []
+    real = rc.RecipeFamily.variant
+    monkeypatch.setattr(rc.RecipeFamily, "variant", lambda self, p, s: calls.append(p) or real(self, p, s))
+    assert main(["batch", str(recipe), "-o", str(tmp_path / "o"), "--variants", "500", "--dry-run"]) == 0
+    lines = [x for x in capsys.readouterr().out.splitlines() if x.startswith("  v")]
+    assert len(lines) == 1000 and "material.thickness=0.04" in lines[1] and "(base parameters)" in lines[2]
+    assert sorted(calls) == [0, 0, 1, 1]  # validated up front, then described, once per point
