@@ -22,6 +22,27 @@ def tangent_frames(N: np.ndarray) -> np.ndarray:
     return T / np.linalg.norm(T, axis=1, keepdims=True)
 
 
+def axis_frames(N: np.ndarray, axis=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """``(n, 3)`` unit tangents along ``axis`` projected into each tangent plane of ``N : (n, 3)``.
+
+    The field is as smooth as the normals: on a surface of revolution about ``axis`` it follows the
+    meridians exactly. Where ``axis`` is nearly normal to the surface its projection vanishes; the
+    projection of a second, fixed axis (the world axis least aligned with ``axis``), weighted
+    ``1e-3``, then turns the direction smoothly, so a flat sheet facing ``axis`` gets that second
+    axis everywhere. A closed surface must keep singular points (a sphere has two, near the poles of
+    ``axis``), never a seam.
+    """
+    a = np.asarray(axis, dtype=np.float64)
+    a = a / np.linalg.norm(a)
+    b = np.eye(3)[np.argmin(np.abs(a))]
+    b = b - (b @ a) * a
+    b /= np.linalg.norm(b)
+    u = a[None] - (N @ a)[:, None] * N
+    u += 1e-3 * (b[None] - (N @ b)[:, None] * N)
+    norm = np.linalg.norm(u, axis=1, keepdims=True)
+    return np.where(norm > 1e-12, u / np.where(norm > 1e-12, norm, 1.0), tangent_frames(N))
+
+
 def log_tensor(d1, d2, angle, direction: np.ndarray, N: np.ndarray, weight=1.0) -> np.ndarray:
     """Ambient log metric of an expansion ``(d1, d2, angle)`` per vertex.
 
