@@ -294,11 +294,7 @@ def test_texture_recipe_is_deterministic_and_round_trips(tmp_path):
 
 
 def test_an_image_over_the_pixel_limit_is_refused_from_its_header(tmp_path, capsys):
-    import resource
-    import subprocess
-    import sys
-
-    import OpenImageIO as oiio
+    from measured import run_cli
 
     from growcli.textures import MAX_TEXTURE_PIXELS
 
@@ -309,9 +305,8 @@ def test_an_image_over_the_pixel_limit_is_refused_from_its_header(tmp_path, caps
     r.write_text("name: x\nmesh: {shape: disc, radius: 1.0, edge: 0.2}\ntime: {duration: 1.0, step: 0.1}\n"
                  "tools:\n  - surface: {name: s, region: {all: true},\n"
                  "      texture: {file: bomb.png, projection: planar, channels: {d1: r}}}\n")
-    done = subprocess.run([sys.executable, "-m", "growcli", "run", str(r), "-o", str(tmp_path / "o")],
-                          capture_output=True, text=True, timeout=120)
+    done, rss = run_cli("run", str(r), "-o", str(tmp_path / "o"))
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert f"{r}:6:23: tools.0.surface.texture.file: " in done.stderr and "5000 x 4000 pixels" in done.stderr
-    assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss < 400 * 1024  # KiB: nothing decoded
+    assert 0 < rss < 400 * 1024  # KiB: nothing decoded (20 M pixels as float32 would be 80 MB more)
     assert not (tmp_path / "o").exists()

@@ -159,7 +159,9 @@ from .tool_schema import (  # noqa: F401
     tool_body,
     tool_kind,
 )
-from .yamltree import (
+from .yamltree import (  # noqa: F401
+    MAX_NESTING,
+    MAX_RECIPE_BYTES,
     Diagnostic,
     RecipeError,
 )
