@@ -9,7 +9,10 @@ vertex attributes (docs/manifest.md). One vocabulary, spelled here only:
 - ``origin`` : (n, 3) the initial-surface point a primitive's vertex came from, where its output
   UVs are computed (:mod:`growcli.uvs`).
 - ``frame_dir`` : (n, 3) the painted tangent direction of surface tools and tensor ``growth``,
-  re-projected into the tangent planes at each step (:mod:`growcli.tools.toolset`).
+  re-projected into the tangent planes at each step (:mod:`growcli.tools.toolset`): the recipe's
+  ``+z`` projected (:func:`growcli.growth.axis_frames`).
+- ``frame_dir:<tool>`` : (n, 3) the same for a surface tool with its own ``frame`` axis, and
+  ``frame_dir:`` (no tool name) for a tensor ``growth`` with one (:func:`frame_field`).
 - ``mask:<tool>`` : (n,) a surface tool's region, 0..1 (:func:`mask_field`).
 - ``tex:<tool>:<value>`` : (n,) a value painted by a texture or by ``interpolate`` points
   (:func:`texture_field`).
@@ -26,6 +29,12 @@ BIRTH = "birth"
 ORIGIN = "origin"
 FRAME_DIR = "frame_dir"
 GROWTH = "growth"
+
+
+def frame_field(tool: str | None) -> str:
+    """The painted-frame field of surface tool ``tool`` with its own ``frame`` axis (None: of the
+    recipe's global ``growth``); tools without one read :data:`FRAME_DIR`."""
+    return f"{FRAME_DIR}:{tool or ''}"
 
 
 def mask_field(tool: str) -> str:

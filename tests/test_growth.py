@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from growcli import growth
 from growcli.mesh import build_topology, vertex_normals
@@ -42,3 +43,58 @@ def test_frames_on_a_sphere_are_continuous_away_from_the_two_poles():
     assert (_line_angles(U, E)[away] < bound).all()
     # The world-axis choice this replaces jumps by ~90 degrees between neighbours.
     assert (_line_angles(growth.tangent_frames(vertex_normals(V, F)), E)[away] > 60.0).any()
+
+
+CYLINDER = """\
+name: cyl
+seed: 1
+mesh: {shape: cylinder, radius: 0.5, height: 1.0, edge: 0.1}
+material: {thickness: 0.02, pressure: 0.0}
+time: {duration: 1.0, step: 0.5}
+growth: GROWTH
+output: {formats: [ply], preview: false}
+"""
+
+
+def _grown_cylinder(tmp_path, growth_text):
+    import trimesh
+
+    from growcli.cli import main
+
+    r = tmp_path / "cyl.yaml"
+    r.write_text(CYLINDER.replace("GROWTH", growth_text))
+    assert main(["run", str(r), "-o", str(tmp_path / "o"), "--quiet"]) == 0
+    return trimesh.load(tmp_path / "o" / "cyl" / "cyl.ply", process=False).vertices
+
+
+def test_axial_growth_of_a_cylinder_lengthens_every_meridian_and_keeps_the_section_round(tmp_path):
+    V = _grown_cylinder(tmp_path, "{d1: 1.3, d2: 1.0}")
+    az = np.arctan2(V[:, 1], V[:, 0])
+    sector = np.floor((az + np.pi) / (2 * np.pi) * 24).astype(int) % 24
+    length = np.array([np.ptp(V[sector == k, 2]) for k in range(24)])  # initial height 1
+    assert np.abs(length / 1.3 - 1).max() < 0.005, length
+    mid = np.abs(V[:, 2] - np.median(V[:, 2])) < 0.1
+    r = np.linalg.norm(V[mid, :2], axis=1)
+    assert np.ptp(r) / r.mean() < 0.005 and abs(r.mean() / 0.5 - 1) < 0.005
+
+
+@pytest.mark.parametrize("frame", [None, [1, 0, 0]])
+def test_a_frame_axis_turns_the_growth_direction(tmp_path, frame):
+    from growcli import recipe as rc
+    from growcli.run import initial_surface
+    from growcli.tools import ToolSet
+
+    r = tmp_path / "cyl.yaml"
+    r.write_text(CYLINDER.replace("GROWTH", "{d1: 1.3, d2: 1.0" + ("" if frame is None else f", frame: {frame}") + "}"))
+    recipe = rc.load_recipe(r)
+    tools, surf = ToolSet.from_recipe(recipe, initial_surface(recipe))
+    w, Q = np.linalg.eigh(tools.log_metric(surf, 0.0, 0.5))
+    lead = Q[np.arange(len(w)), :, np.argmax(w, axis=1)]  # the d1 direction at each vertex
+    N = vertex_normals(surf.V, surf.F)
+    if frame is None:  # the default painted frame: +z, the cylinder's axis
+        assert np.abs(lead[:, 2]).min() > 0.99
+    else:  # x projected into the tangent planes of a z cylinder runs around it
+        around = np.cross([0.0, 0.0, 1.0], N)
+        around /= np.linalg.norm(around, axis=1, keepdims=True)
+        off = np.abs(N[:, 1]) > 0.2  # where the normal is near ±x, x is nearly normal: the fallback decides
+        assert np.abs(np.einsum("ij,ij->i", lead[off], around[off])).min() > 0.99

@@ -119,6 +119,7 @@ from .sections import (  # noqa: F401
     Selector,
     Solver,
     SphereRegion,
+    GlobalTensorGrowth,
     TensorGrowth,
     Time,
     Triangle,

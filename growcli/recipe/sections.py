@@ -17,6 +17,7 @@ from pydantic import (
     Tag,
     ValidationInfo,
     field_validator,
+    model_serializer,
     model_validator,
 )
 
@@ -316,8 +317,23 @@ class TensorGrowth(_Model):
     angle: float = 0.0
 
 
+class GlobalTensorGrowth(TensorGrowth):
+    """The recipe-wide anisotropic ``growth``: ``angle`` from its ``frame`` axis projected into each
+    tangent plane (None: the default painted frame, ``+z`` projected)."""
+
+    frame: Direction | None = None
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        out = handler(self)  # the default frame is left out of resolved recipes
+        if self.frame is None and isinstance(out, dict):
+            out.pop("frame", None)
+        return out
+
+
 Growth = _keyed(
-    [("uniform", UniformGrowth), (("d1", "d2", "angle"), TensorGrowth)], default=TensorGrowth, what="growth"
+    [("uniform", UniformGrowth), (("d1", "d2", "angle"), GlobalTensorGrowth)], default=GlobalTensorGrowth,
+    what="growth",
 )
 
 # --------------------------------------------------------------------------------------------

@@ -278,6 +278,9 @@ class Surface(_Tool):
     texture: Texture | None = None  # per-vertex values painted from an image (growcli/textures.py)
     field: Procedural | None = None  # per-vertex values from expressions (growcli/procedural.py)
     interpolate: Interpolate | None = None  # sparse painted values, spread by Laplace interpolation
+    # None: `angle` from the recipe's +z projected into each tangent plane (growcli.growth.axis_frames,
+    # the default painted frame); a direction: from that one projected instead
+    frame: Direction | None = None
 
     @model_validator(mode="after")
     def _growth(self):
@@ -311,7 +314,7 @@ class Surface(_Tool):
         # an absent texture is left out of resolved recipes (they stay as they were before textures)
         out = handler(self)
         if isinstance(out, dict):
-            for key in ("texture", "interpolate", "field"):
+            for key in ("texture", "interpolate", "field", "frame"):
                 if getattr(self, key) is None:
                     out.pop(key, None)
         return out

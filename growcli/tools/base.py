@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .. import growth
 from ..geodesic import HeatSolver
 from ..mesh import vertex_normals
 from ..surface import Surface
@@ -70,6 +71,7 @@ class GrowthContext:
     frame: np.ndarray | None
     rigid: np.ndarray
     _solver: HeatSolver | None = field(default=None, repr=False)
+    _frames: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
     @property
     def V(self) -> np.ndarray:
@@ -78,6 +80,25 @@ class GrowthContext:
     @property
     def F(self) -> np.ndarray:
         return self.surface.F
+
+    def painted_frame(self, name: str) -> np.ndarray:
+        """``(n, 3)`` the painted frame field ``name`` (:mod:`growcli.fields`) projected into the
+        current tangent planes, computed once per interval."""
+        if name not in self._frames:
+            N = self.N
+            if name in self.surface.fields:
+                fd = np.asarray(self.surface.fields[name], dtype=np.float64)
+            else:  # a surface built without ToolSet.from_recipe's frame fields
+                fd = growth.axis_frames(N)
+            fd = fd - np.einsum("ij,ij->i", fd, N)[:, None] * N
+            norm = np.linalg.norm(fd, axis=1, keepdims=True)
+            # a direction that fell onto the normal (the surface turned by 90° in one step) restarts
+            self._frames[name] = np.where(norm > 1e-6, fd / np.where(norm > 1e-6, norm, 1.0), growth.axis_frames(N))
+        return self._frames[name]
+
+    def painted_frames(self) -> dict[str, np.ndarray]:
+        """The painted frames read in this interval, by field name."""
+        return dict(self._frames)
 
     def heat(self) -> HeatSolver:
         if self._solver is None:

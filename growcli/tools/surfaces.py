@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import growth, procedural
 from .. import recipe as rc
-from ..fields import FRAME_DIR, UV, mask_field, texture_field
+from ..fields import FRAME_DIR, UV, frame_field, mask_field, texture_field
 from ..mesh import vertex_normals
 from ..selectors import region_mask, sampled, selector_point
 from .base import GrowthContext, SetupContext, ToolKind, not_supported
@@ -73,7 +73,8 @@ def _interpolated_fields(body: rc.Surface, V: np.ndarray, F: np.ndarray, fields:
     values = {k: np.array([getattr(p, k) for p in pts], dtype=np.float64) for k in body.interpolate.painted()}
     N = vertex_normals(V, F)
     try:
-        out = painting.painted_fields(V, F, N, fields[FRAME_DIR], np.array(vertices), values)
+        frame = fields[FRAME_DIR if body.frame is None else frame_field(body.name)]
+        out = painting.painted_fields(V, F, N, frame, np.array(vertices), values)
     except ValueError as e:
         raise ValueError(f"{where}: {e}") from e
     return {texture_field(body.name, k): v for k, v in out.items()}
@@ -102,20 +103,23 @@ class SurfaceKind(ToolKind):
                                          fields.get(UV)).astype(np.float64)
         if body.texture is not None:
             fields.update(_texture_fields(body, V, fields.get(UV), f"{where}.texture"))
+        if body.frame is not None:
+            fields[frame_field(body.name)] = growth.axis_frames(vertex_normals(V, F), body.frame)
         if body.interpolate is not None:
             if FRAME_DIR not in fields:  # the painted frame the interpolated angles refer to
-                fields[FRAME_DIR] = growth.tangent_frames(vertex_normals(V, F))
+                fields[FRAME_DIR] = growth.axis_frames(vertex_normals(V, F))
             fields.update(_interpolated_fields(body, V, F, fields, f"{where}.interpolate"))
         if body.field is not None:  # expressions: stored values or material variables
             fields.update(procedural.setup(body, ctx.recipe, V, F, fields, fields[live.field], where))
         return live
 
     def contribute(self, tools, live: list[LiveSurface], ctx: GrowthContext) -> None:
-        surface, N, logM, t, dt, frame = ctx.surface, ctx.N, ctx.logM, ctx.t, ctx.dt, ctx.frame
+        surface, N, logM, t, dt = ctx.surface, ctx.N, ctx.logM, ctx.t, ctx.dt
         for s in live:
             spec = tools.specs[s.name]
             if not s.enabled:
                 continue
+            frame = ctx.frame if spec.frame is None else ctx.painted_frame(frame_field(s.name))
             mask = np.asarray(surface.fields[s.field], dtype=np.float64)
             if spec.rigid:
                 ctx.rigid = np.maximum(ctx.rigid, mask)

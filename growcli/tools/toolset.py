@@ -6,9 +6,11 @@
 tools' weighted log metrics (:mod:`growcli.growth`); rigid regions then cancel all of it.
 
 ``frame_dir`` is the painted tangent direction of surfaces and of the global tensor growth: on the
-initial mesh :func:`growcli.growth.tangent_frames` of the vertex normals (``+x`` on a flat sheet in
-``z = 0``, the axis of a cylinder around ``z``), then carried with the surface: each
-:meth:`ToolSet.log_metric` re-projects it into the current tangent planes and stores it back.
+initial mesh :func:`growcli.growth.axis_frames` of the vertex normals (``+z`` projected: the
+meridians of a sphere or of a cylinder around ``z``, ``+x`` on a flat sheet in ``z = 0``), then
+carried with the surface: each :meth:`ToolSet.log_metric` re-projects it into the current tangent
+planes. A surface (or the global growth) with its own ``frame`` axis has its own field,
+``frame_dir:<tool>`` (:func:`growcli.fields.frame_field`).
 
 Events (``split``, ``stop``, ``start``) fire once each, in time order (list order at equal times).
 A split replaces a spot by ``into`` spots named ``<name>.1 …``, with the parent's parameters, placed
@@ -29,7 +31,7 @@ import numpy as np
 
 from .. import growth
 from .. import recipe as rc
-from ..fields import FRAME_DIR, GROWTH
+from ..fields import FRAME_DIR, GROWTH, frame_field
 from ..geodesic import closest_points
 from ..mesh import vertex_normals
 from ..surface import Surface
@@ -129,7 +131,10 @@ class ToolSet:
             live[kind.name].append(kind.setup(i, rc.tool_body(entry), f"tools.{i}.{kind.name}", ctx))
             need_frame = need_frame or kind.needs_frame
         if need_frame and FRAME_DIR not in fields:
-            fields[FRAME_DIR] = growth.tangent_frames(vertex_normals(V, F))
+            fields[FRAME_DIR] = growth.axis_frames(vertex_normals(V, F))
+        g = recipe.growth
+        if isinstance(g, rc.GlobalTensorGrowth) and g.frame is not None:
+            fields[frame_field(None)] = growth.axis_frames(vertex_normals(V, F), g.frame)
         out = surface.with_(fields=fields, anchor_face=np.concatenate(faces), anchor_bary=np.concatenate(barys))
         return cls(recipe, live, set(), None), out
 
@@ -159,42 +164,36 @@ class ToolSet:
     def log_metric(self, surface: Surface, t: float, dt: float) -> np.ndarray:
         """The growth field for ``[t, t + dt]``: ``(n, 3, 3)`` log metric per unit time.
 
-        Intensities are averaged exactly over the interval (module notes). Also re-projects
-        ``surface.fields["frame_dir"]`` into the current tangent planes (the carried painted frame)
-        and remembers the interval for :meth:`fields`.
+        Intensities are averaged exactly over the interval (module notes). Also re-projects the
+        painted frames (``frame_dir`` and each ``frame_dir:<tool>``) into the current tangent planes
+        and stores them back (the frames are carried as the surface turns), and remembers the
+        interval for :meth:`fields`.
         """
-        logM, frame = self._compute(surface, t, dt)
-        if frame is not None:
-            surface.fields[FRAME_DIR] = frame
+        logM, frames = self._compute(surface, t, dt)
+        surface.fields.update(frames)
         self.last = (float(t), float(dt))
         return logM
 
-    def _compute(self, surface: Surface, t: float, dt: float) -> tuple[np.ndarray, np.ndarray | None]:
+    def _compute(self, surface: Surface, t: float, dt: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         V, F = surface.V, surface.F
         n = len(V)
         N = vertex_normals(V, F)
         logM = np.zeros((n, 3, 3))
-        frame = None
-        if FRAME_DIR in surface.fields:
-            fd = np.asarray(surface.fields[FRAME_DIR], dtype=np.float64)
-            fd = fd - np.einsum("ij,ij->i", fd, N)[:, None] * N
-            norm = np.linalg.norm(fd, axis=1, keepdims=True)
-            # a direction that fell onto the normal (the surface turned by 90° in one step) restarts
-            frame = np.where(norm > 1e-6, fd / np.where(norm > 1e-6, norm, 1.0), growth.tangent_frames(N))
+        ctx = GrowthContext(surface, t, dt, N, logM, None, np.zeros(n))
         g = self.recipe.growth
-        if frame is None and (self.surfaces or isinstance(g, rc.TensorGrowth)):
-            frame = growth.tangent_frames(N)  # a surface built without from_recipe's frame_dir
+        if FRAME_DIR in surface.fields or self.surfaces or isinstance(g, rc.TensorGrowth):
+            ctx.frame = ctx.painted_frame(FRAME_DIR)
         if isinstance(g, rc.UniformGrowth):
             logM += growth.uniform_log_tensor(N, g.uniform)
         elif isinstance(g, rc.TensorGrowth):
-            logM += growth.log_tensor(g.d1, g.d2, np.radians(g.angle), frame, N)
-
-        ctx = GrowthContext(surface, t, dt, N, logM, frame, np.zeros(n))
+            own = isinstance(g, rc.GlobalTensorGrowth) and g.frame is not None
+            logM += growth.log_tensor(g.d1, g.d2, np.radians(g.angle),
+                                      ctx.painted_frame(frame_field(None)) if own else ctx.frame, N)
         for kind in KINDS:
             kind.contribute(self, self.live[kind.name], ctx)
         if ctx.rigid.any():
             logM *= (1.0 - ctx.rigid)[:, None, None]
-        return logM, frame
+        return logM, ctx.painted_frames()
 
     def fields(self, surface: Surface) -> dict[str, np.ndarray]:
         """Per-vertex output attributes on ``surface``.
