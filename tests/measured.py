@@ -5,10 +5,12 @@ from __future__ import annotations
 import subprocess
 import sys
 
-# The child reports its own peak RSS: RUSAGE_CHILDREN in the test process would also count every
-# earlier child of the session.
-_CHILD = ("import resource, sys\nfrom growcli.cli import main\ncode = main(sys.argv[1:])\n"
-          "print(f'MAXRSS_KIB {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}', file=sys.stderr)\n"
+# The child reports its own peak RSS, VmHWM of its address space: getrusage's ru_maxrss would not do
+# (RUSAGE_CHILDREN in the test process counts every earlier child of the session, and a child's
+# RUSAGE_SELF starts from the test process's own size, which fork copies and exec keeps).
+_CHILD = ("import re, sys\nfrom growcli.cli import main\ncode = main(sys.argv[1:])\n"
+          "kib = re.search(r'VmHWM:\\s+(\\d+) kB', open('/proc/self/status').read())[1]\n"
+          "print(f'MAXRSS_KIB {kib}', file=sys.stderr)\n"
           "sys.exit(code)\n")
 
 
