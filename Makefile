@@ -49,7 +49,7 @@ clean:
 # The paper's figure 2 as shipped recipes (docs/gallery.md): every gallery recipe at gallery quality
 # into outputs/gallery/<name>/, its preview into docs/gallery/<name>.png, and each run's wall time and
 # final vertex count into outputs/gallery/timings.txt.
-GALLERY := sphere_spot_isotropic sphere_spot_anisotropic sphere_spot_twisted sphere_spot_branching mushroom mushroom_normalized leaf_from_stem pumpkin rim_leaf flower unmade_bed tablecloth cabbage_leaf
+GALLERY := sphere_spot_isotropic sphere_spot_anisotropic sphere_spot_twisted sphere_spot_branching mushroom mushroom_normalized leaf_from_stem pumpkin rim_leaf flower unmade_bed tablecloth cabbage_leaf plant tree branching_coral
 .PHONY: gallery
 gallery: $(STAMP)
 	@mkdir -p docs/gallery outputs/gallery
@@ -63,3 +63,6 @@ gallery: $(STAMP)
 	  $(BIN)/python -c "import json,sys; m=json.load(open(sys.argv[1])); print(f'{sys.argv[2]}: {float(sys.argv[4])-float(sys.argv[3]):.1f} s wall, {m[\"frames\"][-1][\"vertices\"]} vertices')" \
 	    outputs/gallery/$$r/manifest.json $$r $$t0 $$t1 | tee -a outputs/gallery/timings.txt; \
 	done
+	@echo "gallery: plant_batch (8 seeds of recipes/plant.yaml)"
+	@$(BIN)/growcli batch recipes/plant.yaml --variants 8 -o outputs/gallery-batch --quiet
+	@cp outputs/gallery-batch/plant/contact_sheet.png docs/gallery/plant_batch.png

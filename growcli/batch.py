@@ -299,7 +299,7 @@ def variant_state(plan: Plan, v: Variant, recipes: Mapping[int, rc.Recipe], reco
         if rec is not None and rec.get("status") == "failed":
             return "failed", rec.get("reason") or ""
         return ("partial", "no manifest") if folder.exists() else ("missing", "")
-    if m.get("status") == "done":
+    if m.get("status") in io.FINISHED:
         if not _compatible(m, recipes[v.index]):
             return "corrupt", "it holds a finished run of other parameters or another seed"
         if rec is not None and rec.get("status") == "done" and rec.get("seed") == v.seed:
@@ -373,7 +373,7 @@ def run_variant(task: dict) -> dict:
     finally:
         progress.close()
     m = _manifest_status(folder) or {}
-    status = "done" if code == Exit.OK and m.get("status") == "done" else "failed"
+    status = "done" if code == Exit.OK and m.get("status") in io.FINISHED else "failed"
     if status == "failed" and reason is None:
         reason = m.get("reason") or f"growcli run exited with {code}"
     return {"index": task["index"], "status": status, "reason": reason, "resumed": resume,

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .io import FINISHED
+
 
 @dataclass(frozen=True)
 class Tile:
@@ -49,7 +51,7 @@ def tile_picture(tile: Tile, size: int):
     import OpenImageIO as oiio
 
     folder, m = tile.folder, tile.manifest
-    if not m or m.get("status") != "done":
+    if not m or m.get("status") not in FINISHED:
         return None
     pv = (m.get("extra") or {}).get("preview")
     if pv and (folder / pv).is_file():

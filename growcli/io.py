@@ -192,7 +192,10 @@ def versions() -> dict[str, str]:
     return out
 
 
-_Status = Literal["running", "done", "failed", "interrupted"]
+_Status = Literal["running", "done", "done_with_warnings", "failed", "interrupted"]
+# A run that ended normally: plain, or with warnings (extra.warnings says what, e.g. frames whose
+# mesh self-intersects).
+FINISHED = ("done", "done_with_warnings")
 # A path relative to the manifest's folder, with POSIX separators.
 _RelPath = Annotated[str, StringConstraints(pattern=r"^[^/\\][^\\]*$")]
 
@@ -244,7 +247,7 @@ class ManifestModel(BaseModel):
         indices = [f.index for f in self.frames]
         if any(b <= a for a, b in zip(indices, indices[1:])):
             raise ValueError("frames must be in strictly increasing index order")
-        if self.status == "done" and self.final is None:
+        if self.status in FINISHED and self.final is None:
             raise ValueError("a done run must name its final mesh")
         if self.status in ("failed", "interrupted") and not self.reason:
             raise ValueError(f"a{'n' * (self.status == 'interrupted')} {self.status} run must give a reason")
@@ -350,7 +353,7 @@ class Manifest:
 
     @property
     def status(self) -> str:
-        """``running``, ``done``, ``failed`` or ``interrupted``."""
+        """``running``, ``done``, ``done_with_warnings``, ``failed`` or ``interrupted``."""
         return self._data["status"]
 
     @property
@@ -392,11 +395,15 @@ class Manifest:
         self._data.update(frames=frames, status="running", reason=None, final=None)
         self._write()
 
-    def finish(self, final, *, extra: dict | None = None) -> None:
+    def finish(self, final, *, extra: dict | None = None, warnings: list[str] | None = None) -> None:
         """Mark the run ``done`` with its final mesh path; ``extra`` (LOD and preview paths,
-        totals, ...) is merged into the manifest's ``extra`` object."""
-        self._data["extra"].update(self._json(dict(extra or {})))
-        self._data.update(status="done", reason=None, final=self._rel(final))
+        totals, ...) is merged into the manifest's ``extra`` object. With ``warnings`` the status is
+        ``done_with_warnings`` and they are stored in ``extra.warnings``."""
+        extra = dict(extra or {})
+        if warnings:
+            extra["warnings"] = list(warnings)
+        self._data["extra"].update(self._json(extra))
+        self._data.update(status="done_with_warnings" if warnings else "done", reason=None, final=self._rel(final))
         self._write()
 
     def interrupt(self, reason: str) -> None:

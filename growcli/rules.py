@@ -70,7 +70,8 @@ def _within(b: rc.Bounds | None, x: float) -> bool:
     return (b.min is None or x >= b.min - tol) and (b.max is None or x <= b.max + tol)
 
 
-def conditions_hold(p: rc.Production, age: float, t: float, depth: int, point: np.ndarray, tools: int) -> bool:
+def conditions_hold(p: rc.Production, age: float, t: float, depth: int, point: np.ndarray, tools: int,
+                    clearance: float = math.inf, descendants: int = 0) -> bool:
     """Whether every condition of production ``p`` holds for a spot (pure).
 
     Parameters
@@ -84,11 +85,22 @@ def conditions_hold(p: rc.Production, age: float, t: float, depth: int, point: n
         The spot's anchor position (for ``height``).
     tools : int
         Enabled spots now.
+    clearance : float
+        Distance from the anchor to the nearest other enabled spot's anchor (``inf``: none).
+    descendants : int
+        Enabled spots whose lineage extends the spot's (its laterals and their offspring).
     """
     if p.height is not None:
         axis = np.asarray(p.height.axis, dtype=np.float64)
         h = float(point @ (axis / np.linalg.norm(axis)))
         if not _within(rc.Bounds(min=p.height.min, max=p.height.max), h):
+            return False
+    if not _within(p.descendants, descendants):
+        return False
+    if p.clearance is not None:
+        # no other spot: infinitely clear (meets any min, no max)
+        ok = p.clearance.max is None if math.isinf(clearance) else _within(p.clearance, clearance)
+        if not ok:
             return False
     return _within(p.age, age) and _within(p.time, t) and _within(p.depth, depth) and _within(p.tools, tools)
 
@@ -105,6 +117,20 @@ def split_azimuths(into: int, angle: float | None, phase: float) -> np.ndarray:
     return phase + (np.arange(into) - (into - 1) / 2.0) * a
 
 
+def _clearance(tools, surface, spot, point: np.ndarray) -> float:
+    """Distance from ``point`` (``spot``'s anchor) to the nearest other enabled spot's anchor."""
+    others = [tools.spot_point(surface, s)[0] for s in tools.spots if s.enabled and s is not spot]
+    if not others:
+        return math.inf
+    return float(np.min(np.linalg.norm(np.array(others) - point, axis=1)))
+
+
+def _descendants(tools, spot) -> int:
+    """Enabled spots whose lineage extends ``spot``'s (made by its splits, laterals included)."""
+    k = len(spot.lineage)
+    return sum(1 for s in tools.spots if s.enabled and len(s.lineage) > k and s.lineage[:k] == spot.lineage)
+
+
 def _symbol(spot) -> str:
     return spot.symbol or spot.root
 
@@ -117,6 +143,7 @@ class RuleEngine:
     """
 
     def __init__(self, recipe: rc.Recipe):
+        self.recipe = recipe
         self.rules: rc.Rules = recipe.rules
         self.seed = int(recipe.seed)
         self.limits = self.rules.limits
@@ -145,7 +172,10 @@ class RuleEngine:
             point, _ = tools.spot_point(surface, spot)
             n_tools = sum(1 for s in tools.spots if s.enabled)
             age = t - spot.born
-            holding = {i for i in ids if conditions_hold(self.rules.productions[i], age, t, spot.depth, point, n_tools)}
+            gap = _clearance(tools, surface, spot, point)
+            below = _descendants(tools, spot)
+            holding = {i for i in ids
+                       if conditions_hold(self.rules.productions[i], age, t, spot.depth, point, n_tools, gap, below)}
             fresh = sorted(holding - set(spot.rule_state.get("holding", [])))
             spot.rule_state["holding"] = sorted(holding)
             if not fresh:
@@ -169,6 +199,9 @@ class RuleEngine:
         p = self.rules.productions[i]
         action = p.action
         # t rounded: step sums like 6 * 0.2 = 1.2000000000000002 would show in the derivation
+        # where the spot is: the end of its branch (kept in the spot states, not in the derivation, whose
+        # entries must not depend on the shape: see the lineage independence in docs/rules.md)
+        at = [round(float(x), 9) for x in tools.spot_point(surface, spot)[0]]
         rec = {"t": round(float(t), 12), "tool": spot.name, "symbol": _symbol(spot), "lineage": list(spot.lineage),
                "rule": f"rules.productions.{i}", "action": action}
         if action == "split":
@@ -179,16 +212,27 @@ class RuleEngine:
             if spot.depth + 1 > self.limits.max_depth:
                 over = (f"rules.limits.max_depth = {self.limits.max_depth}: splitting {spot.name!r} (depth "
                         f"{spot.depth}) at t={t:g} would make depth {spot.depth + 1}")
-            elif n_tools - 1 + sp.into > self.limits.max_tools:
+            elif n_tools - (0 if sp.keep else 1) + sp.into > self.limits.max_tools:
                 over = (f"rules.limits.max_tools = {self.limits.max_tools}: splitting {spot.name!r} at t={t:g} "
-                        f"would make {n_tools - 1 + sp.into} tools")
+                        f"would make {n_tools - (0 if sp.keep else 1) + sp.into} tools")
             if over is not None:
                 if self.limits.on_limit == "stop":
                     raise RuleLimitExceeded(f"rule budget exceeded: {over} (rule rules.productions.{i})")
                 rec.update(result="pruned", reason=over)
                 return rec
             az = split_azimuths(sp.into, sp.angle, phase)
-            out = tools.split_spot(surface, spot, np.radians(az), sp.spread, t, heading=phase % 360.0)
+            # children indices continue after earlier laterals, so names and lineages stay unique
+            made = int(spot.rule_state.get("made", 0))
+            out = tools.split_spot(surface, spot, np.radians(az), sp.spread, t, heading=phase % 360.0, keep=sp.keep,
+                                   first=made)
+            spot.rule_state["made"] = made + sp.into
+            forks = [*spot.rule_state.get("forks", []), at]
+            for c in tools.spots:
+                if c.name in out["children"]:
+                    c.rule_state["forks"] = forks
+            if sp.keep:  # the spot goes on as a fresh internode, turned like a leaf's apex
+                spot.heading = phase % 360.0
+                spot.born = float(t)
             rec.update(result=", ".join(out["children"]), children=out["children"],
                        azimuths=[round(float(a) % 360.0, 9) for a in az])
         elif action == "spawn":
@@ -206,8 +250,27 @@ class RuleEngine:
             spot.heading = (spot.heading + sw.divergence) % 360.0
             spot.born = float(t)  # the apex continues as a fresh segment: its age restarts
             rec.update(result=out["curve"], curve=out["curve"], heading=round(heading, 9))
+        elif action == "leaf":
+            from .tools import leaves
+
+            lf = p.leaf
+            # a jitter draws one more number from the spot's stream
+            jitter = float(rng.uniform(-lf.jitter, lf.jitter)) if lf.jitter else 0.0
+            heading = (spot.heading + lf.heading + jitter) % 360.0
+            gap = lf.gap if lf.gap is not None else float(self.recipe.contact.distance)
+            try:
+                out = leaves.spawn(tools, surface, spot, lf, heading, gap, t, f"rules.productions.{i}.leaf")
+            except ValueError as e:
+                raise RuleFailed(f"rules.productions.{i}.leaf on {spot.name!r} at t={t:g}: {e}") from e
+            spot.heading = (spot.heading + lf.divergence) % 360.0
+            spot.born = float(t)  # the apex continues as a fresh internode: its age restarts
+            if out["leaf"] is None:
+                rec.update(result="blocked", reason=out["reason"], heading=round(heading, 9))
+            else:  # the heading where it went (turned away from what was in the way, if anything)
+                rec.update(result=out["leaf"], leaf=out["leaf"], heading=round(out["heading"], 9))
         elif action == "stop":
             spot.enabled = False
+            spot.rule_state["end"] = at
             rec.update(result="stopped")
         else:  # set
             st = p.set

@@ -302,10 +302,10 @@ def _print_written(args: RunOptions, out_dir: Path, written: list[Path], code: i
     sys.stdout.flush()
 
 
-def _save_state(out_dir: Path, surf: Surface, k: int, rng, tools, derivation, rule_log, since) -> None:
+def _save_state(out_dir: Path, surf: Surface, k: int, rng, tools, derivation, rule_log, since, warnings) -> None:
     io.save_checkpoint(out_dir / CHECKPOINT, _checkpoint_arrays(surf),
                        {"step": k, "rng": rng.bit_generator.state, "tools": tools.state(), "events": derivation,
-                        "derivation": rule_log, "since": since.as_json()})
+                        "derivation": rule_log, "since": since.as_json(), "warnings": warnings})
 
 
 def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, *,
@@ -326,7 +326,8 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
     wanted = set(args.frames) if args.frames else set(range(1, len(frame_steps) + 1))
     manifest_path = out_dir / "manifest.json"
     if args.resume:
-        surf, tools, rng, start, manifest, derivation, rule_log, since = _resume(recipe, out_dir, manifest_path)
+        surf, tools, rng, start, manifest, derivation, rule_log, since, warnings = _resume(
+            recipe, out_dir, manifest_path)
         progress.event("resume", step=start, of=t.n_steps)
     else:
         surf = initial_surface(recipe)
@@ -341,6 +342,7 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         since = _Totals()
         derivation = []
         rule_log = []  # the rules' derivation (growcli/rules.py), kept in the checkpoint for --resume
+        warnings: list[str] = []  # frames that self-intersect (kept in the checkpoint too)
         _set_aside(out_dir, recipe.name)
         manifest = io.Manifest(manifest_path, name=recipe.name, recipe_path=recipe.source,
                                recipe_sha256=recipe.sha256, seed=recipe.seed, parameters=recipe.resolved(),
@@ -382,10 +384,11 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
                 index = frame_steps.index(k) + 1
                 written += _write_frame(recipe, out_dir, surf, tools, index, t1, since, manifest, index in wanted,
                                         progress)
+                _check_intersections(recipe, surf, index, t1, warnings, progress)
                 since = _Totals()
-                _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since)
+                _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since, warnings)
             elif signals is not None and signals.pending is not None:
-                _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since)
+                _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since, warnings)
             if signals is not None and signals.pending is not None and k < t.n_steps:
                 raise Interrupted(signals.pending)
     except KeyboardInterrupt as e:  # the checkpoint on disk is this step's, or the last frame's
@@ -404,10 +407,30 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
     final, extra = _write_outputs(recipe, out_dir, surf, tools, t.n_steps * t.step)
     written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
     rules_extra = {} if engine is None else {"derivation": rule_log, "tips": sum(s.enabled for s in tools.spots)}
-    manifest.finish(final, extra={**extra, "events": derivation, **rules_extra})
+    manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
     _explain(args, rule_log)
     progress.event("done", final=str(final), frames=str(out_dir / "frames"), manifest=str(manifest_path))
     return Exit.OK
+
+
+def _check_intersections(recipe, surf: Surface, index: int, time_: float, warnings: list[str], progress) -> None:
+    """A frame whose mesh self-intersects is not an asset: a warning on stderr and in the manifest
+    (``limits.intersections: warn``), a failure (``fail``), or nothing (``allow``)."""
+    policy = recipe.limits.intersections
+    if policy == "allow":
+        return
+    from .mechanics.contact import count_intersections
+
+    n = int(count_intersections(surf.V, surf.F))
+    if n == 0:
+        return
+    what = f"frame {index} (t={time_:g}): the mesh self-intersects ({n} pairs of triangles)"
+    if policy == "fail":
+        raise RunFailed(f"{what}; limits.intersections = fail")
+    # repeated per frame in the manifest, once per frame on stderr (even with --quiet)
+    warnings.append(what)
+    print(f"growcli run: warning: {recipe.name}: {what}", file=sys.stderr, flush=True)
+    progress.event("warning", frame=index, time=round(time_, 9), intersections=n)
 
 
 def _set_aside(out_dir: Path, name: str) -> None:
@@ -460,7 +483,7 @@ def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
     data = manifest.as_dict()
     if not manifest_matches(data, recipe):
         raise SetupError("--resume: the recipe or its overrides changed since the run started")
-    if data["status"] == "done":
+    if data["status"] in io.FINISHED:
         raise SetupError(f"--resume: {out_dir} is already complete")
     io.remove_temps(out_dir)  # the killed write's, so the folder ends as an uninterrupted run's
     surf = _surface_from_checkpoint(arrays)
@@ -470,7 +493,7 @@ def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
     manifest.resume()
     since = _Totals.from_json(meta.get("since"))
     return (surf, tools, rng, int(meta["step"]), manifest, list(meta["events"]), list(meta.get("derivation", [])),
-            since)
+            since, list(meta.get("warnings", [])))
 
 
 def _apply_rules(engine, tools, surf: Surface, t: float, log: list[dict]) -> None:

@@ -1,31 +1,44 @@
-# A stem whose apex alternates leaves and continues (an L-system's `A -> L A`). An anisotropic hot
-# spot at the top of a small sphere elongates a stem (d1 along the stem, d2 around it). Every time
-# the apex has grown for 1 time unit it spawns a leaf: a hot curve on a 150-degree arc around the
-# apex, 0.3 below it, growing along and across the curve for 2 time units, so the band bulges into a
-# leaf; the apex's heading then turns by 180 degrees, so the next leaf grows on the other side, and
-# its age restarts. `growcli run recipes/plant.yaml --explain` lists the leaves as they appear.
+# A leafy stem for set dressing: an apex that elongates far and leaves thin blades behind it in a
+# spiral (an L-system's `A -> L A` with phyllotaxis). A hot spot at the top of a small sphere (the
+# seed, pinned at its bottom) grows isotropically (d1 = d2 = 5.5) and is re-anchored on its tip
+# before every step (`track: true`): material passes through the growth zone and leaves it as a tube
+# of about half the spot's radius (0.2), so the stem lengthens at about 0.2 x ln 5.5 = 0.34 per time
+# unit and ends ~10 stem radii long. Every 0.75 time units of apex growth a `leaf` production adds a
+# blade: a thin lanceolate sheet (growcli/leaves.py) pinned beside the stem 0.45 below the apex (out
+# of the growth zone, so that internode stays put), leaning 65 degrees off the stem axis and arching
+# down 30 degrees, which grows 1.9x per time unit for 2.2 time units; the apex's heading then turns by
+# the golden angle (137.5 degrees) plus a jitter of up to 30 degrees drawn from the apex's own random
+# stream. Between t = 2.9 and 4, an apex that is due may fork instead (weight 1 against 5): some
+# seeds grow a single stem, others a Y, each with its leaves. Contact keeps blades and stem apart.
+# `growcli run recipes/plant.yaml --explain` lists the leaves as they appear.
 name: plant
 seed: 2
-description: A stem that grows alternate leaves from hot curves at its apex.
+description: A stem that grows a spiral of thin drooping leaf blades behind its apex.
 
-mesh: {shape: icosphere, radius: 0.6, edge: 0.06}
-material: {young: 1.0, poisson: 0.3, thickness: 0.015, bending: hinge, pressure: 0.01}
-time: {duration: 6.0, step: 0.1, frames: {every: 0.5}}
+mesh: {shape: icosphere, radius: 0.5, edge: 0.07}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.0}
+time: {duration: 6.0, step: 0.15, frames: {every: 1.5}}
+contact: {enabled: true, distance: 0.03, stiffness: 40}
+constraints:
+  - pin: {select: {apex: [0, 0, -1]}}    # the seed sits in the ground
 
 tools:
   - spot:
       name: apex
       at: {apex: [0, 0, 1]}
-      radius: 0.35
+      radius: 0.4
       kernel: smooth
-      growth: {d1: 2.2, d2: 1.4, angle: 0}
+      growth: {d1: 5.5, d2: 5.5, angle: 0}
+      track: true
 
 rules:
-  limits: {max_depth: 0, max_tools: 1}    # the apex never splits
+  limits: {max_depth: 1, max_tools: 2, on_limit: prune}    # at most one fork
   productions:
     - match: apex
-      age: {min: 1.0}
-      spawn: {name: leaf, distance: 0.3, arc: 150, heading: 0, divergence: 180, radius: 0.1,
-              d_tangent: 1.8, d_normal: 2.5, duration: 2.0}
+      age: {min: 0.75}
+      weight: 5
+      leaf: {distance: 0.45, divergence: 137.5, jitter: 30, angle: 65, droop: 30, length: 0.3,
+             width: 0.15, gap: 0.04, growth: 1.9, duration: 2.2}
+    - {match: apex, age: {min: 0.75}, time: {min: 2.9, max: 4.0}, weight: 1, split: {into: 2, spread: 0.14}}
 
 output: {formats: [ply, glb], attributes: [growth, strain], preview: true}

@@ -157,6 +157,8 @@ def event_action(ev: SplitEvent | StopEvent | StartEvent) -> str:
 class Limits(_Model):
     max_vertices: PosInt = 200_000
     max_seconds: PosFloat = 3600.0
+    # a frame whose mesh self-intersects: a warning (status done_with_warnings), accepted, or a failure
+    intersections: Literal["warn", "allow", "fail"] = "warn"
 
 
 FORMATS = ("ply", "obj", "glb", "stl")
@@ -231,13 +233,17 @@ class Bounds(_Model):
 
 
 class RuleSplit(_Model):
-    into: Annotated[int, Field(ge=2, le=16)]
+    into: Annotated[int, Field(ge=1, le=16)]
     angle: Annotated[float, Field(gt=0, le=180)] | None = None  # None: 360 / into, evenly around
     spread: PosFloat
     divergence: float | None = None  # None: a random phase from the tool's stream
+    keep: bool = False  # the spot stays and the children are laterals beside it
 
     @model_validator(mode="after")
     def _fits(self):
+        if self.into < 2 and not self.keep:
+            raise _check("into", "a split into 1 only moves the spot (expected into >= 2, or keep: true for a "
+                                 "lateral branch)")
         if self.angle is not None and self.angle * self.into > 360 * (1 + 1e-9):
             raise _check("angle", f"{self.into} children {self.angle:g} deg apart go past a full turn"
                                   f" (expected angle <= {360 / self.into:g})")
@@ -272,7 +278,24 @@ class RuleSet(_Model):
         return self
 
 
-RULE_ACTIONS = ("split", "spawn", "stop", "set")
+class RuleLeaf(_Model):
+    """A leaf blade (growcli/tools/leaves.py): a thin flat sheet pinned beside the apex that grows."""
+
+    name: Name = "leaf"
+    distance: PosFloat  # geodesic distance from the apex to the blade's stem anchor
+    heading: float = 0.0  # offset from the spot's heading (degrees)
+    jitter: Annotated[float, Field(ge=0, le=180)] = 0.0  # random heading offset in [-jitter, jitter]
+    divergence: float = 0.0  # the spot's heading turns by this after each leaf (137.5: spiral)
+    angle: Annotated[float, Field(gt=0, le=150)] = 55.0  # between the stem axis and the blade
+    length: PosFloat  # of the blade when it appears
+    width: PosFloat
+    gap: PosFloat | None = None  # off the stem surface; default: the contact distance
+    droop: Annotated[float, Field(ge=-90, le=90)] = 0.0  # degrees the midline arches down, base to tip
+    growth: PosFloat = 1.5  # isotropic length factor per unit time
+    duration: PosFloat | None = None  # None: the blade grows until the end of the run
+
+
+RULE_ACTIONS = ("split", "spawn", "stop", "set", "leaf")
 
 
 class Production(_Model):
@@ -282,9 +305,12 @@ class Production(_Model):
     depth: Bounds | None = None
     height: HeightBand | None = None
     tools: Bounds | None = None
+    clearance: Bounds | None = None  # distance from the anchor to the nearest other enabled spot's
+    descendants: Bounds | None = None  # enabled spots made by this one's splits (apical dominance)
     weight: PosFloat = 1.0
     split: RuleSplit | None = None
     spawn: RuleSpawn | None = None
+    leaf: RuleLeaf | None = None
     stop: Literal[True] | None = None
     set: RuleSet | None = None
 

@@ -73,6 +73,8 @@ class Spot(_Tool):
     # None: `angle` from the radial direction (geodesic polar frame); a direction: from that world
     # direction projected into each tangent plane (a spot that is not symmetric about its anchor)
     frame: Direction | None = None
+    # re-anchor on the tip before every step (growcli/tools/apex.py): a spot that stays on its branch's apex
+    track: bool = False
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
@@ -80,6 +82,8 @@ class Spot(_Tool):
         out = handler(self)
         if self.frame is None and isinstance(out, dict):
             out.pop("frame", None)
+        if not self.track and isinstance(out, dict):
+            out.pop("track", None)
         return out
 
 

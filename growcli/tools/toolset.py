@@ -56,8 +56,10 @@ class ToolSet:
 
     STATE_VERSION = 1
 
-    def __init__(self, recipe: rc.Recipe, live: dict[str, list], fired: set[int], last: tuple[float, float] | None):
+    def __init__(self, recipe: rc.Recipe, live: dict[str, list], fired: set[int], last: tuple[float, float] | None,
+                 leaves: list[dict] | None = None):
         self.recipe = recipe
+        self.leaves = list(leaves or [])  # blades spawned by rules (growcli/tools/leaves.py), JSON-able
         self.specs = {rc.tool_body(t).name: rc.tool_body(t) for t in recipe.tools}  # name -> recipe tool model
         self.paths = {rc.tool_body(t).name: f"tools.{i}.{rc.tool_kind(t)}" for i, t in enumerate(recipe.tools)}
         self.live = {k.name: list(live.get(k.name, [])) for k in KINDS}
@@ -147,6 +149,7 @@ class ToolSet:
             **{k.state_key: [k.state(x) for x in self.live[k.name]] for k in KINDS},
             "fired": sorted(self.fired),
             "last": None if self.last is None else [float(self.last[0]), float(self.last[1])],
+            **({"leaves": self.leaves} if self.leaves else {}),
         }
 
     @classmethod
@@ -157,7 +160,7 @@ class ToolSet:
         names = {rc.tool_body(t).name for t in recipe.tools}
         live = {k.name: [k.restore(x, names) for x in state[k.state_key]] for k in KINDS}
         last = None if state["last"] is None else (float(state["last"][0]), float(state["last"][1]))
-        return cls(recipe, live, {int(i) for i in state["fired"]}, last)
+        return cls(recipe, live, {int(i) for i in state["fired"]}, last, state.get("leaves"))
 
     # ---- growth field ----------------------------------------------------------------------
 
@@ -169,6 +172,9 @@ class ToolSet:
         and stores them back (the frames are carried as the surface turns), and remembers the
         interval for :meth:`fields`.
         """
+        from . import leaves
+
+        leaves.before_step(self, surface)  # tracked apexes onto their tips, blades onto their anchors
         logM, frames = self._compute(surface, t, dt)
         surface.fields.update(frames)
         self.last = (float(t), float(dt))
@@ -193,6 +199,10 @@ class ToolSet:
             kind.contribute(self, self.live[kind.name], ctx)
         if ctx.rigid.any():
             logM *= (1.0 - ctx.rigid)[:, None, None]
+        if self.leaves:  # a blade grows by its own rate only (growcli/tools/leaves.py)
+            from . import leaves
+
+            logM = leaves.blade_growth(self.leaves, surface, N, logM, t, dt)
         return logM, ctx.painted_frames()
 
     def fields(self, surface: Surface) -> dict[str, np.ndarray]:
@@ -261,13 +271,16 @@ class ToolSet:
         return self.split_spot(surface, spot, phi, spread, t)
 
     def split_spot(self, surface: Surface, spot: LiveSpot, phi: np.ndarray, spread: float, t: float,
-                   heading: float | None = None) -> dict:
+                   heading: float | None = None, keep: bool = False, first: int = 0) -> dict:
         """Replace ``spot`` by one child per azimuth ``phi`` (radians from the anchor's
         :func:`growcli.growth.tangent_frames` direction), ``spread`` away from its anchor.
 
         Children are named ``<name>.1 …``, keep the parent's symbol, parameters and enabled flag,
         extend its lineage by their index, are born at ``t`` and take ``heading`` (degrees; default
         the parent's). Appends their anchors to ``surface`` in place; returns the split's record.
+        With ``keep`` the parent stays (lateral branches: the children follow it in the list), and
+        ``first`` offsets the children's indices (names ``<name>.<first + 1>`` …, lineage
+        ``(…, first + k)``), so successive laterals of one spot stay distinct.
         """
         V, F = surface.V, surface.F
         into = len(phi)
@@ -278,14 +291,14 @@ class ToolSet:
         e2 = np.cross(n, e1)
         Q = P + spread * (np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2)
         faces, barys = closest_points(V, F, Q, candidates=CANDIDATES)
-        first = len(surface.anchor_face)
+        base = len(surface.anchor_face)
         surface.anchor_face = np.concatenate([surface.anchor_face, faces])
         surface.anchor_bary = np.concatenate([surface.anchor_bary, barys])
-        children = [LiveSpot(f"{spot.name}.{k + 1}", spot.root, first + k, spot.enabled, float(t),
-                              (*spot.lineage, k), spot.heading if heading is None else float(heading), spot.symbol,
-                              dict(spot.params)) for k in range(into)]
+        children = [LiveSpot(f"{spot.name}.{first + k + 1}", spot.root, base + k, spot.enabled, float(t),
+                             (*spot.lineage, first + k), spot.heading if heading is None else float(heading),
+                             spot.symbol, dict(spot.params)) for k in range(into)]
         at = self.spots.index(spot)
-        self.spots[at:at + 1] = children
+        self.spots[at + 1 if keep else at:at + 1] = children
         pts = np.einsum("pi,pij->pj", barys, V[F[faces]])
         return {"children": [c.name for c in children], "anchors": [c.anchor for c in children],
                 "points": pts.tolist()}

@@ -1,0 +1,343 @@
+"""Leaf blades: thin flat sheets that rules spawn on a stem and that stay attached (docs/rules.md).
+
+A hot curve on a tube grows a fin whose two walls stay about the band's width apart (a thick, fleshy
+flap); a leaf is a lamina, much thinner than it is long and wide. A ``leaf`` production therefore
+adds a **blade**: a separate open sheet of the mesh, a lanceolate outline triangulated at the remesh
+edge, flat (rest curvature 0), whose base row is pinned a small gap off the stem surface. The blade
+grows isotropically for its ``duration`` (its own growth, nothing else acts on it), so it keeps its
+outline while it enlarges; contact keeps it from passing through the stem or other blades.
+
+Attachment. The blade's base is held by the ``attach_pin`` field, and before each step
+:func:`follow` moves that base row so it sits at its stem anchor (a surface point
+that remeshing carries) plus the gap along the stem normal there: where the stem still moves
+(near the apex) the blade moves with it, and where the internode has stopped growing it stays put.
+Blade vertices carry ``leaf_id`` (1, 2, … per blade; 0 on the stem): remeshing keeps it exact inside
+a blade, which is its own connected component.
+
+Functions here are pure (arrays in, arrays out) except :func:`attach_blade`, which grows a
+:class:`growcli.surface.Surface` in place.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..mesh import build_topology, edge_lengths
+
+__all__ = ["LEAF_FIELD", "blade_mesh", "blade_frame", "attach_blade", "follow", "blade_extents"]
+
+LEAF_FIELD = "leaf_id"
+_TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade without slivers
+_BASE_WIDTH = 0.45  # base half-width fraction (the petiole end)
+
+
+def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A flat lanceolate blade in ``z = 0``: base at ``x = 0``, tip at ``x = length``.
+
+    A strip of near-equilateral rows along ``x`` whose half-width follows
+    ``w(s) = width/2 · (b(s) + (1 − b(s)) sin(π s)^0.7)``, ``s = x / length``, ``b`` running from
+    the base fraction to the tip fraction: widest a little below the middle, narrowing to a blunt
+    point and to a short base.
+
+    Parameters
+    ----------
+    length, width : float
+        Extent along ``x`` and the widest extent along ``y``.
+    edge : float
+        Target edge length.
+    droop : float
+        Degrees the midline turns from base to tip, towards ``−z`` (a blade arching over): the
+        strip is bent round a circle of curvature ``radians(droop) / length``, lengths kept.
+
+    Returns
+    -------
+    V : (n, 3) float64
+    F : (m, 3) int64, counter-clockwise seen from ``+z``
+    base : (k,) int64
+        The vertices of the base column (``x = 0``), to pin.
+    """
+    nx = max(3, math.ceil(length / edge))
+    ny = max(2, math.ceil(width / edge))
+    s = np.linspace(0.0, 1.0, nx + 1)
+    v = np.linspace(-1.0, 1.0, ny + 1)
+    b = _BASE_WIDTH + (_TIP_WIDTH - _BASE_WIDTH) * s
+    half = 0.5 * width * (b + (1.0 - b) * np.sin(np.pi * s) ** 0.7)
+    X = np.repeat(s * length, ny + 1)
+    Y = (half[:, None] * v[None, :]).ravel()
+    V = np.stack([X, Y, np.zeros_like(X)], axis=1)
+    if droop:
+        k = math.radians(droop) / length
+        V = np.stack([np.sin(k * X) / k, Y, -(1.0 - np.cos(k * X)) / k], axis=1)
+    idx = np.arange((nx + 1) * (ny + 1)).reshape(nx + 1, ny + 1)
+    a, bb, c, d = idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]
+    # alternate the diagonals so the strip has no preferred shear
+    flip = ((np.arange(nx)[:, None] + np.arange(ny)[None, :]) % 2).astype(bool)
+    t1 = np.where(flip[..., None], np.stack([a, bb, c], -1), np.stack([a, bb, d], -1))
+    t2 = np.where(flip[..., None], np.stack([a, c, d], -1), np.stack([bb, c, d], -1))
+    F = np.concatenate([t1.reshape(-1, 3), t2.reshape(-1, 3)]).astype(np.int64)
+    return V, F, idx[0].astype(np.int64)
+
+
+def blade_frame(normal: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """``(3, 3)`` rows: the blade's length direction, width direction and face normal in world space.
+
+    Parameters
+    ----------
+    normal : (3,) float64
+        Unit outward stem normal at the leaf's anchor.
+    axis : (3,) float64
+        The stem's growth direction (towards its apex); only its part across ``normal`` is used.
+    angle : float
+        Degrees between the stem axis and the blade (90: straight out, 45: up and out).
+    """
+    n = np.asarray(normal, dtype=np.float64)
+    a = np.asarray(axis, dtype=np.float64)
+    a = a - (a @ n) * n
+    na = np.linalg.norm(a)
+    if na < 1e-9:  # the anchor looks along the axis (a leaf at the very tip): any tangent will do
+        a = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+        na = np.linalg.norm(a)
+    a /= na
+    t = math.radians(angle)
+    u = math.sin(t) * n + math.cos(t) * a
+    w = np.cross(a, n)
+    return np.stack([u, w, np.cross(u, w)])
+
+
+def attach_blade(surface, Vb: np.ndarray, Fb: np.ndarray, base: np.ndarray, leaf_id: int) -> np.ndarray:
+    """Append a blade (world positions ``Vb``, faces ``Fb`` local to it) to ``surface`` in place.
+
+    Its rest state is its current shape (rest curvature measured on it: 0 for a flat blade, the
+    arch of a drooping one); per-vertex fields are extended
+    (zeros / False; ``frame_dir`` gets the blade's length direction), ``leaf_id`` is set to
+    ``leaf_id`` on it and ``attach_pin`` on ``base``. Rest lengths of the existing edges are kept.
+
+    Returns
+    -------
+    (k,) int64 the blade's vertex indices in ``surface``.
+    """
+    n0 = len(surface.V)
+    V = np.vstack([surface.V, Vb])
+    F = np.vstack([surface.F, Fb + n0])
+    topo = build_topology(F, len(V))
+    old = surface.topo.E
+    key_old = old[:, 0].astype(np.int64) * len(V) + old[:, 1]
+    key_new = topo.E[:, 0].astype(np.int64) * len(V) + topo.E[:, 1]
+    rest = edge_lengths(V, topo.E)
+    order = np.argsort(key_old)
+    pos = np.searchsorted(key_old[order], key_new)
+    pos = np.minimum(pos, len(order) - 1)
+    hit = key_old[order][pos] == key_new
+    rest[hit] = surface.rest_len[order[pos[hit]]]
+    m = len(Vb)
+    fields = {}
+    for k, arr in surface.fields.items():
+        arr = np.asarray(arr)
+        pad = np.zeros((m, *arr.shape[1:]), dtype=arr.dtype)
+        if k == "frame_dir":
+            pad[:] = Vb[-1] - Vb[0]
+            pad /= max(np.linalg.norm(Vb[-1] - Vb[0]), 1e-300)
+        fields[k] = np.concatenate([arr, pad])
+    ids = np.zeros(len(V))
+    if LEAF_FIELD in fields:
+        ids = fields[LEAF_FIELD].astype(np.float64)
+    ids[n0:] = float(leaf_id)
+    fields[LEAF_FIELD] = ids
+    pin = fields.get("attach_pin", np.zeros(len(V), dtype=bool)).astype(bool)
+    pin[n0 + np.asarray(base)] = True
+    fields["attach_pin"] = pin
+    surface.V, surface.F, surface.rest_len = V, F, rest
+    from ..surface import Surface
+
+    surface.rest_H = np.concatenate([surface.rest_H, Surface.from_mesh(Vb, Fb).rest_H])
+    surface.fields = fields
+    surface.__dict__["topo"] = topo
+    return np.arange(n0, n0 + m)
+
+
+def follow(V: np.ndarray, leaf_id: np.ndarray, pinned: np.ndarray, ids, targets: np.ndarray,
+           E: np.ndarray | None = None, rest_len: np.ndarray | None = None) -> np.ndarray:
+    """Move each blade's pinned base row so its mean lands on its target.
+
+    Only the pinned row moves: the rest of the blade follows in the next solve, elastically and
+    under contact (a rigid jump of the whole blade could carry it through a neighbour). With ``E``
+    and ``rest_len`` the row is also scaled about its mean to its rest length (the base grows with
+    the blade instead of being held at its birth size, which would buckle a growing blade into a cup).
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    leaf_id : (n,) float64
+        Blade number per vertex (0: not a blade).
+    pinned : (n,) bool
+    ids : sequence of int
+        Blade numbers, one per target.
+    targets : (b, 3) float64
+    E : (k, 2) int64 or None
+    rest_len : (k,) float64 or None
+
+    Returns
+    -------
+    (n, 3) float64 the moved positions (a copy).
+    """
+    out = np.array(V, dtype=np.float64, copy=True)
+    lid = np.rint(leaf_id).astype(np.int64)
+    for k, p in zip(ids, targets):
+        mine = lid == int(k)
+        base = mine & pinned
+        if not base.any():
+            continue
+        c = V[base].mean(axis=0)
+        out[base] += p - c
+        if E is not None:
+            inner = base[E[:, 0]] & base[E[:, 1]]
+            cur = np.linalg.norm(V[E[inner, 0]] - V[E[inner, 1]], axis=1)
+            if inner.any() and cur.sum() > 0:
+                out[base] = p + (V[base] - c) * (rest_len[inner].sum() / cur.sum())
+    return out
+
+
+def blade_extents(P: np.ndarray) -> tuple[float, float, float]:
+    """``(length, width, thickness)`` of a point set: its 2–98 % ranges along its principal axes,
+    longest first (a flat blade has thickness ≈ 0; a curled or crumpled one does not)."""
+    Q = P - P.mean(axis=0)
+    _, _, Vt = np.linalg.svd(Q, full_matrices=False)
+    c = Q @ Vt.T
+    r = np.percentile(c, 98, axis=0) - np.percentile(c, 2, axis=0)
+    return float(r[0]), float(r[1]), float(r[2])
+
+
+# ------------------------------------------------------------------------------------------------
+# The live side: called by growcli.tools.ToolSet every step and by growcli.rules on a `leaf` firing
+
+
+def _point_frame(surface, anchor: int, VN: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(position, unit normal)`` of the surface point ``anchor``."""
+    f, b = surface.anchor_face[anchor], surface.anchor_bary[anchor]
+    P = b @ surface.V[surface.F[f]]
+    n = b @ VN[surface.F[f]]
+    return P, n / max(np.linalg.norm(n), 1e-300)
+
+
+def before_step(tools, surface) -> None:
+    """Re-anchor ``track: true`` spots on their tips (:mod:`growcli.tools.apex`) and move every blade onto
+    its stem anchor (:func:`follow`). Mutates ``surface`` (anchors, positions) in place."""
+    from . import apex
+    from ..mesh import vertex_areas, vertex_normals
+
+    tracked = [s for s in tools.spots if s.enabled and tools.spot_spec(s).track]
+    if not tracked and not tools.leaves:
+        return
+    V, F = surface.V, surface.F
+    VN = vertex_normals(V, F)
+    blade = np.rint(surface.fields.get(LEAF_FIELD, np.zeros(len(V)))) > 0
+    if tracked:
+        area = vertex_areas(V, F)
+        face, bary = surface.anchor_face.copy(), surface.anchor_bary.copy()
+        for s in tracked:
+            P, _ = _point_frame(surface, s.anchor, VN)
+            v = apex.tip_vertex(V, VN, area, P, tools.spot_spec(s).radius, blade)
+            rows, cols = np.nonzero(F == v)
+            face[s.anchor] = rows[0]
+            bary[s.anchor] = np.eye(3)[cols[0]]
+        surface.anchor_face, surface.anchor_bary = face, bary
+    if tools.leaves:
+        targets = []
+        for lf in tools.leaves:
+            P, n = _point_frame(surface, lf["anchor"], VN)
+            targets.append(P + lf["gap"] * n)
+        pinned = surface.fields.get("attach_pin", np.zeros(len(V), dtype=bool))
+        surface.V = follow(V, surface.fields[LEAF_FIELD], pinned, [lf["id"] for lf in tools.leaves],
+                           np.array(targets), surface.topo.E, surface.rest_len)
+
+
+def blade_growth(leaves: list[dict], surface, N: np.ndarray, logM: np.ndarray, t: float, dt: float) -> np.ndarray:
+    """``logM`` with every blade vertex's growth replaced by its blade's isotropic rate over
+    ``[t, t + dt]`` (0 outside its window ``[start, start + duration)``)."""
+    from .. import growth
+
+    lid = np.rint(surface.fields.get(LEAF_FIELD, np.zeros(len(N)))).astype(np.int64)
+    on = lid > 0
+    if not on.any():
+        return logM
+    out = logM.copy()
+    out[on] = 0.0
+    for lf in leaves:
+        mine = np.flatnonzero(lid == lf["id"])
+        end = math.inf if lf["duration"] is None else lf["start"] + lf["duration"]
+        share = max(0.0, min(t + dt, end) - max(t, lf["start"])) / dt
+        if share > 0 and len(mine):
+            out[mine] = share * growth.uniform_log_tensor(N[mine], lf["growth"])
+    return out
+
+
+_TRIES = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 150.0, -150.0, 180.0)
+
+
+def spawn(tools, surface, spot, spec, heading: float, gap: float, t: float, where: str) -> dict:
+    """Add a blade beside ``spot``'s apex: anchored at geodesic distance ``spec.distance`` from it
+    at azimuth ``heading`` (degrees, as ``around`` curves measure it), leaning ``spec.angle`` off
+    the stem axis, ``gap`` off the surface, growing from time ``t``. Mutates ``surface`` and
+    ``tools.leaves``.
+
+    A blade must not start inside what is already there (contact can only keep apart surfaces
+    that are apart): where it would cross the surface or come within half the gap of it, the
+    heading is turned by ±30°, ±60°, … up to 180° and the first clear one is used. With none
+    clear the leaf is not made (``{"leaf": None, "reason": …}``).
+
+    Raises
+    ------
+    ValueError
+        The anchor circle does not fit on the mesh.
+    """
+    from scipy.spatial import cKDTree
+
+    from . import apex
+    from ..mechanics.contact import count_intersections
+    from ..mesh import vertex_areas, vertex_normals
+    from .curves import around_vertex_points
+
+    V, F = surface.V, surface.F
+    VN = vertex_normals(V, F)
+    blade = np.rint(surface.fields.get(LEAF_FIELD, np.zeros(len(V)))) > 0
+    P0, _ = _point_frame(surface, spot.anchor, VN)
+    axis = apex.tip_heading(V[~blade], VN[~blade], vertex_areas(V, F)[~blade], P0, tools.spot_spec(spot).radius)
+    f0, b0 = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
+    top = int(F[f0, int(np.argmax(b0))])
+    edge = float(tools.recipe.remesh.edge)
+    Vl, Fl, base = blade_mesh(spec.length, spec.width, edge, spec.droop)
+    near = cKDTree(V)
+    before = int(count_intersections(V, F))
+    chosen = None
+    for off in _TRIES:
+        faces, barys = around_vertex_points(top, spec.distance, 2.0, heading + off, "normal", False, V, F, where)
+        mid = len(faces) // 2
+        f, b = faces[mid], barys[mid]
+        P = b @ V[F[f]]
+        n = b @ VN[F[f]]
+        n /= max(np.linalg.norm(n), 1e-300)
+        Vw = P + gap * n + Vl @ blade_frame(n, axis, spec.angle)
+        if near.query(Vw)[0].min() < 0.5 * gap:
+            continue
+        if int(count_intersections(np.vstack([V, Vw]), np.vstack([F, Fl + len(V)]))) > before:
+            continue
+        chosen = (off, f, b, Vw)
+        break
+    if chosen is None:
+        return {"leaf": None, "heading": heading,
+                "reason": f"no clear place for a blade round the apex of {spot.name!r} (every heading crosses or "
+                          f"touches the surface)"}
+    off, f, b, Vw = chosen
+    anchor = len(surface.anchor_face)
+    surface.anchor_face = np.concatenate([surface.anchor_face, [f]])
+    surface.anchor_bary = np.concatenate([surface.anchor_bary, b[None]])
+    leaf_id = 1 + max((lf["id"] for lf in tools.leaves), default=0)
+    k = 1 + sum(1 for lf in tools.leaves if lf["spot"] == spot.name and lf["base"] == spec.name)
+    name = f"{spot.name}.{spec.name}{k}"
+    ids = attach_blade(surface, Vw, Fl, base, leaf_id)
+    tools.leaves.append({"id": leaf_id, "name": name, "spot": spot.name, "base": spec.name, "anchor": anchor,
+                         "gap": float(gap), "growth": float(spec.growth), "start": float(t),
+                         "duration": spec.duration})
+    return {"leaf": name, "vertices": int(len(ids)), "heading": (heading + off) % 360.0}

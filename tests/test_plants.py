@@ -1,0 +1,325 @@
+"""Plants, trees and corals (issue 11): leaf blades, tracked apexes, clearance, intersection reports.
+
+The shipped recipes run at a reduced size (coarser ``mesh.edge``, bigger steps, through ``--set``)
+and are measured on their final state: reach from the seed sphere, blade proportions, branch
+lengths in branch radii, and the manifest's per-frame ``intersections``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from growcli import io
+from growcli.tools.apex import tip_heading, tip_vertex
+from growcli.cli import main
+from growcli.tools.leaves import blade_extents, blade_frame, blade_mesh, follow
+from growcli.mesh import vertex_areas, vertex_normals
+from growcli.primitives import make_primitive
+
+ROOT = Path(__file__).resolve().parents[1]
+R0 = 0.5  # the seed sphere's radius in the three recipes
+
+
+def run_recipe(tmp: Path, name: str, *sets: str, explain: bool = False) -> Path:
+    args = ["run", str(ROOT / "recipes" / f"{name}.yaml"), "-o", str(tmp), "--quiet",
+            "--set", "output.preview=false", "--set", "output.attributes=[]", "--set", "output.formats=[ply]"]
+    for s in sets:
+        args += ["--set", s]
+    if explain:
+        args.append("--explain")
+    assert main(args) == 0
+    return tmp / name
+
+
+def final(d: Path):
+    """(manifest, V, F, leaf ids, tool state) of a finished run folder."""
+    m = json.loads((d / "manifest.json").read_text())
+    arrays, meta = io.load_checkpoint(d / "checkpoint.npz")
+    V, F = arrays["V"], arrays["F"]
+    lid = np.rint(arrays.get("field.leaf_id", np.zeros(len(V)))).astype(int)
+    return m, V, F, lid, meta, arrays
+
+
+def reach(V: np.ndarray) -> float:
+    """(largest distance from the seed sphere's centre − R0) / R0."""
+    return float((np.linalg.norm(V, axis=1).max() - R0) / R0)
+
+
+def branch_segments(arrays: dict, meta: dict) -> list[tuple[tuple, np.ndarray, np.ndarray]]:
+    """``(lineage, start, end)`` of every branch: from where its parent split (the trunk: the
+    sphere's top) to where it split or stopped itself, or to its final anchor. Each spot's state
+    keeps ``forks``, the split points on its way from the recipe spot, and ``end`` where it stopped."""
+    V, F = arrays["V"], arrays["F"]
+    af, ab = arrays["anchor_face"], arrays["anchor_bary"]
+    out = {}
+    for s in meta["tools"]["spots"]:
+        rs = s["rule_state"]
+        tip = np.array(rs["end"]) if "end" in rs else ab[s["anchor"]] @ V[F[af[s["anchor"]]]]
+        pts = [np.array([0.0, 0.0, R0]), *(np.array(p) for p in rs.get("forks", [])), tip]
+        lin = tuple(s["lineage"])
+        for k in range(len(pts) - 1):
+            out.setdefault(lin[:k + 1], (pts[k], pts[k + 1]))
+    return [(k, a, b) for k, (a, b) in sorted(out.items())]
+
+
+def branch_radius(V: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Median distance from the axis ``a -> b`` of the surface around the branch's middle third
+    (vertices projecting there, nearer the axis than 0.6 of its length)."""
+    d = b - a
+    L = np.linalg.norm(d)
+    u = d / L
+    s = (V - a) @ u
+    r = np.linalg.norm((V - a) - s[:, None] * u, axis=1)
+    sel = (s > L / 3) & (s < 2 * L / 3) & (r < 0.6 * L)
+    return float(np.median(r[sel]))
+
+
+# ---- pure parts ----------------------------------------------------------------------------
+
+
+def test_blade_mesh_is_a_flat_lanceolate_strip():
+    V, F, base = blade_mesh(1.0, 0.4, 0.05)
+    assert np.allclose(V[:, 2], 0) and np.allclose(V[base, 0], 0)
+    L, W, T = blade_extents(V)
+    assert 0.9 < L <= 1.0 and 0.3 < W <= 0.4 and T < 1e-9
+    # counter-clockwise seen from +z (the blade's upper side)
+    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    assert (n[:, 2] > 0).all()
+    # widest below the middle, narrower at both ends
+    w = [np.ptp(V[np.isclose(V[:, 0], x, atol=0.03), 1]) for x in (0.0, 0.45, 1.0)]
+    assert w[1] > 2 * w[0] and w[1] > 2 * w[2]
+
+
+def test_drooping_blade_keeps_its_length_and_arches_down():
+    V, _, _ = blade_mesh(1.0, 0.4, 0.05, droop=40)
+    mid = np.isclose(V[:, 1], 0, atol=1e-9)
+    P = V[mid][np.argsort(V[mid, 0])]
+    k = math.radians(40)  # curvature of the midline: 40 degrees over the unit length
+    c = np.array([0.0, 0.0, -1.0 / k])
+    assert np.allclose(np.linalg.norm(P - c, axis=1), 1.0 / k)  # on the circle...
+    turned = np.arctan2(P[:, 0], P[:, 2] - c[2])
+    assert abs(turned[-1] - k) < 1e-9  # ...and as long along it as the flat blade (length kept)
+    assert P[-1, 2] < -0.25 and (np.diff(P[:, 2]) <= 1e-12).all()
+
+
+def test_blade_frame_is_orthonormal_and_leans_off_the_axis():
+    R = blade_frame(np.array([1.0, 0, 0]), np.array([0.1, 0, 1.0]), 60.0)
+    assert np.allclose(R @ R.T, np.eye(3))
+    assert abs(np.degrees(np.arccos(R[0] @ [0, 0, 1.0])) - 60.0) < 1e-9  # the axis' part across n
+    assert R[0] @ [1.0, 0, 0] > 0 and R[2, 2] > 0  # outwards, upper side up
+
+
+def test_follow_moves_each_blade_onto_its_target_and_grows_its_base():
+    V = np.array([[0, 0, 0], [0, 1, 0], [5, 5, 5], [5, 6, 5.0], [9, 9, 9.0], [0, 0.5, 1.0]])
+    lid = np.array([1, 1, 2, 2, 0.0, 1])
+    pin = np.array([True, True, True, True, False, False])
+    E = np.array([[0, 1], [2, 3], [0, 5]])
+    out = follow(V, lid, pin, [1, 2], np.array([[1, 0.5, 0], [5, 5.5, 5.0]]), E, np.array([2.0, 1.0, 1.0]))
+    assert np.allclose(out[[0, 1]], [[1, -0.5, 0], [1, 1.5, 0]])  # moved, base scaled to rest 2
+    assert np.allclose(out[[2, 3]], V[[2, 3]]) and np.allclose(out[4], V[4])  # on target, not a blade
+    assert np.allclose(out[5], V[5])  # the free part of a blade follows in the solve, not here
+
+
+def test_tip_vertex_climbs_to_the_apex_of_a_branch():
+    V, F = make_primitive("icosphere", radius=1.0, edge=0.1)
+    V = V * [0.3, 0.3, 1.5]  # an elongated branch along z
+    VN, A = vertex_normals(V, F), vertex_areas(V, F)
+    P = V[np.argmax(V @ [0.05, 0, 1])]  # near, not on, the apex
+    h = tip_heading(V, VN, A, P, 0.2)
+    assert h[2] > 0.9
+    v = tip_vertex(V, VN, A, P, 0.6)
+    assert V[v, 2] == V[:, 2].max()
+    # excluded vertices (a blade) cannot hold it
+    ex = V[:, 2] > 1.4
+    assert V[tip_vertex(V, VN, A, P, 0.6, ex), 2] <= 1.4
+
+
+# ---- intersection reports ------------------------------------------------------------------
+
+CROSSED = """\
+name: crossed
+mesh: {{file: crossed.obj, edge: 0.5}}
+time: {{duration: 0.2, step: 0.1}}
+remesh: {{enabled: false}}
+limits: {{intersections: {policy}}}
+output: {{formats: [ply]}}
+"""
+
+
+def _crossed(tmp: Path, policy: str) -> Path:
+    # two squares through each other: the frame self-intersects from the start
+    (tmp / "crossed.obj").write_text(
+        "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nv 0 -1 -1\nv 0 1 -1\nv 0 1 1\nv 0 -1 1\n"
+        "f 1 2 3\nf 1 3 4\nf 5 6 7\nf 5 7 8\n")
+    p = tmp / f"{policy}.yaml"
+    p.write_text(CROSSED.format(policy=policy))
+    return p
+
+
+@pytest.mark.parametrize("policy, code, status", [("warn", 0, "done_with_warnings"), ("allow", 0, "done"),
+                                                  ("fail", 1, "failed")])
+def test_self_intersecting_frames_are_reported(tmp_path, capsys, policy, code, status):
+    p = _crossed(tmp_path, policy)
+    assert main(["run", str(p), "-o", str(tmp_path / "o"), "--quiet"]) == code
+    m = json.loads((tmp_path / "o" / "crossed" / "manifest.json").read_text())
+    assert m["status"] == status and not io.validate_manifest(m)
+    assert m["frames"][-1]["intersections"] > 0
+    err = capsys.readouterr().err
+    if policy == "warn":
+        assert "warning: crossed: frame 1 (t=0.2): the mesh self-intersects" in err
+        n = m["frames"][-1]["intersections"]
+        assert m["extra"]["warnings"] == [f"frame 1 (t=0.2): the mesh self-intersects ({n} pairs of triangles)"]
+        assert m["final"] == "crossed.ply"
+    elif policy == "fail":
+        assert "limits.intersections = fail" in m["reason"] and "self-intersects" in err
+    else:
+        assert "warning" not in err and "warnings" not in m["extra"]
+
+
+# ---- the shipped recipes at a reduced size ---------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def plant(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("plant")
+    return run_recipe(tmp, "plant", "mesh.edge=0.1", "time.step=0.25", explain=True)
+
+
+def test_plant_reaches_far_with_thin_leaves(plant):
+    m, V, F, lid, meta, _ = final(plant)
+    assert m["status"] == "done" and all(f["intersections"] == 0 for f in m["frames"])
+    stem = lid == 0
+    assert reach(V[stem]) >= 4.0, reach(V[stem])
+    leaves = [r for r in m["extra"]["derivation"] if r["action"] == "leaf"]
+    blades = sorted(set(lid.tolist()) - {0})
+    assert len(blades) == len(leaves) == len(meta["tools"]["leaves"])  # one blade per derivation entry
+    # stem radius: around the middle of the stem, from its axis (the z axis through the seed top)
+    z = V[stem, 2]
+    mid = stem & (V[:, 2] > 1.0) & (V[:, 2] < 1.8)
+    r_stem = float(np.median(np.linalg.norm(V[mid, :2] - V[mid, :2].mean(axis=0), axis=1)))
+    assert 0.1 < r_stem < 0.3 and z.max() - R0 > 8 * r_stem  # a stalk about ten radii long
+    grown = 0
+    for k in blades:
+        L, W, T = blade_extents(V[lid == k])
+        assert T / L < 0.1, (k, L, W, T)
+        grown += L >= 1.5 * r_stem
+    assert grown >= 5
+
+
+def test_plant_explain_lists_every_leaf(plant, capsys):
+    m = json.loads((plant / "manifest.json").read_text())
+    n = sum(1 for r in m["extra"]["derivation"] if r["action"] == "leaf")
+    assert n >= 6 and m["extra"]["derivation"][0]["leaf"] == "apex.leaf1"
+
+
+@pytest.mark.parametrize("name, generations", [("tree", 3), ("branching_coral", 3)])
+def test_branches_are_long_and_never_cross(tmp_path, name, generations):
+    # 0.085, not coarser: at 0.1 the children of a split (0.28 apart) are under three edges apart,
+    # their tracked tips snap to neighbouring vertices and the coral's clearance stops one of each pair
+    d = run_recipe(tmp_path, name, "mesh.edge=0.085")
+    m, V, F, _, meta, arrays = final(d)
+    assert m["status"] == "done" and all(f["intersections"] == 0 for f in m["frames"])
+    assert reach(V) >= 2.0, reach(V)
+    depth = max(len(s["lineage"]) - 1 for s in meta["tools"]["spots"])
+    assert depth >= generations and len(meta["tools"]["spots"]) >= 2 ** generations  # a crown, not a chain
+    ratios = []
+    for _, a, b in branch_segments(arrays, meta):
+        L = float(np.linalg.norm(b - a))
+        ratios.append(L / branch_radius(V, a, b))
+    assert min(ratios) > 3.0, ratios
+
+
+# ---- laterals, apical dominance, clearance, leaf resume (tiny runs) --------------------------
+
+TRUNK = """\
+name: trunk
+seed: 3
+mesh: {shape: icosphere, radius: 0.5, edge: 0.12}
+material: {thickness: 0.02, pressure: 0.0}
+time: {duration: 1.6, step: 0.2, frames: {every: 0.8}}
+contact: {enabled: true}
+constraints: [{pin: {select: {apex: [0, 0, -1]}}}]
+tools:
+  - spot: {name: apex, at: {apex: [0, 0, 1]}, radius: 0.4, kernel: smooth, growth: {d1: 4, d2: 4}, track: true}
+rules:
+  limits: {max_depth: 1, max_tools: 8}
+  productions:
+    - {match: apex, depth: {max: 0}, age: {min: 0.4}, split: {into: 1, keep: true, spread: 0.2, divergence: 137.5}}
+    - {match: apex, depth: {max: 0}, descendants: {min: 3}, set: {growth: {d1: 1.5, d2: 1.5}}}
+    - {match: apex, depth: {min: 1}, age: {max: 0.5}, set: {radius: 0.25}}
+"""
+
+
+def test_laterals_and_apical_dominance(tmp_path):
+    p = tmp_path / "trunk.yaml"
+    p.write_text(TRUNK)
+    assert main(["run", str(p), "-o", str(tmp_path / "o"), "--quiet"]) == 0
+    m, V, F, _, meta, _ = final(tmp_path / "o" / "trunk")
+    der = m["extra"]["derivation"]
+    splits = [r for r in der if r["action"] == "split"]
+    # the apex stays and sheds one lateral every 0.4, each in its own lineage, 137.5 deg round
+    assert [(round(r["t"], 6), r["tool"], r["children"]) for r in splits] == [
+        (0.4, "apex", ["apex.1"]), (0.8, "apex", ["apex.2"]), (1.2, "apex", ["apex.3"]), (1.6, "apex", ["apex.4"])]
+    assert [r["azimuths"][0] for r in splits] == [137.5, 275.0, 52.5, 190.0]
+    spots = {s["name"]: s for s in meta["tools"]["spots"]}
+    assert [spots[f"apex.{k}"]["lineage"] for k in (1, 2, 3)] == [[0, 0], [0, 1], [0, 2]]
+    # dominance: the apex slows once three laterals live below it (after the third, at t = 1.2)
+    slow = [r for r in der if r["action"] == "set" and r["tool"] == "apex"]
+    assert [round(r["t"], 6) for r in slow] == [1.4] and spots["apex"]["params"]["growth"]["d1"] == 1.5
+    assert m["extra"]["tips"] == 5 and all(f["intersections"] == 0 for f in m["frames"])
+
+
+def test_clearance_condition_bounds():
+    from growcli.recipe import Production
+    from growcli.rules import conditions_hold
+
+    p = Production.model_validate({"match": "a", "clearance": {"max": 0.3}, "stop": True})
+    q = Production.model_validate({"match": "a", "clearance": {"min": 0.3}, "stop": True})
+    up = np.array([0.0, 0.0, 1.0])
+    assert conditions_hold(p, 1, 1, 0, up, 2, 0.2) and not conditions_hold(p, 1, 1, 0, up, 2, 0.4)
+    assert not conditions_hold(p, 1, 1, 0, up, 1, math.inf)  # alone: never too close
+    assert conditions_hold(q, 1, 1, 0, up, 1, math.inf) and not conditions_hold(q, 1, 1, 0, up, 2, 0.2)
+
+
+def test_resume_keeps_the_blades(tmp_path, monkeypatch):
+    """Killed after the first frame and resumed: the same mesh bytes and blades."""
+    text = """\
+name: sprout
+seed: 1
+mesh: {shape: icosphere, radius: 0.5, edge: 0.12}
+material: {thickness: 0.02, pressure: 0.0}
+time: {duration: 1.2, step: 0.2, frames: {every: 0.6}}
+contact: {enabled: true, distance: 0.04}
+constraints: [{pin: {select: {apex: [0, 0, -1]}}}]
+tools:
+  - spot: {name: apex, at: {apex: [0, 0, 1]}, radius: 0.4, kernel: smooth, growth: {d1: 4, d2: 4}, track: true}
+rules:
+  productions:
+    - {match: apex, age: {min: 0.4}, leaf: {distance: 0.45, divergence: 137.5, jitter: 20, length: 0.3, width: 0.15,
+       gap: 0.05, droop: 20, growth: 1.8}}
+output: {formats: [ply]}
+"""
+    p = tmp_path / "sprout.yaml"
+    p.write_text(text)
+    assert main(["run", str(p), "-o", str(tmp_path / "full"), "--quiet"]) == 0
+    real = io.save_checkpoint
+
+    def killed_after_first_checkpoint(*a, **k):
+        real(*a, **k)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(io, "save_checkpoint", killed_after_first_checkpoint)
+    assert main(["run", str(p), "-o", str(tmp_path / "k"), "--quiet"]) == 130
+    monkeypatch.setattr(io, "save_checkpoint", real)
+    assert main(["run", str(p), "-o", str(tmp_path / "k"), "--quiet", "--resume"]) == 0
+    full, part = tmp_path / "full" / "sprout", tmp_path / "k" / "sprout"
+    assert (full / "sprout.ply").read_bytes() == (part / "sprout.ply").read_bytes()
+    mf, mp = (json.loads((d / "manifest.json").read_text())["extra"] for d in (full, part))
+    assert mp["derivation"] == mf["derivation"] and len([r for r in mf["derivation"] if r["action"] == "leaf"]) == 3
+    _, V, _, lid, meta, _ = final(full)
+    assert sorted(set(lid.tolist()) - {0}) == [1, 2, 3] == [lf["id"] for lf in meta["tools"]["leaves"]]
