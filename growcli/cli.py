@@ -95,6 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--log-format", choices=("text", "json"), default="text", help="progress as text or one JSON event per line"
     )
     r.add_argument("--resume", action="store_true", help="continue a killed run from its last checkpoint")
+    r.add_argument("--strict", action="store_true",
+                   help="exit 1 when the run ends with warnings (solves on the iteration cap, self-intersections)")
     r.add_argument(
         "--explain", action="store_true", help="print the rules' derivation (time, tool, rule, action, result) on stdout"
     )
@@ -189,7 +191,8 @@ def _run(args: argparse.Namespace) -> int:
         print("growcli run: the simulation engine is not available in this build", file=sys.stderr)
         return Exit.USAGE
     options = RunOptions(output=args.output, frames=frames, frames_spec=args.frames, quiet=args.quiet,
-                         log_format=args.log_format, resume=args.resume, explain=args.explain)
+                         log_format=args.log_format, resume=args.resume, explain=args.explain,
+                         strict=args.strict)
     # Contract: run_recipe(recipe, options) returns the exit code (0 done, 1 failed).
     code = run_recipe(recipe, options)
     if not isinstance(code, int):

@@ -16,3 +16,4 @@ class RunOptions:
     log_format: Literal["text", "json"] = "text"  # progress as text or one JSON event per line
     resume: bool = False  # continue from the folder's checkpoint
     explain: bool = False  # print the rules' derivation on stdout
+    strict: bool = False  # a run that ends with warnings (capped solves, intersections) exits 1

@@ -246,6 +246,7 @@ class _Totals:
     seconds: float = 0.0
     stop: str = ""
     energy: float = float("nan")
+    capped: int = 0  # steps whose solve ended on the iteration cap: not equilibria
 
     def as_json(self) -> dict:
         d = asdict(self)
@@ -257,7 +258,7 @@ class _Totals:
         if not d:
             return cls()
         return cls(iterations=int(d["iterations"]), seconds=float(d["seconds"]), stop=str(d["stop"]),
-                   energy=float("nan") if d["energy"] is None else float(d["energy"]))
+                   energy=float("nan") if d["energy"] is None else float(d["energy"]), capped=int(d.get("capped", 0)))
 
 
 def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
@@ -377,6 +378,7 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
             since.iterations += rep.solve.iterations
             since.seconds += rep.seconds
             since.stop, since.energy = rep.solve.stop, rep.solve.energy
+            since.capped += rep.solve.stop == "max_iterations"
             progress.event("step", step=k, time=t1, vertices=len(surf.V), energy=rep.solve.energy,
                            iterations=rep.solve.iterations, stop=rep.solve.stop, seconds=rep.seconds)
             _check_budgets(surf, rep, limits, time.perf_counter() - t_start, cfg)
@@ -385,6 +387,7 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
                 written += _write_frame(recipe, out_dir, surf, tools, index, t1, since, manifest, index in wanted,
                                         progress)
                 _check_intersections(recipe, surf, index, t1, warnings, progress)
+                _check_capped(recipe, since, f"frame {index} (t={t1:g})", warnings, progress)
                 since = _Totals()
                 _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since, warnings)
             elif signals is not None and signals.pending is not None:
@@ -404,13 +407,31 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
     except Exception as e:  # a bug or an engine error: the manifest must not claim the run goes on
         manifest.fail(f"internal error at step {k}: {type(e).__name__}: {e}")
         raise
+    _check_capped(recipe, since, f"the steps after the last frame (t={t.n_steps * t.step:g})", warnings, progress)
     final, extra = _write_outputs(recipe, out_dir, surf, tools, t.n_steps * t.step)
     written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
     rules_extra = {} if engine is None else {"derivation": rule_log, "tips": sum(s.enabled for s in tools.spots)}
     manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
     _explain(args, rule_log)
     progress.event("done", final=str(final), frames=str(out_dir / "frames"), manifest=str(manifest_path))
+    if warnings and args.strict:
+        print(f"growcli run: {recipe.name}: --strict: the run ended with {len(warnings)} warning"
+              f"{'s' * (len(warnings) != 1)}", file=sys.stderr)
+        return Exit.FAILED
     return Exit.OK
+
+
+def _check_capped(recipe, since: _Totals, what: str, warnings: list[str], progress) -> None:
+    """Steps whose solve ended on the iteration cap are not equilibria: a warning per frame, on
+    stderr and in the manifest (status ``done_with_warnings``), never plain success."""
+    if not since.capped:
+        return
+    cap = recipe.solver.max_iterations
+    text = f"{what}: {since.capped} step{'s' * (since.capped != 1)} ended on the iteration cap " \
+           f"(solver.max_iterations = {cap}): not an equilibrium"
+    warnings.append(text)
+    print(f"growcli run: warning: {recipe.name}: {text}", file=sys.stderr, flush=True)
+    progress.event("warning", capped_steps=since.capped, where=what)
 
 
 def _check_intersections(recipe, surf: Surface, index: int, time_: float, warnings: list[str], progress) -> None:
@@ -574,7 +595,7 @@ def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, wr
     q = mesh_quality(surf.V, surf.F)
     manifest.add_frame(index=index, time=time_, path=path, vertices=len(surf.V), faces=len(surf.F),
                        energy=since.energy, iterations=since.iterations, stop=since.stop, seconds=since.seconds,
-                       intersections=count_intersections(surf.V, surf.F),
+                       capped_steps=since.capped, intersections=count_intersections(surf.V, surf.F),
                        min_angle_deg=q["min_angle_deg"], max_valence=q["max_valence"], **extra)
     progress.event("frame", index=index, time=round(time_, 9), vertices=len(surf.V), path=str(path))
     return paths

@@ -164,11 +164,12 @@ def test_tensor_interpolation_frame_from_coefficients_eigenvalues_interpolated(t
 
 def test_tensor_interpolation_uses_a_common_frame_on_a_sphere(tmp_path):
     """Tensors painted along the parallels of a sphere (d1 around z) stay along them in between,
-    though the painted frame direction (tangent_frames of the normals) jumps from region to region."""
+    though the painted frame direction (the meridians, growth.axis_frames) turns from point to
+    point, and by 180 degrees across a pole."""
     V, F = icosphere(1.0, 0.3)
     surf = Surface.from_mesh(V, F)
     N = vertex_normals(V, F)
-    frame = growth.tangent_frames(N)
+    frame = growth.axis_frames(N)
     azim = np.cross([0.0, 0.0, 1.0], N)
     azim /= np.maximum(np.linalg.norm(azim, axis=1, keepdims=True), 1e-12)
     picks = [int(np.argmax(V @ d)) for d in

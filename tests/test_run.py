@@ -344,3 +344,18 @@ def test_pressure_on_a_free_open_sheet_is_balanced(tmp_path):
     assert np.ptp(V[:, 2]) > 0.05  # and the grown centre has left the plane
 
 
+
+
+def test_steps_that_end_on_the_iteration_cap_are_reported_not_plain_success(tmp_path, capsys):
+    recipe = write_recipe(tmp_path, **{"output:": "solver: {max_iterations: 3}\noutput:"})
+    assert run(recipe, tmp_path / "c") == 0
+    m = json.loads((tmp_path / "c" / "tiny" / "manifest.json").read_text())
+    assert m["status"] == "done_with_warnings" and not io.validate_manifest(m)
+    assert [f["capped_steps"] for f in m["frames"]] == [2, 2]  # two steps per frame, each capped
+    assert len(m["extra"]["warnings"]) == 2 and "iteration cap" in m["extra"]["warnings"][0]
+    assert "warning: tiny: frame 1 (t=0.4): 2 steps ended on the iteration cap" in capsys.readouterr().err
+    assert run(recipe, tmp_path / "s", "--strict") == 1
+    assert "--strict: the run ended with 2 warnings" in capsys.readouterr().err
+    plain = write_recipe(tmp_path, seed=4)
+    assert run(plain, tmp_path / "p", "--strict") == 0
+    assert json.loads((tmp_path / "p" / "tiny" / "manifest.json").read_text())["status"] == "done"

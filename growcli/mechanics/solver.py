@@ -390,32 +390,16 @@ def _two_loop(G, hist: _History, precond, obj):
     return obj.attachments.project(r.reshape(G.shape))
 
 
-FLAT_ANGLE = 1e-3  # rad: a hinge bent less than this is flat for the saddle test
+def _compressed(obj: Objective, V: np.ndarray, threshold: float = 1e-4) -> bool:
+    """Whether some edge is shorter than its rest length by more than ``threshold`` (relative).
 
-
-def can_buckle(obj: Objective, V: np.ndarray, threshold: float = 1e-4) -> bool:
-    """Whether ``V`` may be a flat-sheet saddle: an edge compressed by more than ``threshold``
-    (relative) with an end where the sheet is flat (every hinge there bent less than ``FLAT_ANGLE``).
-
-    A compressed flat sheet is an equilibrium by symmetry, since in-plane stress has no normal
-    component there; on a curved shell it has one, and the minimiser itself follows the shape out
-    of compression. On the gallery, probes of curved compressed states found a lower energy in 4
-    of 262 trials, each by < 10⁻⁴ relative; probes of flat ones in both trials, by 55-59 %
-    (docs/engine.md, "Saddle escapes").
+    Every such state is probed for a lower neighbour, curved or flat: gating the probe on a flat
+    sheet (the saddle by symmetry) saved little time on the gallery, and a free sheet under
+    pressure then kept a state whose mesh passed through itself (docs/engine.md, "Saddle escapes").
     """
     from ..mesh import edge_lengths
-    from .bending import dihedral_angles
 
-    E = obj.topo.E
-    short = edge_lengths(V, E) < (1.0 - threshold) * obj.rest_len
-    if not short.any():
-        return False
-    hinges = obj.bending.hinges
-    bent = np.abs(dihedral_angles(V, hinges)) >= FLAT_ANGLE
-    n = len(V)
-    curved = (np.bincount(hinges[:, 0], bent, n) + np.bincount(hinges[:, 1], bent, n)) > 0
-    ends = E[short].ravel()
-    return bool(np.any(~curved[ends]))
+    return bool(np.any(edge_lengths(V, obj.topo.E) < (1.0 - threshold) * obj.rest_len))
 
 
 def smooth_probe(obj: Objective, V: np.ndarray, rng: np.random.Generator, wavelength: float = 6.0) -> np.ndarray:
@@ -471,7 +455,7 @@ def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(
           rng: np.random.Generator | None = None) -> tuple[np.ndarray, SolveReport]:
     """Quasi-static equilibrium of ``obj`` from ``V``, re-linearising follower loads per sub-step.
 
-    After the last sub-step, a shape that may sit on a flat-sheet saddle (:func:`can_buckle`) is
+    After the last sub-step, a compressed shape (:func:`_compressed`), which may sit on a saddle, is
     checked for stability and moved off the saddle if it sits on one (:func:`escape_saddle`, up to
     ``options.escapes`` times); ``rng`` seeds the probes (default: a generator seeded with 0), so
     results stay deterministic.
@@ -498,7 +482,7 @@ def _solve(obj, V, options, rng):
         evals += report.evaluations
         t_energy += report.energy_seconds
     rng = np.random.default_rng(0) if rng is None else rng
-    while escapes < options.escapes and report.stop != "max_iterations" and can_buckle(obj, V):
+    while escapes < options.escapes and report.stop != "max_iterations" and _compressed(obj, V):
         moved, trial = escape_saddle(obj, V, report.energy, options, precond, rng)
         its += trial.iterations
         evals += trial.evaluations
