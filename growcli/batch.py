@@ -48,7 +48,6 @@ SUMMARY = "batch_summary.json"
 LOCK = ".batch.lock"
 CONTACT_SHEET = "contact_sheet.png"
 MAX_ATTEMPTS = 2  # a variant whose worker died is retried once
-HOOK_ENV = "GROWCLI_BATCH_TEST_HOOK"  # "module:function" called in the worker before each attempt (fault injection)
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
               "NUMBA_NUM_THREADS": "1", "OPENIMAGEIO_THREADS": "1"}
 
@@ -328,16 +327,6 @@ def limit_threads() -> None:
         pass
 
 
-def _call_hook(task: dict) -> None:
-    spec = os.environ.get(HOOK_ENV)
-    if not spec:
-        return
-    import importlib
-
-    module, _, func = spec.partition(":")
-    getattr(importlib.import_module(module), func)(task)
-
-
 def _compatible(manifest: dict, recipe: rc.Recipe) -> bool:
     from .run import manifest_matches  # the engine is imported in the workers only
 
@@ -362,7 +351,8 @@ def run_variant(task: dict) -> dict:
         resume = True
     elif folder.exists():
         shutil.rmtree(folder)  # a partial or failed attempt, never a finished one (the parent checks)
-    _call_hook(task)
+    if task.get("hook") is not None:  # fault injection: batch_command's worker_hook (tests)
+        task["hook"](task)
     args = RunOptions(output=str(folder.parent), quiet=True, resume=resume)
     progress = runmod.Progress(recipe.time.n_steps, True, "text")
     reason = None
@@ -610,10 +600,15 @@ def _print_plan(plan: Plan, recipes: Mapping[int, rc.Recipe], records: dict[int,
         print(f"  {v.folder}  seed {v.seed:<19d}  {state:<7s}  {plan.root / v.folder}/  {texts[v.point]}")
 
 
-def batch_command(args) -> int:
-    """``growcli batch``: ``args`` as parsed by growcli.cli."""
+def batch_command(args, worker_hook: Callable[[dict], None] | None = None) -> int:
+    """``growcli batch``: ``args`` as parsed by growcli.cli.
+
+    ``worker_hook(task)``, a module-level function (it travels to the workers by reference), is
+    called in the worker before each attempt: how the tests inject faults (a killed worker, a slow
+    checkpoint). The CLI never passes one.
+    """
     try:
-        return _batch(args)
+        return _batch(args, worker_hook)
     except BatchUsageError as e:
         print(f"growcli batch: {e}", file=sys.stderr)
         return Exit.USAGE
@@ -623,7 +618,7 @@ def batch_command(args) -> int:
         return Exit.USAGE
 
 
-def _batch(args) -> int:
+def _batch(args, worker_hook: Callable[[dict], None] | None = None) -> int:
     if args.variants < 1:
         raise BatchUsageError(f"--variants {args.variants}: expected at least 1")
     if args.workers < 1:
@@ -705,7 +700,7 @@ def _batch(args) -> int:
         r = recipes[k]
         if r.source is not None:  # workers may run elsewhere (a Dask cluster): absolute paths
             r._source = Path(r.source).resolve()
-        tasks.append({"index": k, "folder": str(folder.resolve()), "recipe": r})
+        tasks.append({"index": k, "folder": str(folder.resolve()), "recipe": r, "hook": worker_hook})
     plan.root.mkdir(parents=True, exist_ok=True)
     by_index = {v.index: v for v in plan.variants}
     if tasks:

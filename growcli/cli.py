@@ -183,14 +183,9 @@ def _run(args: argparse.Namespace) -> int:
             past = f"frame {frames[-1]} is past the last frame (the recipe makes {n})"
             print(f"growcli run: --frames {args.frames}: {past}", file=sys.stderr)
             return Exit.USAGE
-    try:
-        from growcli.run import run_recipe
-    except ModuleNotFoundError as e:
-        if e.name != "growcli.run":
-            raise  # a missing dependency inside the engine is a bug, not a missing engine
-        print("growcli run: the simulation engine is not available in this build", file=sys.stderr)
-        return Exit.USAGE
-    options = RunOptions(output=args.output, frames=frames, frames_spec=args.frames, quiet=args.quiet,
+    from growcli.run import run_recipe
+
+    options = RunOptions(output=args.output, frames=frames, quiet=args.quiet,
                          log_format=args.log_format, resume=args.resume, explain=args.explain,
                          strict=args.strict)
     # Contract: run_recipe(recipe, options) returns the exit code (0 done, 1 failed).

@@ -11,7 +11,6 @@ from typing import Literal
 class RunOptions:
     output: str = "outputs"  # results go to <output>/<recipe name>/
     frames: tuple[int, ...] | None = None  # the 1-based frames to write; None: all
-    frames_spec: str | None = None  # the --frames text they were parsed from
     quiet: bool = False  # no progress output
     log_format: Literal["text", "json"] = "text"  # progress as text or one JSON event per line
     resume: bool = False  # continue from the folder's checkpoint

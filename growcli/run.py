@@ -363,10 +363,7 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
                 logM = tools.log_metric(surf, t0, t.step)
             except ValueError as e:  # a painted value gone bad mid-run (a field at a remeshed vertex)
                 raise RunFailed(str(e)) from e
-            stiff = tools.stiffness(surf)
-            if stiff is not None:
-                surf.fields["stiffness"] = stiff
-            surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1)
+            surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1, stiffness=tools.stiffness(surf))
             for record in tools.apply_events(surf, t0, t1, rng):
                 derivation.append(record)
                 progress.event("event", **record)

@@ -91,8 +91,9 @@ class StepReport:
                 "seconds": self.seconds}
 
 
-def build_objective(surf: Surface, cfg: EngineConfig) -> Objective:
-    """The energy of ``surf``'s current reference state under ``cfg``."""
+def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | None = None) -> Objective:
+    """The energy of ``surf``'s current reference state under ``cfg``; ``stiffness : (n,)``
+    multiplies ``young`` per vertex (None: 1 everywhere)."""
     contact = None
     if cfg.contact is not None:
         from .mechanics.contact import SelfContact
@@ -100,16 +101,16 @@ def build_objective(surf: Surface, cfg: EngineConfig) -> Objective:
         m = cfg.material
         k = cfg.contact.stiffness * m.young * m.thickness / float(surf.rest_len.mean())
         contact = SelfContact(surf.F, len(surf.V), cfg.contact.distance, k, rings=cfg.contact.rings)
-    stiff = surf.fields.get("stiffness")
-    face_stiff = None if stiff is None else stiff[surf.F].mean(axis=1)
+    face_stiff = None if stiffness is None else stiffness[surf.F].mean(axis=1)
     return Objective(surf.topo, surf.rest_len, surf.rest_H, cfg.material, attachments=surf.attachments(),
                      colliders=tuple(cfg.colliders), contact=contact, face_stiffness=face_stiff,
-                     vertex_stiffness=stiff)
+                     vertex_stiffness=stiffness)
 
 
-def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = None) -> tuple[Surface, SolveReport]:
+def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = None,
+          stiffness: np.ndarray | None = None) -> tuple[Surface, SolveReport]:
     """Solve for the equilibrium shape of ``surf``'s reference state (no growth, no remeshing)."""
-    obj = build_objective(surf, cfg)
+    obj = build_objective(surf, cfg, stiffness)
     V, report = solve(obj, surf.V, cfg.solver, rng)
     if cfg.colliders:
         from .mechanics.colliders import project_out
@@ -119,7 +120,8 @@ def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = No
 
 
 def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.random.Generator,
-         step_index: int = 0, time_end: float | None = None) -> tuple[Surface, StepReport]:
+         step_index: int = 0, time_end: float | None = None,
+         stiffness: np.ndarray | None = None) -> tuple[Surface, StepReport]:
     """One growth step: grow -> perturb -> solve -> plasticity -> remesh.
 
     Parameters
@@ -136,6 +138,8 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     time_end : float, optional
         Recipe time at the end of the step (default ``(step_index + 1) * dt``): the birth time
         (field ``birth``) of the vertices this step's remeshing creates.
+    stiffness : (n,) float64, optional
+        Multiplier of ``young`` per vertex for this step's solve (rigid, stiffer regions).
 
     Returns
     -------
@@ -150,7 +154,7 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
         locked = surf.locked()
         V[locked] = surf.V[locked]
     grown = surf.with_(V=V, rest_len=rest_len, rest_H=rest_H, fields=dict(surf.fields))
-    grown, report = relax(grown, cfg, rng)
+    grown, report = relax(grown, cfg, rng, stiffness)
     if cfg.plasticity is not None:
         a, k = cfg.plasticity
         grown.rest_len = growth.plasticity(grown.rest_len, edge_lengths(grown.V, topo.E), a, k)

@@ -13,7 +13,7 @@ import pytest
 
 from growcli import batch as bt
 from growcli import io
-from growcli.cli import main
+from growcli.cli import build_parser, main
 from growcli.recipe import RecipeError, load_family
 
 RECIPE = """\
@@ -44,7 +44,6 @@ sweep:
       material.bending: {choice: [hinge, mean_curvature]}
 """
 
-HOOK = f"{__name__}:fault_hook"
 # Files whose bytes hold times or command lines: compared by presence only.
 VOLATILE = {"manifest.json", "batch.jsonl", "batch_summary.json"}
 
@@ -59,6 +58,11 @@ def batch(recipe, out, *extra):
     return main(["batch", str(recipe), "-o", str(out), "--quiet", *extra])
 
 
+def hooked(*argv: str) -> int:
+    """``growcli batch ARGV`` with :func:`fault_hook` in every worker."""
+    return bt.batch_command(build_parser().parse_args(["batch", *argv]), worker_hook=fault_hook)
+
+
 def snapshot(root: Path) -> dict[str, bytes | None]:
     """Every file under ``root``: its bytes, or None for files that record times."""
     return {p.relative_to(root).as_posix(): (None if p.name in VOLATILE else p.read_bytes())
@@ -66,7 +70,7 @@ def snapshot(root: Path) -> dict[str, bytes | None]:
 
 
 def fault_hook(task):
-    """Test hook run in the worker before each attempt (``GROWCLI_BATCH_TEST_HOOK``).
+    """Run in the worker before each attempt (``batch_command``'s ``worker_hook``).
 
     GROWCLI_TEST_KILL=k:n:DIR kills the worker process (SIGKILL) right after variant k's first
     checkpoint, on its first n attempts (counted with marker files in DIR, so that it works
@@ -320,9 +324,9 @@ def test_two_workers_give_the_same_bytes_as_one(reference, tmp_path):
 def test_dask_local_cluster_gives_the_same_files_and_retries_a_killed_worker(reference, tmp_path, monkeypatch):
     pytest.importorskip("distributed")
     recipe, root = reference
-    monkeypatch.setenv(bt.HOOK_ENV, HOOK)
     monkeypatch.setenv("GROWCLI_TEST_KILL", f"1:1:{tmp_path}")  # variant 1's worker dies once, mid-run
-    assert batch(recipe, tmp_path / "d", "--variants", "3", "--workers", "2", "--scheduler", "dask-local") == 0
+    assert hooked(str(recipe), "-o", str(tmp_path / "d"), "--quiet", "--variants", "3", "--workers", "2",
+                  "--scheduler", "dask-local") == 0
     assert snapshot(tmp_path / "d" / "tiny") == snapshot(root)
     assert bt.read_records(tmp_path / "d" / "tiny" / "batch.jsonl")[1]["resumed"] is True
 
@@ -364,9 +368,8 @@ def test_a_finished_run_without_its_record_is_adopted_not_rerun(reference, tmp_p
 
 def test_killed_worker_is_retried_once_and_resumes(reference, tmp_path, monkeypatch):
     recipe, root = reference
-    monkeypatch.setenv(bt.HOOK_ENV, HOOK)
     monkeypatch.setenv("GROWCLI_TEST_KILL", f"1:1:{tmp_path}")
-    assert batch(recipe, tmp_path / "k", "--variants", "3", "--workers", "2") == 0
+    assert hooked(str(recipe), "-o", str(tmp_path / "k"), "--quiet", "--variants", "3", "--workers", "2") == 0
     out = tmp_path / "k" / "tiny"
     rec = bt.read_records(out / "batch.jsonl")[1]
     assert rec["attempts"] == 2 and rec["resumed"] is True and rec["status"] == "done"
@@ -376,9 +379,8 @@ def test_killed_worker_is_retried_once_and_resumes(reference, tmp_path, monkeypa
 def test_worker_killed_twice_fails_the_variant_then_a_rerun_completes_it(reference, tmp_path, monkeypatch, capsys):
     recipe, root = reference
     out = tmp_path / "k" / "tiny"
-    monkeypatch.setenv(bt.HOOK_ENV, HOOK)
     monkeypatch.setenv("GROWCLI_TEST_KILL", f"1:2:{tmp_path}")
-    assert main(["batch", str(recipe), "-o", str(tmp_path / "k"), "--variants", "3"]) == 3
+    assert hooked(str(recipe), "-o", str(tmp_path / "k"), "--variants", "3") == 3
     err = capsys.readouterr().err
     assert "v0001 failed: worker process died (exit code -9) on each of 2 attempts" in err
     s = json.loads((out / "batch_summary.json").read_text())
@@ -396,9 +398,10 @@ def test_worker_killed_twice_fails_the_variant_then_a_rerun_completes_it(referen
 def test_killing_the_whole_batch_then_rerunning_gives_the_uninterrupted_files(reference, tmp_path):
     recipe, root = reference
     out = tmp_path / "x"
-    env = {**os.environ, bt.HOOK_ENV: HOOK, "GROWCLI_TEST_SLOW": "0.8",
+    env = {**os.environ, "GROWCLI_TEST_SLOW": "0.8",
            "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])}
-    cmd = [sys.executable, "-m", "growcli", "batch", str(recipe), "-o", str(out), "--variants", "3", "--quiet"]
+    child = "import sys\nfrom test_batch import hooked\nsys.exit(hooked(*sys.argv[1:]))\n"
+    cmd = [sys.executable, "-c", child, str(recipe), "-o", str(out), "--variants", "3", "--quiet"]
     proc = subprocess.Popen(cmd, env=env, start_new_session=True)
     try:
         deadline = time.monotonic() + 60

@@ -549,7 +549,7 @@ def test_run_dispatches_to_the_engine(fake_engine, tmp_path):
     assert main(argv) == 0
     (recipe, args), = calls
     assert recipe.seed == 5 and recipe.mesh.edge == 0.2 and recipe.overrides == ("mesh.edge=0.2", "seed=5")
-    assert args.frames == (1, 3) and args.frames_spec == "1-3x2" and args.output == str(tmp_path)
+    assert args.frames == (1, 3) and args.output == str(tmp_path)
     assert args.quiet and args.resume and args.log_format == "json"
     mod.code = 1
     assert main(["run", str(DEMO)]) == 1  # a failed run's exit code passes through
@@ -563,12 +563,6 @@ def test_run_stops_before_the_engine_on_bad_input(fake_engine, capsys):
     err = capsys.readouterr().err
     assert "output.lod.1" in err and "--frames 2-x:" in err and "frame 7 is past the last frame (the recipe makes 6)" in err
     assert calls == []
-
-
-def test_run_without_engine(monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "growcli.run", None)  # makes the import fail
-    assert main(["run", str(DEMO)]) == 2
-    assert "growcli run: the simulation engine is not available in this build" in capsys.readouterr().err
 
 
 def test_internal_errors_are_reported_not_raised(fake_engine, monkeypatch, capsys):
