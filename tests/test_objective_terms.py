@@ -24,9 +24,10 @@ def test_terms_are_named_and_sum_to_the_total():
     assert [t.name for t in obj.energy_terms] == ["membrane", "bending", "follower", "colliders", "contact"]
     obj.linearise(V)
     terms = obj.terms(V)
-    assert set(terms) == {"membrane", "bending", "loads"}
+    assert set(terms) == {"membrane", "bending", "follower", "colliders", "contact", "loads"}
     loads = [t.energy(V, np.zeros_like(V)) for t in obj.energy_terms if t.load]
     assert terms["loads"] == sum(loads, 0.0) and any(e != 0.0 for e in loads)
+    assert [terms[t.name] for t in obj.energy_terms if t.load] == loads
     assert obj(V)[0] == pytest.approx(terms["membrane"] + terms["bending"] + terms["loads"], rel=1e-12)
 
 

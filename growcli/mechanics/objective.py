@@ -262,8 +262,9 @@ class Objective:
         return E
 
     def terms(self, V: np.ndarray) -> dict[str, float]:
-        """Energy of each elastic term by name (``membrane``, ``bending``) and of the load terms
-        together (``loads``) at ``V``, for reports and frame attributes."""
+        """Energy of each term by name (``membrane``, ``bending``, ``follower``, ``volume``,
+        ``colliders``, ``contact``: those this surface has) at ``V``, and of the load terms together
+        (``loads``), for reports and frame attributes."""
         out = {term.name: term.energy(V, None) for term in self.energy_terms if not term.load}
-        out["loads"] = self._loads(V, np.zeros_like(V))
-        return out
+        loads = {term.name: term.energy(V, np.zeros_like(V)) for term in self.energy_terms if term.load}
+        return {**out, **loads, "loads": sum(loads.values(), 0.0)}
