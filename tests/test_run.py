@@ -94,17 +94,22 @@ def test_same_seed_identical_other_seed_differs(finished, tmp_path):
     assert (tmp_path / "other" / "tiny" / "tiny.ply").read_bytes() != (d / "tiny.ply").read_bytes()
 
 
-def test_killed_then_resumed_equals_uninterrupted(finished, tmp_path, monkeypatch):
-    recipe, d = finished
+def interrupted_after_first_checkpoint(recipe, out, monkeypatch) -> None:
+    """Run ``recipe`` into ``out`` as if the process died right after its first checkpoint."""
     real = io.save_checkpoint
 
     def killed_after_first_checkpoint(*a, **k):
         real(*a, **k)
-        raise KeyboardInterrupt  # as if the process died right after frame 1
+        raise KeyboardInterrupt
 
     monkeypatch.setattr(io, "save_checkpoint", killed_after_first_checkpoint)
-    assert run(recipe, tmp_path / "k") == 130  # the CLI reports the interrupt
+    assert run(recipe, out) == 130  # the CLI reports the interrupt
     monkeypatch.setattr(io, "save_checkpoint", real)
+
+
+def test_killed_then_resumed_equals_uninterrupted(finished, tmp_path, monkeypatch):
+    recipe, d = finished
+    interrupted_after_first_checkpoint(recipe, tmp_path / "k", monkeypatch)
     part = tmp_path / "k" / "tiny"
     m = json.loads((part / "manifest.json").read_text())
     assert m["status"] == "interrupted" and "SIGINT" in m["reason"] and io.validate_manifest(m) == []
@@ -119,15 +124,7 @@ def test_resume_removes_the_killed_writes_temporaries_and_only_those(finished, t
     import tempfile
 
     recipe, d = finished
-    real = io.save_checkpoint
-
-    def killed_after_first_checkpoint(*a, **k):
-        real(*a, **k)
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(io, "save_checkpoint", killed_after_first_checkpoint)
-    assert run(recipe, tmp_path / "k") == 130
-    monkeypatch.setattr(io, "save_checkpoint", real)
+    interrupted_after_first_checkpoint(recipe, tmp_path / "k", monkeypatch)
     part = tmp_path / "k" / "tiny"
     # What a SIGKILL inside atomic_write leaves: its temporary, named as atomic_write names it.
     for final in (part / "frames" / "tiny.0002.ply", part / "checkpoint.npz", part / "tiny.png"):
