@@ -227,7 +227,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return Exit.USAGE
     except SystemExit as e:  # --help and --version
         return e.code if isinstance(e.code, int) else Exit.OK
-    from growcli.signals import exit_code, sigterm_interrupts
+    from growcli.signals import exit_code, interrupt_behind, sigterm_interrupts
 
     try:
         with sigterm_interrupts():  # a scheduler's SIGTERM stops any command as Ctrl-C does (exit 143)
@@ -236,6 +236,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("growcli: interrupted", file=sys.stderr)
         return exit_code(e)
     except Exception as e:  # the last line of defence: a message, not a traceback
+        ki = interrupt_behind(e)
+        if ki is not None:  # an interrupt that landed inside a compiled kernel
+            print("growcli: interrupted", file=sys.stderr)
+            return exit_code(ki)
         if os.environ.get("GROWCLI_DEBUG"):
             raise
         what = f"{type(e).__name__}: {e}"

@@ -40,7 +40,7 @@ from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
 from .mesh import MeshError, edge_lengths
 from .options import RunOptions
-from .signals import Interrupted, StopRequests, exit_code
+from .signals import Interrupted, StopRequests, exit_code, interrupt_behind
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
 
@@ -402,6 +402,11 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         print(f"growcli run: {recipe.name} failed: {e}", file=sys.stderr)
         return Exit.FAILED
     except Exception as e:  # a bug or an engine error: the manifest must not claim the run goes on
+        ki = interrupt_behind(e)
+        if ki is not None:  # an interrupt that landed inside a compiled kernel
+            what = signal.Signals(getattr(ki, "signum", signal.SIGINT)).name
+            manifest.interrupt(f"{what} at step {k} of {t.n_steps}; resume with --resume")
+            raise ki from e
         manifest.fail(f"internal error at step {k}: {type(e).__name__}: {e}")
         raise
     _check_capped(recipe, since, f"the steps after the last frame (t={t.n_steps * t.step:g})", warnings, progress)

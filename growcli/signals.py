@@ -7,7 +7,7 @@ from __future__ import annotations
 import signal
 import threading
 
-__all__ = ["Interrupted", "StopRequests", "sigterm_interrupts"]
+__all__ = ["Interrupted", "StopRequests", "interrupt_behind", "sigterm_interrupts"]
 
 
 class Interrupted(KeyboardInterrupt):
@@ -25,6 +25,19 @@ class Interrupted(KeyboardInterrupt):
 def exit_code(exc: KeyboardInterrupt) -> int:
     """130 for a plain Ctrl-C, ``128 + signum`` for an :class:`Interrupted`."""
     return getattr(exc, "exit_code", 128 + int(signal.SIGINT))
+
+
+def interrupt_behind(exc: BaseException) -> KeyboardInterrupt | None:
+    """The interrupt ``exc`` stands for, or None. A signal handler that raises while a compiled
+    kernel returns leaves CPython to report ``SystemError: ... returned a result with an exception
+    set``, with the interrupt as its context: that is an interrupt, not an internal error."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 class _Handlers:

@@ -356,3 +356,47 @@ def test_steps_that_end_on_the_iteration_cap_are_reported_not_plain_success(tmp_
     plain = write_recipe(tmp_path, seed=4)
     assert run(plain, tmp_path / "p", "--strict") == 0
     assert json.loads((tmp_path / "p" / "tiny" / "manifest.json").read_text())["status"] == "done"
+
+
+def test_an_interrupt_that_lands_inside_a_compiled_kernel_ends_as_an_interrupt(finished, tmp_path, monkeypatch, capsys):
+    """CPython reports a signal handler's exception raised as a jitted function returns as
+    ``SystemError: ... returned a result with an exception set`` (context: the interrupt)."""
+    import growcli.run as run_mod
+
+    recipe, d = finished
+    real, calls = run_mod.step, []
+
+    def interrupted_in_a_kernel(*a, **k):
+        calls.append(1)
+        if len(calls) == 3:  # in the first step after frame 1's checkpoint
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt:
+                raise SystemError("CPUDispatcher(<function _rasterize>) returned a result with an exception set")
+        return real(*a, **k)
+
+    monkeypatch.setattr(run_mod, "step", interrupted_in_a_kernel)
+    assert run(recipe, tmp_path / "k") == 130
+    err = capsys.readouterr().err
+    assert "internal error" not in err and "interrupted by SIGINT" in err
+    part = tmp_path / "k" / "tiny"
+    m = json.loads((part / "manifest.json").read_text())
+    assert m["status"] == "interrupted" and "SIGINT at step 3" in m["reason"]
+    monkeypatch.setattr(run_mod, "step", real)
+    assert run(recipe, tmp_path / "k", "--resume") == 0
+    assert mesh_bytes(part) == mesh_bytes(d)
+
+
+def test_any_command_interrupted_inside_a_kernel_exits_as_an_interrupt(monkeypatch, capsys):
+    from growcli import cli
+
+    def tools_interrupted(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise SystemError("returned a result with an exception set")
+
+    monkeypatch.setitem(cli._COMMANDS, "tools", tools_interrupted)
+    assert main(["tools"]) == 130
+    err = capsys.readouterr().err
+    assert "growcli: interrupted" in err and "internal error" not in err
