@@ -34,6 +34,16 @@ PosInt = Annotated[int, Field(ge=1)]
 Kernel = Literal["gaussian", "smooth", "linear", "constant"]
 
 
+def _omit_defaults(out: Any, model: BaseModel, **defaults: Any) -> Any:
+    """A model's dump without the optional keys still at their given defaults: keys added after
+    recipes were first resolved stay out of resolved recipes (and manifests) that do not use them."""
+    if isinstance(out, dict):
+        for key, default in defaults.items():
+            if getattr(model, key) == default:
+                out.pop(key, None)
+    return out
+
+
 def _check(field: str, message: str) -> PydanticCustomError:
     """A relation between fields of one model, reported at ``field`` (dotted, relative)."""
     return PydanticCustomError("check", "{message}", {"field": field, "message": message})

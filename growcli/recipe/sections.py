@@ -31,6 +31,7 @@ from .blocks import (
     UnitFloat,
     Vec3,
     _check,
+    _omit_defaults,
     _keyed,
     _Model,
     _one_of,
@@ -325,10 +326,7 @@ class GlobalTensorGrowth(TensorGrowth):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        out = handler(self)  # the default frame is left out of resolved recipes
-        if self.frame is None and isinstance(out, dict):
-            out.pop("frame", None)
-        return out
+        return _omit_defaults(handler(self), self, frame=None)
 
 
 Growth = _keyed(

@@ -23,6 +23,7 @@ from .blocks import (
     UnitFloat,
     Vec3,
     _check,
+    _omit_defaults,
     _keyed,
     _Model,
 )
@@ -78,13 +79,7 @@ class Spot(_Tool):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        # the default frame is left out of resolved recipes (they stay as they were before frames)
-        out = handler(self)
-        if self.frame is None and isinstance(out, dict):
-            out.pop("frame", None)
-        if not self.track and isinstance(out, dict):
-            out.pop("track", None)
-        return out
+        return _omit_defaults(handler(self), self, frame=None, track=False)
 
 
 class Normalize(_Model):
@@ -315,13 +310,7 @@ class Surface(_Tool):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        # an absent texture is left out of resolved recipes (they stay as they were before textures)
-        out = handler(self)
-        if isinstance(out, dict):
-            for key in ("texture", "interpolate", "field", "frame"):
-                if getattr(self, key) is None:
-                    out.pop(key, None)
-        return out
+        return _omit_defaults(handler(self), self, texture=None, interpolate=None, field=None, frame=None)
 
 
 class SpotTool(_Model):

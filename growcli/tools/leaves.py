@@ -24,11 +24,11 @@ import math
 
 import numpy as np
 
+from ..fields import FRAME_DIR, LEAF
 from ..mesh import build_topology, edge_lengths
 
-__all__ = ["LEAF_FIELD", "blade_mesh", "blade_frame", "attach_blade", "follow", "blade_extents"]
+__all__ = ["LEAF", "blade_mesh", "blade_frame", "attach_blade", "follow", "blade_extents"]
 
-LEAF_FIELD = "leaf_id"
 _TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade without slivers
 _BASE_WIDTH = 0.45  # base half-width fraction (the petiole end)
 
@@ -136,15 +136,15 @@ def attach_blade(surface, Vb: np.ndarray, Fb: np.ndarray, base: np.ndarray, leaf
     for k, arr in surface.fields.items():
         arr = np.asarray(arr)
         pad = np.zeros((m, *arr.shape[1:]), dtype=arr.dtype)
-        if k == "frame_dir":
+        if k == FRAME_DIR:
             pad[:] = Vb[-1] - Vb[0]
             pad /= max(np.linalg.norm(Vb[-1] - Vb[0]), 1e-300)
         fields[k] = np.concatenate([arr, pad])
     ids = np.zeros(len(V))
-    if LEAF_FIELD in fields:
-        ids = fields[LEAF_FIELD].astype(np.float64)
+    if LEAF in fields:
+        ids = fields[LEAF].astype(np.float64)
     ids[n0:] = float(leaf_id)
-    fields[LEAF_FIELD] = ids
+    fields[LEAF] = ids
     pin = fields.get("attach_pin", np.zeros(len(V), dtype=bool)).astype(bool)
     pin[n0 + np.asarray(base)] = True
     fields["attach_pin"] = pin
@@ -232,7 +232,7 @@ def before_step(tools, surface) -> None:
         return
     V, F = surface.V, surface.F
     VN = vertex_normals(V, F)
-    blade = np.rint(surface.fields.get(LEAF_FIELD, np.zeros(len(V)))) > 0
+    blade = np.rint(surface.fields.get(LEAF, np.zeros(len(V)))) > 0
     if tracked:
         area = vertex_areas(V, F)
         face, bary = surface.anchor_face.copy(), surface.anchor_bary.copy()
@@ -249,7 +249,7 @@ def before_step(tools, surface) -> None:
             P, n = _point_frame(surface, lf["anchor"], VN)
             targets.append(P + lf["gap"] * n)
         pinned = surface.fields.get("attach_pin", np.zeros(len(V), dtype=bool))
-        surface.V = follow(V, surface.fields[LEAF_FIELD], pinned, [lf["id"] for lf in tools.leaves],
+        surface.V = follow(V, surface.fields[LEAF], pinned, [lf["id"] for lf in tools.leaves],
                            np.array(targets), surface.topo.E, surface.rest_len)
 
 
@@ -258,7 +258,7 @@ def blade_growth(leaves: list[dict], surface, N: np.ndarray, logM: np.ndarray, t
     ``[t, t + dt]`` (0 outside its window ``[start, start + duration)``)."""
     from .. import growth
 
-    lid = np.rint(surface.fields.get(LEAF_FIELD, np.zeros(len(N)))).astype(np.int64)
+    lid = np.rint(surface.fields.get(LEAF, np.zeros(len(N)))).astype(np.int64)
     on = lid > 0
     if not on.any():
         return logM
@@ -301,7 +301,7 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, t: float, wher
 
     V, F = surface.V, surface.F
     VN = vertex_normals(V, F)
-    blade = np.rint(surface.fields.get(LEAF_FIELD, np.zeros(len(V)))) > 0
+    blade = np.rint(surface.fields.get(LEAF, np.zeros(len(V)))) > 0
     P0, _ = _point_frame(surface, spot.anchor, VN)
     axis = apex.tip_heading(V[~blade], VN[~blade], vertex_areas(V, F)[~blade], P0, tools.spot_spec(spot).radius)
     f0, b0 = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
