@@ -22,13 +22,14 @@ from __future__ import annotations
 # The package's public names, so that callers write ``from growcli import recipe as rc``.
 from .blocks import (  # noqa: F401
     MESH_SUFFIXES,
+    MIN_LENGTH,
     NAME_PATTERN,
+    QUANTITIES,
+    SCENE_EXTENT,
     Direction,
     Kernel,
     Name,
-    NonNegFloat,
-    PosFloat,
-    PosInt,
+    Quantity,
     Size3,
     UnitFloat,
     Vec3,

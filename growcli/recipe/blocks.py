@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import (
@@ -27,10 +28,7 @@ NAME_PATTERN = r"^[A-Za-z0-9_.-]+$"
 MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".glb", ".gltf")
 
 Name = Annotated[str, StringConstraints(pattern=NAME_PATTERN)]
-PosFloat = Annotated[float, Field(gt=0)]
-NonNegFloat = Annotated[float, Field(ge=0)]
 UnitFloat = Annotated[float, Field(ge=0, le=1)]
-PosInt = Annotated[int, Field(ge=1)]
 Kernel = Literal["gaussian", "smooth", "linear", "constant"]
 
 
@@ -79,9 +77,103 @@ def _run_stem(v: str) -> str:
 
 RUN_NAME_MAX = 64
 RunName = Annotated[Name, AfterValidator(_run_stem)]
-Vec3 = Annotated[list[float], AfterValidator(_vec3)]
-Direction = Annotated[list[float], AfterValidator(_vec3), AfterValidator(_nonzero)]
-Size3 = Annotated[list[float], AfterValidator(_vec3), AfterValidator(_positive3)]
+
+
+# --------------------------------------------------------------------------------------------
+# Physical ranges: every number of a recipe is in a finite, documented range (docs/recipes.md,
+# "Ranges"), so what validates is something the engine can compute with. growcli has no units,
+# but float64 does: a length of 1e-320 is a denormal that makes the stiffness exactly singular,
+# a point at 1e300 squares to infinity. Lengths and positions are bounded by one scene extent.
+# --------------------------------------------------------------------------------------------
+
+SCENE_EXTENT = 1e4  # model units: every coordinate within ±SCENE_EXTENT, every length at most it
+MIN_LENGTH = 1e-6  # model units: 10 decades below the extent, float64 keeps ~6 digits in every strain
+MAX_TIME = 1e6  # recipe time units
+MIN_TIME = 1e-6
+MAX_INDEX = 10**9  # vertex numbers (beyond any mesh limits.max_vertices allows)
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A kind of number and its range ``[lo, hi]`` (the rows of docs/recipes.md, "Ranges")."""
+
+    name: str  # the row's name
+    what: str  # in messages: "a length"
+    lo: float
+    hi: float
+    unit: str = ""
+
+    def __call__(self, v: float) -> float:
+        if not self.lo <= v <= self.hi:
+            unit = f" {self.unit}" if self.unit else ""
+            raise _check("", f"got {v:g} (expected {self.what} in [{self.lo:g}, {self.hi:g}]{unit})")
+        return v
+
+    def type(self, **sign: float) -> Any:
+        """The float type of this quantity; ``sign`` (``gt=0``, ``ge=0``) keeps the plainer
+        message for a value of the wrong sign."""
+        return Annotated[float, Field(**sign), AfterValidator(self)] if sign else Annotated[float, AfterValidator(self)]
+
+
+QUANTITIES: dict[str, Quantity] = {q.name: q for q in (
+    Quantity("length", "a length", MIN_LENGTH, SCENE_EXTENT, "model units"),
+    Quantity("coordinate", "a coordinate", -SCENE_EXTENT, SCENE_EXTENT, "model units"),
+    Quantity("time", "a time", 0.0, MAX_TIME, "time units"),
+    Quantity("signed time", "a time offset", -MAX_TIME, MAX_TIME, "time units"),
+    Quantity("time span", "a time span", MIN_TIME, MAX_TIME, "time units"),
+    Quantity("pace", "a pace", 1 / MAX_TIME, 1 / MIN_TIME, "per time unit"),
+    Quantity("growth factor", "a growth factor", 1e-3, 1e3, "per time unit"),
+    Quantity("angle", "an angle", -3600.0, 3600.0, "degrees (or degrees per time unit)"),
+    Quantity("modulus", "a modulus", 1e-9, 1e12, "force per area"),
+    Quantity("pressure", "a pressure", -1e12, 1e12, "force per area"),
+    Quantity("stiffness ratio", "a stiffness ratio", 1e-6, 1e6),
+    Quantity("tolerance", "a tolerance", 1e-16, 1.0),
+    Quantity("force tolerance", "a force tolerance", 1e-16, 1e3),
+    Quantity("ratio", "a ratio", 0.0, 1e3),
+    Quantity("weight", "a weight", 1e-6, 1e6),
+    Quantity("bound", "a bound", -1e9, 1e9),
+    Quantity("seconds", "a number of seconds", 1e-3, 1e7, "seconds"),
+    Quantity("scale", "a scale", 1e-9, 1e9, "metres per model unit"),
+)}
+
+Length = QUANTITIES["length"].type(gt=0)
+Coordinate = QUANTITIES["coordinate"].type()
+Instant = QUANTITIES["time"].type(ge=0)
+SignedTime = QUANTITIES["signed time"].type()
+TimeSpan = QUANTITIES["time span"].type(gt=0)
+Pace = QUANTITIES["pace"].type(gt=0)
+Factor = QUANTITIES["growth factor"].type(gt=0)
+Angle = QUANTITIES["angle"].type()
+Modulus = QUANTITIES["modulus"].type(gt=0)
+Pressure = QUANTITIES["pressure"].type()
+NonNegPressure = QUANTITIES["pressure"].type(ge=0)
+StiffnessRatio = QUANTITIES["stiffness ratio"].type(gt=0)
+Tolerance = QUANTITIES["tolerance"].type(gt=0)
+ForceTolerance = QUANTITIES["force tolerance"].type(gt=0)
+Ratio = QUANTITIES["ratio"].type(ge=0)
+Weight = QUANTITIES["weight"].type(gt=0)
+BoundValue = QUANTITIES["bound"].type()
+Seconds = QUANTITIES["seconds"].type(gt=0)
+Scale = QUANTITIES["scale"].type(gt=0)
+Index = Annotated[int, Field(ge=0, le=MAX_INDEX)]
+
+
+def count(lo: int, hi: int) -> Any:
+    """An integer in ``[lo, hi]``."""
+    return Annotated[int, Field(ge=lo, le=hi)]
+
+
+def _direction(v: list[float]) -> list[float]:
+    # its squared norm must neither underflow (a zero direction) nor overflow
+    if max(abs(x) for x in v) < MIN_LENGTH:
+        raise _check("", f"got {v} (expected a direction with a component of at least {MIN_LENGTH:g} in size)")
+    return v
+
+
+Vec3 = Annotated[list[Coordinate], AfterValidator(_vec3)]
+Direction = Annotated[list[Coordinate], AfterValidator(_vec3), AfterValidator(_nonzero), AfterValidator(_direction)]
+Size3 = Annotated[list[float], AfterValidator(_vec3), AfterValidator(_positive3),
+                  AfterValidator(lambda v: [QUANTITIES["length"](x) for x in v])]
 
 
 _TAGS: set[str] = set()  # union tags, stripped from pydantic locs to give user paths

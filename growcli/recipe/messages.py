@@ -130,7 +130,8 @@ def _message(err: dict) -> tuple[str, str]:
     bounds = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
     if typ in bounds:
         bound = next(iter(ctx.values()))
-        return f"got {got} (expected {bounds[typ]} {bound:g})", "value"
+        return f"got {got} (expected {bounds[typ]} {bound:,})" if isinstance(bound, int) else \
+            f"got {got} (expected {bounds[typ]} {bound:g})", "value"
     if typ == "too_short":
         n = ctx.get("actual_length")
         return f"got {n} item{'s' * (n != 1)} (expected at least {ctx.get('min_length')})", "value"

@@ -16,14 +16,22 @@ from pydantic import (
 )
 
 from .blocks import (
+    Angle,
+    BoundValue,
     Direction,
+    Factor,
+    Instant,
     Kernel,
+    Length,
     Name,
-    NonNegFloat,
-    PosFloat,
-    PosInt,
     RunName,
+    Scale,
+    Seconds,
+    StiffnessRatio,
+    TimeSpan,
     Vec3,
+    Weight,
+    count,
     _check,
     _keyed,
     _Model,
@@ -88,7 +96,7 @@ class HalfSpace(_Model):
 class Capsule(_Model):
     a: Vec3
     b: Vec3
-    radius: PosFloat
+    radius: Length
 
 
 class PlaneCollider(_Model):
@@ -113,19 +121,27 @@ Collider = _keyed(
 )
 
 
+MAX_RINGS = 64  # contact.rings: beyond the ring budget at any mesh size (limits, below)
+MAX_SPLIT = 16  # children of one split
+MAX_RULE_DEPTH = 64
+MAX_RULE_TOOLS = 4096
+MAX_VERTICES = 100_000_000
+MIN_ARC = 0.1  # degrees: an arc's control points must not coincide
+
+
 class Contact(_Model):
     """Self-contact: folds repel instead of passing through each other."""
 
     enabled: bool = False
-    distance: PosFloat | None = None  # default: half of mesh.edge
-    stiffness: PosFloat = 10.0  # relative to young · thickness / edge
-    rings: Annotated[int, Field(ge=0)] = 3
+    distance: Length | None = None  # default: half of mesh.edge
+    stiffness: StiffnessRatio = 10.0  # relative to young · thickness / edge
+    rings: count(0, MAX_RINGS) = 3
 
 
 class Split(_Model):
     tool: Name
-    into: Annotated[int, Field(ge=2)]
-    spread: PosFloat
+    into: count(2, MAX_SPLIT)
+    spread: Length
 
 
 class ToolRef(_Model):
@@ -133,17 +149,17 @@ class ToolRef(_Model):
 
 
 class SplitEvent(_Model):
-    at: NonNegFloat
+    at: Instant
     split: Split
 
 
 class StopEvent(_Model):
-    at: NonNegFloat
+    at: Instant
     stop: ToolRef
 
 
 class StartEvent(_Model):
-    at: NonNegFloat
+    at: Instant
     start: ToolRef
 
 
@@ -155,8 +171,8 @@ def event_action(ev: SplitEvent | StopEvent | StartEvent) -> str:
 
 
 class Limits(_Model):
-    max_vertices: PosInt = 200_000
-    max_seconds: PosFloat = 3600.0
+    max_vertices: count(1, MAX_VERTICES) = 200_000
+    max_seconds: Seconds = 3600.0
     # a frame whose mesh self-intersects: a warning (status done_with_warnings), accepted, or a failure
     intersections: Literal["warn", "allow", "fail"] = "warn"
 
@@ -181,10 +197,10 @@ def _pick_preview(v: Any) -> str | None:
 class Output(_Model):
     formats: Annotated[list[Literal[FORMATS]], Field(min_length=1)] = ["ply"]  # type: ignore[valid-type]
     attributes: list[Literal["growth", "strain", "age", "rest_ratio"]] = []
-    lod: list[Annotated[float, Field(gt=0, lt=1)]] = []
+    lod: list[Annotated[float, Field(gt=0, lt=1)]] = []  # kept faces: the LOD builder keeps at least one
     # metres per recipe length unit (docs/manifest.md, "Axes and units"): GLB is scaled to metres,
     # USD records it as metersPerUnit, the other formats as a comment
-    meters_per_unit: PosFloat = 1.0
+    meters_per_unit: Scale = 1.0
     preview: Annotated[
         Union[Annotated[bool, Tag(_tag("bool"))], Annotated[Preview, Tag(_tag("preview"))]],  # noqa: UP007 - tagged members
         Discriminator(
@@ -220,8 +236,8 @@ class Output(_Model):
 class Bounds(_Model):
     """A condition ``min <= value <= max`` (either side optional, not both)."""
 
-    min: float | None = None
-    max: float | None = None
+    min: BoundValue | None = None
+    max: BoundValue | None = None
 
     @model_validator(mode="after")
     def _order(self):
@@ -233,10 +249,10 @@ class Bounds(_Model):
 
 
 class RuleSplit(_Model):
-    into: Annotated[int, Field(ge=1, le=16)]
+    into: count(1, MAX_SPLIT)
     angle: Annotated[float, Field(gt=0, le=180)] | None = None  # None: 360 / into, evenly around
-    spread: PosFloat
-    divergence: float | None = None  # None: a random phase from the tool's stream
+    spread: Length
+    divergence: Angle | None = None  # None: a random phase from the tool's stream
     keep: bool = False  # the spot stays and the children are laterals beside it
 
     @model_validator(mode="after")
@@ -252,23 +268,23 @@ class RuleSplit(_Model):
 
 class RuleSpawn(_Model):
     name: Name = "leaf"
-    distance: PosFloat
-    arc: Annotated[float, Field(gt=0, le=360)] = 180.0
-    heading: float = 0.0
-    divergence: float = 0.0
+    distance: Length
+    arc: Annotated[float, Field(ge=MIN_ARC, le=360)] = 180.0
+    heading: Angle = 0.0
+    divergence: Angle = 0.0
     plane: Literal["normal", "vertical"] = "normal"
-    radius: PosFloat
+    radius: Length
     kernel: Kernel = "gaussian"
-    d_tangent: PosFloat = 1.0
-    d_normal: PosFloat = 1.0
+    d_tangent: Factor = 1.0
+    d_normal: Factor = 1.0
     normalize: Normalize | None = None
-    duration: PosFloat | None = None  # None: the leaf curve grows until the end of the run
+    duration: TimeSpan | None = None  # None: the leaf curve grows until the end of the run
 
 
 class RuleSet(_Model):
     growth: TensorGrowth | None = None
-    radius: PosFloat | None = None
-    twist: float | None = None
+    radius: Length | None = None
+    twist: Angle | None = None
     symbol: Name | None = None
 
     @model_validator(mode="after")
@@ -282,17 +298,17 @@ class RuleLeaf(_Model):
     """A leaf blade (growcli/tools/leaves.py): a thin flat sheet pinned beside the apex that grows."""
 
     name: Name = "leaf"
-    distance: PosFloat  # geodesic distance from the apex to the blade's stem anchor
-    heading: float = 0.0  # offset from the spot's heading (degrees)
+    distance: Length  # geodesic distance from the apex to the blade's stem anchor
+    heading: Angle = 0.0  # offset from the spot's heading (degrees)
     jitter: Annotated[float, Field(ge=0, le=180)] = 0.0  # random heading offset in [-jitter, jitter]
-    divergence: float = 0.0  # the spot's heading turns by this after each leaf (137.5: spiral)
+    divergence: Angle = 0.0  # the spot's heading turns by this after each leaf (137.5: spiral)
     angle: Annotated[float, Field(gt=0, le=150)] = 55.0  # between the stem axis and the blade
-    length: PosFloat  # of the blade when it appears
-    width: PosFloat
-    gap: PosFloat | None = None  # off the stem surface; default: the contact distance
+    length: Length  # of the blade when it appears
+    width: Length
+    gap: Length | None = None  # off the stem surface; default: the contact distance
     droop: Annotated[float, Field(ge=-90, le=90)] = 0.0  # degrees the midline arches down, base to tip
-    growth: PosFloat = 1.5  # isotropic length factor per unit time
-    duration: PosFloat | None = None  # None: the blade grows until the end of the run
+    growth: Factor = 1.5  # isotropic length factor per unit time
+    duration: TimeSpan | None = None  # None: the blade grows until the end of the run
 
 
 RULE_ACTIONS = ("split", "spawn", "stop", "set", "leaf")
@@ -307,7 +323,7 @@ class Production(_Model):
     tools: Bounds | None = None
     clearance: Bounds | None = None  # distance from the anchor to the nearest other enabled spot's
     descendants: Bounds | None = None  # enabled spots made by this one's splits (apical dominance)
-    weight: PosFloat = 1.0
+    weight: Weight = 1.0
     split: RuleSplit | None = None
     spawn: RuleSpawn | None = None
     leaf: RuleLeaf | None = None
@@ -328,8 +344,8 @@ class Production(_Model):
 
 
 class RuleLimits(_Model):
-    max_depth: Annotated[int, Field(ge=0)] = 6
-    max_tools: PosInt = 64
+    max_depth: count(0, MAX_RULE_DEPTH) = 6
+    max_tools: count(1, MAX_RULE_TOOLS) = 64
     on_limit: Literal["stop", "prune"] = "stop"
 
 

@@ -23,13 +23,24 @@ from pydantic import (
 
 from .blocks import (
     MESH_SUFFIXES,
+    QUANTITIES,
+    Angle,
+    Coordinate,
     Direction,
-    NonNegFloat,
-    PosFloat,
-    PosInt,
+    Factor,
+    Index,
+    Length,
+    Modulus,
+    NonNegPressure,
+    Pressure,
+    Ratio,
     Size3,
+    TimeSpan,
+    Tolerance,
+    ForceTolerance,
     UnitFloat,
     Vec3,
+    count,
     _check,
     _omit_defaults,
     _keyed,
@@ -50,7 +61,7 @@ SHAPES = ("icosphere", "disc", "rectangle", "cylinder", "triangle")
 
 class _Primitive(_Model):
     shape: str  # narrowed to a Literal by each shape; declared here so it is dumped first
-    edge: PosFloat = Field(description="target edge length of the initial mesh")
+    edge: Length = Field(description="target edge length of the initial mesh")
 
     def _extents(self) -> dict[str, float]:
         """The sizes ``edge`` may not exceed (the limits of growcli.primitives)."""
@@ -74,7 +85,7 @@ class _Primitive(_Model):
 
 class Icosphere(_Primitive):
     shape: Literal["icosphere"]
-    radius: PosFloat = 1.0
+    radius: Length = 1.0
 
     def _extents(self):
         return {"diameter": 2 * self.radius}
@@ -82,7 +93,7 @@ class Icosphere(_Primitive):
 
 class Disc(_Primitive):
     shape: Literal["disc"]
-    radius: PosFloat = 1.0
+    radius: Length = 1.0
 
     def _extents(self):
         return {"diameter": 2 * self.radius}
@@ -90,8 +101,8 @@ class Disc(_Primitive):
 
 class Rectangle(_Primitive):
     shape: Literal["rectangle"]
-    width: PosFloat = 1.0
-    height: PosFloat = 1.0
+    width: Length = 1.0
+    height: Length = 1.0
 
     def _extents(self):
         return {"smaller side": min(self.width, self.height)}
@@ -101,8 +112,8 @@ class Cylinder(_Primitive):
     """An open tube along +z from z=0 to z=height."""
 
     shape: Literal["cylinder"]
-    radius: PosFloat = 1.0
-    height: PosFloat = 1.0
+    radius: Length = 1.0
+    height: Length = 1.0
 
     def _extents(self):
         return {"height": self.height, "diameter": 2 * self.radius}
@@ -112,7 +123,7 @@ class Triangle(_Primitive):
     """An equilateral triangle of side ``size``."""
 
     shape: Literal["triangle"]
-    size: PosFloat = 1.0
+    size: Length = 1.0
 
     def _extents(self):
         return {"size": self.size}
@@ -133,7 +144,7 @@ def _recipe_file(v: Any, info: ValidationInfo) -> Path:
 
 class FileMesh(_Model):
     file: Path = Field(description="mesh file, relative to the recipe's folder")
-    edge: PosFloat
+    edge: Length
 
     @field_validator("file", mode="before")
     @classmethod
@@ -189,28 +200,38 @@ OPEN_SHAPES = ("disc", "rectangle", "cylinder", "triangle")
 
 
 class Plasticity(_Model):
-    threshold: NonNegFloat
+    threshold: Ratio
     rate: UnitFloat
 
 
 class Material(_Model):
-    young: PosFloat = 1.0
+    young: Modulus = 1.0
     poisson: Annotated[float, Field(ge=0, lt=0.5)] = 0.3
-    thickness: PosFloat = 0.02
+    thickness: Length = 0.02
     bending: Literal["hinge", "mean_curvature"] = "hinge"
-    pressure: float = 0.0
+    pressure: Pressure = 0.0
     pressure_mode: Literal["follower", "volume"] = "follower"
-    compression_pressure: NonNegFloat = 0.0
+    compression_pressure: NonNegPressure = 0.0
     plasticity: Plasticity | None = None
     curvature_plasticity: UnitFloat = 0.0
 
+    @model_validator(mode="after")
+    def _loads(self):
+        # A pressure beyond the Young's modulus strains a shell by more than its radius over its
+        # thickness: past any material, and a solve that cannot move (it stalls on its first step).
+        for k in ("pressure", "compression_pressure"):
+            p = getattr(self, k)
+            if abs(p) > self.young:
+                raise _check(k, f"got {p:g}, more than young = {self.young:g} in size (expected |{k}| <= young)")
+        return self
+
 
 class FramesEvery(_Model):
-    every: PosFloat
+    every: TimeSpan
 
 
 class FramesCount(_Model):
-    count: PosInt
+    count: count(1, 1_000_000)
 
 
 Frames = _keyed([("every", FramesEvery), ("count", FramesCount)], what="frames")
@@ -226,8 +247,8 @@ def _whole(x: float) -> int | None:
 
 
 class Time(_Model):
-    duration: PosFloat
-    step: PosFloat
+    duration: TimeSpan
+    step: TimeSpan
     frames: Frames | None = None  # default: one frame at the end
 
     @model_validator(mode="after")
@@ -289,33 +310,33 @@ class Time(_Model):
 
 class Solver(_Model):
     method: Literal["lbfgs", "ncg"] = "lbfgs"
-    tolerance: PosFloat = 1e-9
-    force_tolerance: PosFloat = 1e-6
-    max_iterations: PosInt = 500
-    substeps: PosInt = 4
-    perturbation: NonNegFloat = 1e-6
+    tolerance: Tolerance = 1e-9
+    force_tolerance: ForceTolerance = 1e-6
+    max_iterations: count(1, 1_000_000) = 500
+    substeps: count(1, 1000) = 4
+    perturbation: UnitFloat = 1e-6
 
 
 class Remesh(_Model):
     enabled: bool = True
-    edge: PosFloat | None = None  # default: mesh.edge
+    edge: Length | None = None  # default: mesh.edge
     # Split above split_ratio·edge, collapse below collapse_ratio·edge; 1 in between keeps the
     # target inside the accepted band (so split_ratio > collapse_ratio always holds).
-    split_ratio: Annotated[float, Field(gt=1)] = 4 / 3
+    split_ratio: Annotated[float, Field(gt=1, le=10)] = 4 / 3
     # 0.6, not Botsch & Kobbelt's 0.8: the halves of a split edge (2/3 h) must not be collapse
     # candidates, or splits and collapses undo each other and every collapse strains the rest state.
     collapse_ratio: Annotated[float, Field(gt=0, lt=1)] = 0.6
-    every: PosInt = 1
+    every: count(1, 1_000_000) = 1
 
 
 class UniformGrowth(_Model):
-    uniform: PosFloat
+    uniform: Factor
 
 
 class TensorGrowth(_Model):
-    d1: PosFloat
-    d2: PosFloat
-    angle: float = 0.0
+    d1: Factor
+    d2: Factor
+    angle: Angle = 0.0
 
 
 class GlobalTensorGrowth(TensorGrowth):
@@ -348,7 +369,7 @@ class ApexSel(_Model):
 
 
 class VertexSel(_Model):
-    vertex: Annotated[int, Field(ge=0)]
+    vertex: Index
 
 
 _SELECTORS = [("point", PointSel), ("apex", ApexSel), ("vertex", VertexSel)]
@@ -366,7 +387,7 @@ class AllRegion(_Model):
 
 
 class BoundaryBand(_Model):
-    within: PosFloat
+    within: Length
 
 
 class BoundaryRegion(_Model):
@@ -375,8 +396,8 @@ class BoundaryRegion(_Model):
 
 class HeightBand(_Model):
     axis: Direction = [0.0, 0.0, 1.0]
-    min: float | None = None
-    max: float | None = None
+    min: Coordinate | None = None
+    max: Coordinate | None = None
 
     @model_validator(mode="after")
     def _order(self):
@@ -393,9 +414,9 @@ class HeightRegion(_Model):
 
 class SectorBand(_Model):
     axis: Direction = [0.0, 0.0, 1.0]
-    center: float = 0.0
+    center: Angle = 0.0
     width: Annotated[float, Field(gt=0, le=360)]
-    repeat: PosInt = 1
+    repeat: count(1, 360) = 1
 
 
 class SectorRegion(_Model):
@@ -404,7 +425,7 @@ class SectorRegion(_Model):
 
 class Ball(_Model):
     center: Vec3
-    radius: PosFloat
+    radius: Length
 
 
 class SphereRegion(_Model):
@@ -421,12 +442,12 @@ class BoxRegion(_Model):
 
 
 class VerticesRegion(_Model):
-    vertices: Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=1)]
+    vertices: Annotated[list[Index], Field(min_length=1)]
 
 
 class Near(_Model):
     at: Selector
-    radius: PosFloat
+    radius: Length
 
 
 class NearRegion(_Model):
@@ -456,9 +477,10 @@ class ImageProjection(_Model):
     axis: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
     center: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     size: Annotated[
-        list[float], BeforeValidator(_size2), Field(min_length=2, max_length=2), AfterValidator(_pair_positive)
+        list[float], BeforeValidator(_size2), Field(min_length=2, max_length=2), AfterValidator(_pair_positive),
+        AfterValidator(lambda v: [QUANTITIES["length"](x) for x in v]),
     ] = Field(default_factory=lambda: [1.0, 1.0])
-    offset: Annotated[list[float], Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [0.0, 0.0])
+    offset: Annotated[list[Coordinate], Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [0.0, 0.0])
     wrap: Literal["repeat", "clamp"] = "repeat"
 
     @field_validator("file", mode="before")

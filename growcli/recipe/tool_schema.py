@@ -3,8 +3,11 @@
 
 from __future__ import annotations
 
+import math
+import sys
 from typing import Annotated, Any, Literal
 
+from pydantic_core import PydanticCustomError
 from pydantic import (
     AfterValidator,
     BeforeValidator,
@@ -15,11 +18,21 @@ from pydantic import (
 
 from .. import expr
 from .blocks import (
+    MAX_TIME,
+    QUANTITIES,
+    Angle,
+    Coordinate,
     Direction,
+    Factor,
+    Instant,
     Kernel,
+    Length,
     Name,
-    NonNegFloat,
-    PosFloat,
+    Pace,
+    Ratio,
+    SignedTime,
+    StiffnessRatio,
+    TimeSpan,
     UnitFloat,
     Vec3,
     _check,
@@ -35,8 +48,8 @@ from .sections import TEXTURE_CHANNELS, ImageProjection, Region, Selector, Tenso
 
 
 class Window(_Model):
-    start: NonNegFloat = 0.0
-    duration: PosFloat | None = None  # None: until the end of the run
+    start: Instant = 0.0
+    duration: TimeSpan | None = None  # None: until the end of the run
 
 
 class Keys(_Model):
@@ -48,6 +61,8 @@ class Keys(_Model):
         for i, (t, v) in enumerate(self.keys):
             if t < 0:
                 raise _check(f"keys.{i}", f"time {t:g} is negative (expected >= 0)")
+            if t > MAX_TIME:
+                raise _check(f"keys.{i}", f"time {t:g} is past {MAX_TIME:g} (expected a time in [0, {MAX_TIME:g}])")
             if not 0 <= v <= 1:
                 raise _check(f"keys.{i}", f"intensity {v:g} is outside [0, 1]")
             if i and t <= self.keys[i - 1][0]:
@@ -67,10 +82,10 @@ class _Tool(_Model):
 
 class Spot(_Tool):
     at: Selector
-    radius: PosFloat
+    radius: Length
     kernel: Kernel = "gaussian"
     growth: TensorGrowth
-    twist: float = 0.0
+    twist: Angle = 0.0
     # None: `angle` from the radial direction (geodesic polar frame); a direction: from that world
     # direction projected into each tangent plane (a spot that is not symmetric about its anchor)
     frame: Direction | None = None
@@ -83,14 +98,14 @@ class Spot(_Tool):
 
 
 class Normalize(_Model):
-    factor: NonNegFloat = 1.0
+    factor: Ratio = 1.0
 
 
 class Around(_Model):
     apex: Direction
-    distance: PosFloat
-    arc: Annotated[float, Field(gt=0, le=360)] = 360.0
-    heading: float = 0.0
+    distance: Length
+    arc: Annotated[float, Field(ge=0.1, le=360)] = 360.0
+    heading: Angle = 0.0
     plane: Literal["normal", "vertical"] = "normal"
 
 
@@ -98,14 +113,14 @@ class Curve(_Tool):
     points: Annotated[list[Selector], Field(min_length=2)] | None = None
     around: Around | None = None
     closed: bool | None = None  # default: False for points, arc == 360 for around
-    radius: PosFloat
+    radius: Length
     kernel: Kernel = "gaussian"
-    d_tangent: PosFloat = 1.0
-    d_normal: PosFloat = 1.0
+    d_tangent: Factor = 1.0
+    d_normal: Factor = 1.0
     normalize: Normalize | None = None
     intensity: Annotated[list[UnitFloat], Field(min_length=1)] | None = None
-    time_offset: Annotated[list[float], Field(min_length=1)] | None = None
-    pace: Annotated[list[PosFloat], Field(min_length=1)] | None = None
+    time_offset: Annotated[list[SignedTime], Field(min_length=1)] | None = None
+    pace: Annotated[list[Pace], Field(min_length=1)] | None = None
 
     @model_validator(mode="after")
     def _shape(self):
@@ -132,7 +147,7 @@ def _channel_shorthand(v: Any) -> Any:
 
 class TextureChannel(_Model):
     channel: Literal[TEXTURE_CHANNELS]  # type: ignore[valid-type]
-    range: Annotated[list[float], Field(min_length=2, max_length=2)] | None = None  # None: the value's default
+    range: Annotated[list[Coordinate], Field(min_length=2, max_length=2)] | None = None  # None: the value's default
 
 
 TexChannel = Annotated[TextureChannel, BeforeValidator(_channel_shorthand)]
@@ -153,6 +168,13 @@ class TextureChannels(_Model):
             ch = getattr(self, k)
             if ch is not None and ch.range is not None and min(ch.range) <= 0:
                 raise _check(f"{k}.range", f"got {ch.range} (expected expansion factors > 0)")
+            if ch is not None and ch.range is not None:
+                for j, x in enumerate(ch.range):
+                    _in_range(QUANTITIES["growth factor"], x, f"{k}.range.{j}")
+        ch = self.angle
+        if ch is not None and ch.range is not None:
+            for j, x in enumerate(ch.range):
+                _in_range(QUANTITIES["angle"], x, f"angle.range.{j}")
         ch = self.intensity
         if ch is not None and ch.range is not None and not all(0 <= x <= 1 for x in ch.range):
             raise _check("intensity.range", f"got {ch.range} (expected intensities in [0, 1])")
@@ -170,16 +192,40 @@ def _expression(v: Any) -> Any:
     return v
 
 
+def _in_range(q, value: float, field: str) -> None:
+    """``value`` checked against quantity ``q``, reported at ``field`` (relative)."""
+    try:
+        q(value)
+    except PydanticCustomError as e:
+        raise _check(field, e.context["message"]) from None
+
+
+def _literals(node: expr.Node):
+    if node.kind == "num":
+        yield node
+    for a in node.args:
+        yield from _literals(a)
+
+
 def _parsed(v: str) -> str:
     try:
-        expr.parse(v)
+        ex = expr.parse(v)
     except expr.ExprError as e:
         raise _check("", e.oneline()) from None
+    # 1e400 reads as infinity: it would pass every check that compares, then poison the solve
+    for lit in _literals(ex.root):
+        if not math.isfinite(lit.value):
+            token = v[lit.col - 1:].split()[0][:20] if v[lit.col - 1:].strip() else v
+            raise _check("", f"the number {token!r} at column {lit.col} is not finite (expected a number of at most "
+                             f"{sys.float_info.max:.3g} in size)")
     return v
 
 
 Expression = Annotated[str, BeforeValidator(_expression), AfterValidator(_parsed)]
 FIELD_VALUES = ("d1", "d2", "angle", "intensity", "time_offset", "pace")
+# the range a constant field value is checked against (the tool value it replaces has that range)
+_FIELD_QUANTITY = {"d1": "growth factor", "d2": "growth factor", "angle": "angle", "time_offset": "signed time",
+                   "pace": "pace"}
 
 
 class Procedural(_Model):
@@ -218,6 +264,10 @@ class Procedural(_Model):
                     raise _check(k, e.oneline()) from None
                 if k in ("d1", "d2", "pace") and value <= 0:
                     raise _check(k, f"{text!r} is {value:g} (expected > 0)")
+                if k in _FIELD_QUANTITY:
+                    q = QUANTITIES[_FIELD_QUANTITY[k]]
+                    if not q.lo <= value <= q.hi:
+                        raise _check(k, f"{text!r} is {value:g} (expected {q.what} in [{q.lo:g}, {q.hi:g}])")
         return self
 
 
@@ -225,9 +275,9 @@ class PaintedPoint(_Model):
     """Values painted at one surface point, spread over the surface by :class:`Interpolate`."""
 
     at: Selector
-    d1: PosFloat | None = None
-    d2: PosFloat | None = None
-    angle: float | None = None  # degrees from the painted frame; 0 when d1, d2 are given without it
+    d1: Factor | None = None
+    d2: Factor | None = None
+    angle: Angle | None = None  # degrees from the painted frame; 0 when d1, d2 are given without it
     intensity: UnitFloat | None = None
 
     @model_validator(mode="after")
@@ -270,10 +320,10 @@ class Surface(_Tool):
     region: Region
     growth: TensorGrowth | None = None
     intensity: UnitFloat = 1.0
-    time_offset: float = 0.0
-    pace: PosFloat | None = None  # None: no end
+    time_offset: SignedTime = 0.0
+    pace: Pace | None = None  # None: no end
     rigid: bool = False
-    stiffness: PosFloat = 1.0
+    stiffness: StiffnessRatio = 1.0
     texture: Texture | None = None  # per-vertex values painted from an image (growcli/textures.py)
     field: Procedural | None = None  # per-vertex values from expressions (growcli/procedural.py)
     interpolate: Interpolate | None = None  # sparse painted values, spread by Laplace interpolation
