@@ -1,7 +1,8 @@
 """The ``growcli`` command line: parses, loads recipes and dispatches; no simulation here.
 
 Exit codes (docs/model.md §3, growcli/exitcodes.py): 0 done; 1 a run that failed, or an internal
-error; 2 a bad recipe or bad usage; 3 a batch where some variants failed.
+error; 2 a bad recipe or bad usage; 3 a batch where some variants failed; 4 an operating-system
+fault (disk full, read-only, permission).
 """
 
 from __future__ import annotations
@@ -235,6 +236,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt as e:
         print("growcli: interrupted", file=sys.stderr)
         return exit_code(e)
+    except OSError as e:  # a full disk, a read-only or forbidden folder: the system's fault, said so
+        from growcli.exitcodes import system_fault
+
+        print(f"growcli {args.command}: {system_fault(e)}", file=sys.stderr)
+        return Exit.SYSTEM
     except Exception as e:  # the last line of defence: a message, not a traceback
         ki = interrupt_behind(e)
         if ki is not None:  # an interrupt that landed inside a compiled kernel

@@ -1,7 +1,10 @@
-"""The process exit codes of every growcli command (docs/batch.md, README)."""
+"""The process exit codes of every growcli command (docs/batch.md, README), and the words for an
+operating-system fault."""
 
 from __future__ import annotations
 
+import errno
+import os
 from enum import IntEnum
 
 
@@ -10,3 +13,26 @@ class Exit(IntEnum):
     FAILED = 1  # a run that failed (diverged, over a budget), or an internal error
     USAGE = 2  # a bad recipe, option or input file
     SOME_FAILED = 3  # growcli batch: some variants failed
+    SYSTEM = 4  # the operating system refused: disk full, read-only file system, no permission, ...
+
+
+# The faults a user can act on, in their words (the rest keep the system's own message).
+_FAULTS = {
+    errno.ENOSPC: "the disk is full",
+    errno.EDQUOT: "the disk quota is exceeded",
+    errno.EROFS: "the file system is read-only",
+    errno.EACCES: "permission denied",
+    errno.EPERM: "operation not permitted",
+    errno.EMFILE: "too many open files",
+    errno.EIO: "an input/output error",
+}
+
+
+def system_fault(e: OSError) -> str:
+    """One line for an operating-system error: what happened, to which file, and its errno name
+    (``the disk is full (ENOSPC) writing out/x.ply``)."""
+    code = e.errno if e.errno is not None else -1
+    name = errno.errorcode.get(code, "")
+    what = _FAULTS.get(code) or (e.strerror or str(e) or type(e).__name__)
+    where = "" if e.filename is None else f" at {os.fsdecode(e.filename)}"
+    return f"{what}{f' ({name})' if name else ''}{where}"

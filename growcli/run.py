@@ -55,6 +55,18 @@ class SetupError(Exception):
     """A recipe that validated but does not fit its mesh (exit 2)."""
 
 
+# What a numerical failure inside the engine raises (a singular or indefinite factorisation, an
+# eigen-solve that does not converge, an overflow): the run diverged, it is not a bug of growcli.
+# Programming errors (TypeError, IndexError, ...) stay internal errors.
+_NUMERICAL = (ArithmeticError, np.linalg.LinAlgError, ValueError, RuntimeError)
+
+
+def _diverged(k: int, n: int, t1: float, e: BaseException) -> RunFailed:
+    what = f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
+    return RunFailed(f"diverged at step {k} of {n} (t={t1:g}): {what}; the mesh or its rest state degenerated "
+                     "(try a smaller time.step or gentler growth)")
+
+
 # ------------------------------------------------------------------------------------------------
 # Recipe -> engine
 
@@ -247,6 +259,7 @@ class _Totals:
     stop: str = ""
     energy: float = float("nan")
     capped: int = 0  # steps whose solve ended on the iteration cap: not equilibria
+    stalled: int = 0  # steps whose line search found no lower energy before the tolerances: not equilibria either
 
     def as_json(self) -> dict:
         d = asdict(self)
@@ -258,7 +271,8 @@ class _Totals:
         if not d:
             return cls()
         return cls(iterations=int(d["iterations"]), seconds=float(d["seconds"]), stop=str(d["stop"]),
-                   energy=float("nan") if d["energy"] is None else float(d["energy"]), capped=int(d.get("capped", 0)))
+                   energy=float("nan") if d["energy"] is None else float(d["energy"]), capped=int(d.get("capped", 0)),
+                   stalled=int(d.get("stalled", 0)))
 
 
 def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
@@ -277,6 +291,11 @@ def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
     except SetupError as e:
         print(f"growcli run: {recipe.source}: {e}", file=sys.stderr)
         return Exit.USAGE
+    except OSError as e:  # a full disk, a read-only or forbidden folder: the system's fault, said so
+        from .exitcodes import system_fault
+
+        print(f"growcli run: {recipe.name}: {system_fault(e)}", file=sys.stderr)
+        code = Exit.SYSTEM
     except KeyboardInterrupt as e:
         code = exit_code(e)
         print(f"growcli run: {recipe.name} interrupted by {signal.Signals(code - 128).name}; continue with --resume",
@@ -338,6 +357,10 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
             raise SetupError(str(e)) from e
         surf = apply_constraints(recipe, surf)
         check_colliders_clear(cfg.colliders, surf.V)
+        try:  # a mesh file's size is known only now
+            _check_ring_budget(len(surf.V), cfg, recipe.limits)
+        except RunFailed as e:
+            raise SetupError(f"contact.rings: {e}") from None
         rng = np.random.default_rng(recipe.seed)
         start = 0
         since = _Totals()
@@ -363,22 +386,30 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
                 logM = tools.log_metric(surf, t0, t.step)
             except ValueError as e:  # a painted value gone bad mid-run (a field at a remeshed vertex)
                 raise RunFailed(str(e)) from e
-            surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1, stiffness=tools.stiffness(surf))
-            for record in tools.apply_events(surf, t0, t1, rng):
+            try:
+                surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1, stiffness=tools.stiffness(surf))
+                records = tools.apply_events(surf, t0, t1, rng)
+            except _NUMERICAL as e:
+                raise _diverged(k, t.n_steps, t1, e) from e
+            for record in records:
                 derivation.append(record)
                 progress.event("event", **record)
             if engine is not None:
                 fired = len(rule_log)
-                _apply_rules(engine, tools, surf, t1, rule_log)
+                try:
+                    _apply_rules(engine, tools, surf, t1, rule_log)
+                except _NUMERICAL as e:
+                    raise _diverged(k, t.n_steps, t1, e) from e
                 for record in rule_log[fired:]:
                     progress.event("rule", **record)
             since.iterations += rep.solve.iterations
             since.seconds += rep.seconds
             since.stop, since.energy = rep.solve.stop, rep.solve.energy
             since.capped += rep.solve.stop == "max_iterations"
+            since.stalled += rep.solve.stop == "stalled"
             progress.event("step", step=k, time=t1, vertices=len(surf.V), energy=rep.solve.energy,
                            iterations=rep.solve.iterations, stop=rep.solve.stop, seconds=rep.seconds)
-            _check_budgets(surf, rep, limits, time.perf_counter() - t_start, cfg)
+            _check_budgets(surf, rep, limits, time.perf_counter() - t_start, cfg, k, t.n_steps, t1)
             if k in frame_steps:
                 index = frame_steps.index(k) + 1
                 written += _write_frame(recipe, out_dir, surf, tools, index, t1, since, manifest, index in wanted,
@@ -401,7 +432,15 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         progress.event("failed", reason=str(e))
         print(f"growcli run: {recipe.name} failed: {e}", file=sys.stderr)
         return Exit.FAILED
-    except Exception as e:  # a bug or an engine error: the manifest must not claim the run goes on
+    except OSError as e:  # the system's fault (a full disk, a read-only folder): said so, not a bug
+        from .exitcodes import system_fault
+
+        try:
+            manifest.fail(f"at step {k}: {system_fault(e)}")
+        except OSError:
+            pass  # the manifest cannot be written either (the same full disk)
+        raise
+    except Exception as e:  # a bug: the manifest must not claim the run goes on
         ki = interrupt_behind(e)
         if ki is not None:  # an interrupt that landed inside a compiled kernel
             what = signal.Signals(getattr(ki, "signum", signal.SIGINT)).name
@@ -424,16 +463,23 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
 
 
 def _check_capped(recipe, since: _Totals, what: str, warnings: list[str], progress) -> None:
-    """Steps whose solve ended on the iteration cap are not equilibria: a warning per frame, on
-    stderr and in the manifest (status ``done_with_warnings``), never plain success."""
-    if not since.capped:
-        return
-    cap = recipe.solver.max_iterations
-    text = f"{what}: {since.capped} step{'s' * (since.capped != 1)} ended on the iteration cap " \
-           f"(solver.max_iterations = {cap}): not an equilibrium"
-    warnings.append(text)
-    print(f"growcli run: warning: {recipe.name}: {text}", file=sys.stderr, flush=True)
-    progress.event("warning", capped_steps=since.capped, where=what)
+    """Steps whose solve ended on the iteration cap, or stalled (no step lowered the energy while
+    the forces were above the tolerance: a solve that cannot move ends where it started), are not
+    equilibria: a warning per frame, on stderr and in the manifest (status ``done_with_warnings``),
+    never plain success."""
+    if since.capped:
+        cap = recipe.solver.max_iterations
+        text = f"{what}: {since.capped} step{'s' * (since.capped != 1)} ended on the iteration cap " \
+               f"(solver.max_iterations = {cap}): not an equilibrium"
+        warnings.append(text)
+        print(f"growcli run: warning: {recipe.name}: {text}", file=sys.stderr, flush=True)
+        progress.event("warning", capped_steps=since.capped, where=what)
+    if since.stalled:
+        text = f"{what}: {since.stalled} step{'s' * (since.stalled != 1)} stalled (no step lowered the energy " \
+               "before the solver's tolerances were met): not an equilibrium"
+        warnings.append(text)
+        print(f"growcli run: warning: {recipe.name}: {text}", file=sys.stderr, flush=True)
+        progress.event("warning", stalled_steps=since.stalled, where=what)
 
 
 def _check_intersections(recipe, surf: Surface, index: int, time_: float, warnings: list[str], progress) -> None:
@@ -542,17 +588,29 @@ def _explain(args: RunOptions, rule_log: list[dict]) -> None:
     sys.stdout.flush()
 
 
-def _check_budgets(surf: Surface, rep, limits, elapsed: float, cfg: EngineConfig) -> None:
+def _check_budgets(surf: Surface, rep, limits, elapsed: float, cfg: EngineConfig, k: int, n: int, t1: float) -> None:
     if not np.isfinite(surf.V).all() or not math.isfinite(rep.solve.energy):
-        raise RunFailed("the solve diverged (non-finite positions or energy)")
+        raise RunFailed(f"diverged at step {k} of {n} (t={t1:g}): non-finite positions or energy")
     m = cfg.material
     area_scale = float(np.sum(surf.rest_len**2))  # ~ 2.3x the rest area: a size scale, not exact
     if abs(rep.solve.energy) > 1e6 * m.young * m.thickness * area_scale:
         raise RunFailed(f"energy blow-up ({rep.solve.energy:.3g}): strains far beyond any material")
     if len(surf.V) > limits.max_vertices:
         raise RunFailed(f"vertex budget exceeded: {len(surf.V)} > limits.max_vertices = {limits.max_vertices}")
+    _check_ring_budget(len(surf.V), cfg, limits)
     if elapsed > limits.max_seconds:
         raise RunFailed(f"time budget exceeded: {elapsed:.0f} s > limits.max_seconds = {limits.max_seconds:g}")
+
+
+def _check_ring_budget(n: int, cfg: EngineConfig, limits) -> None:
+    """Self-contact rebuilds its neighbour table on every step's mesh: refuse one over budget
+    before it is built (the initial primitive mesh was checked at validation)."""
+    if cfg.contact is None:
+        return
+    e = rc.ring_entries(n, cfg.contact.rings)
+    if e > limits.max_ring_entries:
+        raise RunFailed(f"contact budget exceeded: {cfg.contact.rings} rings on {n:,} vertices take about {e:,} "
+                        f"neighbour entries to build > limits.max_ring_entries = {limits.max_ring_entries:,}")
 
 
 def file_info(recipe: rc.Recipe, time_: float) -> io.FileInfo:

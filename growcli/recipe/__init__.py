@@ -79,6 +79,7 @@ from .schema import (  # noqa: F401
     StopEvent,
     ToolRef,
     event_action,
+    ring_entries,
 )
 from .sections import (  # noqa: F401
     MAX_STEPS,

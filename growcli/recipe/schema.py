@@ -12,6 +12,7 @@ from pydantic import (
     Field,
     PrivateAttr,
     Tag,
+    model_serializer,
     model_validator,
 )
 
@@ -35,6 +36,7 @@ from .blocks import (
     _check,
     _keyed,
     _Model,
+    _omit_defaults,
     _one_of,
     _tag,
 )
@@ -121,10 +123,10 @@ Collider = _keyed(
 )
 
 
-MAX_RINGS = 64  # contact.rings: beyond the ring budget at any mesh size (limits, below)
+MAX_RINGS = 64  # contact.rings; limits.max_ring_entries bounds their cost on the actual mesh
 MAX_SPLIT = 16  # children of one split
 MAX_RULE_DEPTH = 64
-MAX_RULE_TOOLS = 4096
+MAX_RULE_TOOLS = 256
 MAX_VERTICES = 100_000_000
 MIN_ARC = 0.1  # degrees: an arc's control points must not coincide
 
@@ -170,11 +172,28 @@ def event_action(ev: SplitEvent | StopEvent | StartEvent) -> str:
     return {SplitEvent: "split", StopEvent: "stop", StartEvent: "start"}[type(ev)]
 
 
+def ring_entries(n_vertices: int, rings: int) -> int:
+    """The work of building self-contact's table of near neighbours (each vertex with every vertex
+    within ``rings`` edges of it), in entries made over the ``rings`` expansions: a ``j``-ring holds
+    ``1 + 3 j (j + 1)`` vertices on a regular triangle mesh, at most ``n_vertices``. Measured on a
+    36,002-vertex icosphere: the last table within 0.2 % of its estimate at k = 3 and 8, 24 bytes
+    per entry of it at the peak, 0.08 µs per entry made."""
+    return n_vertices * (1 + sum(min(n_vertices, 1 + 3 * j * (j + 1)) for j in range(1, rings + 1)))
+
+
+RING_ENTRIES = 50_000_000  # default limits.max_ring_entries: about 4 s and at most 1.2 GB to build
+
+
 class Limits(_Model):
     max_vertices: count(1, MAX_VERTICES) = 200_000
     max_seconds: Seconds = 3600.0
     # a frame whose mesh self-intersects: a warning (status done_with_warnings), accepted, or a failure
     intersections: Literal["warn", "allow", "fail"] = "warn"
+    max_ring_entries: count(1, 50 * RING_ENTRIES) = RING_ENTRIES  # self-contact's neighbour table (ring_entries)
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_defaults(handler(self), self, max_ring_entries=RING_ENTRIES)
 
 
 FORMATS = ("ply", "obj", "glb", "stl")
@@ -390,6 +409,12 @@ class Recipe(_Model):
             if n > cap:
                 raise _check("mesh.edge", f"edge {self.mesh.edge:g} makes {n:,} vertices on this {self.mesh.shape}, "
                                           f"over limits.max_vertices = {cap:,} (raise it, e.g. --set limits.max_vertices={n})")
+            c, cap = self.contact, self.limits.max_ring_entries
+            if c.enabled and ring_entries(n, c.rings) > cap:
+                e = ring_entries(n, c.rings)
+                raise _check("contact.rings", f"{c.rings} rings on the initial {n:,} vertices take about {e:,} "
+                                              f"contact neighbour entries to build, over limits.max_ring_entries = {cap:,} "
+                                              f"(fewer rings, a coarser mesh, or --set limits.max_ring_entries={e})")
         return self
 
     @model_validator(mode="after")
