@@ -22,3 +22,32 @@ def run_cli(*args: str, timeout: float = 120) -> tuple[subprocess.CompletedProce
     rss = int(lines[-1].split()[1]) if lines and lines[-1].startswith("MAXRSS_KIB ") else -1
     done.stderr = "\n".join(lines[:-1] if rss >= 0 else lines) + "\n"
     return done, rss
+
+
+# Many command lines in one child, each with its own stderr, exit code, wall time and peak memory:
+# writing 5 to /proc/self/clear_refs resets VmHWM to the current resident size (Linux >= 4.0), so
+# each command's peak is its own, on top of what the interpreter already holds.
+_MANY = ("import contextlib, io, json, re, sys, time\nfrom growcli.cli import main\n"
+         "def hwm():\n    return int(re.search(r'VmHWM:\\s+(\\d+) kB', open('/proc/self/status').read())[1])\n"
+         "for line in sys.stdin:\n    argv = json.loads(line)\n"
+         "    open('/proc/self/clear_refs', 'w').write('5')\n"
+         "    base = hwm()\n    err, out = io.StringIO(), io.StringIO()\n    t0 = time.monotonic()\n"
+         "    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):\n"
+         "        try:\n            code = main(argv)\n        except BaseException as e:\n"
+         "            code = f'raised {type(e).__name__}: {e}'\n"
+         "    print(json.dumps({'argv': argv, 'code': code, 'stderr': err.getvalue(), 'stdout': out.getvalue(),\n"
+         "                      'seconds': time.monotonic() - t0, 'peak_kib': hwm(), 'base_kib': base}), flush=True)\n")
+
+
+def run_many(commands: list[list[str]], timeout: float = 600) -> list[dict]:
+    """Each of ``commands`` (growcli argument lists) run by ``growcli.cli.main`` in one new
+    interpreter, in order. Returns per command: ``code``, ``stderr``, ``stdout``, ``seconds``,
+    ``peak_kib`` (the process's peak resident memory during that command) and ``base_kib`` (its
+    resident memory when the command started)."""
+    import json
+
+    feed = "".join(json.dumps(c) + "\n" for c in commands)
+    done = subprocess.run([sys.executable, "-c", _MANY], input=feed, capture_output=True, text=True, timeout=timeout)
+    results = [json.loads(x) for x in done.stdout.splitlines() if x.startswith("{")]
+    assert len(results) == len(commands), done.stderr[-2000:]
+    return results

@@ -106,7 +106,7 @@ class Quantity:
     def __call__(self, v: float) -> float:
         if not self.lo <= v <= self.hi:
             unit = f" {self.unit}" if self.unit else ""
-            raise _check("", f"got {v:g} (expected {self.what} in [{self.lo:g}, {self.hi:g}]{unit})")
+            raise _check("", f"got {_describe(v)} (expected {self.what} in [{self.lo:g}, {self.hi:g}]{unit})")
         return v
 
     def type(self, **sign: float) -> Any:
@@ -123,7 +123,7 @@ QUANTITIES: dict[str, Quantity] = {q.name: q for q in (
     Quantity("time span", "a time span", MIN_TIME, MAX_TIME, "time units"),
     Quantity("pace", "a pace", 1 / MAX_TIME, 1 / MIN_TIME, "per time unit"),
     Quantity("growth factor", "a growth factor", 1e-3, 1e3, "per time unit"),
-    Quantity("angle", "an angle", -3600.0, 3600.0, "degrees (or degrees per time unit)"),
+    Quantity("angle", "an angle", -3600.0, 3600.0, "degrees"),
     Quantity("modulus", "a modulus", 1e-9, 1e12, "force per area"),
     Quantity("pressure", "a pressure", -1e12, 1e12, "force per area"),
     Quantity("stiffness ratio", "a stiffness ratio", 1e-6, 1e6),

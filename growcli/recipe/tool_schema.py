@@ -21,7 +21,6 @@ from .blocks import (
     MAX_TIME,
     QUANTITIES,
     Angle,
-    Coordinate,
     Direction,
     Factor,
     Instant,
@@ -147,7 +146,8 @@ def _channel_shorthand(v: Any) -> Any:
 
 class TextureChannel(_Model):
     channel: Literal[TEXTURE_CHANNELS]  # type: ignore[valid-type]
-    range: Annotated[list[Coordinate], Field(min_length=2, max_length=2)] | None = None  # None: the value's default
+    # None: the value's default; each value's range is checked by TextureChannels
+    range: Annotated[list[float], Field(min_length=2, max_length=2)] | None = None
 
 
 TexChannel = Annotated[TextureChannel, BeforeValidator(_channel_shorthand)]

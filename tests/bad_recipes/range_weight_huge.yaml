@@ -1,0 +1,10 @@
+# a production weight of 1e300.
+# expect: 10:28 rules.productions.0.weight | got the number 1e+300 (expected a weight in [1e-06, 1e+06])
+name: t
+mesh: {shape: icosphere, radius: 1.0, edge: 0.3}
+time: {duration: 1.0, step: 0.1}
+tools:
+  - spot: {name: tip, at: {apex: [0, 0, 1]}, radius: 0.5, growth: {d1: 1.5, d2: 1.5}}
+rules:
+  productions:
+    - {match: tip, weight: 1e300, stop: true}
