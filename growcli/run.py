@@ -85,6 +85,10 @@ def initial_surface(recipe: rc.Recipe) -> Surface:
             uv = primitive_uv(m.shape, V, **params)
     except (MeshError, ValueError, FileNotFoundError) as e:
         raise SetupError(f"mesh: {e}") from e
+    extent = float(np.max(np.abs(V))) if len(V) else 0.0
+    if not extent <= rc.SCENE_EXTENT:  # a file's coordinates, held to the recipe's range of positions
+        raise SetupError(f"mesh.file: coordinates up to {extent:g} in size, beyond the scene extent of "
+                         f"{rc.SCENE_EXTENT:g} model units (docs/recipes.md, \"Ranges\"; scale the mesh)")
     surf = Surface.from_mesh(V, F)
     fields = dict(surf.fields)
     if not isinstance(m, rc.FileMesh):

@@ -9,7 +9,6 @@ import errno
 import json
 import os
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +18,7 @@ from growcli import atomic, recipe as rc
 from growcli.cli import main
 from growcli.exitcodes import Exit
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from measured import run_cli, run_many  # noqa: E402
+from measured import run_cli, run_many
 
 BAD = Path(__file__).resolve().parent / "bad_recipes"
 CORPUS = sorted(BAD.glob("*.yaml"))
@@ -368,3 +366,17 @@ def test_other_commands_report_system_faults_too(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert code in (Exit.SYSTEM, Exit.USAGE) and "internal error" not in err, err
     assert "read-only" in err.lower()
+
+
+@pytest.mark.parametrize("first", ["1e6 0 0", "nan 0 0", "1e300 0 0"])
+def test_a_mesh_file_beyond_the_scene_extent_is_refused_at_setup(tmp_path, capsys, first):
+    obj = f"v {first}\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n"
+    (tmp_path / "far.obj").write_text(obj)
+    (tmp_path / "r.yaml").write_text("name: far\nmesh: {file: far.obj, edge: 0.5}\ntime: {duration: 0.1, step: 0.1}\n")
+    assert main(["run", str(tmp_path / "r.yaml"), "-o", str(tmp_path / "o"), "--quiet"]) == Exit.USAGE
+    err = capsys.readouterr().err
+    assert "internal error" not in err and "Traceback" not in err, err
+    assert f"{tmp_path / 'r.yaml'}: mesh" in err, err
+    if first == "1e6 0 0":  # the others the mesh reader refuses itself (non-finite areas, NaN)
+        assert "coordinates up to 1e+06 in size, beyond the scene extent of 10000 model units" in err, err
+    assert not (tmp_path / "o").exists()
