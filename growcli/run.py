@@ -61,7 +61,11 @@ class SetupError(Exception):
 _NUMERICAL = (ArithmeticError, np.linalg.LinAlgError, ValueError, RuntimeError)
 
 
-def _diverged(k: int, n: int, t1: float, e: BaseException) -> RunFailed:
+def _diverged(k: int, n: int, t1: float, e: BaseException) -> BaseException:
+    """The named failure for a numerical error of step ``k`` (or the interrupt behind it)."""
+    ki = interrupt_behind(e)
+    if ki is not None:  # an interrupt that landed inside a compiled kernel
+        return ki
     what = f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
     return RunFailed(f"diverged at step {k} of {n} (t={t1:g}): {what}; the mesh or its rest state degenerated "
                      "(try a smaller time.step or gentler growth)")

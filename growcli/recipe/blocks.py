@@ -91,6 +91,7 @@ MIN_LENGTH = 1e-6  # model units: 10 decades below the extent, float64 keeps ~6 
 MAX_TIME = 1e6  # recipe time units
 MIN_TIME = 1e-6
 MAX_INDEX = 10**9  # vertex numbers (beyond any mesh limits.max_vertices allows)
+MIN_ARC = 0.1  # degrees: an arc's control points must not coincide
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from .blocks import (
     Factor,
     Instant,
     Kernel,
+    MIN_ARC,
     Length,
     Name,
     RunName,
@@ -128,7 +129,6 @@ MAX_SPLIT = 16  # children of one split
 MAX_RULE_DEPTH = 64
 MAX_RULE_TOOLS = 256
 MAX_VERTICES = 100_000_000
-MIN_ARC = 0.1  # degrees: an arc's control points must not coincide
 
 
 class Contact(_Model):

@@ -19,6 +19,7 @@ from pydantic import (
 from .. import expr
 from .blocks import (
     MAX_TIME,
+    MIN_ARC,
     QUANTITIES,
     Angle,
     Direction,
@@ -103,7 +104,7 @@ class Normalize(_Model):
 class Around(_Model):
     apex: Direction
     distance: Length
-    arc: Annotated[float, Field(ge=0.1, le=360)] = 360.0
+    arc: Annotated[float, Field(ge=MIN_ARC, le=360)] = 360.0
     heading: Angle = 0.0
     plane: Literal["normal", "vertical"] = "normal"
 
