@@ -14,7 +14,7 @@ description: Five growing rim spots on a disc grow five petals that curl up (fig
 mesh: {shape: disc, radius: 1.0, edge: 0.035}
 material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.0}
 time: {duration: 2.0, step: 0.1, frames: {every: 0.5}}
-solver: {perturbation: 1.0e-4}
+solver: {perturbation: 1.0e-4, max_iterations: 3000}   # the petals settle in up to ~1600 iterations a step (500 ended on the cap)
 
 tools:   # the same petal spot at azimuths 90 + 72 k degrees on the rim
   - spot: {name: petal1, at: {point: [0, 1, 0]}, radius: 0.4, kernel: smooth,

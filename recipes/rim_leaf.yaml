@@ -11,7 +11,8 @@ description: A disc grown only at its edge ruffles into waves (fig. 2c).
 mesh: {shape: disc, radius: 1.0, edge: 0.035}
 material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.0}
 time: {duration: 2.0, step: 0.1, frames: {every: 0.5}}
-solver: {perturbation: 1.0e-4}     # seeded noise so the flat sheet leaves its unstable flat state
+solver: {perturbation: 1.0e-4, max_iterations: 3000}   # seeded noise so the flat sheet leaves its unstable flat state; the
+                                                       # buckled rim needs up to ~2000 iterations a step to settle (500 ended on the cap)
 
 tools:
   - surface:
