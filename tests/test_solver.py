@@ -137,3 +137,19 @@ def test_compressed_flat_sheet_escapes_the_saddle():
     # a stable shape is left exactly where the minimiser put it
     stable, rep2 = solve(obj, bumped, SolverOptions(escapes=2), rng=np.random.default_rng(5))
     assert rep2.escapes == 0
+
+
+def test_plane_attached_rim_converges_as_fast_as_a_free_one():
+    """A rim held in its plane must still slide in it: the preconditioner must not stiffen plane
+    (or line) vertices as it does pins, or every solve with a plane constraint crawls to the cap."""
+    surf, rest, H, V0 = centre_grown_disc()
+    rim = np.flatnonzero(surf.topo.boundary_vertices)
+    held = Attachments.build(len(V0), [("plane", rim, [0.0, 0.0, 1.0])])
+    options = SolverOptions(max_iterations=3000, escapes=0)
+    reps = {}
+    for name, att in (("free", Attachments.empty()), ("plane", held)):
+        obj = Objective(surf.topo, rest, H, Material(thickness=0.02), attachments=att)
+        V, reps[name] = solve(obj, V0.copy(), options)
+    assert reps["plane"].stop in ("force", "energy"), reps["plane"]
+    assert reps["plane"].iterations < 3 * reps["free"].iterations, (reps["free"].iterations, reps["plane"].iterations)
+    assert np.abs(V[rim, :2] - V0[rim, :2]).max() > 1e-3  # the rim did slide in its plane

@@ -96,7 +96,8 @@ def stiffness_matrix(obj: Objective) -> sp.csc_matrix:
     face ``t`` contributes ``4 K_t[i,i] l̄_i²``, the Hessian of ``½ K s²`` along the edge at rest.
     Bending is left out: adding its bilaplacian changed no iteration count in the benchmarks but
     tripled the factor's fill. Attached vertices get a dominating diagonal so the preconditioned step
-    leaves them put; a tiny diagonal makes free-floating meshes definite.
+    leaves them put (plane and line vertices keep their own stiffness: the step is projected onto their
+    plane or line); a tiny diagonal makes free-floating meshes definite.
 
     Measured alternatives, kept out: the anisotropic Gauss-Newton/projected-Newton ``(3n, 3n)``
     matrix cut iterations ~10x on a buckled disc, but SuperLU took seconds to factor it (fill 26M
@@ -111,7 +112,10 @@ def stiffness_matrix(obj: Objective) -> sp.csc_matrix:
     diag = A.diagonal()
     scale = float(diag.mean()) if n else 1.0
     extra = np.full(n, 1e-9 * scale)
-    extra[obj.attachments.vertices] += 1e6 * scale
+    # only pins get the dominating diagonal: a plane or line vertex must stay free to move along its
+    # plane or line (the step is projected onto those afterwards); a stiff diagonal there froze that
+    # motion too, and solves with plane constraints crawled to the iteration cap
+    extra[obj.attachments.pinned] += 1e6 * scale
     return (A + sp.diags(extra)).tocsc()
 
 
