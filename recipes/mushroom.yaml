@@ -15,6 +15,10 @@ mesh: {shape: icosphere, radius: 0.3, edge: 0.05}
 material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.005}
 time: {duration: 7.0, step: 0.2, frames: {every: 1.0}}
 
+contact: {enabled: true}                    # the pleats fold against each other: keep them apart
+
+solver: {max_iterations: 2000}                # pleats pressing on each other settle slowly: 500 ended on the cap
+
 tools:
   - curve:                                   # the stem: an extruding ring at the equator
       name: stem
