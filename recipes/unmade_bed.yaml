@@ -2,8 +2,8 @@
 # painted as bands across the sheet that grow along its length (d1 along +x, the sheet's painted
 # direction): each band gains length the flat sheet around it does not, so it buckles. The sheet
 # starts just above the mattress, which blocks every fold going down, and its edge is tucked in (a
-# plane constraint keeps the boundary at z = 0): the bands buckle up into ridges; the collider keeps
-# every vertex out of the box.
+# pin holds the boundary: tucked under the mattress, it can neither lift nor slide): the bands
+# buckle up into ridges; the collider keeps every vertex out of the box.
 # Test: nothing ends inside the collider, and the painted bands rise into folds.
 name: unmade_bed
 seed: 1
@@ -29,7 +29,7 @@ tools:
       growth: {d1: 1.25, d2: 1.0, angle: 0}
 
 constraints:
-  - plane: {select: {boundary: {within: 0.02}}, normal: [0, 0, 1]}   # tucked-in edge: stays at z = 0
+  - pin: {select: {boundary: {within: 0.02}}}   # tucked-in edge: held where it is (under the mattress)
 
 colliders:
   - box: {center: [0, 0, -0.31], size: [1.8, 1.2, 0.6]}   # mattress: top face at z = -0.01, just under the sheet
