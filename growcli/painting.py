@@ -1,8 +1,18 @@
 """Sparse painted values spread over a surface by Laplace interpolation (docs/model.md §2).
 
-A surface tool's ``interpolate`` (docs/recipes.md, "interpolate") paints values at a few points; they
-are spread once, on the **initial** mesh, into per-vertex fields that remeshing carries (the same
-``tex:<tool>:<value>`` fields a texture fills, :mod:`growcli.textures`).
+A surface tool's ``interpolate`` (docs/recipes.md, "interpolate") paints values at a few points and
+along curves; they are spread once, on the **initial** mesh, into per-vertex fields that remeshing
+carries (the same ``tex:<tool>:<value>`` fields a texture fills, :mod:`growcli.textures`). Besides
+the tensor ``(d1, d2, angle)`` and ``intensity``, the painted values may be a hot surface's time
+window, ``time_offset`` and ``pace``: the surface then grows at each vertex while
+``0 ≤ (t − t0)·pace < 1``.
+
+**Painted curves.** A curve paints the vertices along the polyline through its points (their
+positions on the initial mesh): the polyline is sampled every quarter of a mean edge, each sample
+reaches its nearest vertex, and a reached vertex takes the value at its closest point of the
+polyline, interpolated linearly in arc length between the points' values (:func:`curve_vertices`);
+a vertex several curves reach gets their mean. A
+painted point takes precedence over a curve at its vertex.
 
 **Harmonic interpolation.** Each painted point fixes the value of its nearest vertex (Dirichlet);
 every other vertex gets the harmonic function ``L u = 0``, ``L`` the cotangent Laplacian of the
@@ -36,7 +46,54 @@ from scipy.sparse.csgraph import connected_components
 
 from .geodesic import cotan_laplacian
 
-__all__ = ["harmonic", "painted_fields"]
+__all__ = ["harmonic", "painted_fields", "curve_vertices", "SCALARS"]
+
+#: the painted scalar values (each spread on its own; the tensor's three are spread together)
+SCALARS = ("intensity", "time_offset", "pace")
+
+
+def curve_vertices(V: np.ndarray, P: np.ndarray, values: np.ndarray, closed: bool,
+                   spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices a painted curve reaches and the values it paints there (module notes).
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    P : (p, 3) float64
+        The curve's points, ``p >= 2``.
+    values : (p, k) float64
+        Values at the points.
+    closed : bool
+        The polyline returns from the last point to the first.
+    spacing : float
+        Largest distance between samples.
+
+    Returns
+    -------
+    vertices : (q,) int64, distinct, sorted
+    painted : (q, k) float64
+    """
+    from scipy.spatial import cKDTree
+
+    P = np.asarray(P, dtype=np.float64)
+    vals = np.asarray(values, dtype=np.float64).reshape(len(P), -1)
+    if closed:
+        P, vals = np.vstack([P, P[:1]]), np.vstack([vals, vals[:1]])
+    seg = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    ss = np.linspace(0.0, s[-1], max(2, int(np.ceil(s[-1] / spacing)) + 1))
+    X = np.stack([np.interp(ss, s, P[:, j]) for j in range(3)], axis=1)
+    _, near = cKDTree(V).query(X)
+    verts = np.unique(near)
+    # each reached vertex takes the value at its closest point of the polyline (arc length)
+    Y = V[verts]
+    A, AB = P[:-1], np.diff(P, axis=0)
+    tau = np.clip(np.einsum("qsj,sj->qs", Y[:, None] - A[None], AB) / np.maximum(seg * seg, 1e-300), 0.0, 1.0)
+    dist = np.linalg.norm(A[None] + tau[..., None] * AB[None] - Y[:, None], axis=2)
+    best = np.argmin(dist, axis=1)
+    at = s[best] + tau[np.arange(len(verts)), best] * seg[best]
+    out = np.stack([np.interp(at, s, vals[:, j]) for j in range(vals.shape[1])], axis=1)
+    return verts.astype(np.int64), out
 
 
 def harmonic(L: sp.spmatrix, fixed: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -97,7 +154,8 @@ def painted_fields(V: np.ndarray, F: np.ndarray, N: np.ndarray, frame: np.ndarra
     vertices : (p,) int
         Distinct painted vertices.
     values : dict
-        ``(p,)`` arrays: ``d1``, ``d2``, ``angle`` (degrees; the three together) and/or ``intensity``.
+        ``(p,)`` arrays: ``d1``, ``d2``, ``angle`` (degrees; the three together) and/or any of
+        :data:`SCALARS`.
 
     Returns
     -------
@@ -118,9 +176,10 @@ def painted_fields(V: np.ndarray, F: np.ndarray, N: np.ndarray, frame: np.ndarra
         iu = np.triu_indices(3)
         cols += [D[:, i, j] for i, j in zip(*iu)] + [d1, d2]
         names += [f"D{i}{j}" for i, j in zip(*iu)] + ["d1", "d2"]
-    if "intensity" in values:
-        cols.append(np.asarray(values["intensity"], float))
-        names.append("intensity")
+    for k in SCALARS:
+        if k in values:
+            cols.append(np.asarray(values[k], float))
+            names.append(k)
     painted = np.stack(cols, axis=1)
     u = harmonic(cotan_laplacian(V, F), vertices, painted)
     # the maximum principle's bounds (exact on Delaunay meshes): keeps d1, d2 > 0 everywhere
@@ -139,6 +198,5 @@ def painted_fields(V: np.ndarray, F: np.ndarray, N: np.ndarray, frame: np.ndarra
         d1v, d2v = got["d1"], got["d2"]
         phi = np.where(d1v >= d2v, phi, phi + 0.5 * np.pi)
         out.update(d1=d1v, d2=d2v, angle=np.mod(np.degrees(phi), 180.0))
-    if "intensity" in got:
-        out["intensity"] = got["intensity"]
+    out.update({k: got[k] for k in SCALARS if k in got})
     return out

@@ -56,7 +56,7 @@ __all__ = [
     "uv_problem",
 ]
 
-VALUES = ("d1", "d2", "angle", "intensity")
+VALUES = ("d1", "d2", "angle", "intensity", "time_offset", "pace")  # the last two always with a range
 DEFAULT_RANGES = {"d1": (1.0, 2.0), "d2": (1.0, 2.0), "angle": (0.0, 180.0), "intensity": (0.0, 1.0)}
 
 _CACHE: dict[str, np.ndarray] = {}

@@ -145,6 +145,7 @@ from .tool_schema import (  # noqa: F401
     Interpolate,
     Keys,
     Normalize,
+    PaintedCurve,
     PaintedPoint,
     Procedural,
     Spot,

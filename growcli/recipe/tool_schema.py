@@ -3,12 +3,14 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Union
 
 from pydantic import (
     AfterValidator,
     BeforeValidator,
+    Discriminator,
     Field,
+    Tag,
     model_serializer,
     model_validator,
 )
@@ -25,6 +27,7 @@ from .blocks import (
     _check,
     _omit_defaults,
     _keyed,
+    _tag,
     _Model,
 )
 from .sections import TEXTURE_CHANNELS, ImageProjection, Region, Selector, TensorGrowth
@@ -94,23 +97,58 @@ class Around(_Model):
     plane: Literal["normal", "vertical"] = "normal"
 
 
+def _one_or_list(T, min_length: int = 1):
+    """One value of type ``T`` or a list of them (errors name the field, or the list item)."""
+    return Annotated[
+        Union[Annotated[T, Tag(_tag("one"))],  # noqa: UP007 - tagged members
+              Annotated[list[T], Field(min_length=min_length, max_length=4096), Tag(_tag("many"))]],
+        Discriminator(lambda v: _tag("many") if isinstance(v, list) else _tag("one")),
+    ]
+
+
+#: a curve's expansion factor per unit time: one value, or a 1D texture along it (one per control point)
+CurveRate = Annotated[float, Field(gt=0, le=100)]
+CurveRates = _one_or_list(CurveRate)
+
+
 class Curve(_Tool):
     points: Annotated[list[Selector], Field(min_length=2)] | None = None
     around: Around | None = None
     closed: bool | None = None  # default: False for points, arc == 360 for around
     radius: PosFloat
     kernel: Kernel = "gaussian"
-    d_tangent: PosFloat = 1.0
-    d_normal: PosFloat = 1.0
+    d_tangent: CurveRates = 1.0
+    d_normal: CurveRates = 1.0
     normalize: Normalize | None = None
     intensity: Annotated[list[UnitFloat], Field(min_length=1)] | None = None
-    time_offset: Annotated[list[float], Field(min_length=1)] | None = None
-    pace: Annotated[list[PosFloat], Field(min_length=1)] | None = None
+    time_offset: Annotated[list[Annotated[float, Field(ge=-1e6, le=1e6)]], Field(min_length=1)] | None = None
+    pace: Annotated[list[Annotated[float, Field(gt=0, le=1e6)]], Field(min_length=1)] | None = None
+    # I(s) over the normalised local time s = (t − t0(u))·pace(u) in [0, 1] (growcli/tools/curves.py)
+    profile: Annotated[list[UnitFloat], Field(min_length=1, max_length=4096)] | None = None
+
+    @property
+    def d_tangent_values(self) -> list[float]:
+        """``d_tangent`` as a 1D texture (one value: a constant)."""
+        return self.d_tangent if isinstance(self.d_tangent, list) else [self.d_tangent]
+
+    @property
+    def d_normal_values(self) -> list[float]:
+        """``d_normal`` as a 1D texture (one value: a constant)."""
+        return self.d_normal if isinstance(self.d_normal, list) else [self.d_normal]
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_defaults(handler(self), self, profile=None)
 
     @model_validator(mode="after")
     def _shape(self):
         if (self.points is None) == (self.around is None):
             raise _check("", "a curve needs exactly one of: points, around")
+        if self.profile is not None and self.pace is None:
+            raise _check("profile", "a profile is a function of s = (t − time_offset)·pace: give pace (and time_offset, "
+                         "default 0)")
+        if self.normalize is not None and isinstance(self.d_tangent, list):
+            raise _check("d_tangent", "normalize computes d_tangent from d_normal (remove d_tangent or normalize)")
         if self.around is not None:
             full = self.around.arc == 360
             if self.closed is not None and self.closed != full:
@@ -143,12 +181,32 @@ class TextureChannels(_Model):
     d2: TexChannel | None = None
     angle: TexChannel | None = None
     intensity: TexChannel | None = None
+    time_offset: TexChannel | None = None  # a per-vertex t0 (needs a range: no default)
+    pace: TexChannel | None = None  # a per-vertex pace (needs a range > 0)
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_defaults(handler(self), self, time_offset=None, pace=None)
+
+    def mapped(self) -> tuple[str, ...]:
+        """The values the channels paint, in :data:`PAINTED_VALUES` order."""
+        return tuple(k for k in PAINTED_VALUES if getattr(self, k) is not None)
 
     @model_validator(mode="after")
     def _ranges(self):
-        names = [k for k in ("d1", "d2", "angle", "intensity") if getattr(self, k) is not None]
+        names = self.mapped()
         if not names:
-            raise _check("", "a texture needs at least one of: d1, d2, angle, intensity")
+            raise _check("", "a texture needs at least one of: d1, d2, angle, intensity, time_offset, pace")
+        for k in ("time_offset", "pace"):
+            ch = getattr(self, k)
+            if ch is not None and ch.range is None:
+                raise _check(k, f"a painted {k} needs a range (the values black and white map to), e.g. "
+                             + ("[0, 2]" if k == "time_offset" else "[0.5, 2]"))
+            if ch is not None and not all(abs(x) <= 1e6 for x in ch.range):
+                raise _check(f"{k}.range", f"got {ch.range} (expected values within ±1e6)")
+        ch = self.pace
+        if ch is not None and min(ch.range) <= 0:
+            raise _check("pace.range", f"got {ch.range} (expected paces > 0)")
         for k in ("d1", "d2"):
             ch = getattr(self, k)
             if ch is not None and ch.range is not None and min(ch.range) <= 0:
@@ -221,49 +279,111 @@ class Procedural(_Model):
         return self
 
 
+#: the values a painted point or curve may give, in the order they are reported
+PAINTED_VALUES = ("d1", "d2", "angle", "intensity", "time_offset", "pace")
+PaintRate = Annotated[float, Field(gt=0, le=100)]
+PaintAngle = Annotated[float, Field(ge=-360, le=360)]
+PaintTime = Annotated[float, Field(ge=-1e6, le=1e6)]
+PaintPace = Annotated[float, Field(gt=0, le=1e6)]
+
+
+def _painted(model, where_tensor: str = "") -> tuple[str, ...]:
+    """Check and list the values a painted point or curve gives (a tensor is d1 and d2 together)."""
+    if (model.d1 is None) != (model.d2 is None):
+        raise _check("d2" if model.d2 is None else "d1", "d1 and d2 are painted together (give both)")
+    if model.d1 is None and model.angle is not None:
+        raise _check("angle", "an angle needs d1 and d2 (the tensor it orients)")
+    tensor = ("d1", "d2", "angle") if model.d1 is not None else ()
+    scalars = tuple(k for k in ("intensity", "time_offset", "pace") if getattr(model, k) is not None)
+    if not tensor and not scalars:
+        raise _check("", f"{where_tensor} needs at least one of: d1 and d2, intensity, time_offset, pace")
+    return tensor + scalars
+
+
 class PaintedPoint(_Model):
     """Values painted at one surface point, spread over the surface by :class:`Interpolate`."""
 
     at: Selector
-    d1: PosFloat | None = None
-    d2: PosFloat | None = None
-    angle: float | None = None  # degrees from the painted frame; 0 when d1, d2 are given without it
+    d1: PaintRate | None = None
+    d2: PaintRate | None = None
+    angle: PaintAngle | None = None  # degrees from the painted frame; 0 when d1, d2 are given without it
     intensity: UnitFloat | None = None
+    time_offset: PaintTime | None = None  # when the vertex starts growing (a hot surface's t0)
+    pace: PaintPace | None = None  # 1 / how long it grows
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_defaults(handler(self), self, time_offset=None, pace=None)
 
     @model_validator(mode="after")
     def _values(self):
-        if (self.d1 is None) != (self.d2 is None):
-            raise _check("d2" if self.d2 is None else "d1", "d1 and d2 are painted together (give both)")
-        if self.d1 is None and self.angle is not None:
-            raise _check("angle", "an angle needs d1 and d2 (the tensor it orients)")
-        if self.d1 is None and self.intensity is None:
-            raise _check("", "a painted point needs d1 and d2, intensity, or both")
+        _painted(self, "a painted point")
         if self.d1 is not None and self.angle is None:
             self.angle = 0.0
         return self
 
     def painted(self) -> tuple[str, ...]:
-        """The values this point paints, among ``d1, d2, angle, intensity``."""
-        tensor = ("d1", "d2", "angle") if self.d1 is not None else ()
-        return tensor + (("intensity",) if self.intensity is not None else ())
+        """The values this point paints, among :data:`PAINTED_VALUES`."""
+        return _painted(self)
+
+
+class PaintedCurve(_Model):
+    """Values painted along a polyline through surface points (one value, or one per point, linear
+    along arc length), spread over the surface by :class:`Interpolate` (growcli/painting.py)."""
+
+    points: Annotated[list[Selector], Field(min_length=2, max_length=4096)]
+    closed: bool = False
+    d1: _one_or_list(PaintRate, 2) | None = None  # type: ignore[valid-type]
+    d2: _one_or_list(PaintRate, 2) | None = None  # type: ignore[valid-type]
+    angle: _one_or_list(PaintAngle, 2) | None = None  # type: ignore[valid-type]
+    intensity: _one_or_list(UnitFloat, 2) | None = None  # type: ignore[valid-type]
+    time_offset: _one_or_list(PaintTime, 2) | None = None  # type: ignore[valid-type]
+    pace: _one_or_list(PaintPace, 2) | None = None  # type: ignore[valid-type]
+
+    @model_validator(mode="after")
+    def _values(self):
+        for k in _painted(self, "a painted curve"):
+            v = getattr(self, k)
+            if isinstance(v, list) and len(v) != len(self.points):
+                raise _check(k, f"{len(v)} values for {len(self.points)} points (give one value, or one per point)")
+        if self.d1 is not None and self.angle is None:
+            self.angle = 0.0
+        return self
+
+    def painted(self) -> tuple[str, ...]:
+        return _painted(self)
+
+    def per_point(self, k: str) -> list[float]:
+        """Value ``k`` at each point."""
+        v = getattr(self, k)
+        return list(v) if isinstance(v, list) else [float(v)] * len(self.points)
 
 
 class Interpolate(_Model):
     """Sparse painted values spread by harmonic (Laplace) interpolation (growcli/painting.py)."""
 
-    points: Annotated[list[PaintedPoint], Field(min_length=1)]
+    points: Annotated[list[PaintedPoint], Field(min_length=1)] | None = None
+    curves: Annotated[list[PaintedCurve], Field(min_length=1, max_length=256)] | None = None
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_defaults(handler(self), self, curves=None)
 
     @model_validator(mode="after")
     def _same_values(self):
-        first = self.points[0].painted()
-        for i, p in enumerate(self.points[1:], 1):
+        items = [(f"points.{i}", p) for i, p in enumerate(self.points or [])]
+        items += [(f"curves.{i}", c) for i, c in enumerate(self.curves or [])]
+        if not items:
+            raise _check("", "interpolate needs painted points, curves, or both")
+        where0, first = items[0][0], items[0][1].painted()
+        for where, p in items[1:]:
             if p.painted() != first:
-                raise _check(f"points.{i}", f"paints {', '.join(p.painted())} but points.0 paints {', '.join(first)} "
-                             "(every point paints the same values)")
+                raise _check(where, f"paints {', '.join(p.painted())} but {where0} paints {', '.join(first)} "
+                             "(every point and curve paints the same values)")
         return self
 
     def painted(self) -> tuple[str, ...]:
-        return self.points[0].painted()
+        return (self.points or self.curves)[0].painted()
 
 
 class Surface(_Tool):
@@ -291,8 +411,7 @@ class Surface(_Tool):
             raise _check("interpolate", "a rigid surface does not grow (remove interpolate or rigid)")
         if self.rigid and self.field is not None:
             raise _check("field", "a rigid surface does not grow (remove field or rigid)")
-        mapped = () if self.texture is None else tuple(
-            k for k in ("d1", "d2", "angle", "intensity") if getattr(self.texture.channels, k) is not None)
+        mapped = () if self.texture is None else self.texture.channels.mapped()
         spread = () if self.interpolate is None else self.interpolate.painted()
         both = [k for k in mapped if k in spread]
         if both:

@@ -13,7 +13,11 @@ stem is a geodesic, yet a band folding out of it into a flange must lengthen by 
 circle through three consecutive control points, interpolated likewise, at the ends of an open
 curve their neighbour's. ``dT`` along, ``dN`` across; with ``normalize``
 ``dT = max(1 + λ (dN − 1) r_eff κ, 10⁻³)``.
-``intensity``, ``time_offset`` and ``pace`` are 1D textures of ``u`` (docs/recipes.md).
+``intensity``, ``time_offset``, ``pace``, and ``d_tangent``/``d_normal`` when given as lists, are 1D
+textures of ``u`` (:func:`sample_texture`, docs/recipes.md): anisotropy that varies along the curve.
+A ``profile`` is a 1D texture of the normalised local time ``s = (t − t0(u))·pace(u)`` (paper §4.2):
+the weight over a step is the mean of ``I(s)`` over the step's ``s`` interval (:func:`profile_mean`,
+exact for the piecewise-linear ``I``, 0 outside ``[0, 1]``), in place of the on/off window.
 ``around`` places its control points on the geodesic circle of radius ``distance`` around the
 apex vertex (isoline of the heat distance), at evenly spaced azimuths measured in the reference
 plane from its first tangent (:func:`growcli.growth.tangent_frames`: ``+x`` for a ``+z`` normal),
@@ -152,6 +156,34 @@ def sample_texture(values, u: np.ndarray, n_points: int, closed: bool) -> np.nda
     return np.interp(u, np.linspace(0.0, 1.0, len(v)), v)
 
 
+def profile_mean(values, sa: np.ndarray, sb: np.ndarray) -> np.ndarray:
+    """Mean over ``[sa, sb]`` of the piecewise-linear profile through ``values`` at ``s = j / (L − 1)``
+    (a constant for one value), taken as 0 outside ``[0, 1]``.
+
+    Parameters
+    ----------
+    values : (L,) float
+    sa, sb : (q,) float64
+        ``sa < sb``: the normalised local times at the start and end of a step.
+    """
+    v = np.asarray(values, dtype=np.float64)
+    if len(v) == 1:
+        v = np.array([v[0], v[0]])
+    knots = np.linspace(0.0, 1.0, len(v))
+    # the antiderivative at the knots, then within a segment: C_k + (s − s_k)(v_k + slope (s − s_k) / 2)
+    Ck = np.concatenate([[0.0], np.cumsum(np.diff(knots) * 0.5 * (v[1:] + v[:-1]))])
+    slope = np.diff(v) / np.diff(knots)
+
+    def C(x):
+        x = np.clip(x, 0.0, 1.0)
+        k = np.clip(np.searchsorted(knots, x, side="right") - 1, 0, len(v) - 2)
+        d = x - knots[k]
+        return Ck[k] + d * (v[k] + 0.5 * slope[k] * d)
+
+    sa, sb = np.asarray(sa, dtype=np.float64), np.asarray(sb, dtype=np.float64)
+    return (C(sb) - C(sa)) / np.maximum(sb - sa, 1e-300)
+
+
 def normalized_tangent_rate(d_normal, kappa, r_eff: float, factor: float) -> np.ndarray:
     """The paper's regularity normalisation ``dT = 1 + λ (dN − 1) r_eff / ρ`` with ``1/ρ = κ``.
 
@@ -261,7 +293,8 @@ class CurveKind(ToolKind):
             spec = tools.specs[c.name]
             if not c.enabled:
                 continue
-            if spec.time_offset is None and spec.pace is None and float(mean_intensity(spec.activation, t, dt)) == 0:
+            if float(mean_intensity(spec.activation, t, dt)) == 0 and (
+                    spec.profile is not None or (spec.time_offset is None and spec.pace is None)):
                 continue
             if h is None:
                 h = float(edge_lengths(V, surface.topo.E).mean())
@@ -273,22 +306,26 @@ class CurveKind(ToolKind):
             t0 = np.zeros(len(fr.idx))
             if spec.time_offset is not None:
                 t0 = sample_texture(spec.time_offset, fr.u, p, spec.closed)
-            end = np.full(len(fr.idx), np.inf)
-            if spec.pace is not None:
-                end = t0 + 1.0 / sample_texture(spec.pace, fr.u, p, spec.closed)
-            w = kernel_weight(spec.kernel, fr.dist / spec.radius) * mean_intensity(spec.activation, t, dt, t0, end)
+            pace = None if spec.pace is None else sample_texture(spec.pace, fr.u, p, spec.closed)
+            if spec.profile is not None:  # I(s) over the normalised local time (the schema requires pace)
+                act = mean_intensity(spec.activation, t, dt) * profile_mean(spec.profile, (t - t0) * pace,
+                                                                            (t + dt - t0) * pace)
+            else:
+                act = mean_intensity(spec.activation, t, dt, t0, np.inf if pace is None else t0 + 1.0 / pace)
+            w = kernel_weight(spec.kernel, fr.dist / spec.radius) * act
             if spec.intensity is not None:
                 w = w * sample_texture(spec.intensity, fr.u, p, spec.closed)
             keep = w > 0
             if not keep.any():
                 continue
+            dN = sample_texture(spec.d_normal_values, fr.u[keep], p, spec.closed)
             if spec.normalize is not None:
-                dT = normalized_tangent_rate(spec.d_normal, fr.kappa[keep], effective_radius(spec.kernel, spec.radius),
+                dT = normalized_tangent_rate(dN, fr.kappa[keep], effective_radius(spec.kernel, spec.radius),
                                              spec.normalize.factor)
             else:
-                dT = spec.d_tangent
+                dT = sample_texture(spec.d_tangent_values, fr.u[keep], p, spec.closed)
             idx = fr.idx[keep]
-            logM[idx] += growth.log_tensor(dT, spec.d_normal, 0.0, fr.tangent[keep], N[idx], w[keep])
+            logM[idx] += growth.log_tensor(dT, dN, 0.0, fr.tangent[keep], N[idx], w[keep])
 
     def state(self, c: LiveCurve) -> dict:
         return {"name": c.name, "anchors": list(c.anchors), "enabled": c.enabled,

@@ -16,7 +16,8 @@ painted at a few points over the initial mesh by harmonic interpolation into the
 (each value comes from one source: the schema refuses a texture and points painting the same).
 ``field`` (:mod:`growcli.procedural`) gives values as expressions of material variables: stored
 like a texture's (``field:<name>:<value>``) when they do not depend on ``t``, else evaluated at
-each step's midpoint; a ``time_offset`` or ``pace`` expression makes the window per vertex.
+each step's midpoint. A ``time_offset`` or ``pace`` from any of the three (a texture channel,
+interpolated points and curves, an expression) makes the window per vertex.
 """
 
 from __future__ import annotations
@@ -56,13 +57,17 @@ def _texture_fields(body: rc.Surface, V: np.ndarray, uv: np.ndarray | None, wher
 
 def _interpolated_fields(body: rc.Surface, V: np.ndarray, F: np.ndarray, fields: dict, where: str) -> dict:
     """The ``tex:<name>:<value>`` fields of a surface tool's ``interpolate`` (:mod:`growcli.painting`),
-    spread on the initial mesh from the nearest vertex of each painted point."""
+    spread on the initial mesh from the nearest vertex of each painted point and the vertices along
+    each painted curve (a point wins over a curve at its vertex; curves meeting at a vertex average)."""
     from .. import painting
+    from ..mesh import edge_lengths
+    from ..mesh import build_topology
 
-    pts = body.interpolate.points
+    names = body.interpolate.painted()
     seen: dict[int, int] = {}
-    vertices = []
-    for j, p in enumerate(pts):
+    vertices: list[int] = []
+    rows: list[list[float]] = []
+    for j, p in enumerate(body.interpolate.points or []):
         f, b = selector_point(p.at, V, F, f"{where}.points.{j}.at")
         v = int(F[f, int(np.argmax(b))])
         if v in seen:
@@ -70,7 +75,23 @@ def _interpolated_fields(body: rc.Surface, V: np.ndarray, F: np.ndarray, fields:
                              "least an edge apart)")
         seen[v] = j
         vertices.append(v)
-    values = {k: np.array([getattr(p, k) for p in pts], dtype=np.float64) for k in body.interpolate.painted()}
+        rows.append([float(getattr(p, k)) for k in names])
+    if body.interpolate.curves:
+        spacing = 0.25 * float(edge_lengths(V, build_topology(F, len(V)).E).mean())
+        acc: dict[int, list] = {}
+        for j, c in enumerate(body.interpolate.curves):
+            pts = [selector_point(s_, V, F, f"{where}.curves.{j}.points.{i}") for i, s_ in enumerate(c.points)]
+            P = np.array([np.einsum("i,ij->j", b, V[F[f]]) for f, b in pts])
+            vals = np.array([c.per_point(k) for k in names]).T
+            cv, cvals = painting.curve_vertices(V, P, vals, c.closed, spacing)
+            for v, row in zip(cv.tolist(), cvals):
+                acc.setdefault(v, []).append(row)
+        for v in sorted(acc):
+            if v not in seen:
+                vertices.append(v)
+                rows.append(np.mean(acc[v], axis=0).tolist())
+    table = np.array(rows, dtype=np.float64).reshape(len(vertices), len(names))
+    values = {k: table[:, i] for i, k in enumerate(names)}
     N = vertex_normals(V, F)
     try:
         frame = fields[FRAME_DIR if body.frame is None else frame_field(body.name)]
@@ -130,10 +151,14 @@ class SurfaceKind(ToolKind):
             if spec.field is not None:  # expressions (growcli/procedural.py), at the step's midpoint
                 computed = procedural.values(spec, tools.recipe.seed, surface.fields, mask, t + 0.5 * dt,
                                              tools.paths[s.name])
-                if "time_offset" in computed or "pace" in computed:  # a per-vertex window: `a` is (n,)
-                    t0, pace = computed.pop("time_offset", spec.time_offset), computed.pop("pace", spec.pace)
-                    end = np.inf if pace is None else t0 + 1.0 / pace
-                    a = mean_intensity(spec.activation, t, dt, t0, end) * spec.intensity
+            # a window painted per vertex (a texture, interpolate or field): `a` is (n,)
+            window = {k: computed.pop(k) if k in computed else surface.fields.get(texture_field(s.name, k))
+                      for k in ("time_offset", "pace")}
+            if window["time_offset"] is not None or window["pace"] is not None:
+                t0 = spec.time_offset if window["time_offset"] is None else np.asarray(window["time_offset"], float)
+                pace = spec.pace if window["pace"] is None else np.asarray(window["pace"], float)
+                end = np.inf if pace is None else t0 + 1.0 / pace
+                a = mean_intensity(spec.activation, t, dt, t0, end) * spec.intensity
             if spec.texture is None and spec.interpolate is None and spec.field is None:
                 idx = np.flatnonzero(mask * a > 0)
                 if len(idx):

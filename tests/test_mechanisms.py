@@ -1,0 +1,213 @@
+"""The paper's remaining mechanisms (issue 14): hot curves with anisotropy and a time profile along
+them, the small curve across an apex, painting from curves and painted time windows, and the fold
+wavelength an elastic foundation selects."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from growcli import recipe as rc
+from growcli import tools
+from growcli.cli import main
+from growcli.primitives import rectangle
+from growcli.surface import Surface
+from growcli.tools import ToolSet
+
+RECIPES = Path(__file__).resolve().parent.parent / "recipes"
+
+
+def make_recipe(tools_, mesh, duration=4.0, step=0.25):
+    return rc.Recipe.model_validate({"name": "t", "mesh": mesh, "time": {"duration": duration, "step": step},
+                                     "tools": list(tools_)})
+
+
+def rate(L, u):
+    """Length factor per unit time of ``logM : (n, 3, 3)`` along unit tangents ``u : (n, 3)``."""
+    return np.exp(0.5 * np.einsum("ni,nij,nj->n", u, L, u))
+
+
+SHEET = {"shape": "rectangle", "width": 2.0, "edge": 0.05}
+
+
+def sheet():
+    return Surface.from_mesh(*rectangle(2.0, 1.0, 0.05))
+
+
+# ---- hot curves: anisotropy along the curve, a profile over normalised local time -------------
+
+
+def test_curve_anisotropy_varies_along_the_curve():
+    """d_tangent and d_normal per control point, linear along u: at the ends the given values, in the
+    middle their mean (three equal segments, u = arc-length fraction)."""
+    curve = {"curve": {"name": "c", "points": [{"point": [x, 0, 0]} for x in (-0.9, -0.3, 0.3, 0.9)],
+                       "radius": 0.15, "kernel": "constant", "d_tangent": [1.0, 1.2, 1.4, 1.6],
+                       "d_normal": [2.0, 2.0, 1.5, 1.0]}}
+    surf = sheet()
+    ts, surf = ToolSet.from_recipe(make_recipe([curve], SHEET), surf)
+    L = ts.log_metric(surf, 0, 0.25)
+    V = surf.V
+    n = len(V)
+    on = (np.abs(V[:, 1]) < 0.03) & (np.abs(V[:, 0]) < 0.85)
+    u = (V[on, 0] + 0.9) / 1.8
+    along = rate(L, np.tile([1.0, 0, 0], (n, 1)))[on]
+    across = rate(L, np.tile([0, 1.0, 0], (n, 1)))[on]
+    assert on.sum() > 20
+    assert np.allclose(along, np.interp(u, [0, 1 / 3, 2 / 3, 1], [1.0, 1.2, 1.4, 1.6]), atol=0.01)
+    assert np.allclose(across, np.interp(u, [0, 1 / 3, 2 / 3, 1], [2.0, 2.0, 1.5, 1.0]), atol=0.02)
+    assert along.max() > 1.5 and along.min() < 1.1  # it does vary
+
+
+def test_profile_mean_is_the_exact_mean_of_the_piecewise_linear_profile():
+    prof = [0.0, 1.0, 0.0]  # a tent over s in [0, 1]
+    assert np.allclose(tools.curves.profile_mean(prof, np.array([0.0]), np.array([1.0])), 0.5)
+    assert np.allclose(tools.curves.profile_mean(prof, np.array([0.25]), np.array([0.5])), 0.75)
+    assert np.allclose(tools.curves.profile_mean(prof, np.array([-1.0]), np.array([0.0])), 0.0)  # before s = 0
+    assert np.allclose(tools.curves.profile_mean(prof, np.array([1.0]), np.array([3.0])), 0.0)  # after s = 1
+    assert np.allclose(tools.curves.profile_mean([0.7], np.array([0.5]), np.array([1.5])), 0.35)  # half inside
+
+
+def test_curve_profile_over_normalised_local_time():
+    """Each point grows with the intensity I(s), s = (t − t0(u))·pace(u): with t0 from 0 to 2 along
+    the curve and pace 0.5 (two time units), a tent profile peaks at t = t0 + 1 there."""
+    curve = {"curve": {"name": "c", "points": [{"point": [-0.8, 0, 0]}, {"point": [0.8, 0, 0]}], "radius": 0.15,
+                       "kernel": "constant", "d_normal": 2.0, "time_offset": [0.0, 2.0], "pace": [0.5],
+                       "profile": [0.0, 1.0, 0.0]}}
+    ts, surf = ToolSet.from_recipe(make_recipe([curve], SHEET), sheet())
+    V = surf.V
+    on = (np.abs(V[:, 1]) < 0.03) & (np.abs(V[:, 0]) < 0.75)
+    t0 = 2.0 * (V[on, 0] + 0.8) / 1.6
+    across = np.tile([0, 1.0, 0], (len(V), 1))
+    dt = 0.01
+    for t in (0.5, 1.0, 2.0, 2.5):
+        frac = np.log(rate(ts.log_metric(surf, t, dt), across))[on] / np.log(2.0)
+        s = (t + 0.5 * dt - t0) * 0.5
+        expect = np.clip(1.0 - np.abs(2.0 * s - 1.0), 0.0, None) * ((s >= 0) & (s <= 1))
+        assert np.allclose(frac, expect, atol=0.03), t
+    assert frac.max() > 0.5  # at t = 2.5 the middle of the curve is at its peak
+
+
+@pytest.mark.parametrize("body, where", [
+    ({"profile": [0.0, 1.0]}, "profile: a profile is a function of s"),
+    ({"d_tangent": [1.0, 0.0]}, "d_tangent.1"),
+    ({"d_normal": 101.0}, "d_normal"),
+    ({"profile": [0.0, 1.5], "pace": [1.0]}, "profile.1"),
+    ({"d_tangent": [1.0, 1.2], "normalize": {"factor": 1.0}}, "d_tangent: normalize computes d_tangent"),
+])
+def test_bad_curve_values_are_refused_with_their_path(tmp_path, capsys, body, where):
+    import yaml
+
+    c = {"name": "c", "points": [{"point": [-0.5, 0, 0]}, {"point": [0.5, 0, 0]}], "radius": 0.2, **body}
+    p = tmp_path / "r.yaml"
+    p.write_text(yaml.safe_dump({"name": "t", "mesh": {"shape": "rectangle", "edge": 0.25},
+                                 "time": {"duration": 0.5, "step": 0.25}, "tools": [{"curve": c}]}))
+    assert main(["validate", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert f"{p}:" in err and f"tools.0.curve.{where}" in err, err
+    assert "Traceback" not in err
+
+
+# ---- painting from curves, painted time windows ------------------------------------------------
+
+
+def surface_tool(**body):
+    return {"surface": {"name": "p", "region": {"all": True}, **body}}
+
+
+def test_curves_paint_their_vertices_and_laplace_spreads_between_them():
+    """Two painted curves, the sheet's left and right sides (x = ∓1), paint intensity 0 and 1: the
+    harmonic field between them is the linear ramp, and a curve with one value per point paints the
+    arc-length interpolation of them along itself."""
+    side = lambda x: [{"point": [x, -0.5, 0]}, {"point": [x, 0.5, 0]}]  # noqa: E731
+    interp = {"curves": [{"points": side(-1.0), "intensity": 0.0}, {"points": side(1.0), "intensity": 1.0}]}
+    recipe = make_recipe([surface_tool(growth={"d1": 1.5, "d2": 1.5}, interpolate=interp)], SHEET)
+    ts, surf = ToolSet.from_recipe(recipe, sheet())
+    x = surf.V[:, 0]
+    assert np.allclose(surf.fields["tex:p:intensity"], (x + 1) / 2, atol=1e-6)
+    # values per point along one curve (the bottom side), spread: 0 at its left end, 1 at its right
+    interp = {"curves": [{"points": [{"point": [-1, -0.5, 0]}, {"point": [0, -0.5, 0]}, {"point": [1, -0.5, 0]}],
+                          "intensity": [0.0, 0.25, 1.0]}]}
+    ts, surf = ToolSet.from_recipe(make_recipe([surface_tool(growth={"d1": 1.5, "d2": 1.5}, interpolate=interp)],
+                                               SHEET), sheet())
+    w = surf.fields["tex:p:intensity"]
+    bottom = np.isclose(surf.V[:, 1], -0.5)
+    assert np.allclose(w[bottom], np.interp(x[bottom], [-1, 0, 1], [0.0, 0.25, 1.0]), atol=1e-9)
+    assert 0.1 < w[np.argmin(np.linalg.norm(surf.V - [0, 0.5, 0], axis=1))] < 0.9  # spread up the sheet
+    assert w.min() >= 0.0 and w.max() <= 1.0
+
+
+def test_interpolated_time_window_makes_growth_sweep_across_the_sheet():
+    """t0 painted 0 at the left side and 2 at the right (pace 1 everywhere): a vertex grows during
+    [t0(x), t0(x) + 1), t0 = x + 1 by Laplace interpolation."""
+    side = lambda x: [{"point": [x, -0.5, 0]}, {"point": [x, 0.5, 0]}]  # noqa: E731
+    interp = {"curves": [{"points": side(-1.0), "time_offset": 0.0, "pace": 1.0},
+                         {"points": side(1.0), "time_offset": 2.0, "pace": 1.0}]}
+    recipe = make_recipe([surface_tool(growth={"d1": 1.5, "d2": 1.5}, interpolate=interp)], SHEET)
+    ts, surf = ToolSet.from_recipe(recipe, sheet())
+    x = surf.V[:, 0]
+    t0 = surf.fields["tex:p:time_offset"]
+    assert np.allclose(t0, x + 1, atol=1e-6)
+    across = np.tile([0, 1.0, 0], (len(x), 1))
+    for t in (0.5, 1.5, 2.5):
+        frac = np.log(rate(ts.log_metric(surf, t, 0.01), across)) / np.log(1.5)
+        expect = ((t0 <= t) & (t < t0 + 1)).astype(float)
+        clear = (np.abs(t - t0) > 0.05) & (np.abs(t - t0 - 1) > 0.05)
+        assert np.allclose(frac[clear], expect[clear]), t
+        assert 0.2 < expect.mean() < 0.8  # part of the sheet grows, part waits or is done
+
+
+def test_points_paint_a_time_window_too():
+    pts = [{"at": {"point": [-1, 0, 0]}, "time_offset": 1.0}, {"at": {"point": [1, 0, 0]}, "time_offset": 3.0}]
+    recipe = make_recipe([surface_tool(growth={"d1": 1.5, "d2": 1.5}, pace=1.0, interpolate={"points": pts})], SHEET)
+    ts, surf = ToolSet.from_recipe(recipe, sheet())
+    t0 = surf.fields["tex:p:time_offset"]
+    assert t0.min() == pytest.approx(1.0) and t0.max() == pytest.approx(3.0)
+    L = ts.log_metric(surf, 0.5, 0.1)  # before every vertex's window
+    assert np.all(L == 0)
+
+
+def test_texture_paints_time_offset_and_pace(tmp_path):
+    from test_textures import left_half_image
+
+    left_half_image(tmp_path / "left.png")  # white on the left half (x < 0), black on the right
+    tex = {"file": "left.png", "projection": "planar", "size": [2.0, 1.0], "offset": [-1.0, -0.5], "wrap": "clamp",
+           "channels": {"time_offset": {"channel": "r", "range": [2.0, 0.0]}, "pace": {"channel": "r",
+                                                                                      "range": [1.0, 2.0]}}}
+    data = {"name": "t", "mesh": SHEET, "time": {"duration": 4.0, "step": 0.25},
+            "tools": [surface_tool(growth={"d1": 1.5, "d2": 1.5}, texture=tex)]}
+    recipe = rc.Recipe.model_validate(data, context={"base_dir": str(tmp_path)})
+    ts, surf = ToolSet.from_recipe(recipe, sheet())
+    x = surf.V[:, 0]
+    left, right = x < -0.2, x > 0.2
+    t0, pace = surf.fields["tex:p:time_offset"], surf.fields["tex:p:pace"]
+    assert np.allclose(t0[left], 0.0) and np.allclose(t0[right], 2.0)
+    assert np.allclose(pace[left], 2.0) and np.allclose(pace[right], 1.0)
+    grows = lambda t: np.abs(ts.log_metric(surf, t, 0.05)).max(axis=(1, 2)) > 0  # noqa: E731
+    assert grows(0.1)[left].all() and not grows(0.1)[right].any()  # left: [0, 0.5); right: [2, 3)
+    assert not grows(1.0)[left].any() and not grows(1.0)[right].any()
+    assert grows(2.5)[right].all() and not grows(2.5)[left].any()
+
+
+@pytest.mark.parametrize("interp, where", [
+    ({"curves": [{"points": [{"point": [0, 0, 0]}, {"point": [1, 0, 0]}], "intensity": [0.0, 0.5, 1.0]}]},
+     "interpolate.curves.0.intensity: 3 values for 2 points"),
+    ({"curves": [{"points": [{"point": [0, 0, 0]}, {"point": [1, 0, 0]}], "pace": 0.0}]},
+     "interpolate.curves.0.pace"),
+    ({"curves": [{"points": [{"point": [0, 0, 0]}, {"point": [1, 0, 0]}], "time_offset": 2e6}]},
+     "interpolate.curves.0.time_offset"),
+    ({"points": [{"at": {"vertex": 0}, "intensity": 1.0}],
+      "curves": [{"points": [{"point": [0, 0, 0]}, {"point": [1, 0, 0]}], "pace": 1.0}]},
+     "interpolate.curves.0: paints pace but points.0 paints intensity"),
+    ({}, "interpolate: interpolate needs painted points, curves, or both"),
+])
+def test_bad_painted_curves_are_refused_with_their_path(tmp_path, capsys, interp, where):
+    import yaml
+
+    p = tmp_path / "r.yaml"
+    p.write_text(yaml.safe_dump({"name": "t", "mesh": {"shape": "rectangle", "edge": 0.25},
+                                 "time": {"duration": 0.5, "step": 0.25},
+                                 "tools": [surface_tool(growth={"d1": 1.2, "d2": 1.2}, interpolate=interp)]}))
+    assert main(["validate", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert f"{p}:" in err and f"tools.0.surface.{where}" in err, err
+    assert "Traceback" not in err
