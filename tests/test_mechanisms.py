@@ -211,3 +211,50 @@ def test_bad_painted_curves_are_refused_with_their_path(tmp_path, capsys, interp
     err = capsys.readouterr().err
     assert f"{p}:" in err and f"tools.0.surface.{where}" in err, err
     assert "Traceback" not in err
+
+
+# ---- the small curve across an apex -------------------------------------------------------------
+
+
+def test_curve_across_an_apex_is_the_half_circle_over_it():
+    """``around: {across: true}`` on a unit sphere: the points lie in the plane of the apex normal and
+    the heading (x-z for heading 0, y-z for 90), one on the apex, the ends at geodesic distance
+    ``distance`` on either side; its band grows the apex itself (an arc around it would not)."""
+    from growcli.primitives import icosphere
+
+    V, F = icosphere(1.0, 0.1)
+    dist = 0.5 * np.pi * 0.8
+    for heading, side in ((0.0, 0), (90.0, 1)):
+        face, bary = tools.curves.across_vertex_points(int(np.argmax(V[:, 2])), dist, heading, "normal", V, F)
+        P = np.einsum("pi,pij->pj", bary, V[F[face]])
+        P /= np.linalg.norm(P, axis=1, keepdims=True)
+        assert len(P) >= 9 and len(P) % 2 == 1
+        assert np.abs(P[:, 1 - side]).max() < 0.03  # in the section's plane (the mesh is a polyhedron)
+        geo = np.arccos(np.clip(P[:, 2], -1, 1)) * np.sign(P[:, side])
+        assert np.allclose(geo, np.linspace(-dist, dist, len(P)), atol=0.03)
+        assert P[len(P) // 2, 2] > 0.999  # the middle point is on the apex
+    curve = {"curve": {"name": "blade", "around": {"apex": [0, 0, 1], "distance": 0.6, "across": True},
+                       "radius": 0.15, "kernel": "constant", "d_normal": 2.0}}
+    recipe = make_recipe([curve], {"shape": "icosphere", "edge": 0.1})
+    ts, surf = ToolSet.from_recipe(recipe, Surface.from_mesh(V, F))
+    assert recipe.tools[0].curve.closed is False
+    L = ts.log_metric(surf, 0, 0.25)
+    top = int(np.argmax(V[:, 2]))
+    across_dir = np.tile([0.0, 1.0, 0.0], (len(V), 1))  # across the x-z section at the apex
+    assert rate(L[[top]], across_dir[[top]])[0] == pytest.approx(2.0, rel=1e-6)
+    grows = np.abs(L).max(axis=(1, 2)) > 0
+    assert np.abs(V[grows, 1]).max() < 0.2 and V[grows, 0].min() < -0.5 and V[grows, 0].max() > 0.5
+
+
+def test_across_refuses_an_arc_and_closed(tmp_path, capsys):
+    import yaml
+
+    for extra, where in (({"arc": 180}, "around.arc: an arc is a part"), ({"closed": True}, "closed: a curve across")):
+        c = {"name": "c", "around": {"apex": [0, 0, 1], "distance": 0.5, "across": True, **({} if "closed" in extra
+                                                                                              else extra)},
+             "radius": 0.2, **({"closed": True} if "closed" in extra else {})}
+        p = tmp_path / "r.yaml"
+        p.write_text(yaml.safe_dump({"name": "t", "time": {"duration": 0.5, "step": 0.25}, "tools": [{"curve": c}]}))
+        assert main(["validate", str(p)]) == 2
+        err = capsys.readouterr().err
+        assert f"tools.0.curve.{where}" in err, err

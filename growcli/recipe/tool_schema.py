@@ -95,6 +95,19 @@ class Around(_Model):
     arc: Annotated[float, Field(gt=0, le=360)] = 360.0
     heading: float = 0.0
     plane: Literal["normal", "vertical"] = "normal"
+    # a half circle across the apex (its normal section along `heading`), not an arc around it
+    across: bool = False
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_defaults(handler(self), self, across=False)
+
+    @model_validator(mode="after")
+    def _across(self):
+        if self.across and self.arc != 360:
+            raise _check("arc", "an arc is a part of the circle around the apex; a curve across it has none "
+                         "(remove arc or across)")
+        return self
 
 
 def _one_or_list(T, min_length: int = 1):
@@ -149,7 +162,11 @@ class Curve(_Tool):
                          "default 0)")
         if self.normalize is not None and isinstance(self.d_tangent, list):
             raise _check("d_tangent", "normalize computes d_tangent from d_normal (remove d_tangent or normalize)")
-        if self.around is not None:
+        if self.around is not None and self.around.across:
+            if self.closed:
+                raise _check("closed", "a curve across an apex is open (remove closed)")
+            self.closed = False
+        elif self.around is not None:
             full = self.around.arc == 360
             if self.closed is not None and self.closed != full:
                 raise _check(

@@ -21,7 +21,12 @@ exact for the piecewise-linear ``I``, 0 outside ``[0, 1]``), in place of the on/
 ``around`` places its control points on the geodesic circle of radius ``distance`` around the
 apex vertex (isoline of the heat distance), at evenly spaced azimuths measured in the reference
 plane from its first tangent (:func:`growcli.growth.tangent_frames`: ``+x`` for a ``+z`` normal),
-about one per edge length and at least 8.
+about one per edge length and at least 8. ``across`` (paper §4.2: "a very short curve across an
+apex", the half circle that grows a leaf blade) places them instead on the surface's normal section
+through the apex in the ``heading`` direction (the plane through the apex spanned by the reference
+normal and that direction): from geodesic distance ``distance`` on the far side, through the apex,
+to ``distance`` on the heading side (:func:`across_vertex_points`); on a round tip of radius ``R``
+with ``distance = πR/2`` it is the half circle over the apex.
 """
 
 from __future__ import annotations
@@ -61,7 +66,68 @@ def around_points(around: rc.Around, closed: bool, V: np.ndarray, F: np.ndarray,
     bary : (P, 3) float64
     """
     apex = apex_vertex(V, around.apex)
+    if around.across:
+        return across_vertex_points(apex, around.distance, around.heading, around.plane, V, F, where)
     return around_vertex_points(apex, around.distance, around.arc, around.heading, around.plane, closed, V, F, where)
+
+
+def across_vertex_points(apex: int, distance: float, heading: float, plane: str, V: np.ndarray, F: np.ndarray,
+                         where: str = "around") -> tuple[np.ndarray, np.ndarray]:
+    """Control points of a curve across an apex: on its normal section, at signed geodesic distances
+    from ``−distance`` to ``+distance`` (module notes).
+
+    The section is where the plane through the apex spanned by the reference normal (the apex normal,
+    or ``+z`` for ``plane: vertical``) and the heading direction cuts the mesh's edges, within
+    ``distance`` plus two edges of the apex (the heat distance), signed by the side of the heading;
+    the points are interpolated along it at evenly spaced signed distances, about one per edge
+    length, at least 8 (odd, so one lies on the apex), then snapped onto the surface.
+
+    Parameters
+    ----------
+    apex : int
+    distance : float
+        Geodesic half-length.
+    heading : float
+        Degrees, in the reference plane from its first tangent.
+    plane : ``"normal"`` or ``"vertical"``
+    V : (n, 3) float64
+    F : (m, 3) int64
+
+    Returns
+    -------
+    face : (P,) int64
+    bary : (P, 3) float64
+    """
+    fa, ba = vertex_point(F, apex)
+    VN = vertex_normals(V, F)
+    nref = VN[apex] if plane == "normal" else np.array([0.0, 0.0, 1.0])
+    e1 = growth.tangent_frames(nref[None])[0]
+    e2 = np.cross(nref, e1)
+    e = math.cos(math.radians(heading)) * e1 + math.sin(math.radians(heading)) * e2
+    m = np.cross(nref, e)
+    D = HeatSolver(V, F).distance([fa], [ba])[0]
+    E = build_topology(F, len(V)).E
+    h = float(edge_lengths(V, E).mean())
+    sd = (V - V[apex]) @ m
+    near = (D[E[:, 0]] <= distance + 2 * h) | (D[E[:, 1]] <= distance + 2 * h)
+    cut = near & (sd[E[:, 0]] * sd[E[:, 1]] < 0)
+    a, b = E[cut, 0], E[cut, 1]
+    lam = sd[a] / (sd[a] - sd[b])
+    on = np.flatnonzero((np.abs(sd) <= 1e-9 * h) & (D <= distance + 2 * h))  # vertices on the plane itself
+    on = on[on != apex]
+    X = np.vstack([(1 - lam)[:, None] * V[a] + lam[:, None] * V[b], V[on], V[apex][None]])
+    dX = np.concatenate([(1 - lam) * D[a] + lam * D[b], D[on], [0.0]])
+    sigma = dX * np.sign((X - V[apex]) @ e)
+    o = np.argsort(sigma, kind="stable")
+    sigma, X = sigma[o], X[o]
+    if len(sigma) < 3 or sigma[0] > -distance or sigma[-1] < distance:
+        reach = min(-float(sigma[0]), float(sigma[-1])) if len(sigma) else 0.0
+        raise ValueError(f"{where}.distance: the section across the apex reaches {reach:g} on its shorter side, "
+                         f"less than the distance {distance:g} (a smaller distance, or another heading)")
+    P = min(257, max(9, 2 * math.ceil(distance / h) + 1))
+    targets = np.linspace(-distance, distance, P)
+    Q = np.stack([np.interp(targets, sigma, X[:, j]) for j in range(3)], axis=1)
+    return closest_points(V, F, Q, candidates=CANDIDATES)
 
 
 def around_vertex_points(apex: int, distance: float, arc: float, heading: float, plane: str, closed: bool,
