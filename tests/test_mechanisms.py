@@ -258,3 +258,63 @@ def test_across_refuses_an_arc_and_closed(tmp_path, capsys):
         assert main(["validate", str(p)]) == 2
         err = capsys.readouterr().err
         assert f"tools.0.curve.{where}" in err, err
+
+
+def _stretch(V0, V, E, where, direction):
+    """Mean length ratio of the edges with both ends in ``where`` and within 31° of ``direction`` (the
+    mesh's rows run along x; its other edges are at ±60°)."""
+    d = V0[E[:, 1]] - V0[E[:, 0]]
+    L0 = np.linalg.norm(d, axis=1)
+    aligned = np.abs(d @ direction) / L0 > np.cos(np.radians(31))
+    sel = where[E[:, 0]] & where[E[:, 1]] & aligned
+    assert sel.sum() >= 3
+    return float(np.mean(np.linalg.norm(V[E[sel, 1]] - V[E[sel, 0]], axis=1) / L0[sel]))
+
+
+def test_curve_wave_recipe_grows_across_at_its_start_along_at_its_end_and_later(tmp_path):
+    """recipes/curve_wave.yaml at a reduced size (no remeshing: vertices keep their identity)."""
+    import trimesh
+
+    from growcli.mesh import build_topology
+
+    out = tmp_path / "out"
+    assert main(["run", str(RECIPES / "curve_wave.yaml"), "-o", str(out), "--quiet", "--set", "mesh.edge=0.1"]) == 0
+    V0, F = rectangle(2.0, 1.0, 0.1)
+    E = build_topology(F, len(V0)).E
+    run = out / "curve_wave"
+    V = np.asarray(trimesh.load(run / "curve_wave.ply", process=False).vertices)
+    early = np.asarray(trimesh.load(run / "frames" / "curve_wave.0001.ply", process=False).vertices)  # t = 0.75
+    assert V.shape == V0.shape
+    band = np.abs(V0[:, 1]) < 0.12
+    start, end = band & (V0[:, 0] < -0.5), band & (V0[:, 0] > 0.5)
+    x, y = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
+    # the wave grows across at the start (1.8 at u = 0 over the tent's mean 1/2: about 1.34 at the
+    # curve), along at the end (1.5 at u = 1: about 1.22)
+    assert _stretch(V0, V, E, start, y) > 1.15 and _stretch(V0, V, E, start, x) < 1.08
+    assert _stretch(V0, V, E, end, x) > 1.1 and _stretch(V0, V, E, end, y) < 1.08
+    # at t = 0.75 the wave has passed over the start (t0 = 0) but not reached the end (t0 >= 1.1)
+    assert _stretch(V0, early, E, start, y) > 1.03  # the tent has risen to 0.375 at u = 0
+    assert abs(_stretch(V0, early, E, end, x) - 1.0) < 0.02
+
+
+def test_painted_front_recipe_grows_each_side_in_its_painted_window(tmp_path):
+    """recipes/painted_front.yaml at a reduced size: the left side grows during [0, 1), the right
+    during [1, 3) (t0 and pace painted along the two sides, interpolated between)."""
+    import trimesh
+
+    out = tmp_path / "out"
+    assert main(["run", str(RECIPES / "painted_front.yaml"), "-o", str(out), "--quiet", "--set", "mesh.edge=0.1"]) == 0
+    V0, _ = rectangle(2.0, 1.0, 0.1)
+    run = out / "painted_front"
+    left, right = np.flatnonzero(np.isclose(V0[:, 0], -1.0)), np.flatnonzero(np.isclose(V0[:, 0], 1.0))
+    left, right = left[np.argsort(V0[left, 1])], right[np.argsort(V0[right, 1])]
+
+    def length(V, side):
+        return float(np.linalg.norm(np.diff(V[side], axis=0), axis=1).sum())
+
+    at1 = np.asarray(trimesh.load(run / "frames" / "painted_front.0002.ply", process=False).vertices)  # t = 1
+    end = np.asarray(trimesh.load(run / "painted_front.ply", process=False).vertices)
+    assert length(at1, left) == pytest.approx(1.3, rel=0.05)
+    assert length(at1, right) == pytest.approx(1.0, rel=0.05)
+    assert length(end, left) == pytest.approx(1.3, rel=0.05)
+    assert length(end, right) == pytest.approx(1.69, rel=0.05)
