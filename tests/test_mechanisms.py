@@ -318,3 +318,25 @@ def test_painted_front_recipe_grows_each_side_in_its_painted_window(tmp_path):
     assert length(at1, right) == pytest.approx(1.0, rel=0.05)
     assert length(end, left) == pytest.approx(1.3, rel=0.05)
     assert length(end, right) == pytest.approx(1.69, rel=0.05)
+
+
+def _head_widths(tmp_path, tag, *sets):
+    import trimesh
+
+    out = tmp_path / tag
+    args = ["run", str(RECIPES / "apex_crest.yaml"), "-o", str(out), "--quiet", "--set", "mesh.edge=0.075"]
+    for s in sets:
+        args += ["--set", s]
+    assert main(args) == 0
+    V = np.asarray(trimesh.load(out / "apex_crest" / "apex_crest.ply", process=False).vertices)
+    head = V[V[:, 2] > V[:, 2].max() - 0.45]
+    return float(np.ptp(head[:, 0])), float(np.ptp(head[:, 1]))
+
+
+def test_apex_crest_recipe_grows_a_crest_in_the_plane_of_its_heading(tmp_path):
+    """recipes/apex_crest.yaml at a reduced size: the curve across the apex flattens the head in its
+    own plane, which its heading turns (0: x-z, 90: y-z)."""
+    wx, wy = _head_widths(tmp_path, "h0")
+    assert wx > 1.12 * wy, (wx, wy)
+    wx, wy = _head_widths(tmp_path, "h90", "tools.1.curve.around.heading=90")
+    assert wy > 1.12 * wx, (wx, wy)
