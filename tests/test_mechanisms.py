@@ -340,3 +340,80 @@ def test_apex_crest_recipe_grows_a_crest_in_the_plane_of_its_heading(tmp_path):
     assert wx > 1.12 * wy, (wx, wy)
     wx, wy = _head_widths(tmp_path, "h90", "tools.1.curve.around.heading=90")
     assert wy > 1.12 * wx, (wx, wy)
+
+
+# ---- the elastic foundation ----------------------------------------------------------------------
+
+
+def test_foundation_energy_matches_its_finite_difference_gradient():
+    from fd import fd_gradient
+
+    from growcli.mechanics.foundation import foundation_energy, stiffness_for_wavelength
+
+    rng = np.random.default_rng(3)
+    V = rng.normal(size=(7, 3))
+    area = rng.uniform(0.1, 1.0, 7)
+    n = np.array([0.3, -0.2, 0.9]) / np.linalg.norm([0.3, -0.2, 0.9])
+    p = np.array([0.1, 0.2, -0.3])
+    k = stiffness_for_wavelength(2e-3, 0.4)
+    assert k == pytest.approx(2e-3 * (2 * np.pi / 0.4) ** 4)
+    E, G = foundation_energy(V, p, n, area, k, np.zeros_like(V))
+    assert E == pytest.approx(0.5 * k * np.sum(area * ((V - p) @ n) ** 2))
+    assert np.allclose(G, fd_gradient(lambda X: foundation_energy(X, p, n, area, k)[0], V, 1e-6), rtol=1e-6, atol=1e-9)
+
+
+def measured_wavelength(V, length=4.0, bins=80):
+    """Wavelength of the wrinkles of a strip along x: the height profile (mean z per x bin), its
+    Fourier peak (Hann window, zero-padded) and, independently, twice the mean distance between the
+    zero crossings of its clear part (|z| above a fifth of the largest)."""
+    x, z = V[:, 0], V[:, 2]
+    edges = np.linspace(-length / 2, length / 2, bins + 1)
+    k = np.clip(np.digitize(x, edges) - 1, 0, bins - 1)
+    cnt = np.bincount(k, minlength=bins)
+    zc = np.bincount(k, z, bins)[cnt > 0] / cnt[cnt > 0]
+    xc = (0.5 * (edges[1:] + edges[:-1]))[cnt > 0]
+    zc = zc - zc.mean()
+    xs = np.linspace(xc[0], xc[-1], 256)
+    spectrum = np.abs(np.fft.rfft(np.interp(xs, xc, zc) * np.hanning(256), 1 << 14))
+    freq = np.fft.rfftfreq(1 << 14, xs[1] - xs[0])
+    by_fft = 1.0 / freq[np.argmax(spectrum[1:]) + 1]
+    clear = np.abs(zc) > 0.2 * np.abs(zc).max()
+    s, xk = np.sign(zc[clear]), xc[clear]
+    cr = np.flatnonzero(s[1:] * s[:-1] < 0)
+    by_crossings = 2.0 * (xk[cr[-1]] - xk[cr[0]]) / (len(cr) - 1)
+    return by_fft, by_crossings
+
+
+def test_wrinkle_wavelength_follows_the_foundation_wavelength(tmp_path):
+    """recipes/wrinkles.yaml with material.foundation.wavelength 0.5 and 1.0: the measured wavelengths
+    are in the ratio 2 within 15 % (both measures), and each solve ends on a tolerance, not the cap."""
+    import json
+
+    import trimesh
+
+    got = {}
+    for lam in (0.5, 1.0):
+        out = tmp_path / f"w{lam}"
+        assert main(["run", str(RECIPES / "wrinkles.yaml"), "-o", str(out), "--quiet",
+                     "--set", f"material.foundation.wavelength={lam}"]) == 0
+        run = out / "wrinkles"
+        frames = json.loads((run / "manifest.json").read_text())["frames"]
+        assert all(f["capped_steps"] == 0 for f in frames)
+        V = np.asarray(trimesh.load(run / "wrinkles.ply", process=False).vertices)
+        assert np.abs(V[:, 2]).max() > 0.01  # it wrinkled
+        got[lam] = measured_wavelength(V)
+    for i in range(2):
+        assert got[1.0][i] / got[0.5][i] == pytest.approx(2.0, rel=0.15), got
+
+
+@pytest.mark.parametrize("value, where", [(0, "material.foundation.wavelength"),
+                                          (5e3, "material.foundation.wavelength"),
+                                          ("[0, 0, 0]", "material.foundation.normal")])
+def test_bad_foundation_is_refused(tmp_path, capsys, value, where):
+    key = "normal" if "normal" in where else "wavelength"
+    p = tmp_path / "r.yaml"
+    p.write_text("name: t\nmesh: {shape: rectangle, edge: 0.25}\ntime: {duration: 0.5, step: 0.25}\n"
+                 f"material:\n  foundation: {{wavelength: 0.5, {key}: {value}}}\n")
+    assert main(["validate", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert f"{p}:5:" in err and where in err, err

@@ -18,6 +18,7 @@ import numpy as np
 from ..mesh import Topology, rest_triangle_areas
 from . import bending, membrane, pressure
 from .colliders import collider_energy
+from .foundation import Foundation, foundation_energy, stiffness_for_wavelength
 from .constraints import Attachments
 
 PRESSURE_MODES = ("follower", "volume")
@@ -44,6 +45,8 @@ class Material:
         (``−p·Volume``, closed meshes only).
     compression_gain : float
         Extra follower pressure per unit in-plane compression (steers the fold side).
+    foundation : Foundation or None
+        An elastic foundation whose stiffness selects the wrinkle wavelength (:mod:`.foundation`).
     """
 
     young: float = 1.0
@@ -53,6 +56,12 @@ class Material:
     pressure: float = 0.0
     pressure_mode: str = "follower"
     compression_gain: float = 0.0
+    foundation: Foundation | None = None
+
+    @property
+    def rigidity(self) -> float:
+        """The plate bending rigidity ``D = Y t³ / (12 (1 − ν²))``."""
+        return self.young * self.thickness**3 / (12.0 * (1.0 - self.poisson**2))
 
     def __post_init__(self):
         if not self.young > 0:
@@ -143,6 +152,22 @@ class _Colliders(EnergyTerm):
         return Ec
 
 
+class _Foundation(EnergyTerm):
+    """The elastic foundation (:mod:`.foundation`), weighted by the rest vertex areas."""
+
+    name = "foundation"
+
+    def __init__(self, f: Foundation, rigidity: float, area: np.ndarray):
+        self.point = np.asarray(f.point, dtype=np.float64)
+        n = np.asarray(f.normal, dtype=np.float64)
+        self.normal = n / np.linalg.norm(n)
+        self.k = stiffness_for_wavelength(rigidity, f.wavelength)
+        self.area = area
+
+    def energy(self, V, G):
+        return foundation_energy(V, self.point, self.normal, self.area, self.k, G)[0]
+
+
 class _Contact(EnergyTerm):
     name, load = "contact", True
 
@@ -156,6 +181,11 @@ class _Contact(EnergyTerm):
         Ec, Gc = self.contact.energy(V)
         G += Gc
         return Ec
+
+
+def _vertex_areas(F: np.ndarray, face_area: np.ndarray, n: int) -> np.ndarray:
+    """``(n,)`` a third of the area of each vertex's faces."""
+    return np.bincount(F.ravel(), weights=np.repeat(face_area / 3.0, 3), minlength=n)
 
 
 @dataclass
@@ -200,7 +230,8 @@ class Objective:
                                          self.face_stiffness)
         self.bending = bending.prepare(t, self.rest_len, self.rest_H, m.young, m.poisson, m.thickness,
                                        m.bending, self.vertex_stiffness)
-        area = float(rest_triangle_areas(self.rest_len, t.FE).sum())
+        face_area = rest_triangle_areas(self.rest_len, t.FE)
+        area = float(face_area.sum())
         h = float(self.rest_len.mean()) if len(self.rest_len) else 1.0
         #: mean rest edge length
         self.edge_scale = h
@@ -217,6 +248,7 @@ class Objective:
             self._follower,
             _Volume(t.F, m.pressure) if m.pressure_mode == "volume" and m.pressure else None,
             _Colliders(self.colliders, self.collider_stiffness) if self.colliders else None,
+            None if m.foundation is None else _Foundation(m.foundation, m.rigidity, _vertex_areas(t.F, face_area, t.n_vertices)),
             _Contact(self.contact) if self.contact is not None else None,
         ]
         #: the terms of this surface's energy, in the order they are summed
@@ -230,7 +262,8 @@ class Objective:
     @property
     def free_sheet(self) -> bool:
         """An open mesh that nothing holds: no attachment, no collider (its follower load is balanced)."""
-        return not self.topo.is_closed and not len(self.attachments.vertices) and not self.colliders
+        return (not self.topo.is_closed and not len(self.attachments.vertices) and not self.colliders
+                and self.material.foundation is None)
 
     @property
     def uses_follower(self) -> bool:

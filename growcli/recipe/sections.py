@@ -193,6 +193,15 @@ class Plasticity(_Model):
     rate: UnitFloat
 
 
+class Foundation(_Model):
+    """An elastic bed under the sheet whose stiffness selects the wrinkle wavelength
+    (growcli/mechanics/foundation.py)."""
+
+    wavelength: Annotated[float, Field(gt=0, le=1e3)]
+    point: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    normal: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+
+
 class Material(_Model):
     young: PosFloat = 1.0
     poisson: Annotated[float, Field(ge=0, lt=0.5)] = 0.3
@@ -201,8 +210,13 @@ class Material(_Model):
     pressure: float = 0.0
     pressure_mode: Literal["follower", "volume"] = "follower"
     compression_pressure: NonNegFloat = 0.0
+    foundation: Foundation | None = None
     plasticity: Plasticity | None = None
     curvature_plasticity: UnitFloat = 0.0
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_defaults(handler(self), self, foundation=None)
 
 
 class FramesEvery(_Model):
