@@ -204,6 +204,15 @@ class Plasticity(_Model):
     rate: UnitFloat
 
 
+class Foundation(_Model):
+    """An elastic bed under the sheet whose stiffness selects the wrinkle wavelength
+    (growcli/mechanics/foundation.py)."""
+
+    wavelength: Length
+    point: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    normal: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+
+
 class Material(_Model):
     young: Modulus = 1.0
     poisson: Annotated[float, Field(ge=0, lt=0.5)] = 0.3
@@ -212,6 +221,7 @@ class Material(_Model):
     pressure: Pressure = 0.0
     pressure_mode: Literal["follower", "volume"] = "follower"
     compression_pressure: NonNegPressure = 0.0
+    foundation: Foundation | None = None
     plasticity: Plasticity | None = None
     curvature_plasticity: UnitFloat = 0.0
 
@@ -224,6 +234,10 @@ class Material(_Model):
             if abs(p) > self.young:
                 raise _check(k, f"got {p:g}, more than young = {self.young:g} in size (expected |{k}| <= young)")
         return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_defaults(handler(self), self, foundation=None)
 
 
 class FramesEvery(_Model):

@@ -13,11 +13,20 @@ stem is a geodesic, yet a band folding out of it into a flange must lengthen by 
 circle through three consecutive control points, interpolated likewise, at the ends of an open
 curve their neighbour's. ``dT`` along, ``dN`` across; with ``normalize``
 ``dT = max(1 + λ (dN − 1) r_eff κ, 10⁻³)``.
-``intensity``, ``time_offset`` and ``pace`` are 1D textures of ``u`` (docs/recipes.md).
+``intensity``, ``time_offset``, ``pace``, and ``d_tangent``/``d_normal`` when given as lists, are 1D
+textures of ``u`` (:func:`sample_texture`, docs/recipes.md): anisotropy that varies along the curve.
+A ``profile`` is a 1D texture of the normalised local time ``s = (t − t0(u))·pace(u)`` (paper §4.2):
+the weight over a step is the mean of ``I(s)`` over the step's ``s`` interval (:func:`profile_mean`,
+exact for the piecewise-linear ``I``, 0 outside ``[0, 1]``), in place of the on/off window.
 ``around`` places its control points on the geodesic circle of radius ``distance`` around the
 apex vertex (isoline of the heat distance), at evenly spaced azimuths measured in the reference
 plane from its first tangent (:func:`growcli.growth.tangent_frames`: ``+x`` for a ``+z`` normal),
-about one per edge length and at least 8.
+about one per edge length and at least 8. ``across`` (paper §4.2: "a very short curve across an
+apex", the half circle that grows a leaf blade) places them instead on the surface's normal section
+through the apex in the ``heading`` direction (the plane through the apex spanned by the reference
+normal and that direction): from geodesic distance ``distance`` on the far side, through the apex,
+to ``distance`` on the heading side (:func:`across_vertex_points`); on a round tip of radius ``R``
+with ``distance = πR/2`` it is the half circle over the apex.
 """
 
 from __future__ import annotations
@@ -57,7 +66,68 @@ def around_points(around: rc.Around, closed: bool, V: np.ndarray, F: np.ndarray,
     bary : (P, 3) float64
     """
     apex = apex_vertex(V, around.apex)
+    if around.across:
+        return across_vertex_points(apex, around.distance, around.heading, around.plane, V, F, where)
     return around_vertex_points(apex, around.distance, around.arc, around.heading, around.plane, closed, V, F, where)
+
+
+def across_vertex_points(apex: int, distance: float, heading: float, plane: str, V: np.ndarray, F: np.ndarray,
+                         where: str = "around") -> tuple[np.ndarray, np.ndarray]:
+    """Control points of a curve across an apex: on its normal section, at signed geodesic distances
+    from ``−distance`` to ``+distance`` (module notes).
+
+    The section is where the plane through the apex spanned by the reference normal (the apex normal,
+    or ``+z`` for ``plane: vertical``) and the heading direction cuts the mesh's edges, within
+    ``distance`` plus two edges of the apex (the heat distance), signed by the side of the heading;
+    the points are interpolated along it at evenly spaced signed distances, about one per edge
+    length, at least 8 (odd, so one lies on the apex), then snapped onto the surface.
+
+    Parameters
+    ----------
+    apex : int
+    distance : float
+        Geodesic half-length.
+    heading : float
+        Degrees, in the reference plane from its first tangent.
+    plane : ``"normal"`` or ``"vertical"``
+    V : (n, 3) float64
+    F : (m, 3) int64
+
+    Returns
+    -------
+    face : (P,) int64
+    bary : (P, 3) float64
+    """
+    fa, ba = vertex_point(F, apex)
+    VN = vertex_normals(V, F)
+    nref = VN[apex] if plane == "normal" else np.array([0.0, 0.0, 1.0])
+    e1 = growth.tangent_frames(nref[None])[0]
+    e2 = np.cross(nref, e1)
+    e = math.cos(math.radians(heading)) * e1 + math.sin(math.radians(heading)) * e2
+    m = np.cross(nref, e)
+    D = HeatSolver(V, F).distance([fa], [ba])[0]
+    E = build_topology(F, len(V)).E
+    h = float(edge_lengths(V, E).mean())
+    sd = (V - V[apex]) @ m
+    near = (D[E[:, 0]] <= distance + 2 * h) | (D[E[:, 1]] <= distance + 2 * h)
+    cut = near & (sd[E[:, 0]] * sd[E[:, 1]] < 0)
+    a, b = E[cut, 0], E[cut, 1]
+    lam = sd[a] / (sd[a] - sd[b])
+    on = np.flatnonzero((np.abs(sd) <= 1e-9 * h) & (D <= distance + 2 * h))  # vertices on the plane itself
+    on = on[on != apex]
+    X = np.vstack([(1 - lam)[:, None] * V[a] + lam[:, None] * V[b], V[on], V[apex][None]])
+    dX = np.concatenate([(1 - lam) * D[a] + lam * D[b], D[on], [0.0]])
+    sigma = dX * np.sign((X - V[apex]) @ e)
+    o = np.argsort(sigma, kind="stable")
+    sigma, X = sigma[o], X[o]
+    if len(sigma) < 3 or sigma[0] > -distance or sigma[-1] < distance:
+        reach = min(-float(sigma[0]), float(sigma[-1])) if len(sigma) else 0.0
+        raise ValueError(f"{where}.distance: the section across the apex reaches {reach:g} on its shorter side, "
+                         f"less than the distance {distance:g} (a smaller distance, or another heading)")
+    P = min(257, max(9, 2 * math.ceil(distance / h) + 1))
+    targets = np.linspace(-distance, distance, P)
+    Q = np.stack([np.interp(targets, sigma, X[:, j]) for j in range(3)], axis=1)
+    return closest_points(V, F, Q, candidates=CANDIDATES)
 
 
 def around_vertex_points(apex: int, distance: float, arc: float, heading: float, plane: str, closed: bool,
@@ -150,6 +220,34 @@ def sample_texture(values, u: np.ndarray, n_points: int, closed: bool) -> np.nda
             return np.interp(u, np.arange(len(v) + 1) / len(v), np.append(v, v[0]))
         return np.interp(u, np.arange(len(v)) / (len(v) - 1), v)
     return np.interp(u, np.linspace(0.0, 1.0, len(v)), v)
+
+
+def profile_mean(values, sa: np.ndarray, sb: np.ndarray) -> np.ndarray:
+    """Mean over ``[sa, sb]`` of the piecewise-linear profile through ``values`` at ``s = j / (L − 1)``
+    (a constant for one value), taken as 0 outside ``[0, 1]``.
+
+    Parameters
+    ----------
+    values : (L,) float
+    sa, sb : (q,) float64
+        ``sa < sb``: the normalised local times at the start and end of a step.
+    """
+    v = np.asarray(values, dtype=np.float64)
+    if len(v) == 1:
+        v = np.array([v[0], v[0]])
+    knots = np.linspace(0.0, 1.0, len(v))
+    # the antiderivative at the knots, then within a segment: C_k + (s − s_k)(v_k + slope (s − s_k) / 2)
+    Ck = np.concatenate([[0.0], np.cumsum(np.diff(knots) * 0.5 * (v[1:] + v[:-1]))])
+    slope = np.diff(v) / np.diff(knots)
+
+    def C(x):
+        x = np.clip(x, 0.0, 1.0)
+        k = np.clip(np.searchsorted(knots, x, side="right") - 1, 0, len(v) - 2)
+        d = x - knots[k]
+        return Ck[k] + d * (v[k] + 0.5 * slope[k] * d)
+
+    sa, sb = np.asarray(sa, dtype=np.float64), np.asarray(sb, dtype=np.float64)
+    return (C(sb) - C(sa)) / np.maximum(sb - sa, 1e-300)
 
 
 def normalized_tangent_rate(d_normal, kappa, r_eff: float, factor: float) -> np.ndarray:
@@ -261,7 +359,8 @@ class CurveKind(ToolKind):
             spec = tools.specs[c.name]
             if not c.enabled:
                 continue
-            if spec.time_offset is None and spec.pace is None and float(mean_intensity(spec.activation, t, dt)) == 0:
+            if float(mean_intensity(spec.activation, t, dt)) == 0 and (
+                    spec.profile is not None or (spec.time_offset is None and spec.pace is None)):
                 continue
             if h is None:
                 h = float(edge_lengths(V, surface.topo.E).mean())
@@ -273,22 +372,26 @@ class CurveKind(ToolKind):
             t0 = np.zeros(len(fr.idx))
             if spec.time_offset is not None:
                 t0 = sample_texture(spec.time_offset, fr.u, p, spec.closed)
-            end = np.full(len(fr.idx), np.inf)
-            if spec.pace is not None:
-                end = t0 + 1.0 / sample_texture(spec.pace, fr.u, p, spec.closed)
-            w = kernel_weight(spec.kernel, fr.dist / spec.radius) * mean_intensity(spec.activation, t, dt, t0, end)
+            pace = None if spec.pace is None else sample_texture(spec.pace, fr.u, p, spec.closed)
+            if spec.profile is not None:  # I(s) over the normalised local time (the schema requires pace)
+                act = mean_intensity(spec.activation, t, dt) * profile_mean(spec.profile, (t - t0) * pace,
+                                                                            (t + dt - t0) * pace)
+            else:
+                act = mean_intensity(spec.activation, t, dt, t0, np.inf if pace is None else t0 + 1.0 / pace)
+            w = kernel_weight(spec.kernel, fr.dist / spec.radius) * act
             if spec.intensity is not None:
                 w = w * sample_texture(spec.intensity, fr.u, p, spec.closed)
             keep = w > 0
             if not keep.any():
                 continue
+            dN = sample_texture(spec.d_normal_values, fr.u[keep], p, spec.closed)
             if spec.normalize is not None:
-                dT = normalized_tangent_rate(spec.d_normal, fr.kappa[keep], effective_radius(spec.kernel, spec.radius),
+                dT = normalized_tangent_rate(dN, fr.kappa[keep], effective_radius(spec.kernel, spec.radius),
                                              spec.normalize.factor)
             else:
-                dT = spec.d_tangent
+                dT = sample_texture(spec.d_tangent_values, fr.u[keep], p, spec.closed)
             idx = fr.idx[keep]
-            logM[idx] += growth.log_tensor(dT, spec.d_normal, 0.0, fr.tangent[keep], N[idx], w[keep])
+            logM[idx] += growth.log_tensor(dT, dN, 0.0, fr.tangent[keep], N[idx], w[keep])
 
     def state(self, c: LiveCurve) -> dict:
         return {"name": c.name, "anchors": list(c.anchors), "enabled": c.enabled,
