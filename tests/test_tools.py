@@ -414,7 +414,8 @@ def test_curve_intensity_texture_along_u():
     ts, surf = ToolSet.from_recipe(make_recipe([curve], mesh={"shape": "rectangle", "width": 2.0, "edge": 0.05}),
                                    Surface.from_mesh(V, F))
     L = ts.log_metric(surf, 0, 0.25)
-    on = (np.abs(V[:, 1]) < 0.01) & (np.abs(V[:, 0]) < 0.75)
+    on = (np.abs(V[:, 1]) < 0.03) & (np.abs(V[:, 0]) < 0.75)  # the rows nearest the curve (|y| = 0.0217)
+    assert on.sum() >= 20
     lr = np.log(rate(L, np.tile([0, 1, 0], (len(V), 1))))[on] / np.log(2.0)
     u = (V[on, 0] + 0.8) / 1.6  # two equal segments: u is the arc length fraction
     assert np.allclose(lr, u, atol=0.04)  # the nearest sample is within half an edge
@@ -426,14 +427,15 @@ def test_curve_time_offset_and_pace_along_u():
                        "kernel": "constant", "d_normal": 2.0, "time_offset": [0.0, 2.0], "pace": [1.0]}}
     ts, surf = ToolSet.from_recipe(make_recipe([curve], mesh={"shape": "rectangle", "width": 2.0, "edge": 0.05}),
                                    Surface.from_mesh(V, F))
-    on = (np.abs(V[:, 1]) < 0.01) & (np.abs(V[:, 0]) < 0.75)
+    on = (np.abs(V[:, 1]) < 0.03) & (np.abs(V[:, 0]) < 0.75)  # the rows nearest the curve (|y| = 0.0217)
+    assert on.sum() >= 20
     t0 = 2.0 * (V[on, 0] + 0.8) / 1.6  # each point grows during [t0(u), t0(u) + 1)
     across = np.tile([0, 1, 0], (len(V), 1))
     for t in (0.5, 1.5, 2.5):
         frac = np.log(rate(ts.log_metric(surf, t, 0.1), across))[on] / np.log(2.0)
         expect = ((t0 <= t) & (t < t0 + 1)).astype(float)
         clear = (np.abs(t - t0) > 0.15) & (np.abs(t - t0 - 1) > 0.15)  # away from the window's edges
-        assert np.allclose(frac[clear], expect[clear]), t
+        assert clear.sum() >= 10 and np.allclose(frac[clear], expect[clear]), t
 
 
 def test_sample_texture_rules():
