@@ -257,9 +257,10 @@ class RuleEngine:
             # a jitter draws one more number from the spot's stream
             jitter = float(rng.uniform(-lf.jitter, lf.jitter)) if lf.jitter else 0.0
             heading = (spot.heading + lf.heading + jitter) % 360.0
-            gap = lf.gap if lf.gap is not None else float(self.recipe.contact.distance)
+            clear = float(self.recipe.contact.distance)
+            gap = lf.gap if lf.gap is not None else clear
             try:
-                out = leaves.spawn(tools, surface, spot, lf, heading, gap, t, f"rules.productions.{i}.leaf")
+                out = leaves.spawn(tools, surface, spot, lf, heading, gap, clear, t, f"rules.productions.{i}.leaf")
             except ValueError as e:
                 raise RuleFailed(f"rules.productions.{i}.leaf on {spot.name!r} at t={t:g}: {e}") from e
             spot.heading = (spot.heading + lf.divergence) % 360.0

@@ -38,7 +38,7 @@ rules:
       age: {min: 0.75}
       weight: 5
       leaf: {distance: 0.45, divergence: 137.5, jitter: 30, angle: 65, droop: 30, length: 0.3,
-             width: 0.15, gap: 0.04, growth: 1.9, duration: 2.2}
+             width: 0.15, petiole: 0.06, gap: 0.005, growth: 1.9, duration: 2.2}
     - {match: apex, age: {min: 0.75}, time: {min: 2.9, max: 4.0}, weight: 1, split: {into: 2, spread: 0.14}}
 
 output: {formats: [ply, glb], attributes: [growth, strain], preview: true}

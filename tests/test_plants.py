@@ -17,7 +17,7 @@ import pytest
 from growcli import io
 from growcli.tools.apex import tip_heading, tip_vertex
 from growcli.cli import main
-from growcli.tools.leaves import blade_extents, blade_frame, blade_mesh, follow
+from growcli.tools.leaves import blade_extents, blade_frame, blade_mesh, follow, seat, weld_links
 from growcli.mesh import vertex_areas, vertex_normals
 from growcli.primitives import make_primitive
 
@@ -125,6 +125,44 @@ def test_follow_moves_each_blade_onto_its_target_and_grows_its_base():
     assert np.allclose(out[5], V[5])  # the free part of a blade follows in the solve, not here
 
 
+def test_blade_with_a_petiole_narrows_to_a_stalk():
+    V, F, base = blade_mesh(0.6, 0.3, 0.05, petiole=0.15)
+    assert np.allclose(V[base, 0], 0) and len(base) == 2
+    assert np.ptp(V[base, 1]) < 0.3 * 0.3  # the stalk: a fraction of the blade's width
+    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    assert (n[:, 2] > 0).all() and np.isclose(V[:, 0].max(), 0.75)
+    # every vertex in a face, one piece, no slivers at the narrow ends
+    assert set(np.unique(F)) == set(range(len(V)))
+    e = np.linalg.norm(V[F] - V[np.roll(F, 1, axis=1)], axis=2)
+    assert e.max() < 1.5 * 0.05 and (e.min(axis=1) / e.max(axis=1)).min() > 0.2
+
+
+def test_seat_lays_a_base_row_on_a_curved_stem():
+    V, F = make_primitive("icosphere", radius=0.2, edge=0.02)  # a curved stem surface
+    N = vertex_normals(V, F)
+    P = np.array([[0.25, -0.06, 0.0], [0.25, 0.0, 0.0], [0.25, 0.06, 0.0]])  # a straight row off it
+    out = seat(P, V, F, N, 0.005)
+    r = np.linalg.norm(out, axis=1)
+    assert np.allclose(r, 0.205, atol=1e-3), r  # each a hair off the stem
+
+
+def test_welds_exempt_a_blade_base_from_contact_with_its_stem():
+    from growcli.mechanics.contact import SelfContact
+
+    # a stem triangle and a blade triangle whose base vertex 3 sits a hair above stem vertex 0
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.0, 0, 0.005], [0.0, 0.5, 1.0], [0.5, 0, 1.0]])
+    F = np.array([[0, 1, 2], [3, 4, 5]])
+    lid = np.array([0, 0, 0, 1, 1, 1.0])
+    pin = np.array([False, False, False, True, False, False])
+    links = weld_links(V, lid, pin)
+    assert links.tolist() == [[3, 0]]
+    plain = SelfContact(F, 6, 0.03, 1.0, rings=1)
+    welded = SelfContact(F, 6, 0.03, 1.0, rings=1, links=links)
+    assert plain.energy(V)[0] > 0 and welded.energy(V)[0] == 0.0
+    with pytest.raises(ValueError, match="links"):
+        SelfContact(F, 6, 0.03, 1.0, links=[[0, 9]])
+
+
 def test_tip_vertex_climbs_to_the_apex_of_a_branch():
     V, F = make_primitive("icosphere", radius=1.0, edge=0.1)
     V = V * [0.3, 0.3, 1.5]  # an elongated branch along z
@@ -209,6 +247,28 @@ def test_plant_reaches_far_with_thin_leaves(plant):
         assert T / L < 0.1, (k, L, W, T)
         grown += L >= 1.5 * r_stem
     assert grown >= 5
+    # attached: every blade's base row sits on the stem (the recipe's gap is 0.005, a hair), no
+    # visible gap between stalk and stem (the blades used to float 0.04 off it)
+    d = base_to_stem(V, F, lid, arrays_pin(plant))
+    assert set(d) == set(blades) and max(d.values()) < 0.015, d
+
+
+def arrays_pin(d: Path) -> np.ndarray:
+    arrays, _ = io.load_checkpoint(d / "checkpoint.npz")
+    return arrays["field.attach_pin"].astype(bool)
+
+
+def base_to_stem(V: np.ndarray, F: np.ndarray, lid: np.ndarray, pin: np.ndarray) -> dict[int, float]:
+    """Per blade, the largest distance from a vertex of its base row to the stem surface."""
+    from growcli.geodesic import closest_points
+
+    stemF = F[(lid[F] == 0).all(axis=1)]
+    out = {}
+    for k in sorted(set(lid.tolist()) - {0}):
+        b = np.flatnonzero((lid == k) & pin)
+        f, w = closest_points(V, stemF, V[b])
+        out[k] = float(np.linalg.norm(V[b] - np.einsum("pi,pij->pj", w, V[stemF[f]]), axis=1).max())
+    return out
 
 
 def test_plant_explain_lists_every_leaf(plant, capsys):

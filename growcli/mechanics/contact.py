@@ -199,10 +199,13 @@ class SelfContact:
         The candidate list holds pairs closer than ``d0 * (1 + skin)``, >= 0. It stays exact while no
         vertex moves more than ``skin * d0 / 2`` from where it was at the last :meth:`update`;
         :meth:`energy` rebuilds it itself beyond that.
+    links : (k, 2) int or None
+        Extra vertex pairs counted as edges when the rings are taken: welds between sheets that
+        are separate in ``F`` but joined in the model (a leaf blade's base and its stem).
     """
 
     def __init__(self, F, n_vertices: int, d0: float, stiffness: float, rings: int = 3,
-                 skin: float = 0.5):
+                 skin: float = 0.5, links=None):
         n = int(n_vertices)
         if n != n_vertices or n < 1:
             raise ValueError(f"n_vertices must be a positive integer, got {n_vertices!r}")
@@ -224,16 +227,23 @@ class SelfContact:
         self.rings = int(rings)
         self.skin = skin
         self._active = np.unique(F)
-        self._ring_ptr, self._ring_idx = self._k_rings(F, n, self.rings)
+        links = np.empty((0, 2), np.int64) if links is None else np.asarray(links, dtype=np.int64).reshape(-1, 2)
+        if links.size and (links.min() < 0 or links.max() >= n):
+            raise ValueError(f"links must index vertices in [0, {n}), got [{links.min()}, {links.max()}]")
+        self._ring_ptr, self._ring_idx = self._k_rings(F, n, self.rings, links)
         self._pairs = np.empty((0, 2), np.int64)
         self._Vref: np.ndarray | None = None
 
     @staticmethod
-    def _k_rings(F: np.ndarray, n: int, rings: int) -> tuple[np.ndarray, np.ndarray]:
-        """CSR rows (sorted) of the vertices within ``rings`` edges of each vertex."""
+    def _k_rings(F: np.ndarray, n: int, rings: int, links: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """CSR rows (sorted) of the vertices within ``rings`` edges (``links`` counted as edges)
+        of each vertex."""
         import scipy.sparse as sp
 
-        step = vertex_adjacency(build_topology(F, n).E, n) + sp.identity(n, format="csr")
+        E = build_topology(F, n).E
+        if len(links):
+            E = np.vstack([E, links])
+        step = vertex_adjacency(E, n) + sp.identity(n, format="csr")
         R = sp.identity(n, format="csr")
         for _ in range(rings):
             R = R @ step

@@ -289,7 +289,8 @@ class RuleLeaf(_Model):
     angle: Annotated[float, Field(gt=0, le=150)] = 55.0  # between the stem axis and the blade
     length: PosFloat  # of the blade when it appears
     width: PosFloat
-    gap: PosFloat | None = None  # off the stem surface; default: the contact distance
+    gap: PosFloat | None = None  # base row off the stem surface; default: the contact distance
+    petiole: Annotated[float, Field(ge=0)] = 0.0  # length of a narrow stalk between stem and blade
     droop: Annotated[float, Field(ge=-90, le=90)] = 0.0  # degrees the midline arches down, base to tip
     growth: PosFloat = 1.5  # isotropic length factor per unit time
     duration: PosFloat | None = None  # None: the blade grows until the end of the run

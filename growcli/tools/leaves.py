@@ -27,57 +27,76 @@ import numpy as np
 from ..fields import FRAME_DIR, LEAF
 from ..mesh import build_topology, edge_lengths
 
-__all__ = ["LEAF", "blade_mesh", "blade_frame", "attach_blade", "follow", "blade_extents"]
+__all__ = ["LEAF", "blade_mesh", "blade_frame", "attach_blade", "follow", "seat", "weld_links", "blade_extents"]
 
 _TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade without slivers
-_BASE_WIDTH = 0.45  # base half-width fraction (the petiole end)
+_BASE_WIDTH = 0.45  # base half-width fraction of a blade without a petiole
+_PETIOLE_WIDTH = 0.12  # a petiole's half-width fraction: a stalk, narrow where it meets the stem
 
 
-def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A flat lanceolate blade in ``z = 0``: base at ``x = 0``, tip at ``x = length``.
+def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
+               petiole: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A flat lanceolate blade in ``z = 0``: base at ``x = 0``, tip at ``x = petiole + length``.
 
-    A strip of near-equilateral rows along ``x`` whose half-width follows
-    ``w(s) = width/2 · (b(s) + (1 − b(s)) sin(π s)^0.7)``, ``s = x / length``, ``b`` running from
-    the base fraction to the tip fraction: widest a little below the middle, narrowing to a blunt
-    point and to a short base.
+    Rows across ``x`` about ``edge`` apart, each cut into segments of at most ``edge`` (so the
+    narrow ends have few vertices and no slivers), neighbouring rows zipped into triangles. The
+    blade's half-width follows ``w(s) = width/2 · (b(s) + (1 − b(s)) sin(π s)^0.7)``,
+    ``s = (x − petiole) / length``, ``b`` running from the base fraction to the tip fraction: widest
+    a little below the middle, narrowing to a blunt point and to a short base. With a ``petiole``
+    the base fraction is the petiole's and a stalk that narrow, ``petiole`` long, joins it to the stem.
 
     Parameters
     ----------
     length, width : float
-        Extent along ``x`` and the widest extent along ``y``.
+        The blade's extent along ``x`` (petiole excluded) and its widest extent along ``y``.
     edge : float
         Target edge length.
     droop : float
         Degrees the midline turns from base to tip, towards ``−z`` (a blade arching over): the
-        strip is bent round a circle of curvature ``radians(droop) / length``, lengths kept.
+        strip is bent round a circle of curvature ``radians(droop) / (petiole + length)``, lengths kept.
+    petiole : float
+        Length of the stalk (0: the blade's short base sits on the stem itself).
 
     Returns
     -------
     V : (n, 3) float64
     F : (m, 3) int64, counter-clockwise seen from ``+z``
     base : (k,) int64
-        The vertices of the base column (``x = 0``), to pin.
+        The vertices of the base row (``x = 0``), to pin.
     """
-    nx = max(3, math.ceil(length / edge))
-    ny = max(2, math.ceil(width / edge))
-    s = np.linspace(0.0, 1.0, nx + 1)
-    v = np.linspace(-1.0, 1.0, ny + 1)
-    b = _BASE_WIDTH + (_TIP_WIDTH - _BASE_WIDTH) * s
+    total = petiole + length
+    nx = max(3, math.ceil(total / edge))
+    x = np.linspace(0.0, total, nx + 1)
+    s = np.clip((x - petiole) / length, 0.0, 1.0)
+    b0 = _PETIOLE_WIDTH if petiole > 0 else _BASE_WIDTH
+    b = b0 + (_TIP_WIDTH - b0) * s
     half = 0.5 * width * (b + (1.0 - b) * np.sin(np.pi * s) ** 0.7)
-    X = np.repeat(s * length, ny + 1)
-    Y = (half[:, None] * v[None, :]).ravel()
-    V = np.stack([X, Y, np.zeros_like(X)], axis=1)
+    rows, pts, start = [], [], 0
+    for xi, hi in zip(x, half):
+        m = max(1, math.ceil(2.0 * hi / edge))
+        y = np.linspace(-hi, hi, m + 1)
+        pts.append(np.stack([np.full(m + 1, xi), y, np.zeros(m + 1)], axis=1))
+        rows.append(np.arange(start, start + m + 1))
+        start += m + 1
+    V = np.vstack(pts)
+    tris = []
+    for A, B in zip(rows[:-1], rows[1:]):
+        # zip two rows: always advance along the row whose next vertex comes first across the blade
+        ya, yb = V[A, 1], V[B, 1]
+        i = j = 0
+        while i < len(A) - 1 or j < len(B) - 1:
+            if j == len(B) - 1 or (i < len(A) - 1 and ya[i] + ya[i + 1] < yb[j] + yb[j + 1]):
+                tris.append((A[i], B[j], A[i + 1]))
+                i += 1
+            else:
+                tris.append((A[i], B[j], B[j + 1]))
+                j += 1
+    F = np.array(tris, dtype=np.int64)
     if droop:
-        k = math.radians(droop) / length
+        k = math.radians(droop) / total
+        X, Y = V[:, 0], V[:, 1]
         V = np.stack([np.sin(k * X) / k, Y, -(1.0 - np.cos(k * X)) / k], axis=1)
-    idx = np.arange((nx + 1) * (ny + 1)).reshape(nx + 1, ny + 1)
-    a, bb, c, d = idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]
-    # alternate the diagonals so the strip has no preferred shear
-    flip = ((np.arange(nx)[:, None] + np.arange(ny)[None, :]) % 2).astype(bool)
-    t1 = np.where(flip[..., None], np.stack([a, bb, c], -1), np.stack([a, bb, d], -1))
-    t2 = np.where(flip[..., None], np.stack([a, c, d], -1), np.stack([bb, c, d], -1))
-    F = np.concatenate([t1.reshape(-1, 3), t2.reshape(-1, 3)]).astype(np.int64)
-    return V, F, idx[0].astype(np.int64)
+    return V, F, rows[0].astype(np.int64)
 
 
 def blade_frame(normal: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
@@ -199,6 +218,63 @@ def follow(V: np.ndarray, leaf_id: np.ndarray, pinned: np.ndarray, ids, targets:
     return out
 
 
+def seat(P: np.ndarray, V: np.ndarray, F: np.ndarray, N: np.ndarray, gap: float) -> np.ndarray:
+    """Base points ``P`` put ``gap`` off the stem: each moved to its closest point on the stem
+    surface and out along the (interpolated) normal there, so a row laid on a curved stem hugs it
+    instead of touching it only in its middle.
+
+    Parameters
+    ----------
+    P : (k, 3) float64
+    V : (n, 3) float64
+    F : (m, 3) int64
+        The stem's faces.
+    N : (n, 3) float64
+        Unit vertex normals.
+    gap : float
+
+    Returns
+    -------
+    (k, 3) float64
+    """
+    from ..geodesic import closest_points
+
+    P = np.asarray(P, dtype=np.float64)
+    if not len(P) or not len(F):
+        return P.copy()
+    f, w = closest_points(V, F, P, candidates=min(16, len(V)))
+    Q = np.einsum("pi,pij->pj", w, V[F[f]])
+    n = np.einsum("pi,pij->pj", w, N[F[f]])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    return Q + gap * n
+
+
+def weld_links(V: np.ndarray, leaf_id: np.ndarray, pinned: np.ndarray | None) -> np.ndarray:
+    """``(k, 2) int64`` pairs (blade base vertex, its nearest stem vertex): the welds that join each
+    blade to its stem, for self-contact to treat as edges (so a base seated a hair off the stem is
+    not pushed off it; contact still acts a few rings away, on the rest of the blade).
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    leaf_id : (n,) float64
+        Blade number per vertex (0: the stem).
+    pinned : (n,) bool or None
+        The blades' base rows (``attach_pin``).
+    """
+    from scipy.spatial import cKDTree
+
+    lid = np.rint(np.asarray(leaf_id)).astype(np.int64)
+    stem = np.flatnonzero(lid == 0)
+    if pinned is None or not len(stem):
+        return np.empty((0, 2), np.int64)
+    base = np.flatnonzero((lid > 0) & np.asarray(pinned, dtype=bool))
+    if not len(base):
+        return np.empty((0, 2), np.int64)
+    _, j = cKDTree(V[stem]).query(V[base])
+    return np.stack([base, stem[j]], axis=1).astype(np.int64)
+
+
 def blade_extents(P: np.ndarray) -> tuple[float, float, float]:
     """``(length, width, thickness)`` of a point set: its 2–98 % ranges along its principal axes,
     longest first (a flat blade has thickness ≈ 0; a curled or crumpled one does not)."""
@@ -249,8 +325,14 @@ def before_step(tools, surface) -> None:
             P, n = _point_frame(surface, lf["anchor"], VN)
             targets.append(P + lf["gap"] * n)
         pinned = surface.fields.get("attach_pin", np.zeros(len(V), dtype=bool))
-        surface.V = follow(V, surface.fields[LEAF], pinned, [lf["id"] for lf in tools.leaves],
-                           np.array(targets), surface.topo.E, surface.rest_len)
+        lid = surface.fields[LEAF]
+        stemF = F[~blade[F].any(axis=1)]
+        out = follow(V, lid, pinned, [lf["id"] for lf in tools.leaves], np.array(targets), surface.topo.E,
+                     surface.rest_len)
+        for lf in tools.leaves:
+            base = pinned & (np.rint(lid) == lf["id"])
+            out[base] = seat(out[base], V, stemF, VN, lf["gap"])
+        surface.V = out
 
 
 def blade_growth(leaves: list[dict], surface, N: np.ndarray, logM: np.ndarray, t: float, dt: float) -> np.ndarray:
@@ -276,16 +358,17 @@ def blade_growth(leaves: list[dict], surface, N: np.ndarray, logM: np.ndarray, t
 _TRIES = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 150.0, -150.0, 180.0)
 
 
-def spawn(tools, surface, spot, spec, heading: float, gap: float, t: float, where: str) -> dict:
+def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, t: float, where: str) -> dict:
     """Add a blade beside ``spot``'s apex: anchored at geodesic distance ``spec.distance`` from it
     at azimuth ``heading`` (degrees, as ``around`` curves measure it), leaning ``spec.angle`` off
-    the stem axis, ``gap`` off the surface, growing from time ``t``. Mutates ``surface`` and
-    ``tools.leaves``.
+    the stem axis, its base row seated ``gap`` off the surface, growing from time ``t``. Mutates
+    ``surface`` and ``tools.leaves``.
 
     A blade must not start inside what is already there (contact can only keep apart surfaces
-    that are apart): where it would cross the surface or come within half the gap of it, the
-    heading is turned by ±30°, ±60°, … up to 180° and the first clear one is used. With none
-    clear the leaf is not made (``{"leaf": None, "reason": …}``).
+    that are apart): where it would cross the surface, or where a vertex past its base row comes
+    within half of ``clear`` (the contact distance) of it, the heading is turned by ±30°, ±60°, …
+    up to 180° and the first clear one is used. With none clear the leaf is not made
+    (``{"leaf": None, "reason": …}``).
 
     Raises
     ------
@@ -307,7 +390,9 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, t: float, wher
     f0, b0 = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
     top = int(F[f0, int(np.argmax(b0))])
     edge = float(tools.recipe.remesh.edge)
-    Vl, Fl, base = blade_mesh(spec.length, spec.width, edge, spec.droop)
+    Vl, Fl, base = blade_mesh(spec.length, spec.width, edge, spec.droop, spec.petiole)
+    free = np.setdiff1d(np.arange(len(Vl)), base)
+    stemF = F[~blade[F].any(axis=1)]
     near = cKDTree(V)
     before = int(count_intersections(V, F))
     chosen = None
@@ -319,7 +404,8 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, t: float, wher
         n = b @ VN[F[f]]
         n /= max(np.linalg.norm(n), 1e-300)
         Vw = P + gap * n + Vl @ blade_frame(n, axis, spec.angle)
-        if near.query(Vw)[0].min() < 0.5 * gap:
+        Vw[base] = seat(Vw[base], V, stemF, VN, gap)
+        if near.query(Vw[free])[0].min() < 0.5 * clear:
             continue
         if int(count_intersections(np.vstack([V, Vw]), np.vstack([F, Fl + len(V)]))) > before:
             continue
