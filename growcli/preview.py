@@ -8,7 +8,9 @@ Picture
     shapes of the same size are framed alike.
     Surfaces are shaded smoothly (vertex normals interpolated with perspective-correct
     barycentrics) and two-sided: the side a face's normal points to is clay-coloured, the other side
-    blue-grey, so the inside of an open shape reads as such. Light: a key light from the upper left,
+    blue-grey, so the inside of an open shape reads as such. Faces marked as ``sheets`` (leaf
+    blades: thin sheets with two outer sides) are clay-coloured on both sides, each side lit with
+    its own normal. Light: a key light from the upper left,
     a weak fill from the lower right, a headlight, a little ambient and a rim term that outlines the
     silhouette, all fixed to the camera. With a per-vertex ``attribute``, both sides take the
     colour of the attribute through the viridis colour map instead (min to max of its values; the
@@ -32,6 +34,7 @@ import numpy as np
 from numba import njit
 
 from .io import Manifest, atomic_write, read_mesh
+from .fields import LEAF
 from .mesh import MeshError, face_normals, vertex_normals
 
 __all__ = ["BACKGROUND", "IMAGE_FORMATS", "render", "render_command", "write_image"]
@@ -154,11 +157,12 @@ _AMBIENT, _KEY, _FILL, _HEAD, _RIM = 0.04, 0.85, 0.18, 0.10, 0.12
 
 
 @njit(cache=True, nogil=True)
-def _shade(face, bary, F, V, VN, FN, t, eye, lights, front_albedo, back_albedo, cmap, background, ss):  # pragma: no cover
+def _shade(face, bary, F, V, VN, FN, t, sheet, eye, lights, front_albedo, back_albedo, cmap, background, ss):  # pragma: no cover
     """Shade every sample of a band and average ``ss x ss`` blocks into pixels: ``(h, w, 3) float64``.
 
     ``t`` holds each vertex's colour-map coordinate in [0, 1], or -1 for the fixed front/back
-    albedos. Faces seen from behind show their back side, normal turned to the viewer.
+    albedos. Faces seen from behind show their back side, normal turned to the viewer; on a
+    ``sheet`` face the back side has the front's albedo.
     """
     out = np.zeros((face.shape[0] // ss, face.shape[1] // ss, 3))
     w = 1.0 / (ss * ss)
@@ -196,13 +200,13 @@ def _shade(face, bary, F, V, VN, FN, t, eye, lights, front_albedo, back_albedo, 
             rim = _RIM * (1.0 - ndv) ** 3
             if t[a] < 0.0:
                 for k in range(3):
-                    albedo = front_albedo[k] if front else back_albedo[k]
+                    albedo = front_albedo[k] if front or sheet[f] else back_albedo[k]
                     out[oy, ox, k] += w * (albedo * light + rim)
             else:
                 x = min(max(b0 * t[a] + b1 * t[b] + b2 * t[c], 0.0), 1.0) * (nc - 1)
                 i = min(int(x), nc - 2)
                 u = x - i
-                dim = 1.0 if front else _BACK_DIM
+                dim = 1.0 if front or sheet[f] else _BACK_DIM
                 for k in range(3):
                     albedo = dim * ((1.0 - u) * cmap[i, k] + u * cmap[i + 1, k])
                     out[oy, ox, k] += w * (albedo * light + rim)
@@ -214,7 +218,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.where(n > 0.0, n, 1.0)
 
 
-def render(V, F, *, size: int = 512, attribute=None, supersample: int = 3) -> np.ndarray:
+def render(V, F, *, size: int = 512, attribute=None, supersample: int = 3, sheets=None) -> np.ndarray:
     """Shaded preview picture of a triangle mesh (see the module notes for camera and light).
 
     Parameters
@@ -229,6 +233,8 @@ def render(V, F, *, size: int = 512, attribute=None, supersample: int = 3) -> np
         Per-vertex scalar shown through the viridis colour map, from its minimum to its maximum.
     supersample : int
         Samples per pixel along each axis, 1 to 4.
+    sheets : (m,) bool, optional
+        Faces with two outer sides (leaf blades): their back side is coloured like the front.
 
     Returns
     -------
@@ -255,6 +261,11 @@ def render(V, F, *, size: int = 512, attribute=None, supersample: int = 3) -> np
         attribute = np.asarray(attribute, dtype=np.float64)
         if attribute.shape != (len(V),) or not np.isfinite(attribute).all():
             raise ValueError(f"attribute must be ({len(V)},) finite numbers, got shape {attribute.shape}")
+    if sheets is None:
+        sheets = np.zeros(len(F), dtype=np.bool_)
+    sheets = np.asarray(sheets)
+    if sheets.shape != (len(F),) or sheets.dtype != np.bool_:
+        raise ValueError(f"sheets must be ({len(F)},) booleans, got {sheets.dtype} of shape {sheets.shape}")
     size, ss = int(size), int(supersample)
     res = size * ss
 
@@ -284,7 +295,7 @@ def render(V, F, *, size: int = 512, attribute=None, supersample: int = 3) -> np
         rows = min(band, size - top)
         face, bary = _rasterize(X, Y, IZ, F, res, top * ss, rows * ss)
         out[top : top + rows, :, :3] = _shade(
-            face, bary, F, V, VN, FN, t, eye, lights, _FRONT, _BACK, _VIRIDIS_LINEAR, bg, ss
+            face, bary, F, V, VN, FN, t, sheets, eye, lights, _FRONT, _BACK, _VIRIDIS_LINEAR, bg, ss
         )
     return out
 
@@ -417,6 +428,14 @@ def _plan(args) -> list[tuple[Path, Path]]:
     return list(dict.fromkeys(pairs))  # the same mesh named twice is rendered once
 
 
+def blade_faces(fields, F) -> np.ndarray | None:
+    """``(m,) bool`` the faces on leaf blades (a ``leaf_id`` field or attribute above 0), or None."""
+    lid = fields.get(LEAF)
+    if lid is None:
+        return None
+    return np.rint(np.asarray(lid, dtype=np.float64))[np.asarray(F)].max(axis=1) > 0
+
+
 def render_command(args) -> int:
     """``growcli render MESH_OR_DIR... [-o OUT] [--size N] [--format png|exr] [--frames]
     [--attribute NAME]``.
@@ -446,7 +465,7 @@ def render_command(args) -> int:
                     have = ", ".join(attributes) or "none"
                     raise _InputError(f"{mesh}: no attribute {args.attribute!r} (the file has: {have})")
                 values = attributes[args.attribute]
-            write_image(image, render(V, F, size=args.size, attribute=values))
+            write_image(image, render(V, F, size=args.size, attribute=values, sheets=blade_faces(attributes, F)))
         except (FileNotFoundError, MeshError, _InputError) as exc:
             print(f"growcli render: {exc}", file=sys.stderr)
             failed = True

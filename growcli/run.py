@@ -586,10 +586,10 @@ def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, wr
     extra = {"files": paths} if len(paths) > 1 else {}
     pv = recipe.output.preview
     if pv.enabled and pv.every_frame:
-        from .preview import render, write_image
+        from .preview import blade_faces, render, write_image
 
         picture = path.with_suffix("." + pv.format)
-        write_image(picture, render(surf.V, surf.F, size=pv.size))
+        write_image(picture, render(surf.V, surf.F, size=pv.size, sheets=blade_faces(surf.fields, surf.F)))
         paths.append(picture)
     from .mechanics.contact import count_intersections
     from .remesh import mesh_quality
@@ -617,9 +617,9 @@ def _write_outputs(recipe, out_dir, surf, tools, time_: float) -> tuple[Path, di
         extra["lods"] = io.write_lods(out_dir, recipe.name, surf.V, surf.F, out.lod, out.formats, attrs, uv=uv,
                                       info=info)
     if out.preview.enabled:
-        from .preview import render, write_image
+        from .preview import blade_faces, render, write_image
 
         pv = out_dir / f"{recipe.name}.{out.preview.format}"
-        write_image(pv, render(surf.V, surf.F, size=out.preview.size))
+        write_image(pv, render(surf.V, surf.F, size=out.preview.size, sheets=blade_faces(surf.fields, surf.F)))
         extra["preview"] = pv
     return paths[0], extra

@@ -3,17 +3,20 @@
 # seed, pinned at its bottom) grows isotropically (d1 = d2 = 5.5) and is re-anchored on its tip
 # before every step (`track: true`): material passes through the growth zone and leaves it as a tube
 # of about half the spot's radius (0.2), so the stem lengthens at about 0.2 x ln 5.5 = 0.34 per time
-# unit and ends ~10 stem radii long. Every 0.75 time units of apex growth a `leaf` production adds a
-# blade: a thin lanceolate sheet (growcli/leaves.py) pinned beside the stem 0.45 below the apex (out
-# of the growth zone, so that internode stays put), leaning 65 degrees off the stem axis and arching
-# down 30 degrees, which grows 1.9x per time unit for 2.2 time units; the apex's heading then turns by
-# the golden angle (137.5 degrees) plus a jitter of up to 30 degrees drawn from the apex's own random
-# stream. Between t = 2.9 and 4, an apex that is due may fork instead (weight 1 against 5): some
-# seeds grow a single stem, others a Y, each with its leaves. Contact keeps blades and stem apart.
-# `growcli run recipes/plant.yaml --explain` lists the leaves as they appear.
+# unit and ends ~10 stem radii long. At its first check the apex draws its habit from its own random
+# stream (`set: {symbol: ...}`, weights 1 : 1): `spiral` keeps that stem and leaves drooping blades,
+# `upright` grows a thinner stem faster and holds narrower blades closer to it. Every 0.7-0.75 time
+# units of apex growth a `leaf` production adds a blade (growcli/tools/leaves.py): a thin lanceolate
+# sheet on a short petiole whose base is welded to the stem 0.01 off its surface, 0.42-0.45 below
+# the apex (out of the growth zone, so that internode stays put), leaning 65 (upright: 42) degrees
+# off the stem axis and arching down 30 (12) degrees, growing 1.9x per time unit for 2.2 time units;
+# the apex's heading then turns by the golden angle (137.5 degrees) plus a jitter of up to 30
+# degrees. Between t = 2.9 and 4, a spiral apex that is due may fork instead (weight 1 against 5). So
+# seeds differ in habit, leaf placement and branching. Contact keeps blades and stem apart.
+# `growcli run recipes/plant.yaml --explain` lists the habit and the leaves as they appear.
 name: plant
-seed: 2
-description: A stem that grows a spiral of thin drooping leaf blades behind its apex.
+seed: 5
+description: A stem that grows a spiral of thin petioled leaf blades behind its apex, in one of two habits.
 
 mesh: {shape: icosphere, radius: 0.5, edge: 0.07}
 material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.0}
@@ -34,11 +37,22 @@ tools:
 rules:
   limits: {max_depth: 1, max_tools: 2, on_limit: prune}    # at most one fork
   productions:
-    - match: apex
+    # the habit, drawn once from the apex's own stream at its first check (an L-system's A -> B)
+    - {match: apex, weight: 1, set: {symbol: spiral}}
+    - {match: apex, weight: 1, set: {symbol: upright, growth: {d1: 6.2, d2: 6.2}, radius: 0.36}}
+    # spiral: drooping lanceolate blades, 137.5 deg (the golden angle) apart
+    - match: spiral
       age: {min: 0.75}
       weight: 5
       leaf: {distance: 0.45, divergence: 137.5, jitter: 30, angle: 65, droop: 30, length: 0.3,
-             width: 0.15, petiole: 0.06, gap: 0.005, growth: 1.9, duration: 2.2}
-    - {match: apex, age: {min: 0.75}, time: {min: 2.9, max: 4.0}, weight: 1, split: {into: 2, spread: 0.14}}
+             width: 0.15, petiole: 0.06, gap: 0.01, growth: 1.9, duration: 2.2}
+    # upright: narrow blades held close to a taller, thinner stem
+    - match: upright
+      age: {min: 0.7}
+      weight: 5
+      leaf: {distance: 0.42, divergence: 137.5, jitter: 30, angle: 42, droop: 12, length: 0.34,
+             width: 0.1, petiole: 0.05, gap: 0.01, growth: 1.85, duration: 2.2}
+    # a spiral apex may fork once instead of making a leaf (weight 1 against 5) between t = 2.9 and 4
+    - {match: spiral, age: {min: 0.75}, time: {min: 2.9, max: 4.0}, weight: 1, split: {into: 2, spread: 0.14}}
 
 output: {formats: [ply, glb], attributes: [growth, strain], preview: true}

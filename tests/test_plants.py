@@ -159,8 +159,27 @@ def test_welds_exempt_a_blade_base_from_contact_with_its_stem():
     plain = SelfContact(F, 6, 0.03, 1.0, rings=1)
     welded = SelfContact(F, 6, 0.03, 1.0, rings=1, links=links)
     assert plain.energy(V)[0] > 0 and welded.energy(V)[0] == 0.0
+    near = V.copy()
+    near[4] = [0.99, 0.0, 0.005]  # the blade's second row on the stem: the weld does not cover it
+    assert welded.energy(near)[0] > 0
     with pytest.raises(ValueError, match="links"):
         SelfContact(F, 6, 0.03, 1.0, links=[[0, 9]])
+
+
+def test_blade_backs_are_lit_like_their_fronts_in_previews():
+    from growcli import preview
+
+    V, F, _ = blade_mesh(1.0, 0.5, 0.05)
+    flipped = F[:, ::-1]  # the camera above now sees the blade's underside
+    front = preview.render(V, F, size=64)
+    inside = preview.render(V, flipped, size=64)
+    leaf = preview.render(V, flipped, size=64, sheets=np.ones(len(F), dtype=bool))
+    m = front[..., 0] != front[0, 0, 0]
+    clay = front[m, :3].mean(axis=0)
+    assert inside[m, 2].mean() > inside[m, 0].mean()  # an open shape's inside: blue-grey
+    assert np.allclose(leaf[m, :3].mean(axis=0), clay, rtol=0.25)  # a blade's underside: clay, lit
+    assert preview.blade_faces({"leaf_id": np.r_[np.zeros(3), np.ones(len(V) - 3)]}, F).any()
+    assert preview.blade_faces({}, F) is None
 
 
 def test_tip_vertex_climbs_to_the_apex_of_a_branch():
@@ -274,7 +293,8 @@ def base_to_stem(V: np.ndarray, F: np.ndarray, lid: np.ndarray, pin: np.ndarray)
 def test_plant_explain_lists_every_leaf(plant, capsys):
     m = json.loads((plant / "manifest.json").read_text())
     n = sum(1 for r in m["extra"]["derivation"] if r["action"] == "leaf")
-    assert n >= 6 and m["extra"]["derivation"][0]["leaf"] == "apex.leaf1"
+    first = next(r for r in m["extra"]["derivation"] if r["action"] == "leaf")
+    assert n >= 6 and first["leaf"] == "apex.leaf1"
 
 
 @pytest.mark.parametrize("name, generations", [("tree", 3), ("branching_coral", 3)])
@@ -287,11 +307,22 @@ def test_branches_are_long_and_never_cross(tmp_path, name, generations):
     assert reach(V) >= 2.0, reach(V)
     depth = max(len(s["lineage"]) - 1 for s in meta["tools"]["spots"])
     assert depth >= generations and len(meta["tools"]["spots"]) >= 2 ** generations  # a crown, not a chain
-    ratios = []
-    for _, a, b in branch_segments(arrays, meta):
+    ratios, radii = [], {}
+    for lin, a, b in branch_segments(arrays, meta):
         L = float(np.linalg.norm(b - a))
-        ratios.append(L / branch_radius(V, a, b))
+        radii[lin] = branch_radius(V, a, b)
+        ratios.append(L / radii[lin])
     assert min(ratios) > 3.0, ratios
+    if name == "tree":
+        # a trunk that stands (its tip well above its base, nearly straight up) and sheds its
+        # branches in a golden-angle spiral; branches thinner than the trunk (a taper by generation)
+        _, a, b = next(seg for seg in branch_segments(arrays, meta) if seg[0] == (0,))
+        up = (b - a) / np.linalg.norm(b - a)
+        assert up[2] > 0.9 and np.linalg.norm(b - a) > 4 * R0, (up, b - a)
+        trunk = [r for r in m["extra"]["derivation"] if r["action"] == "split" and r["tool"] == "bud"]
+        assert len(trunk) >= 4 and np.allclose(np.diff([r["azimuths"][0] for r in trunk]) % 360, 137.5)
+        firsts = [v for k, v in radii.items() if len(k) == 2]
+        assert max(firsts) < radii[(0,)], radii
 
 
 # ---- laterals, apical dominance, clearance, leaf resume (tiny runs) --------------------------

@@ -200,8 +200,9 @@ class SelfContact:
         vertex moves more than ``skin * d0 / 2`` from where it was at the last :meth:`update`;
         :meth:`energy` rebuilds it itself beyond that.
     links : (k, 2) int or None
-        Extra vertex pairs counted as edges when the rings are taken: welds between sheets that
-        are separate in ``F`` but joined in the model (a leaf blade's base and its stem).
+        Welds ``(i, j)`` between sheets that are separate in ``F`` but joined in the model (a leaf
+        blade's base vertex ``i`` and its nearest stem vertex ``j``): ``i`` never interacts with
+        ``j`` or ``j``'s neighbours. Only those pairs: the rest of the blade still meets the stem.
     """
 
     def __init__(self, F, n_vertices: int, d0: float, stiffness: float, rings: int = 3,
@@ -236,18 +237,19 @@ class SelfContact:
 
     @staticmethod
     def _k_rings(F: np.ndarray, n: int, rings: int, links: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """CSR rows (sorted) of the vertices within ``rings`` edges (``links`` counted as edges)
-        of each vertex."""
+        """CSR rows (sorted) of the vertices within ``rings`` edges of each vertex, plus for each
+        link ``(i, j)`` the closed 1-ring of ``j`` in row ``i`` (and ``i`` in theirs)."""
         import scipy.sparse as sp
 
-        E = build_topology(F, n).E
-        if len(links):
-            E = np.vstack([E, links])
-        step = vertex_adjacency(E, n) + sp.identity(n, format="csr")
+        step = vertex_adjacency(build_topology(F, n).E, n) + sp.identity(n, format="csr")
         R = sp.identity(n, format="csr")
         for _ in range(rings):
             R = R @ step
             R.data[:] = 1.0  # keep the pattern only; path counts would grow without bound
+        if len(links):
+            L = sp.csr_matrix((np.ones(len(links)), (links[:, 0], links[:, 1])), shape=(n, n)) @ step
+            R = R + L + L.T
+            R.data[:] = 1.0
         R = sp.csr_matrix(R)
         R.sort_indices()
         return R.indptr.astype(np.int64), R.indices.astype(np.int64)

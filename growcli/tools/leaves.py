@@ -251,8 +251,8 @@ def seat(P: np.ndarray, V: np.ndarray, F: np.ndarray, N: np.ndarray, gap: float)
 
 def weld_links(V: np.ndarray, leaf_id: np.ndarray, pinned: np.ndarray | None) -> np.ndarray:
     """``(k, 2) int64`` pairs (blade base vertex, its nearest stem vertex): the welds that join each
-    blade to its stem, for self-contact to treat as edges (so a base seated a hair off the stem is
-    not pushed off it; contact still acts a few rings away, on the rest of the blade).
+    blade to its stem, for self-contact to exempt (so a base seated a hair off the stem is not
+    pushed off it; contact still keeps the rest of the blade, from its second row on, off the stem).
 
     Parameters
     ----------
@@ -337,7 +337,9 @@ def before_step(tools, surface) -> None:
 
 def blade_growth(leaves: list[dict], surface, N: np.ndarray, logM: np.ndarray, t: float, dt: float) -> np.ndarray:
     """``logM`` with every blade vertex's growth replaced by its blade's isotropic rate over
-    ``[t, t + dt]`` (0 outside its window ``[start, start + duration)``)."""
+    ``[t, t + dt]`` (0 outside its window ``[start, start + duration)``). The base row does not
+    grow: a stalk stays narrow where it meets the stem (a wide straight base row on a curved stem
+    would cut into it between its seated ends)."""
     from .. import growth
 
     lid = np.rint(surface.fields.get(LEAF, np.zeros(len(N)))).astype(np.int64)
@@ -346,8 +348,9 @@ def blade_growth(leaves: list[dict], surface, N: np.ndarray, logM: np.ndarray, t
         return logM
     out = logM.copy()
     out[on] = 0.0
+    base = np.asarray(surface.fields.get("attach_pin", np.zeros(len(N), dtype=bool)), dtype=bool)
     for lf in leaves:
-        mine = np.flatnonzero(lid == lf["id"])
+        mine = np.flatnonzero((lid == lf["id"]) & ~base)
         end = math.inf if lf["duration"] is None else lf["start"] + lf["duration"]
         share = max(0.0, min(t + dt, end) - max(t, lf["start"])) / dt
         if share > 0 and len(mine):
