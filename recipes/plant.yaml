@@ -7,12 +7,12 @@
 # stream (`set: {symbol: ...}`, weights 1 : 1): `spiral` keeps that stem and leaves drooping blades,
 # `upright` grows a thinner stem faster and holds narrower blades closer to it. Every 0.7-0.75 time
 # units of apex growth a `leaf` production adds a blade (growcli/tools/leaves.py): a thin lanceolate
-# sheet on a short petiole whose base is welded to the stem 0.01 off its surface, 0.42-0.45 below
+# sheet on a short petiole whose base is welded to the stem 0.015 off its surface, 0.42-0.55 below
 # the apex (out of the growth zone, so that internode stays put), leaning 65 (upright: 42) degrees
 # off the stem axis and arching down 30 (12) degrees, growing 1.9x per time unit for 2.2 time units;
 # the apex's heading then turns by the golden angle (137.5 degrees) plus a jitter of up to 30
-# degrees. Between t = 2.9 and 4, a spiral apex that is due may fork instead (weight 1 against 5). So
-# seeds differ in habit, leaf placement and branching. Contact keeps blades and stem apart.
+# degrees. So seeds differ in habit and leaf placement (a fork, tried, made the stem swell under
+# fresh welds: some frames self-intersected). Contact keeps blades and stem apart.
 # `growcli run recipes/plant.yaml --explain` lists the habit and the leaves as they appear.
 name: plant
 seed: 5
@@ -35,7 +35,6 @@ tools:
       track: true
 
 rules:
-  limits: {max_depth: 1, max_tools: 2, on_limit: prune}    # at most one fork
   productions:
     # the habit, drawn once from the apex's own stream at its first check (an L-system's A -> B)
     - {match: apex, weight: 1, set: {symbol: spiral}}
@@ -43,16 +42,12 @@ rules:
     # spiral: drooping lanceolate blades, 137.5 deg (the golden angle) apart
     - match: spiral
       age: {min: 0.75}
-      weight: 5
-      leaf: {distance: 0.45, divergence: 137.5, jitter: 30, angle: 65, droop: 30, length: 0.3,
-             width: 0.15, petiole: 0.06, gap: 0.01, growth: 1.9, duration: 2.2}
+      leaf: {distance: 0.55, divergence: 137.5, jitter: 30, angle: 65, droop: 30, length: 0.3,
+             width: 0.15, petiole: 0.06, gap: 0.015, growth: 1.9, duration: 2.2}
     # upright: narrow blades held close to a taller, thinner stem
     - match: upright
       age: {min: 0.7}
-      weight: 5
       leaf: {distance: 0.42, divergence: 137.5, jitter: 30, angle: 42, droop: 12, length: 0.34,
-             width: 0.1, petiole: 0.05, gap: 0.01, growth: 1.85, duration: 2.2}
-    # a spiral apex may fork once instead of making a leaf (weight 1 against 5) between t = 2.9 and 4
-    - {match: spiral, age: {min: 0.75}, time: {min: 2.9, max: 4.0}, weight: 1, split: {into: 2, spread: 0.14}}
+             width: 0.1, petiole: 0.05, gap: 0.015, growth: 1.85, duration: 2.2}
 
 output: {formats: [ply, glb], attributes: [growth, strain], preview: true}

@@ -266,10 +266,10 @@ def test_plant_reaches_far_with_thin_leaves(plant):
         assert T / L < 0.1, (k, L, W, T)
         grown += L >= 1.5 * r_stem
     assert grown >= 5
-    # attached: every blade's base row sits on the stem (the recipe's gap is 0.005, a hair), no
+    # attached: every blade's base row sits on the stem (the recipe's gap is 0.015, a hair), no
     # visible gap between stalk and stem (the blades used to float 0.04 off it)
     d = base_to_stem(V, F, lid, arrays_pin(plant))
-    assert set(d) == set(blades) and max(d.values()) < 0.015, d
+    assert set(d) == set(blades) and max(d.values()) < 0.025, d
 
 
 def arrays_pin(d: Path) -> np.ndarray:
