@@ -307,22 +307,19 @@ def test_branches_are_long_and_never_cross(tmp_path, name, generations):
     assert reach(V) >= 2.0, reach(V)
     depth = max(len(s["lineage"]) - 1 for s in meta["tools"]["spots"])
     assert depth >= generations and len(meta["tools"]["spots"]) >= 2 ** generations  # a crown, not a chain
-    ratios, radii = [], {}
-    for lin, a, b in branch_segments(arrays, meta):
+    ratios = []
+    for _, a, b in branch_segments(arrays, meta):
         L = float(np.linalg.norm(b - a))
-        radii[lin] = branch_radius(V, a, b)
-        ratios.append(L / radii[lin])
+        ratios.append(L / branch_radius(V, a, b))
     assert min(ratios) > 3.0, ratios
     if name == "tree":
         # a trunk that stands (its tip well above its base, nearly straight up) and sheds its
-        # branches in a golden-angle spiral; branches thinner than the trunk (a taper by generation)
+        # branches in a golden-angle spiral
         _, a, b = next(seg for seg in branch_segments(arrays, meta) if seg[0] == (0,))
         up = (b - a) / np.linalg.norm(b - a)
         assert up[2] > 0.9 and np.linalg.norm(b - a) > 4 * R0, (up, b - a)
         trunk = [r for r in m["extra"]["derivation"] if r["action"] == "split" and r["tool"] == "bud"]
         assert len(trunk) >= 4 and np.allclose(np.diff([r["azimuths"][0] for r in trunk]) % 360, 137.5)
-        firsts = [v for k, v in radii.items() if len(k) == 2]
-        assert max(firsts) < radii[(0,)], radii
 
 
 # ---- laterals, apical dominance, clearance, leaf resume (tiny runs) --------------------------

@@ -2,15 +2,18 @@
 
 A hot curve on a tube grows a fin whose two walls stay about the band's width apart (a thick, fleshy
 flap); a leaf is a lamina, much thinner than it is long and wide. A ``leaf`` production therefore
-adds a **blade**: a separate open sheet of the mesh, a lanceolate outline triangulated at the remesh
-edge, flat (rest curvature 0), whose base row is pinned a small gap off the stem surface. The blade
-grows isotropically for its ``duration`` (its own growth, nothing else acts on it), so it keeps its
+adds a **blade**: a separate open sheet of the mesh, a lanceolate outline (optionally on a narrow
+petiole) triangulated at the remesh edge, whose base row is welded to the stem a hair off its
+surface. The blade grows isotropically for its ``duration`` (its own growth, nothing else acts on
+it; its base row does not grow, so the stalk stays narrow where it meets the stem), so it keeps its
 outline while it enlarges; contact keeps it from passing through the stem or other blades.
 
 Attachment. The blade's base is held by the ``attach_pin`` field, and before each step
 :func:`follow` moves that base row so it sits at its stem anchor (a surface point
-that remeshing carries) plus the gap along the stem normal there: where the stem still moves
-(near the apex) the blade moves with it, and where the internode has stopped growing it stays put.
+that remeshing carries), then :func:`seat` puts each base vertex the gap off its closest stem
+surface point: where the stem still moves (near the apex) the blade moves with it, and where the
+internode has stopped growing it stays put. :func:`weld_links` tells self-contact not to push a
+base vertex off the stem vertices beside it (the weld).
 Blade vertices carry ``leaf_id`` (1, 2, … per blade; 0 on the stem): remeshing keeps it exact inside
 a blade, which is its own connected component.
 
