@@ -199,10 +199,14 @@ class SelfContact:
         The candidate list holds pairs closer than ``d0 * (1 + skin)``, >= 0. It stays exact while no
         vertex moves more than ``skin * d0 / 2`` from where it was at the last :meth:`update`;
         :meth:`energy` rebuilds it itself beyond that.
+    links : (k, 2) int or None
+        Welds ``(i, j)`` between sheets that are separate in ``F`` but joined in the model (a leaf
+        blade's base vertex ``i`` and its nearest stem vertex ``j``): ``i`` never interacts with
+        ``j`` or ``j``'s neighbours. Only those pairs: the rest of the blade still meets the stem.
     """
 
     def __init__(self, F, n_vertices: int, d0: float, stiffness: float, rings: int = 3,
-                 skin: float = 0.5):
+                 skin: float = 0.5, links=None):
         n = int(n_vertices)
         if n != n_vertices or n < 1:
             raise ValueError(f"n_vertices must be a positive integer, got {n_vertices!r}")
@@ -224,13 +228,17 @@ class SelfContact:
         self.rings = int(rings)
         self.skin = skin
         self._active = np.unique(F)
-        self._ring_ptr, self._ring_idx = self._k_rings(F, n, self.rings)
+        links = np.empty((0, 2), np.int64) if links is None else np.asarray(links, dtype=np.int64).reshape(-1, 2)
+        if links.size and (links.min() < 0 or links.max() >= n):
+            raise ValueError(f"links must index vertices in [0, {n}), got [{links.min()}, {links.max()}]")
+        self._ring_ptr, self._ring_idx = self._k_rings(F, n, self.rings, links)
         self._pairs = np.empty((0, 2), np.int64)
         self._Vref: np.ndarray | None = None
 
     @staticmethod
-    def _k_rings(F: np.ndarray, n: int, rings: int) -> tuple[np.ndarray, np.ndarray]:
-        """CSR rows (sorted) of the vertices within ``rings`` edges of each vertex."""
+    def _k_rings(F: np.ndarray, n: int, rings: int, links: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """CSR rows (sorted) of the vertices within ``rings`` edges of each vertex, plus for each
+        link ``(i, j)`` the closed 1-ring of ``j`` in row ``i`` (and ``i`` in theirs)."""
         import scipy.sparse as sp
 
         step = vertex_adjacency(build_topology(F, n).E, n) + sp.identity(n, format="csr")
@@ -238,6 +246,10 @@ class SelfContact:
         for _ in range(rings):
             R = R @ step
             R.data[:] = 1.0  # keep the pattern only; path counts would grow without bound
+        if len(links):
+            L = sp.csr_matrix((np.ones(len(links)), (links[:, 0], links[:, 1])), shape=(n, n)) @ step
+            R = R + L + L.T
+            R.data[:] = 1.0
         R = sp.csr_matrix(R)
         R.sort_indices()
         return R.indptr.astype(np.int64), R.indices.astype(np.int64)

@@ -24,6 +24,7 @@ from .blocks import (
     Instant,
     Kernel,
     MIN_ARC,
+    SCENE_EXTENT,
     Length,
     Name,
     RunName,
@@ -324,7 +325,8 @@ class RuleLeaf(_Model):
     angle: Annotated[float, Field(gt=0, le=150)] = 55.0  # between the stem axis and the blade
     length: Length  # of the blade when it appears
     width: Length
-    gap: Length | None = None  # off the stem surface; default: the contact distance
+    gap: Length | None = None  # base row off the stem surface; default: the contact distance
+    petiole: Annotated[float, Field(ge=0, le=SCENE_EXTENT)] = 0.0  # length of a narrow stalk between stem and blade
     droop: Annotated[float, Field(ge=-90, le=90)] = 0.0  # degrees the midline arches down, base to tip
     growth: Factor = 1.5  # isotropic length factor per unit time
     duration: TimeSpan | None = None  # None: the blade grows until the end of the run
