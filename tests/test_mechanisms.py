@@ -90,7 +90,7 @@ def test_curve_profile_over_normalised_local_time():
 @pytest.mark.parametrize("body, where", [
     ({"profile": [0.0, 1.0]}, "profile: a profile is a function of s"),
     ({"d_tangent": [1.0, 0.0]}, "d_tangent.1"),
-    ({"d_normal": 101.0}, "d_normal"),
+    ({"d_normal": 1001.0}, "d_normal"),  # growth factors are in [1e-3, 1e3]
     ({"profile": [0.0, 1.5], "pace": [1.0]}, "profile.1"),
     ({"d_tangent": [1.0, 1.2], "normalize": {"factor": 1.0}}, "d_tangent: normalize computes d_tangent"),
 ])
