@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 
@@ -103,41 +104,92 @@ def build_topology(F: np.ndarray, n_vertices: int) -> Topology:
     Raises
     ------
     MeshError
-        If an edge has more than two faces or two faces traverse it in the same direction.
+        If a face index is out of range, an edge has more than two faces or two faces traverse it
+        in the same direction.
     """
     F = np.ascontiguousarray(F, dtype=np.int64)
     m = len(F)
-    # Directed half-edges: corner i of face f owns the edge opposite it, from F[(i+1)%3] to F[(i+2)%3].
-    src = F[:, [1, 2, 0]].ravel()
-    dst = F[:, [2, 0, 1]].ravel()
-    keys = edge_keys(src, dst, n_vertices)
-    uniq, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    if m and (F.min() < 0 or F.max() >= n_vertices):  # the kernel does not check its indices
+        raise MeshError(f"face vertex index out of range [0, {int(n_vertices)})")
+    E, inverse, counts, EF, EO, collide = _topology_kernel(F, int(n_vertices))
     if m and counts.max() > 2:
         bad = int(np.flatnonzero(counts > 2)[0])
-        a, b = divmod(int(uniq[bad]), n_vertices)
-        raise MeshError(f"non-manifold edge ({a}, {b}) is shared by {counts[bad]} faces")
-    E = np.stack(np.divmod(uniq, n_vertices), axis=1).astype(np.int64)
-    FE = inverse.reshape(m, 3).astype(np.int64)
-    forward = src < dst  # half-edge runs E[e,0] -> E[e,1]
-    half_face = np.repeat(np.arange(m, dtype=np.int64), 3)
-    half_opp = F.ravel()  # corner i is opposite its half-edge
-    k = len(uniq)
-    EF = np.full((k, 2), -1, dtype=np.int64)
-    EO = np.full((k, 2), -1, dtype=np.int64)
-    side = np.where(forward, 0, 1)
-    # Two half-edges landing on the same (edge, side) means inconsistent orientation.
-    slot = inverse * 2 + side
-    slot_counts = np.bincount(slot, minlength=2 * k)
-    if m and slot_counts.max() > 1:
-        bad = int(np.flatnonzero(slot_counts > 1)[0]) // 2
-        faces = half_face[inverse == bad]
+        raise MeshError(f"non-manifold edge ({int(E[bad, 0])}, {int(E[bad, 1])}) is shared by {counts[bad]} faces")
+    if m and collide.any():
+        # two half-edges landing on the same (edge, side) means inconsistent orientation
+        bad = int(np.flatnonzero(collide)[0])
+        faces = np.flatnonzero(inverse == bad) // 3
         raise MeshError(
             f"inconsistent orientation: faces {int(faces[0])} and {int(faces[1])} traverse edge "
             f"({int(E[bad, 0])}, {int(E[bad, 1])}) in the same direction"
         )
-    EF[inverse, side] = half_face
-    EO[inverse, side] = half_opp
-    return Topology(n_vertices=int(n_vertices), F=F, E=E, FE=FE, EF=EF, EO=EO)
+    return Topology(n_vertices=int(n_vertices), F=F, E=E, FE=inverse.reshape(m, 3), EF=EF, EO=EO)
+
+
+@nb.njit(cache=True)
+def _topology_kernel(F, n):
+    """Unique edges of the half-edges of ``F`` in lexicographic order, by a bucket sort on the
+    lower endpoint (a vertex has a handful of edges) instead of ``np.unique`` over all keys: the
+    remesher rebuilds the topology after every batch (docs/engine.md, "Cost of a growth step").
+
+    Half-edge ``3f + i`` is opposite corner ``i`` of face ``f`` and runs ``F[f, i+1] -> F[f, i+2]``.
+    Returns ``E, inverse (3m,), counts (k,), EF, EO, collide (k,)``; ``collide`` flags an edge two
+    faces traverse the same way.
+    """
+    m = F.shape[0]
+    h = 3 * m
+    lo = np.empty(h, dtype=np.int64)
+    hi = np.empty(h, dtype=np.int64)
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    for f in range(m):
+        for i in range(3):
+            a = F[f, (i + 1) % 3]
+            b = F[f, (i + 2) % 3]
+            j = 3 * f + i
+            lo[j] = min(a, b)
+            hi[j] = max(a, b)
+            ptr[lo[j] + 1] += 1
+    for v in range(n):
+        ptr[v + 1] += ptr[v]
+    fill = ptr[:-1].copy()
+    order = np.empty(h, dtype=np.int64)
+    for j in range(h):  # half-edges in index order: the buckets are stable
+        order[fill[lo[j]]] = j
+        fill[lo[j]] += 1
+    inverse = np.empty(h, dtype=np.int64)
+    k = 0
+    for v in range(n):
+        s, e = ptr[v], ptr[v + 1]
+        for x in range(s + 1, e):  # stable insertion sort of the bucket by the upper endpoint
+            y = order[x]
+            z = x - 1
+            while z >= s and hi[order[z]] > hi[y]:
+                order[z + 1] = order[z]
+                z -= 1
+            order[z + 1] = y
+        for x in range(s, e):
+            if x > s and hi[order[x]] == hi[order[x - 1]]:
+                inverse[order[x]] = k - 1
+            else:
+                inverse[order[x]] = k
+                k += 1
+    E = np.empty((k, 2), dtype=np.int64)
+    counts = np.zeros(k, dtype=np.int64)
+    EF = np.full((k, 2), -1, dtype=np.int64)
+    EO = np.full((k, 2), -1, dtype=np.int64)
+    collide = np.zeros(k, dtype=np.bool_)
+    for j in range(h):
+        e = inverse[j]
+        E[e, 0] = lo[j]
+        E[e, 1] = hi[j]
+        counts[e] += 1
+        f = j // 3
+        side = 0 if F[f, (j % 3 + 1) % 3] < F[f, (j % 3 + 2) % 3] else 1
+        if EF[e, side] >= 0:
+            collide[e] = True
+        EF[e, side] = f
+        EO[e, side] = F[f, j % 3]
+    return E, inverse, counts, EF, EO, collide
 
 
 def edge_lengths(V: np.ndarray, E: np.ndarray) -> np.ndarray:
@@ -161,10 +213,7 @@ def face_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """``(n, 3)`` unit area-weighted vertex normals (zero for isolated vertices)."""
-    N2 = face_normals(V, F, unit=False)
-    VN = np.zeros_like(V)
-    for i in range(3):
-        np.add.at(VN, F[:, i], N2)
+    VN = scatter_faces(F, face_normals(V, F, unit=False), len(V))
     norm = np.linalg.norm(VN, axis=1, keepdims=True)
     return VN / np.where(norm > 0, norm, 1.0)
 
@@ -175,11 +224,18 @@ def vertex_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     Used as the vertex area ``A_v`` of the bending and pressure terms: unlike mixed Voronoi areas it
     is smooth in ``V``, which keeps the energies' gradients exact and the line search well behaved.
     """
-    A = face_areas(V, F) / 3.0
-    out = np.zeros(len(V))
-    for i in range(3):
-        np.add.at(out, F[:, i], A)
-    return out
+    return scatter_faces(F, face_areas(V, F) / 3.0, len(V))
+
+
+def scatter_faces(F: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """``(n,)`` or ``(n, c)``: each face's ``values : (m,)`` or ``(m, c)`` added to its three corners.
+
+    ``np.bincount`` per column: several times faster than ``np.add.at`` on these sizes."""
+    idx = np.ascontiguousarray(F, dtype=np.int64).ravel()
+    if values.ndim == 1:
+        return np.bincount(idx, np.repeat(values, 3), n)
+    rep = np.repeat(values, 3, axis=0)
+    return np.stack([np.bincount(idx, rep[:, c], n) for c in range(values.shape[1])], axis=1)
 
 
 def volume(V: np.ndarray, F: np.ndarray) -> float:

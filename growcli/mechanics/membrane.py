@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..mesh import clamp_rest_triangles
+from ..mesh import MIN_REST_SLACK, clamp_rest_triangles
 
 
 @dataclass(frozen=True)
@@ -92,24 +92,75 @@ def prepare(F: np.ndarray, FE: np.ndarray, rest_len: np.ndarray, young: float, p
     stiffness : (m,) float64, optional
         Per-face multiplier of the material stiffness (rigid painted regions).
     """
-    P, area, clamped = rest_layout(rest_len[FE])
-    # Edge i runs from corner i+1 to corner i+2.
-    e = P[:, [2, 0, 1]] - P[:, [1, 2, 0]]  # (m, 3, 2)
-    ex, ey = e[..., 0], e[..., 1]
-    rest_sq = ex**2 + ey**2
-    # Symmetric B_i with ē_jᵀ B_i ē_j = ½ δ_ij, in (a, b, d) = (B_xx, B_xy, B_yy) components.
-    M = np.stack([ex**2, 2.0 * ex * ey, ey**2], axis=2)  # (m, 3 edges, 3 comps)
-    B = 0.5 * np.linalg.inv(M)  # (m, 3 comps, 3 edges): column i is B_i
-    a, b, d = B[:, 0, :], B[:, 1, :], B[:, 2, :]
-    tr = a + d  # (m, 3)
-    # tr(B_i B_j) = a_i a_j + 2 b_i b_j + d_i d_j
-    trBB = a[:, :, None] * a[:, None, :] + 2.0 * b[:, :, None] * b[:, None, :] + d[:, :, None] * d[:, None, :]
     lam, mu = lame_plane_stress(young, poisson, thickness)
-    K = area[:, None, None] * (lam * tr[:, :, None] * tr[:, None, :] + 2.0 * mu * trBB)
+    K, rest_sq, area, bad = _prepare_kernel(np.ascontiguousarray(rest_len[FE], dtype=np.float64), lam, mu,
+                                            MIN_REST_SLACK)
+    clamped = int(bad.sum())
     if stiffness is not None:
         K = K * np.asarray(stiffness, dtype=np.float64)[:, None, None]
     return MembraneParams(F=np.ascontiguousarray(F, dtype=np.int64), K=np.ascontiguousarray(K),
                           rest_sq=np.ascontiguousarray(rest_sq), rest_area=area, clamped=clamped)
+
+
+@nb.njit(cache=True)
+def _prepare_kernel(Lf, lam, mu, slack):
+    """Per face: clamp the rest triangle (as :func:`growcli.mesh.clamp_rest_triangles`), lay it flat
+    (as :func:`rest_layout`) and build ``K_t``. One compiled pass instead of a dozen (m, 3, 3)
+    numpy temporaries and a batched inverse: a sixth of a growth step's set-up (docs/engine.md)."""
+    m = Lf.shape[0]
+    K = np.empty((m, 3, 3))
+    rest_sq = np.empty((m, 3))
+    area = np.empty(m)
+    bad = np.zeros(m, dtype=np.bool_)
+    ex = np.empty(3)
+    ey = np.empty(3)
+    Bm = np.empty((3, 3))
+    for t in range(m):
+        s = Lf[t, 0] + Lf[t, 1] + Lf[t, 2]
+        L = np.empty(3)
+        for i in range(3):
+            limit = (1.0 - slack) * (s - Lf[t, i])
+            if Lf[t, i] > limit:
+                L[i] = limit
+                bad[t] = True
+            else:
+                L[i] = Lf[t, i]
+        l0, l1, l2 = L[0], L[1], L[2]
+        x = (l2 * l2 + l1 * l1 - l0 * l0) / (2.0 * l2)
+        y = np.sqrt(max(l1 * l1 - x * x, 0.0))
+        area[t] = 0.5 * l2 * y
+        # corners P0 = (0, 0), P1 = (l2, 0), P2 = (x, y); edge i runs from corner i+1 to corner i+2
+        ex[0], ey[0] = x - l2, y
+        ex[1], ey[1] = -x, -y
+        ex[2], ey[2] = l2, 0.0
+        for i in range(3):
+            rest_sq[t, i] = ex[i] * ex[i] + ey[i] * ey[i]
+        # M rows (ex², 2 ex ey, ey²); B = ½ M⁻¹ by the adjugate
+        m00, m01, m02 = ex[0] * ex[0], 2.0 * ex[0] * ey[0], ey[0] * ey[0]
+        m10, m11, m12 = ex[1] * ex[1], 2.0 * ex[1] * ey[1], ey[1] * ey[1]
+        m20, m21, m22 = ex[2] * ex[2], 2.0 * ex[2] * ey[2], ey[2] * ey[2]
+        c00 = m11 * m22 - m12 * m21
+        c01 = m12 * m20 - m10 * m22
+        c02 = m10 * m21 - m11 * m20
+        det = m00 * c00 + m01 * c01 + m02 * c02
+        h = 0.5 / det
+        Bm[0, 0] = h * c00
+        Bm[0, 1] = h * (m02 * m21 - m01 * m22)
+        Bm[0, 2] = h * (m01 * m12 - m02 * m11)
+        Bm[1, 0] = h * c01
+        Bm[1, 1] = h * (m00 * m22 - m02 * m20)
+        Bm[1, 2] = h * (m02 * m10 - m00 * m12)
+        Bm[2, 0] = h * c02
+        Bm[2, 1] = h * (m01 * m20 - m00 * m21)
+        Bm[2, 2] = h * (m00 * m11 - m01 * m10)
+        A = area[t]
+        for i in range(3):
+            ti = Bm[0, i] + Bm[2, i]
+            for j in range(3):
+                tj = Bm[0, j] + Bm[2, j]
+                bb = Bm[0, i] * Bm[0, j] + 2.0 * Bm[1, i] * Bm[1, j] + Bm[2, i] * Bm[2, j]
+                K[t, i, j] = A * (lam * ti * tj + 2.0 * mu * bb)
+    return K, rest_sq, area, bad
 
 
 @nb.njit(cache=True)

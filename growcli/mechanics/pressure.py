@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mesh import edge_lengths, face_normals
+from ..mesh import edge_lengths, face_normals, scatter_faces
 
 
 @dataclass(frozen=True)
@@ -44,11 +44,8 @@ class FollowerLoad:
 
 def vertex_area_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """``(n, 3)`` area-weighted vertex normals whose length is the barycentric vertex area."""
-    N2 = face_normals(V, F, unit=False) / 6.0  # |N2| / 2 = face area; a third to each corner
-    out = np.zeros_like(V)
-    for i in range(3):
-        np.add.at(out, F[:, i], N2)
-    return out
+    # |N2| / 2 = face area; a third to each corner
+    return scatter_faces(F, face_normals(V, F, unit=False) / 6.0, len(V))
 
 
 def compression(V: np.ndarray, E: np.ndarray, rest_len: np.ndarray) -> np.ndarray:

@@ -243,7 +243,17 @@ def line_search(fun, V, f0, G0, P, alpha0=1.0, c1=1e-4, c2=0.9, max_evals=25, ep
 
 
 def _max_force(G: np.ndarray) -> float:
-    return float(np.sqrt(np.max(np.einsum("ij,ij->i", G, G)))) if len(G) else 0.0
+    return float(np.sqrt(_max_sq_norm(G))) if len(G) else 0.0
+
+
+@nb.njit(cache=True)
+def _max_sq_norm(G):
+    best = 0.0
+    for i in range(G.shape[0]):
+        s = G[i, 0] * G[i, 0] + G[i, 1] * G[i, 1] + G[i, 2] * G[i, 2]
+        if s > best or s != s:  # a NaN force must not read as converged
+            best = s
+    return best
 
 
 def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
@@ -364,21 +374,37 @@ class _History:
         return (self.head - self.count + np.arange(self.count)) % m
 
 
+# Explicit loops: numpy-style ``q -= a * Y[k]`` inside numba allocates a temporary per pair, and
+# those allocations were most of the two-loop's cost (docs/engine.md, "Cost of a growth step").
 @nb.njit(cache=True)
 def _two_loop_first(q, S, Y, rho, alpha, order):
+    n = q.shape[0]
     for j in range(order.shape[0] - 1, -1, -1):
         k = order[j]
-        a = rho[k] * np.dot(S[k], q)
+        Sk = S[k]
+        Yk = Y[k]
+        d = 0.0
+        for i in range(n):
+            d += Sk[i] * q[i]
+        a = rho[k] * d
         alpha[k] = a
-        q -= a * Y[k]
+        for i in range(n):
+            q[i] -= a * Yk[i]
 
 
 @nb.njit(cache=True)
 def _two_loop_second(r, S, Y, rho, alpha, order):
+    n = r.shape[0]
     for j in range(order.shape[0]):
         k = order[j]
-        b = rho[k] * np.dot(Y[k], r)
-        r += (alpha[k] - b) * S[k]
+        Sk = S[k]
+        Yk = Y[k]
+        d = 0.0
+        for i in range(n):
+            d += Yk[i] * r[i]
+        c = alpha[k] - rho[k] * d
+        for i in range(n):
+            r[i] += c * Sk[i]
 
 
 def _two_loop(G, hist: _History, precond, obj):
