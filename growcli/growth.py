@@ -9,7 +9,6 @@ is the paper's ``G^(t_j − t_i)`` and stays SPD under any blend. Growth never m
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
 from .mesh import vertex_normals
@@ -90,8 +89,9 @@ def uniform_log_tensor(N: np.ndarray, rate: float) -> np.ndarray:
 
 
 def metric_exp(logM: np.ndarray, dt: float) -> np.ndarray:
-    """``(n, 3, 3)`` ``exp(dt · logM)`` of symmetric tensors ``logM : (n, 3, 3)``."""
-    return _metric_exp_kernel(np.ascontiguousarray(logM, dtype=np.float64), float(dt))
+    """``(n, 3, 3)`` ``exp(dt · logM)`` of symmetric tensors (by eigendecomposition)."""
+    w, Q = np.linalg.eigh(dt * logM)
+    return np.einsum("nij,nj,nkj->nik", Q, np.exp(w), Q)
 
 
 def edge_growth(V: np.ndarray, E: np.ndarray, logM: np.ndarray, dt: float,
@@ -114,88 +114,14 @@ def edge_growth(V: np.ndarray, E: np.ndarray, logM: np.ndarray, dt: float,
     g : (k,) float64
     """
     M = metric_exp(logM, dt)
-    return _edge_growth_kernel(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(E, dtype=np.int64),
-                               M, np.ascontiguousarray(N, dtype=np.float64))
-
-
-# exp(A) of a symmetric 3x3 by scaling and squaring a Taylor series: A / 2^s has norm <= 1/4, and
-# degree 12 leaves a truncation error below 1e-17 there. Per vertex, a few hundred flops, against
-# numpy's batched eigh and einsum, which were a tenth of a growth step's cost (docs/engine.md).
-_EXP_DEGREE = 12
-
-
-@nb.njit(cache=True)
-def _metric_exp_kernel(logM, dt):
-    n = logM.shape[0]
-    out = np.empty((n, 3, 3))
-    A = np.empty((3, 3))
-    T = np.empty((3, 3))
-    S = np.empty((3, 3))
-    R = np.empty((3, 3))
-    for v in range(n):
-        norm = 0.0
-        for i in range(3):
-            row = 0.0
-            for j in range(3):
-                A[i, j] = dt * logM[v, i, j]
-                row += abs(A[i, j])
-            norm = max(norm, row)
-        s = 0
-        while norm > 0.25:
-            norm *= 0.5
-            s += 1
-        scale = 0.5**s
-        for i in range(3):
-            for j in range(3):
-                A[i, j] *= scale
-                T[i, j] = 1.0 if i == j else 0.0
-                S[i, j] = T[i, j]
-        for k in range(1, _EXP_DEGREE + 1):
-            for i in range(3):
-                for j in range(3):
-                    R[i, j] = (T[i, 0] * A[0, j] + T[i, 1] * A[1, j] + T[i, 2] * A[2, j]) / k
-            for i in range(3):
-                for j in range(3):
-                    T[i, j] = R[i, j]
-                    S[i, j] += R[i, j]
-        for _ in range(s):
-            for i in range(3):
-                for j in range(3):
-                    R[i, j] = S[i, 0] * S[0, j] + S[i, 1] * S[1, j] + S[i, 2] * S[2, j]
-            for i in range(3):
-                for j in range(3):
-                    S[i, j] = R[i, j]
-        for i in range(3):
-            for j in range(3):
-                out[v, i, j] = 0.5 * (S[i, j] + S[j, i])  # symmetric to round-off: make it exact
-    return out
-
-
-@nb.njit(cache=True)
-def _edge_growth_kernel(V, E, M, N):
-    k = E.shape[0]
-    g = np.zeros(k)
-    for e in range(k):
-        d0 = V[E[e, 1], 0] - V[E[e, 0], 0]
-        d1 = V[E[e, 1], 1] - V[E[e, 0], 1]
-        d2 = V[E[e, 1], 2] - V[E[e, 0], 2]
-        acc = 0.0
-        for tip in range(2):
-            v = E[e, tip]
-            dn = d0 * N[v, 0] + d1 * N[v, 1] + d2 * N[v, 2]
-            l0 = d0 - dn * N[v, 0]
-            l1 = d1 - dn * N[v, 1]
-            l2 = d2 - dn * N[v, 2]
-            norm = np.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
-            if norm > 0.0:
-                l0 /= norm
-                l1 /= norm
-                l2 /= norm
-            q = (l0 * (M[v, 0, 0] * l0 + M[v, 0, 1] * l1 + M[v, 0, 2] * l2)
-                 + l1 * (M[v, 1, 0] * l0 + M[v, 1, 1] * l1 + M[v, 1, 2] * l2)
-                 + l2 * (M[v, 2, 0] * l0 + M[v, 2, 1] * l1 + M[v, 2, 2] * l2))
-            acc += 0.5 * np.sqrt(q)
-        g[e] = acc
+    e = V[E[:, 1]] - V[E[:, 0]]
+    g = np.zeros(len(E))
+    for tip in (0, 1):
+        n = N[E[:, tip]]
+        lt = e - np.einsum("ij,ij->i", e, n)[:, None] * n
+        norm = np.linalg.norm(lt, axis=1, keepdims=True)
+        lt = lt / np.where(norm > 0, norm, 1.0)
+        g += 0.5 * np.sqrt(np.einsum("ki,kij,kj->k", lt, M[E[:, tip]], lt))
     return g
 
 

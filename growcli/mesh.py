@@ -230,12 +230,23 @@ def vertex_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
 def scatter_faces(F: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
     """``(n,)`` or ``(n, c)``: each face's ``values : (m,)`` or ``(m, c)`` added to its three corners.
 
-    ``np.bincount`` per column: several times faster than ``np.add.at`` on these sizes."""
-    idx = np.ascontiguousarray(F, dtype=np.int64).ravel()
-    if values.ndim == 1:
-        return np.bincount(idx, np.repeat(values, 3), n)
-    rep = np.repeat(values, 3, axis=0)
-    return np.stack([np.bincount(idx, rep[:, c], n) for c in range(values.shape[1])], axis=1)
+    Adds in exactly ``np.add.at``'s order (corner 0 of every face, then corner 1, then corner 2), so
+    results are bit-identical to it, in one compiled pass several times faster."""
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    vals = np.ascontiguousarray(values, dtype=np.float64)
+    out = _scatter_faces_kernel(F, vals.reshape(len(vals), -1), n)
+    return out[:, 0] if vals.ndim == 1 else out
+
+
+@nb.njit(cache=True)
+def _scatter_faces_kernel(F, vals, n):
+    out = np.zeros((n, vals.shape[1]))
+    for i in range(3):
+        for f in range(F.shape[0]):
+            v = F[f, i]
+            for c in range(vals.shape[1]):
+                out[v, c] += vals[f, c]
+    return out
 
 
 def volume(V: np.ndarray, F: np.ndarray) -> float:

@@ -92,75 +92,69 @@ def prepare(F: np.ndarray, FE: np.ndarray, rest_len: np.ndarray, young: float, p
     stiffness : (m,) float64, optional
         Per-face multiplier of the material stiffness (rigid painted regions).
     """
-    lam, mu = lame_plane_stress(young, poisson, thickness)
-    K, rest_sq, area, bad = _prepare_kernel(np.ascontiguousarray(rest_len[FE], dtype=np.float64), lam, mu,
-                                            MIN_REST_SLACK)
+    M, rest_sq, area, bad = _layout_kernel(np.ascontiguousarray(rest_len[FE], dtype=np.float64), MIN_REST_SLACK)
     clamped = int(bad.sum())
+    B = 0.5 * np.linalg.inv(M)  # (m, 3 comps, 3 edges): column i is B_i
+    lam, mu = lame_plane_stress(young, poisson, thickness)
+    K = _forms_kernel(B, area, lam, 2.0 * mu)
     if stiffness is not None:
         K = K * np.asarray(stiffness, dtype=np.float64)[:, None, None]
     return MembraneParams(F=np.ascontiguousarray(F, dtype=np.int64), K=np.ascontiguousarray(K),
                           rest_sq=np.ascontiguousarray(rest_sq), rest_area=area, clamped=clamped)
 
 
+# prepare() in two compiled passes around numpy's batched inverse, instead of a dozen (m, 3, 3)
+# temporaries. Every operation is the one the numpy form did, in its order, so the constants are
+# bit-identical to it (a solve from a chaotic state, such as a free sheet under pressure, then
+# takes the same path).
 @nb.njit(cache=True)
-def _prepare_kernel(Lf, lam, mu, slack):
-    """Per face: clamp the rest triangle (as :func:`growcli.mesh.clamp_rest_triangles`), lay it flat
-    (as :func:`rest_layout`) and build ``K_t``. One compiled pass instead of a dozen (m, 3, 3)
-    numpy temporaries and a batched inverse: a sixth of a growth step's set-up (docs/engine.md)."""
+def _layout_kernel(Lf, slack):
+    """Per face: clamp (:func:`growcli.mesh.clamp_rest_triangles`), lay flat (:func:`rest_layout`),
+    and the matrix ``M`` of :func:`prepare` (rows ``(ex², 2 ex ey, ey²)`` per edge)."""
     m = Lf.shape[0]
-    K = np.empty((m, 3, 3))
+    M = np.empty((m, 3, 3))
     rest_sq = np.empty((m, 3))
     area = np.empty(m)
     bad = np.zeros(m, dtype=np.bool_)
+    L = np.empty(3)
     ex = np.empty(3)
     ey = np.empty(3)
-    Bm = np.empty((3, 3))
     for t in range(m):
-        s = Lf[t, 0] + Lf[t, 1] + Lf[t, 2]
-        L = np.empty(3)
+        s = (Lf[t, 0] + Lf[t, 1]) + Lf[t, 2]
         for i in range(3):
             limit = (1.0 - slack) * (s - Lf[t, i])
             if Lf[t, i] > limit:
-                L[i] = limit
                 bad[t] = True
-            else:
-                L[i] = Lf[t, i]
+            L[i] = min(Lf[t, i], limit)
         l0, l1, l2 = L[0], L[1], L[2]
         x = (l2 * l2 + l1 * l1 - l0 * l0) / (2.0 * l2)
         y = np.sqrt(max(l1 * l1 - x * x, 0.0))
         area[t] = 0.5 * l2 * y
-        # corners P0 = (0, 0), P1 = (l2, 0), P2 = (x, y); edge i runs from corner i+1 to corner i+2
-        ex[0], ey[0] = x - l2, y
-        ex[1], ey[1] = -x, -y
-        ex[2], ey[2] = l2, 0.0
+        # corners (0, 0), (l2, 0), (x, y); edge i runs from corner i+1 to corner i+2
+        ex[0], ey[0] = x - l2, y - 0.0
+        ex[1], ey[1] = 0.0 - x, 0.0 - y
+        ex[2], ey[2] = l2 - 0.0, 0.0
         for i in range(3):
             rest_sq[t, i] = ex[i] * ex[i] + ey[i] * ey[i]
-        # M rows (ex², 2 ex ey, ey²); B = ½ M⁻¹ by the adjugate
-        m00, m01, m02 = ex[0] * ex[0], 2.0 * ex[0] * ey[0], ey[0] * ey[0]
-        m10, m11, m12 = ex[1] * ex[1], 2.0 * ex[1] * ey[1], ey[1] * ey[1]
-        m20, m21, m22 = ex[2] * ex[2], 2.0 * ex[2] * ey[2], ey[2] * ey[2]
-        c00 = m11 * m22 - m12 * m21
-        c01 = m12 * m20 - m10 * m22
-        c02 = m10 * m21 - m11 * m20
-        det = m00 * c00 + m01 * c01 + m02 * c02
-        h = 0.5 / det
-        Bm[0, 0] = h * c00
-        Bm[0, 1] = h * (m02 * m21 - m01 * m22)
-        Bm[0, 2] = h * (m01 * m12 - m02 * m11)
-        Bm[1, 0] = h * c01
-        Bm[1, 1] = h * (m00 * m22 - m02 * m20)
-        Bm[1, 2] = h * (m02 * m10 - m00 * m12)
-        Bm[2, 0] = h * c02
-        Bm[2, 1] = h * (m01 * m20 - m00 * m21)
-        Bm[2, 2] = h * (m00 * m11 - m01 * m10)
-        A = area[t]
+            M[t, i, 0] = ex[i] * ex[i]
+            M[t, i, 1] = 2.0 * ex[i] * ey[i]
+            M[t, i, 2] = ey[i] * ey[i]
+    return M, rest_sq, area, bad
+
+
+@nb.njit(cache=True)
+def _forms_kernel(B, area, lam, two_mu):
+    """``K_t = Ā_t (λ tr B_i tr B_j + 2μ tr(B_i B_j))`` from ``B : (m, 3 comps, 3 edges)``."""
+    m = B.shape[0]
+    K = np.empty((m, 3, 3))
+    for t in range(m):
         for i in range(3):
-            ti = Bm[0, i] + Bm[2, i]
+            ti = B[t, 0, i] + B[t, 2, i]
             for j in range(3):
-                tj = Bm[0, j] + Bm[2, j]
-                bb = Bm[0, i] * Bm[0, j] + 2.0 * Bm[1, i] * Bm[1, j] + Bm[2, i] * Bm[2, j]
-                K[t, i, j] = A * (lam * ti * tj + 2.0 * mu * bb)
-    return K, rest_sq, area, bad
+                tj = B[t, 0, j] + B[t, 2, j]
+                bb = B[t, 0, i] * B[t, 0, j] + 2.0 * B[t, 1, i] * B[t, 1, j] + B[t, 2, i] * B[t, 2, j]
+                K[t, i, j] = area[t] * (lam * ti * tj + two_mu * bb)
+    return K
 
 
 @nb.njit(cache=True)

@@ -374,37 +374,21 @@ class _History:
         return (self.head - self.count + np.arange(self.count)) % m
 
 
-# Explicit loops: numpy-style ``q -= a * Y[k]`` inside numba allocates a temporary per pair, and
-# those allocations were most of the two-loop's cost (docs/engine.md, "Cost of a growth step").
 @nb.njit(cache=True)
 def _two_loop_first(q, S, Y, rho, alpha, order):
-    n = q.shape[0]
     for j in range(order.shape[0] - 1, -1, -1):
         k = order[j]
-        Sk = S[k]
-        Yk = Y[k]
-        d = 0.0
-        for i in range(n):
-            d += Sk[i] * q[i]
-        a = rho[k] * d
+        a = rho[k] * np.dot(S[k], q)
         alpha[k] = a
-        for i in range(n):
-            q[i] -= a * Yk[i]
+        q -= a * Y[k]
 
 
 @nb.njit(cache=True)
 def _two_loop_second(r, S, Y, rho, alpha, order):
-    n = r.shape[0]
     for j in range(order.shape[0]):
         k = order[j]
-        Sk = S[k]
-        Yk = Y[k]
-        d = 0.0
-        for i in range(n):
-            d += Yk[i] * r[i]
-        c = alpha[k] - rho[k] * d
-        for i in range(n):
-            r[i] += c * Sk[i]
+        b = rho[k] * np.dot(Y[k], r)
+        r += (alpha[k] - b) * S[k]
 
 
 def _two_loop(G, hist: _History, precond, obj):
