@@ -9,6 +9,7 @@ is the paper's ``G^(t_j − t_i)`` and stays SPD under any blend. Growth never m
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from .mesh import vertex_normals
@@ -114,14 +115,38 @@ def edge_growth(V: np.ndarray, E: np.ndarray, logM: np.ndarray, dt: float,
     g : (k,) float64
     """
     M = metric_exp(logM, dt)
-    e = V[E[:, 1]] - V[E[:, 0]]
-    g = np.zeros(len(E))
-    for tip in (0, 1):
-        n = N[E[:, tip]]
-        lt = e - np.einsum("ij,ij->i", e, n)[:, None] * n
-        norm = np.linalg.norm(lt, axis=1, keepdims=True)
-        lt = lt / np.where(norm > 0, norm, 1.0)
-        g += 0.5 * np.sqrt(np.einsum("ki,kij,kj->k", lt, M[E[:, tip]], lt))
+    return _edge_growth_kernel(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(E, dtype=np.int64),
+                               np.ascontiguousarray(M), np.ascontiguousarray(N, dtype=np.float64))
+
+
+# One compiled pass over the edges instead of a dozen (k, 3) temporaries and two einsums. Each sum
+# is taken in the order numpy's einsum takes it on (k, 3) rows (``(x0 + x2) + x1`` for the row dot
+# product, its SIMD pairing; row-major for the quadratic form), so the result is bit-identical to
+# the numpy form: a solve from a chaotic state (a free sheet under pressure) then takes the same path.
+@nb.njit(cache=True)
+def _edge_growth_kernel(V, E, M, N):
+    k = E.shape[0]
+    g = np.zeros(k)
+    d = np.empty(3)
+    lt = np.empty(3)
+    for e in range(k):
+        for c in range(3):
+            d[c] = V[E[e, 1], c] - V[E[e, 0], c]
+        for tip in range(2):
+            v = E[e, tip]
+            dn = (d[0] * N[v, 0] + d[2] * N[v, 2]) + d[1] * N[v, 1]
+            for c in range(3):
+                lt[c] = d[c] - dn * N[v, c]
+            norm = np.sqrt(lt[0] * lt[0] + lt[1] * lt[1] + lt[2] * lt[2])
+            if not norm > 0:
+                norm = 1.0
+            for c in range(3):
+                lt[c] = lt[c] / norm
+            q = 0.0
+            for i in range(3):
+                for j in range(3):
+                    q += lt[i] * M[v, i, j] * lt[j]
+            g[e] += 0.5 * np.sqrt(q)
     return g
 
 

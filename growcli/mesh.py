@@ -194,15 +194,53 @@ def _topology_kernel(F, n):
 
 def edge_lengths(V: np.ndarray, E: np.ndarray) -> np.ndarray:
     """``(k,) float64`` current lengths of edges ``E : (k, 2)``."""
-    return np.linalg.norm(V[E[:, 1]] - V[E[:, 0]], axis=1)
+    return _edge_lengths_kernel(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(E, dtype=np.int64))
+
+
+@nb.njit(cache=True)
+def _edge_lengths_kernel(V, E):
+    # the sum in np.linalg.norm's order: bit-identical to the numpy form, without its temporaries
+    out = np.empty(E.shape[0])
+    for e in range(E.shape[0]):
+        a, b = E[e, 0], E[e, 1]
+        d0 = V[b, 0] - V[a, 0]
+        d1 = V[b, 1] - V[a, 1]
+        d2 = V[b, 2] - V[a, 2]
+        out[e] = np.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
+    return out
 
 
 def face_normals(V: np.ndarray, F: np.ndarray, unit: bool = True) -> np.ndarray:
     """``(m, 3)`` face normals; with ``unit=False`` their length is twice the face area."""
-    N = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-    if unit:
-        norm = np.linalg.norm(N, axis=1, keepdims=True)
-        N = N / np.where(norm > 0, norm, 1.0)
+    return _face_normals_kernel(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64),
+                                unit)
+
+
+@nb.njit(cache=True)
+def _face_normals_kernel(V, F, unit):
+    # np.cross and np.linalg.norm's operations in their order: bit-identical to the numpy form
+    N = np.empty((F.shape[0], 3))
+    for f in range(F.shape[0]):
+        i, j, k = F[f, 0], F[f, 1], F[f, 2]
+        a0 = V[j, 0] - V[i, 0]
+        a1 = V[j, 1] - V[i, 1]
+        a2 = V[j, 2] - V[i, 2]
+        b0 = V[k, 0] - V[i, 0]
+        b1 = V[k, 1] - V[i, 1]
+        b2 = V[k, 2] - V[i, 2]
+        n0 = a1 * b2 - a2 * b1
+        n1 = a2 * b0 - a0 * b2
+        n2 = a0 * b1 - a1 * b0
+        if unit:
+            norm = np.sqrt((n0 * n0 + n1 * n1) + n2 * n2)
+            if not norm > 0:
+                norm = 1.0
+            n0 = n0 / norm
+            n1 = n1 / norm
+            n2 = n2 / norm
+        N[f, 0] = n0
+        N[f, 1] = n1
+        N[f, 2] = n2
     return N
 
 
