@@ -248,9 +248,11 @@ def _max_force(G: np.ndarray) -> float:
 
 @nb.njit(cache=True)
 def _max_sq_norm(G):
+    # the row sums in the order numpy's einsum("ij,ij->i") takes them on (n, 3) rows (its SIMD
+    # pairing), so the stop rules and NCG's first step see the same bits as the numpy form did
     best = 0.0
     for i in range(G.shape[0]):
-        s = G[i, 0] * G[i, 0] + G[i, 1] * G[i, 1] + G[i, 2] * G[i, 2]
+        s = (G[i, 0] * G[i, 0] + G[i, 2] * G[i, 2]) + G[i, 1] * G[i, 1]
         if s > best or s != s:  # a NaN force must not read as converged
             best = s
     return best
