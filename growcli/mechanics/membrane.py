@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..mesh import clamp_rest_triangles
+from ..mesh import MIN_REST_SLACK, clamp_rest_triangles
 
 
 @dataclass(frozen=True)
@@ -92,24 +92,69 @@ def prepare(F: np.ndarray, FE: np.ndarray, rest_len: np.ndarray, young: float, p
     stiffness : (m,) float64, optional
         Per-face multiplier of the material stiffness (rigid painted regions).
     """
-    P, area, clamped = rest_layout(rest_len[FE])
-    # Edge i runs from corner i+1 to corner i+2.
-    e = P[:, [2, 0, 1]] - P[:, [1, 2, 0]]  # (m, 3, 2)
-    ex, ey = e[..., 0], e[..., 1]
-    rest_sq = ex**2 + ey**2
-    # Symmetric B_i with ē_jᵀ B_i ē_j = ½ δ_ij, in (a, b, d) = (B_xx, B_xy, B_yy) components.
-    M = np.stack([ex**2, 2.0 * ex * ey, ey**2], axis=2)  # (m, 3 edges, 3 comps)
+    M, rest_sq, area, bad = _layout_kernel(np.ascontiguousarray(rest_len[FE], dtype=np.float64), MIN_REST_SLACK)
+    clamped = int(bad.sum())
     B = 0.5 * np.linalg.inv(M)  # (m, 3 comps, 3 edges): column i is B_i
-    a, b, d = B[:, 0, :], B[:, 1, :], B[:, 2, :]
-    tr = a + d  # (m, 3)
-    # tr(B_i B_j) = a_i a_j + 2 b_i b_j + d_i d_j
-    trBB = a[:, :, None] * a[:, None, :] + 2.0 * b[:, :, None] * b[:, None, :] + d[:, :, None] * d[:, None, :]
     lam, mu = lame_plane_stress(young, poisson, thickness)
-    K = area[:, None, None] * (lam * tr[:, :, None] * tr[:, None, :] + 2.0 * mu * trBB)
+    K = _forms_kernel(B, area, lam, 2.0 * mu)
     if stiffness is not None:
         K = K * np.asarray(stiffness, dtype=np.float64)[:, None, None]
     return MembraneParams(F=np.ascontiguousarray(F, dtype=np.int64), K=np.ascontiguousarray(K),
                           rest_sq=np.ascontiguousarray(rest_sq), rest_area=area, clamped=clamped)
+
+
+# prepare() in two compiled passes around numpy's batched inverse, instead of a dozen (m, 3, 3)
+# temporaries. Every operation is the one the numpy form did, in its order, so the constants are
+# bit-identical to it (a solve from a chaotic state, such as a free sheet under pressure, then
+# takes the same path).
+@nb.njit(cache=True)
+def _layout_kernel(Lf, slack):
+    """Per face: clamp (:func:`growcli.mesh.clamp_rest_triangles`), lay flat (:func:`rest_layout`),
+    and the matrix ``M`` of :func:`prepare` (rows ``(ex², 2 ex ey, ey²)`` per edge)."""
+    m = Lf.shape[0]
+    M = np.empty((m, 3, 3))
+    rest_sq = np.empty((m, 3))
+    area = np.empty(m)
+    bad = np.zeros(m, dtype=np.bool_)
+    L = np.empty(3)
+    ex = np.empty(3)
+    ey = np.empty(3)
+    for t in range(m):
+        s = (Lf[t, 0] + Lf[t, 1]) + Lf[t, 2]
+        for i in range(3):
+            limit = (1.0 - slack) * (s - Lf[t, i])
+            if Lf[t, i] > limit:
+                bad[t] = True
+            L[i] = min(Lf[t, i], limit)
+        l0, l1, l2 = L[0], L[1], L[2]
+        x = (l2 * l2 + l1 * l1 - l0 * l0) / (2.0 * l2)
+        y = np.sqrt(max(l1 * l1 - x * x, 0.0))
+        area[t] = 0.5 * l2 * y
+        # corners (0, 0), (l2, 0), (x, y); edge i runs from corner i+1 to corner i+2
+        ex[0], ey[0] = x - l2, y - 0.0
+        ex[1], ey[1] = 0.0 - x, 0.0 - y
+        ex[2], ey[2] = l2 - 0.0, 0.0
+        for i in range(3):
+            rest_sq[t, i] = ex[i] * ex[i] + ey[i] * ey[i]
+            M[t, i, 0] = ex[i] * ex[i]
+            M[t, i, 1] = 2.0 * ex[i] * ey[i]
+            M[t, i, 2] = ey[i] * ey[i]
+    return M, rest_sq, area, bad
+
+
+@nb.njit(cache=True)
+def _forms_kernel(B, area, lam, two_mu):
+    """``K_t = Ā_t (λ tr B_i tr B_j + 2μ tr(B_i B_j))`` from ``B : (m, 3 comps, 3 edges)``."""
+    m = B.shape[0]
+    K = np.empty((m, 3, 3))
+    for t in range(m):
+        for i in range(3):
+            ti = B[t, 0, i] + B[t, 2, i]
+            for j in range(3):
+                tj = B[t, 0, j] + B[t, 2, j]
+                bb = B[t, 0, i] * B[t, 0, j] + 2.0 * B[t, 1, i] * B[t, 1, j] + B[t, 2, i] * B[t, 2, j]
+                K[t, i, j] = area[t] * (lam * ti * tj + two_mu * bb)
+    return K
 
 
 @nb.njit(cache=True)

@@ -247,7 +247,19 @@ def line_search(fun, V, f0, G0, P, alpha0=1.0, c1=1e-4, c2=0.9, max_evals=25, ep
 
 
 def _max_force(G: np.ndarray) -> float:
-    return float(np.sqrt(np.max(np.einsum("ij,ij->i", G, G)))) if len(G) else 0.0
+    return float(np.sqrt(_max_sq_norm(G))) if len(G) else 0.0
+
+
+@nb.njit(cache=True)
+def _max_sq_norm(G):
+    # the row sums in the order numpy's einsum("ij,ij->i") takes them on (n, 3) rows (its SIMD
+    # pairing), so the stop rules and NCG's first step see the same bits as the numpy form did
+    best = 0.0
+    for i in range(G.shape[0]):
+        s = (G[i, 0] * G[i, 0] + G[i, 2] * G[i, 2]) + G[i, 1] * G[i, 1]
+        if s > best or s != s:  # a NaN force must not read as converged
+            best = s
+    return best
 
 
 def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
