@@ -117,9 +117,12 @@ def split_azimuths(into: int, angle: float | None, phase: float) -> np.ndarray:
     return phase + (np.arange(into) - (into - 1) / 2.0) * a
 
 
-def _clearance(tools, surface, spot, point: np.ndarray) -> float:
-    """Distance from ``point`` (``spot``'s anchor) to the nearest other enabled spot's anchor."""
-    others = [tools.spot_point(surface, s)[0] for s in tools.spots if s.enabled and s is not spot]
+def _clearance(points: dict[int, np.ndarray], spot, point: np.ndarray) -> float:
+    """Distance from ``point`` (``spot``'s anchor) to the nearest other enabled spot's anchor.
+
+    points : {id(spot): (3,) float64}, the anchors of the enabled spots.
+    """
+    others = [q for k, q in points.items() if k != id(spot)]
     if not others:
         return math.inf
     return float(np.min(np.linalg.norm(np.array(others) - point, axis=1)))
@@ -163,6 +166,9 @@ class RuleEngine:
             A split over a budget with ``on_limit: stop`` (the records so far are in ``.records``).
         """
         records: list[dict] = []
+        # Anchors of the enabled spots, made once per state of the tool set (a firing changes it):
+        # per spot it made `clearance` quadratic in the number of spots.
+        points: dict[int, np.ndarray] | None = None
         for spot in list(tools.spots):
             if not spot.enabled or spot not in tools.spots:
                 continue
@@ -172,8 +178,13 @@ class RuleEngine:
             point, _ = tools.spot_point(surface, spot)
             n_tools = sum(1 for s in tools.spots if s.enabled)
             age = t - spot.born
-            gap = _clearance(tools, surface, spot, point)
-            below = _descendants(tools, spot)
+            prods = [self.rules.productions[i] for i in ids]
+            gap = math.inf
+            if any(p.clearance is not None for p in prods):
+                if points is None:
+                    points = {id(s): tools.spot_point(surface, s)[0] for s in tools.spots if s.enabled}
+                gap = _clearance(points, spot, point)
+            below = _descendants(tools, spot) if any(p.descendants is not None for p in prods) else 0
             holding = {i for i in ids
                        if conditions_hold(self.rules.productions[i], age, t, spot.depth, point, n_tools, gap, below)}
             fresh = sorted(holding - set(spot.rule_state.get("holding", [])))
@@ -183,6 +194,7 @@ class RuleEngine:
             rng = tool_rng(self.seed, spot.lineage, spot.rule_state.get("rng"))
             u = float(rng.random())
             i = fresh[choose([self.rules.productions[j].weight for j in fresh], u)]
+            points = None
             try:
                 rec = self._fire(tools, surface, spot, i, t, rng, n_tools)
             except RuleFailed as e:
