@@ -419,10 +419,14 @@ def test_sigterm_stops_a_batch_with_143_and_a_rerun_finishes_it(pipe, tmp_path):
     if proc.returncode == 0:
         pytest.skip("the batch finished before the signal landed")
     assert proc.returncode == 143, err
+    # The signal may land after the variant's last write, while the batch journals it: the variant
+    # is then whole and the rerun has nothing to resume.
+    left = json.loads((ckpt.parent / "manifest.json").read_text())["status"]
+    assert left in ("interrupted", "running", "done"), left
     p = subprocess.run(cmd, env=env, capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     rec = [json.loads(x) for x in (tmp_path / "b" / "pipe" / "batch.jsonl").read_text().splitlines()]
-    assert rec[-1]["status"] == "done" and rec[-1]["resumed"] is True
+    assert rec[-1]["status"] == "done" and rec[-1]["resumed"] is (left != "done")
 
 
 def test_batch_records_a_complete_command_that_regrows_the_variant_beside_the_batch(tmp_path, capsys):
