@@ -13,7 +13,9 @@ description: Growth painted at nine points and spread by Laplace interpolation r
 mesh: {shape: disc, radius: 1.0, edge: 0.035}
 material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.0}
 time: {duration: 2.0, step: 0.1, frames: {every: 0.5}}
-solver: {perturbation: 1.0e-4}     # seeded noise so the flat sheet leaves its unstable flat state
+solver: {perturbation: 1.0e-4, max_iterations: 3000}   # seeded noise so the flat sheet leaves its unstable
+                                  # flat state; the ruffling rim settles slowly (500 ended every step on the cap)
+contact: {enabled: true}          # the ruffles' waves fold against each other: without it, 15 pairs cross
 
 tools:
   - surface:
