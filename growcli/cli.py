@@ -236,12 +236,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt as e:
         print("growcli: interrupted", file=sys.stderr)
         return exit_code(e)
-    except OSError as e:  # a full disk, a read-only or forbidden folder: the system's fault, said so
-        from growcli.exitcodes import system_fault
-
-        print(f"growcli {args.command}: {system_fault(e)}", file=sys.stderr)
-        return Exit.SYSTEM
     except Exception as e:  # the last line of defence: a message, not a traceback
+        from growcli.exitcodes import is_system_fault, system_fault
+
+        if is_system_fault(e):  # a full disk, a read-only or forbidden folder: the system's fault, said so
+            print(f"growcli {args.command}: {system_fault(e)}", file=sys.stderr)
+            return Exit.SYSTEM
         ki = interrupt_behind(e)
         if ki is not None:  # an interrupt that landed inside a compiled kernel
             print("growcli: interrupted", file=sys.stderr)

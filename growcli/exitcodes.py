@@ -6,6 +6,7 @@ from __future__ import annotations
 import errno
 import os
 from enum import IntEnum
+from typing import TypeGuard
 
 
 class Exit(IntEnum):
@@ -26,6 +27,11 @@ _FAULTS = {
     errno.EMFILE: "too many open files",
     errno.EIO: "an input/output error",
 }
+
+
+def is_system_fault(e: BaseException) -> TypeGuard[OSError]:
+    """Whether ``e`` is the operating system refusing (exit 4), not a missing file or a bug."""
+    return isinstance(e, OSError) and e.errno in _FAULTS
 
 
 def system_fault(e: OSError) -> str:

@@ -303,8 +303,10 @@ def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
         print(f"growcli run: {recipe.source}: {e}", file=sys.stderr)
         return Exit.USAGE
     except OSError as e:  # a full disk, a read-only or forbidden folder: the system's fault, said so
-        from .exitcodes import system_fault
+        from .exitcodes import is_system_fault, system_fault
 
+        if not is_system_fault(e):
+            raise  # a missing file or a bug: the CLI's internal-error path
         print(f"growcli run: {recipe.name}: {system_fault(e)}", file=sys.stderr)
         code = Exit.SYSTEM
     except KeyboardInterrupt as e:
@@ -433,6 +435,12 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
                 _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since, warnings)
             if signals is not None and signals.pending is not None and k < t.n_steps:
                 raise Interrupted(signals.pending)
+        # inside the try: the final writes are the run's largest, the likeliest to meet a full disk
+        _check_capped(recipe, since, f"the steps after the last frame (t={t.n_steps * t.step:g})", warnings, progress)
+        final, extra = _write_outputs(recipe, out_dir, surf, tools, t.n_steps * t.step)
+        written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
+        rules_extra = {} if engine is None else {"derivation": rule_log, "tips": sum(s.enabled for s in tools.spots)}
+        manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
     except KeyboardInterrupt as e:  # the checkpoint on disk is this step's, or the last frame's
         what = signal.Signals(getattr(e, "signum", signal.SIGINT)).name
         manifest.interrupt(f"{what} at step {k} of {t.n_steps}; resume with --resume")
@@ -443,15 +451,15 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         progress.event("failed", reason=str(e))
         print(f"growcli run: {recipe.name} failed: {e}", file=sys.stderr)
         return Exit.FAILED
-    except OSError as e:  # the system's fault (a full disk, a read-only folder): said so, not a bug
-        from .exitcodes import system_fault
+    except Exception as e:  # a bug or the system's fault: the manifest must not claim the run goes on
+        from .exitcodes import is_system_fault, system_fault
 
-        try:
-            manifest.fail(f"at step {k}: {system_fault(e)}")
-        except OSError:
-            pass  # the manifest cannot be written either (the same full disk)
-        raise
-    except Exception as e:  # a bug: the manifest must not claim the run goes on
+        if is_system_fault(e):  # a full disk, a read-only folder: said so, not a bug
+            try:
+                manifest.fail(f"at step {k}: {system_fault(e)}")
+            except OSError:
+                pass  # the manifest cannot be written either (the same full disk)
+            raise
         ki = interrupt_behind(e)
         if ki is not None:  # an interrupt that landed inside a compiled kernel
             what = signal.Signals(getattr(ki, "signum", signal.SIGINT)).name
@@ -459,11 +467,6 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
             raise ki from e
         manifest.fail(f"internal error at step {k}: {type(e).__name__}: {e}")
         raise
-    _check_capped(recipe, since, f"the steps after the last frame (t={t.n_steps * t.step:g})", warnings, progress)
-    final, extra = _write_outputs(recipe, out_dir, surf, tools, t.n_steps * t.step)
-    written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
-    rules_extra = {} if engine is None else {"derivation": rule_log, "tips": sum(s.enabled for s in tools.spots)}
-    manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
     _explain(args, rule_log)
     progress.event("done", final=str(final), frames=str(out_dir / "frames"), manifest=str(manifest_path))
     if warnings and args.strict:

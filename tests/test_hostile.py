@@ -330,6 +330,27 @@ def test_a_full_disk_that_takes_the_manifest_too_is_still_reported(tmp_path, mon
     assert _leftovers(tmp_path / "q") == []
 
 
+def test_a_full_disk_at_the_final_write_marks_the_manifest_failed(tmp_path, monkeypatch, capsys):
+    """The final mesh is the run's largest write: a full disk there must not leave `running`."""
+    out = tmp_path / "o"
+    _fail_under(monkeypatch, out / "hostile" / "hostile.", "replace", errno.ENOSPC)  # not frames/, not the manifest
+    assert main(["run", str(_recipe(tmp_path)), "-o", str(out), "--quiet"]) == Exit.SYSTEM
+    assert "the disk is full (ENOSPC)" in capsys.readouterr().err
+    m = json.loads((out / "hostile" / "manifest.json").read_text())
+    assert m["status"] == "failed" and "the disk is full (ENOSPC)" in m["reason"], m["reason"]
+    assert _leftovers(out) == []
+
+
+def test_an_os_error_that_is_not_a_system_fault_stays_an_internal_error(tmp_path, monkeypatch, capsys):
+    """A missing file met mid-run is a bug of growcli, not the disk's: exit 1 and "internal error"."""
+    out = tmp_path / "o"
+    _fail_under(monkeypatch, out / "hostile" / "frames", "replace", errno.ENOENT)
+    assert main(["run", str(_recipe(tmp_path)), "-o", str(out), "--quiet"]) == Exit.FAILED
+    assert "internal error: FileNotFoundError" in capsys.readouterr().err
+    m = json.loads((out / "hostile" / "manifest.json").read_text())
+    assert m["status"] == "failed" and m["reason"].startswith("internal error at step 2: FileNotFoundError")
+
+
 @pytest.mark.parametrize("code, words", [(errno.EROFS, "the file system is read-only (EROFS)"),
                                          (errno.EACCES, "permission denied (EACCES)")])
 def test_a_read_only_or_forbidden_output_folder_is_reported_as_such(tmp_path, monkeypatch, capsys, code, words):
