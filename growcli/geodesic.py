@@ -349,9 +349,12 @@ def closest_points(V: np.ndarray, F: np.ndarray, P: np.ndarray, candidates: int 
     else:
         from scipy.spatial import cKDTree
 
-        k = min(int(candidates), len(V))
-        _, near = cKDTree(V).query(P, k=k)
-        near = np.asarray(near).reshape(q, k)
+        # only vertices of F: a vertex with no face in F (a blade beside the stem's faces) would
+        # take a candidate's place and leave a query with no face at all
+        used = np.flatnonzero(np.bincount(F.ravel(), minlength=len(V)))
+        k = min(int(candidates), len(used))
+        _, near = cKDTree(V[used]).query(P, k=k)
+        near = used[np.asarray(near).reshape(q, k)]
         order = np.argsort(F.ravel(), kind="stable")  # vertex -> incident faces (CSR)
         ptr = np.concatenate([[0], np.cumsum(np.bincount(F.ravel(), minlength=len(V)))])
         starts, counts = ptr[near.ravel()], np.diff(ptr)[near.ravel()]

@@ -157,3 +157,14 @@ def test_closest_points_on_a_plane_is_the_orthogonal_projection():
     # outside the rectangle: the nearest boundary point
     f, b = closest_points(V, F, np.array([[3.0, 0.2, 0.1]]))
     assert np.allclose(np.einsum("qi,qij->qj", b, V[F[f]]), [[1.0, 0.2, 0.0]], atol=1e-12)
+
+
+def test_closest_points_ignores_vertices_without_faces():
+    """Vertices outside ``F`` (a blade's, beside the stem's faces) crowding a query must not take
+    the candidates' places: the answer is the exact one, never a query left with no face."""
+    V, F = icosphere(1.0, frequency=8)
+    P = V[:5] * 1.01
+    crowd = np.repeat(P, 20, axis=0) + 1e-4 * np.random.default_rng(0).standard_normal((100, 3))
+    f, b = closest_points(np.vstack([V, crowd]), F, P, candidates=16)
+    fe, be = closest_points(V, F, P)
+    assert np.array_equal(f, fe) and np.allclose(b, be) and np.all(np.isfinite(b))
