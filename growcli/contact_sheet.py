@@ -65,13 +65,13 @@ def tile_picture(tile: Tile, size: int):
             px = np.rint(px[..., :3] * a).astype(np.uint8)
         return np.ascontiguousarray(px[..., :3])
     from . import io
-    from .preview import linear_to_srgb, render
+    from .preview import blade_faces, linear_to_srgb, render
 
     final = m.get("final")
     if not final or not (folder / final).is_file():
         return None
-    V, F, _ = io.read_mesh(folder / final)
-    rgba = render(V, F, size=size)
+    V, F, attributes = io.read_mesh(folder / final)
+    rgba = render(V, F, size=size, sheets=blade_faces(attributes, F))
     return np.rint(linear_to_srgb(np.clip(rgba[..., :3], 0, 1)) * 255).astype(np.uint8)
 
 
