@@ -235,11 +235,13 @@ class TextureChannels(_Model):
             if ch is not None and ch.range is None:
                 raise _check(k, f"a painted {k} needs a range (the values black and white map to), e.g. "
                              + ("[0, 2]" if k == "time_offset" else "[0.5, 2]"))
-            if ch is not None and not all(abs(x) <= 1e6 for x in ch.range):
-                raise _check(f"{k}.range", f"got {ch.range} (expected values within ±1e6)")
         ch = self.pace
         if ch is not None and min(ch.range) <= 0:
             raise _check("pace.range", f"got {ch.range} (expected paces > 0)")
+        for k, q in (("time_offset", "signed time"), ("pace", "pace")):
+            ch = getattr(self, k)
+            for j, x in enumerate(ch.range if ch is not None else ()):
+                _in_range(QUANTITIES[q], x, f"{k}.range.{j}")
         for k in ("d1", "d2"):
             ch = getattr(self, k)
             if ch is not None and ch.range is not None and min(ch.range) <= 0:
