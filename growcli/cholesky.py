@@ -24,9 +24,15 @@ class Cholesky:
         L.sum_duplicates()
         L.sort_indices()
         self.n = L.shape[0]
-        self._solver = cholespy.CholeskySolverD(self.n, L.indptr.astype(np.int32), L.indices.astype(np.int32),
-                                                np.ascontiguousarray(L.data, dtype=np.float64),
-                                                cholespy.MatrixType.CSC)
+        # An empty column cannot be SPD, and CHOLMOD through cholespy corrupts the heap on one.
+        if np.any(np.diff(L.indptr) == 0):
+            raise np.linalg.LinAlgError("Cholesky factorisation: an empty column, the matrix is not positive definite")
+        try:
+            self._solver = cholespy.CholeskySolverD(self.n, L.indptr.astype(np.int32), L.indices.astype(np.int32),
+                                                    np.ascontiguousarray(L.data, dtype=np.float64),
+                                                    cholespy.MatrixType.CSC)
+        except ValueError as e:  # cholespy's "not positive definite": a numerical failure, named as numpy names it
+            raise np.linalg.LinAlgError(f"Cholesky factorisation: {e}") from e
 
     def solve(self, B: np.ndarray) -> np.ndarray:
         """``A⁻¹ B`` for ``B : (n,)`` or ``(n, k)`` float64; ``B`` is not modified."""

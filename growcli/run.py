@@ -56,10 +56,11 @@ class SetupError(Exception):
     """A recipe that validated but does not fit its mesh (exit 2)."""
 
 
-# What a numerical failure inside the engine raises (a singular or indefinite factorisation, an
-# eigen-solve that does not converge, an overflow): the run diverged, it is not a bug of growcli.
-# Programming errors (TypeError, IndexError, ...) stay internal errors.
-_NUMERICAL = (ArithmeticError, np.linalg.LinAlgError, ValueError, RuntimeError)
+# What a numerical failure inside the engine raises (a singular or indefinite factorisation, which
+# growcli/cholesky.py names as numpy does; an eigen-solve that does not converge, an overflow): the run
+# diverged, it is not a bug of growcli. Everything else (ValueError, TypeError, ...) stays an internal
+# error, so a broken precondition is never dressed up as advice about the time step.
+_NUMERICAL = (ArithmeticError, np.linalg.LinAlgError)
 
 
 def _diverged(k: int, n: int, t1: float, e: BaseException) -> BaseException:

@@ -153,3 +153,16 @@ def test_plane_attached_rim_converges_as_fast_as_a_free_one():
     assert reps["plane"].stop in ("force", "energy"), reps["plane"]
     assert reps["plane"].iterations < 3 * reps["free"].iterations, (reps["free"].iterations, reps["plane"].iterations)
     assert np.abs(V[rim, :2] - V0[rim, :2]).max() > 1e-3  # the rim did slide in its plane
+
+
+def test_a_factorisation_that_fails_is_a_linalg_error_not_a_crash():
+    """An indefinite matrix and one with an empty column (on which cholespy corrupts the heap) are
+    numerical failures the run names as such (growcli/run.py), never a ValueError or an abort."""
+    import scipy.sparse as sp
+
+    from growcli.cholesky import factor
+
+    with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
+        factor(sp.csc_matrix(np.array([[1.0, 2.0], [2.0, 1.0]])))
+    with pytest.raises(np.linalg.LinAlgError, match="empty column"):
+        factor(sp.csc_matrix((3, 3)))
