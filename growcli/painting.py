@@ -86,12 +86,15 @@ def curve_vertices(V: np.ndarray, P: np.ndarray, values: np.ndarray, closed: boo
     _, near = cKDTree(V).query(X)
     verts = np.unique(near)
     # each reached vertex takes the value at its closest point of the polyline (arc length)
-    Y = V[verts]
     A, AB = P[:-1], np.diff(P, axis=0)
-    tau = np.clip(np.einsum("qsj,sj->qs", Y[:, None] - A[None], AB) / np.maximum(seg * seg, 1e-300), 0.0, 1.0)
-    dist = np.linalg.norm(A[None] + tau[..., None] * AB[None] - Y[:, None], axis=2)
-    best = np.argmin(dist, axis=1)
-    at = s[best] + tau[np.arange(len(verts)), best] * seg[best]
+    at = np.empty(len(verts))
+    rows = max(1, 1_000_000 // len(A))  # vertices x segments held at once: bounded, whatever the curve
+    for i in range(0, len(verts), rows):
+        Y = V[verts[i:i + rows]]
+        tau = np.clip(np.einsum("qsj,sj->qs", Y[:, None] - A[None], AB) / np.maximum(seg * seg, 1e-300), 0.0, 1.0)
+        dist = np.linalg.norm(A[None] + tau[..., None] * AB[None] - Y[:, None], axis=2)
+        best = np.argmin(dist, axis=1)
+        at[i:i + rows] = s[best] + tau[np.arange(len(Y)), best] * seg[best]
     out = np.stack([np.interp(at, s, vals[:, j]) for j in range(vals.shape[1])], axis=1)
     return verts.astype(np.int64), out
 
