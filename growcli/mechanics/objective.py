@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..mesh import Topology, rest_triangle_areas
+from ..mesh import Topology, rest_triangle_areas, scatter_faces
 from . import bending, membrane, pressure
 from .colliders import collider_energy
 from .foundation import Foundation, foundation_energy, stiffness_for_wavelength
@@ -61,7 +61,7 @@ class Material:
     @property
     def rigidity(self) -> float:
         """The plate bending rigidity ``D = Y t³ / (12 (1 − ν²))``."""
-        return self.young * self.thickness**3 / (12.0 * (1.0 - self.poisson**2))
+        return bending.bending_stiffness(self.young, self.poisson, self.thickness)
 
     def __post_init__(self):
         if not self.young > 0:
@@ -183,11 +183,6 @@ class _Contact(EnergyTerm):
         return Ec
 
 
-def _vertex_areas(F: np.ndarray, face_area: np.ndarray, n: int) -> np.ndarray:
-    """``(n,)`` a third of the area of each vertex's faces."""
-    return np.bincount(F.ravel(), weights=np.repeat(face_area / 3.0, 3), minlength=n)
-
-
 @dataclass
 class Objective:
     """Energy and gradient of one rest state, for the quasi-static solver.
@@ -248,7 +243,7 @@ class Objective:
             self._follower,
             _Volume(t.F, m.pressure) if m.pressure_mode == "volume" and m.pressure else None,
             _Colliders(self.colliders, self.collider_stiffness) if self.colliders else None,
-            None if m.foundation is None else _Foundation(m.foundation, m.rigidity, _vertex_areas(t.F, face_area, t.n_vertices)),
+            None if m.foundation is None else _Foundation(m.foundation, m.rigidity, scatter_faces(t.F, face_area / 3.0, t.n_vertices)),
             _Contact(self.contact) if self.contact is not None else None,
         ]
         #: the terms of this surface's energy, in the order they are summed
