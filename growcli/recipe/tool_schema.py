@@ -43,6 +43,7 @@ from .blocks import (
     _tag,
     _Model,
 )
+from .yamltree import _oneline
 from .sections import TEXTURE_CHANNELS, ImageProjection, Region, Selector, TensorGrowth
 
 # --------------------------------------------------------------------------------------------
@@ -293,7 +294,7 @@ def _parsed(v: str) -> str:
     # 1e400 reads as infinity: it would pass every check that compares, then poison the solve
     for lit in _literals(ex.root):
         if not math.isfinite(lit.value):
-            token = v[lit.col - 1:].split()[0][:20] if v[lit.col - 1:].strip() else v
+            token = v[lit.col - 1:].split()[0][:20] if v[lit.col - 1:].strip() else _oneline(v, 40)
             raise _check("", f"the number {token!r} at column {lit.col} is not finite (expected a number of at most "
                              f"{sys.float_info.max:.3g} in size)")
     return v
@@ -341,11 +342,11 @@ class Procedural(_Model):
                 except expr.ExprError as e:
                     raise _check(k, e.oneline()) from None
                 if k in ("d1", "d2", "pace") and value <= 0:
-                    raise _check(k, f"{text!r} is {value:g} (expected > 0)")
+                    raise _check(k, f"{_oneline(text, 40)!r} is {value:g} (expected > 0)")
                 if k in _FIELD_QUANTITY:
                     q = QUANTITIES[_FIELD_QUANTITY[k]]
                     if not q.lo <= value <= q.hi:
-                        raise _check(k, f"{text!r} is {value:g} (expected {q.what} in [{q.lo:g}, {q.hi:g}])")
+                        raise _check(k, f"{_oneline(text, 40)!r} is {value:g} (expected {q.what} in [{q.lo:g}, {q.hi:g}])")
         return self
 
 
