@@ -412,8 +412,20 @@ def test_wrinkle_wavelength_follows_the_foundation_wavelength(tmp_path):
 def test_bad_foundation_is_refused(tmp_path, capsys, value, where):
     key = "normal" if "normal" in where else "wavelength"
     p = tmp_path / "r.yaml"
-    p.write_text("name: t\nmesh: {shape: rectangle, edge: 0.25}\ntime: {duration: 0.5, step: 0.25}\n"
+    p.write_text("name: t\nmesh: {shape: rectangle, edge: 0.1}\ntime: {duration: 0.5, step: 0.25}\n"
                  f"material:\n  foundation: {{wavelength: 0.5, {key}: {value}}}\n")
     assert main(["validate", str(p)]) == 2
     err = capsys.readouterr().err
     assert f"{p}:5:" in err and where in err, err
+
+
+def test_a_wavelength_the_mesh_cannot_resolve_is_refused(tmp_path, capsys):
+    """Under 4 edges a wave aliases onto the lattice: refused at the wavelength's line."""
+    p = tmp_path / "r.yaml"
+    p.write_text("name: t\nmesh: {shape: rectangle, edge: 0.25}\ntime: {duration: 0.5, step: 0.25}\n"
+                 "material:\n  foundation: {wavelength: 0.5}\n")
+    assert main(["validate", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert f"{p}:5:" in err and "material.foundation.wavelength: got 0.5, under 4 edges of 0.25" in err, err
+    p.write_text(p.read_text().replace("edge: 0.25", "edge: 0.125"))
+    assert main(["validate", str(p)]) == 0

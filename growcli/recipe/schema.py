@@ -376,6 +376,9 @@ class Rules(_Model):
 
 
 
+MIN_EDGES_PER_WAVELENGTH = 4  # a sine sampled by fewer edges aliases onto the lattice
+
+
 class Recipe(_Model):
     """A validated recipe. Built by :func:`load_recipe`, which also sets ``source`` and
     ``sha256``; :meth:`resolved` gives every value with defaults filled in."""
@@ -425,6 +428,16 @@ class Recipe(_Model):
             self.remesh.edge = self.mesh.edge
         if self.contact.distance is None:
             self.contact.distance = 0.5 * self.mesh.edge
+        return self
+
+    @model_validator(mode="after")
+    def _wavelength_resolved(self):
+        # A wrinkle shorter than a few edges is not on the mesh: the bed would select lattice noise.
+        f, edge = self.material.foundation, max(self.mesh.edge, self.remesh.edge or 0.0)
+        if f is not None and f.wavelength < MIN_EDGES_PER_WAVELENGTH * edge:
+            raise _check("material.foundation.wavelength",
+                         f"got {f.wavelength:g}, under {MIN_EDGES_PER_WAVELENGTH} edges of {edge:g} (expected a wavelength "
+                         f"of at least {MIN_EDGES_PER_WAVELENGTH * edge:g}, or a finer mesh.edge)")
         return self
 
     @property
