@@ -619,6 +619,8 @@ def check_mesh(V: np.ndarray, F: np.ndarray, *, area_tol: float = 1e-10) -> None
 
     A = face_areas(V, F)
     mean = float(A.mean())
+    if not np.isfinite(mean):  # squared coordinates past about 1e154 overflow
+        raise MeshError(f"coordinates up to {np.abs(V).max():.3g} in size overflow the face areas; scale the mesh")
     small = A <= area_tol * mean
     if small.any():
         f = int(np.argmax(small))

@@ -398,6 +398,11 @@ def test_a_mesh_file_beyond_the_scene_extent_is_refused_at_setup(tmp_path, capsy
     err = capsys.readouterr().err
     assert "internal error" not in err and "Traceback" not in err, err
     assert f"{tmp_path / 'r.yaml'}: mesh" in err, err
-    if first == "1e6 0 0":  # the others the mesh reader refuses itself (non-finite areas, NaN)
+    if first == "1e6 0 0":  # the others the mesh reader refuses itself
         assert "coordinates up to 1e+06 in size, beyond the scene extent of 10000 model units" in err, err
+    elif first == "1e300 0 0":  # its face areas overflow: the message says so, not "area near zero"
+        assert "coordinates up to 1e+300 in size overflow the face areas; scale the mesh" in err, err
+        assert "near zero" not in err, err
+    else:
+        assert "non-finite coordinate" in err, err
     assert not (tmp_path / "o").exists()
