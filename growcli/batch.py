@@ -40,7 +40,7 @@ from typing import Any
 
 from . import io, recipe as rc
 from .contact_sheet import Tile, write_contact_sheet
-from .exitcodes import Exit
+from .exitcodes import Exit, is_system_fault, system_fault
 from .options import RunOptions
 
 RECORDS = "batch.jsonl"
@@ -360,6 +360,10 @@ def run_variant(task: dict) -> dict:
         code = runmod.run_into(recipe, args, folder, progress)
     except runmod.SetupError as e:
         code, reason = Exit.USAGE, str(e)
+    except OSError as e:  # this variant's files met a full disk or a forbidden folder: its failure, named
+        if not is_system_fault(e):
+            raise  # a missing file or a bug: the worker's internal-error path
+        code, reason = Exit.SYSTEM, system_fault(e)
     finally:
         progress.close()
     m = _manifest_status(folder) or {}

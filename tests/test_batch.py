@@ -1,5 +1,6 @@
 """`growcli batch`: plans, seeds, sweeps, executors (local pool, Dask), resume and kills."""
 
+import errno
 import json
 import os
 import signal
@@ -72,6 +73,7 @@ def snapshot(root: Path) -> dict[str, bytes | None]:
 def fault_hook(task):
     """Run in the worker before each attempt (``batch_command``'s ``worker_hook``).
 
+    GROWCLI_TEST_ENOSPC=k makes every file variant k writes fail with ENOSPC.
     GROWCLI_TEST_KILL=k:n:DIR kills the worker process (SIGKILL) right after variant k's first
     checkpoint, on its first n attempts (counted with marker files in DIR, so that it works
     whatever the executor). GROWCLI_TEST_SLOW=s sleeps s seconds after every checkpoint.
@@ -90,6 +92,16 @@ def fault_hook(task):
 
             io.save_checkpoint = killed
             return
+    full = os.environ.get("GROWCLI_TEST_ENOSPC")
+    if full is not None and task["index"] == int(full):  # this variant's writes find the disk full
+        real_replace = os.replace
+
+        def replace(src, dst, *a, **k):
+            if str(dst).startswith(task["folder"]):
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(dst))
+            return real_replace(src, dst, *a, **k)
+
+        os.replace = replace
     if slow:
         def slowed(*a, **k):
             real(*a, **k)
@@ -374,6 +386,26 @@ def test_killed_worker_is_retried_once_and_resumes(reference, tmp_path, monkeypa
     rec = bt.read_records(out / "batch.jsonl")[1]
     assert rec["attempts"] == 2 and rec["resumed"] is True and rec["status"] == "done"
     assert snapshot(out) == snapshot(root)
+
+
+def test_a_full_disk_in_one_variant_fails_that_variant_with_the_reason_and_leaves_no_temp_file(reference, tmp_path, monkeypatch, capsys):
+    """docs/batch.md: a variant's own system fault is that variant's failure (exit 3, reason named);
+    the batch's own files and the other variants are written, and a rerun with room completes it."""
+    from growcli import atomic
+
+    recipe, root = reference
+    monkeypatch.setenv("GROWCLI_TEST_ENOSPC", "1")
+    out = tmp_path / "full"
+    assert hooked(str(recipe), "-o", str(out), "--variants", "3", "--workers", "1") == 3
+    err = capsys.readouterr().err
+    assert "v0001 failed: " in err and "the disk is full (ENOSPC)" in err and "Traceback" not in err, err
+    rec = bt.read_records(out / "tiny" / "batch.jsonl")
+    assert [rec[k]["status"] for k in range(3)] == ["done", "failed", "done"]
+    assert "the disk is full (ENOSPC)" in rec[1]["reason"]
+    assert [p for p in out.rglob(".*") if atomic.is_temp(p)] == []
+    monkeypatch.delenv("GROWCLI_TEST_ENOSPC")
+    assert hooked(str(recipe), "-o", str(out), "--quiet", "--variants", "3", "--workers", "1") == 0
+    assert snapshot(out / "tiny") == snapshot(root)
 
 
 def test_worker_killed_twice_fails_the_variant_then_a_rerun_completes_it(reference, tmp_path, monkeypatch, capsys):
