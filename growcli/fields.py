@@ -10,6 +10,9 @@ vertex attributes (docs/manifest.md). One vocabulary, spelled here only:
   for a split's new vertex, the mean of the two for a collapse); the output ``age`` is ``t - birth``.
 - ``origin`` : (n, 3) the initial-surface point a primitive's vertex came from, where its output
   UVs are computed (:mod:`growcli.uvs`).
+- ``attach_pin``, ``attach_plane``, ``attach_line`` : (n,) bool, the vertices a constraint holds
+  (:func:`attach_field`; bool fields survive remeshing by AND), and ``attach_dir`` : (n, 3) the
+  plane normal or line direction of each plane- or line-held vertex.
 - ``frame_dir`` : (n, 3) the painted tangent direction of surface tools and tensor ``growth``,
   re-projected into the tangent planes at each step (:mod:`growcli.tools.toolset`): the recipe's
   ``+z`` projected (:func:`growcli.growth.axis_frames`).
@@ -32,6 +35,13 @@ BIRTH = "birth"
 ORIGIN = "origin"
 FRAME_DIR = "frame_dir"
 GROWTH = "growth"
+ATTACH_KINDS = ("pin", "plane", "line")
+ATTACH_DIR = "attach_dir"
+
+
+def attach_field(kind: str) -> str:
+    """The bool field of the vertices held by constraints of ``kind`` (one of :data:`ATTACH_KINDS`)."""
+    return f"attach_{kind}"
 
 
 def frame_field(tool: str | None) -> str:

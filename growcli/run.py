@@ -34,7 +34,7 @@ import numpy as np
 from . import io
 from . import recipe as rc
 from .exitcodes import Exit
-from .fields import BIRTH, ORIGIN, UV
+from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, ORIGIN, UV, attach_field
 from .mechanics import colliders as col
 from .mechanics.foundation import Foundation
 from .mechanics.objective import Material
@@ -154,7 +154,7 @@ def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
     n = len(surf.V)
     fields = dict(surf.fields)
     for i, entry in enumerate(recipe.constraints):
-        kind = next(k for k in ("pin", "plane", "line") if getattr(entry, k, None) is not None)
+        kind = next(k for k in ATTACH_KINDS if getattr(entry, k, None) is not None)
         body = getattr(entry, kind)
         where = f"constraints.{i}.{kind}.select"
         try:
@@ -169,13 +169,13 @@ def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
             raise SetupError(str(e)) from e
         if not mask.any():
             raise SetupError(f"{where}: selects no vertex")
-        name = f"attach_{kind}"
+        name = attach_field(kind)
         fields[name] = fields.get(name, np.zeros(n, dtype=bool)) | mask
         if kind != "pin":
             d = np.asarray(body.normal if kind == "plane" else body.direction, dtype=float)
-            dirs = fields.get("attach_dir", np.zeros((n, 3)))
+            dirs = fields.get(ATTACH_DIR, np.zeros((n, 3)))
             dirs[mask] = d / np.linalg.norm(d)
-            fields["attach_dir"] = dirs
+            fields[ATTACH_DIR] = dirs
     return surf.with_(fields=fields)
 
 

@@ -15,7 +15,7 @@ from . import growth
 from .mechanics import bending
 from .mechanics.objective import Material, Objective
 from .mechanics.solver import SolverOptions, SolveReport, solve
-from .fields import BIRTH, LEAF
+from .fields import BIRTH, LEAF, attach_field
 from .mesh import edge_lengths, vertex_normals
 from .surface import Surface
 
@@ -104,7 +104,7 @@ def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | No
         if LEAF in surf.fields:  # blades are welded to their stem at their base rows
             from .tools.leaves import weld_links
 
-            links = weld_links(surf.V, surf.fields[LEAF], surf.fields.get("attach_pin"))
+            links = weld_links(surf.V, surf.fields[LEAF], surf.fields.get(attach_field("pin")))
         contact = SelfContact(surf.F, len(surf.V), cfg.contact.distance, k, rings=cfg.contact.rings, links=links)
     face_stiff = None if stiffness is None else stiffness[surf.F].mean(axis=1)
     return Objective(surf.topo, surf.rest_len, surf.rest_H, cfg.material, attachments=surf.attachments(),

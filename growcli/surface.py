@@ -9,12 +9,12 @@ import numpy as np
 
 from .mechanics import bending
 from .mechanics.constraints import Attachments
-from .fields import BIRTH
+from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, attach_field
 from .mesh import Topology, build_topology, edge_lengths
 
 # Per-vertex attachment fields; bool fields survive remeshing by AND (see growcli.remesh), so a
 # vertex created between two attached vertices is attached, and one next to a free vertex is free.
-ATTACH_FIELDS = ("attach_pin", "attach_plane", "attach_line")
+ATTACH_FIELDS = tuple(attach_field(k) for k in ATTACH_KINDS)
 
 
 @dataclass
@@ -79,8 +79,8 @@ class Surface:
         """Attachments from the ``attach_*`` fields (direction in ``attach_dir``)."""
         n = len(self.V)
         items = []
-        d = self.fields.get("attach_dir")
-        for name, kind in zip(ATTACH_FIELDS, ("pin", "plane", "line")):
+        d = self.fields.get(ATTACH_DIR)
+        for name, kind in zip(ATTACH_FIELDS, ATTACH_KINDS):
             mask = self.fields.get(name)
             if mask is None or not mask.any():
                 continue
