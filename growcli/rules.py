@@ -20,8 +20,9 @@ name; split children inherit it; a ``set`` may change it). After every step, at 
   and so its derivation, unchanged (the mechanics still couple them through the shape).
 - **Actions**: ``split`` (children at azimuths ``φ₀ + (k − (N−1)/2)·angle`` in the anchor's tangent
   plane, ``spread`` away; ``φ₀`` is the spot's heading plus ``divergence``, or a random phase;
-  children take ``φ₀`` as their heading), ``spawn`` (a leaf: a hot curve across the apex, the
-  :func:`growcli.tools.around_points` geodesic arc centred on heading + ``heading``; then the heading
+  children take ``φ₀`` as their heading), ``spawn`` (a hot curve laid round the apex as it is
+  now: the :func:`growcli.tools.around_points` geodesic arc centred on heading + ``heading``, a closed
+  ring at ``arc: 360``, or with ``across`` the normal section through the apex; then the heading
   turns by ``divergence`` and the spot's age restarts), ``stop`` (the spot switches off) and ``set``
   (growth parameters or symbol).
 - **Budgets**: a split whose children would be deeper than ``limits.max_depth`` or make more than
@@ -256,7 +257,7 @@ class RuleEngine:
                     "activation": {"start": float(t), "duration": sw.duration}}
             try:
                 out = tools.spawn_curve(surface, spot, spec, sw.distance, sw.arc, heading, sw.plane,
-                                        f"rules.productions.{i}.spawn")
+                                        f"rules.productions.{i}.spawn", across=sw.across)
             except ValueError as e:
                 raise RuleFailed(f"rules.productions.{i}.spawn on {spot.name!r} at t={t:g}: {e}") from e
             spot.heading = (spot.heading + sw.divergence) % 360.0

@@ -276,6 +276,80 @@ rules:
     assert [r["curve"] for r in der] == ["apex.leaf1", "apex.leaf2", "apex.leaf3"]
 
 
+def test_spawned_ring_is_laid_round_the_apex_where_it_is_then(tmp_path):
+    """A 360-degree spawn at a time is a closed ring round the tracked apex of the grown tube, not
+    round where the apex was at the start: its anchors sit on the tube at the apex's height band,
+    all round the axis."""
+    text = """\
+name: tube
+mesh: {shape: triangle, size: 2.0, edge: 0.1}
+material: {thickness: 0.01, pressure: 0.005}
+time: {duration: 1.6, step: 0.2}
+constraints:
+  - pin: {select: {boundary: {within: 0.1}}}
+tools:
+  - spot: {name: apex, at: {point: [0, 0, 0]}, radius: 0.5, kernel: smooth, growth: {d1: 4, d2: 4},
+           track: true, activation: {start: 0, duration: 1.4}}
+rules:
+  productions:
+    - {match: apex, time: {min: 1.4}, spawn: {name: ring, distance: 0.2, arc: 360, radius: 0.1, d_normal: 1.5}}
+"""
+    assert run(write(tmp_path, text), tmp_path / "o") == 0
+    m, meta, tips = final_state(tmp_path / "o" / "tube")
+    der = m["extra"]["derivation"]
+    assert [(round(r["t"], 6), r["action"], r["curve"]) for r in der] == [(1.4, "spawn", "apex.ring1")]
+    arrays, _ = io.load_checkpoint(tmp_path / "o" / "tube" / "checkpoint.npz")
+    V, F, af, ab = arrays["V"], arrays["F"], arrays["anchor_face"], arrays["anchor_bary"]
+    curve = next(c for c in meta["tools"]["curves"] if c["name"] == "apex.ring1")
+    assert curve["spec"]["closed"] is True and curve["spec"]["around"]["arc"] == 360.0
+    P = np.einsum("pi,pij->pj", ab[curve["anchors"]], V[F[af[curve["anchors"]]]])
+    top = tips["apex"]
+    assert top[2] > 0.5  # the spot raised a tube out of the sheet
+    # round the apex: below it, evenly all round the tube's axis (the initial apex is on the flat sheet)
+    assert np.all(P[:, 2] < top[2]) and np.all(P[:, 2] > 0.3)
+    phi = np.sort(np.arctan2(P[:, 1] - top[1], P[:, 0] - top[0]))
+    assert np.max(np.diff(np.r_[phi, phi[0] + 2 * np.pi])) < np.radians(60)
+
+
+def test_spawn_across_lays_the_normal_section_through_the_apex(tmp_path):
+    """``across: true``: the open curve over the apex along the heading, both sides of it (the
+    automatic small curve across an apex), not an arc round it."""
+    text = """\
+name: cross
+mesh: {shape: icosphere, radius: 0.6, edge: 0.1}
+time: {duration: 0.4, step: 0.2}
+tools:
+  - spot: {name: apex, at: {apex: [0, 0, 1]}, radius: 0.4, growth: {d1: 1.5, d2: 1.5}}
+rules:
+  productions:
+    - {match: apex, time: {min: 0.2}, spawn: {distance: 0.4, across: true, heading: 90, radius: 0.08, d_normal: 2}}
+"""
+    assert run(write(tmp_path, text), tmp_path / "o") == 0
+    m, meta, tips = final_state(tmp_path / "o" / "cross")
+    arrays, _ = io.load_checkpoint(tmp_path / "o" / "cross" / "checkpoint.npz")
+    V, F, af, ab = arrays["V"], arrays["F"], arrays["anchor_face"], arrays["anchor_bary"]
+    curve = next(c for c in meta["tools"]["curves"] if c["name"] == "apex.leaf1")
+    assert curve["spec"]["closed"] is False and curve["spec"]["around"]["across"] is True
+    P = np.einsum("pi,pij->pj", ab[curve["anchors"]], V[F[af[curve["anchors"]]]])
+    top = V[np.argmax(V[:, 2])]
+    # in the plane through the apex along +y (heading 90 from the +x first tangent), over the top
+    assert np.max(np.abs(P[:, 0] - top[0])) < 0.05
+    assert P[:, 1].min() < top[1] - 0.3 and P[:, 1].max() > top[1] + 0.3
+    assert np.argmax(P[:, 2]) not in (0, len(P) - 1)  # the apex lies inside the curve, not at an end
+
+
+def test_spawn_across_refuses_an_arc(tmp_path, capsys):
+    text = LEAVES.replace("arc: 120,", "arc: 120, across: true,")
+    assert run(write(tmp_path, text), tmp_path / "o") == 2
+    err = capsys.readouterr().err
+    assert "rules.productions.0.spawn.arc" in err and "a curve across it has none" in err
+    # a resolved spawn across dumps without an arc, so it validates again; one around keeps its dump
+    across = Production.model_validate({"match": "a", "spawn": {"distance": 0.2, "across": True, "radius": 0.1}})
+    assert "arc" not in across.model_dump()["spawn"] and Production.model_validate(across.model_dump()) == across
+    around = Production.model_validate({"match": "a", "spawn": {"distance": 0.2, "radius": 0.1}})
+    assert "across" not in around.model_dump()["spawn"] and around.model_dump()["spawn"]["arc"] == 180.0
+
+
 # ---- recipes ---------------------------------------------------------------------------------
 
 # (text replaced in CORAL, its replacement, the token the diagnostic must point at, words)

@@ -293,12 +293,28 @@ class RuleSpawn(_Model):
     heading: Angle = 0.0
     divergence: Angle = 0.0
     plane: Literal["normal", "vertical"] = "normal"
+    # the small curve across the apex (its normal section along the heading), not an arc around it
+    across: bool = False
     radius: Length
     kernel: Kernel = "gaussian"
     d_tangent: Factor = 1.0
     d_normal: Factor = 1.0
     normalize: Normalize | None = None
     duration: TimeSpan | None = None  # None: the leaf curve grows until the end of the run
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        out = _omit_defaults(handler(self), self, across=False)
+        if self.across and isinstance(out, dict):
+            out.pop("arc", None)  # a curve across has no arc: its dump validates again
+        return out
+
+    @model_validator(mode="after")
+    def _across(self):
+        if self.across and "arc" in self.model_fields_set:
+            raise _check("arc", "an arc is a part of the circle around the apex; a curve across it has none "
+                         "(remove arc or across)")
+        return self
 
 
 class RuleSet(_Model):

@@ -36,7 +36,7 @@ from ..geodesic import closest_points
 from ..mesh import vertex_normals
 from ..surface import Surface
 from .base import CANDIDATES, GrowthContext, SetupContext, point_normals
-from .curves import LiveCurve, around_vertex_points
+from .curves import LiveCurve, across_vertex_points, around_vertex_points
 from .registry import KIND, KINDS, kind_of
 from .spots import LiveSpot
 from .surfaces import LiveSurface
@@ -324,9 +324,11 @@ class ToolSet:
         return P, point_normals(surface.V, surface.F, np.array([f]), b[None])[0]
 
     def spawn_curve(self, surface: Surface, spot: LiveSpot, spec: dict, distance: float, arc: float,
-                    heading: float, plane: str, where: str = "spawn") -> dict:
+                    heading: float, plane: str, where: str = "spawn", across: bool = False) -> dict:
         """Add a hot curve around the apex vertex nearest ``spot``'s anchor, as :func:`around_points`
-        builds one (geodesic circle of radius ``distance``, ``arc`` degrees centred on ``heading``).
+        builds one (geodesic circle of radius ``distance``, ``arc`` degrees centred on ``heading``;
+        ``arc >= 360``: the closed ring), or with ``across`` the open curve across it (its normal
+        section along ``heading``, ``distance`` either side; ``arc`` unused).
 
         ``spec`` holds the curve's growth fields (``recipe.Curve`` minus ``name``, ``points``,
         ``around``, ``closed``); the curve is named ``<spot>.<spec name><k>`` and its spec is kept in
@@ -340,8 +342,12 @@ class ToolSet:
         V, F = surface.V, surface.F
         f0, b0 = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
         apex = int(F[f0, int(np.argmax(b0))])
-        closed = arc >= 360.0
-        faces, barys = around_vertex_points(apex, distance, arc, heading, plane, closed, V, F, where)
+        closed = arc >= 360.0 and not across
+        if across:
+            arc = 360.0  # as an `around` curve across an apex records it (it has no arc)
+            faces, barys = across_vertex_points(apex, distance, heading, plane, V, F, where)
+        else:
+            faces, barys = around_vertex_points(apex, distance, arc, heading, plane, closed, V, F, where)
         base = spec.get("name", "curve")
         taken = {c.name for c in self.curves}
         k = 1
@@ -351,7 +357,7 @@ class ToolSet:
         nrm = vertex_normals(V, F)[apex]
         full = {**spec, "name": name, "closed": closed,
                 "around": {"apex": [float(x) for x in nrm], "distance": float(distance), "arc": float(arc),
-                           "heading": float(heading), "plane": plane}}
+                           "heading": float(heading), "plane": plane, "across": bool(across)}}
         self.specs[name] = rc.Curve.model_validate(full)
         first = len(surface.anchor_face)
         surface.anchor_face = np.concatenate([surface.anchor_face, faces])
