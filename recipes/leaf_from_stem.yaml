@@ -1,6 +1,6 @@
 # Paper figure 2(b), leaves: a hot curve at a stem tip grows a blade (partial). The small sphere
-# first grows the mushrooms' stem (recipes/mushroom_normalized.yaml): a ring at its equator grows
-# across only and extrudes it into a capsule of the sphere's radius. The leaf's hot curve is an arc
+# first grows a stem (as the mushrooms did before they started from a triangle): a ring at its
+# equator grows across only and extrudes it into a capsule of the sphere's radius. The leaf's hot curve is an arc
 # of the meridian in the x-z plane, from 15° off the apex down the +x side (six control points on
 # the sphere, 12° apart); its two lowest points lie inside the stem ring's band, so the extrusion
 # stretches the curve's lower end down the stem before the blade starts (paper §4.2: a curve that

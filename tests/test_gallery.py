@@ -205,19 +205,20 @@ def test_twisted_spot_winds_one_way_or_the_other_with_its_twist(tmp_path):
 
 
 def stem_and_cap(V: np.ndarray, F: np.ndarray, bins: int = 48) -> tuple[float, float, float]:
-    """``(stem, cap, twist)`` of a mushroom grown up ``+z`` from the 0.3 sphere of the recipes.
+    """``(stem, cap, twist)`` of a mushroom grown up ``+z`` out of the flat triangle of the recipes.
 
-    ``stem``: median distance of the stem's vertices (``-0.5 < z < 0``) to their mean ``(x, y)``;
-    ``cap``: mean over ``bins`` azimuths (about the cap's own centre) of the cap's (``z > 0.45``)
-    largest distance to its axis; ``twist``: RMS of the azimuthal component of the cap's unit normals,
-    0 on a surface of revolution, large on pleats (whose sides face round the axis).
+    ``stem``: median distance of the stem's vertices (``0.7 < z < 1.2``, above the foot the sheet
+    flares into) to their mean ``(x, y)``; ``cap``: mean over ``bins`` azimuths (about the cap's own
+    centre) of the cap's (``z > 1.6``) largest distance to its axis; ``twist``: RMS of the azimuthal
+    component of the cap's unit normals, 0 on a surface of revolution, large on pleats (whose sides
+    face round the axis).
     """
     from growcli.mesh import vertex_normals
 
     z = V[:, 2]
-    st = (z > -0.5) & (z < 0.0)
+    st = (z > 0.7) & (z < 1.2)
     stem = float(np.median(np.hypot(*(V[st, :2] - V[st, :2].mean(axis=0)).T)))
-    cap = z > 0.45
+    cap = z > 1.6
     q = V[:, :2] - V[cap, :2].mean(axis=0)
     r = np.hypot(q[:, 0], q[:, 1])
     k = ((np.arctan2(q[cap, 1], q[cap, 0]) + np.pi) / (2 * np.pi) * bins).astype(int) % bins
@@ -228,24 +229,81 @@ def stem_and_cap(V: np.ndarray, F: np.ndarray, bins: int = 48) -> tuple[float, f
     return stem, float(widest.mean()), float(np.sqrt(np.mean(n_phi**2)))
 
 
+def neck_height(V: np.ndarray, stem: float, step: float = 0.05) -> float:
+    """Height above the sheet (``z = 0``) where the mushroom first widens past 1.5 stem radii going
+    up from its stem band (``z = 0.7``): the underside of the cap."""
+    z = V[:, 2]
+    axis = V[(z > 0.7) & (z < 1.2), :2].mean(axis=0)
+    r = np.hypot(*(V[:, :2] - axis).T)
+    for h in np.arange(0.7, z.max(), step):
+        band = (z >= h) & (z < h + step)
+        if band.any() and np.median(r[band]) > 1.5 * stem:
+            return float(h)
+    return float(z.max())
+
+
+def corners(V: np.ndarray, loop: np.ndarray, turn: float = 90.0) -> np.ndarray:
+    """Vertices of a boundary loop where it turns by more than ``turn`` degrees."""
+    P = V[loop]
+    a, b = P - np.roll(P, 1, axis=0), np.roll(P, -1, axis=0) - P
+    cos = np.einsum("ij,ij->i", a, b) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
+    return P[np.degrees(np.arccos(np.clip(cos, -1, 1))) > turn]
+
+
 @pytest.fixture(scope="module")
 def mushrooms(tmp_path_factory):
+    """Final mesh and per-frame intersection counts of both mushrooms at the test size."""
+    import json
+
     tmp = tmp_path_factory.mktemp("mushroom")
-    return {name: grow(tmp, name, "mesh.edge=0.08", tag=name) for name in ("mushroom", "mushroom_normalized")}
+    out = {}
+    for name in ("mushroom", "mushroom_normalized"):
+        V, F = grow(tmp, name, "mesh.edge=0.08", tag=name)
+        frames = json.loads((tmp / name / name / "manifest.json").read_text())["frames"]
+        out[name] = (V, F, [f["intersections"] for f in frames])
+    return out
 
 
 def test_mushroom_caps_are_wider_than_the_stem(mushrooms):
-    for name, (V, F) in mushrooms.items():
+    for name, (V, F, _) in mushrooms.items():
         stem, cap, _ = stem_and_cap(V, F)
-        assert stem == pytest.approx(0.3, abs=0.05), name  # the extruded stem keeps the sphere's radius
+        assert stem == pytest.approx(0.3, abs=0.05), name  # the raised tube: about half the spot's radius
         assert cap > 1.8 * stem, (name, stem, cap)  # the ring folded out into a cap (a collar: < 1.3)
 
 
+def test_mushrooms_rise_on_a_stem_out_of_the_triangle(mushrooms):
+    """Grown from the flat triangle (paper fig. 2b), not from a closed sphere: the output keeps the
+    sheet's open boundary, one loop in z = 0 with the triangle's three pinned corners, and the stem
+    stands well clear of it before the cap widens."""
+    size = 2.0
+    h = size * np.sqrt(3) / 6
+    expected = np.array([[-size / 2, -h, 0], [size / 2, -h, 0], [0, 2 * h, 0]])
+    for name, (V, F, _) in mushrooms.items():
+        (loop,) = boundary_loops(V, F)
+        assert np.abs(V[loop, 2]).max() < 1e-6, name  # pinned where it was (a float32 PLY)
+        c = corners(V, loop)
+        assert len(c) == 3, (name, c)
+        assert np.linalg.norm(c[:, None] - expected[None], axis=2).min(axis=0).max() < 1e-6, (name, c)
+        stem = stem_and_cap(V, F)[0]
+        neck = neck_height(V, stem)
+        assert neck > 3.0 * stem, (name, neck, stem)
+        top = V[np.argmax(V[:, 2])]
+        assert np.hypot(*top[:2]) < stem, (name, top)  # upright: the cap above the stem's foot
+
+
 def test_normalised_mushroom_cap_is_smooth_and_the_constant_rate_one_pleated(mushrooms):
-    smooth = stem_and_cap(*mushrooms["mushroom_normalized"])[2]
-    pleated = stem_and_cap(*mushrooms["mushroom"])[2]
+    smooth = stem_and_cap(*mushrooms["mushroom_normalized"][:2])[2]
+    pleated = stem_and_cap(*mushrooms["mushroom"][:2])[2]
     assert smooth < 0.15  # close to a surface of revolution
     assert pleated > 0.25 and pleated > 2.5 * smooth, (smooth, pleated)
+
+
+def test_mushrooms_do_not_self_intersect(mushrooms):
+    from growcli.mechanics.contact import count_intersections
+
+    for name, (V, F, per_frame) in mushrooms.items():
+        assert per_frame and max(per_frame) == 0, (name, per_frame)
+        assert count_intersections(V, F) == 0, name
 
 
 # ---- (c) painted surfaces ------------------------------------------------------------------------
@@ -382,7 +440,7 @@ def test_cabbage_leaf_has_more_waves_than_a_thick_one(cabbage_leaves):
 
 
 def blade(V: np.ndarray) -> dict:
-    """The blade a hot curve grew at the tip of the 0.3 stem of the mushroom recipes.
+    """The blade a hot curve grew at the tip of the 0.3 stem the recipe extrudes from its sphere.
 
     ``stem``: median distance of the stem's vertices (``-0.5 < z < 0``) to their mean ``(x, y)``
     (the axis). The blade is what lies above the stem's tip when it started (``z > 0.7``) or further
