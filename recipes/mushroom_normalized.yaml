@@ -1,10 +1,10 @@
 # The initial shape is a triangle, as in the paper: a flat equilateral sheet of side 2 whose rim is
-# pinned (the ground the mushroom grows from: without it the sheet floats and the cap's weightless
-# growth would pull its corners up). A hot spot at its centre grows isotropically (d1 = d2 = 5.5, a
-# smooth kernel of radius 0.5) for 3 time units: the disc it grows cannot stay flat inside the pinned
-# rim and buckles up (the pressure pushes along the normal, +z), and from then on material passes
-# through the growth zone and leaves it as a tube of about half its radius, which stops growing: a
-# stem 0.3 in radius whose cap widens 1.7 (5.6 radii) above the sheet, over a flared foot. The spot
+# pinned (the ground the mushroom grows from: its three corners stay where they started). A hot
+# spot at its centre grows isotropically (d1 = d2 = 5.5, a smooth kernel of radius 0.5) for 3 time
+# units: the disc it grows cannot stay flat inside the pinned rim and buckles up (the pressure
+# pushes along the normal, +z), and from then on material passes through the growth zone and
+# leaves it as a tube of about half its radius, which stops growing: a
+# stem 0.3 in radius whose cap widens 1.7 (5.7 radii) above the sheet, over a flared foot. The spot
 # is not tracked: a symmetric tip keeps its material anchor on the apex (the top stays within 0.03
 # of the axis), whereas a tracked spot (re-anchored on the vertex furthest along the mean normal)
 # amplifies any lean: its stem leaned about 30 degrees off the vertical on this sheet.
