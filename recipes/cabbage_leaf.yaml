@@ -13,9 +13,20 @@
 #   blist = max(b / std(b), 0) / 2.5, b = scipy.ndimage.gaussian_filter(
 #             numpy.random.default_rng(3).standard_normal((128, 128)), 3, mode="wrap")
 #   value = rim * (1 - 0.85 vein) + 0.3 * blist * (1 - vein) * (r < 0.97), clipped to [0, 1], to 8 bits
-# The solves of this thin sheet end on the iteration cap (500 per step; with a cap of 2000 the first
-# frame still used all its 10 000): the leaf keeps creeping into finer folds, so a frame is the
-# shape after those iterations, not an equilibrium.
+# Equilibrium. Each solve runs to its stop rule (no step on the cap). What makes them long is not
+# creep into finer folds nor a drift: traced per iteration, the force falls steadily to its
+# tolerance (first step 7043 iterations, later ones 2000-3400) while the leaf still moves, all over
+# and mostly out of its plane (its cup and the waves' depth; a 0.2 degree turn of it rigid), still
+# 1/3 of an edge after 100 iterations. Those bending-only motions are ~(t/L)^2 = 4e-6 softer than
+# the membrane stiffness the solver's preconditioner assumes, so the count per step hardly depends
+# on the growth per step (2000-3500 at steps of 0.05, 0.1, 0.25 or 0.5) or the mesh edge (the same
+# at 0.08); the first step, which leaves the flat state, is the slowest, and slower the smaller it
+# is (15 865 at 0.05, 7333 at 0.1, ~5000 at 0.25). So the leaf grows in the fewest steps the frames
+# allow, one per frame (0.5): rim growth up to 26 % a step, 14 834 iterations in all (the old 20
+# capped steps of 0.1 stopped at 10 000 and took 1.7x the CPU), every frame free of
+# self-intersections. The force tolerance (1e-6 Y t h = 6e-11) is ~0.3 % of the force a fold of
+# wavelength 0.2 holds at this thickness, so the stop rule is neither too strict nor scaled wrong,
+# and stays.
 # Test (tests/test_gallery.py): the rim grows ~2.3x; at least 9 rim waves (sign changes of the height
 # above a fitted quadric, along the rim) at the recipe's thickness, more than at 10x the thickness.
 name: cabbage_leaf
@@ -24,8 +35,10 @@ description: A thin disc painted with an expansion texture rising steeply to the
 
 mesh: {shape: disc, radius: 1.0, edge: 0.03}
 material: {young: 1.0, poisson: 0.3, thickness: 0.002, bending: hinge, pressure: 0.0}
-time: {duration: 2.0, step: 0.1, frames: {every: 0.5}}
-solver: {perturbation: 1.0e-4}     # seeded noise so the flat sheet leaves its unstable flat state
+time: {duration: 2.0, step: 0.5, frames: {every: 0.5}}
+# seeded noise so the flat sheet leaves its unstable flat state; the cap is well above the most a
+# step needs (7043, the first, from flat), so every solve ends at equilibrium
+solver: {perturbation: 1.0e-4, max_iterations: 20000}
 
 tools:
   - surface:
