@@ -146,6 +146,18 @@ def test_seat_lays_a_base_row_on_a_curved_stem():
     assert np.allclose(r, 0.205, atol=1e-3), r  # each a hair off the stem
 
 
+
+def test_seat_of_several_rows_in_one_call_matches_one_call_per_row():
+    # before_step seats every blade's base row in one query (one k-d tree per step): the same bits
+    V, F = make_primitive("icosphere", radius=0.2, edge=0.02)
+    N = vertex_normals(V, F)
+    rows = [np.array([[0.25, y, z] for y in (-0.06, 0.0, 0.06)]) for z in (-0.1, 0.0, 0.1)]
+    gaps = [0.005, 0.01, 0.015]
+    one = seat(np.vstack(rows), V, F, N, np.repeat(gaps, 3))
+    each = np.vstack([seat(P, V, F, N, g) for P, g in zip(rows, gaps)])
+    assert np.array_equal(one, each)
+    assert np.allclose(np.linalg.norm(one, axis=1), 0.2 + np.repeat(gaps, 3), atol=1e-3)
+
 def test_welds_exempt_a_blade_base_from_contact_with_its_stem():
     from growcli.mechanics.contact import SelfContact
 

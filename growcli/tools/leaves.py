@@ -9,11 +9,12 @@ it; its base row does not grow, so the stalk stays narrow where it meets the ste
 outline while it enlarges; contact keeps it from passing through the stem or other blades.
 
 Attachment. The blade's base is held by the ``attach_pin`` field, and before each step
-:func:`follow` moves that base row so it sits at its stem anchor (a surface point
-that remeshing carries), then :func:`seat` puts each base vertex the gap off its closest stem
-surface point: where the stem still moves (near the apex) the blade moves with it, and where the
-internode has stopped growing it stays put. :func:`weld_links` tells self-contact not to push a
-base vertex off the stem vertices beside it (the weld).
+:func:`follow` moves that base row so it sits at its stem anchor (a surface point that remeshing
+carries), then :func:`seat` puts each base vertex the gap off its closest stem surface point (every
+blade's base row in one query: one k-d tree of the stem per step): where the stem still moves (near
+the apex) the blade moves with it, and where the internode has stopped growing it stays put.
+:func:`weld_links` tells self-contact not to push a base vertex off the stem vertices beside it (the
+weld).
 Blade vertices carry ``leaf_id`` (1, 2, … per blade; 0 on the stem): remeshing keeps it exact inside
 a blade, which is its own connected component.
 
@@ -221,7 +222,7 @@ def follow(V: np.ndarray, leaf_id: np.ndarray, pinned: np.ndarray, ids, targets:
     return out
 
 
-def seat(P: np.ndarray, V: np.ndarray, F: np.ndarray, N: np.ndarray, gap: float) -> np.ndarray:
+def seat(P: np.ndarray, V: np.ndarray, F: np.ndarray, N: np.ndarray, gap: float | np.ndarray) -> np.ndarray:
     """Base points ``P`` put ``gap`` off the stem: each moved to its closest point on the stem
     surface and out along the (interpolated) normal there, so a row laid on a curved stem hugs it
     instead of touching it only in its middle.
@@ -234,7 +235,8 @@ def seat(P: np.ndarray, V: np.ndarray, F: np.ndarray, N: np.ndarray, gap: float)
         The stem's faces.
     N : (n, 3) float64
         Unit vertex normals.
-    gap : float
+    gap : float or (k,) float64
+        One gap for all points, or one per point (the base rows of several blades in one call).
 
     Returns
     -------
@@ -249,7 +251,7 @@ def seat(P: np.ndarray, V: np.ndarray, F: np.ndarray, N: np.ndarray, gap: float)
     Q = np.einsum("pi,pij->pj", w, V[F[f]])
     n = np.einsum("pi,pij->pj", w, N[F[f]])
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-    return Q + gap * n
+    return Q + np.reshape(gap, (-1, 1)) * n
 
 
 def weld_links(V: np.ndarray, leaf_id: np.ndarray, pinned: np.ndarray | None) -> np.ndarray:
@@ -332,9 +334,12 @@ def before_step(tools, surface) -> None:
         stemF = F[~blade[F].any(axis=1)]
         out = follow(V, lid, pinned, [lf["id"] for lf in tools.leaves], np.array(targets), surface.topo.E,
                      surface.rest_len)
+        # every blade's base row in one query (one k-d tree of the stem per step, not one per blade)
+        gap = np.zeros(len(V))
         for lf in tools.leaves:
-            base = pinned & (np.rint(lid) == lf["id"])
-            out[base] = seat(out[base], V, stemF, VN, lf["gap"])
+            gap[pinned & (np.rint(lid) == lf["id"])] = lf["gap"]
+        base = np.flatnonzero(pinned & (np.rint(lid) > 0))
+        out[base] = seat(out[base], V, stemF, VN, gap[base])
         surface.V = out
 
 
