@@ -28,11 +28,12 @@ import math
 
 import numpy as np
 
-from ..fields import FRAME_DIR, LEAF
+from ..fields import FRAME_DIR, LEAF, attach_field
 from ..mesh import build_topology, edge_lengths
 
 __all__ = ["LEAF", "blade_mesh", "blade_frame", "attach_blade", "follow", "seat", "weld_links", "blade_extents"]
 
+PIN = attach_field("pin")  # a blade's base row is held like a pinned constraint
 _TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade without slivers
 _BASE_WIDTH = 0.45  # base half-width fraction of a blade without a petiole
 _PETIOLE_WIDTH = 0.12  # a petiole's half-width fraction: a stalk, narrow where it meets the stem
@@ -168,9 +169,9 @@ def attach_blade(surface, Vb: np.ndarray, Fb: np.ndarray, base: np.ndarray, leaf
         ids = fields[LEAF].astype(np.float64)
     ids[n0:] = float(leaf_id)
     fields[LEAF] = ids
-    pin = fields.get("attach_pin", np.zeros(len(V), dtype=bool)).astype(bool)
+    pin = fields.get(PIN, np.zeros(len(V), dtype=bool)).astype(bool)
     pin[n0 + np.asarray(base)] = True
-    fields["attach_pin"] = pin
+    fields[PIN] = pin
     surface.V, surface.F, surface.rest_len = V, F, rest
     from ..surface import Surface
 
@@ -329,7 +330,7 @@ def before_step(tools, surface) -> None:
         for lf in tools.leaves:
             P, n = _point_frame(surface, lf["anchor"], VN)
             targets.append(P + lf["gap"] * n)
-        pinned = surface.fields.get("attach_pin", np.zeros(len(V), dtype=bool))
+        pinned = surface.fields.get(PIN, np.zeros(len(V), dtype=bool))
         lid = surface.fields[LEAF]
         stemF = F[~blade[F].any(axis=1)]
         out = follow(V, lid, pinned, [lf["id"] for lf in tools.leaves], np.array(targets), surface.topo.E,
@@ -356,7 +357,7 @@ def blade_growth(leaves: list[dict], surface, N: np.ndarray, logM: np.ndarray, t
         return logM
     out = logM.copy()
     out[on] = 0.0
-    base = np.asarray(surface.fields.get("attach_pin", np.zeros(len(N), dtype=bool)), dtype=bool)
+    base = np.asarray(surface.fields.get(PIN, np.zeros(len(N), dtype=bool)), dtype=bool)
     for lf in leaves:
         mine = np.flatnonzero((lid == lf["id"]) & ~base)
         end = math.inf if lf["duration"] is None else lf["start"] + lf["duration"]
