@@ -151,12 +151,29 @@ def _edge_growth_kernel(V, E, M, N):
 
 
 def grow(V: np.ndarray, F: np.ndarray, E: np.ndarray, rest_len: np.ndarray, rest_H: np.ndarray,
-         logM: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+         logM: np.ndarray, dt: float, dH: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Apply one growth step to the reference state.
 
     Rest lengths grow by :func:`edge_growth`; rest mean curvature scales by the inverse of the local
     isotropic length factor ``exp(dt · tr(logM) / 4)``, so uniform growth keeps the rest shape
-    (a sphere grown by ``s`` wants radius ``s R``).
+    (a sphere grown by ``s`` wants radius ``s R``), and then changes by ``dt · dH``: growth that
+    differs through the thickness (the tools' ``bend``). ``H̄`` has the sign of the bending
+    energy's ``H`` (:mod:`growcli.mechanics.bending`): ``H̄ > 0`` is convex on the normal side, as a
+    sphere with outward normals (``H = 1/R``: ``H = (κ1 + κ2) / 2``), so a positive rate curls a
+    surface away from its normal.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    E : (k, 2) int64
+    rest_len : (k,) float64
+    rest_H : (n,) float64
+    logM : (n, 3, 3) float64
+        Log metric per unit time.
+    dt : float
+    dH : (n,) float64, optional
+        Rate of the rest mean curvature (1/length per unit time); None: 0.
 
     Returns
     -------
@@ -166,7 +183,8 @@ def grow(V: np.ndarray, F: np.ndarray, E: np.ndarray, rest_len: np.ndarray, rest
     N = vertex_normals(V, F)
     g = edge_growth(V, E, logM, dt, N)
     scale = np.exp(dt * np.trace(logM, axis1=1, axis2=2) / 4.0)
-    return rest_len * g, rest_H / scale
+    H = rest_H / scale
+    return rest_len * g, H if dH is None else H + dt * dH
 
 
 def plasticity(rest_len: np.ndarray, length: np.ndarray, threshold: float, rate: float) -> np.ndarray:

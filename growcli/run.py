@@ -397,11 +397,12 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         for k in range(start + 1, t.n_steps + 1):
             t0, t1 = (k - 1) * t.step, k * t.step
             try:
-                logM = tools.log_metric(surf, t0, t.step)
+                logM, dH = tools.growth_field(surf, t0, t.step)
             except ValueError as e:  # a painted value gone bad mid-run (a field at a remeshed vertex)
                 raise RunFailed(str(e)) from e
             try:
-                surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1, stiffness=tools.stiffness(surf))
+                surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1, stiffness=tools.stiffness(surf),
+                                 dH=dH)
                 records = tools.apply_events(surf, t0, t1, rng)
             except _NUMERICAL as e:
                 raise _diverged(k, t.n_steps, t1, e) from e

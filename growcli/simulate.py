@@ -126,7 +126,7 @@ def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = No
 
 def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.random.Generator,
          step_index: int = 0, time_end: float | None = None,
-         stiffness: np.ndarray | None = None) -> tuple[Surface, StepReport]:
+         stiffness: np.ndarray | None = None, dH: np.ndarray | None = None) -> tuple[Surface, StepReport]:
     """One growth step: grow -> perturb -> solve -> plasticity -> remesh.
 
     Parameters
@@ -145,6 +145,8 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
         (field ``birth``) of the vertices this step's remeshing creates.
     stiffness : (n,) float64, optional
         Multiplier of ``young`` per vertex for this step's solve (rigid, stiffer regions).
+    dH : (n,) float64, optional
+        Rate of the rest mean curvature (the tools' ``bend``), per unit time; None: 0.
 
     Returns
     -------
@@ -152,7 +154,7 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     """
     t0 = time.perf_counter()
     topo = surf.topo
-    rest_len, rest_H = growth.grow(surf.V, surf.F, topo.E, surf.rest_len, surf.rest_H, logM, dt)
+    rest_len, rest_H = growth.grow(surf.V, surf.F, topo.E, surf.rest_len, surf.rest_H, logM, dt, dH)
     V = surf.V
     if cfg.perturbation > 0:
         V = growth.perturb(V, vertex_normals(V, surf.F), cfg.perturbation * float(rest_len.mean()), rng)

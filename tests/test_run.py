@@ -277,7 +277,7 @@ def test_a_painted_value_gone_bad_mid_run_fails_the_run_with_its_reason(tmp_path
     def bad(self, surface, t, dt):
         raise ValueError("tools.0.surface.field.d1: d1 is -1 at vertex 7")
 
-    monkeypatch.setattr(ToolSet, "log_metric", bad)
+    monkeypatch.setattr(ToolSet, "growth_field", bad)
     assert run(write_recipe(tmp_path), tmp_path / "b") == 1
     m = json.loads((tmp_path / "b" / "tiny" / "manifest.json").read_text())
     assert m["status"] == "failed" and m["reason"].endswith("d1 is -1 at vertex 7")

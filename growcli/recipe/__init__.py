@@ -137,6 +137,7 @@ from .sweeps import (  # noqa: F401
 )
 from .tool_schema import (  # noqa: F401
     FIELD_VALUES,
+    NO_GROWTH,
     TOOL_KIND_OF_BODY,
     TOOL_KINDS,
     Activation,

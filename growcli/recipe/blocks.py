@@ -125,6 +125,8 @@ QUANTITIES: dict[str, Quantity] = {q.name: q for q in (
     Quantity("pace", "a pace", 1 / MAX_TIME, 1 / MIN_TIME, "per time unit"),
     Quantity("growth factor", "a growth factor", 1e-3, 1e3, "per time unit"),
     Quantity("angle", "an angle", -3600.0, 3600.0, "degrees"),
+    # up to the curvature of a circle of radius MIN_LENGTH per time unit (1 / 1e-6, written exactly)
+    Quantity("curvature rate", "a curvature rate", -1e6, 1e6, "per length per time unit"),
     Quantity("modulus", "a modulus", 1e-9, 1e12, "force per area"),
     Quantity("pressure", "a pressure", -1e12, 1e12, "force per area"),
     Quantity("stiffness ratio", "a stiffness ratio", 1e-6, 1e6),
@@ -145,6 +147,7 @@ TimeSpan = QUANTITIES["time span"].type(gt=0)
 Pace = QUANTITIES["pace"].type(gt=0)
 Factor = QUANTITIES["growth factor"].type(gt=0)
 Angle = QUANTITIES["angle"].type()
+CurvatureRate = QUANTITIES["curvature rate"].type()
 Modulus = QUANTITIES["modulus"].type(gt=0)
 Pressure = QUANTITIES["pressure"].type()
 NonNegPressure = QUANTITIES["pressure"].type(ge=0)

@@ -24,6 +24,7 @@ from .blocks import (
     MIN_ARC,
     QUANTITIES,
     Angle,
+    CurvatureRate,
     Direction,
     Factor,
     Instant,
@@ -82,13 +83,19 @@ class _Tool(_Model):
     name: Name
     enabled: bool = True  # a disabled tool waits for a `start` event
     activation: Activation = Field(default_factory=Window)
+    # rate of the rest mean curvature H̄ (1/length per time unit), weighted like the tool's growth;
+    # sign as H̄'s: > 0 convex on the normal side (growcli/growth.py, docs/engine.md "Bend")
+    bend: CurvatureRate = 0.0
+
+
+NO_GROWTH = {"d1": 1.0, "d2": 1.0}
 
 
 class Spot(_Tool):
     at: Selector
     radius: Length
     kernel: Kernel = "gaussian"
-    growth: TensorGrowth
+    growth: TensorGrowth = Field(default_factory=lambda: TensorGrowth(**NO_GROWTH))  # required unless bend
     twist: Angle = 0.0
     # None: `angle` from the radial direction (geodesic polar frame); a direction: from that world
     # direction projected into each tangent plane (a spot that is not symmetric about its anchor)
@@ -98,7 +105,13 @@ class Spot(_Tool):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, frame=None, track=False)
+        return _omit_defaults(handler(self), self, frame=None, track=False, bend=0.0)
+
+    @model_validator(mode="after")
+    def _growth_or_bend(self):
+        if "growth" not in self.model_fields_set and self.bend == 0:
+            raise _check("growth", "missing required key 'growth' (a spot needs growth, bend or both)")
+        return self
 
 
 class Normalize(_Model):
@@ -167,7 +180,7 @@ class Curve(_Tool):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, profile=None)
+        return _omit_defaults(handler(self), self, profile=None, bend=0.0)
 
     @model_validator(mode="after")
     def _shape(self):
@@ -482,6 +495,8 @@ class Surface(_Tool):
             raise _check("interpolate", "a rigid surface does not grow (remove interpolate or rigid)")
         if self.rigid and self.field is not None:
             raise _check("field", "a rigid surface does not grow (remove field or rigid)")
+        if self.rigid and self.bend != 0:
+            raise _check("bend", "a rigid surface does not grow (remove bend or rigid)")
         mapped = () if self.texture is None else self.texture.channels.mapped()
         spread = () if self.interpolate is None else self.interpolate.painted()
         both = [k for k in mapped if k in spread]
@@ -494,13 +509,14 @@ class Surface(_Tool):
                 source = "the texture" if k in mapped else "interpolate"
                 raise _check(f"field.{k}", f"{source} and field both paint {k} (keep one source per value)")
         painted = {"d1", "d2"} <= set(mapped + spread + computed)
-        if not self.rigid and self.growth is None and not painted:
-            raise _check("growth", "missing required key 'growth' (a surface that is not rigid needs growth)")
+        if not self.rigid and self.growth is None and not painted and self.bend == 0:
+            raise _check("growth", "missing required key 'growth' (a surface that is not rigid needs growth, "
+                         "bend or both)")
         return self
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, texture=None, interpolate=None, field=None, frame=None)
+        return _omit_defaults(handler(self), self, texture=None, interpolate=None, field=None, frame=None, bend=0.0)
 
 
 class SpotTool(_Model):

@@ -3,8 +3,8 @@
 A tool kind (spot, curve, surface) is one :class:`ToolKind` subclass in its own module, registered in
 ``growcli/tools/registry.py``, plus its schema entry in ``growcli/recipe/tool_schema.py``
 (``TOOL_KINDS``). The kind turns a recipe tool into a *live* tool on the initial surface
-(:meth:`ToolKind.setup`), adds its tools' growth to the log metric of each interval
-(:meth:`ToolKind.contribute`), and writes and reads its live tools in the checkpoint state
+(:meth:`ToolKind.setup`), adds its tools' growth to the log metric of each interval and their
+``bend`` to its rest-curvature rate (:meth:`ToolKind.contribute`), and writes and reads its live tools in the checkpoint state
 (:meth:`ToolKind.state`, :meth:`ToolKind.restore`). Live tools are plain dataclasses with at least
 ``name`` and ``enabled``; :mod:`growcli.rules` edits the spots' in place.
 """
@@ -56,11 +56,13 @@ class SetupContext:
 
 @dataclass
 class GrowthContext:
-    """One interval ``[t, t + dt]`` of :meth:`ToolSet.log_metric`.
+    """One interval ``[t, t + dt]`` of :meth:`ToolSet.growth_field`.
 
-    ``logM : (n, 3, 3)`` is the sum the kinds add to, in registry order; ``frame : (n, 3)`` the
-    painted frame (or None); ``rigid : (n,)`` the largest mask of the enabled rigid tools, applied
-    after every kind has contributed. :meth:`heat` is one heat-method factorisation shared by all.
+    ``logM : (n, 3, 3)`` and ``dH : (n,)`` (the rest mean curvature's rate, 1/length per unit time)
+    are the sums the kinds add to, in registry order, each tool through :meth:`add` with the
+    per-vertex weight of its growth; ``frame : (n, 3)`` the painted frame (or None); ``rigid : (n,)``
+    the largest mask of the enabled rigid tools, applied after every kind has contributed.
+    :meth:`heat` is one heat-method factorisation shared by all.
     """
 
     surface: Surface
@@ -70,6 +72,7 @@ class GrowthContext:
     logM: np.ndarray
     frame: np.ndarray | None
     rigid: np.ndarray
+    dH: np.ndarray
     _solver: HeatSolver | None = field(default=None, repr=False)
     _frames: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
@@ -80,6 +83,13 @@ class GrowthContext:
     @property
     def F(self) -> np.ndarray:
         return self.surface.F
+
+    def add(self, idx: np.ndarray, logM: np.ndarray, weight: np.ndarray, bend: float) -> None:
+        """Add one tool's growth at vertices ``idx : (q,)``: its weighted log metric ``logM : (q, 3, 3)``
+        and its ``bend`` rate times the same ``weight : (q,)`` (kernel, mask, intensity, activation)."""
+        self.logM[idx] += logM
+        if bend:
+            self.dH[idx] += bend * weight
 
     def painted_frame(self, name: str) -> np.ndarray:
         """``(n, 3)`` the painted frame field ``name`` (:mod:`growcli.fields`) projected into the
@@ -123,8 +133,9 @@ class ToolKind(ABC):
 
     @abstractmethod
     def contribute(self, tools: Any, live: list, ctx: GrowthContext) -> None:
-        """Add the growth of the live tools ``live`` over the interval to ``ctx.logM``; ``tools`` is
-        the :class:`~growcli.tools.ToolSet` (its ``specs``, ``paths``, ``spot_spec``)."""
+        """Add the growth of the live tools ``live`` over the interval to ``ctx`` (through
+        :meth:`GrowthContext.add`); ``tools`` is the :class:`~growcli.tools.ToolSet` (its ``specs``,
+        ``paths``, ``spot_spec``)."""
 
     @abstractmethod
     def state(self, live: Any) -> dict:

@@ -353,7 +353,7 @@ class CurveKind(ToolKind):
         return LiveCurve(body.name, ids, body.enabled)
 
     def contribute(self, tools, live: list[LiveCurve], ctx: GrowthContext) -> None:
-        surface, V, F, N, logM, t, dt = ctx.surface, ctx.V, ctx.F, ctx.N, ctx.logM, ctx.t, ctx.dt
+        surface, V, F, N, t, dt = ctx.surface, ctx.V, ctx.F, ctx.N, ctx.t, ctx.dt
         h = None
         for c in live:
             spec = tools.specs[c.name]
@@ -391,7 +391,7 @@ class CurveKind(ToolKind):
             else:
                 dT = sample_texture(spec.d_tangent_values, fr.u[keep], p, spec.closed)
             idx = fr.idx[keep]
-            logM[idx] += growth.log_tensor(dT, dN, 0.0, fr.tangent[keep], N[idx], w[keep])
+            ctx.add(idx, growth.log_tensor(dT, dN, 0.0, fr.tangent[keep], N[idx], w[keep]), w[keep], spec.bend)
 
     def state(self, c: LiveCurve) -> dict:
         return {"name": c.name, "anchors": list(c.anchors), "enabled": c.enabled,

@@ -54,7 +54,7 @@ class SpotKind(ToolKind):
         return LiveSpot(body.name, body.name, ctx.add(f, b)[0], body.enabled, lineage=(index,))
 
     def contribute(self, tools, live: list[LiveSpot], ctx: GrowthContext) -> None:
-        surface, V, F, N, logM, t, dt = ctx.surface, ctx.V, ctx.F, ctx.N, ctx.logM, ctx.t, ctx.dt
+        surface, V, F, N, t, dt = ctx.surface, ctx.V, ctx.F, ctx.N, ctx.t, ctx.dt
         t_mid = t + 0.5 * dt
         # spots: one heat factorisation for all of them, one solve per spot
         active = []
@@ -79,7 +79,8 @@ class SpotKind(ToolKind):
                 else:  # log_tensor projects it into each tangent plane
                     R = np.broadcast_to(unit(spec.frame), V.shape)
                 ang = np.radians(spec.growth.angle + spec.twist * t_mid)
-                logM[idx] += growth.log_tensor(spec.growth.d1, spec.growth.d2, ang, R[idx], N[idx], w[idx])
+                ctx.add(idx, growth.log_tensor(spec.growth.d1, spec.growth.d2, ang, R[idx], N[idx], w[idx]), w[idx],
+                        spec.bend)
 
     def state(self, s: LiveSpot) -> dict:
         return {"name": s.name, "root": s.root, "anchor": s.anchor, "enabled": s.enabled, "born": s.born,

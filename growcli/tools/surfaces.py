@@ -135,7 +135,7 @@ class SurfaceKind(ToolKind):
         return live
 
     def contribute(self, tools, live: list[LiveSurface], ctx: GrowthContext) -> None:
-        surface, N, logM, t, dt = ctx.surface, ctx.N, ctx.logM, ctx.t, ctx.dt
+        surface, N, t, dt = ctx.surface, ctx.N, ctx.t, ctx.dt
         for s in live:
             spec = tools.specs[s.name]
             if not s.enabled:
@@ -159,15 +159,15 @@ class SurfaceKind(ToolKind):
                 pace = spec.pace if window["pace"] is None else np.asarray(window["pace"], float)
                 end = np.inf if pace is None else t0 + 1.0 / pace
                 a = mean_intensity(spec.activation, t, dt, t0, end) * spec.intensity
+            gg = spec.growth or rc.TensorGrowth(**rc.NO_GROWTH)  # none: a bend-only (or painted) surface
             if spec.texture is None and spec.interpolate is None and spec.field is None:
-                idx = np.flatnonzero(mask * a > 0)
+                w = mask * a
+                idx = np.flatnonzero(w > 0)
                 if len(idx):
-                    gg = spec.growth
-                    logM[idx] += growth.log_tensor(gg.d1, gg.d2, np.radians(gg.angle), frame[idx], N[idx],
-                                                   mask[idx] * a)
+                    ctx.add(idx, growth.log_tensor(gg.d1, gg.d2, np.radians(gg.angle), frame[idx], N[idx], w[idx]),
+                            w[idx], spec.bend)
                 continue
             # painted values (a texture's channels, interpolated points) replace the constants
-            gg = spec.growth or rc.TensorGrowth(d1=1.0, d2=1.0)
             tex = {k: surface.fields.get(texture_field(s.name, k)) for k in ("d1", "d2", "angle", "intensity")}
             tex.update(computed)
             w = mask * a
@@ -180,7 +180,7 @@ class SurfaceKind(ToolKind):
 
                 d1, d2 = value("d1", gg.d1), value("d2", gg.d2)
                 ang = np.radians(value("angle", gg.angle))
-                logM[idx] += growth.log_tensor(d1, d2, ang, frame[idx], N[idx], w[idx])
+                ctx.add(idx, growth.log_tensor(d1, d2, ang, frame[idx], N[idx], w[idx]), w[idx], spec.bend)
 
     def stiffness(self, tools, live: list[LiveSurface], surface) -> np.ndarray | None:
         """``(n,)`` stiffness multiplier, ``Π (1 + mask · (stiffness − 1))`` over enabled surface

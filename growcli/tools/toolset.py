@@ -1,14 +1,16 @@
 """The tool set: a recipe's ``growth``, ``tools`` and ``events`` as a growth field (paper §4).
 
-:class:`ToolSet` turns them into the per-vertex log metric ``logM : (n, 3, 3)`` the engine's
-:func:`growcli.simulate.step` takes, one interval ``[t, t + dt]`` at a time. The recipe's global
-``growth`` comes first; then each tool kind of the registry (:mod:`growcli.tools.registry`) adds its
-tools' weighted log metrics (:mod:`growcli.growth`); rigid regions then cancel all of it.
+:class:`ToolSet` turns them into the growth field the engine's :func:`growcli.simulate.step` takes,
+one interval ``[t, t + dt]`` at a time: the per-vertex log metric ``logM : (n, 3, 3)`` and the rate
+of the rest mean curvature ``dH : (n,)`` (each tool's ``bend`` times the weight of its growth). The
+recipe's global ``growth`` comes first; then each tool kind of the registry
+(:mod:`growcli.tools.registry`) adds its tools' weighted log metrics (:mod:`growcli.growth`) and
+bends; rigid regions then cancel all of it.
 
 ``frame_dir`` is the painted tangent direction of surfaces and of the global tensor growth: on the
 initial mesh :func:`growcli.growth.axis_frames` of the vertex normals (``+z`` projected: the
 meridians of a sphere or of a cylinder around ``z``, ``+x`` on a flat sheet in ``z = 0``), then
-carried with the surface: each :meth:`ToolSet.log_metric` re-projects it into the current tangent
+carried with the surface: each :meth:`ToolSet.growth_field` re-projects it into the current tangent
 planes. A surface (or the global growth) with its own ``frame`` axis has its own field,
 ``frame_dir:<tool>`` (:func:`growcli.fields.frame_field`).
 
@@ -31,7 +33,7 @@ import numpy as np
 
 from .. import growth
 from .. import recipe as rc
-from ..fields import FRAME_DIR, GROWTH, frame_field
+from ..fields import FRAME_DIR, GROWTH, LEAF, frame_field
 from ..geodesic import closest_points
 from ..mesh import vertex_normals
 from ..surface import Surface
@@ -164,8 +166,9 @@ class ToolSet:
 
     # ---- growth field ----------------------------------------------------------------------
 
-    def log_metric(self, surface: Surface, t: float, dt: float) -> np.ndarray:
-        """The growth field for ``[t, t + dt]``: ``(n, 3, 3)`` log metric per unit time.
+    def growth_field(self, surface: Surface, t: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """The growth field for ``[t, t + dt]``, per unit time: ``(logM (n, 3, 3), dH (n,))``, the
+        log metric and the rate of the rest mean curvature (:func:`growcli.growth.grow`).
 
         Intensities are averaged exactly over the interval (module notes). Also re-projects the
         painted frames (``frame_dir`` and each ``frame_dir:<tool>``) into the current tangent planes
@@ -175,17 +178,21 @@ class ToolSet:
         from . import leaves
 
         leaves.before_step(self, surface)  # tracked apexes onto their tips, blades onto their anchors
-        logM, frames = self._compute(surface, t, dt)
+        logM, dH, frames = self._compute(surface, t, dt)
         surface.fields.update(frames)
         self.last = (float(t), float(dt))
-        return logM
+        return logM, dH
 
-    def _compute(self, surface: Surface, t: float, dt: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    def log_metric(self, surface: Surface, t: float, dt: float) -> np.ndarray:
+        """The log metric of :meth:`growth_field` alone (with the same side effects)."""
+        return self.growth_field(surface, t, dt)[0]
+
+    def _compute(self, surface: Surface, t: float, dt: float) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         V, F = surface.V, surface.F
         n = len(V)
         N = vertex_normals(V, F)
         logM = np.zeros((n, 3, 3))
-        ctx = GrowthContext(surface, t, dt, N, logM, None, np.zeros(n))
+        ctx = GrowthContext(surface, t, dt, N, logM, None, np.zeros(n), np.zeros(n))
         g = self.recipe.growth
         if FRAME_DIR in surface.fields or self.surfaces or isinstance(g, rc.TensorGrowth):
             ctx.frame = ctx.painted_frame(FRAME_DIR)
@@ -197,23 +204,26 @@ class ToolSet:
                                       ctx.painted_frame(frame_field(None)) if own else ctx.frame, N)
         for kind in KINDS:
             kind.contribute(self, self.live[kind.name], ctx)
+        dH = ctx.dH
         if ctx.rigid.any():
             logM *= (1.0 - ctx.rigid)[:, None, None]
-        if self.leaves:  # a blade grows by its own rate only (growcli/tools/leaves.py)
+            dH *= 1.0 - ctx.rigid
+        if self.leaves:  # a blade grows by its own rate only (growcli/tools/leaves.py), and does not bend
             from . import leaves
 
             logM = leaves.blade_growth(self.leaves, surface, N, logM, t, dt)
-        return logM, ctx.painted_frames()
+            dH[np.rint(surface.fields.get(LEAF, np.zeros(n))) > 0] = 0.0
+        return logM, dH, ctx.painted_frames()
 
     def fields(self, surface: Surface) -> dict[str, np.ndarray]:
         """Per-vertex output attributes on ``surface``.
 
         ``growth``: mean linear growth rate ``exp(tr(logM) / 4) − 1`` per unit time (``√(d1 d2) − 1``
-        for one tool at full weight) of the last interval given to :meth:`log_metric` (zeros before).
+        for one tool at full weight) of the last interval given to :meth:`growth_field` (zeros before).
         """
         if self.last is None:
             return {GROWTH: np.zeros(len(surface.V))}
-        logM, _ = self._compute(surface, *self.last)
+        logM, _, _ = self._compute(surface, *self.last)
         return {GROWTH: np.exp(np.trace(logM, axis1=1, axis2=2) / 4.0) - 1.0}
 
     def stiffness(self, surface: Surface) -> np.ndarray | None:
