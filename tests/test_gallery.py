@@ -8,6 +8,7 @@ fixtures share a run between tests).
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -342,6 +343,26 @@ def test_flower_grows_one_petal_per_rim_spot(tmp_path):
     # the recipe does not control it)
     assert np.ptp(V[loop, 2]) > 0.2
 
+
+def test_flower_petals_all_curl_to_the_same_side(tmp_path):
+    """Per petal, the vertices beyond r = 0.8 within 20° of its spot: their mean height above the
+    centre (r < 0.3) has one sign for all five, and at least 90 % of each petal's are on that side
+    (before the petals' bend: +0.02/+0.07/−0.03/+0.14/+0.00, with 51–100 % on a side). The solves end
+    at equilibria, and no frame self-intersects."""
+    V, F = grow(tmp_path, "flower", "mesh.edge=0.08")
+    m = json.loads((tmp_path / "run" / "flower" / "manifest.json").read_text())
+    assert m["status"] == "done" and all(f["capped_steps"] == 0 and f["intersections"] == 0 for f in m["frames"])
+    r = np.hypot(V[:, 0], V[:, 1])
+    phi = np.degrees(np.arctan2(V[:, 1], V[:, 0]))
+    z0 = V[r < 0.3, 2].mean()
+    means, shares = [], []
+    for k in range(5):
+        near = (r > 0.8) & (np.abs((phi - (90 + 72 * k) + 180) % 360 - 180) < 20)
+        h = V[near, 2] - z0
+        means.append(h.mean())
+        shares.append(np.mean(np.sign(h) == np.sign(h.mean())))
+    assert len(set(np.sign(means))) == 1 and min(np.abs(means)) > 0.05, np.round(means, 3)
+    assert min(shares) >= 0.9, np.round(shares, 2)
 
 
 # ---- (f) expansion texture ---------------------------------------------------------------------
