@@ -4,7 +4,7 @@
 # of the disc and, having more length than the flat disc can hold, bend out of its plane.
 # The side they bend to is set by a rest curvature: along each petal's axis a hot curve (from r = 0.5
 # to the rim, its control points carried out as the petal grows) grows no length but bends
-# (`bend: -7`: H̄ falls by 7 per unit time on the axis, towards the disc's +z normal), so every
+# (`bend: -10`: H̄ falls by 10 per unit time on the axis, towards the disc's +z normal), so every
 # petal curls up, the same way. A bend on the spots themselves does not do it: a round patch of
 # rest curvature on a flat sheet curls about an axis its boundary picks (docs/engine.md, "Bend"),
 # and the petals kept falling either way; a narrow band curls along its length.
@@ -32,14 +32,14 @@ tools:   # the same petal spot at azimuths 90 + 72 k degrees on the rim
           growth: {d1: 1.8, d2: 1.05, angle: 0}}
   # the petals' axes, from r = 0.5 to just inside the rim: a rest curvature that curls them towards +z
   - curve: {name: curl1, points: [{point: [0.0000, 0.5000, 0]}, {point: [0.0000, 0.9800, 0]}],
-          radius: 0.15, kernel: smooth, bend: -7.0}
+          radius: 0.15, kernel: smooth, bend: -10.0}
   - curve: {name: curl2, points: [{point: [-0.4755, 0.1545, 0]}, {point: [-0.9320, 0.3028, 0]}],
-          radius: 0.15, kernel: smooth, bend: -7.0}
+          radius: 0.15, kernel: smooth, bend: -10.0}
   - curve: {name: curl3, points: [{point: [-0.2939, -0.4045, 0]}, {point: [-0.5760, -0.7928, 0]}],
-          radius: 0.15, kernel: smooth, bend: -7.0}
+          radius: 0.15, kernel: smooth, bend: -10.0}
   - curve: {name: curl4, points: [{point: [0.2939, -0.4045, 0]}, {point: [0.5760, -0.7928, 0]}],
-          radius: 0.15, kernel: smooth, bend: -7.0}
+          radius: 0.15, kernel: smooth, bend: -10.0}
   - curve: {name: curl5, points: [{point: [0.4755, 0.1545, 0]}, {point: [0.9320, 0.3028, 0]}],
-          radius: 0.15, kernel: smooth, bend: -7.0}
+          radius: 0.15, kernel: smooth, bend: -10.0}
 
 output: {formats: [ply], attributes: [growth, strain], preview: true}
