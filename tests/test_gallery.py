@@ -347,7 +347,8 @@ def test_flower_grows_one_petal_per_rim_spot(tmp_path):
 def test_flower_petals_all_curl_to_the_same_side(tmp_path):
     """Per petal, the vertices beyond r = 0.8 within 20° of its spot: their mean height above the
     centre (r < 0.3) has one sign for all five, and at least 90 % of each petal's are on that side
-    (before the petals' bend: +0.02/+0.07/−0.03/+0.14/+0.00, with 51–100 % on a side). The solves end
+    (before the petals' bend, at this size: +0.09/−0.29/+0.01/−0.09/−0.12, with 61–100 % on a side;
+    with it +0.21/+0.22/+0.22/+0.36/+0.26, each 100 %). The solves end
     at equilibria, and no frame self-intersects."""
     V, F = grow(tmp_path, "flower", "mesh.edge=0.08")
     m = json.loads((tmp_path / "run" / "flower" / "manifest.json").read_text())
