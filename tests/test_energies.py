@@ -219,16 +219,31 @@ def test_volume_pressure_gradient():
     assert fd_check(lambda X: pressure.volume_energy(X, F, 0.3), V, rng) < 1e-7
 
 
+def test_gravity_gradient_and_force():
+    from growcli.mechanics.gravity import Gravity, gravity_energy, vertex_weights
+
+    V, F, rng = irregular_disc(10)
+    area = rng.uniform(0.5, 1.5, len(V))
+    force = vertex_weights(area, Gravity(0.2, (0.3, -0.2, -1.0)))
+    X0 = V + 0.01 * rng.standard_normal(V.shape)
+    assert fd_check(lambda X: gravity_energy(X, X0, force, np.zeros_like(X)), V, rng) < 1e-7
+    # the force on each vertex is its weight, w Ā_v along the unit direction
+    assert np.allclose(np.linalg.norm(force, axis=1), 0.2 * area)
+    assert np.allclose(force / np.linalg.norm(force, axis=1)[:, None], np.array([0.3, -0.2, -1.0]) / np.sqrt(1.13))
+
+
 def test_objective_total_gradient_with_every_term():
     from growcli.mechanics.colliders import Plane, Sphere
     from growcli.mechanics.contact import SelfContact
+    from growcli.mechanics.gravity import Gravity
 
     V, F, rng = irregular_sphere(7)
     topo = build_topology(F, len(V))
     rest = edge_lengths(V, topo.E) * 1.1
     H = bending.mean_curvature(V, topo, rest)
     contact = SelfContact(F, len(V), 0.4, 5.0, rings=2)
-    obj = Objective(topo, rest, H, Material(pressure=0.1, compression_gain=0.5, thickness=0.05),
+    obj = Objective(topo, rest, H, Material(pressure=0.1, compression_gain=0.5, thickness=0.05,
+                                            gravity=Gravity(0.05, (0.0, 0.2, -1.0))),
                     colliders=(Plane(point=[0, 0, -0.9], normal=[0, 0, 1]), Sphere(center=[0.9, 0, 0], radius=0.2)),
                     contact=contact)
     obj.linearise(V)

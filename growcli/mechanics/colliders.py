@@ -21,8 +21,12 @@ __all__ = [
     "Box",
     "Capsule",
     "collider_energy",
+    "default_stiffness",
     "project_out",
 ]
+
+#: The penalty's stiffness per vertex, relative to ``Y t`` (module notes of :func:`default_stiffness`).
+STIFFNESS_RATIO = 10.0
 
 # Relative overshoot of project_out, so that the recomputed distance is >= margin despite roundoff.
 _SLACK = 1e-12
@@ -270,6 +274,23 @@ def _check_margin(margin) -> float:
     if not np.isfinite(m) or m < 0.0:
         raise ValueError(f"margin must be a finite number >= 0, got {margin!r}")
     return m
+
+
+def default_stiffness(young: float, thickness: float) -> float:
+    """The collider penalty's stiffness ``k = 10 Y t`` (energy / length²).
+
+    ``Y t`` is the stiffness a vertex of the membrane has (a displacement ``δ`` of one vertex of a
+    mesh of edge ``h`` strains its edges by ``δ / h``, over an area ``~h²``: energy ``~Y t δ²``, for
+    any ``h``), and what the solver's preconditioner, the membrane's stiffness matrix, scales its
+    steps by. A penalty ten times that keeps the solve well conditioned, and a vertex pressed in by a
+    force ``F`` sinks ``F / (10 Y t)``: a tenth of an edge for a force of ``Y t h``, the force of a
+    unit strain on an edge, far beyond the sheet's weight or its folds' push. :func:`project_out`
+    then lifts it onto the surface. The former ``10³ Y t / h̄`` (``3·10⁴ Y t`` at ``h̄ = 0.035``) made
+    the solves crawl: the steps the preconditioner proposed pushed contact vertices thousands of
+    times too deep, line searches cut them to almost nothing, and a sheet on a box ended every step on
+    the iteration cap or in a stalled line search with forces of up to 50 ``Y t h̄``.
+    """
+    return STIFFNESS_RATIO * float(young) * float(thickness)
 
 
 def collider_energy(

@@ -17,8 +17,9 @@ import numpy as np
 
 from ..mesh import Topology, rest_triangle_areas, scatter_faces
 from . import bending, membrane, pressure
-from .colliders import collider_energy
+from .colliders import collider_energy, default_stiffness
 from .foundation import Foundation, foundation_energy, stiffness_for_wavelength
+from .gravity import Gravity, gravity_energy, vertex_weights
 from .constraints import Attachments
 
 PRESSURE_MODES = ("follower", "volume")
@@ -47,6 +48,8 @@ class Material:
         Extra follower pressure per unit in-plane compression (steers the fold side).
     foundation : Foundation or None
         An elastic foundation whose stiffness selects the wrinkle wavelength (:mod:`.foundation`).
+    gravity : Gravity or None
+        A weight load per unit rest area (:mod:`.gravity`).
     """
 
     young: float = 1.0
@@ -57,6 +60,7 @@ class Material:
     pressure_mode: str = "follower"
     compression_gain: float = 0.0
     foundation: Foundation | None = None
+    gravity: Gravity | None = None
 
     @property
     def rigidity(self) -> float:
@@ -168,6 +172,22 @@ class _Foundation(EnergyTerm):
         return foundation_energy(V, self.point, self.normal, self.area, self.k, G)[0]
 
 
+class _Gravity(EnergyTerm):
+    """The weight (:mod:`.gravity`), measured from the shape the sub-step starts from."""
+
+    name, load = "gravity", True
+
+    def __init__(self, g: Gravity, area: np.ndarray):
+        self.force = vertex_weights(area, g)
+        self.X0 = np.zeros_like(self.force)  # the world origin until the first linearise
+
+    def linearise(self, V):
+        self.X0 = V.copy()
+
+    def energy(self, V, G):
+        return gravity_energy(V, self.X0, self.force, G)[0]
+
+
 class _Contact(EnergyTerm):
     name, load = "contact", True
 
@@ -197,7 +217,7 @@ class Objective:
     colliders : sequence, optional
         Collider objects of :mod:`growcli.mechanics.colliders`.
     collider_stiffness : float, optional
-        Penalty stiffness; defaults to a stiffness well above the membrane's.
+        Penalty stiffness; defaults to :func:`.colliders.default_stiffness`.
     contact : growcli.mechanics.contact.SelfContact, optional
     face_stiffness : (m,) float64, optional
         Membrane stiffness multiplier per face (rigid regions).
@@ -235,15 +255,17 @@ class Objective:
         #: energy of a 1e-7 strain over the whole sheet: below it, energy changes are noise
         self.energy_floor = 1e-14 * m.young * m.thickness * area
         if self.collider_stiffness is None:
-            self.collider_stiffness = 1e3 * m.young * m.thickness / h
+            self.collider_stiffness = default_stiffness(m.young, m.thickness)
         self._follower = _Follower(self) if self.uses_follower else None
+        vertex_area = scatter_faces(t.F, face_area / 3.0, t.n_vertices)
         terms: list[EnergyTerm | None] = [
             _Membrane(self.membrane),
             _Bending(self.bending),
             self._follower,
             _Volume(t.F, m.pressure) if m.pressure_mode == "volume" and m.pressure else None,
             _Colliders(self.colliders, self.collider_stiffness) if self.colliders else None,
-            None if m.foundation is None else _Foundation(m.foundation, m.rigidity, scatter_faces(t.F, face_area / 3.0, t.n_vertices)),
+            None if m.foundation is None else _Foundation(m.foundation, m.rigidity, vertex_area),
+            None if m.gravity is None else _Gravity(m.gravity, vertex_area),
             _Contact(self.contact) if self.contact is not None else None,
         ]
         #: the terms of this surface's energy, in the order they are summed
@@ -290,8 +312,8 @@ class Objective:
         return E
 
     def terms(self, V: np.ndarray) -> dict[str, float]:
-        """Energy of each term by name (``membrane``, ``bending``, ``follower``, ``volume``,
-        ``colliders``, ``contact``: those this surface has) at ``V``, and of the load terms together
+        """Energy of each term by name (``membrane``, ``bending``, ``foundation``, ``follower``,
+        ``volume``, ``colliders``, ``gravity``, ``contact``: those this surface has) at ``V``, and of the load terms together
         (``loads``), for reports and frame attributes."""
         out = {term.name: term.energy(V, None) for term in self.energy_terms if not term.load}
         loads = {term.name: term.energy(V, np.zeros_like(V)) for term in self.energy_terms if term.load}

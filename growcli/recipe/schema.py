@@ -440,6 +440,28 @@ class Recipe(_Model):
                          f"of at least {MIN_EDGES_PER_WAVELENGTH * edge:g}, or a finer mesh.edge)")
         return self
 
+    @model_validator(mode="after")
+    def _weight_held(self):
+        # Under a weight a body that nothing holds falls for ever: refused rather than solved to the cap.
+        g = self.material.gravity
+        if g is None or self.colliders:  # a collider is what the body may come to rest on
+            return self
+        from ..mechanics.gravity import line_blocks, unheld_part
+
+        blocked: list = []
+        for c in self.constraints:
+            if isinstance(c, PinConstraint):
+                return self
+            blocked += [c.plane.normal] if isinstance(c, PlaneConstraint) else line_blocks(c.line.direction)
+        if self.material.foundation is not None:
+            blocked.append(self.material.foundation.normal)
+        free = unheld_part(g.direction, blocked)
+        if float(free @ free) > 1e-12:
+            raise _check("material.gravity", "nothing holds the body against its weight: it would fall along "
+                         f"{[round(float(x), 3) for x in free]} for ever (expected a pin, a collider to rest on, "
+                         "or plane/line constraints or a foundation that block the weight's direction)")
+        return self
+
     @property
     def source(self) -> Path | None:
         """The recipe file this was loaded from."""

@@ -32,6 +32,7 @@ from .blocks import (
     Length,
     Modulus,
     NonNegPressure,
+    PositivePressure,
     Pressure,
     Ratio,
     Size3,
@@ -213,6 +214,14 @@ class Foundation(_Model):
     normal: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
 
 
+class Gravity(_Model):
+    """A weight load: ``weight`` per unit rest area, pulling along ``direction``
+    (growcli/mechanics/gravity.py)."""
+
+    weight: PositivePressure
+    direction: Direction = Field(default_factory=lambda: [0.0, 0.0, -1.0])
+
+
 class Material(_Model):
     young: Modulus = 1.0
     poisson: Annotated[float, Field(ge=0, lt=0.5)] = 0.3
@@ -222,6 +231,7 @@ class Material(_Model):
     pressure_mode: Literal["follower", "volume"] = "follower"
     compression_pressure: NonNegPressure = 0.0
     foundation: Foundation | None = None
+    gravity: Gravity | None = None
     plasticity: Plasticity | None = None
     curvature_plasticity: UnitFloat = 0.0
 
@@ -233,11 +243,14 @@ class Material(_Model):
             p = getattr(self, k)
             if abs(p) > self.young:
                 raise _check(k, f"got {p:g}, more than young = {self.young:g} in size (expected |{k}| <= young)")
+        if self.gravity is not None and self.gravity.weight > self.young:  # the same bound, for the same reason
+            raise _check("gravity.weight", f"got {self.gravity.weight:g}, more than young = {self.young:g} "
+                                           "(expected weight <= young)")
         return self
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, foundation=None)
+        return _omit_defaults(handler(self), self, foundation=None, gravity=None)
 
 
 class FramesEvery(_Model):
