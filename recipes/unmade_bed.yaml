@@ -1,35 +1,51 @@
-# Paper figure 2(d): an unmade bed. A flat sheet lies on a box (the mattress, a collider). Folds are
-# painted as bands across the sheet that grow along its length (d1 along +x, the sheet's painted
-# direction): each band gains length the flat sheet around it does not, so it buckles. The sheet
-# starts just above the mattress, which blocks every fold going down, and its edge is tucked in (a
-# pin holds the boundary: tucked under the mattress, it can neither lift nor slide): the bands
-# buckle up into ridges; the collider keeps every vertex out of the box.
-# Test: nothing ends inside the collider, and the painted bands rise into folds.
+# Paper figure 2(d): an unmade bed. A sheet (2.6 x 2.0) larger than the mattress (a box collider,
+# 1.8 x 1.2 x 0.6) starts flat just above it; its weight (material.gravity) drapes the 0.4 overhang
+# down over the mattress's four sides. Folds are painted as three bands across the sheet that grow
+# along its length (d1 along +x, the painted direction): each band gains length the sheet around
+# it does not, so it buckles, and the mattress under it sends the fold up: ridges that run across
+# the bed, as painted.
+# What holds the sheet: the mattress is frictionless, and the overhang's weight pulls the sheet
+# outwards on every side; a growing band would only push the sheet off over the edge (the overhang
+# grows longer) instead of folding. A real bed holds its sheet by friction and by the tucked-in
+# ends; here two short rows over the mattress's head and foot edges are pinned (x = +-0.85,
+# |y| < 0.55, 0.05 in from the edge), standing in for the tucked-in ends: the sheet between them
+# cannot slide, so the bands buckle, and the long sides and the ends beyond the rows hang free.
+# The weight sets the bending length (D / weight)^(1/3) ~ 0.1 (hinge D ~ 2.8 Y t^3 / 12(1 - nu^2)),
+# a quarter of the overhang: the sheet turns over the mattress edge in a short bend and hangs
+# nearly straight down; it stretches by ~ weight * 0.4 / (Y t) = 0.8 % where it hangs.
+# Test: nothing ends inside the mattress, the painted bands rise, the overhang hangs down on every
+# side.
 name: unmade_bed
 seed: 1
-description: Painted folds on a sheet lying on a box collider (fig. 2d).
+description: A sheet draped by its weight over a mattress (a box collider), painted folds on top (fig. 2d).
 
-mesh: {shape: rectangle, width: 2.0, height: 1.4, edge: 0.035}
-material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.0}
-time: {duration: 2.0, step: 0.2, frames: {every: 0.4}}
-solver: {perturbation: 1.0e-4}
+mesh: {shape: rectangle, width: 2.6, height: 2.0, edge: 0.06}
+material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, gravity: {weight: 2.0e-4}}
+time: {duration: 2.4, step: 0.4, frames: {every: 0.4}}
+# the drape and the folds are bending-dominated, slow modes for the solver's membrane-stiffness
+# preconditioner: each step takes 1300-3000 iterations to its energy stop (docs/gallery.md)
+solver: {perturbation: 1.0e-3, max_iterations: 6000}
 
 tools:
   - surface:
       name: fold_a
-      region: {box: {center: [-0.45, 0.1, 0], size: [0.25, 1.0, 0.2]}}
+      region: {box: {center: [-0.45, 0.1, 0], size: [0.3, 1.0, 0.2]}}
       growth: {d1: 1.25, d2: 1.0, angle: 0}
+      activation: {start: 0.4, duration: 2.0}
   - surface:
       name: fold_b
-      region: {box: {center: [0.2, -0.1, 0], size: [0.3, 1.1, 0.2]}}
+      region: {box: {center: [0.15, -0.1, 0], size: [0.3, 1.1, 0.2]}}
       growth: {d1: 1.25, d2: 1.0, angle: 0}
+      activation: {start: 0.4, duration: 2.0}
   - surface:
       name: fold_c
-      region: {box: {center: [0.7, 0.2, 0], size: [0.25, 0.7, 0.2]}}
+      region: {box: {center: [0.6, 0.2, 0], size: [0.3, 0.7, 0.2]}}
       growth: {d1: 1.25, d2: 1.0, angle: 0}
+      activation: {start: 0.4, duration: 2.0}
 
-constraints:
-  - pin: {select: {boundary: {within: 0.02}}}   # tucked-in edge: held where it is (under the mattress)
+constraints:   # the tucked-in head and foot (see above)
+  - pin: {select: {box: {center: [-0.85, 0, 0], size: [0.04, 1.1, 0.1]}}}
+  - pin: {select: {box: {center: [0.85, 0, 0], size: [0.04, 1.1, 0.1]}}}
 
 colliders:
   - box: {center: [0, 0, -0.31], size: [1.8, 1.2, 0.6]}   # mattress: top face at z = -0.01, just under the sheet

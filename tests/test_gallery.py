@@ -310,18 +310,29 @@ def test_tablecloth_top_keeps_its_length_while_the_bottom_grows(tmp_path):
 # ---- (d) collider ----------------------------------------------------------------------------------
 
 
-def test_unmade_bed_folds_rise_and_nothing_is_inside_the_mattress(tmp_path):
-    V, F = grow(tmp_path, "unmade_bed", "mesh.edge=0.1", "time.step=0.25", "time.frames={every: 0.5}")
+def test_unmade_bed_drapes_over_the_mattress_and_its_folds_rise(tmp_path):
+    V, F = grow(tmp_path, "unmade_bed", "mesh.edge=0.1")
     centre, half = np.array([0.0, 0.0, -0.31]), np.array([0.9, 0.6, 0.3])  # the recipe's box collider
+    top = centre[2] + half[2]
     depth = np.min(half - np.abs(V - centre), axis=1)  # > 0: inside the box, by this much
     assert depth.max() <= 1e-6  # (PLY stores float32)
     # the painted bands buckle up (the mattress blocks them going down) ...
-    for cx in (-0.45, 0.2, 0.7):
+    for cx in (-0.45, 0.15, 0.6):
         band = (np.abs(V[:, 0] - cx) < 0.15) & (np.abs(V[:, 1]) < 0.3)
         assert V[band, 2].max() > 0.05, cx  # 5x the gap to the mattress
-    # ... while the unpainted sheet near the tucked-in edge stays down on the mattress
-    flat = (np.abs(V[:, 0] + 0.8) < 0.05) & (np.abs(V[:, 1]) < 0.3)
-    assert V[flat, 2].max() < 0.03
+    # ... and the sheet beyond the mattress hangs down over all four sides (a flat sheet lying on
+    # the mattress, as before the weight, has its overhang level with the top): everything more
+    # than 0.1 out from the mattress's footprint is at least 0.1 below its top, and on each side
+    # the sheet reaches down at least 0.3 (of its 0.4 overhang)
+    out = np.hypot(np.maximum(np.abs(V[:, 0]) - half[0], 0), np.maximum(np.abs(V[:, 1]) - half[1], 0))
+    assert V[out > 0.1, 2].max() < top - 0.1
+    sides = {"+x": V[:, 0] > half[0], "-x": V[:, 0] < -half[0], "+y": V[:, 1] > half[1], "-y": V[:, 1] < -half[1]}
+    for side, sel in sides.items():
+        assert V[sel, 2].min() < top - 0.3, side
+    # and the drape folds without passing through itself
+    from growcli.mechanics.contact import count_intersections
+
+    assert count_intersections(V, F) == 0
 
 
 def test_flower_grows_one_petal_per_rim_spot(tmp_path):
