@@ -5,14 +5,18 @@
 # it does not, so it buckles, and the mattress under it sends the fold up: ridges that run across
 # the bed, as painted.
 # What holds the sheet: the mattress is frictionless, and the overhang's weight pulls the sheet
-# outwards on every side; a growing band would only push the sheet off over the edge (the overhang
-# grows longer) instead of folding. A real bed holds its sheet by friction and by the tucked-in
-# ends; here two short rows over the mattress's head and foot edges are pinned (x = +-0.85,
-# |y| < 0.55, 0.05 in from the edge), standing in for the tucked-in ends: the sheet between them
-# cannot slide, so the bands buckle, and the long sides and the ends beyond the rows hang free.
+# outwards on every side; a growing band can push the sheet out over the edge (a longer overhang)
+# instead of folding (held at only four points over the corners, two of three bands barely rose).
+# A real bed holds its sheet by friction and by the tucked-in ends; here two short rows over the
+# mattress's head and foot edges are pinned (x = +-0.85, |y| < 0.55, 0.05 in from the edge),
+# standing in for the tucked-in ends: the sheet between them cannot slide, so the bands buckle,
+# and the long sides and the ends beyond the rows hang free.
 # The weight sets the bending length (D / weight)^(1/3) ~ 0.1 (hinge D ~ 2.8 Y t^3 / 12(1 - nu^2)),
 # a quarter of the overhang: the sheet turns over the mattress edge in a short bend and hangs
 # nearly straight down; it stretches by ~ weight * 0.4 / (Y t) = 0.8 % where it hangs.
+# The bands start at t = 0.4, once the sheet has draped (the drape and the first growth in one solve
+# took over 6000 iterations; apart, 1500 + 2000). perturbation: 1e-3 of an edge per step breaks the
+# flat bands' symmetry (at 1e-4 one band of the coarse test mesh stayed flat).
 # Test: nothing ends inside the mattress, the painted bands rise, the overhang hangs down on every
 # side.
 name: unmade_bed
