@@ -1,14 +1,16 @@
-# Paper figure 2(d): an unmade bed. A sheet (2.6 x 2.0) larger than the mattress (a box collider,
-# 1.8 x 1.2 x 0.6) starts flat just above it; its weight (material.gravity) drapes the 0.4 overhang
-# down over the mattress's four sides. Folds are painted as three bands across the sheet that grow
-# along its length (d1 along +x, the painted direction): each band gains length the sheet around
-# it does not, so it buckles, and the mattress under it sends the fold up: ridges that run across
-# the bed, as painted.
+# Paper figure 2(d): an unmade bed. A sheet (2.0 x 2.6) larger than the mattress (a box collider,
+# 1.2 x 1.8 x 0.6, its length along y) starts flat just above it; its weight (material.gravity)
+# drapes the 0.4 overhang down over the mattress's four sides. Folds are painted as three bands
+# across the bed that grow along its length (d1 at angle 90: along +y, the painted direction):
+# each band gains length the sheet around it does not, so it buckles, and the mattress under it
+# sends the fold up: ridges that run across the bed, as painted. (Across the bed is along the
+# mesh's rows, x: a ridge along them follows its edges; ridges across the rows zig-zagged at this
+# edge length.)
 # What holds the sheet: the mattress is frictionless, and the overhang's weight pulls the sheet
 # outwards on every side; a growing band can push the sheet out over the edge (a longer overhang)
 # instead of folding (held at only four points over the corners, two of three bands barely rose).
 # A real bed holds its sheet by friction and by the tucked-in ends; here two short rows over the
-# mattress's head and foot edges are pinned (x = +-0.85, |y| < 0.55, 0.05 in from the edge),
+# mattress's head and foot edges are pinned (y = +-0.85, |x| < 0.55, 0.05 in from the edge),
 # standing in for the tucked-in ends: the sheet between them cannot slide, so the bands buckle,
 # and the long sides and the ends beyond the rows hang free.
 # The weight sets the bending length (D / weight)^(1/3) ~ 0.1 (hinge D ~ 2.8 Y t^3 / 12(1 - nu^2)),
@@ -16,14 +18,15 @@
 # nearly straight down; it stretches by ~ weight * 0.4 / (Y t) = 0.8 % where it hangs.
 # The bands start at t = 0.4, once the sheet has draped (the drape and the first growth in one solve
 # took over 6000 iterations; apart, 1500 + 2000). perturbation: 1e-3 of an edge per step breaks the
-# flat bands' symmetry (at 1e-4 one band of the coarse test mesh stayed flat).
+# flat bands' symmetry (at 1e-4 one band of the coarse test mesh stayed flat). (The trials quoted
+# here ran this bed turned by 90 degrees on the mesh.)
 # Test: nothing ends inside the mattress, the painted bands rise, the overhang hangs down on every
 # side.
 name: unmade_bed
 seed: 1
 description: A sheet draped by its weight over a mattress (a box collider), painted folds on top (fig. 2d).
 
-mesh: {shape: rectangle, width: 2.6, height: 2.0, edge: 0.06}
+mesh: {shape: rectangle, width: 2.0, height: 2.6, edge: 0.06}
 material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, gravity: {weight: 2.0e-4}}
 time: {duration: 2.4, step: 0.4, frames: {every: 0.4}}
 # the drape and the folds are bending-dominated, slow modes for the solver's membrane-stiffness
@@ -33,25 +36,25 @@ solver: {perturbation: 1.0e-3, max_iterations: 6000}
 tools:
   - surface:
       name: fold_a
-      region: {box: {center: [-0.45, 0.1, 0], size: [0.3, 1.0, 0.2]}}
-      growth: {d1: 1.25, d2: 1.0, angle: 0}
+      region: {box: {center: [0.1, -0.45, 0], size: [1.0, 0.3, 0.2]}}
+      growth: {d1: 1.25, d2: 1.0, angle: 90}
       activation: {start: 0.4, duration: 2.0}
   - surface:
       name: fold_b
-      region: {box: {center: [0.15, -0.1, 0], size: [0.3, 1.1, 0.2]}}
-      growth: {d1: 1.25, d2: 1.0, angle: 0}
+      region: {box: {center: [-0.1, 0.15, 0], size: [1.1, 0.3, 0.2]}}
+      growth: {d1: 1.25, d2: 1.0, angle: 90}
       activation: {start: 0.4, duration: 2.0}
   - surface:
       name: fold_c
-      region: {box: {center: [0.6, 0.2, 0], size: [0.3, 0.7, 0.2]}}
-      growth: {d1: 1.25, d2: 1.0, angle: 0}
+      region: {box: {center: [0.2, 0.6, 0], size: [0.7, 0.3, 0.2]}}
+      growth: {d1: 1.25, d2: 1.0, angle: 90}
       activation: {start: 0.4, duration: 2.0}
 
 constraints:   # the tucked-in head and foot (see above)
-  - pin: {select: {box: {center: [-0.85, 0, 0], size: [0.04, 1.1, 0.1]}}}
-  - pin: {select: {box: {center: [0.85, 0, 0], size: [0.04, 1.1, 0.1]}}}
+  - pin: {select: {box: {center: [0, -0.85, 0], size: [1.1, 0.04, 0.1]}}}
+  - pin: {select: {box: {center: [0, 0.85, 0], size: [1.1, 0.04, 0.1]}}}
 
 colliders:
-  - box: {center: [0, 0, -0.31], size: [1.8, 1.2, 0.6]}   # mattress: top face at z = -0.01, just under the sheet
+  - box: {center: [0, 0, -0.31], size: [1.2, 1.8, 0.6]}   # mattress: top face at z = -0.01, just under the sheet
 
 output: {formats: [ply], attributes: [growth, strain], preview: true}

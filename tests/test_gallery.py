@@ -312,14 +312,14 @@ def test_tablecloth_top_keeps_its_length_while_the_bottom_grows(tmp_path):
 
 def test_unmade_bed_drapes_over_the_mattress_and_its_folds_rise(tmp_path):
     V, F = grow(tmp_path, "unmade_bed", "mesh.edge=0.1")
-    centre, half = np.array([0.0, 0.0, -0.31]), np.array([0.9, 0.6, 0.3])  # the recipe's box collider
+    centre, half = np.array([0.0, 0.0, -0.31]), np.array([0.6, 0.9, 0.3])  # the recipe's box collider
     top = centre[2] + half[2]
     depth = np.min(half - np.abs(V - centre), axis=1)  # > 0: inside the box, by this much
     assert depth.max() <= 1e-6  # (PLY stores float32)
     # the painted bands buckle up (the mattress blocks them going down) ...
-    for cx in (-0.45, 0.15, 0.6):
-        band = (np.abs(V[:, 0] - cx) < 0.15) & (np.abs(V[:, 1]) < 0.3)
-        assert V[band, 2].max() > 0.05, cx  # 5x the gap to the mattress
+    for cy in (-0.45, 0.15, 0.6):
+        band = (np.abs(V[:, 1] - cy) < 0.15) & (np.abs(V[:, 0]) < 0.3)
+        assert V[band, 2].max() > 0.05, cy  # 5x the gap to the mattress
     # ... and the sheet beyond the mattress hangs down over all four sides (a flat sheet lying on
     # the mattress, as before the weight, has its overhang level with the top): everything more
     # than 0.1 out from the mattress's footprint is at least 0.1 below its top, and on each side
