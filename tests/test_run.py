@@ -328,19 +328,48 @@ def test_a_mesh_starting_inside_a_collider_is_refused(tmp_path, capsys):
     assert not (tmp_path / "i" / "sheet").exists()  # refused before anything was written
 
 
+FREE_CAP = """\
+name: sheet
+seed: {seed}
+mesh: {{file: cap.ply, edge: 0.2}}
+material: {{thickness: 0.02, pressure: 0.002}}
+time: {{duration: 0.6, step: 0.2}}
+tools:
+  - spot: {{name: c, at: {{point: [0, 0, 1]}}, radius: 0.8, kernel: smooth, growth: {{d1: 1.5, d2: 1.5}}}}
+"""
+
+
 def test_pressure_on_a_free_open_sheet_is_balanced(tmp_path):
     """Nothing holds the sheet, so its follower load is balanced (growcli/mechanics/pressure.py):
-    the growing dome settles where it is instead of being carried away by the net force."""
-    p = tmp_path / "free.yaml"
-    p.write_text(CONSTRAINED.split("constraints:")[0])  # the same sheet, nothing holding it
-    assert run(p, tmp_path / "f") == 0
-    m = json.loads((tmp_path / "f" / "sheet" / "manifest.json").read_text())
-    assert m["status"] == "done"
-    V, F, _ = io.read_mesh(tmp_path / "f" / "sheet" / "sheet.ply")
-    assert np.abs(V.mean(axis=0)).max() < 0.2  # the disc (radius 1) has not drifted
-    assert np.ptp(V[:, 2]) > 0.05  # and the grown centre has left the plane
+    the growing dome settles where it is instead of being carried away by the net force (unbalanced,
+    the load's net force on this cap, p times its projected area, blows the run up).
 
+    The sheet is a spherical cap (57 degrees of a unit sphere) inflated from inside with a growing
+    spot at its pole: a curved shell under internal pressure has one equilibrium, so the result does
+    not hang on round-off (a flat disc has mirror buckles and self-intersecting lower states, and its
+    solve picked one by the last bits of a kernel). Two seeds, so two perturbations, must agree."""
+    from growcli.meshfile import write_mesh
+    from growcli.mechanics.contact import count_intersections
+    from growcli.primitives import disc
 
+    V, F = disc(1.0, 0.2)
+    theta, phi = np.linalg.norm(V[:, :2], axis=1), np.arctan2(V[:, 1], V[:, 0])
+    C = np.c_[np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)]
+    write_mesh(tmp_path / "cap.ply", C, F)
+    finals = []
+    for seed in (2, 5):
+        p = tmp_path / f"free{seed}.yaml"
+        p.write_text(FREE_CAP.format(seed=seed))
+        assert run(p, tmp_path / f"f{seed}") == 0
+        m = json.loads((tmp_path / f"f{seed}" / "sheet" / "manifest.json").read_text())
+        assert m["status"] == "done"
+        W, G, _ = io.read_mesh(tmp_path / f"f{seed}" / "sheet" / "sheet.ply")
+        assert np.abs(W.mean(axis=0) - C.mean(axis=0)).max() < 0.2  # the cap (radius 1) has not drifted
+        assert W[:, 2].max() > 1.0 + 0.05  # and the grown pole has bulged out
+        assert count_intersections(W, G) == 0
+        finals.append((W.mean(axis=0), W[:, 2].max(), m["frames"][-1]["energy"]))
+    (c2, top2, e2), (c5, top5, e5) = finals
+    assert np.abs(c2 - c5).max() < 1e-4 and abs(top2 - top5) < 1e-4 and abs(e2 - e5) <= 1e-6 * abs(e2)
 
 
 def test_steps_that_end_on_the_iteration_cap_are_reported_not_plain_success(tmp_path, capsys):
