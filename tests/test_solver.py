@@ -166,3 +166,23 @@ def test_a_factorisation_that_fails_is_a_linalg_error_not_a_crash():
         factor(sp.csc_matrix(np.array([[1.0, 2.0], [2.0, 1.0]])))
     with pytest.raises(np.linalg.LinAlgError, match="empty column"):
         factor(sp.csc_matrix((3, 3)))
+
+
+def test_saddle_probes_run_on_flat_compressed_states_only_and_keep_the_random_stream():
+    """A flat compressed sheet is probed; the curved shell it buckles into is not (probes there
+    found nothing on the gallery and cost a quarter of a solve), but the skipped probe's draws are
+    still taken, so the perturbations and rules after the step see the same random stream."""
+    from growcli.mechanics.solver import saddle_state
+
+    surf, rest, H, _ = centre_grown_disc(factor=1.15)
+    obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
+    assert saddle_state(obj, surf.V) == "flat"
+    bumped, rep = solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=np.random.default_rng(5))
+    assert rep.escapes >= 1 and saddle_state(obj, bumped) == "curved"
+    used, fresh = np.random.default_rng(7), np.random.default_rng(7)
+    again, rep2 = solve(obj, bumped, SolverOptions(escapes=2), rng=used)
+    assert rep2.escapes == 0 and rep2.iterations < 60  # no 60-iteration trial from a probe
+    fresh.standard_normal(len(bumped))
+    assert used.standard_normal(4).tobytes() == fresh.standard_normal(4).tobytes()
+    stretched = Objective(surf.topo, surf.rest_len * 0.9, H, Material(thickness=0.02))
+    assert saddle_state(stretched, surf.V) == "stretched"

@@ -406,16 +406,36 @@ def _two_loop(G, hist: _History, precond, obj):
     return obj.attachments.project(r.reshape(G.shape))
 
 
-def _compressed(obj: Objective, V: np.ndarray, threshold: float = 1e-4) -> bool:
-    """Whether some edge is shorter than its rest length by more than ``threshold`` (relative).
+FLAT_ANGLE = 1e-3  # rad: a vertex whose hinges are all bent less than this is flat for the saddle test
 
-    Every such state is probed for a lower neighbour, curved or flat: gating the probe on a flat
-    sheet (the saddle by symmetry) saved little time on the gallery, and a free sheet under
-    pressure then kept a state whose mesh passed through itself (docs/engine.md, "Saddle escapes").
+
+def saddle_state(obj: Objective, V: np.ndarray, threshold: float = 1e-4) -> str:
+    """``"stretched"`` when no edge is shorter than its rest length by more than ``threshold``
+    (relative); else ``"flat"`` when at half of those edges' ends or more the sheet is flat (every
+    hinge there bent less than ``FLAT_ANGLE``), the state that may be a saddle; else ``"curved"``.
+
+    A compressed flat sheet is an equilibrium by symmetry (in-plane stress has no normal component
+    there); on a curved shell it has one, and the minimiser itself follows the shape out of
+    compression. Probes of curved compressed states found a lower energy in 4 of 262 trials on the
+    gallery, each by < 10⁻⁴ relative, in none of 48 on `branching_coral` and in none of 9 on the
+    ``speedup_vs_ncg`` disc after its buckle, where they were 28 % of the solve time. The median
+    bend of the compressed ends tells the two apart by four orders (~10⁻⁵ rad flat, 0.1-0.5
+    curved); one flat end does not: a buckled disc keeps a nearly flat, slightly compressed rim
+    (docs/engine.md, "Saddle probes, gated again").
     """
     from ..mesh import edge_lengths
+    from .bending import dihedral_angles
 
-    return bool(np.any(edge_lengths(V, obj.topo.E) < (1.0 - threshold) * obj.rest_len))
+    E = obj.topo.E
+    short = edge_lengths(V, E) < (1.0 - threshold) * obj.rest_len
+    if not short.any():
+        return "stretched"
+    hinges = obj.bending.hinges
+    bent = (np.abs(dihedral_angles(V, hinges)) >= FLAT_ANGLE).astype(np.float64)
+    n = len(V)
+    curved = (np.bincount(hinges[:, 0], bent, n) + np.bincount(hinges[:, 1], bent, n)) > 0
+    ends = E[short].ravel()
+    return "flat" if 2 * int(np.count_nonzero(~curved[ends])) >= len(ends) else "curved"
 
 
 def smooth_probe(obj: Objective, V: np.ndarray, rng: np.random.Generator, wavelength: float = 6.0) -> np.ndarray:
@@ -471,7 +491,7 @@ def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(
           rng: np.random.Generator | None = None) -> tuple[np.ndarray, SolveReport]:
     """Quasi-static equilibrium of ``obj`` from ``V``, re-linearising follower loads per sub-step.
 
-    After the last sub-step, a compressed shape (:func:`_compressed`), which may sit on a saddle, is
+    After the last sub-step, a shape that may sit on a flat-sheet saddle (:func:`saddle_state`) is
     checked for stability and moved off the saddle if it sits on one (:func:`escape_saddle`, up to
     ``options.escapes`` times); ``rng`` seeds the probes (default: a generator seeded with 0), so
     results stay deterministic.
@@ -498,7 +518,14 @@ def _solve(obj, V, options, rng):
         evals += report.evaluations
         t_energy += report.energy_seconds
     rng = np.random.default_rng(0) if rng is None else rng
-    while escapes < options.escapes and report.stop != "max_iterations" and _compressed(obj, V):
+    while escapes < options.escapes and report.stop != "max_iterations":
+        state = saddle_state(obj, V)
+        if state != "flat":
+            if state == "curved":
+                # the skipped probe's draws are still taken, so the run's random stream (the
+                # perturbations and rules after this step) does not depend on the gate
+                rng.standard_normal(len(V))
+            break
         moved, trial = escape_saddle(obj, V, report.energy, options, precond, rng)
         its += trial.iterations
         evals += trial.evaluations
