@@ -251,3 +251,15 @@ def test_fast_atan2_accuracy():
     got = np.array(vec(y, x))
     assert np.abs(got - np.arctan2(y, x)).max() < 2e-15
     assert np.isnan(bending.fast_atan2(np.nan, 1.0)) and np.isnan(bending.fast_atan2(1.0, np.nan))
+
+
+def test_membrane_forms_invert_the_layout_as_lapack_does():
+    """``prepare``'s compiled adjugate inverse against numpy's batched LAPACK one, on rest triangles
+    from equilateral to the clamped slivers (a triangle-inequality breach is clamped first)."""
+    V, F, rng = irregular_disc(3)
+    topo = build_topology(F, len(V))
+    rest = edge_lengths(V, topo.E) * (1.0 + 0.3 * rng.random(len(topo.E)))
+    M, _, _, _ = membrane._layout_kernel(np.ascontiguousarray(rest[topo.FE]), membrane.MIN_REST_SLACK)
+    ref = 0.5 * np.linalg.inv(M)
+    got = membrane._half_inverse_kernel(M)
+    assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()

@@ -94,7 +94,7 @@ def prepare(F: np.ndarray, FE: np.ndarray, rest_len: np.ndarray, young: float, p
     """
     M, rest_sq, area, bad = _layout_kernel(np.ascontiguousarray(rest_len[FE], dtype=np.float64), MIN_REST_SLACK)
     clamped = int(bad.sum())
-    B = 0.5 * np.linalg.inv(M)  # (m, 3 comps, 3 edges): column i is B_i
+    B = _half_inverse_kernel(M)  # (m, 3 comps, 3 edges): column i is B_i
     lam, mu = lame_plane_stress(young, poisson, thickness)
     K = _forms_kernel(B, area, lam, 2.0 * mu)
     if stiffness is not None:
@@ -103,10 +103,9 @@ def prepare(F: np.ndarray, FE: np.ndarray, rest_len: np.ndarray, young: float, p
                           rest_sq=np.ascontiguousarray(rest_sq), rest_area=area, clamped=clamped)
 
 
-# prepare() in two compiled passes around numpy's batched inverse, instead of a dozen (m, 3, 3)
-# temporaries. Every operation is the one the numpy form did, in its order, so the constants are
-# bit-identical to it (a solve from a chaotic state, such as a free sheet under pressure, then
-# takes the same path).
+# prepare() in three compiled passes instead of a dozen (m, 3, 3) temporaries and numpy's batched
+# inverse (LAPACK per 3x3 matrix: 31 of the 50 ms of a 12k-vertex set-up); the adjugate inverse
+# agrees with it to ~1e-15 relative, not bit for bit.
 @nb.njit(cache=True)
 def _layout_kernel(Lf, slack):
     """Per face: clamp (:func:`growcli.mesh.clamp_rest_triangles`), lay flat (:func:`rest_layout`),
@@ -140,6 +139,24 @@ def _layout_kernel(Lf, slack):
             M[t, i, 1] = 2.0 * ex[i] * ey[i]
             M[t, i, 2] = ey[i] * ey[i]
     return M, rest_sq, area, bad
+
+
+@nb.njit(cache=True)
+def _half_inverse_kernel(M):
+    """``0.5 M⁻¹`` of each ``M : (m, 3, 3)``, by the adjugate (the rows of a non-degenerate rest
+    triangle's ``M`` are independent; a degenerate one is clamped before it gets here)."""
+    m = M.shape[0]
+    B = np.empty((m, 3, 3))
+    for t in range(m):
+        a, b, c = M[t, 0, 0], M[t, 0, 1], M[t, 0, 2]
+        d, e, f = M[t, 1, 0], M[t, 1, 1], M[t, 1, 2]
+        g, h, k = M[t, 2, 0], M[t, 2, 1], M[t, 2, 2]
+        c00, c01, c02 = e * k - f * h, f * g - d * k, d * h - e * g
+        s = 0.5 / (a * c00 + b * c01 + c * c02)
+        B[t, 0, 0], B[t, 1, 0], B[t, 2, 0] = c00 * s, c01 * s, c02 * s
+        B[t, 0, 1], B[t, 1, 1], B[t, 2, 1] = (c * h - b * k) * s, (a * k - c * g) * s, (b * g - a * h) * s
+        B[t, 0, 2], B[t, 1, 2], B[t, 2, 2] = (b * f - c * e) * s, (c * d - a * f) * s, (a * e - b * d) * s
+    return B
 
 
 @nb.njit(cache=True)
