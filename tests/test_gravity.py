@@ -134,6 +134,12 @@ material: {thickness: 0.01, gravity: {weight: 1.0e-5}}
     ("", False),
     ("constraints: [{pin: {select: {vertex: 0}}}]", True),
     ("colliders: [{plane: {point: [0, 0, -1], normal: [0, 0, 1]}}]", True),
+    ("colliders: [{plane: {point: [0, 0, 1], normal: [0, 0, -1]}}]", False),  # a ceiling: the weight pulls off it
+    ("material: {thickness: 0.01, gravity: {weight: 1.0e-5, direction: [1, 0, 0]}}\n"
+     "colliders: [{plane: {point: [0, 0, -1], normal: [0, 0, 1]}}]", False),  # it slides along the floor
+    ("material: {thickness: 0.01, gravity: {weight: 1.0e-5, direction: [1, 0, -1]}}\n"
+     "colliders: [{plane: {point: [0, 0, -1], normal: [0, 0, 1]}}]", False),  # a frictionless floor: it slides
+    ("colliders: [{box: {center: [0, 0, -1], size: [2, 2, 1]}}]", True),
     ("constraints: [{plane: {select: {all: true}, normal: [0, 0, 1]}}]", True),
     ("constraints: [{plane: {select: {all: true}, normal: [0, 1, 0]}}]", False),
     ("constraints: [{line: {select: {vertex: 0}, direction: [1, 0, 0]}}]", True),

@@ -460,11 +460,14 @@ class Recipe(_Model):
     def _weight_held(self):
         # Under a weight a body that nothing holds falls for ever: refused rather than solved to the cap.
         g = self.material.gravity
-        if g is None or self.colliders:  # a collider is what the body may come to rest on
+        # A solid collider may be what the body rests on or hangs over (where it is, against the
+        # body, is not checked); a plane holds only against a weight that pushes into it.
+        if g is None or any(not isinstance(c, PlaneCollider) for c in self.colliders):
             return self
         from ..mechanics.gravity import line_blocks, unheld_part
 
-        blocked: list = []
+        blocked: list = [c.plane.normal for c in self.colliders
+                         if sum(a * b for a, b in zip(g.direction, c.plane.normal)) < 0]
         for c in self.constraints:
             if isinstance(c, PinConstraint):
                 return self
@@ -475,7 +478,7 @@ class Recipe(_Model):
         if float(free @ free) > 1e-12:
             raise _check("material.gravity", "nothing holds the body against its weight: it would fall along "
                          f"{[round(float(x), 3) for x in free]} for ever (expected a pin, a collider to rest on, "
-                         "or plane/line constraints or a foundation that block the weight's direction)")
+                         "or plane/line constraints, a foundation or a plane collider that block the weight's direction)")
         return self
 
     @property
