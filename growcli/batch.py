@@ -340,11 +340,21 @@ def run_variant(task: dict) -> dict:
     import OpenImageIO as oiio
 
     oiio.attribute("threads", 1)
+    t0 = time.perf_counter()
+    try:
+        return _grow_variant(task, t0)
+    except OSError as e:  # its folder met a full disk or a forbidden folder: this variant's failure, named
+        if not is_system_fault(e):
+            raise  # a missing file or a bug: the worker's internal-error path
+        return {"index": task["index"], "status": "failed", "reason": system_fault(e), "resumed": False,
+                "seconds": round(time.perf_counter() - t0, 3), "files": {}}
+
+
+def _grow_variant(task: dict, t0: float) -> dict:
     from . import run as runmod
 
     recipe: rc.Recipe = task["recipe"]
     folder = Path(task["folder"])
-    t0 = time.perf_counter()
     resume = False
     m = _manifest_status(folder)
     if m is not None and m.get("status") in ("running", "interrupted") and (folder / runmod.CHECKPOINT).is_file() and _compatible(m, recipe):
@@ -360,10 +370,6 @@ def run_variant(task: dict) -> dict:
         code = runmod.run_into(recipe, args, folder, progress)
     except runmod.SetupError as e:
         code, reason = Exit.USAGE, str(e)
-    except OSError as e:  # this variant's files met a full disk or a forbidden folder: its failure, named
-        if not is_system_fault(e):
-            raise  # a missing file or a bug: the worker's internal-error path
-        code, reason = Exit.SYSTEM, system_fault(e)
     finally:
         progress.close()
     m = _manifest_status(folder) or {}
