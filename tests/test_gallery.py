@@ -415,7 +415,7 @@ def test_flower_grows_one_petal_per_rim_spot(tmp_path):
 
 def test_flower_petals_all_curl_to_the_same_side(tmp_path):
     """Per petal, the vertices beyond r = 0.8 within 20° of its spot: their mean height above the
-    centre (r < 0.3) has one sign for all five, and at least 90 % of each petal's are on that side
+    centre (r < 0.3) is above it for all five, and at least 90 % of each petal's are on that side
     (before the petals' bend, at this size: +0.09/−0.29/+0.01/−0.09/−0.12, with 61–100 % on a side;
     with it +0.21/+0.22/+0.22/+0.36/+0.26, each 100 %). The solves end
     at equilibria, and no frame self-intersects."""
@@ -431,7 +431,8 @@ def test_flower_petals_all_curl_to_the_same_side(tmp_path):
         h = V[near, 2] - z0
         means.append(h.mean())
         shares.append(np.mean(np.sign(h) == np.sign(h.mean())))
-    assert len(set(np.sign(means))) == 1 and min(np.abs(means)) > 0.05, np.round(means, 3)
+    # every one up, the side the petals' bend (< 0: towards the disc's +z normal) asks for
+    assert min(means) > 0.05, np.round(means, 3)
     assert min(shares) >= 0.9, np.round(shares, 2)
 
 
