@@ -39,7 +39,7 @@ class Gravity:
     """
 
     weight: float
-    direction: tuple = (0.0, 0.0, -1.0)
+    direction: tuple[float, float, float] = (0.0, 0.0, -1.0)
 
     def __post_init__(self):
         if not (math.isfinite(self.weight) and self.weight > 0):

@@ -522,8 +522,8 @@ def _solve(obj, V, options, rng):
         state = saddle_state(obj, V)
         if state != "flat":
             if state == "curved":
-                # the skipped probe's draws are still taken, so the run's random stream (the
-                # perturbations and rules after this step) does not depend on the gate
+                # the skipped probe's draws are still taken: the random stream (the perturbations
+                # and rules after this step) is the one a probe that finds nothing would leave
                 rng.standard_normal(len(V))
             break
         moved, trial = escape_saddle(obj, V, report.energy, options, precond, rng)
