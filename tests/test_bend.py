@@ -37,6 +37,7 @@ from growcli.mechanics import bending
 from growcli.mesh import build_topology, edge_lengths, vertex_normals
 from growcli.surface import Surface
 from growcli.tools import ToolSet
+from resume import interrupted_after_first_checkpoint
 
 PLATE = """\
 name: plate
@@ -174,15 +175,7 @@ def test_a_bending_run_resumes_byte_identical(tmp_path, monkeypatch):
     p = tmp_path / "b.yaml"
     p.write_text(text)
     assert main(["run", str(p), "-o", str(tmp_path / "full"), "--quiet"]) == 0
-    real = io.save_checkpoint
-
-    def killed_after_first_checkpoint(*a, **k):
-        real(*a, **k)
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(io, "save_checkpoint", killed_after_first_checkpoint)
-    assert main(["run", str(p), "-o", str(tmp_path / "k"), "--quiet"]) == 130
-    monkeypatch.setattr(io, "save_checkpoint", real)
+    interrupted_after_first_checkpoint(p, tmp_path / "k", monkeypatch)
     assert main(["run", str(p), "-o", str(tmp_path / "k"), "--quiet", "--resume"]) == 0
     for name in ("plate.ply", "frames/plate.0001.ply", "frames/plate.0002.ply"):
         assert (tmp_path / "k" / "plate" / name).read_bytes() == (tmp_path / "full" / "plate" / name).read_bytes()

@@ -20,6 +20,7 @@ from growcli.cli import main
 from growcli.tools.leaves import blade_extents, blade_frame, blade_mesh, follow, seat, weld_links
 from growcli.mesh import vertex_areas, vertex_normals
 from growcli.primitives import make_primitive
+from resume import interrupted_after_first_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 R0 = 0.5  # the seed sphere's radius in the three recipes
@@ -407,15 +408,7 @@ output: {formats: [ply]}
     p = tmp_path / "sprout.yaml"
     p.write_text(text)
     assert main(["run", str(p), "-o", str(tmp_path / "full"), "--quiet"]) == 0
-    real = io.save_checkpoint
-
-    def killed_after_first_checkpoint(*a, **k):
-        real(*a, **k)
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(io, "save_checkpoint", killed_after_first_checkpoint)
-    assert main(["run", str(p), "-o", str(tmp_path / "k"), "--quiet"]) == 130
-    monkeypatch.setattr(io, "save_checkpoint", real)
+    interrupted_after_first_checkpoint(p, tmp_path / "k", monkeypatch)
     assert main(["run", str(p), "-o", str(tmp_path / "k"), "--quiet", "--resume"]) == 0
     full, part = tmp_path / "full" / "sprout", tmp_path / "k" / "sprout"
     assert (full / "sprout.ply").read_bytes() == (part / "sprout.ply").read_bytes()

@@ -10,6 +10,7 @@ from growcli import io
 from growcli.cli import main
 from growcli.recipe import Production, load_recipe
 from growcli.rules import choose, conditions_hold, split_azimuths, tool_rng
+from resume import interrupted_after_first_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -214,15 +215,7 @@ def test_resume_keeps_the_derivation(tmp_path, monkeypatch, text):
     tool state carries lineages, random streams, leaf curves and set parameters)."""
     r = write(tmp_path, text)
     assert run(r, tmp_path / "full") == 0
-    real = io.save_checkpoint
-
-    def killed_after_first_checkpoint(*a, **k):
-        real(*a, **k)
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(io, "save_checkpoint", killed_after_first_checkpoint)
-    assert run(r, tmp_path / "k") == 130
-    monkeypatch.setattr(io, "save_checkpoint", real)
+    interrupted_after_first_checkpoint(r, tmp_path / "k", monkeypatch)
     assert run(r, tmp_path / "k", "--resume") == 0
     full, part = tmp_path / "full" / "coral", tmp_path / "k" / "coral"
     assert (full / "coral.ply").read_bytes() == (part / "coral.ply").read_bytes()

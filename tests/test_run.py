@@ -10,6 +10,7 @@ import pytest
 
 from growcli import io
 from growcli.cli import main
+from resume import interrupted_after_first_checkpoint
 
 RECIPE = """\
 name: tiny
@@ -92,19 +93,6 @@ def test_same_seed_identical_other_seed_differs(finished, tmp_path):
     other = write_recipe(tmp_path, seed=4)
     assert run(other, tmp_path / "other") == 0
     assert (tmp_path / "other" / "tiny" / "tiny.ply").read_bytes() != (d / "tiny.ply").read_bytes()
-
-
-def interrupted_after_first_checkpoint(recipe, out, monkeypatch) -> None:
-    """Run ``recipe`` into ``out`` as if the process died right after its first checkpoint."""
-    real = io.save_checkpoint
-
-    def killed_after_first_checkpoint(*a, **k):
-        real(*a, **k)
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(io, "save_checkpoint", killed_after_first_checkpoint)
-    assert run(recipe, out) == 130  # the CLI reports the interrupt
-    monkeypatch.setattr(io, "save_checkpoint", real)
 
 
 def test_killed_then_resumed_equals_uninterrupted(finished, tmp_path, monkeypatch):
