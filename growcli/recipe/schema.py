@@ -56,7 +56,7 @@ from .sections import (
     Time,
     _Primitive,
 )
-from .tool_schema import Normalize, Tool, tool_body
+from .tool_schema import Normalize, Tool, across_without_arc, tool_body
 
 # --------------------------------------------------------------------------------------------
 # Constraints, colliders, contact, events, limits, output
@@ -304,17 +304,11 @@ class RuleSpawn(_Model):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        out = _omit_defaults(handler(self), self, across=False)
-        if self.across and isinstance(out, dict):
-            out.pop("arc", None)  # a curve across has no arc: its dump validates again
-        return out
+        return across_without_arc(self, _omit_defaults(handler(self), self, across=False))
 
     @model_validator(mode="after")
     def _across(self):
-        if self.across and "arc" in self.model_fields_set:
-            raise _check("arc", "an arc is a part of the circle around the apex; a curve across it has none "
-                         "(remove arc or across)")
-        return self
+        return across_without_arc(self)
 
 
 class RuleSet(_Model):

@@ -118,6 +118,20 @@ class Normalize(_Model):
     factor: Ratio = 1.0
 
 
+def across_without_arc(m: _Model, dump: Any = None) -> Any:
+    """The one rule of ``across`` (a tool's ``around`` and a rule's ``spawn``): a curve across an
+    apex has no ``arc``, so giving both is refused; with ``dump``, the model's dump without ``arc``
+    (it validates again)."""
+    if dump is not None:
+        if m.across and isinstance(dump, dict):
+            dump.pop("arc", None)
+        return dump
+    if m.across and "arc" in m.model_fields_set:
+        raise _check("arc", "an arc is a part of the circle around the apex; a curve across it has none "
+                     "(remove arc or across)")
+    return m
+
+
 class Around(_Model):
     apex: Direction
     distance: Length
@@ -129,14 +143,11 @@ class Around(_Model):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, across=False)
+        return across_without_arc(self, _omit_defaults(handler(self), self, across=False))
 
     @model_validator(mode="after")
     def _across(self):
-        if self.across and self.arc != 360:
-            raise _check("arc", "an arc is a part of the circle around the apex; a curve across it has none "
-                         "(remove arc or across)")
-        return self
+        return across_without_arc(self)
 
 
 def _one_or_list(T, min_length: int = 1):

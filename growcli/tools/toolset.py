@@ -338,7 +338,7 @@ class ToolSet:
         """Add a hot curve around the apex vertex nearest ``spot``'s anchor, as :func:`around_points`
         builds one (geodesic circle of radius ``distance``, ``arc`` degrees centred on ``heading``;
         ``arc >= 360``: the closed ring), or with ``across`` the open curve across it (its normal
-        section along ``heading``, ``distance`` either side; ``arc`` unused).
+        section along ``heading``, ``distance`` either side; it has no ``arc``).
 
         ``spec`` holds the curve's growth fields (``recipe.Curve`` minus ``name``, ``points``,
         ``around``, ``closed``); the curve is named ``<spot>.<spec name><k>`` and its spec is kept in
@@ -354,7 +354,6 @@ class ToolSet:
         apex = int(F[f0, int(np.argmax(b0))])
         closed = arc >= 360.0 and not across
         if across:
-            arc = 360.0  # as an `around` curve across an apex records it (it has no arc)
             faces, barys = across_vertex_points(apex, distance, heading, plane, V, F, where)
         else:
             faces, barys = around_vertex_points(apex, distance, arc, heading, plane, closed, V, F, where)
@@ -365,9 +364,9 @@ class ToolSet:
             k += 1
         name = f"{spot.name}.{base}{k}"
         nrm = vertex_normals(V, F)[apex]
-        full = {**spec, "name": name, "closed": closed,
-                "around": {"apex": [float(x) for x in nrm], "distance": float(distance), "arc": float(arc),
-                           "heading": float(heading), "plane": plane, "across": bool(across)}}
+        around = {"apex": [float(x) for x in nrm], "distance": float(distance), "heading": float(heading),
+                  "plane": plane, "across": bool(across), **({} if across else {"arc": float(arc)})}
+        full = {**spec, "name": name, "closed": closed, "around": around}
         self.specs[name] = rc.Curve.model_validate(full)
         first = len(surface.anchor_face)
         surface.anchor_face = np.concatenate([surface.anchor_face, faces])
