@@ -56,7 +56,7 @@ from .sections import (
     Time,
     _Primitive,
 )
-from .tool_schema import Normalize, Tool, across_without_arc, tool_body
+from .tool_schema import ArcOrAcross, Normalize, Tool, tool_body
 
 # --------------------------------------------------------------------------------------------
 # Constraints, colliders, contact, events, limits, output
@@ -286,7 +286,7 @@ class RuleSplit(_Model):
         return self
 
 
-class RuleSpawn(_Model):
+class RuleSpawn(ArcOrAcross):
     name: Name = "leaf"
     distance: Length
     arc: Annotated[float, Field(ge=MIN_ARC, le=360)] = 180.0
@@ -301,14 +301,6 @@ class RuleSpawn(_Model):
     d_normal: Factor = 1.0
     normalize: Normalize | None = None
     duration: TimeSpan | None = None  # None: the leaf curve grows until the end of the run
-
-    @model_serializer(mode="wrap")
-    def _dump(self, handler):
-        return across_without_arc(self, _omit_defaults(handler(self), self, across=False))
-
-    @model_validator(mode="after")
-    def _across(self):
-        return across_without_arc(self)
 
 
 class RuleSet(_Model):

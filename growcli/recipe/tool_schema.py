@@ -118,21 +118,28 @@ class Normalize(_Model):
     factor: Ratio = 1.0
 
 
-def across_without_arc(m: _Model, dump: Any = None) -> Any:
-    """The one rule of ``across`` (a tool's ``around`` and a rule's ``spawn``): a curve across an
-    apex has no ``arc``, so giving both is refused; with ``dump``, the model's dump without ``arc``
-    (it validates again)."""
-    if dump is not None:
-        if m.across and isinstance(dump, dict):
-            dump.pop("arc", None)
-        return dump
-    if m.across and "arc" in m.model_fields_set:
-        raise _check("arc", "an arc is a part of the circle around the apex; a curve across it has none "
-                     "(remove arc or across)")
-    return m
+class ArcOrAcross(_Model):
+    """A curve laid round an apex (an ``arc`` of a circle) or, with ``across: true``, across it: a
+    tool's ``around`` and a rule's ``spawn`` share this rule. A curve across has no arc, so giving
+    both is refused, and the dump leaves ``arc`` out (it validates again). Subclasses declare
+    ``arc`` and ``across`` themselves, in their own field order."""
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        out = _omit_defaults(handler(self), self, across=False)
+        if self.across and isinstance(out, dict):
+            out.pop("arc", None)
+        return out
+
+    @model_validator(mode="after")
+    def _across(self):
+        if self.across and "arc" in self.model_fields_set:
+            raise _check("arc", "an arc is a part of the circle around the apex; a curve across it has none "
+                         "(remove arc or across)")
+        return self
 
 
-class Around(_Model):
+class Around(ArcOrAcross):
     apex: Direction
     distance: Length
     arc: Annotated[float, Field(ge=MIN_ARC, le=360)] = 360.0
@@ -140,14 +147,6 @@ class Around(_Model):
     plane: Literal["normal", "vertical"] = "normal"
     # a half circle across the apex (its normal section along `heading`), not an arc around it
     across: bool = False
-
-    @model_serializer(mode="wrap")
-    def _dump(self, handler):
-        return across_without_arc(self, _omit_defaults(handler(self), self, across=False))
-
-    @model_validator(mode="after")
-    def _across(self):
-        return across_without_arc(self)
 
 
 def _one_or_list(T, min_length: int = 1):
