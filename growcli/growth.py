@@ -90,9 +90,54 @@ def uniform_log_tensor(N: np.ndarray, rate: float) -> np.ndarray:
 
 
 def metric_exp(logM: np.ndarray, dt: float) -> np.ndarray:
-    """``(n, 3, 3)`` ``exp(dt · logM)`` of symmetric tensors (by eigendecomposition)."""
-    w, Q = np.linalg.eigh(dt * logM)
-    return np.einsum("nij,nj,nkj->nik", Q, np.exp(w), Q)
+    """``(n, 3, 3)`` ``exp(dt · logM)`` of symmetric tensors (scaling and squaring of a Taylor
+    series: within ~1e-15 of the eigendecomposition, which took 36 of the 62 ms of a 12k-vertex
+    growth step as a batched LAPACK call)."""
+    return _exp_kernel(np.ascontiguousarray(logM, dtype=np.float64), float(dt))
+
+
+@nb.njit(cache=True)
+def _exp_kernel(logM, dt):
+    n = logM.shape[0]
+    out = np.empty((n, 3, 3))
+    X = np.empty((3, 3))
+    T = np.empty((3, 3))
+    R = np.empty((3, 3))
+    for v in range(n):
+        norm = 0.0
+        for i in range(3):
+            row = 0.0
+            for j in range(3):
+                row += abs(dt * logM[v, i, j])
+            norm = max(norm, row)
+        squarings = 0
+        scale = 1.0
+        while norm * scale > 0.5:  # ||X|| <= 0.5: the degree-16 remainder is below 1e-20
+            scale *= 0.5
+            squarings += 1
+        for i in range(3):
+            for j in range(3):
+                X[i, j] = dt * logM[v, i, j] * scale
+        # Horner: R = I + X (I + X/2 (I + ... (I + X/16)))
+        for i in range(3):
+            for j in range(3):
+                R[i, j] = 1.0 if i == j else 0.0
+        for k in range(16, 0, -1):
+            for i in range(3):
+                for j in range(3):
+                    T[i, j] = (X[i, 0] * R[0, j] + X[i, 1] * R[1, j] + X[i, 2] * R[2, j]) / k
+            for i in range(3):
+                for j in range(3):
+                    R[i, j] = T[i, j] + (1.0 if i == j else 0.0)
+        for _ in range(squarings):
+            for i in range(3):
+                for j in range(3):
+                    T[i, j] = R[i, 0] * R[0, j] + R[i, 1] * R[1, j] + R[i, 2] * R[2, j]
+            R[:, :] = T
+        for i in range(3):
+            for j in range(3):
+                out[v, i, j] = 0.5 * (R[i, j] + R[j, i])  # exactly symmetric, as the tensor is
+    return out
 
 
 def edge_growth(V: np.ndarray, E: np.ndarray, logM: np.ndarray, dt: float,

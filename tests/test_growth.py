@@ -98,3 +98,18 @@ def test_a_frame_axis_turns_the_growth_direction(tmp_path, frame):
         around /= np.linalg.norm(around, axis=1, keepdims=True)
         off = np.abs(N[:, 1]) > 0.2  # where the normal is near ±x, x is nearly normal: the fallback decides
         assert np.abs(np.einsum("ij,ij->i", lead[off], around[off])).min() > 0.99
+
+
+@pytest.mark.parametrize("rate, ratio, dt", [(1.6, 1.6, 0.1), (3.0, 0.5, 1.0), (1e3, 1e-3, 1.0), (1.0, 1.0, 0.1)])
+def test_metric_exponential_matches_the_eigendecomposition(rate, ratio, dt):
+    """The compiled scaling-and-squaring exponential against ``Q exp(w) Qᵀ``, from a null tensor up
+    to the recipe's extreme growth factors (1e3 one way, 1e-3 the other)."""
+    V, F = icosphere(1.0, 0.2)
+    N = vertex_normals(V, F)
+    w = np.random.default_rng(1).random(len(V))
+    logM = growth.log_tensor(rate, ratio, 0.3, growth.tangent_frames(N), N, weight=w)
+    lam, Q = np.linalg.eigh(dt * logM)
+    ref = np.einsum("nij,nj,nkj->nik", Q, np.exp(lam), Q)
+    got = growth.metric_exp(logM, dt)
+    assert np.abs(got - ref).max() <= 1e-13 * np.abs(ref).max()
+    assert np.array_equal(got, np.swapaxes(got, 1, 2))
