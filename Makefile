@@ -64,5 +64,7 @@ gallery: $(STAMP)
 	    outputs/gallery/$$r/manifest.json $$r $$t0 $$t1 | tee -a outputs/gallery/timings.txt; \
 	done
 	@echo "gallery: plant_batch (8 seeds of recipes/plant.yaml)"
+	@# from scratch: a rerun batch keeps verified variants, which would show the previous engine's plants
+	@rm -rf outputs/gallery-batch
 	@$(BIN)/growcli batch recipes/plant.yaml --variants 8 -o outputs/gallery-batch --quiet
 	@cp outputs/gallery-batch/plant/contact_sheet.png docs/gallery/plant_batch.png
