@@ -294,9 +294,22 @@ def energy(V: np.ndarray, params: BendingParams, G: np.ndarray | None = None) ->
     return E, G
 
 
-def hinge_energy_numpy(V: np.ndarray, params: BendingParams) -> tuple[float, np.ndarray]:
-    """The hinge energy in plain vectorised numpy: the benchmark's baseline and a test oracle."""
-    p, q, a, b = params.hinges.T
+def hinge_angle_gradients(V: np.ndarray, hinges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Dihedral angles and their gradients in plain numpy.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    hinges : (h, 4) int64
+        ``[p, q, a, b]`` as in :class:`BendingParams`.
+
+    Returns
+    -------
+    theta : (h,) float64
+    grad : (h, 4, 3) float64
+        ``∂θ/∂x`` of the hinge's vertices ``p, q, a, b``.
+    """
+    p, q, a, b = hinges.T
     e = V[q] - V[p]
     ea = V[a] - V[p]
     eb = V[b] - V[p]
@@ -309,16 +322,19 @@ def hinge_energy_numpy(V: np.ndarray, params: BendingParams) -> tuple[float, np.
     sin_t = np.einsum("ij,ij->i", np.cross(n0, n1), e) / el
     cos_t = np.einsum("ij,ij->i", n0, n1)
     theta = np.arctan2(sin_t, cos_t)
+    ta = (np.einsum("ij,ij->i", ea, e) / el2)[:, None]
+    tb = (np.einsum("ij,ij->i", eb, e) / el2)[:, None]
+    ga = (-el / n0sq)[:, None] * n0
+    gb = (-el / n1sq)[:, None] * n1
+    grad = np.stack([-(1.0 - ta) * ga - (1.0 - tb) * gb, -ta * ga - tb * gb, ga, gb], axis=1)
+    return theta, grad
+
+
+def hinge_energy_numpy(V: np.ndarray, params: BendingParams) -> tuple[float, np.ndarray]:
+    """The hinge energy in plain vectorised numpy: the benchmark's baseline and a test oracle."""
+    theta, grad = hinge_angle_gradients(V, params.hinges)
     d = theta - params.theta_bar
     E = 0.5 * float(np.sum(params.weight * d * d))
-    c = params.weight * d
-    ta = np.einsum("ij,ij->i", ea, e) / el2
-    tb = np.einsum("ij,ij->i", eb, e) / el2
-    ga = (-c * el / n0sq)[:, None] * n0
-    gb = (-c * el / n1sq)[:, None] * n1
     G = np.zeros_like(V)
-    np.add.at(G, a, ga)
-    np.add.at(G, b, gb)
-    np.add.at(G, p, -(1.0 - ta)[:, None] * ga - (1.0 - tb)[:, None] * gb)
-    np.add.at(G, q, -ta[:, None] * ga - tb[:, None] * gb)
+    np.add.at(G, params.hinges, (params.weight * d)[:, None, None] * grad)
     return E, G

@@ -103,20 +103,28 @@ def stiffness_matrix(obj: Objective) -> sp.csc_matrix:
     matrix cut iterations ~10x on a buckled disc, but SuperLU took seconds to factor it (fill 26M
     for 30k unknowns) and it misleads the solver at a flat start, where it leaves z soft.
     """
-    topo = obj.topo
-    n = topo.n_vertices
+    A = _laplacian(obj.topo.E, edge_stiffness(obj), obj.topo.n_vertices)
+    return (A + sp.diags(attachment_diagonal(obj, float(A.diagonal().mean()) if A.shape[0] else 1.0))).tocsc()
+
+
+def edge_stiffness(obj: Objective) -> np.ndarray:
+    """``(k,)`` the membrane's stiffness along each edge at rest (the Laplacian's edge weights)."""
     mp = obj.membrane
     w_face = 4.0 * np.einsum("tii->ti", mp.K) * mp.rest_sq  # (m, 3), per edge opposite each corner
-    w_edge = np.bincount(topo.FE.ravel(), w_face.ravel(), len(topo.E))
-    A = _laplacian(topo.E, np.maximum(w_edge, 0.0), n)
-    diag = A.diagonal()
-    scale = float(diag.mean()) if n else 1.0
-    extra = np.full(n, 1e-9 * scale)
-    # only pins get the dominating diagonal: a plane or line vertex must stay free to move along its
-    # plane or line (the step is projected onto those afterwards); a stiff diagonal there froze that
-    # motion too, and solves with plane constraints crawled to the iteration cap
+    return np.maximum(np.bincount(obj.topo.FE.ravel(), w_face.ravel(), len(obj.topo.E)), 0.0)
+
+
+def attachment_diagonal(obj: Objective, scale: float) -> np.ndarray:
+    """``(n,)`` what the preconditioner adds to its diagonal, for a matrix whose mean diagonal is
+    ``scale``: a dominating entry at pinned vertices and a tiny one everywhere (definiteness).
+
+    Only pins get the dominating diagonal: a plane or line vertex must stay free to move along its
+    plane or line (the step is projected onto those afterwards); a stiff diagonal there froze that
+    motion too, and solves with plane constraints crawled to the iteration cap.
+    """
+    extra = np.full(obj.topo.n_vertices, 1e-9 * scale)
     extra[obj.attachments.pinned] += 1e6 * scale
-    return (A + sp.diags(extra)).tocsc()
+    return extra
 
 
 def _laplacian(E: np.ndarray, w: np.ndarray, n: int) -> sp.csr_matrix:
@@ -126,9 +134,13 @@ def _laplacian(E: np.ndarray, w: np.ndarray, n: int) -> sp.csr_matrix:
 
 
 class Preconditioner:
-    """``M⁻¹`` applied to ``(n, 3)`` arrays: the Cholesky-factorised :func:`stiffness_matrix`."""
+    """``M⁻¹`` applied to ``(n, 3)`` arrays: the Cholesky-factorised :func:`stiffness_matrix`.
 
-    def __init__(self, obj: Objective):
+    ``V : (n, 3)``, the shape the solve starts from, is not read (the membrane's rest stiffness does
+    not depend on it); the shape-dependent trials of bench/preconditioner_trials.py take it.
+    """
+
+    def __init__(self, obj: Objective, V: np.ndarray | None = None):
         self.factor = cholesky.factor(stiffness_matrix(obj))
 
     def __call__(self, R: np.ndarray) -> np.ndarray:
@@ -282,7 +294,7 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
     t0 = time.perf_counter()
     lbfgs = options.method == "lbfgs"
     if lbfgs and precond is None:
-        precond = Preconditioner(obj)
+        precond = Preconditioner(obj, V)
     t_energy = 0.0
 
     def fun(X):
@@ -506,7 +518,7 @@ def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(
 def _solve(obj, V, options, rng):
     t0 = time.perf_counter()
     # NCG never reads it (nor does its saddle probe): don't factorise for it
-    precond = Preconditioner(obj) if options.method == "lbfgs" else None
+    precond = Preconditioner(obj, V) if options.method == "lbfgs" else None
     substeps = options.substeps if (obj.uses_follower or obj.contact is not None) else 1
     its = evals = escapes = 0
     t_energy = 0.0
