@@ -1,10 +1,13 @@
 """Sparse Cholesky factorisation of symmetric positive definite matrices (CHOLMOD, via cholespy).
 
 The engine's one sparse direct solver: the solver's preconditioner, the saddle probe's smoothing
-and the heat method's systems all go through :func:`factor`. CHOLMOD's supernodal factorisation
-(AMD ordering) is about twice as fast to build as SuperLU's LU of the same matrices and its solves
-three to four times faster (docs/engine.md, "Where the time goes"). The wheel bundles a reference
-BLAS, so it runs on one thread whatever the environment says, and its results are reproducible.
+and the heat method's systems all go through :func:`factor`. cholespy configures CHOLMOD for a
+*simplicial* LLᵀ factor with nested-dissection ordering, in double precision whatever the solver
+class: its solves with one to three right-hand sides are three to four times faster than SuperLU's
+on the same matrices, and three to four times faster than CHOLMOD's supernodal solves, whose factor
+is four to five times cheaper to build (docs/engine.md, "Where the time goes" and "Gauss-Newton
+preconditioners"). The wheel runs on one thread whatever the environment says, and its results are
+reproducible.
 """
 
 from __future__ import annotations
