@@ -160,3 +160,31 @@ def test_a_body_nothing_holds_against_its_weight_is_refused(tmp_path, capsys, ho
     else:
         assert code == 2 and "Traceback" not in err
         assert f"{path}:" in err and "material.gravity: nothing holds the body against its weight" in err
+
+
+def test_an_unpinned_sheet_falls_onto_a_box_and_drapes(tmp_path):
+    """Nothing pins the sheet: the box alone holds it. The weight is a net force, which the
+    preconditioner's translation mode (held by a 1e-9 diagonal) amplified into a first trial step
+    that carried the sheet through the box and below it, where the weight lowered the energy without
+    bound (the run failed as an energy blow-up)."""
+    import trimesh
+
+    path = tmp_path / "drape.yaml"
+    path.write_text("""\
+name: drape
+mesh: {shape: rectangle, width: 1.6, height: 1.6, edge: 0.15}
+material: {thickness: 0.01, gravity: {weight: 2.0e-4}}
+time: {duration: 0.4, step: 0.4}
+solver: {perturbation: 1.0e-3, max_iterations: 6000}
+colliders: [{box: {center: [0, 0, -0.31], size: [1.0, 1.0, 0.6]}}]
+""")
+    assert main(["run", str(path), "-o", str(tmp_path / "out"), "--quiet", "--strict"]) == 0
+    V = np.asarray(trimesh.load(tmp_path / "out" / "drape" / "drape.ply", process=False).vertices)
+    top = -0.01
+    over = (np.abs(V[:, 0]) < 0.5) & (np.abs(V[:, 1]) < 0.5)
+    assert V[over, 2].min() >= top - 1e-6  # none inside the box
+    centre = (np.abs(V[:, 0]) < 0.3) & (np.abs(V[:, 1]) < 0.3)
+    assert V[centre, 2].max() < top + 0.02  # it rests on the top
+    corners = (np.abs(V[:, 0]) > 0.7) & (np.abs(V[:, 1]) > 0.7)
+    assert corners.any() and V[corners, 2].max() < top - 0.1  # and hangs over its edges
+    assert np.abs(V[:, :2].mean(axis=0)).max() < 0.05  # centred: it did not slide off

@@ -274,6 +274,13 @@ def _max_sq_norm(G):
     return best
 
 
+def net_load_unpinned(obj: Objective) -> bool:
+    """Whether the energy has terms whose forces need not sum to zero (a weight, colliders, a
+    foundation) while no pin holds the body's translation in the preconditioner."""
+    m = obj.material
+    return not len(obj.attachments.pinned) and bool(obj.colliders or m.gravity or m.foundation)
+
+
 def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
              precond: Preconditioner | None = None) -> tuple[np.ndarray, SolveReport]:
     """Minimise ``obj`` from ``V`` with the current linearisation (one sub-step).
@@ -308,6 +315,7 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
     evals = 1
     fmax_stop = options.force_tol * obj.force_scale
     hist = _History(options.history, V.size) if lbfgs else None
+    drifts = net_load_unpinned(obj)
     P_prev = None
     G_prev = None
     alpha = 1.0  # last accepted step (NCG's next initial guess)
@@ -333,6 +341,15 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
                     P = -G
             if lbfgs:
                 alpha0 = 1.0
+                if drifts:
+                    # the net load's share of the step comes back through the translation mode,
+                    # which only the 1e-9 diagonal holds: the first trial would carry the sheet
+                    # ~1e9 too far, through a collider's far side (then the weight lowers the
+                    # energy without bound); a first trial that drifts the sheet by one edge
+                    # leaves the search to expand as far as the energy allows
+                    drift = float(np.linalg.norm(P.mean(axis=0)))
+                    if drift > obj.edge_scale:
+                        alpha0 = obj.edge_scale / drift
             elif P_prev is None:
                 # first NCG step: move the fastest vertex by a tenth of an edge
                 alpha0 = 0.1 * obj.edge_scale / max(_max_force(P), 1e-300)
