@@ -186,38 +186,3 @@ def test_saddle_probes_run_on_flat_compressed_states_only_and_keep_the_random_st
     assert used.standard_normal(4).tobytes() == fresh.standard_normal(4).tobytes()
     stretched = Objective(surf.topo, surf.rest_len * 0.9, H, Material(thickness=0.02))
     assert saddle_state(stretched, surf.V) == "stretched"
-
-
-def test_lbfgs_history_keeps_the_newest_pairs_and_skips_pairs_without_curvature():
-    """The ring holds the last ``m`` accepted pairs, oldest first; a pair with ``sᵀy ≤ 0`` is
-    dropped without touching them, even with the ring full (it is written into a free slot before
-    its test), and the stored pairs are the steps and gradient changes rounded to single precision."""
-    from growcli.mechanics.solver import _History
-
-    rng = np.random.default_rng(3)
-    m, n = 3, 4
-    hist = _History(m, 3 * n)
-    accepted = []
-
-    def push(curvature: bool):
-        V0, G0 = rng.standard_normal((n, 3)), rng.standard_normal((n, 3))
-        s = rng.standard_normal((n, 3))
-        y = s + 0.1 * rng.standard_normal((n, 3)) if curvature else -s
-        hist.push(V0 + s, V0, G0 + y, G0)
-        if curvature:
-            accepted.append(((V0 + s) - V0, (G0 + y) - G0))
-
-    def check():
-        order = hist.order()
-        assert len(order) == min(m, len(accepted))
-        for slot, (s, y) in zip(order, accepted[-m:]):
-            np.testing.assert_array_equal(hist.S[slot], s.ravel().astype(np.float32))
-            np.testing.assert_array_equal(hist.Y[slot], y.ravel().astype(np.float32))
-            s32, y32 = hist.S[slot].astype(np.float64), hist.Y[slot].astype(np.float64)
-            assert hist.rho[slot] == pytest.approx(1.0 / float(s32 @ y32), rel=1e-12)
-
-    for curvature in (True, False, True, True, True, False, True, False):  # rejections with the ring full
-        push(curvature)
-        check()
-    hist.clear()
-    assert len(hist.order()) == 0

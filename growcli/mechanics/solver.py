@@ -363,8 +363,11 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
                 stop = "stalled"
                 break
             alpha = res.alpha
-            if lbfgs:
-                hist.push(res.V, V, res.G, G)
+            s = res.V - V
+            y = res.G - G
+            sy = float(np.vdot(s, y))
+            if lbfgs and sy > 1e-300:
+                hist.push(s, y, sy)
             f_old = f
             V, f, G_prev, G = res.V, res.f, G, res.G
             P_prev = P
@@ -380,81 +383,47 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
 
 class _History:
     """L-BFGS pairs ``(s, y)`` in a ring buffer of flat arrays, so the two-loop recursion runs in one
-    compiled pass instead of dozens of temporary numpy arrays per iteration.
-
-    The pairs are stored in single precision and the recursion runs in double: between iterations
-    the energy and the factor's solve push the history out of cache, so a pass is bound by reading
-    it (0.11 ms per pass at 16k unknowns in double, 0.065 ms in single, on the ``speedup_vs_ncg``
-    disc; docs/engine.md, "History in single precision"). Rounding a pair changes it by 6·10⁻⁸
-    relative, far below what L-BFGS's approximation of the inverse Hessian already leaves."""
+    compiled pass instead of dozens of temporary numpy arrays per iteration."""
 
     def __init__(self, m: int, size: int):
-        # m pairs in m + 1 slots: the next pair is written into the free slot before its curvature
-        # test, so a rejected pair never overwrites the oldest one still in use
-        self.m = m
-        self.S = np.empty((m + 1, size), dtype=np.float32)
-        self.Y = np.empty((m + 1, size), dtype=np.float32)
-        self.rho = np.empty(m + 1)
-        self.alpha = np.empty(m + 1)
+        self.S = np.empty((m, size))
+        self.Y = np.empty((m, size))
+        self.rho = np.empty(m)
+        self.alpha = np.empty(m)
         self.count = 0
-        self.head = 0  # the free slot, where the next pair goes
+        self.head = 0  # slot of the next pair
 
     def clear(self) -> None:
         self.count = 0
 
-    def push(self, V1: np.ndarray, V0: np.ndarray, G1: np.ndarray, G0: np.ndarray) -> None:
-        """Store the step ``s = V1 − V0`` and gradient change ``y = G1 − G0`` (all ``(n, 3)``) in the
-        free slot, and keep it when ``sᵀy`` is positive (curvature along the step)."""
-        sy = _store_pair(self.S[self.head], self.Y[self.head], V1.ravel(), V0.ravel(), G1.ravel(), G0.ravel())
-        if sy > 1e-300:
-            self.rho[self.head] = 1.0 / sy
-            self.head = (self.head + 1) % (self.m + 1)
-            self.count = min(self.count + 1, self.m)
+    def push(self, s: np.ndarray, y: np.ndarray, sy: float) -> None:
+        self.S[self.head] = s.ravel()
+        self.Y[self.head] = y.ravel()
+        self.rho[self.head] = 1.0 / sy
+        self.head = (self.head + 1) % len(self.rho)
+        self.count = min(self.count + 1, len(self.rho))
 
     def order(self) -> np.ndarray:
         """Slots from the oldest pair to the newest."""
-        return (self.head - self.count + np.arange(self.count)) % (self.m + 1)
+        m = len(self.rho)
+        return (self.head - self.count + np.arange(self.count)) % m
 
 
-_VECTORISE = {"reassoc", "contract"}
-
-
-@nb.njit(cache=True, fastmath=_VECTORISE)
-def _store_pair(s, y, V1, V0, G1, G0):
-    # sᵀy of the stored (rounded) pair, so the two-loop's update is the BFGS update of what it reads
-    sy = 0.0
-    for i in range(s.shape[0]):
-        s[i] = V1[i] - V0[i]
-        y[i] = G1[i] - G0[i]
-        sy += np.float64(s[i]) * np.float64(y[i])
-    return sy
-
-
-@nb.njit(cache=True, fastmath=_VECTORISE)
+@nb.njit(cache=True)
 def _two_loop_first(q, S, Y, rho, alpha, order):
-    n = q.shape[0]
     for j in range(order.shape[0] - 1, -1, -1):
         k = order[j]
-        acc = 0.0
-        for i in range(n):
-            acc += np.float64(S[k, i]) * q[i]
-        a = rho[k] * acc
+        a = rho[k] * np.dot(S[k], q)
         alpha[k] = a
-        for i in range(n):
-            q[i] -= a * np.float64(Y[k, i])
+        q -= a * Y[k]
 
 
-@nb.njit(cache=True, fastmath=_VECTORISE)
+@nb.njit(cache=True)
 def _two_loop_second(r, S, Y, rho, alpha, order):
-    n = r.shape[0]
     for j in range(order.shape[0]):
         k = order[j]
-        acc = 0.0
-        for i in range(n):
-            acc += np.float64(Y[k, i]) * r[i]
-        c = alpha[k] - rho[k] * acc
-        for i in range(n):
-            r[i] += c * np.float64(S[k, i])
+        b = rho[k] * np.dot(Y[k], r)
+        r += (alpha[k] - b) * S[k]
 
 
 def _two_loop(G, hist: _History, precond, obj):
