@@ -1,14 +1,17 @@
 """Trials of shape-dependent L-BFGS preconditioners against the shipped one (docs/engine.md,
-"Gauss-Newton preconditioners: per axis and tangent/normal").
+"Gauss-Newton preconditioners, shape-dependent: tried, lost").
 
 Not part of the engine: each trial replaces ``growcli.mechanics.solver.Preconditioner`` for the
 length of one run, so the speedup disc of bench/bench.py and shipped recipes run through their own
-code paths. Printed per case and trial: wall time, iterations and energy evaluations per solve,
-capped solves, and ratios against the shipped preconditioner measured in the same process.
+code paths. The engine builds its preconditioner from the objective alone; a trial factors at its
+first use, from the shape of the solve's first linearisation (recorded by :func:`using`). Printed
+per case and trial: wall time, total iterations and energy evaluations per iteration, capped solves,
+and ratios against the shipped preconditioner measured in the same process.
 
     python bench/preconditioner_trials.py [--cases disc rim_leaf ...] [--trials membrane axis ...]
 
-The trials, both on the Laplacian's sparsity (so the factor keeps its fill):
+The trials (``axis`` and ``tangent_normal`` on the Laplacian's sparsity, so each factor keeps its
+fill; ``block`` on its 3x3-block version):
 
 - ``axis``: one matrix per coordinate axis, the Gauss-Newton Hessian's diagonal blocks at the
   solve's start shape: membrane edge stiffness times the edge direction's squared cosine with the
@@ -18,6 +21,8 @@ The trials, both on the Laplacian's sparsity (so the factor keeps its fill):
 - ``tangent_normal``: the shipped membrane Laplacian on the residual's tangential part (in world
   coordinates), and the same Gauss-Newton terms for motion along the vertex normals for its normal
   part. Two factors; one three-column and one one-column solve.
+- ``block``: the coupled ``(3n, 3n)`` Gauss-Newton matrix with 3x3 vertex blocks. One factor of
+  three times the size, one one-column solve.
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any, Callable
 
 for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(var, "1")
@@ -96,35 +102,54 @@ def _factor(obj: Objective, A: sp.spmatrix, scale: float) -> cholesky.Cholesky:
     return cholesky.factor((A + sp.diags(solver.attachment_diagonal(obj, scale))).tocsc())
 
 
-class AxisGaussNewton:
+class _Trial:
+    """A preconditioner factored at its first use, from the shape of the solve's first
+    linearisation (the engine builds its preconditioner before it, from the objective alone)."""
+
+    def __init__(self, obj: Objective):
+        self.obj = obj
+        self.built = False
+
+    def __call__(self, R: np.ndarray) -> np.ndarray:
+        if not self.built:
+            self.build(self.obj, self.obj._trial_start)  # type: ignore[attr-defined]
+            self.built = True
+        return self.apply(R)
+
+    def build(self, obj: Objective, V: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def apply(self, R: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+class AxisGaussNewton(_Trial):
     """Per-axis Gauss-Newton blocks (module docstring, ``axis``)."""
 
-    def __init__(self, obj: Objective, V: np.ndarray | None = None):
-        assert V is not None
+    def build(self, obj: Objective, V: np.ndarray) -> None:
         mats = [gauss_newton(obj, V, np.tile(np.eye(3)[a], (len(V), 1))) for a in range(3)]
         scale = float(np.mean([A.diagonal().mean() for A in mats]))
         self.factors = [_factor(obj, A, scale) for A in mats]
 
-    def __call__(self, R: np.ndarray) -> np.ndarray:
+    def apply(self, R: np.ndarray) -> np.ndarray:
         return np.stack([f.solve(np.ascontiguousarray(R[:, a])) for a, f in enumerate(self.factors)], axis=1)
 
 
-class TangentNormal:
+class TangentNormal(_Trial):
     """Membrane Laplacian on the tangential part of the residual, Gauss-Newton along the normals
     (module docstring, ``tangent_normal``). The tangential part keeps world coordinates: a
     per-vertex tangent frame turns from vertex to vertex, and the Laplacian then reads that turn as
     stretch (with the frames of ``growth.tangent_frames``, which switch axis across a flat disc,
     the line search took ~10 evaluations per iteration)."""
 
-    def __init__(self, obj: Objective, V: np.ndarray | None = None):
-        assert V is not None
+    def build(self, obj: Objective, V: np.ndarray) -> None:
         K = solver.stiffness_matrix(obj)
         self.tangent = cholesky.factor(K)
         self.N = vertex_normals(V, obj.topo.F)
         self.free = not len(obj.attachments.pinned)
         self.normal = _factor(obj, gauss_newton(obj, V, self.N), float(K.diagonal().mean()))
 
-    def __call__(self, R: np.ndarray) -> np.ndarray:
+    def apply(self, R: np.ndarray) -> np.ndarray:
         u = np.einsum("ij,ij->i", R, self.N)
         Rt = R - u[:, None] * self.N
         if self.free:
@@ -178,21 +203,21 @@ def block_gauss_newton(obj: Objective, V: np.ndarray) -> sp.csr_matrix:
     return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(3 * n, 3 * n))
 
 
-class BlockGaussNewton:
+class BlockGaussNewton(_Trial):
     """The coupled Gauss-Newton matrix of :func:`block_gauss_newton`, one factor, one solve."""
 
-    def __init__(self, obj: Objective, V: np.ndarray | None = None):
-        assert V is not None
+    def build(self, obj: Objective, V: np.ndarray) -> None:
         A = block_gauss_newton(obj, V)
         scale = float(A.diagonal().mean())
         self.factor = cholesky.factor((A + sp.diags(np.repeat(solver.attachment_diagonal(obj, scale), 3))).tocsc())
 
-    def __call__(self, R: np.ndarray) -> np.ndarray:
+    def apply(self, R: np.ndarray) -> np.ndarray:
         return self.factor.solve(np.ascontiguousarray(R).ravel()).reshape(R.shape)
 
 
-TRIALS = {"membrane": solver.Preconditioner, "axis": AxisGaussNewton, "tangent_normal": TangentNormal,
-          "block": BlockGaussNewton}
+TRIALS: dict[str, Callable[[Objective], Any]] = {
+    "membrane": solver.Preconditioner, "axis": AxisGaussNewton, "tangent_normal": TangentNormal,
+    "block": BlockGaussNewton}
 
 
 @contextlib.contextmanager
@@ -207,13 +232,20 @@ def using(trial: str):
         reports.append(rep.as_dict())
         return V, rep
 
-    saved, saved_solve = solver.Preconditioner, simulate.solve
-    solver.Preconditioner = TRIALS[trial]  # type: ignore[misc]
+    def linearise(self, V):  # the shape the solve starts from, for the trial's factor
+        if not hasattr(self, "_trial_start"):
+            self._trial_start = V.copy()
+        saved_linearise(self, V)
+
+    saved, saved_solve, saved_linearise = solver.Preconditioner, simulate.solve, Objective.linearise
+    solver.Preconditioner = TRIALS[trial]  # type: ignore[misc, assignment]
     simulate.solve = recorded
+    Objective.linearise = linearise  # type: ignore[method-assign]
     try:
         yield reports
     finally:
         solver.Preconditioner, simulate.solve = saved, saved_solve  # type: ignore[misc]
+        Objective.linearise = saved_linearise  # type: ignore[method-assign]
 
 
 def run_disc(reports: list[dict]) -> dict:

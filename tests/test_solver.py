@@ -186,3 +186,29 @@ def test_saddle_probes_run_on_flat_compressed_states_only_and_keep_the_random_st
     assert used.standard_normal(4).tobytes() == fresh.standard_normal(4).tobytes()
     stretched = Objective(surf.topo, surf.rest_len * 0.9, H, Material(thickness=0.02))
     assert saddle_state(stretched, surf.V) == "stretched"
+
+
+def test_which_bodies_get_the_drift_limited_first_trial():
+    """Only a body whose forces need not sum to zero and whose translation no pin holds: there the
+    net force comes back through the preconditioner's translation mode ~1e9 too long."""
+    from growcli.mechanics.gravity import Gravity
+    from growcli.mechanics.solver import net_load_unpinned
+    from growcli.primitives import icosphere
+
+    sheet = Surface.from_mesh(*disc(1.0, 0.3))
+    ball = Surface.from_mesh(*icosphere(1.0, 0.5))
+
+    def body(surf, attach=(), **material):
+        att = Attachments.build(len(surf.V), list(attach)) if attach else Attachments.empty()
+        return Objective(surf.topo, surf.rest_len, surf.rest_H, Material(**material), attachments=att)
+
+    pin = ("pin", [0], None)
+    plane = ("plane", [0, 1], [0.0, 0.0, 1.0])
+    assert not net_load_unpinned(body(sheet))  # internal forces only
+    assert not net_load_unpinned(body(ball, pressure=0.01))  # a closed mesh's pressure sums to zero
+    assert not net_load_unpinned(body(sheet, pressure=0.01))  # a free sheet's load is balanced
+    assert net_load_unpinned(body(ball, pressure=0.01, compression_gain=1.0))
+    assert net_load_unpinned(body(sheet, [plane], pressure=0.01))  # held by a plane only: not balanced
+    assert net_load_unpinned(body(sheet, [plane], gravity=Gravity(1e-4)))
+    assert not net_load_unpinned(body(sheet, [pin], gravity=Gravity(1e-4)))  # the pin holds it
+    assert not net_load_unpinned(body(sheet, [pin, plane], pressure=0.01))

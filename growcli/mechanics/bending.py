@@ -294,21 +294,9 @@ def energy(V: np.ndarray, params: BendingParams, G: np.ndarray | None = None) ->
     return E, G
 
 
-def hinge_angle_gradients(V: np.ndarray, hinges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Dihedral angles and their gradients in plain numpy.
-
-    Parameters
-    ----------
-    V : (n, 3) float64
-    hinges : (h, 4) int64
-        ``[p, q, a, b]`` as in :class:`BendingParams`.
-
-    Returns
-    -------
-    theta : (h,) float64
-    grad : (h, 4, 3) float64
-        ``∂θ/∂x`` of the hinge's vertices ``p, q, a, b``.
-    """
+def _hinge_pieces(V: np.ndarray, hinges: np.ndarray):
+    """``θ (h,)``, the wings' gradients ``∇_a θ, ∇_b θ (h, 3)`` and the wings' projections
+    ``t_a, t_b (h, 1)`` on the edge, which split their gradients between the edge's ends."""
     p, q, a, b = hinges.T
     e = V[q] - V[p]
     ea = V[a] - V[p]
@@ -326,15 +314,39 @@ def hinge_angle_gradients(V: np.ndarray, hinges: np.ndarray) -> tuple[np.ndarray
     tb = (np.einsum("ij,ij->i", eb, e) / el2)[:, None]
     ga = (-el / n0sq)[:, None] * n0
     gb = (-el / n1sq)[:, None] * n1
-    grad = np.stack([-(1.0 - ta) * ga - (1.0 - tb) * gb, -ta * ga - tb * gb, ga, gb], axis=1)
-    return theta, grad
+    return theta, ga, gb, ta, tb
+
+
+def hinge_angle_gradients(V: np.ndarray, hinges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Dihedral angles and their gradients in plain numpy.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    hinges : (h, 4) int64
+        ``[p, q, a, b]`` as in :class:`BendingParams`.
+
+    Returns
+    -------
+    theta : (h,) float64
+    grad : (h, 4, 3) float64
+        ``∂θ/∂x`` of the hinge's vertices ``p, q, a, b``.
+    """
+    theta, ga, gb, ta, tb = _hinge_pieces(V, hinges)
+    return theta, np.stack([-(1.0 - ta) * ga - (1.0 - tb) * gb, -ta * ga - tb * gb, ga, gb], axis=1)
 
 
 def hinge_energy_numpy(V: np.ndarray, params: BendingParams) -> tuple[float, np.ndarray]:
     """The hinge energy in plain vectorised numpy: the benchmark's baseline and a test oracle."""
-    theta, grad = hinge_angle_gradients(V, params.hinges)
+    theta, ga, gb, ta, tb = _hinge_pieces(V, params.hinges)
     d = theta - params.theta_bar
     E = 0.5 * float(np.sum(params.weight * d * d))
+    c = (params.weight * d)[:, None]
+    ga, gb = c * ga, c * gb
+    p, q, a, b = params.hinges.T
     G = np.zeros_like(V)
-    np.add.at(G, params.hinges, (params.weight * d)[:, None, None] * grad)
+    np.add.at(G, a, ga)
+    np.add.at(G, b, gb)
+    np.add.at(G, p, -(1.0 - ta) * ga - (1.0 - tb) * gb)
+    np.add.at(G, q, -ta * ga - tb * gb)
     return E, G

@@ -134,13 +134,9 @@ def _laplacian(E: np.ndarray, w: np.ndarray, n: int) -> sp.csr_matrix:
 
 
 class Preconditioner:
-    """``M⁻¹`` applied to ``(n, 3)`` arrays: the Cholesky-factorised :func:`stiffness_matrix`.
+    """``M⁻¹`` applied to ``(n, 3)`` arrays: the Cholesky-factorised :func:`stiffness_matrix`."""
 
-    ``V : (n, 3)``, the shape the solve starts from, is not read (the membrane's rest stiffness does
-    not depend on it); the shape-dependent trials of bench/preconditioner_trials.py take it.
-    """
-
-    def __init__(self, obj: Objective, V: np.ndarray | None = None):
+    def __init__(self, obj: Objective):
         self.factor = cholesky.factor(stiffness_matrix(obj))
 
     def __call__(self, R: np.ndarray) -> np.ndarray:
@@ -275,10 +271,13 @@ def _max_sq_norm(G):
 
 
 def net_load_unpinned(obj: Objective) -> bool:
-    """Whether the energy has terms whose forces need not sum to zero (a weight, colliders, a
-    foundation) while no pin holds the body's translation in the preconditioner."""
+    """Whether the energy has terms whose forces need not sum to zero while no pin holds the body's
+    translation in the preconditioner: a weight, colliders, a foundation, or a follower load that is
+    not balanced (a closed mesh's uniform pressure sums to zero, and a free sheet's load is balanced
+    on purpose; a pressure on an open sheet held by planes or lines, or a compression gain, is not)."""
     m = obj.material
-    return not len(obj.attachments.pinned) and bool(obj.colliders or m.gravity or m.foundation)
+    follower = obj.uses_follower and (m.compression_gain != 0.0 or not (obj.topo.is_closed or obj.free_sheet))
+    return not len(obj.attachments.pinned) and bool(obj.colliders or m.gravity or m.foundation or follower)
 
 
 def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
@@ -301,7 +300,7 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
     t0 = time.perf_counter()
     lbfgs = options.method == "lbfgs"
     if lbfgs and precond is None:
-        precond = Preconditioner(obj, V)
+        precond = Preconditioner(obj)
     t_energy = 0.0
 
     def fun(X):
@@ -535,7 +534,7 @@ def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(
 def _solve(obj, V, options, rng):
     t0 = time.perf_counter()
     # NCG never reads it (nor does its saddle probe): don't factorise for it
-    precond = Preconditioner(obj, V) if options.method == "lbfgs" else None
+    precond = Preconditioner(obj) if options.method == "lbfgs" else None
     substeps = options.substeps if (obj.uses_follower or obj.contact is not None) else 1
     its = evals = escapes = 0
     t_energy = 0.0
