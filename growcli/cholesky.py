@@ -2,12 +2,12 @@
 
 The engine's one sparse direct solver: the solver's preconditioner, the saddle probe's smoothing
 and the heat method's systems all go through :func:`factor`. cholespy configures CHOLMOD for a
-*simplicial* LLᵀ factor with nested-dissection ordering, in double precision whatever the solver
-class: its solves with one to three right-hand sides are two to five times faster than SuperLU's
-on the same matrices, and three to four times faster than CHOLMOD's supernodal solves, whose factor
-is four to five times cheaper to build (docs/engine.md, "Where the time goes" and "Gauss-Newton
-preconditioners"). The wheel runs on one thread whatever the environment says, and its results are
-reproducible.
+*simplicial* LLᵀ factor with nested-dissection ordering. Its solves with one to three right-hand
+sides are two to five times faster than SuperLU's on the same matrices and three to four times
+faster than CHOLMOD's supernodal solves, whose factor is about four to five times cheaper to build;
+the solver makes hundreds of solves per factor (docs/engine.md, "Where the time goes" and
+"Gauss-Newton preconditioners"). The wheel runs on one thread whatever the environment says, and
+its results are reproducible.
 """
 
 from __future__ import annotations
