@@ -13,7 +13,7 @@ export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
-.PHONY: install test bench demo clean
+.PHONY: install test test-fast bench demo clean
 
 install: $(STAMP)
 
@@ -31,6 +31,10 @@ $(GLTF_VALIDATOR):
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# The inner loop: everything but the end-to-end files and the tests marked slow (tests/conftest.py).
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not e2e and not slow"
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py

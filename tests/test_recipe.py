@@ -657,6 +657,7 @@ def _check_validate(path: Path):
     assert main(["validate", str(path)]) == (0 if ok else 2)
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     base=st.sampled_from(range(len(BASES))),
@@ -675,6 +676,7 @@ def test_mutated_trees_never_crash(base, data, op, value, key):
         _check_validate(p)
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     base=st.sampled_from([FULL, DEMO.read_text()]),
