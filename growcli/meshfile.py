@@ -26,9 +26,10 @@ Mesh formats (PLY, OBJ and GLB written here, STL by trimesh)
     ``stl``
         Binary, float32, per-face normals only, no attributes (STL has no place for them).
 
-UV maps that wrap around (cylinder, sphere) jump from ``u ~ 1`` to 0 on a seam: OBJ and USD index
-UVs per corner and GLB copies the seam's vertices, so faces across it use ``u + 1``
-(:func:`unwrap_seam`); PLY keeps one UV per vertex.
+UV maps that wrap around (cylinder, sphere) jump from ``u ~ 1`` to 0 on a seam and have no ``u`` at
+a pole: every writer and every LOD takes its per-corner UVs from :func:`unwrap_seam` (faces across the
+seam use ``u + 1``, a pole's corner its face's mean); OBJ and USD index UVs per corner, PLY and GLB
+copy the vertices that need a second UV (:func:`split_seam`), and :func:`read_mesh` welds them back.
 """
 
 from __future__ import annotations
@@ -57,6 +58,7 @@ __all__ = [
     "is_open_sheet",
     "lod_path",
     "read_mesh",
+    "split_seam",
     "unwrap_seam",
     "write_lods",
     "write_mesh",
@@ -157,13 +159,47 @@ def is_open_sheet(F: np.ndarray) -> bool:
     return bool((counts == 1).any())
 
 
+def _wrapped(d: np.ndarray) -> np.ndarray:
+    """A step of ``u`` taken the short way round (in ``[-0.5, 0.5]``)."""
+    return d - np.round(d)
+
+
+def _poles(F: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """``(n,)`` bool: the vertices around which ``u`` turns once, summed along the edges opposite
+    them (0 for any other vertex, on the seam, on a cylinder's rim or a sheet's border): at a pole
+    of the map or next to one inside a face."""
+    u = uv[:, 0]
+    steps = _wrapped(u[F[:, [2, 0, 1]]] - u[F[:, [1, 2, 0]]])
+    return np.abs(np.bincount(F.ravel(), weights=steps.ravel(), minlength=len(u))) > 0.5
+
+
+def _unwrapped(u: np.ndarray, known: np.ndarray) -> np.ndarray:
+    """Corner ``u`` ``(m, 3)`` within half a turn of each face's first corner with a longitude
+    (``known``), the others at the mean of those, the face moved up a turn if a corner is below 0."""
+    ref = u[np.arange(len(u)), np.argmax(known, axis=1)]
+    u = ref[:, None] + _wrapped(u - ref[:, None])
+    count = known.sum(axis=1, keepdims=True)
+    mean = np.where(known, u, 0.0).sum(axis=1, keepdims=True) / np.maximum(count, 1)
+    u = np.where(known, u, mean)
+    return u + (u.min(axis=1, keepdims=True) < 0)
+
+
 def unwrap_seam(F: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per-corner UVs for faces that cross the ``u = 0 / 1`` seam of a wrapped map.
+    """Per-corner UVs for a wrapped map, right on faces across the ``u = 0 / 1`` seam and at poles.
 
     A per-vertex map that goes round a cylinder or a sphere jumps from ``u ~ 1`` back to 0; a face
     with corners on both sides would interpolate ``u`` the long way round, across the whole texture.
-    Each such corner with ``u < 0.5`` instead uses a copy of its vertex whose ``u`` is one more (the
-    same texel under glTF's default ``REPEAT`` wrapping).
+    Each face's corners are instead taken within half a turn of its first corner, then moved up by
+    one turn if one is below 0 (the same texel under glTF's default ``REPEAT`` wrapping).
+
+    A pole of the map (a sphere's, a grown tip) has no ``u`` of its own: a vertex around which ``u``
+    turns once (:func:`_poles`) is one, and so is a corner on the map's top or bottom edge (``v = 0``
+    or 1) of a face that still spans more than half a turn (the one face of a tip, seen alone). A
+    pole's corner takes the mean of its face's other corners, so the face spans its own share of
+    the turn; a face of poles only, or around which ``u`` turns with no pole corner, has the pole
+    inside it, and all its corners take one ``u`` (no ``u`` fits it; a span of the whole texture
+    would streak). Every writer goes through this (PLY and GLB copy the vertices, OBJ and USD index
+    UVs per corner), and so does every LOD; a map without seam or pole comes back unchanged.
 
     Parameters
     ----------
@@ -175,24 +211,62 @@ def unwrap_seam(F: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     src : (k,) int64
         The vertices that get a copy; copy ``j`` is vertex ``n + j``.
     F_uv : (m, 3) int64
-        ``F`` with the crossing faces' low corners pointing at the copies.
+        ``F`` with the corners that need another UV pointing at the copies.
     uv_all : (n + k, 2) float64
-        ``uv`` followed by the copies' UVs.
+        ``uv`` followed by the copies' UVs; a vertex none of whose corners keeps its own ``u`` (a
+        pole) takes its first new one, so that every vertex stays in use.
     """
-    u = uv[F, 0]
-    cross = (u.max(axis=1) - u.min(axis=1)) > 0.5
-    low = cross[:, None] & (u < 0.5)
-    src = np.unique(F[low])
-    copy = np.full(len(uv), -1, dtype=np.int64)
-    copy[src] = len(uv) + np.arange(len(src))
+    F = np.asarray(F, dtype=np.int64)
+    uv = np.asarray(uv, dtype=np.float64)
+    u0 = uv[F, 0]
+    edge = (uv[F, 1] <= 0.0) | (uv[F, 1] >= 1.0)
+    pole = _poles(F, uv)[F]
+    u = _unwrapped(u0, ~pole | (pole.all(axis=1, keepdims=True) & (np.arange(3) == 0)))
+    turns = np.round(_wrapped(u0[:, [1, 2, 0]] - u0).sum(axis=1))
+    wide = ((turns != 0) & ~pole.any(axis=1)) | (np.ptp(u, axis=1) > 0.5)
+    if wide.any():  # a pole the topology does not show (a face alone), or one inside the face
+        pole = edge[wide]
+        inside = ~pole.any(axis=1) | pole.all(axis=1)  # all corners take the first one's u
+        u[wide] = _unwrapped(u0[wide], np.where(inside[:, None], np.arange(3) == 0, ~pole))
+    changed = u != u0
+    keys, inverse = np.unique(np.stack([F[changed].astype(np.float64), u[changed]], axis=1), axis=0,
+                              return_inverse=True)
+    inverse = inverse.reshape(-1)
+    vertex = keys[:, 0].astype(np.int64)
+    # a vertex none of whose corners keeps its u (a pole) takes its first new u itself: no vertex
+    # is left unused (trimesh drops those, validators warn)
+    kept = np.zeros(len(uv), dtype=bool)
+    kept[F[~changed]] = True
+    first = np.ones(len(keys), dtype=bool)
+    first[1:] = vertex[1:] != vertex[:-1]
+    takes = first & ~kept[vertex]
+    uv_all = uv.copy()
+    uv_all[vertex[takes], 0] = keys[takes, 1]
+    slot = np.where(takes, vertex, len(uv) + np.cumsum(~takes) - 1)
     F_uv = F.copy()
-    F_uv[low] = copy[F[low]]
-    return src, F_uv, np.concatenate([uv, uv[src] + [1.0, 0.0]])
+    F_uv[changed] = slot[inverse]
+    src = vertex[~takes]
+    return src, F_uv, np.concatenate([uv_all, np.stack([keys[~takes, 1], uv[src, 1]], axis=1)])
+
+
+def split_seam(V, F, attributes: Mapping[str, np.ndarray], uv, N=None):
+    """A mesh whose vertices each have one UV (PLY and GLB): :func:`unwrap_seam`'s copies appended
+    to ``V``, ``attributes`` and the normals ``N`` (when given).
+
+    Returns
+    -------
+    V : (n + k, 3), F : (m, 3), attributes : dict of (n + k,), uv : (n + k, 2), N : (n + k, 3) or None
+    """
+    src, F, uv = unwrap_seam(F, uv)
+    V = np.concatenate([V, V[src]])
+    attributes = {k: np.concatenate([x, x[src]]) for k, x in attributes.items()}
+    return V, F, attributes, uv, None if N is None else np.concatenate([N, N[src]])
 
 
 def _ply_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
     fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
-    if uv is not None:
+    if uv is not None:  # PLY UVs are per vertex: faces across the seam use copies
+        V, F, attributes, uv, _ = split_seam(V, F, attributes, uv)
         fields += [("s", "<f4"), ("t", "<f4")]
     fields += [(name, "<f4") for name in attributes]
     data = np.empty(len(V), dtype=fields)
@@ -238,9 +312,7 @@ def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
     N = vertex_normals(V, F)  # of the connected surface, before any seam copy: smooth across the seam
     open_sheet = is_open_sheet(F)  # seen from both sides
     if uv is not None:  # glTF attributes are per vertex: faces across the seam use copies
-        src, F, uv = unwrap_seam(F, uv)
-        V, N = np.concatenate([V, V[src]]), np.concatenate([N, N[src]])
-        attributes = {k: np.concatenate([x, x[src]]) for k, x in attributes.items()}
+        V, F, attributes, uv, N = split_seam(V, F, attributes, uv, N)
     P = (V @ Z_UP_TO_Y_UP.T * info.meters_per_unit).astype(np.float32)
     N = (N @ Z_UP_TO_Y_UP.T).astype(np.float32)
     norm = np.linalg.norm(N, axis=1, keepdims=True)
@@ -399,8 +471,8 @@ def read_mesh(path, uv: bool = False):
     F = np.ascontiguousarray(mesh.faces, dtype=np.int64)
     fmt = path.suffix.lower().lstrip(".")
     keep = None
-    # STL repeats each corner per face, GLB and OBJ copy the vertices on a UV seam: share equal positions
-    if fmt in ("stl", "glb", "obj"):
+    # STL repeats each corner per face, PLY, GLB and OBJ copy the vertices on a UV seam: share equal positions
+    if fmt in ("stl", "ply", "glb", "obj"):
         keep, new = merge_equal_vertices(V)
         V, F = V[keep], new[F]
     if fmt in Y_UP_FORMATS or fmt == "gltf":
@@ -408,16 +480,15 @@ def read_mesh(path, uv: bool = False):
     if fmt == "glb":
         extras = glb_json(path).get("asset", {}).get("extras", {}).get("growcli", {})
         V = V / float(extras.get("meters_per_unit", 1.0))
-    n = len(V)
     attributes: dict[str, np.ndarray] = {}
+    n_file = len(mesh.vertices)
     raw = mesh.metadata.get("_ply_raw")
     if raw is not None and "vertex" in raw:  # PLY: extra vertex properties
         data = raw["vertex"]["data"]
         for name in data.dtype.names or ():
             column = data[name]
-            if name not in _PLY_RESERVED and column.shape == (n,):
-                attributes[name] = column.astype(np.float64)
-    n_file = len(mesh.vertices)
+            if name not in _PLY_RESERVED and column.shape == (n_file,):
+                attributes[name] = (column if keep is None else column[keep]).astype(np.float64)
     for key, values in mesh.vertex_attributes.items():  # GLB: custom attributes `_NAME`
         values = np.asarray(values)
         if key.startswith("_") and len(values) == n_file and values.size == n_file:
@@ -461,6 +532,23 @@ def lod_path(out_dir, name: str, ratio: float, fmt: str = "ply") -> Path:
     return Path(out_dir) / f"{name}.lod{float(ratio) * 100:.6g}pct.{fmt}"
 
 
+def _carried_u(F: np.ndarray, uv: np.ndarray, owner: np.ndarray, n_lod: int) -> np.ndarray:
+    """``u`` of each LOD vertex ``(n_lod,)``: the mean over the vertices merged into it (``owner``
+    ``(n,)``), each taken within half a turn of the group's first vertex with a longitude (a mean
+    across the seam of 0.98 and 0.01 is 0.995, not 0.5), the poles (:func:`_poles`) left out
+    unless the group has nothing else; back in ``[0, 1]``."""
+    n = len(uv)
+    pole = _poles(F, uv)  # a pole's u means nothing (unwrap_seam)
+    first = np.full(n_lod, 2 * n, dtype=np.int64)
+    np.minimum.at(first, owner, np.arange(n) + n * pole)  # a vertex with a longitude first
+    ref = uv[first % n, 0]
+    w = np.where(first[owner] < n, ~pole, True).astype(np.float64)
+    du = uv[:, 0] - ref[owner]
+    du -= np.round(du)
+    u = ref + np.bincount(owner, w * du, minlength=n_lod) / np.maximum(np.bincount(owner, w, minlength=n_lod), 1e-300)
+    return np.where((u < 0) | (u > 1), u - np.floor(u), u)
+
+
 def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[str, np.ndarray] | None = None,
                *, uv=None, info: FileInfo | None = None) -> list[Path]:
     """Simplified versions of a mesh (quadric decimation by fast-simplification), with its attributes.
@@ -481,7 +569,8 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
     attributes : dict of str to (n,) float, optional
     uv : (n, 2) float, optional
         Carried to each LOD vertex as the mean over the full-resolution vertices merged into it
-        (the decimation's vertex map), as :func:`write_mesh` writes them.
+        (the decimation's vertex map), ``u`` taken across the seam the short way and without the
+        poles (:func:`_carried_u`); written as :func:`write_mesh` writes them (:func:`unwrap_seam`).
     info : FileInfo, optional
 
     Returns
@@ -518,7 +607,8 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
             return np.stack(cols, axis=1) / np.maximum(weight, 1.0)[:, None]
 
         lod_attrs = {k: carried(x)[:, 0] for k, x in attrs.items()}
-        lod_uv = None if uv is None else carried(uv)
+        lod_uv = None if uv is None else np.stack([_carried_u(F, uv, owner, len(Vs)), carried(uv[:, 1])[:, 0]],
+                                                    axis=1)
         for fmt in formats:
             path = lod_path(out_dir, name, ratio, fmt)
             write_mesh(path, np.asarray(Vs, dtype=np.float64), np.asarray(Fs, dtype=np.int64), lod_attrs,

@@ -688,8 +688,8 @@ def read_trimesh(path):
         raise FileNotFoundError(f"{path}: no such mesh file")
     try:
         loaded = trimesh.load(str(path), process=False)
-        # Materials are dropped before a scene is flattened: copying them needs Pillow (not a
-        # dependency) and only their UVs are used. The UVs move to vertex_attributes["uv"].
+        # Materials are dropped before a scene is flattened: only their UVs are used, and they
+        # move to vertex_attributes["uv"].
         parts = loaded.geometry.values() if isinstance(loaded, trimesh.Scene) else [loaded]
         for g in parts:
             uv = getattr(getattr(g, "visual", None), "uv", None)

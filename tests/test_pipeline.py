@@ -145,11 +145,10 @@ def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
     assert st.GetTypeName() == "texCoord2f[]" and st.GetInterpolation() == UsdGeom.Tokens.faceVarying
     _, _, _, uv = io.read_mesh(d / "frames" / "pipe.0002.ply", uv=True)
     corner_uv = np.asarray(st.ComputeFlattened(2))  # (3 m, 2): the seam's corners have u + 1
-    assert corner_uv.shape == (3 * len(F), 2) and np.allclose(np.mod(corner_uv, 1.0), uv[F].reshape(-1, 2) % 1.0, atol=1e-6)
-    spans = np.ptp(corner_uv.reshape(-1, 3, 2)[:, :, 0], axis=1)
-    polar = (np.abs(V[:, 2] - V[:, 2].mean()) > 0.9 * np.linalg.norm(V - V.mean(0), axis=1))[F].any(axis=1)
+    _, F_uv, uv_all = io.unwrap_seam(F, uv)  # the one seam-aware path every writer takes
+    assert corner_uv.shape == (3 * len(F), 2) and np.allclose(corner_uv, uv_all[F_uv].reshape(-1, 2), atol=1e-6)
     wraps = np.ptp(uv[F][:, :, 0], axis=1) > 0.5
-    assert wraps.any() and spans[~polar].max() < 0.25  # no face interpolates u the long way round
+    assert wraps.any() and not uv_streaks(V, F, corner_uv.reshape(-1, 3, 2)).any()
     data = stage.GetRootLayer().customLayerData["growcli"]
     m = json.loads((d / "manifest.json").read_text())
     assert data["recipe_sha256"] == m["recipe_sha256"] and data["seed"] == 5 and data["version"]
@@ -295,6 +294,65 @@ def test_uvs_survive_remeshing_on_a_disc(uniform):
     assert np.abs(V[:, 2]).max() < 1e-6  # it stayed flat
     truth = primitive_uv("disc", V / scale, radius=1.0)
     assert np.abs(uv - truth).max() < UV_TOL
+
+
+# ------------------------------------------------------------------------------------------------
+# Textures: a checker through each file's own UVs
+
+#: What a face's UVs may span beyond its 3D size: around a pole a face spans its share of the turn
+#: (a third at a pole of valence 3, as a coarse LOD makes). A face across the seam spans ~1 turn the
+#: long way, a LOD vertex averaged across it ~0.5, a pole corner kept at u = 0 up to 0.83.
+SEAM_ALLOWANCE = 0.4
+
+
+def uv_streaks(V: np.ndarray, F: np.ndarray, corner_uv: np.ndarray) -> np.ndarray:
+    """``(m,)`` bool: the faces whose texture streaks. A checker of 16 x 8 cells is sampled at a
+    grid of barycentric points of each face through its corner UVs ``(m, 3, 2)``; a face may cover
+    the cells its 3D size warrants (four times the map's median UV-per-length ratio, so growth's
+    stretch passes) and ``SEAM_ALLOWANCE`` of the turn, no more."""
+    a, b = np.meshgrid(np.linspace(0, 1, 11), np.linspace(0, 1, 11))
+    w = np.stack([a.ravel(), b.ravel()], axis=1)
+    w = w[w.sum(axis=1) <= 1]
+    bary = np.column_stack([1 - w.sum(axis=1), w])  # (k, 3)
+    st = np.einsum("kc,mcj->mkj", bary, corner_uv)  # (m, k, 2) texture samples
+    cells = np.floor(st * [16, 8])
+    covered_u = (np.ptp(cells[:, :, 0], axis=1) + 1) / 16  # the share of the turn the face's samples cross
+    size = np.linalg.norm(V[F] - V[np.roll(F, 1, axis=1)], axis=2).max(axis=1)  # (m,) longest edge
+    span = np.ptp(corner_uv[:, :, 0], axis=1)
+    ratio = np.median(span / size)
+    return covered_u > 4 * ratio * size + SEAM_ALLOWANCE + 2 / 16  # two cells for where a face starts
+
+
+def file_corner_uv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions, faces and corner UVs ``(m, 3, 2)`` as trimesh reads the file (no merging)."""
+    m = trimesh.load(str(path), process=False)
+    if isinstance(m, trimesh.Scene):
+        m = m.to_mesh()
+    V, F = np.asarray(m.vertices), np.asarray(m.faces)
+    return V, F, np.asarray(m.visual.uv)[F]
+
+
+def test_a_checker_does_not_streak_on_any_file_lod_or_frame(pipe):
+    _, d = pipe
+    files = sorted(p for p in d.rglob("*") if p.suffix in (".ply", ".obj", ".glb"))
+    assert {p.name for p in files} >= {"pipe.ply", "pipe.lod50pct.ply", "pipe.lod50pct.obj", "pipe.lod50pct.glb"}
+    for path in files:
+        V, F, corner_uv = file_corner_uv(path)
+        assert not uv_streaks(V, F, corner_uv).any(), path
+        if path.suffix == ".ply":  # the check can fail: the same map without the seam path streaks
+            Vm, Fm, _, uv = io.read_mesh(path, uv=True)
+            assert uv_streaks(Vm, Fm, uv[Fm]).any(), path
+
+
+def test_the_seam_path_at_a_pole_and_across_the_seam():
+    # the tip's face alone: the pole (v = 1) has no u of its own, it takes its face's mean
+    _, F_uv, uv_all = io.unwrap_seam(np.array([[0, 1, 2]]), np.array([[0, 1], [0.413, 0.99], [0.585, 0.99]]))
+    assert np.ptp(uv_all[F_uv][0, :, 0]) == pytest.approx(0.172)
+    # across the seam: the low corner gets a copy at u + 1, the face on the low side keeps the vertex
+    uv = np.array([[0.98, 0.5], [0.01, 0.6], [0.99, 0.6], [0.05, 0.6], [0.03, 0.5]])
+    src, F_uv, uv_all = io.unwrap_seam(np.array([[0, 1, 2], [1, 3, 4]]), uv)
+    assert src.tolist() == [1] and np.allclose(uv_all[:5], uv)
+    assert np.allclose(uv_all[F_uv], [[[0.98, 0.5], [1.01, 0.6], [0.99, 0.6]], uv[[1, 3, 4]]])
 
 
 # ------------------------------------------------------------------------------------------------
