@@ -25,6 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field, StringConstraints, Validation
 from .atomic import atomic_write, atomic_write_bytes, atomic_write_json, is_temp, remove_temps
 from .meshfile import (
     ATTRIBUTE_FORMATS,
+    CLAY,
     FORMATS,
     Y_UP_FORMATS,
     Z_UP_TO_Y_UP,
@@ -41,6 +42,7 @@ from .meshfile import (
 
 __all__ = [
     "ATTRIBUTE_FORMATS",
+    "CLAY",
     "FORMATS",
     "FrameModel",
     "MANIFEST_VERSION",

@@ -22,7 +22,7 @@ Mesh formats (PLY, OBJ and GLB written here, STL by trimesh)
         provenance in ``asset.extras.growcli``.
     ``obj``
         Text, positions with 8 decimals, ``vt`` UVs, no attributes (OBJ has no place for them),
-        provenance as ``#`` comments.
+        provenance as ``#`` comments; the material in ``<stem>.mtl`` beside it (``mtllib``, ``usemtl``).
     ``stl``
         Binary, float32, per-face normals only, no attributes (STL has no place for them).
 
@@ -49,14 +49,17 @@ from .mesh import merge_equal_vertices
 
 __all__ = [
     "ATTRIBUTE_FORMATS",
+    "CLAY",
     "FORMATS",
     "FileInfo",
+    "Look",
     "Y_UP_FORMATS",
     "Z_UP_TO_Y_UP",
     "frame_path",
     "glb_json",
     "is_open_sheet",
     "lod_path",
+    "mtl_text",
     "read_mesh",
     "split_seam",
     "unwrap_seam",
@@ -285,8 +288,9 @@ def _ply_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
     return ("\n".join(header) + "\n").encode("ascii") + data.tobytes() + faces.tobytes()
 
 
-def _obj_bytes(V, F, uv, info: FileInfo) -> bytes:
+def _obj_bytes(V, F, uv, info: FileInfo, mtl: str) -> bytes:
     lines = [f"# {line}" for line in info.comment_lines(up="Y")]
+    lines += [f"mtllib {mtl}", f"usemtl {CLAY.name}"]
     P = V @ Z_UP_TO_Y_UP.T
     lines += [f"v {x:.8f} {y:.8f} {z:.8f}" for x, y, z in P.tolist()]
     if uv is None:
@@ -301,8 +305,39 @@ def _obj_bytes(V, F, uv, info: FileInfo) -> bytes:
 # glTF constants (glTF 2.0 specification, section 5)
 _GL_FLOAT, _GL_UNSIGNED_INT = 5126, 5125
 _GL_ARRAY_BUFFER, _GL_ELEMENT_ARRAY_BUFFER = 34962, 34963
-#: Base colour of the one glTF material: the clay of the previews, linear RGB.
-_CLAY = [0.604, 0.404, 0.300, 1.0]
+@dataclass(frozen=True)
+class Look:
+    """The one material description every format gets: GLB ``pbrMetallicRoughness``, OBJ a ``.mtl``
+    beside the file (:func:`mtl_text`), USD a bound ``UsdPreviewSurface`` (:mod:`growcli.usd`).
+
+    Attributes
+    ----------
+    name : str
+    base_color : tuple of 3 float
+        Linear RGB.
+    metallic, roughness : float
+        In ``[0, 1]``, as glTF and UsdPreviewSurface mean them.
+    """
+
+    name: str
+    base_color: tuple[float, float, float]
+    metallic: float
+    roughness: float
+
+
+#: The clay of the previews.
+CLAY = Look(name="growcli_clay", base_color=(0.604, 0.404, 0.300), metallic=0.0, roughness=0.8)
+
+
+def mtl_text(look: Look = CLAY) -> str:
+    """The ``.mtl`` of an OBJ: diffuse ``Kd``, the PBR extension's ``Pr`` / ``Pm`` (read by Blender's
+    and trimesh's importers), and ``Ns`` for readers without it (Blender's ``roughness = 1 -
+    sqrt(Ns / 1000)``)."""
+    r, g, b = look.base_color
+    ns = 1000.0 * (1.0 - look.roughness) ** 2
+    return (f"# growcli material (GLB and USD carry the same)\nnewmtl {look.name}\nKa 0 0 0\n"
+            f"Kd {r:.6g} {g:.6g} {b:.6g}\nKs 0.5 0.5 0.5\nNs {ns:.6g}\nd 1\nillum 2\n"
+            f"Pr {look.roughness:.6g}\nPm {look.metallic:.6g}\n")
 
 
 def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
@@ -349,9 +384,10 @@ def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
         "scenes": [{"nodes": [0]}],
         "nodes": [{"mesh": 0, "name": name}],
         "meshes": [{"name": name, "primitives": [{"attributes": attrs, "indices": indices, "material": 0, "mode": 4}]}],
-        "materials": [{"name": "growcli_clay", "doubleSided": open_sheet,
-                       "pbrMetallicRoughness": {"baseColorFactor": _CLAY, "metallicFactor": 0.0,
-                                                "roughnessFactor": 0.8}}],
+        "materials": [{"name": CLAY.name, "doubleSided": open_sheet,
+                       "pbrMetallicRoughness": {"baseColorFactor": [*CLAY.base_color, 1.0],
+                                                "metallicFactor": CLAY.metallic,
+                                                "roughnessFactor": CLAY.roughness}}],
         "accessors": accessors,
         "bufferViews": views,
         "buffers": [{"byteLength": len(blob)}],
@@ -365,14 +401,14 @@ def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
     return bytes(out)
 
 
-def _export_mesh(fmt: str, V, F, attributes: dict[str, np.ndarray], uv, info: FileInfo) -> bytes:
-    """File bytes of a mesh in ``fmt`` (arguments already checked)."""
+def _export_mesh(fmt: str, V, F, attributes: dict[str, np.ndarray], uv, info: FileInfo, mtl: str = "") -> bytes:
+    """File bytes of a mesh in ``fmt`` (arguments already checked; ``mtl`` the OBJ's ``.mtl`` name)."""
     if fmt == "ply":
         return _ply_bytes(V, F, attributes, uv, info)
     if fmt == "glb":
         return _glb_bytes(V, F, attributes, uv, info)
     if fmt == "obj":
-        return _obj_bytes(V, F, uv, info)
+        return _obj_bytes(V, F, uv, info, mtl)
     import trimesh  # heavy import, only needed here
 
     mesh = trimesh.Trimesh(vertices=V, faces=F, process=False, validate=False)
@@ -413,6 +449,9 @@ def write_mesh(path, V, F, attributes: Mapping[str, np.ndarray] | None = None, *
         Units and provenance written into the file (PLY comments, OBJ comments, GLB
         ``asset.extras.growcli``).
 
+    An OBJ comes with its material, ``<stem>.mtl`` beside it (:func:`mtl_text`), named by its
+    ``mtllib`` and ``usemtl`` lines; GLB carries the same :data:`CLAY` in its ``materials``.
+
     Raises
     ------
     ValueError
@@ -422,7 +461,10 @@ def write_mesh(path, V, F, attributes: Mapping[str, np.ndarray] | None = None, *
     fmt = _mesh_format(path)
     V, F = _checked_mesh(V, F)
     attrs = _checked_attributes(attributes, len(V))
-    atomic_write_bytes(path, _export_mesh(fmt, V, F, attrs, _checked_uv(uv, len(V)), info or FileInfo()))
+    mtl = path.with_suffix(".mtl")
+    if fmt == "obj":  # first, so that no OBJ names a material file that is not there
+        atomic_write_bytes(mtl, mtl_text().encode("ascii"))
+    atomic_write_bytes(path, _export_mesh(fmt, V, F, attrs, _checked_uv(uv, len(V)), info or FileInfo(), mtl.name))
 
 
 def glb_json(path) -> dict:

@@ -9,6 +9,7 @@ a batch as one stage with a variant set.
   interpolation), the texture coordinates ``primvars:st`` (``texCoord2f[]``, indexed faceVarying, so
   faces across the seam of a wrapped map are right), and the recipe
   time of each frame is ``growcli:time``. ``doubleSided`` is true when the surface is an open sheet.
+  The mesh is bound to the material the other formats carry (:func:`bind_look`, a UsdPreviewSurface).
   A run without frame files gets its final mesh at time code 1.
 - :func:`export_batch`: one file per variant (``usd/v0017.usdc``) and a stage ``<name>.usda`` whose
   prim ``/<name>`` (kind ``component``) has a variant set ``variant`` with one variant per finished
@@ -27,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from . import io
+from .meshfile import CLAY
 
 
 class UsdUnavailable(ImportError):
@@ -69,6 +71,23 @@ def _prim_name(name: str) -> str:
     """A valid USD prim name from a run name (letters, digits, '_'; not starting with a digit)."""
     out = "".join(c if c.isalnum() or c == "_" else "_" for c in name)
     return out if out and not out[0].isdigit() else "_" + out
+
+
+def bind_look(stage, mesh_prim) -> None:
+    """:data:`growcli.meshfile.CLAY` as a ``UsdPreviewSurface`` material ``<mesh>/Looks/<name>``,
+    bound to the mesh (``MaterialBindingAPI``). Under the mesh, so that a stage referencing the
+    mesh prim (a batch's variants) brings its material along."""
+    from pxr import Gf, Sdf, UsdShade
+
+    path = mesh_prim.GetPath().AppendChild("Looks").AppendChild(CLAY.name)
+    material = UsdShade.Material.Define(stage, path)
+    shader = UsdShade.Shader.Define(stage, path.AppendChild("PreviewSurface"))
+    shader.CreateIdAttr("UsdPreviewSurface")
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*CLAY.base_color))
+    shader.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(float(CLAY.metallic))
+    shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(float(CLAY.roughness))
+    material.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
+    UsdShade.MaterialBindingAPI.Apply(mesh_prim).Bind(material)
 
 
 def _frames(run_dir: Path, manifest: dict) -> list[tuple[int, float, Path]]:
@@ -124,6 +143,7 @@ def export_run(run_dir, out_path=None) -> Path:
         root.GetPrim().SetCustomDataByKey("growcli:seed", int(manifest["seed"]))
         root.GetPrim().SetCustomDataByKey("growcli:recipe_sha256", str(manifest["recipe_sha256"]))
         mesh = UsdGeom.Mesh.Define(stage, root.GetPath().AppendChild("mesh"))
+        bind_look(stage, mesh.GetPrim())
         mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
         mesh.CreateOrientationAttr(UsdGeom.Tokens.rightHanded)
         # an open sheet is seen from both sides

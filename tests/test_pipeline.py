@@ -500,3 +500,57 @@ def test_batch_records_a_complete_command_that_regrows_the_variant_beside_the_ba
     again = out / "sheet.runs" / "v0000" / "sheet" / "sheet.ply"
     assert again.read_bytes() == (out / "sheet" / "v0000" / "sheet.ply").read_bytes()
     assert sorted(p.name for p in (out / "sheet").iterdir() if p.is_dir()) == ["v0000"]  # the batch untouched
+
+
+# ------------------------------------------------------------------------------------------------
+# One material in every format
+
+
+def test_one_material_reaches_glb_obj_and_usd(pipe, tmp_path):
+    _, d = pipe
+    glb = io.glb_json(d / "pipe.glb")["materials"][0]
+    assert glb["pbrMetallicRoughness"]["baseColorFactor"][:3] == list(io.CLAY.base_color)
+    # OBJ: its mtllib and usemtl name the .mtl beside it, which trimesh reads as the mesh's material
+    text = (d / "pipe.obj").read_text()
+    assert "mtllib pipe.mtl\n" in text and f"usemtl {io.CLAY.name}\n" in text
+    mtl = {line.split()[0]: line.split()[1:] for line in (d / "pipe.mtl").read_text().splitlines()
+           if line and not line.startswith("#")}
+    assert mtl["newmtl"] == [io.CLAY.name] and [float(x) for x in mtl["Kd"]] == list(io.CLAY.base_color)
+    assert float(mtl["Pr"][0]) == io.CLAY.roughness and float(mtl["Pm"][0]) == io.CLAY.metallic
+    assert (d / "frames" / "pipe.0001.mtl").is_file() and (d / "pipe.lod50pct.mtl").is_file()
+    material = trimesh.load(d / "pipe.obj", process=False).visual.material
+    assert material.name == io.CLAY.name
+    kd = np.asarray(material.diffuse[:3], dtype=float) / 255
+    assert np.allclose(kd, io.CLAY.base_color, atol=1 / 255)
+    # USD: a UsdPreviewSurface bound to the mesh, in the run's stage and through a batch's reference
+    pytest.importorskip("pxr")
+    from pxr import Usd, UsdGeom, UsdShade
+
+    from growcli import usd
+
+    root = tmp_path / "pipe"
+    shutil.copytree(d, root / "v0000")
+    for path, prim in ((usd.export_run(d, tmp_path / "run.usda"), "/pipe/mesh"),
+                       (usd.export_batch(root, [("v0000", 5, {})]), "/pipe/mesh")):
+        stage = Usd.Stage.Open(str(path))
+        mesh = stage.GetPrimAtPath(prim)
+        assert mesh.IsA(UsdGeom.Mesh) and mesh.HasAPI(UsdShade.MaterialBindingAPI)
+        bound, _ = UsdShade.MaterialBindingAPI(mesh).ComputeBoundMaterial()
+        assert bound, path
+        source = bound.ComputeSurfaceSource()[0]
+        assert source.GetIdAttr().Get() == "UsdPreviewSurface"
+        assert tuple(source.GetInput("diffuseColor").Get()) == pytest.approx(io.CLAY.base_color)
+        assert source.GetInput("roughness").Get() == pytest.approx(io.CLAY.roughness)
+        assert usd.validation_errors(path) == [], path
+
+
+def test_trimesh_opens_every_output_format(pipe, tmp_path):
+    """Pillow is a dependency: trimesh's textured visuals (any file with UVs) need it to copy or export."""
+    _, d = pipe
+    for path in [d / "pipe.ply", d / "pipe.obj", d / "pipe.glb", d / "pipe.lod50pct.ply"]:
+        loaded = trimesh.load(path)
+        mesh = loaded.to_mesh() if isinstance(loaded, trimesh.Scene) else loaded
+        assert len(mesh.faces) > 0 and mesh.visual.uv is not None, path
+        mesh.copy().export(tmp_path / f"again{path.suffix}")
+    io.write_mesh(tmp_path / "s.stl", *io.read_mesh(d / "pipe.ply")[:2])
+    assert len(trimesh.load(tmp_path / "s.stl").faces) > 0
