@@ -38,7 +38,7 @@ import json
 import re
 import struct
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -52,6 +52,7 @@ __all__ = [
     "CLAY",
     "FORMATS",
     "FileInfo",
+    "LOD_NAMINGS",
     "Look",
     "Y_UP_FORMATS",
     "Z_UP_TO_Y_UP",
@@ -96,10 +97,14 @@ class FileInfo:
     provenance : dict of str to str or int
         ``name``, ``recipe_sha256``, ``seed``, ``growcli`` (version), ``time``: whatever the run
         knows; written as PLY and OBJ comments and GLB ``asset.extras.growcli``.
+    node_name : str or None
+        The GLB node's and mesh's name (an engine-named LOD's ``<name>_LOD1``); ``None``: the
+        provenance's ``name``.
     """
 
     meters_per_unit: float = 1.0
     provenance: Mapping[str, Any] = field(default_factory=dict)
+    node_name: str | None = None  # GLB's node and mesh name; None: provenance ``name``
 
     def extras(self) -> dict[str, Any]:
         return {**{k: self.provenance[k] for k in sorted(self.provenance)}, "meters_per_unit": self.meters_per_unit}
@@ -377,7 +382,7 @@ def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
     indices = add(F.astype(np.uint32).ravel(), "SCALAR", _GL_UNSIGNED_INT, _GL_ELEMENT_ARRAY_BUFFER)
     from . import __version__
 
-    name = str(info.provenance.get("name", "mesh"))
+    name = info.node_name or str(info.provenance.get("name", "mesh"))
     doc = {
         "asset": {"version": "2.0", "generator": f"growcli {__version__}", "extras": {"growcli": info.extras()}},
         "scene": 0,
@@ -563,14 +568,30 @@ def frame_path(out_dir, name: str, index: int, fmt: str = "ply") -> Path:
     return Path(out_dir) / "frames" / f"{name}.{int(index):04d}.{fmt}"
 
 
-def lod_path(out_dir, name: str, ratio: float, fmt: str = "ply") -> Path:
-    """Path of the LOD keeping ``ratio`` of the faces: ``out_dir/<name>.lod25pct.ply`` for 0.25.
+#: LOD file names (``output.lod_names``): ``engine`` ``<name>_LOD1.glb`` ... (Unreal and Unity group
+#: ``_LOD0 .. _LODn`` into one asset; the final ``<name>.glb`` is LOD 0), ``percent``
+#: ``<name>.lod25pct.glb`` (no sequence tool reads it as a frame).
+LOD_NAMINGS = ("engine", "percent")
 
-    The share is written in percent (up to 6 significant digits) followed by letters, so that no
-    sequence tool (fileseq, Houdini, Blender) reads a LOD as a frame of the ``<name>`` sequence.
+
+def lod_path(out_dir, name: str, ratio: float, fmt: str = "ply", *, level: int | None = None,
+             naming: str = "percent") -> Path:
+    """Path of the LOD keeping ``ratio`` of the faces.
+
+    ``percent``: ``out_dir/<name>.lod25pct.ply`` for 0.25; the share is written in percent (up to 6
+    significant digits) followed by letters, so that no sequence tool (fileseq, Houdini, Blender)
+    reads a LOD as a frame of the ``<name>`` sequence. ``engine``: ``out_dir/<name>_LOD<level>.ply``
+    (``level`` 1 for the finest LOD), the suffix game engines import as a LOD group; fileseq and
+    Houdini do read those as a numbered sequence ``<name>_LOD#``.
     """
     if fmt not in FORMATS:
         raise ValueError(f"unknown mesh format {fmt!r} (expected one of {', '.join(FORMATS)})")
+    if naming == "engine":
+        if level is None or level < 1:
+            raise ValueError(f"an engine LOD name needs a level >= 1, got {level!r}")
+        return Path(out_dir) / f"{name}_LOD{level}.{fmt}"
+    if naming != "percent":
+        raise ValueError(f"unknown LOD naming {naming!r} (expected one of {', '.join(LOD_NAMINGS)})")
     return Path(out_dir) / f"{name}.lod{float(ratio) * 100:.6g}pct.{fmt}"
 
 
@@ -592,7 +613,7 @@ def _carried_u(F: np.ndarray, uv: np.ndarray, owner: np.ndarray, n_lod: int) -> 
 
 
 def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[str, np.ndarray] | None = None,
-               *, uv=None, info: FileInfo | None = None) -> list[Path]:
+               *, uv=None, info: FileInfo | None = None, naming: str = "percent") -> list[Path]:
     """Simplified versions of a mesh (quadric decimation by fast-simplification), with its attributes.
 
     Parameters
@@ -614,6 +635,10 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
         (the decimation's vertex map), ``u`` taken across the seam the short way and without the
         poles (:func:`_carried_u`); written as :func:`write_mesh` writes them (:func:`unwrap_seam`).
     info : FileInfo, optional
+    naming : str
+        ``percent`` or ``engine`` (:func:`lod_path`; the levels rank the ratios, largest first). An
+        engine-named GLB's node and mesh are named after the file (``<name>_LOD1``), as Unity's LOD
+        groups read them.
 
     Returns
     -------
@@ -629,12 +654,13 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
     for fmt in formats:
         if fmt not in FORMATS:
             raise ValueError(f"unknown mesh format {fmt!r} (expected one of {', '.join(FORMATS)})")
-    names = [lod_path(out_dir, name, r).name for r in ratios]
+    ratios = [float(r) for r in ratios]
+    levels = {r: 1 + sorted(ratios, reverse=True).index(r) for r in ratios}
+    names = [lod_path(out_dir, name, r, level=levels[r], naming=naming).name for r in ratios]
     if len(set(names)) != len(names):
         raise ValueError(f"LOD ratios {list(ratios)} give the same file name twice")
     written: list[Path] = []
     for ratio in ratios:
-        ratio = float(ratio)
         if not 0.0 < ratio < 1.0:
             raise ValueError(f"LOD ratio must be in (0, 1), got {ratio!r}")
         P, T = np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.int32)
@@ -651,9 +677,12 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
         lod_attrs = {k: carried(x)[:, 0] for k, x in attrs.items()}
         lod_uv = None if uv is None else np.stack([_carried_u(F, uv, owner, len(Vs)), carried(uv[:, 1])[:, 0]],
                                                     axis=1)
+        lod_info = info or FileInfo()
+        if naming == "engine":
+            lod_info = replace(lod_info, node_name=f"{name}_LOD{levels[ratio]}")
         for fmt in formats:
-            path = lod_path(out_dir, name, ratio, fmt)
+            path = lod_path(out_dir, name, ratio, fmt, level=levels[ratio], naming=naming)
             write_mesh(path, np.asarray(Vs, dtype=np.float64), np.asarray(Fs, dtype=np.int64), lod_attrs,
-                       uv=lod_uv, info=info)
+                       uv=lod_uv, info=lod_info)
             written.append(path)
     return written

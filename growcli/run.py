@@ -6,8 +6,9 @@ remesh) -> events -> rules (:mod:`growcli.rules`) -> frames. Every frame writes 
 continues a killed run and ends byte-identical to an uninterrupted one.
 
 Layout of ``DIR/<name>/``: ``manifest.json``, ``<name>.<fmt>`` (final mesh per format),
-``<name>.lod25pct.<fmt>``, ``<name>.png`` (preview), ``frames/<name>.0001.<fmt>`` ... (every
-format), ``checkpoint.npz``. A fresh run into a folder that holds an earlier run first moves that run
+``<name>_LOD1.<fmt>`` (``output.lod_names``), ``<name>.png`` (preview), ``frames/<name>.0001.<fmt>``
+... (every format), ``checkpoint.npz`` (``output.final_only``: no frames, and the checkpoint removed
+at success). Every written mesh is moved to its ``output.pivot`` (:mod:`growcli.pivot`). A fresh run into a folder that holds an earlier run first moves that run
 to ``DIR/<name>.previous/`` (replacing an older one there), so nothing is lost by accident; a folder
 there that is not an earlier run of that recipe is never touched (the run refuses to start).
 
@@ -42,6 +43,7 @@ from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
 from .mesh import MeshError, edge_lengths
 from .options import RunOptions
+from .pivot import pivot_offset
 from .signals import Interrupted, StopRequests, exit_code, interrupt_behind
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
@@ -360,6 +362,8 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
     t = recipe.time
     frame_steps = t.frame_steps()
     wanted = set(args.frames) if args.frames else set(range(1, len(frame_steps) + 1))
+    if recipe.output.final_only:  # the final asset only (the checkpoints are still kept until success)
+        wanted = set()
     manifest_path = out_dir / "manifest.json"
     if args.resume:
         surf, tools, rng, start, manifest, derivation, rule_log, since, warnings = _resume(
@@ -445,6 +449,8 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
         rules_extra = {} if engine is None else {"derivation": rule_log, "tips": sum(s.enabled for s in tools.spots)}
         manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
+        if recipe.output.final_only:  # nothing is left to resume: the folder holds the asset only
+            (out_dir / CHECKPOINT).unlink(missing_ok=True)
     except KeyboardInterrupt as e:  # the checkpoint on disk is this step's, or the last frame's
         what = signal.Signals(getattr(e, "signum", signal.SIGINT)).name
         manifest.interrupt(f"{what} at step {k} of {t.n_steps}; resume with --resume")
@@ -656,8 +662,9 @@ def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, wr
     attrs = vertex_attributes(surf, tools, recipe.output.attributes, time_)
     uv, info = surface_uv(recipe, surf), file_info(recipe, time_)
     paths = [io.frame_path(out_dir, recipe.name, index, fmt) for fmt in recipe.output.formats]
+    V = surf.V + pivot_offset(surf.V, recipe.output.pivot)
     for path in paths:
-        io.write_mesh(path, surf.V, surf.F, attrs, uv=uv, info=info)
+        io.write_mesh(path, V, surf.F, attrs, uv=uv, info=info)
     path = paths[0]
     extra = {"files": paths} if len(paths) > 1 else {}
     pv = recipe.output.preview
@@ -683,15 +690,16 @@ def _write_outputs(recipe, out_dir, surf, tools, time_: float) -> tuple[Path, di
     out = recipe.output
     attrs = vertex_attributes(surf, tools, out.attributes, time_)
     uv, info = surface_uv(recipe, surf), file_info(recipe, time_)
+    V = surf.V + pivot_offset(surf.V, out.pivot)  # the LODs share the final mesh's offset
     paths = []
     for fmt in out.formats:
         p = out_dir / f"{recipe.name}.{fmt}"
-        io.write_mesh(p, surf.V, surf.F, attrs, uv=uv, info=info)
+        io.write_mesh(p, V, surf.F, attrs, uv=uv, info=info)
         paths.append(p)
     extra = {"outputs": paths, "vertices": len(surf.V), "faces": len(surf.F)}
     if out.lod:
-        extra["lods"] = io.write_lods(out_dir, recipe.name, surf.V, surf.F, out.lod, out.formats, attrs, uv=uv,
-                                      info=info)
+        extra["lods"] = io.write_lods(out_dir, recipe.name, V, surf.F, out.lod, out.formats, attrs, uv=uv,
+                                      info=info, naming=out.lod_names)
     if out.preview.enabled:
         from .preview import blade_faces, render, write_image
 

@@ -32,7 +32,7 @@ material: {{thickness: 0.03, pressure: 0.01}}
 time: {{duration: 0.8, step: 0.2, frames: {{every: 0.4}}}}
 tools:
   - spot: {{name: tip, at: {{apex: [0, 0, 1]}}, radius: 0.9, kernel: smooth, growth: {{d1: 1.6, d2: 1.6}}}}
-output: {{formats: [ply, obj, glb], attributes: [age, growth], lod: [0.5], meters_per_unit: {MPU}}}
+output: {{formats: [ply, obj, glb], attributes: [age, growth], lod: [0.5], lod_names: percent, meters_per_unit: {MPU}}}
 """
 
 # Uniform isotropic growth: the shape only scales, so the initial point each vertex came from is
@@ -554,3 +554,88 @@ def test_trimesh_opens_every_output_format(pipe, tmp_path):
         mesh.copy().export(tmp_path / f"again{path.suffix}")
     io.write_mesh(tmp_path / "s.stl", *io.read_mesh(d / "pipe.ply")[:2])
     assert len(trimesh.load(tmp_path / "s.stl").faces) > 0
+
+
+# ------------------------------------------------------------------------------------------------
+# output.final_only, output.lod_names, output.pivot
+
+SMALL = """\
+name: small
+seed: 2
+mesh: {shape: icosphere, radius: 1.0, edge: 0.5}
+material: {thickness: 0.03, pressure: 0.01}
+time: {duration: 0.4, step: 0.2, frames: {every: 0.2}}
+tools:
+  - spot: {name: tip, at: {apex: [0, 0, 1]}, radius: 0.9, kernel: smooth, growth: {d1: 1.5, d2: 1.5}}
+output: {formats: [ply, glb], lod: [0.25, 0.5], final_only: true, pivot: base}
+"""
+
+
+def test_final_only_engine_lod_names_and_the_base_pivot(tmp_path):
+    recipe = write(tmp_path, SMALL, "small.yaml")
+    assert run(recipe, tmp_path / "out") == 0
+    d = tmp_path / "out" / "small"
+    # the asset only: no frames, no checkpoint; LOD1 the finer (0.5), LOD2 the coarser (0.25)
+    assert sorted(p.name for p in d.iterdir()) == ["manifest.json", "small.glb", "small.ply", "small_LOD1.glb",
+                                                   "small_LOD1.ply", "small_LOD2.glb", "small_LOD2.ply"]
+    m = json.loads((d / "manifest.json").read_text())
+    assert m["status"] == "done" and m["frames"] == [] and io.validate_manifest(m) == []
+    faces = {k: len(io.read_mesh(d / f"small{k}.ply")[1]) for k in ("", "_LOD1", "_LOD2")}
+    assert faces[""] > faces["_LOD1"] > faces["_LOD2"]
+    assert io.glb_json(d / "small_LOD1.glb")["nodes"][0]["name"] == "small_LOD1"  # Unity reads node names
+    # base: the lowest point at z = 0, x and y centred on the base; the LODs share the final mesh's
+    # offset (an engine swaps them in place), so theirs is within the decimation's movement of it
+    for stem, tol in (("small", 1e-6), ("small_LOD1", 0.02), ("small_LOD2", 0.02)):
+        V = io.read_mesh(d / f"{stem}.ply")[0]
+        assert V[:, 2].min() == pytest.approx(0.0, abs=tol * np.ptp(V[:, 2])), stem
+        base = V[V[:, 2] <= V[:, 2].min() + 0.05 * np.ptp(V[:, 2])]
+        assert np.abs(base[:, :2].mean(axis=0)).max() < 0.1, stem
+    Vg = io.read_mesh(d / "small.glb")[0]
+    assert np.allclose(Vg, io.read_mesh(d / "small.ply")[0], atol=1e-5)
+    # against the same run at the origin: one translation, the shape unchanged
+    origin = write(tmp_path, SMALL.replace("pivot: base", "pivot: origin"), "small2.yaml")
+    assert run(origin, tmp_path / "o2") == 0
+    V0, V1 = io.read_mesh(tmp_path / "o2" / "small" / "small.ply")[0], io.read_mesh(d / "small.ply")[0]
+    shift = V1 - V0
+    assert np.ptp(shift, axis=0).max() < 1e-5 and shift[0, 2] == pytest.approx(-V0[:, 2].min(), abs=1e-5)
+
+
+def test_the_pivot_default_is_base_with_rules_and_origin_otherwise():
+    from growcli import recipe as rc
+
+    assert rc.load_recipe(ROOT / "recipes" / "plant.yaml").output.pivot == "base"
+    assert rc.load_recipe(ROOT / "recipes" / "demo.yaml").output.pivot == "origin"
+    plant = rc.load_recipe(ROOT / "recipes" / "plant.yaml", overrides=["output.pivot=centroid"])
+    assert plant.output.pivot == "centroid" and plant.resolved()["output"]["pivot"] == "centroid"
+
+
+def test_percent_lod_names_are_not_read_as_a_sequence_and_engine_names_are_levels(tmp_path):
+    assert io.lod_path(tmp_path, "a", 0.25, "glb").name == "a.lod25pct.glb"
+    assert io.lod_path(tmp_path, "a", 0.25, "glb", level=2, naming="engine").name == "a_LOD2.glb"
+    with pytest.raises(ValueError, match="level"):
+        io.lod_path(tmp_path, "a", 0.25, "glb", naming="engine")
+
+
+BLENDER_OBJ_CHECK = """\
+import bpy, json, sys
+bpy.ops.wm.read_factory_settings(use_empty=True)
+bpy.ops.wm.obj_import(filepath=sys.argv[-1])
+(ob,) = bpy.context.scene.objects
+m = ob.material_slots[0].material
+bsdf = [n for n in m.node_tree.nodes if n.type == "BSDF_PRINCIPLED"][0]
+print("RESULT " + json.dumps({"name": m.name, "color": list(bsdf.inputs["Base Color"].default_value)[:3],
+      "roughness": bsdf.inputs["Roughness"].default_value, "metallic": bsdf.inputs["Metallic"].default_value,
+      "uv_layers": len(ob.data.uv_layers)}))
+"""
+
+
+@pytest.mark.skipif(shutil.which("blender") is None, reason="Blender is not installed")
+def test_blender_imports_the_obj_with_its_material(pipe):
+    _, d = pipe
+    p = subprocess.run(["blender", "-b", "--factory-startup", "--python-expr", BLENDER_OBJ_CHECK, "--",
+                        str(d / "pipe.obj")], capture_output=True, text=True, timeout=300)
+    (line,) = [x for x in p.stdout.splitlines() if x.startswith("RESULT ")]
+    got = json.loads(line[len("RESULT "):])
+    assert got["name"] == io.CLAY.name and got["uv_layers"] == 1
+    assert got["color"] == pytest.approx(list(io.CLAY.base_color), abs=1e-3)
+    assert got["roughness"] == pytest.approx(io.CLAY.roughness, abs=1e-3) and got["metallic"] == pytest.approx(0.0)

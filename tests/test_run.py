@@ -55,7 +55,7 @@ def finished(tmp_path_factory):
 
 def test_run_writes_every_promised_file(finished):
     _, d = finished
-    for name in ["manifest.json", "tiny.ply", "tiny.obj", "tiny.glb", "tiny.stl", "tiny.png", "tiny.lod50pct.ply",
+    for name in ["manifest.json", "tiny.ply", "tiny.obj", "tiny.glb", "tiny.stl", "tiny.png", "tiny_LOD1.ply",
                  "frames/tiny.0001.ply", "frames/tiny.0002.ply", "checkpoint.npz"]:
         assert (d / name).is_file(), name
     V, F, attrs = io.read_mesh(d / "tiny.ply")

@@ -218,6 +218,9 @@ class Output(_Model):
     formats: Annotated[list[Literal[FORMATS]], Field(min_length=1)] = ["ply"]  # type: ignore[valid-type]
     attributes: list[Literal["growth", "strain", "age", "rest_ratio"]] = []
     lod: list[Annotated[float, Field(gt=0, lt=1)]] = []  # kept faces: the LOD builder keeps at least one
+    lod_names: Literal["engine", "percent"] = "engine"  # NAME_LOD1.glb (Unreal, Unity) or NAME.lod25pct.glb
+    final_only: bool = False  # the final asset only: no frames/, the checkpoint removed at success
+    pivot: Literal["base", "centroid", "origin"] | None = None  # None: base with rules, origin otherwise
     # metres per recipe length unit (docs/manifest.md, "Axes and units"): GLB is scaled to metres,
     # USD records it as metersPerUnit, the other formats as a comment
     meters_per_unit: Scale = 1.0
@@ -430,6 +433,8 @@ class Recipe(_Model):
             self.remesh.edge = self.mesh.edge
         if self.contact.distance is None:
             self.contact.distance = 0.5 * self.mesh.edge
+        if self.output.pivot is None:  # a grown plant stands on its base; anything else stays where it grew
+            self.output.pivot = "base" if self.rules is not None else "origin"
         return self
 
     @model_validator(mode="after")
