@@ -1,4 +1,5 @@
-# Every target installs into .venv on first use, so a fresh clone needs nothing else.
+# Every target installs into .venv on first use, so a fresh clone needs only Python 3.11; `make test`
+# also needs node and npm, for the glTF validator it installs into .tools/ (no other target does).
 PY ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
@@ -17,9 +18,7 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
 install: $(STAMP)
 
-# The validator is an order-only prerequisite: installed with the stamp, and again if .tools/ is
-# removed or the pinned version changes, without redoing the Python install.
-$(STAMP): pyproject.toml | $(GLTF_VALIDATOR)
+$(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
@@ -29,7 +28,9 @@ $(GLTF_VALIDATOR):
 	npm install --silent --no-audit --no-fund --prefix $(TOOLS) gltf-validator@$(GLTF_VALIDATOR_VERSION)
 	touch $(GLTF_VALIDATOR)
 
-test: $(STAMP)
+# The validator is a prerequisite of the tests only: installed on the first `make test`, and again
+# if .tools/ is removed or the pinned version changes, without redoing the Python install.
+test: $(STAMP) $(GLTF_VALIDATOR)
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)

@@ -639,3 +639,35 @@ def test_blender_imports_the_obj_with_its_material(pipe):
     assert got["name"] == io.CLAY.name and got["uv_layers"] == 1
     assert got["color"] == pytest.approx(list(io.CLAY.base_color), abs=1e-3)
     assert got["roughness"] == pytest.approx(io.CLAY.roughness, abs=1e-3) and got["metallic"] == pytest.approx(0.0)
+
+
+# ------------------------------------------------------------------------------------------------
+# The Makefile: a newcomer's `make demo` needs Python only
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
+@pytest.mark.parametrize("target", ["install", "demo", "bench"])
+def test_make_targets_other_than_test_need_no_npm(tmp_path, target):
+    """A dry run from a fresh clone (no .venv, no .tools) with no npm or node on PATH: the steps
+    are the Python install and the target's own, and none calls npm."""
+    for name in ("Makefile", "pyproject.toml"):
+        shutil.copy(ROOT / name, tmp_path / name)
+    p = subprocess.run([shutil.which("make"), "-n", target], cwd=tmp_path, capture_output=True, text=True,
+                       env={"PATH": str(tmp_path / "empty")}, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert "pip install" in p.stdout and "npm" not in p.stdout and "node" not in p.stdout
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
+def test_make_test_installs_and_runs_the_gltf_validator(tmp_path):
+    for name in ("Makefile", "pyproject.toml"):
+        shutil.copy(ROOT / name, tmp_path / name)
+    p = subprocess.run([shutil.which("make"), "-n", "test"], cwd=tmp_path, capture_output=True, text=True,
+                       env={"PATH": str(tmp_path / "empty")}, timeout=60)
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    npm = [i for i, x in enumerate(lines) if x.startswith("npm install") and "gltf-validator@" in x]
+    pytest_run = [i for i, x in enumerate(lines) if "-m pytest" in x]
+    assert npm and pytest_run and npm[0] < pytest_run[0]
+    # and the tests use it: test_every_glb_passes_the_khronos_validator fails without .tools/
+    assert VALIDATOR.relative_to(ROOT).parts[0] == ".tools"
