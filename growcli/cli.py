@@ -112,6 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--size", type=int, default=512, metavar="PIXELS", help="width and height (default: 512)")
     d.add_argument("--frames", action="store_true", help="for a run folder, also render every frame's mesh")
     d.add_argument("--attribute", default=None, metavar="NAME", help="colour by this per-vertex attribute (PLY, GLB)")
+    d.add_argument("--views", default=None, metavar="LIST",
+                   help="front, side, top, three_quarter and/or turntable[:N], comma-separated: one view's picture, "
+                        "or a labelled sheet NAME.views.png of several")
 
     b = sub.add_parser("batch", help="grow many variants of a recipe (seeds x its sweep: section)")
     b.add_argument("recipe", metavar="RECIPE")

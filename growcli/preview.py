@@ -37,7 +37,7 @@ from .io import Manifest, atomic_write, read_mesh
 from .fields import LEAF
 from .mesh import MeshError, face_normals, vertex_normals
 
-__all__ = ["BACKGROUND", "IMAGE_FORMATS", "render", "render_command", "write_image"]
+__all__ = ["BACKGROUND", "IMAGE_FORMATS", "VIEWS", "parse_views", "render", "render_command", "write_image"]
 
 IMAGE_FORMATS = ("png", "exr")
 #: Linear RGB of the background (about 46% grey once sRGB-encoded).
@@ -88,22 +88,25 @@ def _colormap(t: np.ndarray) -> np.ndarray:
 _VIRIDIS_LINEAR = _colormap(np.linspace(0.0, 1.0, 65))
 
 
-def _camera(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eye position ``(3,)`` and world-to-camera rotation ``(3, 3)`` (rows: right, up, forward)."""
+def _camera(V: np.ndarray, azimuth: float = _AZIMUTH, elevation: float = _ELEVATION) -> tuple[np.ndarray, np.ndarray]:
+    """Eye position ``(3,)`` and world-to-camera rotation ``(3, 3)`` (rows: right, up, forward) for
+    an eye in the direction ``(azimuth, elevation)`` (radians) from the box centre."""
     lo, hi = V.min(axis=0), V.max(axis=0)
     centre = 0.5 * (lo + hi)
     radius = float(np.sqrt(((V - centre) ** 2).sum(axis=1).max()))
     if not radius > 0.0:  # every vertex at one point: any scale frames it
         radius = 1.0
     to_eye = np.array([
-        math.cos(_ELEVATION) * math.cos(_AZIMUTH),
-        math.cos(_ELEVATION) * math.sin(_AZIMUTH),
-        math.sin(_ELEVATION),
+        math.cos(elevation) * math.cos(azimuth),
+        math.cos(elevation) * math.sin(azimuth),
+        math.sin(elevation),
     ])  # fmt: skip
     eye = centre + to_eye * (_MARGIN * radius / math.sin(0.5 * _FOV))
     forward = -to_eye
     right = np.cross(forward, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
+    norm = float(np.linalg.norm(right))
+    # looking straight down (the top view) forward x z vanishes: its limit, so +y is up on screen
+    right = right / norm if norm > 1e-9 else np.array([-math.sin(azimuth), math.cos(azimuth), 0.0])
     up = np.cross(right, forward)
     return eye, np.stack([right, up, forward])
 
@@ -218,7 +221,8 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.where(n > 0.0, n, 1.0)
 
 
-def render(V, F, *, size: int = 512, attribute=None, supersample: int = 3, sheets=None) -> np.ndarray:
+def render(V, F, *, size: int = 512, attribute=None, supersample: int = 3, sheets=None,
+           view: tuple[float, float] | None = None) -> np.ndarray:
     """Shaded preview picture of a triangle mesh (see the module notes for camera and light).
 
     Parameters
@@ -235,6 +239,9 @@ def render(V, F, *, size: int = 512, attribute=None, supersample: int = 3, sheet
         Samples per pixel along each axis, 1 to 4.
     sheets : (m,) bool, optional
         Faces with two outer sides (leaf blades): their back side is coloured like the front.
+    view : (azimuth, elevation) in degrees, optional
+        Where the eye is seen from the box centre (:data:`VIEWS`); default the three-quarter view
+        ``(-45, 30)``. The lights stay fixed to the camera.
 
     Returns
     -------
@@ -270,7 +277,7 @@ def render(V, F, *, size: int = 512, attribute=None, supersample: int = 3, sheet
     res = size * ss
 
     # Project. The camera is outside the bounding sphere, so every vertex is in front of it.
-    eye, R = _camera(V)
+    eye, R = _camera(V) if view is None else _camera(V, math.radians(view[0]), math.radians(view[1]))
     C = (V - eye) @ R.T  # camera coordinates: right, up, forward (depth)
     IZ = 1.0 / C[:, 2]
     scale = 0.5 * res / math.tan(0.5 * _FOV)
@@ -428,6 +435,67 @@ def _plan(args) -> list[tuple[Path, Path]]:
     return list(dict.fromkeys(pairs))  # the same mesh named twice is rendered once
 
 
+# --------------------------------------------------------------------------------------------------
+# Views (``--views``)
+# --------------------------------------------------------------------------------------------------
+
+#: Named views: (azimuth, elevation) in degrees of the eye seen from the box centre, azimuth from
+#: ``+x`` towards ``+y``: ``front`` from ``-y`` (Blender's front view), ``side`` from ``+x`` (its
+#: right view), ``top`` from ``+z`` (``+y`` up on screen), ``three_quarter`` the default picture's.
+VIEWS = {"front": (-90.0, 0.0), "side": (0.0, 0.0), "top": (-90.0, 90.0), "three_quarter": (-45.0, 30.0)}
+#: ``turntable[:N]``: N azimuths (default 8) a full turn apart from the front, at this elevation.
+TURNTABLE = "turntable"
+TURNTABLE_STEPS, TURNTABLE_ELEVATION, MAX_TURNTABLE = 8, 20.0, 72
+
+
+def parse_views(spec: str) -> list[list[tuple[str, float, float]]]:
+    """``front,side,top,three_quarter,turntable:12`` as rows of ``(label, azimuth, elevation)``: the
+    named views in one row, in the order given, and a turntable's azimuths in a row of their own.
+
+    Raises
+    ------
+    ValueError
+        An unknown name (with the closest known one), a repeated one, or a bad turntable count.
+    """
+    from .recipe.messages import did_you_mean
+
+    named: list[tuple[str, float, float]] = []
+    turn: list[tuple[str, float, float]] = []
+    names = [x.strip() for x in spec.split(",")]
+    for name in names:
+        base, _, count = name.partition(":")
+        if base == TURNTABLE:
+            try:
+                n = int(count) if count else TURNTABLE_STEPS
+            except ValueError:
+                raise ValueError(f"{name!r}: expected turntable or turntable:N with N a whole number") from None
+            if not 2 <= n <= MAX_TURNTABLE or turn:
+                raise ValueError(f"{name!r}: expected one turntable of 2 to {MAX_TURNTABLE} azimuths")
+            turn = [(f"az {a:g}", a, TURNTABLE_ELEVATION)
+                    for a in (round(VIEWS["front"][0] + 360.0 * k / n, 6) for k in range(n))]
+        elif name in VIEWS:
+            if any(v[0] == name for v in named):
+                raise ValueError(f"{name!r} is listed twice")
+            named.append((name, *VIEWS[name]))
+        else:
+            known = [*VIEWS, TURNTABLE]
+            raise ValueError(f"unknown view {name!r} ({did_you_mean(name, known)}expected one of: {', '.join(known)})")
+    return [row for row in (named, turn) if row]
+
+
+def _views_sheet(path: Path, V, F, views, size: int, values, sheets) -> None:
+    """Every view of the mesh, labelled, on one PNG (:func:`growcli.sheet.write_sheet`)."""
+    from .sheet import Cell, write_sheet
+
+    cells = []
+    for r, row in enumerate(views):
+        for c, (label, az, el) in enumerate(row):
+            rgba = render(V, F, size=size, attribute=values, sheets=sheets, view=(az, el))
+            pic = np.rint(linear_to_srgb(np.clip(rgba[..., :3], 0, 1)) * 255).astype(np.uint8)
+            cells.append(Cell(r, c, label, f"az {az:g} el {el:g}", (f"{az:g}", f"{el:g}"), pic))
+    write_sheet(cells, path, tile=size)
+
+
 def blade_faces(fields, F) -> np.ndarray | None:
     """``(m,) bool`` the faces on leaf blades (a ``leaf_id`` field or attribute above 0), or None."""
     lid = fields.get(LEAF)
@@ -436,13 +504,29 @@ def blade_faces(fields, F) -> np.ndarray | None:
     return np.rint(np.asarray(lid, dtype=np.float64))[np.asarray(F)].max(axis=1) > 0
 
 
+def _view_pairs(args, pairs: list[tuple[Path, Path]], views) -> list[tuple[Path, Path]]:
+    """The pictures of ``--views``: one view is ``<stem>.<view>.<format>``, several a sheet
+    ``<stem>.views.png`` (a PNG: the sheet's labels are 8-bit), unless ``-o`` names the file."""
+    many = len(views) > 1 or len(views[0]) > 1
+    named = args.output is not None and Path(args.output).suffix.lower().lstrip(".") in IMAGE_FORMATS
+    if many and (args.format == "exr" or (named and Path(args.output).suffix.lower() != ".png")):
+        raise _InputError("--views with several views writes a PNG sheet (no --format exr)")
+    if named:
+        return pairs
+    tag = "views" if many else views[0][0][0]
+    return [(m, image.with_name(f"{m.stem}.{tag}{'.png' if many else image.suffix}")) for m, image in pairs]
+
+
 def render_command(args) -> int:
     """``growcli render MESH_OR_DIR... [-o OUT] [--size N] [--format png|exr] [--frames]
-    [--attribute NAME]``.
+    [--attribute NAME] [--views front,side,top,three_quarter,turntable[:N]]``.
 
     A mesh file gives ``<stem>.<format>`` next to it; a run folder gives its final mesh's picture
     and, with ``--frames``, one per frame. ``-o`` puts the pictures in the folder ``OUT`` instead,
-    or names the picture when there is one (``-o shot.png``). Written paths are printed on stdout.
+    or names the picture when there is one (``-o shot.png``). ``--views`` renders from the named
+    sides (:data:`VIEWS`): one view gives ``<stem>.<view>.<format>``, several one labelled sheet
+    ``<stem>.views.png`` (each view a ``--size`` tile; a turntable's azimuths in a row of their
+    own). Written paths are printed on stdout.
 
     Returns
     -------
@@ -450,8 +534,16 @@ def render_command(args) -> int:
         0 when every picture was written; 2 for a bad target or option, a file that is not a
         readable mesh or a picture that cannot be written (the others are still rendered).
     """
+    views = None
     try:
+        if getattr(args, "views", None) is not None:
+            try:
+                views = parse_views(args.views)
+            except ValueError as exc:
+                raise _InputError(f"--views {args.views}: {exc}") from None
         pairs = _plan(args)
+        if views is not None:
+            pairs = _view_pairs(args, pairs, views)
     except _InputError as exc:
         print(f"growcli render: {exc}", file=sys.stderr)
         return 2
@@ -465,7 +557,12 @@ def render_command(args) -> int:
                     have = ", ".join(attributes) or "none"
                     raise _InputError(f"{mesh}: no attribute {args.attribute!r} (the file has: {have})")
                 values = attributes[args.attribute]
-            write_image(image, render(V, F, size=args.size, attribute=values, sheets=blade_faces(attributes, F)))
+            sheets = blade_faces(attributes, F)
+            if views is not None and (len(views) > 1 or len(views[0]) > 1):
+                _views_sheet(image, V, F, views, args.size, values, sheets)
+            else:
+                view = None if views is None else views[0][0][1:]
+                write_image(image, render(V, F, size=args.size, attribute=values, sheets=sheets, view=view))
         except (FileNotFoundError, MeshError, _InputError) as exc:
             print(f"growcli render: {exc}", file=sys.stderr)
             failed = True

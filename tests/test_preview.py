@@ -303,3 +303,71 @@ def test_render_invalid_manifest_exit_2(run_dir, capsys):
     (run_dir / "manifest.json").write_text('{"status": "done"}')
     assert main(["render", str(run_dir)]) == 2
     assert "invalid manifest" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------------------------------
+# Views (`--views`)
+# --------------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def brick():
+    """A box 3 long (x), 1 deep (y), 2 tall (z), with a bump on its +x end's top (which side is which)."""
+    import trimesh
+
+    box = trimesh.creation.box(extents=[3.0, 1.0, 2.0]).subdivide().subdivide()
+    return np.asarray(box.vertices, dtype=np.float64), np.asarray(box.faces, dtype=np.int64)
+
+
+def extent(img) -> tuple[int, int]:
+    top, bottom, left, right = bbox(object_mask(img))
+    return bottom - top + 1, right - left + 1  # (height, width)
+
+
+@pytest.mark.parametrize("view, ratio", [("front", 3 / 2), ("side", 1 / 2), ("top", 3 / 1)])
+def test_each_view_looks_from_its_side(brick, view, ratio):
+    """Width over height of the box's silhouette: front (from -y) 3 by 2, side (from +x) 1 by 2,
+    top (from +z, +y up on screen) 3 by 1; perspective makes the near face a little larger."""
+    h, w = extent(preview.render(*brick, size=SIZE, view=preview.VIEWS[view]))
+    assert w / h == pytest.approx(ratio, rel=0.12), (view, h, w)
+
+
+def test_the_top_view_has_plus_y_up_and_the_front_view_plus_x_right():
+    # a single triangle at +x +y, seen from the top: upper right of the picture
+    V = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.9, 0.9, 0.05]])
+    F = np.array([[0, 1, 2], [1, 2, 3]])
+    mask = object_mask(preview.render(V, F, size=SIZE, view=preview.VIEWS["top"]))
+    rows, cols = np.nonzero(mask)
+    corner = np.argmax(cols - rows)  # the pixel furthest right and up
+    assert cols[corner] > SIZE / 2 and rows[corner] < SIZE / 2
+    mask = object_mask(preview.render(V, F, size=SIZE, view=preview.VIEWS["front"]))
+    rows, cols = np.nonzero(mask)
+    assert cols.max() - cols.min() > 0.5 * SIZE  # the triangle spans x: wide from the front
+
+
+def test_parse_views_rows_and_errors():
+    rows = preview.parse_views("top,front,turntable:4")
+    assert [v[0] for v in rows[0]] == ["top", "front"] and [v[1] for v in rows[1]] == [-90, 0, 90, 180]
+    assert len(preview.parse_views("turntable")[0]) == preview.TURNTABLE_STEPS
+    for spec, message in [("fron", "did you mean 'front'"), ("top,top", "twice"), ("turntable:1", "2 to"),
+                          ("turntable:x", "whole number"), ("side,turntable,turntable", "one turntable")]:
+        with pytest.raises(ValueError, match=message):
+            preview.parse_views(spec)
+
+
+def test_render_views_writes_one_labelled_sheet(tmp_path, brick, capsys):
+    gio.write_mesh(tmp_path / "brick.ply", *brick)
+    argv = ["render", str(tmp_path / "brick.ply"), "--size", "48", "--views", "front,side,top,three_quarter,turntable:6"]
+    assert main(argv) == 0
+    sheet = tmp_path / "brick.views.png"
+    assert capsys.readouterr().out.split() == [str(sheet)]
+    spec, px = read_image(sheet)
+    assert (spec.width, spec.height) == (6 * (48 + 8), 2 * (48 + 28 + 8))  # named views, then the turntable row
+    tiles = [px[4 + r * 84:4 + r * 84 + 48, 4 + c * 56:4 + c * 56 + 48] for r, c in [(0, 0), (0, 1), (0, 2), (1, 1)]]
+    for a in range(len(tiles)):
+        for b in range(a):
+            assert np.abs(tiles[a] - tiles[b]).mean() > 0.01, (a, b)  # different sides (pixels in [0, 1])
+    assert main(["render", str(tmp_path / "brick.ply"), "--size", "48", "--views", "top"]) == 0
+    assert read_image(tmp_path / "brick.top.png")[0].width == 48  # one view: a plain picture
+    assert main(argv + ["--format", "exr"]) == 2
+    assert "PNG sheet" in capsys.readouterr().err

@@ -10,7 +10,7 @@ from pydantic import (
     ValidationError,
 )
 
-from .messages import _did_you_mean
+from .messages import did_you_mean
 from .schema import Event, Production, event_action
 from .sections import _STEP_TOL, OPEN_SHAPES, Material, Mesh, Time
 from .tool_schema import TOOL_KINDS, Spot, Tool, Window, tool_body
@@ -106,7 +106,7 @@ def _cross_checks(tree: _Tree, ctx: dict) -> list[Diagnostic]:
                 out.append(tree.diag(tpath, f"tool {name!r} no longer exists at t={ev.at:g}: {gone[name]}"))
             else:
                 known = ", ".join(alive) or "none"
-                message = f"unknown tool {name!r} ({_did_you_mean(name, alive)}tools at t={ev.at:g}: {known})"
+                message = f"unknown tool {name!r} ({did_you_mean(name, alive)}tools at t={ev.at:g}: {known})"
                 out.append(tree.diag(tpath, message))
             continue
         if action != "split":
@@ -154,7 +154,7 @@ def _rule_checks(tree: _Tree, data: dict, kinds: dict[str, str], typed_tools: di
             out.append(tree.diag(mpath, f"rules act on spots, and {p.match!r} is a {kinds[p.match]}"))
         elif p.match not in symbols:
             known = ", ".join(sorted(symbols)) or "none"
-            out.append(tree.diag(mpath, f"unknown symbol {p.match!r} ({_did_you_mean(p.match, symbols)}"
+            out.append(tree.diag(mpath, f"unknown symbol {p.match!r} ({did_you_mean(p.match, symbols)}"
                                         f"symbols are spot names and set.symbol values: {known})"))
         spot = typed_tools.get(p.match)
         if p.split is not None and isinstance(spot, Spot) and p.split.spread > spot.radius:

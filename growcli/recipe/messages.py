@@ -66,7 +66,7 @@ def _fields_at(loc: Sequence) -> list[str]:
     return list(tp.model_fields) if isinstance(tp, type) and issubclass(tp, BaseModel) else []
 
 
-def _did_you_mean(word: str, options: Iterable[str]) -> str:
+def did_you_mean(word: str, options: Iterable[str]) -> str:
     close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
     return f"did you mean {close[0]!r}? " if close else ""
 
@@ -82,7 +82,7 @@ def _message(err: dict) -> tuple[str, str]:
         if loc[-1] == "<<":
             return "YAML merge keys (<<) are not supported (write the keys out)", "key"
         allowed = _fields_at(loc[:-1])
-        hint = _did_you_mean(str(loc[-1]), allowed)
+        hint = did_you_mean(str(loc[-1]), allowed)
         return f"unknown key {loc[-1]!r} ({hint}expected one of: {', '.join(allowed)})", "key"
     if typ in _ONE_OF:
         choices = _ONE_OF[typ]
@@ -96,7 +96,7 @@ def _message(err: dict) -> tuple[str, str]:
         if len(present) > 1:
             return f"has {' and '.join(repr(k) for k in present)} ({expected})", "value"
         for k in v:  # a misspelt choice?
-            if hint := _did_you_mean(str(k), flat):
+            if hint := did_you_mean(str(k), flat):
                 return f"unknown key {k!r} here ({hint}{expected})", "value"
         has = f" (has: {', '.join(map(str, v))})" if v else ""
         return f"needs exactly one of: {', '.join(choices)}{has}", "value"

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from .messages import _did_you_mean
+from .messages import did_you_mean
 from .yamltree import Diagnostic, _describe, _path_str, _set, _Tree
 
 # --------------------------------------------------------------------------------------------
@@ -98,7 +98,7 @@ def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]
         return [], [tree.diag(S, message)]
     for k in raw:
         if k not in SWEEP_BLOCKS:
-            hint = _did_you_mean(str(k), SWEEP_BLOCKS)
+            hint = did_you_mean(str(k), SWEEP_BLOCKS)
             diags.append(tree.diag(S + (k,), f"unknown key {k!r} ({hint}expected one of: {', '.join(SWEEP_BLOCKS)})", "key"))
     blocks: list[list[tuple[_Assign, ...]]] = []
     seen: dict[tuple, tuple] = {}  # field path -> block that sweeps it
@@ -159,7 +159,7 @@ def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]
         else:
             for k in rnd:
                 if k not in ("samples", "seed", "fields"):
-                    hint = _did_you_mean(str(k), ("samples", "seed", "fields"))
+                    hint = did_you_mean(str(k), ("samples", "seed", "fields"))
                     diags.append(tree.diag(R + (k,), f"unknown key {k!r} ({hint}expected one of: samples, seed, fields)", "key"))
             samples, seed, fields = rnd.get("samples"), rnd.get("seed", 0), rnd.get("fields")
             ok = True
@@ -230,7 +230,7 @@ def _distribution_problem(spec: Any) -> str:
         return f"got {_describe(spec)} (expected a mapping with exactly one of: {names})"
     (dist, arg), = spec.items()
     if dist not in SWEEP_DISTRIBUTIONS:
-        return f"unknown distribution {dist!r} ({_did_you_mean(str(dist), SWEEP_DISTRIBUTIONS)}expected one of: {names})"
+        return f"unknown distribution {dist!r} ({did_you_mean(str(dist), SWEEP_DISTRIBUTIONS)}expected one of: {names})"
     if dist == "choice":
         return "" if isinstance(arg, list) and arg else f"choice: got {_describe(arg)} (expected a non-empty list)"
     want = int if dist == "integers" else (int, float)
