@@ -722,3 +722,47 @@ def test_tools_command_lists_every_field_from_the_schema(capsys):
             assert f"  {name} " in out, (kind, name)
     assert 'kernel       gaussian | smooth | linear | constant  [default "gaussian"]' in out
     assert "radius       number (> 0)  [required]" in out
+
+
+# --------------------------------------------------------------------------------------------
+# Every enumerated choice offers the closest one
+# --------------------------------------------------------------------------------------------
+
+
+def _literal_fields():
+    import typing
+
+    models = [m for mod in (_blocks, _sections, _tool_schema, _schema) for m in vars(mod).values()
+              if isinstance(m, type) and issubclass(m, BaseModel) and m.__module__ == mod.__name__]
+    for m in models:
+        for name, f in m.model_fields.items():
+            tp = f.annotation
+            while typing.get_origin(tp) in (typing.Annotated, typing.Union, types.UnionType, list):
+                args = [a for a in typing.get_args(tp) if a is not type(None)]
+                tp = args[0]
+            if typing.get_origin(tp) is typing.Literal and all(isinstance(a, str) for a in typing.get_args(tp)):
+                yield m, name, list(typing.get_args(tp))
+
+
+LITERALS = list(_literal_fields())
+
+
+def test_there_are_enumerated_fields_to_check():
+    assert len(LITERALS) >= 10 and any(name == "kernel" for _, name, _ in LITERALS)
+
+
+@pytest.mark.parametrize("model, name, choices", LITERALS, ids=[f"{m.__name__}.{n}" for m, n, _ in LITERALS])
+def test_every_enumerated_choice_says_did_you_mean(model, name, choices):
+    from pydantic import ValidationError
+
+    from growcli.recipe.messages import _message
+
+    choice = max(choices, key=len)
+    typo = choice[:-1] if len(choice) > 3 else choice + "x"  # one letter off
+    annotation = model.model_fields[name].annotation
+    value = [typo] if "list" in str(annotation) else typo
+    with pytest.raises(ValidationError) as e:
+        model.model_validate({name: value})
+    errs = [x for x in e.value.errors(include_url=False) if x["type"] == "literal_error" and x["input"] == typo]
+    assert errs, e.value
+    assert f"did you mean {choice!r}?" in _message(errs[0])[0]

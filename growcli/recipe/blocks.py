@@ -159,6 +159,17 @@ Ratio = QUANTITIES["ratio"].type(ge=0)
 Weight = QUANTITIES["weight"].type(gt=0)
 BoundValue = QUANTITIES["bound"].type()
 Seconds = QUANTITIES["seconds"].type(gt=0)
+@dataclass(frozen=True)
+class Meaning:
+    """What a bounded number is, with its range, in ``Annotated`` metadata: a value out of range is
+    told this instead of the bare bound (growcli/recipe/messages.py)."""
+
+    text: str
+
+
+#: A share of something, in (0, 1): ``output.lod``'s fractions of the face count.
+FaceFraction = Annotated[float, Field(gt=0, lt=1), Meaning("a fraction of the face count, in (0, 1)")]
+
 Scale = QUANTITIES["scale"].type(gt=0)
 Index = Annotated[int, Field(ge=0, le=MAX_INDEX)]
 

@@ -7,7 +7,7 @@ import difflib
 import re
 import types
 from collections.abc import Iterable, Sequence
-from typing import Annotated, Any, Union, get_args, get_origin
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
 from pydantic import (
     BaseModel,
@@ -15,7 +15,7 @@ from pydantic import (
     ValidationError,
 )
 
-from .blocks import _ONE_OF, _TAGS, NAME_PATTERN
+from .blocks import _ONE_OF, _TAGS, NAME_PATTERN, Meaning
 from .schema import Recipe
 from .yamltree import Diagnostic, _describe, _Tree
 
@@ -64,6 +64,38 @@ def _fields_at(loc: Sequence) -> list[str]:
         rest = [a for a in get_args(tp) if a is not type(None)]
         tp = _unwrap(rest[0]) if len(rest) == 1 else None
     return list(tp.model_fields) if isinstance(tp, type) and issubclass(tp, BaseModel) else []
+
+
+def _type_at(loc: Sequence) -> Any:
+    """The annotated type of the value at ``loc`` (a pydantic error location), or None."""
+    tp: Any = Recipe
+    for el in loc:
+        tp = _step(tp, el)
+        if tp is None:
+            return None
+    return tp
+
+
+def _meaning_at(loc: Sequence) -> str:
+    """The :class:`~growcli.recipe.blocks.Meaning` of the number at ``loc``, or ''."""
+    tp = _type_at(loc)
+    while get_origin(tp) is Annotated:
+        for meta in get_args(tp)[1:]:
+            if isinstance(meta, Meaning):
+                return meta.text
+        tp = get_args(tp)[0]
+    return ""
+
+
+def _choices_at(loc: Sequence, expected: str) -> list[str]:
+    """The allowed values of an enumerated (``Literal``) field at ``loc``; from pydantic's
+    ``expected`` text (``'a', 'b' or 'c'``) where the type walk does not reach it."""
+    tp = _unwrap(_type_at(loc))
+    if get_origin(tp) in (Union, types.UnionType):
+        tp = next((_unwrap(a) for a in get_args(tp) if get_origin(_unwrap(a)) is Literal), None)
+    if get_origin(tp) is Literal:
+        return [str(a) for a in get_args(tp)]
+    return re.findall(r"'([^']*)'", expected)
 
 
 def did_you_mean(word: str, options: Iterable[str]) -> str:
@@ -125,13 +157,19 @@ def _message(err: dict) -> tuple[str, str]:
     }
     if typ in simple:
         return f"got {got} (expected {simple[typ]})", "value"
-    if typ == "literal_error":
-        return f"got {got} (expected {ctx['expected']})", "value"
+    if typ == "literal_error":  # every enumerated choice: the closest one, if any is close
+        hint = did_you_mean(str(v), _choices_at(loc, ctx["expected"])) if isinstance(v, str) else ""
+        return f"got {got} ({hint}expected {ctx['expected']})", "value"
     bounds = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
     if typ in bounds:
         bound = next(iter(ctx.values()))
-        return f"got {got} (expected {bounds[typ]} {bound:,})" if isinstance(bound, int) else \
-            f"got {got} (expected {bounds[typ]} {bound:g})", "value"
+        want = f"{bounds[typ]} {bound:,}" if isinstance(bound, int) else f"{bounds[typ]} {bound:g}"
+        meaning = _meaning_at(loc)  # what the number is and its range, where the schema says
+        if meaning:
+            want = meaning
+            if "fraction" in meaning and isinstance(v, (int, float)) and float(v).is_integer() and 2 <= v <= 100:
+                want += f"; {v:g}% is {v / 100:g}"  # a percentage written for a fraction
+        return f"got {got} (expected {want})", "value"
     if typ == "too_short":
         n = ctx.get("actual_length")
         return f"got {n} item{'s' * (n != 1)} (expected at least {ctx.get('min_length')})", "value"

@@ -20,6 +20,7 @@ from .blocks import (
     Angle,
     BoundValue,
     Direction,
+    FaceFraction,
     Factor,
     Instant,
     Kernel,
@@ -217,7 +218,8 @@ def _pick_preview(v: Any) -> str | None:
 class Output(_Model):
     formats: Annotated[list[Literal[FORMATS]], Field(min_length=1)] = ["ply"]  # type: ignore[valid-type]
     attributes: list[Literal["growth", "strain", "age", "rest_ratio"]] = []
-    lod: list[Annotated[float, Field(gt=0, lt=1)]] = []  # kept faces: the LOD builder keeps at least one
+    # kept faces: the LOD builder keeps at least one
+    lod: list[FaceFraction] = []
     lod_names: Literal["engine", "percent"] = "engine"  # NAME_LOD1.glb (Unreal, Unity) or NAME.lod25pct.glb
     final_only: bool = False  # the final asset only: no frames/, the checkpoint removed at success
     pivot: Literal["base", "centroid", "origin"] | None = None  # None: base with rules, origin otherwise

@@ -312,11 +312,38 @@ def _yaml_error(e: yaml.YAMLError, text: str, label: str) -> Diagnostic:
         return Diagnostic(label, line, col, "", "tab character: YAML indentation and separators must be spaces")
     if isinstance(e, yaml.composer.ComposerError) and "another document" in problem:
         return Diagnostic(label, line, col, "", "a second YAML document ('---'): a recipe is a single document")
-    msg = f"YAML syntax error: {problem}"
     context, cmark = getattr(e, "context", None), getattr(e, "context_mark", None)
+    # PyYAML stops where it cannot go on, which for a construct left open (a bracket, a quote, a key
+    # without ':') is the next line: the mistake is where the construct began
+    opened = _OPENED.get(context or "")
+    if opened and cmark is not None and cmark.line < mark.line:
+        return Diagnostic(label, cmark.line + 1, cmark.column + 1, "",
+                          f"YAML syntax error: {opened} (PyYAML stopped at line {line}: {problem})")
+    if problem == "mapping values are not allowed here":  # a ':' inside a value that began earlier
+        prev = next((k for k in range(mark.line - 1, -1, -1)
+                     if lines[k].split("#", 1)[0].strip()), None)
+        if prev is not None:
+            entry = lines[prev].split("#", 1)[0].strip().removeprefix("- ")
+            if ": " not in entry and not entry.endswith(":"):
+                what = "no space after its ':'" if ":" in entry else "no ':' after it"
+                return Diagnostic(label, prev + 1, len(lines[prev]) - len(lines[prev].lstrip()) + 1, "",
+                                  f"YAML syntax error: {entry!r} is a key with {what}, so YAML reads it and "
+                                  f"line {line} as one value and then finds the ':' at {line}:{col}")
+        return Diagnostic(label, line, col, "", "YAML syntax error: mapping values are not allowed here (a line "
+                                                "indented deeper than the key above it continues that key's value)")
+    msg = f"YAML syntax error: {problem}"
     if context and cmark is not None and cmark is not mark:
         msg += f" ({context} at line {cmark.line + 1})"
     return Diagnostic(label, line, col, "", msg)
+
+
+# What PyYAML was reading when it stopped, for the constructs it notices only on a later line.
+_OPENED = {
+    "while parsing a flow sequence": "a '[' list that is not closed with ']'",
+    "while parsing a flow mapping": "a '{' mapping that is not closed with '}'",
+    "while scanning a quoted scalar": "a quoted string that is not closed",
+    "while scanning a simple key": "a key with no ':' after it",
+}
 
 
 def _parse(raw: bytes, label: str) -> tuple[_Tree | None, list[Diagnostic]]:
