@@ -69,3 +69,24 @@ gallery: $(STAMP)
 	@rm -rf outputs/gallery-batch
 	@$(BIN)/growcli batch recipes/plant.yaml --variants 8 -o outputs/gallery-batch --quiet
 	@cp outputs/gallery-batch/plant/contact_sheet.png docs/gallery/plant_batch.png
+
+# The pictures of docs/cookbook.md: each recipe in docs/cookbook/ grown into outputs/cookbook/, then
+# drawn small into docs/cookbook/ with growcli render. Rerun after a change to the model.
+COOKBOOK := bulb horn branches ruffle asset
+.PHONY: cookbook
+cookbook: $(STAMP)
+	@mkdir -p docs/cookbook outputs/cookbook
+	@for r in $(COOKBOOK); do \
+	  echo "cookbook: $$r"; \
+	  $(BIN)/growcli run docs/cookbook/$$r.yaml -o outputs/cookbook --quiet > /dev/null || exit 1; \
+	done
+	$(BIN)/growcli render outputs/cookbook/bulb --size 192 -o docs/cookbook/bulb.png
+	$(BIN)/growcli render outputs/cookbook/horn --size 192 -o docs/cookbook/horn.png
+	$(BIN)/growcli render outputs/cookbook/branches --size 192 -o docs/cookbook/branches.png
+	$(BIN)/growcli render outputs/cookbook/ruffle --size 192 -o docs/cookbook/ruffle.png
+	$(BIN)/growcli render outputs/cookbook/bulb --attribute growth --size 192 -o docs/cookbook/bulb_growth.png
+	$(BIN)/growcli render outputs/cookbook/branches --views front,side,top,three_quarter --size 128 \
+	  -o docs/cookbook/branches_views.png
+	$(BIN)/growcli render outputs/cookbook/horn --views turntable:6 --size 96 -o docs/cookbook/horn_turntable.png
+	$(BIN)/growcli render outputs/cookbook/asset/asset_LOD2.ply --views front,three_quarter --size 128 \
+	  -o docs/cookbook/asset_LOD2_views.png
