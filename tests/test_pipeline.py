@@ -308,7 +308,7 @@ SEAM_ALLOWANCE = 0.4
 def uv_streaks(V: np.ndarray, F: np.ndarray, corner_uv: np.ndarray) -> np.ndarray:
     """``(m,)`` bool: the faces whose texture streaks. A checker of 16 x 8 cells is sampled at a
     grid of barycentric points of each face through its corner UVs ``(m, 3, 2)``; a face may cover
-    the cells its 3D size warrants (four times the map's median UV-per-length ratio, so growth's
+    the cells its 3D size warrants (twice the map's median UV-per-length ratio, so growth's
     stretch passes) and ``SEAM_ALLOWANCE`` of the turn, no more."""
     a, b = np.meshgrid(np.linspace(0, 1, 11), np.linspace(0, 1, 11))
     w = np.stack([a.ravel(), b.ravel()], axis=1)
@@ -320,7 +320,7 @@ def uv_streaks(V: np.ndarray, F: np.ndarray, corner_uv: np.ndarray) -> np.ndarra
     size = np.linalg.norm(V[F] - V[np.roll(F, 1, axis=1)], axis=2).max(axis=1)  # (m,) longest edge
     span = np.ptp(corner_uv[:, :, 0], axis=1)
     ratio = np.median(span / size)
-    return covered_u > 4 * ratio * size + SEAM_ALLOWANCE + 2 / 16  # two cells for where a face starts
+    return covered_u > 2 * ratio * size + SEAM_ALLOWANCE
 
 
 def file_corner_uv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
