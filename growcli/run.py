@@ -570,14 +570,14 @@ def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
         raise SetupError(f"--resume: {out_dir} holds no run to resume (no manifest.json); run without --resume")
     try:
         manifest = io.Manifest.load(manifest_path)
+        data = manifest.as_dict()
+        if data["status"] in io.FINISHED:  # before the checkpoint: output.final_only removes it at the end
+            raise SetupError(f"--resume: {out_dir} is already complete")
         arrays, meta = io.load_checkpoint(out_dir / CHECKPOINT)
     except (FileNotFoundError, ValueError) as e:
         raise SetupError(f"--resume: {e}") from e
-    data = manifest.as_dict()
     if not manifest_matches(data, recipe):
         raise SetupError("--resume: the recipe or its overrides changed since the run started")
-    if data["status"] in io.FINISHED:
-        raise SetupError(f"--resume: {out_dir} is already complete")
     io.remove_temps(out_dir)  # the killed write's, so the folder ends as an uninterrupted run's
     surf = _surface_from_checkpoint(arrays)
     tools = ToolSet.restore(recipe, meta["tools"])

@@ -24,8 +24,9 @@ RECIPES = Path(__file__).resolve().parent.parent / "recipes"
 def grow(tmp: Path, recipe: str, *sets: str, tag: str = "run") -> tuple[np.ndarray, np.ndarray]:
     """Run ``recipes/<recipe>.yaml`` with overrides into ``tmp/tag``; the final mesh ``(V, F)``."""
     out = tmp / tag
+    # output.pivot=origin: the shapes are measured in the simulation's frame (rules recipes default to base)
     args = ["run", str(RECIPES / f"{recipe}.yaml"), "-o", str(out), "--quiet",
-            "--set", "output.preview=false", "--set", "output.attributes=[]"]
+            "--set", "output.preview=false", "--set", "output.attributes=[]", "--set", "output.pivot=origin"]
     for s in sets:
         args += ["--set", s]
     assert main(args) == 0

@@ -571,7 +571,7 @@ output: {formats: [ply, glb], lod: [0.25, 0.5], final_only: true, pivot: base}
 """
 
 
-def test_final_only_engine_lod_names_and_the_base_pivot(tmp_path):
+def test_final_only_engine_lod_names_and_the_base_pivot(tmp_path, capsys):
     recipe = write(tmp_path, SMALL, "small.yaml")
     assert run(recipe, tmp_path / "out") == 0
     d = tmp_path / "out" / "small"
@@ -580,6 +580,9 @@ def test_final_only_engine_lod_names_and_the_base_pivot(tmp_path):
                                                    "small_LOD1.ply", "small_LOD2.glb", "small_LOD2.ply"]
     m = json.loads((d / "manifest.json").read_text())
     assert m["status"] == "done" and m["frames"] == [] and io.validate_manifest(m) == []
+    capsys.readouterr()
+    assert run(recipe, tmp_path / "out", "--resume") == 2  # said so: nothing to resume, not "no checkpoint"
+    assert "is already complete" in capsys.readouterr().err
     faces = {k: len(io.read_mesh(d / f"small{k}.ply")[1]) for k in ("", "_LOD1", "_LOD2")}
     assert faces[""] > faces["_LOD1"] > faces["_LOD2"]
     assert io.glb_json(d / "small_LOD1.glb")["nodes"][0]["name"] == "small_LOD1"  # Unity reads node names
