@@ -59,6 +59,7 @@ __all__ = [
     "frame_path",
     "glb_json",
     "is_open_sheet",
+    "lod_group_path",
     "lod_path",
     "mtl_text",
     "read_mesh",
@@ -345,19 +346,12 @@ def mtl_text(look: Look = CLAY) -> str:
             f"Pr {look.roughness:.6g}\nPm {look.metallic:.6g}\n")
 
 
-def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
-    """Binary glTF 2.0: one node, one mesh, one material, one buffer; Y up, metres (see module notes)."""
+def _glb_bytes(parts, info: FileInfo, group: str | None = None) -> bytes:
+    """Binary glTF 2.0: one node and mesh per part ``(name, V, F, attributes, uv)``, one material,
+    one buffer; Y up, metres (see module notes). With ``group``, the part nodes are the children of
+    a node of that name (a LOD group: ``NAME_LOD0``, ``NAME_LOD1``, ...)."""
     from .mesh import vertex_normals
 
-    N = vertex_normals(V, F)  # of the connected surface, before any seam copy: smooth across the seam
-    open_sheet = is_open_sheet(F)  # seen from both sides
-    if uv is not None:  # glTF attributes are per vertex: faces across the seam use copies
-        V, F, attributes, uv, N = split_seam(V, F, attributes, uv, N)
-    P = (V @ Z_UP_TO_Y_UP.T * info.meters_per_unit).astype(np.float32)
-    N = (N @ Z_UP_TO_Y_UP.T).astype(np.float32)
-    norm = np.linalg.norm(N, axis=1, keepdims=True)
-    # glTF requires unit normals: a vertex without area (none in a valid mesh) gets +Y
-    N = np.where(norm > 0.5, N / np.where(norm > 0, norm, 1), np.float32([0, 1, 0])).astype(np.float32)
     blob = bytearray()
     views: list[dict] = []
     accessors: list[dict] = []
@@ -372,23 +366,38 @@ def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
         accessors.append(acc)
         return len(accessors) - 1
 
-    attrs = {"POSITION": add(P, "VEC3", _GL_FLOAT, _GL_ARRAY_BUFFER, bounds=True),
-             "NORMAL": add(N, "VEC3", _GL_FLOAT, _GL_ARRAY_BUFFER)}
-    if uv is not None:  # glTF puts the texture origin at the top left: t = 1 - v
-        st = np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=1).astype(np.float32)
-        attrs["TEXCOORD_0"] = add(st, "VEC2", _GL_FLOAT, _GL_ARRAY_BUFFER)
-    for name, values in attributes.items():
-        attrs[f"_{name}"] = add(values, "SCALAR", _GL_FLOAT, _GL_ARRAY_BUFFER)
-    indices = add(F.astype(np.uint32).ravel(), "SCALAR", _GL_UNSIGNED_INT, _GL_ELEMENT_ARRAY_BUFFER)
+    meshes, open_sheet = [], False
+    for name, V, F, attributes, uv in parts:
+        N = vertex_normals(V, F)  # of the connected surface, before any seam copy: smooth across the seam
+        open_sheet |= is_open_sheet(F)  # seen from both sides
+        if uv is not None:  # glTF attributes are per vertex: faces across the seam use copies
+            V, F, attributes, uv, N = split_seam(V, F, attributes, uv, N)
+        P = (V @ Z_UP_TO_Y_UP.T * info.meters_per_unit).astype(np.float32)
+        N = (N @ Z_UP_TO_Y_UP.T).astype(np.float32)
+        norm = np.linalg.norm(N, axis=1, keepdims=True)
+        # glTF requires unit normals: a vertex without area (none in a valid mesh) gets +Y
+        N = np.where(norm > 0.5, N / np.where(norm > 0, norm, 1), np.float32([0, 1, 0])).astype(np.float32)
+        attrs = {"POSITION": add(P, "VEC3", _GL_FLOAT, _GL_ARRAY_BUFFER, bounds=True),
+                 "NORMAL": add(N, "VEC3", _GL_FLOAT, _GL_ARRAY_BUFFER)}
+        if uv is not None:  # glTF puts the texture origin at the top left: t = 1 - v
+            st = np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=1).astype(np.float32)
+            attrs["TEXCOORD_0"] = add(st, "VEC2", _GL_FLOAT, _GL_ARRAY_BUFFER)
+        for aname, values in attributes.items():
+            attrs[f"_{aname}"] = add(values, "SCALAR", _GL_FLOAT, _GL_ARRAY_BUFFER)
+        indices = add(F.astype(np.uint32).ravel(), "SCALAR", _GL_UNSIGNED_INT, _GL_ELEMENT_ARRAY_BUFFER)
+        meshes.append({"name": name, "primitives": [{"attributes": attrs, "indices": indices, "material": 0,
+                                                      "mode": 4}]})
     from . import __version__
 
-    name = info.node_name or str(info.provenance.get("name", "mesh"))
+    nodes = [{"mesh": i, "name": m["name"]} for i, m in enumerate(meshes)]
+    if group is not None:
+        nodes = [{"name": group, "children": list(range(1, len(nodes) + 1))}, *nodes]
     doc = {
         "asset": {"version": "2.0", "generator": f"growcli {__version__}", "extras": {"growcli": info.extras()}},
         "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0, "name": name}],
-        "meshes": [{"name": name, "primitives": [{"attributes": attrs, "indices": indices, "material": 0, "mode": 4}]}],
+        "scenes": [{"nodes": [0] if group is not None else list(range(len(nodes)))}],
+        "nodes": nodes,
+        "meshes": meshes,
         "materials": [{"name": CLAY.name, "doubleSided": open_sheet,
                        "pbrMetallicRoughness": {"baseColorFactor": [*CLAY.base_color, 1.0],
                                                 "metallicFactor": CLAY.metallic,
@@ -411,7 +420,7 @@ def _export_mesh(fmt: str, V, F, attributes: dict[str, np.ndarray], uv, info: Fi
     if fmt == "ply":
         return _ply_bytes(V, F, attributes, uv, info)
     if fmt == "glb":
-        return _glb_bytes(V, F, attributes, uv, info)
+        return _glb_bytes([(info.node_name or str(info.provenance.get("name", "mesh")), V, F, attributes, uv)], info)
     if fmt == "obj":
         return _obj_bytes(V, F, uv, info, mtl)
     import trimesh  # heavy import, only needed here
@@ -568,9 +577,10 @@ def frame_path(out_dir, name: str, index: int, fmt: str = "ply") -> Path:
     return Path(out_dir) / "frames" / f"{name}.{int(index):04d}.{fmt}"
 
 
-#: LOD file names (``output.lod_names``): ``engine`` ``<name>_LOD1.glb`` ... (Unreal and Unity group
-#: ``_LOD0 .. _LODn`` into one asset; the final ``<name>.glb`` is LOD 0), ``percent``
-#: ``<name>.lod25pct.glb`` (no sequence tool reads it as a frame).
+#: LOD file names (``output.lod_names``): ``engine`` ``<name>_LOD1.glb`` ... (the suffixes game
+#: engines name LOD levels with; the final ``<name>.glb`` is LOD 0, and ``<name>.lodgroup.glb`` holds
+#: every level as the sibling nodes Unity imports as a LOD Group), ``percent`` ``<name>.lod25pct.glb``
+#: (no sequence tool reads it as a frame).
 LOD_NAMINGS = ("engine", "percent")
 
 
@@ -581,8 +591,8 @@ def lod_path(out_dir, name: str, ratio: float, fmt: str = "ply", *, level: int |
     ``percent``: ``out_dir/<name>.lod25pct.ply`` for 0.25; the share is written in percent (up to 6
     significant digits) followed by letters, so that no sequence tool (fileseq, Houdini, Blender)
     reads a LOD as a frame of the ``<name>`` sequence. ``engine``: ``out_dir/<name>_LOD<level>.ply``
-    (``level`` 1 for the finest LOD), the suffix game engines import as a LOD group; fileseq and
-    Houdini do read those as a numbered sequence ``<name>_LOD#``.
+    (``level`` 1 for the finest LOD), game engines' naming of LOD levels; fileseq and Houdini do
+    read those as a numbered sequence ``<name>_LOD#``.
     """
     if fmt not in FORMATS:
         raise ValueError(f"unknown mesh format {fmt!r} (expected one of {', '.join(FORMATS)})")
@@ -612,6 +622,12 @@ def _carried_u(F: np.ndarray, uv: np.ndarray, owner: np.ndarray, n_lod: int) -> 
     return np.where((u < 0) | (u > 1), u - np.floor(u), u)
 
 
+def lod_group_path(out_dir, name: str) -> Path:
+    """Path of the GLB holding every level (:func:`write_lods` with ``engine`` names):
+    ``out_dir/<name>.lodgroup.glb``."""
+    return Path(out_dir) / f"{name}.lodgroup.glb"
+
+
 def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[str, np.ndarray] | None = None,
                *, uv=None, info: FileInfo | None = None, naming: str = "percent") -> list[Path]:
     """Simplified versions of a mesh (quadric decimation by fast-simplification), with its attributes.
@@ -637,13 +653,16 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
     info : FileInfo, optional
     naming : str
         ``percent`` or ``engine`` (:func:`lod_path`; the levels rank the ratios, largest first). An
-        engine-named GLB's node and mesh are named after the file (``<name>_LOD1``), as Unity's LOD
-        groups read them.
+        engine-named GLB's node and mesh are named after the file (``<name>_LOD1``), and with GLB
+        among the formats every level also goes into one file, :func:`lod_group_path`: a node
+        ``<name>`` whose children ``<name>_LOD0`` (the full mesh), ``<name>_LOD1``, ... are the
+        levels, the layout Unity turns into a LOD Group on import (sibling meshes named
+        ``_LOD0 .. _LODn``).
 
     Returns
     -------
     list of Path
-        The files written, ratio by ratio, formats in the given order.
+        The files written, ratio by ratio, formats in the given order (then the group GLB).
     """
     import fast_simplification  # heavy import, only needed here
 
@@ -660,6 +679,7 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
     if len(set(names)) != len(names):
         raise ValueError(f"LOD ratios {list(ratios)} give the same file name twice")
     written: list[Path] = []
+    group: list[tuple] = []  # (level, node name, V, F, attributes, uv) of each LOD, for the group GLB
     for ratio in ratios:
         if not 0.0 < ratio < 1.0:
             raise ValueError(f"LOD ratio must be in (0, 1), got {ratio!r}")
@@ -680,9 +700,15 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
         lod_info = info or FileInfo()
         if naming == "engine":
             lod_info = replace(lod_info, node_name=f"{name}_LOD{levels[ratio]}")
+        Vs, Fs = np.asarray(Vs, dtype=np.float64), np.asarray(Fs, dtype=np.int64)
+        group.append((levels[ratio], f"{name}_LOD{levels[ratio]}", Vs, Fs, lod_attrs, lod_uv))
         for fmt in formats:
             path = lod_path(out_dir, name, ratio, fmt, level=levels[ratio], naming=naming)
-            write_mesh(path, np.asarray(Vs, dtype=np.float64), np.asarray(Fs, dtype=np.int64), lod_attrs,
-                       uv=lod_uv, info=lod_info)
+            write_mesh(path, Vs, Fs, lod_attrs, uv=lod_uv, info=lod_info)
             written.append(path)
+    if naming == "engine" and "glb" in formats and ratios:  # every level in one file: a LOD group
+        path = lod_group_path(out_dir, name)
+        parts = [(f"{name}_LOD0", V, F, attrs, uv)] + [g[1:] for g in sorted(group, key=lambda g: g[0])]
+        atomic_write_bytes(path, _glb_bytes(parts, info or FileInfo(), group=name))
+        written.append(path)
     return written

@@ -576,8 +576,9 @@ def test_final_only_engine_lod_names_and_the_base_pivot(tmp_path, capsys):
     assert run(recipe, tmp_path / "out") == 0
     d = tmp_path / "out" / "small"
     # the asset only: no frames, no checkpoint; LOD1 the finer (0.5), LOD2 the coarser (0.25)
-    assert sorted(p.name for p in d.iterdir()) == ["manifest.json", "small.glb", "small.ply", "small_LOD1.glb",
-                                                   "small_LOD1.ply", "small_LOD2.glb", "small_LOD2.ply"]
+    assert sorted(p.name for p in d.iterdir()) == ["manifest.json", "small.glb", "small.lodgroup.glb", "small.ply",
+                                                   "small_LOD1.glb", "small_LOD1.ply", "small_LOD2.glb",
+                                                   "small_LOD2.ply"]
     m = json.loads((d / "manifest.json").read_text())
     assert m["status"] == "done" and m["frames"] == [] and io.validate_manifest(m) == []
     capsys.readouterr()
@@ -586,6 +587,16 @@ def test_final_only_engine_lod_names_and_the_base_pivot(tmp_path, capsys):
     faces = {k: len(io.read_mesh(d / f"small{k}.ply")[1]) for k in ("", "_LOD1", "_LOD2")}
     assert faces[""] > faces["_LOD1"] > faces["_LOD2"]
     assert io.glb_json(d / "small_LOD1.glb")["nodes"][0]["name"] == "small_LOD1"  # Unity reads node names
+    # the group: one node `small` whose children are the levels, LOD0 the full mesh, in order
+    doc = io.glb_json(d / "small.lodgroup.glb")
+    root = doc["nodes"][doc["scenes"][0]["nodes"][0]]
+    levels = [doc["nodes"][i] for i in root["children"]]
+    assert root["name"] == "small" and [n["name"] for n in levels] == ["small_LOD0", "small_LOD1", "small_LOD2"]
+    counts = [doc["accessors"][doc["meshes"][n["mesh"]]["primitives"][0]["indices"]]["count"] // 3 for n in levels]
+    assert counts == [faces[""], faces["_LOD1"], faces["_LOD2"]]
+    assert len(trimesh.load(d / "small.lodgroup.glb").geometry) == 3
+    for report in gltf_validate([d / "small.lodgroup.glb", d / "small_LOD2.glb"]):
+        assert report["errors"] == 0 and report["warnings"] == 0, report
     # base: the lowest point at z = 0, x and y centred on the base; the LODs share the final mesh's
     # offset (an engine swaps them in place), so theirs is within the decimation's movement of it
     for stem, tol in (("small", 1e-6), ("small_LOD1", 0.02), ("small_LOD2", 0.02)):

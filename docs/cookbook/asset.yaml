@@ -9,7 +9,7 @@ tools:
 output:
   formats: [glb, ply]
   lod: [0.5, 0.1]         # asset_LOD1 keeps half the faces, asset_LOD2 a tenth
-  lod_names: engine       # the _LOD1, _LOD2 suffixes Unreal and Unity group (the default)
+  lod_names: engine       # asset_LOD1, asset_LOD2 and asset.lodgroup.glb with every level (the default)
   final_only: true        # no frames/, no checkpoint left behind
   pivot: base             # standing on z = 0, centred on its base
   meters_per_unit: 0.1    # one recipe unit is 10 cm: the GLB is 20 cm wide

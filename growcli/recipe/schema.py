@@ -220,7 +220,7 @@ class Output(_Model):
     attributes: list[Literal["growth", "strain", "age", "rest_ratio"]] = []
     # kept faces: the LOD builder keeps at least one
     lod: list[FaceFraction] = []
-    lod_names: Literal["engine", "percent"] = "engine"  # NAME_LOD1.glb (Unreal, Unity) or NAME.lod25pct.glb
+    lod_names: Literal["engine", "percent"] = "engine"  # NAME_LOD1.glb (+ NAME.lodgroup.glb) or NAME.lod25pct.glb
     final_only: bool = False  # the final asset only: no frames/, the checkpoint removed at success
     pivot: Literal["base", "centroid", "origin"] | None = None  # None: base with rules, origin otherwise
     # metres per recipe length unit (docs/manifest.md, "Axes and units"): GLB is scaled to metres,
