@@ -336,9 +336,9 @@ CLAY = Look(name="growcli_clay", base_color=(0.604, 0.404, 0.300), metallic=0.0,
 
 
 def mtl_text(look: Look = CLAY) -> str:
-    """The ``.mtl`` of an OBJ: diffuse ``Kd``, the PBR extension's ``Pr`` / ``Pm`` (read by Blender's
-    and trimesh's importers), and ``Ns`` for readers without it (Blender's ``roughness = 1 -
-    sqrt(Ns / 1000)``)."""
+    """The ``.mtl`` of an OBJ: diffuse ``Kd``, the PBR extension's ``Pr`` / ``Pm``, and an ``Ns``
+    that gives the same roughness to readers without it (Blender's ``roughness = 1 - sqrt(Ns /
+    1000)``); Blender reads the colour and roughness back (tests/test_pipeline.py)."""
     r, g, b = look.base_color
     ns = 1000.0 * (1.0 - look.roughness) ** 2
     return (f"# growcli material (GLB and USD carry the same)\nnewmtl {look.name}\nKa 0 0 0\n"

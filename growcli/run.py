@@ -8,9 +8,10 @@ continues a killed run and ends byte-identical to an uninterrupted one.
 Layout of ``DIR/<name>/``: ``manifest.json``, ``<name>.<fmt>`` (final mesh per format),
 ``<name>_LOD1.<fmt>`` (``output.lod_names``), ``<name>.png`` (preview), ``frames/<name>.0001.<fmt>``
 ... (every format), ``checkpoint.npz`` (``output.final_only``: no frames, and the checkpoint removed
-at success). Every written mesh is moved to its ``output.pivot`` (:mod:`growcli.pivot`). A fresh run into a folder that holds an earlier run first moves that run
-to ``DIR/<name>.previous/`` (replacing an older one there), so nothing is lost by accident; a folder
-there that is not an earlier run of that recipe is never touched (the run refuses to start).
+at success). Every written mesh is moved to its ``output.pivot`` (:mod:`growcli.pivot`). A fresh run
+into a folder that holds an earlier run first moves that run to ``DIR/<name>.previous/`` (replacing
+an older one there), so nothing is lost by accident; a folder there that is not an earlier run of
+that recipe is never touched (the run refuses to start).
 
 SIGINT and SIGTERM (what render-farm schedulers send on pre-emption) stop the run at the end of the
 step under way: the state is checkpointed there, the manifest says ``interrupted``, and the exit
