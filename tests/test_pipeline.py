@@ -660,7 +660,7 @@ def test_blender_imports_the_obj_with_its_material(pipe):
 
 
 @pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
-@pytest.mark.parametrize("target", ["install", "demo", "bench"])
+@pytest.mark.parametrize("target", ["install", "demo", "bench", "cookbook", "gallery"])
 def test_make_targets_other_than_test_need_no_npm(tmp_path, target):
     """A dry run from a fresh clone (no .venv, no .tools) with no npm or node on PATH: the steps
     are the Python install and the target's own, and none calls npm."""
@@ -685,3 +685,14 @@ def test_make_test_installs_and_runs_the_gltf_validator(tmp_path):
     assert npm and pytest_run and npm[0] < pytest_run[0]
     # and the tests use it: test_every_glb_passes_the_khronos_validator fails without .tools/
     assert VALIDATOR.relative_to(ROOT).parts[0] == ".tools"
+
+
+def test_a_final_only_batch_keeps_each_variant_to_its_asset_and_a_rerun_skips_them(tmp_path, capsys):
+    recipe = write(tmp_path, SMALL.replace("lod: [0.25, 0.5], ", ""), "small.yaml")
+    out = tmp_path / "b"
+    assert main(["batch", str(recipe), "--variants", "2", "-o", str(out), "--quiet", "--no-contact-sheet"]) == 0
+    for v in ("v0000", "v0001"):
+        assert sorted(p.name for p in (out / "small" / v).iterdir()) == ["manifest.json", "small.glb", "small.ply"]
+    capsys.readouterr()
+    assert main(["batch", str(recipe), "--variants", "2", "-o", str(out), "--no-contact-sheet"]) == 0
+    assert capsys.readouterr().err.count("already done (verified), skipped") == 2
