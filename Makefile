@@ -1,4 +1,5 @@
-# Every target installs into .venv on first use, so a fresh clone needs nothing else.
+# Every target installs into .venv on first use, so a fresh clone needs only Python 3.11; `make test`
+# also needs node and npm, for the glTF validator it installs into .tools/ (no other target does).
 PY ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
@@ -17,9 +18,7 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
 install: $(STAMP)
 
-# The validator is an order-only prerequisite: installed with the stamp, and again if .tools/ is
-# removed or the pinned version changes, without redoing the Python install.
-$(STAMP): pyproject.toml | $(GLTF_VALIDATOR)
+$(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
@@ -29,7 +28,9 @@ $(GLTF_VALIDATOR):
 	npm install --silent --no-audit --no-fund --prefix $(TOOLS) gltf-validator@$(GLTF_VALIDATOR_VERSION)
 	touch $(GLTF_VALIDATOR)
 
-test: $(STAMP)
+# The validator is a prerequisite of the tests only: installed on the first `make test`, and again
+# if .tools/ is removed or the pinned version changes, without redoing the Python install.
+test: $(STAMP) $(GLTF_VALIDATOR)
 	$(BIN)/python -m pytest -q
 
 # The inner loop: everything but the end-to-end files and the tests marked slow (tests/conftest.py).
@@ -72,3 +73,24 @@ gallery: $(STAMP)
 	@rm -rf outputs/gallery-batch
 	@$(BIN)/growcli batch recipes/plant.yaml --variants 8 -o outputs/gallery-batch --quiet
 	@cp outputs/gallery-batch/plant/contact_sheet.png docs/gallery/plant_batch.png
+
+# The pictures of docs/cookbook.md: each recipe in docs/cookbook/ grown into outputs/cookbook/, then
+# drawn small into docs/cookbook/ with growcli render. Rerun after a change to the model.
+COOKBOOK := bulb horn branches ruffle asset
+.PHONY: cookbook
+cookbook: $(STAMP)
+	@mkdir -p docs/cookbook outputs/cookbook
+	@for r in $(COOKBOOK); do \
+	  echo "cookbook: $$r"; \
+	  $(BIN)/growcli run docs/cookbook/$$r.yaml -o outputs/cookbook --quiet > /dev/null || exit 1; \
+	done
+	$(BIN)/growcli render outputs/cookbook/bulb --size 192 -o docs/cookbook/bulb.png
+	$(BIN)/growcli render outputs/cookbook/horn --size 192 -o docs/cookbook/horn.png
+	$(BIN)/growcli render outputs/cookbook/branches --size 192 -o docs/cookbook/branches.png
+	$(BIN)/growcli render outputs/cookbook/ruffle --size 192 -o docs/cookbook/ruffle.png
+	$(BIN)/growcli render outputs/cookbook/bulb --attribute growth --size 192 -o docs/cookbook/bulb_growth.png
+	$(BIN)/growcli render outputs/cookbook/branches --views front,side,top,three_quarter --size 128 \
+	  -o docs/cookbook/branches_views.png
+	$(BIN)/growcli render outputs/cookbook/horn --views turntable:6 --size 96 -o docs/cookbook/horn_turntable.png
+	$(BIN)/growcli render outputs/cookbook/asset/asset_LOD2.ply --views front,three_quarter --size 128 \
+	  -o docs/cookbook/asset_LOD2_views.png

@@ -22,13 +22,14 @@ Mesh formats (PLY, OBJ and GLB written here, STL by trimesh)
         provenance in ``asset.extras.growcli``.
     ``obj``
         Text, positions with 8 decimals, ``vt`` UVs, no attributes (OBJ has no place for them),
-        provenance as ``#`` comments.
+        provenance as ``#`` comments; the material in ``<stem>.mtl`` beside it (``mtllib``, ``usemtl``).
     ``stl``
         Binary, float32, per-face normals only, no attributes (STL has no place for them).
 
-UV maps that wrap around (cylinder, sphere) jump from ``u ~ 1`` to 0 on a seam: OBJ and USD index
-UVs per corner and GLB copies the seam's vertices, so faces across it use ``u + 1``
-(:func:`unwrap_seam`); PLY keeps one UV per vertex.
+UV maps that wrap around (cylinder, sphere) jump from ``u ~ 1`` to 0 on a seam and have no ``u`` at
+a pole: every writer and every LOD takes its per-corner UVs from :func:`unwrap_seam` (faces across the
+seam use ``u + 1``, a pole's corner its face's mean); OBJ and USD index UVs per corner, PLY and GLB
+copy the vertices that need a second UV (:func:`split_seam`), and :func:`read_mesh` welds them back.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ import json
 import re
 import struct
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -48,15 +49,21 @@ from .mesh import merge_equal_vertices
 
 __all__ = [
     "ATTRIBUTE_FORMATS",
+    "CLAY",
     "FORMATS",
     "FileInfo",
+    "LOD_NAMINGS",
+    "Look",
     "Y_UP_FORMATS",
     "Z_UP_TO_Y_UP",
     "frame_path",
     "glb_json",
     "is_open_sheet",
+    "lod_group_path",
     "lod_path",
+    "mtl_text",
     "read_mesh",
+    "split_seam",
     "unwrap_seam",
     "write_lods",
     "write_mesh",
@@ -91,10 +98,14 @@ class FileInfo:
     provenance : dict of str to str or int
         ``name``, ``recipe_sha256``, ``seed``, ``growcli`` (version), ``time``: whatever the run
         knows; written as PLY and OBJ comments and GLB ``asset.extras.growcli``.
+    node_name : str or None
+        The GLB node's and mesh's name (an engine-named LOD's ``<name>_LOD1``); ``None``: the
+        provenance's ``name``.
     """
 
     meters_per_unit: float = 1.0
     provenance: Mapping[str, Any] = field(default_factory=dict)
+    node_name: str | None = None  # GLB's node and mesh name; None: provenance ``name``
 
     def extras(self) -> dict[str, Any]:
         return {**{k: self.provenance[k] for k in sorted(self.provenance)}, "meters_per_unit": self.meters_per_unit}
@@ -157,13 +168,47 @@ def is_open_sheet(F: np.ndarray) -> bool:
     return bool((counts == 1).any())
 
 
+def _wrapped(d: np.ndarray) -> np.ndarray:
+    """A step of ``u`` taken the short way round (in ``[-0.5, 0.5]``)."""
+    return d - np.round(d)
+
+
+def _poles(F: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """``(n,)`` bool: the vertices around which ``u`` turns once, summed along the edges opposite
+    them (0 for any other vertex, on the seam, on a cylinder's rim or a sheet's border): at a pole
+    of the map or next to one inside a face."""
+    u = uv[:, 0]
+    steps = _wrapped(u[F[:, [2, 0, 1]]] - u[F[:, [1, 2, 0]]])
+    return np.abs(np.bincount(F.ravel(), weights=steps.ravel(), minlength=len(u))) > 0.5
+
+
+def _unwrapped(u: np.ndarray, known: np.ndarray) -> np.ndarray:
+    """Corner ``u`` ``(m, 3)`` within half a turn of each face's first corner with a longitude
+    (``known``), the others at the mean of those, the face moved up a turn if a corner is below 0."""
+    ref = u[np.arange(len(u)), np.argmax(known, axis=1)]
+    u = ref[:, None] + _wrapped(u - ref[:, None])
+    count = known.sum(axis=1, keepdims=True)
+    mean = np.where(known, u, 0.0).sum(axis=1, keepdims=True) / np.maximum(count, 1)
+    u = np.where(known, u, mean)
+    return u + (u.min(axis=1, keepdims=True) < 0)
+
+
 def unwrap_seam(F: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per-corner UVs for faces that cross the ``u = 0 / 1`` seam of a wrapped map.
+    """Per-corner UVs for a wrapped map, right on faces across the ``u = 0 / 1`` seam and at poles.
 
     A per-vertex map that goes round a cylinder or a sphere jumps from ``u ~ 1`` back to 0; a face
     with corners on both sides would interpolate ``u`` the long way round, across the whole texture.
-    Each such corner with ``u < 0.5`` instead uses a copy of its vertex whose ``u`` is one more (the
-    same texel under glTF's default ``REPEAT`` wrapping).
+    Each face's corners are instead taken within half a turn of its first corner, then moved up by
+    one turn if one is below 0 (the same texel under glTF's default ``REPEAT`` wrapping).
+
+    A pole of the map (a sphere's, a grown tip) has no ``u`` of its own: a vertex around which ``u``
+    turns once (:func:`_poles`) is one, and so is a corner on the map's top or bottom edge (``v = 0``
+    or 1) of a face that still spans more than half a turn (the one face of a tip, seen alone). A
+    pole's corner takes the mean of its face's other corners, so the face spans its own share of
+    the turn; a face of poles only, or around which ``u`` turns with no pole corner, has the pole
+    inside it, and all its corners take one ``u`` (no ``u`` fits it; a span of the whole texture
+    would streak). Every writer goes through this (PLY and GLB copy the vertices, OBJ and USD index
+    UVs per corner), and so does every LOD; a map without seam or pole comes back unchanged.
 
     Parameters
     ----------
@@ -175,24 +220,62 @@ def unwrap_seam(F: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     src : (k,) int64
         The vertices that get a copy; copy ``j`` is vertex ``n + j``.
     F_uv : (m, 3) int64
-        ``F`` with the crossing faces' low corners pointing at the copies.
+        ``F`` with the corners that need another UV pointing at the copies.
     uv_all : (n + k, 2) float64
-        ``uv`` followed by the copies' UVs.
+        ``uv`` followed by the copies' UVs; a vertex none of whose corners keeps its own ``u`` (a
+        pole) takes its first new one, so that every vertex stays in use.
     """
-    u = uv[F, 0]
-    cross = (u.max(axis=1) - u.min(axis=1)) > 0.5
-    low = cross[:, None] & (u < 0.5)
-    src = np.unique(F[low])
-    copy = np.full(len(uv), -1, dtype=np.int64)
-    copy[src] = len(uv) + np.arange(len(src))
+    F = np.asarray(F, dtype=np.int64)
+    uv = np.asarray(uv, dtype=np.float64)
+    u0 = uv[F, 0]
+    edge = (uv[F, 1] <= 0.0) | (uv[F, 1] >= 1.0)
+    pole = _poles(F, uv)[F]
+    u = _unwrapped(u0, ~pole | (pole.all(axis=1, keepdims=True) & (np.arange(3) == 0)))
+    turns = np.round(_wrapped(u0[:, [1, 2, 0]] - u0).sum(axis=1))
+    wide = ((turns != 0) & ~pole.any(axis=1)) | (np.ptp(u, axis=1) > 0.5)
+    if wide.any():  # a pole the topology does not show (a face alone), or one inside the face
+        pole = edge[wide]
+        inside = ~pole.any(axis=1) | pole.all(axis=1)  # all corners take the first one's u
+        u[wide] = _unwrapped(u0[wide], np.where(inside[:, None], np.arange(3) == 0, ~pole))
+    changed = u != u0
+    keys, inverse = np.unique(np.stack([F[changed].astype(np.float64), u[changed]], axis=1), axis=0,
+                              return_inverse=True)
+    inverse = inverse.reshape(-1)
+    vertex = keys[:, 0].astype(np.int64)
+    # a vertex none of whose corners keeps its u (a pole) takes its first new u itself: no vertex
+    # is left unused (trimesh drops those, validators warn)
+    kept = np.zeros(len(uv), dtype=bool)
+    kept[F[~changed]] = True
+    first = np.ones(len(keys), dtype=bool)
+    first[1:] = vertex[1:] != vertex[:-1]
+    takes = first & ~kept[vertex]
+    uv_all = uv.copy()
+    uv_all[vertex[takes], 0] = keys[takes, 1]
+    slot = np.where(takes, vertex, len(uv) + np.cumsum(~takes) - 1)
     F_uv = F.copy()
-    F_uv[low] = copy[F[low]]
-    return src, F_uv, np.concatenate([uv, uv[src] + [1.0, 0.0]])
+    F_uv[changed] = slot[inverse]
+    src = vertex[~takes]
+    return src, F_uv, np.concatenate([uv_all, np.stack([keys[~takes, 1], uv[src, 1]], axis=1)])
+
+
+def split_seam(V, F, attributes: Mapping[str, np.ndarray], uv, N=None):
+    """A mesh whose vertices each have one UV (PLY and GLB): :func:`unwrap_seam`'s copies appended
+    to ``V``, ``attributes`` and the normals ``N`` (when given).
+
+    Returns
+    -------
+    V : (n + k, 3), F : (m, 3), attributes : dict of (n + k,), uv : (n + k, 2), N : (n + k, 3) or None
+    """
+    src, F, uv = unwrap_seam(F, uv)
+    V = np.concatenate([V, V[src]])
+    attributes = {k: np.concatenate([x, x[src]]) for k, x in attributes.items()}
+    return V, F, attributes, uv, None if N is None else np.concatenate([N, N[src]])
 
 
 def _ply_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
     fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
-    if uv is not None:
+    if uv is not None:  # PLY UVs are per vertex: faces across the seam use copies
+        V, F, attributes, uv, _ = split_seam(V, F, attributes, uv)
         fields += [("s", "<f4"), ("t", "<f4")]
     fields += [(name, "<f4") for name in attributes]
     data = np.empty(len(V), dtype=fields)
@@ -211,8 +294,9 @@ def _ply_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
     return ("\n".join(header) + "\n").encode("ascii") + data.tobytes() + faces.tobytes()
 
 
-def _obj_bytes(V, F, uv, info: FileInfo) -> bytes:
+def _obj_bytes(V, F, uv, info: FileInfo, mtl: str) -> bytes:
     lines = [f"# {line}" for line in info.comment_lines(up="Y")]
+    lines += [f"mtllib {mtl}", f"usemtl {CLAY.name}"]
     P = V @ Z_UP_TO_Y_UP.T
     lines += [f"v {x:.8f} {y:.8f} {z:.8f}" for x, y, z in P.tolist()]
     if uv is None:
@@ -227,25 +311,47 @@ def _obj_bytes(V, F, uv, info: FileInfo) -> bytes:
 # glTF constants (glTF 2.0 specification, section 5)
 _GL_FLOAT, _GL_UNSIGNED_INT = 5126, 5125
 _GL_ARRAY_BUFFER, _GL_ELEMENT_ARRAY_BUFFER = 34962, 34963
-#: Base colour of the one glTF material: the clay of the previews, linear RGB.
-_CLAY = [0.604, 0.404, 0.300, 1.0]
+@dataclass(frozen=True)
+class Look:
+    """The one material description every format gets: GLB ``pbrMetallicRoughness``, OBJ a ``.mtl``
+    beside the file (:func:`mtl_text`), USD a bound ``UsdPreviewSurface`` (:mod:`growcli.usd`).
+
+    Attributes
+    ----------
+    name : str
+    base_color : tuple of 3 float
+        Linear RGB.
+    metallic, roughness : float
+        In ``[0, 1]``, as glTF and UsdPreviewSurface mean them.
+    """
+
+    name: str
+    base_color: tuple[float, float, float]
+    metallic: float
+    roughness: float
 
 
-def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
-    """Binary glTF 2.0: one node, one mesh, one material, one buffer; Y up, metres (see module notes)."""
+#: The clay of the previews.
+CLAY = Look(name="growcli_clay", base_color=(0.604, 0.404, 0.300), metallic=0.0, roughness=0.8)
+
+
+def mtl_text(look: Look = CLAY) -> str:
+    """The ``.mtl`` of an OBJ: diffuse ``Kd``, the PBR extension's ``Pr`` / ``Pm``, and an ``Ns``
+    that gives the same roughness to readers without it (Blender's ``roughness = 1 - sqrt(Ns /
+    1000)``); Blender reads the colour and roughness back (tests/test_pipeline.py)."""
+    r, g, b = look.base_color
+    ns = 1000.0 * (1.0 - look.roughness) ** 2
+    return (f"# growcli material (GLB and USD carry the same)\nnewmtl {look.name}\nKa 0 0 0\n"
+            f"Kd {r:.6g} {g:.6g} {b:.6g}\nKs 0.5 0.5 0.5\nNs {ns:.6g}\nd 1\nillum 2\n"
+            f"Pr {look.roughness:.6g}\nPm {look.metallic:.6g}\n")
+
+
+def _glb_bytes(parts, info: FileInfo, group: str | None = None) -> bytes:
+    """Binary glTF 2.0: one node and mesh per part ``(name, V, F, attributes, uv)``, one material,
+    one buffer; Y up, metres (see module notes). With ``group``, the part nodes are the children of
+    a node of that name (a LOD group: ``NAME_LOD0``, ``NAME_LOD1``, ...)."""
     from .mesh import vertex_normals
 
-    N = vertex_normals(V, F)  # of the connected surface, before any seam copy: smooth across the seam
-    open_sheet = is_open_sheet(F)  # seen from both sides
-    if uv is not None:  # glTF attributes are per vertex: faces across the seam use copies
-        src, F, uv = unwrap_seam(F, uv)
-        V, N = np.concatenate([V, V[src]]), np.concatenate([N, N[src]])
-        attributes = {k: np.concatenate([x, x[src]]) for k, x in attributes.items()}
-    P = (V @ Z_UP_TO_Y_UP.T * info.meters_per_unit).astype(np.float32)
-    N = (N @ Z_UP_TO_Y_UP.T).astype(np.float32)
-    norm = np.linalg.norm(N, axis=1, keepdims=True)
-    # glTF requires unit normals: a vertex without area (none in a valid mesh) gets +Y
-    N = np.where(norm > 0.5, N / np.where(norm > 0, norm, 1), np.float32([0, 1, 0])).astype(np.float32)
     blob = bytearray()
     views: list[dict] = []
     accessors: list[dict] = []
@@ -260,26 +366,42 @@ def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
         accessors.append(acc)
         return len(accessors) - 1
 
-    attrs = {"POSITION": add(P, "VEC3", _GL_FLOAT, _GL_ARRAY_BUFFER, bounds=True),
-             "NORMAL": add(N, "VEC3", _GL_FLOAT, _GL_ARRAY_BUFFER)}
-    if uv is not None:  # glTF puts the texture origin at the top left: t = 1 - v
-        st = np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=1).astype(np.float32)
-        attrs["TEXCOORD_0"] = add(st, "VEC2", _GL_FLOAT, _GL_ARRAY_BUFFER)
-    for name, values in attributes.items():
-        attrs[f"_{name}"] = add(values, "SCALAR", _GL_FLOAT, _GL_ARRAY_BUFFER)
-    indices = add(F.astype(np.uint32).ravel(), "SCALAR", _GL_UNSIGNED_INT, _GL_ELEMENT_ARRAY_BUFFER)
+    meshes, open_sheet = [], False
+    for name, V, F, attributes, uv in parts:
+        N = vertex_normals(V, F)  # of the connected surface, before any seam copy: smooth across the seam
+        open_sheet |= is_open_sheet(F)  # seen from both sides
+        if uv is not None:  # glTF attributes are per vertex: faces across the seam use copies
+            V, F, attributes, uv, N = split_seam(V, F, attributes, uv, N)
+        P = (V @ Z_UP_TO_Y_UP.T * info.meters_per_unit).astype(np.float32)
+        N = (N @ Z_UP_TO_Y_UP.T).astype(np.float32)
+        norm = np.linalg.norm(N, axis=1, keepdims=True)
+        # glTF requires unit normals: a vertex without area (none in a valid mesh) gets +Y
+        N = np.where(norm > 0.5, N / np.where(norm > 0, norm, 1), np.float32([0, 1, 0])).astype(np.float32)
+        attrs = {"POSITION": add(P, "VEC3", _GL_FLOAT, _GL_ARRAY_BUFFER, bounds=True),
+                 "NORMAL": add(N, "VEC3", _GL_FLOAT, _GL_ARRAY_BUFFER)}
+        if uv is not None:  # glTF puts the texture origin at the top left: t = 1 - v
+            st = np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=1).astype(np.float32)
+            attrs["TEXCOORD_0"] = add(st, "VEC2", _GL_FLOAT, _GL_ARRAY_BUFFER)
+        for aname, values in attributes.items():
+            attrs[f"_{aname}"] = add(values, "SCALAR", _GL_FLOAT, _GL_ARRAY_BUFFER)
+        indices = add(F.astype(np.uint32).ravel(), "SCALAR", _GL_UNSIGNED_INT, _GL_ELEMENT_ARRAY_BUFFER)
+        meshes.append({"name": name, "primitives": [{"attributes": attrs, "indices": indices, "material": 0,
+                                                      "mode": 4}]})
     from . import __version__
 
-    name = str(info.provenance.get("name", "mesh"))
+    nodes = [{"mesh": i, "name": m["name"]} for i, m in enumerate(meshes)]
+    if group is not None:
+        nodes = [{"name": group, "children": list(range(1, len(nodes) + 1))}, *nodes]
     doc = {
         "asset": {"version": "2.0", "generator": f"growcli {__version__}", "extras": {"growcli": info.extras()}},
         "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0, "name": name}],
-        "meshes": [{"name": name, "primitives": [{"attributes": attrs, "indices": indices, "material": 0, "mode": 4}]}],
-        "materials": [{"name": "growcli_clay", "doubleSided": open_sheet,
-                       "pbrMetallicRoughness": {"baseColorFactor": _CLAY, "metallicFactor": 0.0,
-                                                "roughnessFactor": 0.8}}],
+        "scenes": [{"nodes": [0] if group is not None else list(range(len(nodes)))}],
+        "nodes": nodes,
+        "meshes": meshes,
+        "materials": [{"name": CLAY.name, "doubleSided": open_sheet,
+                       "pbrMetallicRoughness": {"baseColorFactor": [*CLAY.base_color, 1.0],
+                                                "metallicFactor": CLAY.metallic,
+                                                "roughnessFactor": CLAY.roughness}}],
         "accessors": accessors,
         "bufferViews": views,
         "buffers": [{"byteLength": len(blob)}],
@@ -293,14 +415,14 @@ def _glb_bytes(V, F, attributes, uv, info: FileInfo) -> bytes:
     return bytes(out)
 
 
-def _export_mesh(fmt: str, V, F, attributes: dict[str, np.ndarray], uv, info: FileInfo) -> bytes:
-    """File bytes of a mesh in ``fmt`` (arguments already checked)."""
+def _export_mesh(fmt: str, V, F, attributes: dict[str, np.ndarray], uv, info: FileInfo, mtl: str = "") -> bytes:
+    """File bytes of a mesh in ``fmt`` (arguments already checked; ``mtl`` the OBJ's ``.mtl`` name)."""
     if fmt == "ply":
         return _ply_bytes(V, F, attributes, uv, info)
     if fmt == "glb":
-        return _glb_bytes(V, F, attributes, uv, info)
+        return _glb_bytes([(info.node_name or str(info.provenance.get("name", "mesh")), V, F, attributes, uv)], info)
     if fmt == "obj":
-        return _obj_bytes(V, F, uv, info)
+        return _obj_bytes(V, F, uv, info, mtl)
     import trimesh  # heavy import, only needed here
 
     mesh = trimesh.Trimesh(vertices=V, faces=F, process=False, validate=False)
@@ -341,6 +463,9 @@ def write_mesh(path, V, F, attributes: Mapping[str, np.ndarray] | None = None, *
         Units and provenance written into the file (PLY comments, OBJ comments, GLB
         ``asset.extras.growcli``).
 
+    An OBJ comes with its material, ``<stem>.mtl`` beside it (:func:`mtl_text`), named by its
+    ``mtllib`` and ``usemtl`` lines; GLB carries the same :data:`CLAY` in its ``materials``.
+
     Raises
     ------
     ValueError
@@ -350,7 +475,10 @@ def write_mesh(path, V, F, attributes: Mapping[str, np.ndarray] | None = None, *
     fmt = _mesh_format(path)
     V, F = _checked_mesh(V, F)
     attrs = _checked_attributes(attributes, len(V))
-    atomic_write_bytes(path, _export_mesh(fmt, V, F, attrs, _checked_uv(uv, len(V)), info or FileInfo()))
+    mtl = path.with_suffix(".mtl")
+    if fmt == "obj":  # first, so that no OBJ names a material file that is not there
+        atomic_write_bytes(mtl, mtl_text().encode("ascii"))
+    atomic_write_bytes(path, _export_mesh(fmt, V, F, attrs, _checked_uv(uv, len(V)), info or FileInfo(), mtl.name))
 
 
 def glb_json(path) -> dict:
@@ -399,8 +527,8 @@ def read_mesh(path, uv: bool = False):
     F = np.ascontiguousarray(mesh.faces, dtype=np.int64)
     fmt = path.suffix.lower().lstrip(".")
     keep = None
-    # STL repeats each corner per face, GLB and OBJ copy the vertices on a UV seam: share equal positions
-    if fmt in ("stl", "glb", "obj"):
+    # STL repeats each corner per face, PLY, GLB and OBJ copy the vertices on a UV seam: share equal positions
+    if fmt in ("stl", "ply", "glb", "obj"):
         keep, new = merge_equal_vertices(V)
         V, F = V[keep], new[F]
     if fmt in Y_UP_FORMATS or fmt == "gltf":
@@ -408,16 +536,15 @@ def read_mesh(path, uv: bool = False):
     if fmt == "glb":
         extras = glb_json(path).get("asset", {}).get("extras", {}).get("growcli", {})
         V = V / float(extras.get("meters_per_unit", 1.0))
-    n = len(V)
     attributes: dict[str, np.ndarray] = {}
+    n_file = len(mesh.vertices)
     raw = mesh.metadata.get("_ply_raw")
     if raw is not None and "vertex" in raw:  # PLY: extra vertex properties
         data = raw["vertex"]["data"]
         for name in data.dtype.names or ():
             column = data[name]
-            if name not in _PLY_RESERVED and column.shape == (n,):
-                attributes[name] = column.astype(np.float64)
-    n_file = len(mesh.vertices)
+            if name not in _PLY_RESERVED and column.shape == (n_file,):
+                attributes[name] = (column if keep is None else column[keep]).astype(np.float64)
     for key, values in mesh.vertex_attributes.items():  # GLB: custom attributes `_NAME`
         values = np.asarray(values)
         if key.startswith("_") and len(values) == n_file and values.size == n_file:
@@ -450,19 +577,59 @@ def frame_path(out_dir, name: str, index: int, fmt: str = "ply") -> Path:
     return Path(out_dir) / "frames" / f"{name}.{int(index):04d}.{fmt}"
 
 
-def lod_path(out_dir, name: str, ratio: float, fmt: str = "ply") -> Path:
-    """Path of the LOD keeping ``ratio`` of the faces: ``out_dir/<name>.lod25pct.ply`` for 0.25.
+#: LOD file names (``output.lod_names``): ``engine`` ``<name>_LOD1.glb`` ... (the suffixes game
+#: engines name LOD levels with; the final ``<name>.glb`` is LOD 0, and ``<name>.lodgroup.glb`` holds
+#: every level as the sibling nodes Unity imports as a LOD Group), ``percent`` ``<name>.lod25pct.glb``
+#: (no sequence tool reads it as a frame).
+LOD_NAMINGS = ("engine", "percent")
 
-    The share is written in percent (up to 6 significant digits) followed by letters, so that no
-    sequence tool (fileseq, Houdini, Blender) reads a LOD as a frame of the ``<name>`` sequence.
+
+def lod_path(out_dir, name: str, ratio: float, fmt: str = "ply", *, level: int | None = None,
+             naming: str = "percent") -> Path:
+    """Path of the LOD keeping ``ratio`` of the faces.
+
+    ``percent``: ``out_dir/<name>.lod25pct.ply`` for 0.25; the share is written in percent (up to 6
+    significant digits) followed by letters, so that no sequence tool (fileseq, Houdini, Blender)
+    reads a LOD as a frame of the ``<name>`` sequence. ``engine``: ``out_dir/<name>_LOD<level>.ply``
+    (``level`` 1 for the finest LOD), game engines' naming of LOD levels; fileseq and Houdini do
+    read those as a numbered sequence ``<name>_LOD#``.
     """
     if fmt not in FORMATS:
         raise ValueError(f"unknown mesh format {fmt!r} (expected one of {', '.join(FORMATS)})")
+    if naming == "engine":
+        if level is None or level < 1:
+            raise ValueError(f"an engine LOD name needs a level >= 1, got {level!r}")
+        return Path(out_dir) / f"{name}_LOD{level}.{fmt}"
+    if naming != "percent":
+        raise ValueError(f"unknown LOD naming {naming!r} (expected one of {', '.join(LOD_NAMINGS)})")
     return Path(out_dir) / f"{name}.lod{float(ratio) * 100:.6g}pct.{fmt}"
 
 
+def _carried_u(F: np.ndarray, uv: np.ndarray, owner: np.ndarray, n_lod: int) -> np.ndarray:
+    """``u`` of each LOD vertex ``(n_lod,)``: the mean over the vertices merged into it (``owner``
+    ``(n,)``), each taken within half a turn of the group's first vertex with a longitude (a mean
+    across the seam of 0.98 and 0.01 is 0.995, not 0.5), the poles (:func:`_poles`) left out
+    unless the group has nothing else; back in ``[0, 1]``."""
+    n = len(uv)
+    pole = _poles(F, uv)  # a pole's u means nothing (unwrap_seam)
+    first = np.full(n_lod, 2 * n, dtype=np.int64)
+    np.minimum.at(first, owner, np.arange(n) + n * pole)  # a vertex with a longitude first
+    ref = uv[first % n, 0]
+    w = np.where(first[owner] < n, ~pole, True).astype(np.float64)
+    du = uv[:, 0] - ref[owner]
+    du -= np.round(du)
+    u = ref + np.bincount(owner, w * du, minlength=n_lod) / np.maximum(np.bincount(owner, w, minlength=n_lod), 1e-300)
+    return np.where((u < 0) | (u > 1), u - np.floor(u), u)
+
+
+def lod_group_path(out_dir, name: str) -> Path:
+    """Path of the GLB holding every level (:func:`write_lods` with ``engine`` names):
+    ``out_dir/<name>.lodgroup.glb``."""
+    return Path(out_dir) / f"{name}.lodgroup.glb"
+
+
 def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[str, np.ndarray] | None = None,
-               *, uv=None, info: FileInfo | None = None) -> list[Path]:
+               *, uv=None, info: FileInfo | None = None, naming: str = "percent") -> list[Path]:
     """Simplified versions of a mesh (quadric decimation by fast-simplification), with its attributes.
 
     Parameters
@@ -481,13 +648,21 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
     attributes : dict of str to (n,) float, optional
     uv : (n, 2) float, optional
         Carried to each LOD vertex as the mean over the full-resolution vertices merged into it
-        (the decimation's vertex map), as :func:`write_mesh` writes them.
+        (the decimation's vertex map), ``u`` taken across the seam the short way and without the
+        poles (:func:`_carried_u`); written as :func:`write_mesh` writes them (:func:`unwrap_seam`).
     info : FileInfo, optional
+    naming : str
+        ``percent`` or ``engine`` (:func:`lod_path`; the levels rank the ratios, largest first). An
+        engine-named GLB's node and mesh are named after the file (``<name>_LOD1``), and with GLB
+        among the formats every level also goes into one file, :func:`lod_group_path`: a node
+        ``<name>`` whose children ``<name>_LOD0`` (the full mesh), ``<name>_LOD1``, ... are the
+        levels, the layout Unity turns into a LOD Group on import (sibling meshes named
+        ``_LOD0 .. _LODn``).
 
     Returns
     -------
     list of Path
-        The files written, ratio by ratio, formats in the given order.
+        The files written, ratio by ratio, formats in the given order (then the group GLB).
     """
     import fast_simplification  # heavy import, only needed here
 
@@ -498,12 +673,14 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
     for fmt in formats:
         if fmt not in FORMATS:
             raise ValueError(f"unknown mesh format {fmt!r} (expected one of {', '.join(FORMATS)})")
-    names = [lod_path(out_dir, name, r).name for r in ratios]
+    ratios = [float(r) for r in ratios]
+    levels = {r: 1 + sorted(ratios, reverse=True).index(r) for r in ratios}
+    names = [lod_path(out_dir, name, r, level=levels[r], naming=naming).name for r in ratios]
     if len(set(names)) != len(names):
         raise ValueError(f"LOD ratios {list(ratios)} give the same file name twice")
     written: list[Path] = []
+    group: list[tuple] = []  # (level, node name, V, F, attributes, uv) of each LOD, for the group GLB
     for ratio in ratios:
-        ratio = float(ratio)
         if not 0.0 < ratio < 1.0:
             raise ValueError(f"LOD ratio must be in (0, 1), got {ratio!r}")
         P, T = np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.int32)
@@ -518,10 +695,20 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
             return np.stack(cols, axis=1) / np.maximum(weight, 1.0)[:, None]
 
         lod_attrs = {k: carried(x)[:, 0] for k, x in attrs.items()}
-        lod_uv = None if uv is None else carried(uv)
+        lod_uv = None if uv is None else np.stack([_carried_u(F, uv, owner, len(Vs)), carried(uv[:, 1])[:, 0]],
+                                                    axis=1)
+        lod_info = info or FileInfo()
+        if naming == "engine":
+            lod_info = replace(lod_info, node_name=f"{name}_LOD{levels[ratio]}")
+        Vs, Fs = np.asarray(Vs, dtype=np.float64), np.asarray(Fs, dtype=np.int64)
+        group.append((levels[ratio], f"{name}_LOD{levels[ratio]}", Vs, Fs, lod_attrs, lod_uv))
         for fmt in formats:
-            path = lod_path(out_dir, name, ratio, fmt)
-            write_mesh(path, np.asarray(Vs, dtype=np.float64), np.asarray(Fs, dtype=np.int64), lod_attrs,
-                       uv=lod_uv, info=info)
+            path = lod_path(out_dir, name, ratio, fmt, level=levels[ratio], naming=naming)
+            write_mesh(path, Vs, Fs, lod_attrs, uv=lod_uv, info=lod_info)
             written.append(path)
+    if naming == "engine" and "glb" in formats and ratios:  # every level in one file: a LOD group
+        path = lod_group_path(out_dir, name)
+        parts = [(f"{name}_LOD0", V, F, attrs, uv)] + [g[1:] for g in sorted(group, key=lambda g: g[0])]
+        atomic_write_bytes(path, _glb_bytes(parts, info or FileInfo(), group=name))
+        written.append(path)
     return written

@@ -32,7 +32,7 @@ material: {{thickness: 0.03, pressure: 0.01}}
 time: {{duration: 0.8, step: 0.2, frames: {{every: 0.4}}}}
 tools:
   - spot: {{name: tip, at: {{apex: [0, 0, 1]}}, radius: 0.9, kernel: smooth, growth: {{d1: 1.6, d2: 1.6}}}}
-output: {{formats: [ply, obj, glb], attributes: [age, growth], lod: [0.5], meters_per_unit: {MPU}}}
+output: {{formats: [ply, obj, glb], attributes: [age, growth], lod: [0.5], lod_names: percent, meters_per_unit: {MPU}}}
 """
 
 # Uniform isotropic growth: the shape only scales, so the initial point each vertex came from is
@@ -145,11 +145,10 @@ def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
     assert st.GetTypeName() == "texCoord2f[]" and st.GetInterpolation() == UsdGeom.Tokens.faceVarying
     _, _, _, uv = io.read_mesh(d / "frames" / "pipe.0002.ply", uv=True)
     corner_uv = np.asarray(st.ComputeFlattened(2))  # (3 m, 2): the seam's corners have u + 1
-    assert corner_uv.shape == (3 * len(F), 2) and np.allclose(np.mod(corner_uv, 1.0), uv[F].reshape(-1, 2) % 1.0, atol=1e-6)
-    spans = np.ptp(corner_uv.reshape(-1, 3, 2)[:, :, 0], axis=1)
-    polar = (np.abs(V[:, 2] - V[:, 2].mean()) > 0.9 * np.linalg.norm(V - V.mean(0), axis=1))[F].any(axis=1)
+    _, F_uv, uv_all = io.unwrap_seam(F, uv)  # the one seam-aware path every writer takes
+    assert corner_uv.shape == (3 * len(F), 2) and np.allclose(corner_uv, uv_all[F_uv].reshape(-1, 2), atol=1e-6)
     wraps = np.ptp(uv[F][:, :, 0], axis=1) > 0.5
-    assert wraps.any() and spans[~polar].max() < 0.25  # no face interpolates u the long way round
+    assert wraps.any() and not uv_streaks(V, F, corner_uv.reshape(-1, 3, 2)).any()
     data = stage.GetRootLayer().customLayerData["growcli"]
     m = json.loads((d / "manifest.json").read_text())
     assert data["recipe_sha256"] == m["recipe_sha256"] and data["seed"] == 5 and data["version"]
@@ -298,6 +297,65 @@ def test_uvs_survive_remeshing_on_a_disc(uniform):
 
 
 # ------------------------------------------------------------------------------------------------
+# Textures: a checker through each file's own UVs
+
+#: What a face's UVs may span beyond its 3D size: around a pole a face spans its share of the turn
+#: (a third at a pole of valence 3, as a coarse LOD makes). A face across the seam spans ~1 turn the
+#: long way, a LOD vertex averaged across it ~0.5, a pole corner kept at u = 0 up to 0.83.
+SEAM_ALLOWANCE = 0.4
+
+
+def uv_streaks(V: np.ndarray, F: np.ndarray, corner_uv: np.ndarray) -> np.ndarray:
+    """``(m,)`` bool: the faces whose texture streaks. A checker of 16 x 8 cells is sampled at a
+    grid of barycentric points of each face through its corner UVs ``(m, 3, 2)``; a face may cover
+    the cells its 3D size warrants (twice the map's median UV-per-length ratio, so growth's
+    stretch passes) and ``SEAM_ALLOWANCE`` of the turn, no more."""
+    a, b = np.meshgrid(np.linspace(0, 1, 11), np.linspace(0, 1, 11))
+    w = np.stack([a.ravel(), b.ravel()], axis=1)
+    w = w[w.sum(axis=1) <= 1]
+    bary = np.column_stack([1 - w.sum(axis=1), w])  # (k, 3)
+    st = np.einsum("kc,mcj->mkj", bary, corner_uv)  # (m, k, 2) texture samples
+    cells = np.floor(st * [16, 8])
+    covered_u = (np.ptp(cells[:, :, 0], axis=1) + 1) / 16  # the share of the turn the face's samples cross
+    size = np.linalg.norm(V[F] - V[np.roll(F, 1, axis=1)], axis=2).max(axis=1)  # (m,) longest edge
+    span = np.ptp(corner_uv[:, :, 0], axis=1)
+    ratio = np.median(span / size)
+    return covered_u > 2 * ratio * size + SEAM_ALLOWANCE
+
+
+def file_corner_uv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions, faces and corner UVs ``(m, 3, 2)`` as trimesh reads the file (no merging)."""
+    m = trimesh.load(str(path), process=False)
+    if isinstance(m, trimesh.Scene):
+        m = m.to_mesh()
+    V, F = np.asarray(m.vertices), np.asarray(m.faces)
+    return V, F, np.asarray(m.visual.uv)[F]
+
+
+def test_a_checker_does_not_streak_on_any_file_lod_or_frame(pipe):
+    _, d = pipe
+    files = sorted(p for p in d.rglob("*") if p.suffix in (".ply", ".obj", ".glb"))
+    assert {p.name for p in files} >= {"pipe.ply", "pipe.lod50pct.ply", "pipe.lod50pct.obj", "pipe.lod50pct.glb"}
+    for path in files:
+        V, F, corner_uv = file_corner_uv(path)
+        assert not uv_streaks(V, F, corner_uv).any(), path
+        if path.suffix == ".ply":  # the check can fail: the same map without the seam path streaks
+            Vm, Fm, _, uv = io.read_mesh(path, uv=True)
+            assert uv_streaks(Vm, Fm, uv[Fm]).any(), path
+
+
+def test_the_seam_path_at_a_pole_and_across_the_seam():
+    # the tip's face alone: the pole (v = 1) has no u of its own, it takes its face's mean
+    _, F_uv, uv_all = io.unwrap_seam(np.array([[0, 1, 2]]), np.array([[0, 1], [0.413, 0.99], [0.585, 0.99]]))
+    assert np.ptp(uv_all[F_uv][0, :, 0]) == pytest.approx(0.172)
+    # across the seam: the low corner gets a copy at u + 1, the face on the low side keeps the vertex
+    uv = np.array([[0.98, 0.5], [0.01, 0.6], [0.99, 0.6], [0.05, 0.6], [0.03, 0.5]])
+    src, F_uv, uv_all = io.unwrap_seam(np.array([[0, 1, 2], [1, 3, 4]]), uv)
+    assert src.tolist() == [1] and np.allclose(uv_all[:5], uv)
+    assert np.allclose(uv_all[F_uv], [[[0.98, 0.5], [1.01, 0.6], [0.99, 0.6]], uv[[1, 3, 4]]])
+
+
+# ------------------------------------------------------------------------------------------------
 # Frame sequences, LODs, provenance
 
 
@@ -442,3 +500,199 @@ def test_batch_records_a_complete_command_that_regrows_the_variant_beside_the_ba
     again = out / "sheet.runs" / "v0000" / "sheet" / "sheet.ply"
     assert again.read_bytes() == (out / "sheet" / "v0000" / "sheet.ply").read_bytes()
     assert sorted(p.name for p in (out / "sheet").iterdir() if p.is_dir()) == ["v0000"]  # the batch untouched
+
+
+# ------------------------------------------------------------------------------------------------
+# One material in every format
+
+
+def test_one_material_reaches_glb_obj_and_usd(pipe, tmp_path):
+    _, d = pipe
+    glb = io.glb_json(d / "pipe.glb")["materials"][0]
+    assert glb["pbrMetallicRoughness"]["baseColorFactor"][:3] == list(io.CLAY.base_color)
+    # OBJ: its mtllib and usemtl name the .mtl beside it, which trimesh reads as the mesh's material
+    text = (d / "pipe.obj").read_text()
+    assert "mtllib pipe.mtl\n" in text and f"usemtl {io.CLAY.name}\n" in text
+    mtl = {line.split()[0]: line.split()[1:] for line in (d / "pipe.mtl").read_text().splitlines()
+           if line and not line.startswith("#")}
+    assert mtl["newmtl"] == [io.CLAY.name] and [float(x) for x in mtl["Kd"]] == list(io.CLAY.base_color)
+    assert float(mtl["Pr"][0]) == io.CLAY.roughness and float(mtl["Pm"][0]) == io.CLAY.metallic
+    assert (d / "frames" / "pipe.0001.mtl").is_file() and (d / "pipe.lod50pct.mtl").is_file()
+    material = trimesh.load(d / "pipe.obj", process=False).visual.material
+    assert material.name == io.CLAY.name
+    kd = np.asarray(material.diffuse[:3], dtype=float) / 255
+    assert np.allclose(kd, io.CLAY.base_color, atol=1 / 255)
+    # USD: a UsdPreviewSurface bound to the mesh, in the run's stage and through a batch's reference
+    pytest.importorskip("pxr")
+    from pxr import Usd, UsdGeom, UsdShade
+
+    from growcli import usd
+
+    root = tmp_path / "pipe"
+    shutil.copytree(d, root / "v0000")
+    for path, prim in ((usd.export_run(d, tmp_path / "run.usda"), "/pipe/mesh"),
+                       (usd.export_batch(root, [("v0000", 5, {})]), "/pipe/mesh")):
+        stage = Usd.Stage.Open(str(path))
+        mesh = stage.GetPrimAtPath(prim)
+        assert mesh.IsA(UsdGeom.Mesh) and mesh.HasAPI(UsdShade.MaterialBindingAPI)
+        bound, _ = UsdShade.MaterialBindingAPI(mesh).ComputeBoundMaterial()
+        assert bound, path
+        source = bound.ComputeSurfaceSource()[0]
+        assert source.GetIdAttr().Get() == "UsdPreviewSurface"
+        assert tuple(source.GetInput("diffuseColor").Get()) == pytest.approx(io.CLAY.base_color)
+        assert source.GetInput("roughness").Get() == pytest.approx(io.CLAY.roughness)
+        assert usd.validation_errors(path) == [], path
+
+
+def test_trimesh_opens_every_output_format(pipe, tmp_path):
+    """Pillow is a dependency: trimesh's textured visuals (any file with UVs) need it to copy or export."""
+    _, d = pipe
+    for path in [d / "pipe.ply", d / "pipe.obj", d / "pipe.glb", d / "pipe.lod50pct.ply"]:
+        loaded = trimesh.load(path)
+        mesh = loaded.to_mesh() if isinstance(loaded, trimesh.Scene) else loaded
+        assert len(mesh.faces) > 0 and mesh.visual.uv is not None, path
+        mesh.copy().export(tmp_path / f"again{path.suffix}")
+    io.write_mesh(tmp_path / "s.stl", *io.read_mesh(d / "pipe.ply")[:2])
+    assert len(trimesh.load(tmp_path / "s.stl").faces) > 0
+
+
+# ------------------------------------------------------------------------------------------------
+# output.final_only, output.lod_names, output.pivot
+
+SMALL = """\
+name: small
+seed: 2
+mesh: {shape: icosphere, radius: 1.0, edge: 0.5}
+material: {thickness: 0.03, pressure: 0.01}
+time: {duration: 0.4, step: 0.2, frames: {every: 0.2}}
+tools:
+  - spot: {name: tip, at: {apex: [0, 0, 1]}, radius: 0.9, kernel: smooth, growth: {d1: 1.5, d2: 1.5}}
+output: {formats: [ply, glb], lod: [0.25, 0.5], final_only: true, pivot: base}
+"""
+
+
+def test_final_only_engine_lod_names_and_the_base_pivot(tmp_path, capsys):
+    recipe = write(tmp_path, SMALL, "small.yaml")
+    assert run(recipe, tmp_path / "out") == 0
+    d = tmp_path / "out" / "small"
+    # the asset only: no frames, no checkpoint; LOD1 the finer (0.5), LOD2 the coarser (0.25)
+    assert sorted(p.name for p in d.iterdir()) == ["manifest.json", "small.glb", "small.lodgroup.glb", "small.ply",
+                                                   "small_LOD1.glb", "small_LOD1.ply", "small_LOD2.glb",
+                                                   "small_LOD2.ply"]
+    m = json.loads((d / "manifest.json").read_text())
+    assert m["status"] == "done" and m["frames"] == [] and io.validate_manifest(m) == []
+    capsys.readouterr()
+    assert run(recipe, tmp_path / "out", "--resume") == 2  # said so: nothing to resume, not "no checkpoint"
+    assert "is already complete" in capsys.readouterr().err
+    faces = {k: len(io.read_mesh(d / f"small{k}.ply")[1]) for k in ("", "_LOD1", "_LOD2")}
+    assert faces[""] > faces["_LOD1"] > faces["_LOD2"]
+    assert io.glb_json(d / "small_LOD1.glb")["nodes"][0]["name"] == "small_LOD1"  # Unity reads node names
+    # the group: one node `small` whose children are the levels, LOD0 the full mesh, in order
+    doc = io.glb_json(d / "small.lodgroup.glb")
+    root = doc["nodes"][doc["scenes"][0]["nodes"][0]]
+    levels = [doc["nodes"][i] for i in root["children"]]
+    assert root["name"] == "small" and [n["name"] for n in levels] == ["small_LOD0", "small_LOD1", "small_LOD2"]
+    counts = [doc["accessors"][doc["meshes"][n["mesh"]]["primitives"][0]["indices"]]["count"] // 3 for n in levels]
+    assert counts == [faces[""], faces["_LOD1"], faces["_LOD2"]]
+    assert len(trimesh.load(d / "small.lodgroup.glb").geometry) == 3
+    for report in gltf_validate([d / "small.lodgroup.glb", d / "small_LOD2.glb"]):
+        assert report["errors"] == 0 and report["warnings"] == 0, report
+    # base: the lowest point at z = 0, x and y centred on the base; the LODs share the final mesh's
+    # offset (an engine swaps them in place), so theirs is within the decimation's movement of it
+    for stem, tol in (("small", 1e-6), ("small_LOD1", 0.02), ("small_LOD2", 0.02)):
+        V = io.read_mesh(d / f"{stem}.ply")[0]
+        assert V[:, 2].min() == pytest.approx(0.0, abs=tol * np.ptp(V[:, 2])), stem
+        base = V[V[:, 2] <= V[:, 2].min() + 0.05 * np.ptp(V[:, 2])]
+        assert np.abs(base[:, :2].mean(axis=0)).max() < 0.1, stem
+    Vg = io.read_mesh(d / "small.glb")[0]
+    assert np.allclose(Vg, io.read_mesh(d / "small.ply")[0], atol=1e-5)
+    # against the same run at the origin: one translation, the shape unchanged
+    origin = write(tmp_path, SMALL.replace("pivot: base", "pivot: origin"), "small2.yaml")
+    assert run(origin, tmp_path / "o2") == 0
+    V0, V1 = io.read_mesh(tmp_path / "o2" / "small" / "small.ply")[0], io.read_mesh(d / "small.ply")[0]
+    shift = V1 - V0
+    assert np.ptp(shift, axis=0).max() < 1e-5 and shift[0, 2] == pytest.approx(-V0[:, 2].min(), abs=1e-5)
+
+
+def test_the_pivot_default_is_base_with_rules_and_origin_otherwise():
+    from growcli import recipe as rc
+
+    assert rc.load_recipe(ROOT / "recipes" / "plant.yaml").output.pivot == "base"
+    assert rc.load_recipe(ROOT / "recipes" / "demo.yaml").output.pivot == "origin"
+    plant = rc.load_recipe(ROOT / "recipes" / "plant.yaml", overrides=["output.pivot=centroid"])
+    assert plant.output.pivot == "centroid" and plant.resolved()["output"]["pivot"] == "centroid"
+
+
+def test_percent_lod_names_are_not_read_as_a_sequence_and_engine_names_are_levels(tmp_path):
+    assert io.lod_path(tmp_path, "a", 0.25, "glb").name == "a.lod25pct.glb"
+    assert io.lod_path(tmp_path, "a", 0.25, "glb", level=2, naming="engine").name == "a_LOD2.glb"
+    with pytest.raises(ValueError, match="level"):
+        io.lod_path(tmp_path, "a", 0.25, "glb", naming="engine")
+
+
+BLENDER_OBJ_CHECK = """\
+import bpy, json, sys
+bpy.ops.wm.read_factory_settings(use_empty=True)
+bpy.ops.wm.obj_import(filepath=sys.argv[-1])
+(ob,) = bpy.context.scene.objects
+m = ob.material_slots[0].material
+bsdf = [n for n in m.node_tree.nodes if n.type == "BSDF_PRINCIPLED"][0]
+print("RESULT " + json.dumps({"name": m.name, "color": list(bsdf.inputs["Base Color"].default_value)[:3],
+      "roughness": bsdf.inputs["Roughness"].default_value, "metallic": bsdf.inputs["Metallic"].default_value,
+      "uv_layers": len(ob.data.uv_layers)}))
+"""
+
+
+@pytest.mark.skipif(shutil.which("blender") is None, reason="Blender is not installed")
+def test_blender_imports_the_obj_with_its_material(pipe):
+    _, d = pipe
+    p = subprocess.run(["blender", "-b", "--factory-startup", "--python-expr", BLENDER_OBJ_CHECK, "--",
+                        str(d / "pipe.obj")], capture_output=True, text=True, timeout=300)
+    (line,) = [x for x in p.stdout.splitlines() if x.startswith("RESULT ")]
+    got = json.loads(line[len("RESULT "):])
+    assert got["name"] == io.CLAY.name and got["uv_layers"] == 1
+    assert got["color"] == pytest.approx(list(io.CLAY.base_color), abs=1e-3)
+    assert got["roughness"] == pytest.approx(io.CLAY.roughness, abs=1e-3) and got["metallic"] == pytest.approx(0.0)
+
+
+# ------------------------------------------------------------------------------------------------
+# The Makefile: a newcomer's `make demo` needs Python only
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
+@pytest.mark.parametrize("target", ["install", "demo", "bench", "cookbook", "gallery"])
+def test_make_targets_other_than_test_need_no_npm(tmp_path, target):
+    """A dry run from a fresh clone (no .venv, no .tools) with no npm or node on PATH: the steps
+    are the Python install and the target's own, and none calls npm."""
+    for name in ("Makefile", "pyproject.toml"):
+        shutil.copy(ROOT / name, tmp_path / name)
+    p = subprocess.run([shutil.which("make"), "-n", target], cwd=tmp_path, capture_output=True, text=True,
+                       env={"PATH": str(tmp_path / "empty")}, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert "pip install" in p.stdout and "npm" not in p.stdout and "node" not in p.stdout
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
+def test_make_test_installs_and_runs_the_gltf_validator(tmp_path):
+    for name in ("Makefile", "pyproject.toml"):
+        shutil.copy(ROOT / name, tmp_path / name)
+    p = subprocess.run([shutil.which("make"), "-n", "test"], cwd=tmp_path, capture_output=True, text=True,
+                       env={"PATH": str(tmp_path / "empty")}, timeout=60)
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    npm = [i for i, x in enumerate(lines) if x.startswith("npm install") and "gltf-validator@" in x]
+    pytest_run = [i for i, x in enumerate(lines) if "-m pytest" in x]
+    assert npm and pytest_run and npm[0] < pytest_run[0]
+    # and the tests use it: test_every_glb_passes_the_khronos_validator fails without .tools/
+    assert VALIDATOR.relative_to(ROOT).parts[0] == ".tools"
+
+
+def test_a_final_only_batch_keeps_each_variant_to_its_asset_and_a_rerun_skips_them(tmp_path, capsys):
+    recipe = write(tmp_path, SMALL.replace("lod: [0.25, 0.5], ", ""), "small.yaml")
+    out = tmp_path / "b"
+    assert main(["batch", str(recipe), "--variants", "2", "-o", str(out), "--quiet", "--no-contact-sheet"]) == 0
+    for v in ("v0000", "v0001"):
+        assert sorted(p.name for p in (out / "small" / v).iterdir()) == ["manifest.json", "small.glb", "small.ply"]
+    capsys.readouterr()
+    assert main(["batch", str(recipe), "--variants", "2", "-o", str(out), "--no-contact-sheet"]) == 0
+    assert capsys.readouterr().err.count("already done (verified), skipped") == 2
