@@ -8,14 +8,15 @@ untouched and no temporary file behind, except after a kill, which leaves a hidd
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
-__all__ = ["atomic_write", "atomic_write_bytes", "atomic_write_json", "is_temp", "remove_temps"]
+__all__ = ["atomic_write", "atomic_write_bytes", "atomic_write_json", "before_writes", "is_temp", "remove_temps"]
 
 
 def _file_mode() -> int:
@@ -71,6 +72,21 @@ def remove_temps(folder) -> list[Path]:
     return gone
 
 
+_WATCHERS: list[Callable[[Path], None]] = []
+
+
+@contextlib.contextmanager
+def before_writes(callback: Callable[[Path], None]) -> Iterator[None]:
+    """While the context lasts, ``callback(path)`` is told of every :func:`atomic_write` before it
+    starts: how a run lists in its manifest every file it writes (growcli/runfolder.py), whichever
+    writer writes it. An exception from ``callback`` stops the write."""
+    _WATCHERS.append(callback)
+    try:
+        yield
+    finally:
+        _WATCHERS.remove(callback)
+
+
 def atomic_write(path, write: Callable[[Path], None]) -> None:
     """Produce the file ``path`` atomically with ``write(tmp)``, which writes to the path ``tmp``.
 
@@ -87,6 +103,8 @@ def atomic_write(path, write: Callable[[Path], None]) -> None:
         ``write(tmp: Path) -> None``.
     """
     path = Path(path)
+    for watch in list(_WATCHERS):
+        watch(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}", dir=path.parent)
     tmp = Path(tmp_name)
@@ -100,10 +118,12 @@ def atomic_write(path, write: Callable[[Path], None]) -> None:
         os.close(fd)
         fd = -1
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         if fd >= 0:
             os.close(fd)
         tmp.unlink(missing_ok=True)
+        if isinstance(e, OSError) and e.filename is None:  # a write or fsync met the full disk: say where
+            e.filename = str(path)
         raise
     _fsync_dir(path.parent)
 

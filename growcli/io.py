@@ -22,7 +22,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationError, model_validator
 
-from .atomic import atomic_write, atomic_write_bytes, atomic_write_json, is_temp, remove_temps
+from .atomic import atomic_write, atomic_write_bytes, atomic_write_json, before_writes, is_temp, remove_temps
 from .meshfile import (
     ATTRIBUTE_FORMATS,
     FORMATS,
@@ -49,6 +49,7 @@ __all__ = [
     "atomic_write",
     "atomic_write_bytes",
     "atomic_write_json",
+    "before_writes",
     "is_temp",
     "remove_temps",
     "FileInfo",
@@ -241,6 +242,9 @@ class ManifestModel(BaseModel):
     final: _RelPath | None
     frames: list[FrameModel]
     extra: dict[str, Any]
+    # every file the run wrote in its folder, listed before it is written: what a rerun may move
+    # (growcli/runfolder.py); absent in manifests from before the list
+    files: list[_RelPath] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -323,6 +327,7 @@ class Manifest:
             "final": None,
             "frames": [],
             "extra": {},
+            "files": [],
         }
         self._write()
 
@@ -428,6 +433,21 @@ class Manifest:
         self._data["extra"].update(self._json(dict(extra or {})))
         self._data.update(status="failed", reason=reason, final=None)
         self._write()
+
+    def claim(self, path) -> None:
+        """List ``path`` in ``files`` (rewriting the manifest) when it is a new file inside the
+        manifest's folder: called before the file is written (:func:`growcli.atomic.before_writes`),
+        so the list is never short of a file on disk."""
+        p = os.path.abspath(path)
+        base = os.path.abspath(self.path.parent)
+        if p == os.path.abspath(self.path) or not p.startswith(base + os.sep):
+            return
+        rel = self._rel(p)
+        files = self._data.setdefault("files", [])
+        if rel not in files:
+            files.append(rel)
+            files.sort()
+            self._write()
 
     # -- helpers ---------------------------------------------------------------------------------
 

@@ -373,10 +373,16 @@ def _run_meshes(folder: Path, with_frames: bool) -> list[Path]:
         data = Manifest.load(manifest_path).as_dict()
     except ValueError as exc:  # not JSON, or not the documented schema
         raise _InputError(str(exc)) from None
-    frames = [folder / fr["path"] for fr in data["frames"]]
+    from .runfolder import FolderRefused, inside
+
+    try:  # a manifest is input too: its paths stay inside its folder (the pictures go beside them)
+        frames = [inside(folder, fr["path"], f"{manifest_path}: frames.{i}.path") for i, fr in enumerate(data["frames"])]
+        final = None if data["final"] is None else inside(folder, data["final"], f"{manifest_path}: final")
+    except FolderRefused as exc:
+        raise _InputError(str(exc)) from None
     meshes = []
-    if data["final"] is not None:
-        meshes.append(folder / data["final"])
+    if final is not None:
+        meshes.append(final)
     elif not with_frames:
         if not frames:
             status = data["status"]

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import signal
 import sys
 import time
@@ -31,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io
+from . import io, runfolder
 from . import recipe as rc
 from .exitcodes import Exit
 from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, ORIGIN, UV, attach_field
@@ -46,7 +45,7 @@ from .signals import Interrupted, StopRequests, exit_code, interrupt_behind
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
 
-CHECKPOINT = "checkpoint.npz"
+CHECKPOINT = runfolder.CHECKPOINT
 
 
 class RunFailed(Exception):
@@ -305,13 +304,13 @@ def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
     except SetupError as e:
         print(f"growcli run: {recipe.source}: {e}", file=sys.stderr)
         return Exit.USAGE
-    except OSError as e:  # a full disk, a read-only or forbidden folder: the system's fault, said so
-        from .exitcodes import is_system_fault, system_fault
+    except OSError as e:  # a wrong path (2) or the system refusing (4): said so, errno and path named
+        from .exitcodes import os_error_exit, system_fault
 
-        if not is_system_fault(e):
-            raise  # a missing file or a bug: the CLI's internal-error path
+        if interrupt_behind(e) is not None:
+            raise
         print(f"growcli run: {recipe.name}: {system_fault(e)}", file=sys.stderr)
-        code = Exit.SYSTEM
+        code = os_error_exit(e)
     except KeyboardInterrupt as e:
         code = exit_code(e)
         print(f"growcli run: {recipe.name} interrupted by {signal.Signals(code - 128).name}; continue with --resume",
@@ -346,14 +345,31 @@ def _save_state(out_dir: Path, surf: Surface, k: int, rng, tools, derivation, ru
 
 def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, *,
              written: list[Path] | None = None, signals: StopRequests | None = None) -> int:
-    """The run itself, into ``out_dir`` (``growcli batch`` gives each variant its own folder).
+    """The run itself, into ``out_dir`` (``growcli batch`` gives each variant its own folder),
+    which it holds locked for its life (growcli/runfolder.py).
 
-    Returns 0 done or 1 failed; raises :class:`SetupError` for a recipe that does not fit its mesh
-    or a resume that cannot be done, and :class:`Interrupted` (a ``KeyboardInterrupt``) after
-    marking the manifest ``interrupted`` when ``signals`` got a signal or the user pressed Ctrl-C.
-    ``written`` collects the paths of the files written.
+    Returns 0 done or 1 failed; raises :class:`SetupError` for a recipe that does not fit its mesh,
+    a folder in use or holding files no earlier run wrote, or a resume that cannot be done, and
+    :class:`Interrupted` (a ``KeyboardInterrupt``) after marking the manifest ``interrupted`` when
+    ``signals`` got a signal or the user pressed Ctrl-C. ``written`` collects the paths of the
+    files written.
     """
     written = [] if written is None else written
+    try:
+        lock = runfolder.FolderLock(out_dir)
+        lock.__enter__()
+    except runfolder.FolderRefused as e:
+        raise SetupError(str(e)) from None
+    try:
+        return _run_owned(recipe, args, out_dir, progress, written, signals)
+    except runfolder.FolderRefused as e:
+        raise SetupError(str(e)) from None
+    finally:
+        lock.__exit__()
+
+
+def _run_owned(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, written: list[Path],
+               signals: StopRequests | None) -> int:
     from .tools import ToolSet
 
     cfg = engine_config(recipe)
@@ -361,7 +377,7 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
     frame_steps = t.frame_steps()
     wanted = set(args.frames) if args.frames else set(range(1, len(frame_steps) + 1))
     manifest_path = out_dir / "manifest.json"
-    if args.resume:
+    if args.resume and _resumable(recipe, out_dir, manifest_path):
         surf, tools, rng, start, manifest, derivation, rule_log, since, warnings = _resume(
             recipe, out_dir, manifest_path)
         progress.event("resume", step=start, of=t.n_steps)
@@ -383,10 +399,20 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         derivation = []
         rule_log = []  # the rules' derivation (growcli/rules.py), kept in the checkpoint for --resume
         warnings: list[str] = []  # frames that self-intersect (kept in the checkpoint too)
-        _set_aside(out_dir, recipe.name)
+        runfolder.set_aside(out_dir, recipe.name)
         manifest = io.Manifest(manifest_path, name=recipe.name, recipe_path=recipe.source,
                                recipe_sha256=recipe.sha256, seed=recipe.seed, parameters=recipe.resolved(),
                                versions=io.versions(), command=["growcli", *sys.argv[1:]])
+    with io.before_writes(manifest.claim):
+        return _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest, surf, tools, rng, start,
+                          since, derivation, rule_log, warnings, wanted)
+
+
+def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest, surf, tools, rng, start, since,
+               derivation, rule_log, warnings, wanted) -> int:
+    t = recipe.time
+    frame_steps = t.frame_steps()
+    manifest_path = manifest.path
     limits = recipe.limits
     engine = None
     if recipe.rules is not None:
@@ -456,9 +482,9 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         print(f"growcli run: {recipe.name} failed: {e}", file=sys.stderr)
         return Exit.FAILED
     except Exception as e:  # a bug or the system's fault: the manifest must not claim the run goes on
-        from .exitcodes import is_system_fault, system_fault
+        from .exitcodes import system_fault
 
-        if is_system_fault(e):  # a full disk, a read-only folder: said so, not a bug
+        if isinstance(e, OSError) and interrupt_behind(e) is None:  # a full disk, a folder gone: said so, not a bug
             try:
                 manifest.fail(f"at step {k}: {system_fault(e)}")
             except OSError:
@@ -520,36 +546,6 @@ def _check_intersections(recipe, surf: Surface, index: int, time_: float, warnin
     progress.event("warning", frame=index, time=round(time_, 9), intersections=n)
 
 
-def _set_aside(out_dir: Path, name: str) -> None:
-    """Keep an earlier run in ``out_dir`` as ``<folder>.previous``, replacing an older one there.
-
-    Only folders growcli made for a run of ``name`` are moved or deleted (a ``manifest.json`` that
-    names it): anything else at those paths is the user's, and the run refuses to start instead.
-    """
-    if not out_dir.exists() and not out_dir.is_symlink():
-        return
-    if out_dir.is_dir() and not out_dir.is_symlink() and not any(out_dir.iterdir()):
-        return
-    prev = out_dir.with_name(out_dir.name + ".previous")
-    for d in (out_dir, prev):
-        if (d is out_dir or d.exists() or d.is_symlink()) and not _is_run_folder(d, name):
-            raise SetupError(f"{d} is not an earlier growcli run of {name!r} (no manifest.json naming it): "
-                             "refusing to move or delete it; choose another -o")
-    if prev.exists():
-        shutil.rmtree(prev)
-    out_dir.rename(prev)
-
-
-def _is_run_folder(d: Path, name: str) -> bool:
-    if d.is_symlink() or not d.is_dir():
-        return False
-    try:  # by its name only: a manifest of an older schema still marks growcli's own folder
-        data = json.loads((d / "manifest.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    return isinstance(data, dict) and data.get("name") == name
-
-
 def manifest_matches(manifest: dict, recipe: rc.Recipe) -> bool:
     """Whether a run folder's manifest (as a dict) was written for this recipe file and these
     resolved parameters: the condition to resume it (``--resume``, and ``growcli batch``)."""
@@ -557,11 +553,28 @@ def manifest_matches(manifest: dict, recipe: rc.Recipe) -> bool:
             and manifest.get("parameters") == json.loads(json.dumps(recipe.resolved())))
 
 
+def _resumable(recipe: rc.Recipe, out_dir: Path, manifest_path: Path) -> bool:
+    """Whether ``--resume`` continues a checkpoint; False when there is none to continue (no run
+    started, or one stopped before its first checkpoint, whose own files are then removed): the
+    run starts afresh, as the uninterrupted one did. Raises :class:`SetupError` for a folder that
+    holds a run this one cannot continue."""
+    if not manifest_path.is_file():
+        return False
+    if (out_dir / CHECKPOINT).is_file():
+        return True
+    try:
+        data = json.loads(manifest_path.read_text(encoding="utf-8"))
+    except ValueError:
+        return True  # _resume says what is wrong
+    if not isinstance(data, dict) or not manifest_matches(data, recipe) or data.get("status") in io.FINISHED:
+        return True  # _resume says what is wrong
+    runfolder.remove_owned(out_dir, runfolder.check_run_folder(out_dir, recipe.name))
+    return False
+
+
 def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
     from .tools import ToolSet
 
-    if not manifest_path.is_file():
-        raise SetupError(f"--resume: {out_dir} holds no run to resume (no manifest.json); run without --resume")
     try:
         manifest = io.Manifest.load(manifest_path)
         arrays, meta = io.load_checkpoint(out_dir / CHECKPOINT)
