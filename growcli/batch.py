@@ -40,7 +40,7 @@ from typing import Any
 
 from . import io, recipe as rc
 from .contact_sheet import Tile, write_contact_sheet
-from .exitcodes import Exit, is_system_fault, system_fault
+from .exitcodes import Exit, system_fault
 from .options import RunOptions
 
 RECORDS = "batch.jsonl"
@@ -343,9 +343,7 @@ def run_variant(task: dict) -> dict:
     t0 = time.perf_counter()
     try:
         return _grow_variant(task, t0)
-    except OSError as e:  # its folder met a full disk or a forbidden folder: this variant's failure, named
-        if not is_system_fault(e):
-            raise  # a missing file or a bug: the worker's internal-error path
+    except OSError as e:  # its folder met a full disk, a forbidden or vanished folder: this variant's failure, named
         return {"index": task["index"], "status": "failed", "reason": system_fault(e), "resumed": False,
                 "seconds": round(time.perf_counter() - t0, 3), "files": {}}
 

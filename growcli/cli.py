@@ -237,12 +237,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("growcli: interrupted", file=sys.stderr)
         return exit_code(e)
     except Exception as e:  # the last line of defence: a message, not a traceback
-        from growcli.exitcodes import is_system_fault, system_fault
+        from growcli.exitcodes import os_error_exit, system_fault
 
-        if is_system_fault(e):  # a full disk, a read-only or forbidden folder: the system's fault, said so
-            print(f"growcli {args.command}: {system_fault(e)}", file=sys.stderr)
-            return Exit.SYSTEM
         ki = interrupt_behind(e)
+        if isinstance(e, OSError) and ki is None:  # a path that is wrong (2) or the system refusing (4), said so
+            print(f"growcli {args.command}: {system_fault(e)}", file=sys.stderr)
+            return os_error_exit(e)
         if ki is not None:  # an interrupt that landed inside a compiled kernel
             print("growcli: interrupted", file=sys.stderr)
             return exit_code(ki)

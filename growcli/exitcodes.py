@@ -29,6 +29,18 @@ _FAULTS = {
 }
 
 
+# An OSError with one of these is the user's path being wrong (exit 2); any other, the system refusing (4).
+_USER_PATH = {errno.ENOENT, errno.ENOTDIR, errno.EISDIR, errno.ENAMETOOLONG, errno.EEXIST, errno.ELOOP,
+              errno.ENXIO, errno.ENODEV, errno.EINVAL, errno.ENOTEMPTY}
+
+
+def os_error_exit(e: OSError) -> Exit:
+    """The exit code of an OSError met at an input or output path: 2 when the path is wrong
+    (missing, not a folder, a folder, too long), 4 when the system refused (full, read-only,
+    forbidden, and anything not known to be the path's fault)."""
+    return Exit.USAGE if e.errno in _USER_PATH else Exit.SYSTEM
+
+
 def is_system_fault(e: BaseException) -> TypeGuard[OSError]:
     """Whether ``e`` is the operating system refusing (exit 4), not a missing file or a bug."""
     return isinstance(e, OSError) and e.errno in _FAULTS

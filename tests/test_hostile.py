@@ -341,14 +341,16 @@ def test_a_full_disk_at_the_final_write_marks_the_manifest_failed(tmp_path, monk
     assert _leftovers(out) == []
 
 
-def test_an_os_error_that_is_not_a_system_fault_stays_an_internal_error(tmp_path, monkeypatch, capsys):
-    """A missing file met mid-run is a bug of growcli, not the disk's: exit 1 and "internal error"."""
+def test_an_output_path_gone_mid_run_is_a_usage_error_naming_errno_and_path(tmp_path, monkeypatch, capsys):
+    """A folder removed under a run (ENOENT at an output path) is the path's fault, not growcli's:
+    exit 2 naming the errno and the path, never "internal error" (issue 26)."""
     out = tmp_path / "o"
     _fail_under(monkeypatch, out / "hostile" / "frames", "replace", errno.ENOENT)
-    assert main(["run", str(_recipe(tmp_path)), "-o", str(out), "--quiet"]) == Exit.FAILED
-    assert "internal error: FileNotFoundError" in capsys.readouterr().err
+    assert main(["run", str(_recipe(tmp_path)), "-o", str(out), "--quiet"]) == Exit.USAGE
+    err = capsys.readouterr().err
+    assert f"No such file or directory (ENOENT) at {out / 'hostile' / 'frames'}" in err and "internal error" not in err
     m = json.loads((out / "hostile" / "manifest.json").read_text())
-    assert m["status"] == "failed" and m["reason"].startswith("internal error at step 2: FileNotFoundError")
+    assert m["status"] == "failed" and m["reason"].startswith("at step 2: No such file or directory (ENOENT) at ")
 
 
 @pytest.mark.parametrize("code, words", [(errno.EROFS, "the file system is read-only (EROFS)"),

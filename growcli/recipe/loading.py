@@ -23,7 +23,7 @@ from .sweeps import (
     _sweep_blocks,
     _take_sweep,
 )
-from .yamltree import Diagnostic, RecipeError, _apply_override, _parse, _set, _Tree
+from .yamltree import MAX_RECIPE_BYTES, Diagnostic, RecipeError, _apply_override, _parse, _set, _Tree
 
 # --------------------------------------------------------------------------------------------
 # Loading
@@ -66,11 +66,25 @@ def load_recipe(path: str | Path, overrides: Sequence[str] = (), seed: int | Non
         with every problem found, each with file, line, column and field path.
     """
     path = Path(path)
-    label = str(path)
+    return _load(path, _read(path), overrides, seed)
+
+
+def _read(path: Path) -> bytes:
+    """The recipe's bytes, read with its budget; an operating-system refusal (no permission, an
+    I/O error) is raised as it is (exit 4), a wrong path is the recipe's diagnostic (exit 2)."""
+    from ..exitcodes import is_system_fault, system_fault
+    from ..inputs import read_bounded
+
     try:
-        raw = path.read_bytes()
+        return read_bounded(path, MAX_RECIPE_BYTES)
     except OSError as e:
-        raise RecipeError([Diagnostic(label, None, None, "", f"cannot read the recipe: {e.strerror or e}")]) from None
+        if is_system_fault(e):
+            raise
+        raise RecipeError([Diagnostic(str(path), None, None, "", f"cannot read the recipe: {system_fault(e)}")]) from None
+
+
+def _load(path: Path, raw: bytes, overrides: Sequence[str], seed: int | None) -> Recipe:
+    label = str(path)
     tree, diags = _parse(raw, label)
     if tree is None:
         raise RecipeError(diags)
@@ -135,8 +149,9 @@ def load_family(path: str | Path, overrides: Sequence[str] = ()) -> RecipeFamily
     """
     path = Path(path)
     label = str(path)
-    base = load_recipe(path, overrides)  # the recipe itself, without the sweep
-    tree, diags = _parse(path.read_bytes(), label)
+    raw = _read(path)  # once: a pipe read twice would give two recipes
+    base = _load(path, raw, overrides, None)  # the recipe itself, without the sweep
+    tree, diags = _parse(raw, label)
     assert tree is not None and not diags  # load_recipe read the same bytes
     for text in overrides:
         _apply_override(tree, text)

@@ -130,6 +130,17 @@ class Triangle(_Primitive):
         return {"size": self.size}
 
 
+def _is_file(p: Path, what: str) -> bool:
+    """``p.is_file()``, with a path the system cannot even look up (a name too long, a loop of
+    links) reported at the field, errno and path named."""
+    try:
+        return p.is_file()
+    except OSError as e:
+        from ..exitcodes import system_fault
+
+        raise _check("", f"{what}: {system_fault(e)}") from None
+
+
 def _recipe_file(v: Any, info: ValidationInfo) -> Path:
     """A file named in a recipe, resolved against the recipe's folder (not checked to exist)."""
     if not isinstance(v, str) or not v:
@@ -154,7 +165,7 @@ class FileMesh(_Model):
         if p.suffix.lower() not in MESH_SUFFIXES:
             suffix = p.suffix or "(no suffix)"
             raise _check("", f"unsupported mesh format {suffix!r} (expected one of: {', '.join(MESH_SUFFIXES)})")
-        if not p.is_file():
+        if not _is_file(p, "mesh file"):
             raise _check("", f"mesh file not found: {p}")
         return p
 
@@ -514,7 +525,7 @@ class ImageProjection(_Model):
     @classmethod
     def _resolve(cls, v: Any, info: ValidationInfo) -> Path:
         p = _recipe_file(v, info)
-        if not p.is_file():
+        if not _is_file(p, "texture file"):
             raise _check("", f"texture file not found: {p}")
         problem = image_problem(p)  # the header only: a decompression bomb is refused unread
         if problem is not None:

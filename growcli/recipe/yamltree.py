@@ -322,15 +322,16 @@ def _yaml_error(e: yaml.YAMLError, text: str, label: str) -> Diagnostic:
 def _parse(raw: bytes, label: str) -> tuple[_Tree | None, list[Diagnostic]]:
     """Recipe bytes → (_Tree, diagnostics); the tree is None when nothing can be validated."""
     tree = _Tree(label)
+    if len(raw) > MAX_RECIPE_BYTES:  # read with this budget (growcli/inputs.py): the size may be a lower bound
+        message = (f"the recipe is more than {MAX_RECIPE_BYTES:,} bytes (it names its meshes and textures, "
+                   "it does not hold them)")
+        return None, [Diagnostic(label, 1, 1, "", message)]
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as e:
         line = raw.count(b"\n", 0, e.start) + 1
         col = e.start - (raw.rfind(b"\n", 0, e.start) + 1) + 1
         return None, [Diagnostic(label, line, col, "", "not UTF-8 text (a recipe must be UTF-8 encoded)")]
-    if len(raw) > MAX_RECIPE_BYTES:
-        message = f"the recipe is {len(raw):,} bytes (at most {MAX_RECIPE_BYTES:,}: it names its meshes and textures, it does not hold them)"
-        return None, [Diagnostic(label, 1, 1, "", message)]
     deep = _too_deep(text)
     if deep is not None:
         p = _mark_pos(label, deep)
