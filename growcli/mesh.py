@@ -25,6 +25,11 @@ class MeshError(ValueError):
     """A mesh that cannot be simulated (non-manifold, degenerate, inconsistent...)."""
 
 
+class OverBudget(RuntimeError):
+    """A solve or a remesh stopped inside its loop by a budget (``limits.max_seconds``,
+    ``limits.max_vertices``) it was given: the message says which, with the figures."""
+
+
 def edge_keys(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
     """Order-independent int64 keys of undirected edges ``(a, b)`` on ``n`` vertices."""
     a = np.asarray(a, dtype=np.int64)

@@ -461,6 +461,18 @@ def lod_path(out_dir, name: str, ratio: float, fmt: str = "ply") -> Path:
     return Path(out_dir) / f"{name}.lod{float(ratio) * 100:.6g}pct.{fmt}"
 
 
+MIN_LOD_FACES = 4  # a LOD smaller than a tetrahedron is no mesh
+
+
+def lod_problem(ratio: float, faces: int) -> str:
+    """Why keeping ``ratio`` of ``faces`` triangles gives no mesh ('' when it gives one)."""
+    keep = round(float(ratio) * faces)
+    if keep >= MIN_LOD_FACES:
+        return ""
+    return (f"{ratio:g} of {faces:,} triangles keeps {keep}, fewer than the {MIN_LOD_FACES} a mesh needs "
+            f"(expected a share of at least {MIN_LOD_FACES / max(faces, 1):.3g})")
+
+
 def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[str, np.ndarray] | None = None,
                *, uv=None, info: FileInfo | None = None) -> list[Path]:
     """Simplified versions of a mesh (quadric decimation by fast-simplification), with its attributes.
@@ -506,6 +518,9 @@ def write_lods(out_dir, name: str, V, F, ratios, formats, attributes: Mapping[st
         ratio = float(ratio)
         if not 0.0 < ratio < 1.0:
             raise ValueError(f"LOD ratio must be in (0, 1), got {ratio!r}")
+        problem = lod_problem(ratio, len(F))
+        if problem:
+            raise ValueError(problem)
         P, T = np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.int32)
         _, _, collapses = fast_simplification.simplify(P, T, target_reduction=1.0 - ratio, return_collapses=True)
         Vs, Fs, owner = fast_simplification.replay_simplification(P, T, collapses)

@@ -239,6 +239,14 @@ def _cylinder_n(radius: float, height: float, edge: float) -> tuple[int, int]:
     return k, _count(height / (_SQRT3_2 * chord))
 
 
+def blade_size(length: float, width: float, edge: float, petiole: float = 0.0) -> int:
+    """An upper bound of the vertices :func:`growcli.tools.leaves.blade_mesh` makes, without
+    building anything: its rows (``edge`` apart along ``petiole + length``) times the most
+    vertices a row across ``width`` holds."""
+    rows = max(3, math.ceil((petiole + length) / edge)) + 1
+    return int(rows * (max(1, math.ceil(width / edge)) + 1))
+
+
 def mesh_size(shape: str, edge: float, **sizes: float) -> tuple[int, int]:
     """The vertex and face counts :func:`make_primitive` gives for these parameters, without
     building anything.

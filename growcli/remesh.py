@@ -491,6 +491,20 @@ def reorder(V: np.ndarray, F: np.ndarray, *, edges: np.ndarray | None = None) ->
     return vertex_perm, face_perm
 
 
+def _within_budget(st, passes: int, deadline: float | None, max_vertices: int | None) -> None:
+    """Stop between passes at the run's budgets (a pass adds at most one vertex per edge, so the
+    mesh never grows past a few times ``max_vertices`` before this sees it)."""
+    import time
+
+    from .mesh import OverBudget
+
+    if deadline is not None and time.perf_counter() > deadline:
+        raise OverBudget(f"the time budget ran out inside remeshing, before pass {passes}")
+    if max_vertices is not None and (n := int(st.alive.sum())) > max_vertices:
+        raise OverBudget(f"vertex budget exceeded inside remeshing: {n:,} vertices before pass {passes} "
+                         f"> limits.max_vertices = {max_vertices:,}")
+
+
 def remesh(
     V: np.ndarray,
     F: np.ndarray,
@@ -510,6 +524,8 @@ def remesh(
     max_normal_change_deg: float = 30.0,
     max_flip_dihedral_deg: float = 30.0,
     reorder: bool = True,
+    deadline: float | None = None,
+    max_vertices: int | None = None,
 ) -> RemeshResult:
     """Split, collapse and flip edges until current lengths are near ``target``, carrying the rest state.
 
@@ -619,6 +635,7 @@ def remesh(
     while passes < max_passes:
         passes += 1
         done = 0
+        _within_budget(st, passes, deadline, max_vertices)
         if "split" in operations:
             k = _split_pass(st, max_len)
             counts["splits"] += k

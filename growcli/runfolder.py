@@ -52,18 +52,17 @@ class FolderLock:
 
     def __init__(self, folder: Path, what: str = "growcli run"):
         self.folder, self.what = Path(folder), what
-        self.made = False
+        self.made: list[Path] = []
         self.fd = -1
 
     def __enter__(self) -> FolderLock:
         folder = self.folder
         if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
             raise FolderRefused(f"{folder} exists and is not a folder: refusing to write into it; choose another -o")
-        if not folder.exists():
-            folder.parent.mkdir(parents=True, exist_ok=True)
+        for p in [p for p in (folder, *folder.parents) if not p.exists()][::-1]:  # outermost first
             try:
-                folder.mkdir()
-                self.made = True
+                p.mkdir()
+                self.made.append(p)
             except FileExistsError:
                 pass
         path = folder / LOCK
@@ -94,11 +93,11 @@ class FolderLock:
             return
         try:
             (self.folder / LOCK).unlink(missing_ok=True)  # still ours: removed before the lock is let go
-            if self.made:
+            for p in reversed(self.made):  # the folders this lock made, left empty
                 try:
-                    self.folder.rmdir()  # only when empty
+                    p.rmdir()
                 except OSError:
-                    pass
+                    break
         finally:
             os.close(self.fd)
             self.fd = -1

@@ -28,6 +28,8 @@ class RemeshOptions:
     split_ratio: float = 4.0 / 3.0
     collapse_ratio: float = 0.6  # below split_ratio / 2: see growcli.recipe.Remesh
     every: int = 1
+    deadline: float | None = None  # time.perf_counter() past which remeshing stops (limits.max_seconds)
+    max_vertices: int | None = None  # vertices past which remeshing stops (limits.max_vertices)
 
     def __post_init__(self):
         if not self.target > 0:
@@ -190,7 +192,8 @@ def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None
 
     res = remesh(surf.V, surf.F, surf.rest_len, surf.rest_H, opts.target, fields=surf.fields,
                  anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary, locked=surf.locked(),
-                 split_ratio=opts.split_ratio, collapse_ratio=opts.collapse_ratio)
+                 split_ratio=opts.split_ratio, collapse_ratio=opts.collapse_ratio, deadline=opts.deadline,
+                 max_vertices=opts.max_vertices)
     fields = res.fields
     if time is not None and BIRTH in fields and res.born.any():
         fields[BIRTH] = np.where(res.born, float(time), fields[BIRTH])

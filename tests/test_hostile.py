@@ -37,7 +37,7 @@ tools:
 
 
 def test_the_corpus_is_large():
-    assert len(CORPUS) >= 130  # 77 before issue 13's classes 1 and 2, 64 more since
+    assert len(CORPUS) >= 147  # 77 before issue 13's classes 1 and 2, 64 more since, 4 for issue 26
 
 
 @pytest.fixture(scope="module")

@@ -6,13 +6,16 @@ would refuse."""
 from __future__ import annotations
 
 import errno
+import json
 import os
+import re
 import resource
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from growcli import atomic
@@ -111,7 +114,7 @@ def test_a_device_as_recipe_stops_at_the_budget_while_reading(tmp_path, device, 
     done = subprocess.run([sys.executable, "-m", "growcli", *argv], capture_output=True, text=True, timeout=120,
                           preexec_fn=cap)
     assert done.returncode == Exit.USAGE, done.stderr
-    assert f"{device}:1:1: the recipe is more than 1,048,576 bytes" in done.stderr, done.stderr
+    assert f"{device}:1:1: the recipe is over its size limit (at most 1,048,576 bytes" in done.stderr, done.stderr
     assert "Traceback" not in done.stderr and time.monotonic() - t0 < 60
     assert not (tmp_path / "o").exists()
 
@@ -127,3 +130,92 @@ def test_a_fifo_recipe_is_read_once_with_the_budget(tmp_path):
     assert child.returncode == Exit.OK, err
     assert "batch hostile: 1 variants" in out
 
+
+
+# --------------------------------------------------------------------------------------------
+# Budgets before allocation
+# --------------------------------------------------------------------------------------------
+
+LEAFY = SPHERE + """\
+rules:
+  productions:
+    - {match: tip, leaf: {distance: 0.3, length: 3, width: 3}}
+limits: {max_vertices: 250}
+"""
+
+
+def test_a_blade_that_would_overflow_the_vertex_budget_is_refused_before_it_is_built(tmp_path, capsys):
+    """Validation passes it (121 vertices alone, under 250), the mesh it joins does not (162 + 121)."""
+    out = tmp_path / "o"
+    assert main(["run", str(_recipe(tmp_path, LEAFY)), "-o", str(out), "--quiet"]) == Exit.FAILED
+    err = capsys.readouterr().err
+    assert "rules.productions.0.leaf on 'tip' at t=0.1: a blade of 3 x 3 at edge 0.3 takes up to 121 vertices, " \
+           "over limits.max_vertices = 250 with the 162 already there" in err, err
+    m = json.loads((out / "hostile" / "manifest.json").read_text())
+    assert m["status"] == "failed" and "limits.max_vertices = 250" in m["reason"]
+
+
+def test_the_time_budget_is_checked_inside_the_solver_loop(tmp_path, monkeypatch, capsys):
+    """Every energy evaluation made slow: one step's solve alone would take minutes; a 2 s budget
+    stops the run within a couple of seconds of it, inside the solve."""
+    from growcli.mechanics.objective import Objective
+
+    real = Objective.__call__
+
+    def slow(self, X):
+        time.sleep(0.2)
+        return real(self, X)
+
+    monkeypatch.setattr(Objective, "__call__", slow)
+    text = SPHERE.replace("time: {duration: 0.4, step: 0.1, frames: {count: 2}}", "time: {duration: 0.1, step: 0.1}")
+    text += "solver: {tolerance: 1e-16, force_tolerance: 1e-16, max_iterations: 100000, substeps: 1}\n"
+    text += "limits: {max_seconds: 2}\n"
+    t0 = time.monotonic()
+    assert main(["run", str(_recipe(tmp_path, text)), "-o", str(tmp_path / "o"), "--quiet"]) == Exit.FAILED
+    elapsed = time.monotonic() - t0
+    err = capsys.readouterr().err
+    assert "step 1 of 1 (t=0.1): the time budget ran out inside the solve, at iteration" in err, err
+    assert elapsed < 2 + 6, elapsed  # setup, one iteration's line search, the manifest
+
+
+def test_remeshing_stops_at_its_budgets_between_passes():
+    from growcli.mesh import OverBudget, edge_lengths
+    from growcli.primitives import make_primitive
+    from growcli.remesh import remesh
+    from growcli.mesh import build_topology
+
+    V, F = make_primitive("icosphere", radius=1.0, edge=0.5)
+    E = build_topology(F).E
+    rest = edge_lengths(V, E)
+    H = np.zeros(len(V))
+    with pytest.raises(OverBudget, match="time budget ran out inside remeshing, before pass 1"):
+        remesh(V, F, rest, H, 0.05, deadline=time.perf_counter() - 1.0)
+    with pytest.raises(OverBudget, match=r"vertex budget exceeded inside remeshing: \d[\d,]* vertices before pass "):
+        remesh(V, F, rest, H, 0.05, max_vertices=100)
+    assert len(remesh(V, F, rest, H, 0.5, max_vertices=10_000).V) > 0  # within budget: as before
+
+
+def test_a_lod_that_keeps_no_triangle_of_the_final_mesh_fails_before_any_final_file(tmp_path, capsys):
+    """A file mesh's size is known only at setup, the final mesh's only at the end: refused there,
+    before the final meshes are written (no final mesh beside a failed manifest)."""
+    from growcli import io
+    from growcli.primitives import make_primitive
+
+    V, F = make_primitive("icosphere", radius=1.0, edge=0.9)  # 80 triangles
+    io.write_mesh(tmp_path / "ball.ply", V, F)
+    text = ("name: lod\nmesh: {file: ball.ply, edge: 0.9}\ntime: {duration: 0.1, step: 0.1}\n"
+            "remesh: {enabled: false}\noutput: {lod: [0.5, 0.02]}\n")
+    out = tmp_path / "o"
+    assert main(["run", str(_recipe(tmp_path, text)), "-o", str(out), "--quiet"]) == Exit.FAILED
+    err = capsys.readouterr().err
+    assert "output.lod.1: on the final mesh: 0.02 of 80 triangles keeps 2, fewer than the 4 a mesh needs" in err, err
+    assert "internal error" not in err
+    assert sorted(p.name for p in (out / "lod").iterdir()) == ["checkpoint.npz", "frames", "manifest.json"]
+
+
+def test_a_vanishing_leaf_blade_is_a_named_divergence(tmp_path, capsys):
+    text = SPHERE + "rules:\n  productions:\n    - {match: tip, leaf: {distance: 0.3, length: 1e-6, width: 1e-6}}\n"
+    out = tmp_path / "o"
+    assert main(["run", str(_recipe(tmp_path, text)), "-o", str(out), "--quiet"]) == Exit.FAILED
+    reason = json.loads((out / "hostile" / "manifest.json").read_text())["reason"]
+    assert re.match(r"diverged at step \d+ of 4 \(t=0\.\d\): LinAlgError: ", reason), reason

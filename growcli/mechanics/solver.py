@@ -49,6 +49,9 @@ class SolverOptions:
         L-BFGS memory.
     escapes : int
         Saddle escapes allowed per solve (0 disables the stability check).
+    deadline : float or None
+        ``time.perf_counter()`` past which the solve raises :class:`growcli.mesh.OverBudget`
+        (checked once per iteration: the run's ``limits.max_seconds``); None: no deadline.
     """
 
     method: str = "lbfgs"
@@ -58,6 +61,7 @@ class SolverOptions:
     substeps: int = 4
     history: int = 10
     escapes: int = 2
+    deadline: float | None = None
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -324,6 +328,10 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
         stop = "force"
     else:
         for it in range(1, options.max_iterations + 1):
+            if options.deadline is not None and time.perf_counter() > options.deadline:
+                from ..mesh import OverBudget
+
+                raise OverBudget(f"the time budget ran out inside the solve, at iteration {it}")
             if lbfgs:
                 P = -_two_loop(G, hist, precond, obj)
             else:

@@ -102,6 +102,12 @@ class Capsule(_Model):
     b: Vec3
     radius: Length
 
+    @model_validator(mode="after")
+    def _has_an_axis(self):
+        if self.a == self.b:  # the collider's axis direction would be 0/0 (use a sphere)
+            raise _check("b", f"b is a ({self.a}): a capsule needs two distinct end points (a sphere has one)")
+        return self
+
 
 class PlaneCollider(_Model):
     plane: HalfSpace
@@ -422,6 +428,33 @@ class Recipe(_Model):
                 raise _check("contact.rings", f"{c.rings} rings on the initial {n:,} vertices take about {e:,} "
                                               f"contact neighbour entries to build, over limits.max_ring_entries = {cap:,} "
                                               f"(fewer rings, a coarser mesh, or --set limits.max_ring_entries={e})")
+        return self
+
+    @model_validator(mode="after")
+    def _lods_keep_a_mesh(self):
+        # A share that leaves no triangles of the initial mesh is refused here, not after the run.
+        from ..meshfile import lod_problem
+        from ..primitives import mesh_size
+
+        if isinstance(self.mesh, _Primitive):
+            faces = mesh_size(self.mesh.shape, self.mesh.edge, **self.mesh.model_dump(exclude={"shape", "edge"}))[1]
+            for j, ratio in enumerate(self.output.lod):
+                problem = lod_problem(ratio, faces)
+                if problem:
+                    raise _check(f"output.lod.{j}", f"on the initial {self.mesh.shape}: {problem}")
+        return self
+
+    @model_validator(mode="after")
+    def _blades_within_budget(self):
+        # A blade is a mesh too: one that could never fit is refused here, not by the memory it fills.
+        from ..primitives import blade_size
+
+        edge, cap = self.remesh.edge or self.mesh.edge, self.limits.max_vertices
+        for i, p in enumerate(self.rules.productions if self.rules is not None else []):
+            if p.leaf is not None and (n := blade_size(p.leaf.length, p.leaf.width, edge, p.leaf.petiole)) > cap:
+                raise _check(f"rules.productions.{i}.leaf.length",
+                             f"a blade of {p.leaf.length:g} x {p.leaf.width:g} at edge {edge:g} takes up to {n:,} "
+                             f"vertices, over limits.max_vertices = {cap:,} (a smaller blade or a coarser remesh.edge)")
         return self
 
     @model_validator(mode="after")

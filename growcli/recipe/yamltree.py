@@ -323,8 +323,8 @@ def _parse(raw: bytes, label: str) -> tuple[_Tree | None, list[Diagnostic]]:
     """Recipe bytes → (_Tree, diagnostics); the tree is None when nothing can be validated."""
     tree = _Tree(label)
     if len(raw) > MAX_RECIPE_BYTES:  # read with this budget (growcli/inputs.py): the size may be a lower bound
-        message = (f"the recipe is more than {MAX_RECIPE_BYTES:,} bytes (it names its meshes and textures, "
-                   "it does not hold them)")
+        message = (f"the recipe is over its size limit (at most {MAX_RECIPE_BYTES:,} bytes: it names its meshes "
+                   "and textures, it does not hold them)")
         return None, [Diagnostic(label, 1, 1, "", message)]
     try:
         text = raw.decode("utf-8-sig")

@@ -402,6 +402,12 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
     f0, b0 = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
     top = int(F[f0, int(np.argmax(b0))])
     edge = float(tools.recipe.remesh.edge)
+    from ..primitives import blade_size
+
+    n, cap = blade_size(spec.length, spec.width, edge, spec.petiole), tools.recipe.limits.max_vertices
+    if len(V) + n > cap:  # sized before it is built: a huge blade would fill memory first
+        raise ValueError(f"a blade of {spec.length:g} x {spec.width:g} at edge {edge:g} takes up to {n:,} vertices, "
+                         f"over limits.max_vertices = {cap:,} with the {len(V):,} already there")
     Vl, Fl, base = blade_mesh(spec.length, spec.width, edge, spec.droop, spec.petiole)
     free = np.setdiff1d(np.arange(len(Vl)), base)
     stemF = F[~blade[F].any(axis=1)]

@@ -1,0 +1,5 @@
+# expect: 5:16 output.lod.0 | 0.001 of 320 triangles keeps 0, fewer than the 4 a mesh needs
+name: t
+mesh: {shape: icosphere, radius: 1.0, edge: 0.3}
+time: {duration: 1.0, step: 0.1}
+output: {lod: [0.001]}
