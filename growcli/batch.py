@@ -398,6 +398,11 @@ def _die_with_parent() -> None:
 
 
 def _pool_worker(conn, parent_pid: int) -> None:  # pragma: no cover - runs in a child process
+    from .signals import Signals
+
+    # SIGTERM (the batch stopping it) and SIGINT (Ctrl-C, to the whole process group) raise in the
+    # variant's run, which marks its manifest interrupted before the worker returns
+    Signals().__enter__()
     limit_threads()
     _die_with_parent()
     if os.getppid() != parent_pid:  # the parent died before prctl took effect
@@ -498,8 +503,8 @@ def run_local(tasks: list[dict], workers: int, report: Callable[[dict, int], Non
         for p, conn in idle + [(b[0], b[1]) for b in busy.values()]:
             p.join(2 if not busy else 0.1)
             if p.is_alive():
-                p.terminate()
-                p.join(5)
+                p.terminate()  # SIGTERM: a running variant marks its manifest interrupted, then the worker ends
+                p.join(10)
             if p.is_alive():
                 p.kill()
                 p.join()

@@ -10,13 +10,17 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import signal
 import sys
 from collections.abc import Sequence
 
 from growcli import __version__
 from growcli.exitcodes import Exit
-from growcli.options import RunOptions
-from growcli.recipe import RecipeError, load_recipe
+from growcli.signals import SIGNALS, Signals
+
+# The recipe package (pydantic), the engine and the writers are imported inside the commands: until
+# main() has installed its signal handler a SIGTERM would kill the process instead of ending it with
+# exit 143, so that window is kept to the interpreter's own start-up.
 
 MAX_FRAME = 999_999  # beyond this a frame spec is surely a typo (and would be a huge list)
 
@@ -147,12 +151,14 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _print_diagnostics(err: RecipeError) -> None:
+def _print_diagnostics(err) -> None:
     for d in err.diagnostics:
         print(d, file=sys.stderr)
 
 
 def _validate(args: argparse.Namespace) -> int:
+    from growcli.recipe import RecipeError, load_recipe
+
     bad = False
     for path in args.recipes:
         try:
@@ -173,6 +179,9 @@ def _run(args: argparse.Namespace) -> int:
         except ValueError as e:
             print(f"growcli run: --frames {args.frames}: {e}", file=sys.stderr)
             return Exit.USAGE
+    from growcli.options import RunOptions
+    from growcli.recipe import RecipeError, load_recipe
+
     try:
         recipe = load_recipe(args.recipe, args.overrides, seed=args.seed)
     except RecipeError as e:
@@ -219,21 +228,47 @@ _COMMANDS = {"validate": _validate, "tools": _tools, "run": _run, "render": _ren
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except _UsageError as e:
-        e.parser.print_usage(sys.stderr)
-        print(f"{e.parser.prog}: error: {e.message}", file=sys.stderr)
-        return Exit.USAGE
-    except SystemExit as e:  # --help and --version
-        return e.code if isinstance(e.code, int) else Exit.OK
-    from growcli.signals import exit_code, interrupt_behind, sigterm_interrupts
+    """The command line (``argv`` None: ``sys.argv``); returns the exit code.
 
+    One signal handler serves the whole command (growcli/signals.py), installed first: a signal
+    during start-up ends the command with 130 / 143 before it writes anything. Called as the
+    process's own entry (``argv`` None) the handler stays to the end of the process, so a signal
+    after the work completed cannot kill it on its way out; called with ``argv`` it is restored on
+    return.
+    """
+    lifetime = Signals(deferred=True).__enter__()
     try:
-        with sigterm_interrupts():  # a scheduler's SIGTERM stops any command as Ctrl-C does (exit 143)
-            return _COMMANDS[args.command](args)
+        code = _main(argv, lifetime)
+        lifetime.complete(code)  # decided: a signal from now on is noted, never raised
+        return code
+    finally:
+        if argv is not None:
+            lifetime.restore()
+        else:  # exiting: ignored, not reset to the default action that would kill the process on its way out
+            for s in SIGNALS:
+                signal.signal(s, signal.SIG_IGN)
+
+
+def _main(argv: Sequence[str] | None, lifetime: Signals) -> int:
+    from growcli.signals import exit_code, interrupt_behind
+
+    command = "growcli"
+    try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except _UsageError as e:
+            e.parser.print_usage(sys.stderr)
+            print(f"{e.parser.prog}: error: {e.message}", file=sys.stderr)
+            return Exit.USAGE
+        except SystemExit as e:  # --help and --version
+            return e.code if isinstance(e.code, int) else Exit.OK
+        command = f"growcli {args.command}"
+        lifetime.start()  # a signal noted during start-up stops the command here, before it writes
+        return _COMMANDS[args.command](args)
     except KeyboardInterrupt as e:
+        if lifetime.completed is not None:  # the work completed before the signal
+            return lifetime.completed
         print("growcli: interrupted", file=sys.stderr)
         return exit_code(e)
     except Exception as e:  # the last line of defence: a message, not a traceback
@@ -241,7 +276,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         ki = interrupt_behind(e)
         if isinstance(e, OSError) and ki is None:  # a path that is wrong (2) or the system refusing (4), said so
-            print(f"growcli {args.command}: {system_fault(e)}", file=sys.stderr)
+            print(f"{command}: {system_fault(e)}", file=sys.stderr)
             return os_error_exit(e)
         if ki is not None:  # an interrupt that landed inside a compiled kernel
             print("growcli: interrupted", file=sys.stderr)

@@ -20,12 +20,13 @@ frame's checkpoint stays). stdout gets the paths written, one per line, or one J
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import signal
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -39,9 +40,9 @@ from .mechanics.foundation import Foundation
 from .mechanics.gravity import Gravity
 from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
-from .mesh import MeshError, edge_lengths
+from .mesh import MeshError, OverBudget, edge_lengths
 from .options import RunOptions
-from .signals import Interrupted, StopRequests, exit_code, interrupt_behind
+from .signals import Interrupted, Signals, StopRequests, exit_code, interrupt_behind
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
 
@@ -344,7 +345,7 @@ def _save_state(out_dir: Path, surf: Surface, k: int, rng, tools, derivation, ru
 
 
 def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, *,
-             written: list[Path] | None = None, signals: StopRequests | None = None) -> int:
+             written: list[Path] | None = None, signals: Signals | None = None) -> int:
     """The run itself, into ``out_dir`` (``growcli batch`` gives each variant its own folder),
     which it holds locked for its life (growcli/runfolder.py).
 
@@ -369,7 +370,7 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
 
 
 def _run_owned(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, written: list[Path],
-               signals: StopRequests | None) -> int:
+               signals: Signals | None) -> int:
     from .tools import ToolSet
 
     cfg = engine_config(recipe)
@@ -420,12 +421,17 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
 
         engine = RuleEngine(recipe)
     t_start = time.perf_counter()
+    cfg = _with_budgets(cfg, t_start + limits.max_seconds, limits.max_vertices)
     k = start
     try:
+        if signals is not None:
+            signals.check()  # a signal during setup: the folder now says interrupted, resumable
         for k in range(start + 1, t.n_steps + 1):
             t0, t1 = (k - 1) * t.step, k * t.step
             try:
                 logM, dH = tools.growth_field(surf, t0, t.step)
+            except _NUMERICAL as e:  # before ValueError: LinAlgError is one
+                raise _diverged(k, t.n_steps, t1, e) from e
             except ValueError as e:  # a painted value gone bad mid-run (a field at a remeshed vertex)
                 raise RunFailed(str(e)) from e
             try:
@@ -434,6 +440,9 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
                 records = tools.apply_events(surf, t0, t1, rng)
             except _NUMERICAL as e:
                 raise _diverged(k, t.n_steps, t1, e) from e
+            except OverBudget as e:
+                raise RunFailed(f"step {k} of {t.n_steps} (t={t1:g}): {e} (limits.max_seconds = {limits.max_seconds:g}, "
+                                f"limits.max_vertices = {limits.max_vertices:,})") from None
             for record in records:
                 derivation.append(record)
                 progress.event("event", **record)
@@ -463,14 +472,21 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
                 _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since, warnings)
             elif signals is not None and signals.pending is not None:
                 _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since, warnings)
-            if signals is not None and signals.pending is not None and k < t.n_steps:
+            if signals is not None and signals.pending is not None:  # the last step too: its state is saved
                 raise Interrupted(signals.pending)
-        # inside the try: the final writes are the run's largest, the likeliest to meet a full disk
-        _check_capped(recipe, since, f"the steps after the last frame (t={t.n_steps * t.step:g})", warnings, progress)
-        final, extra = _write_outputs(recipe, out_dir, surf, tools, t.n_steps * t.step)
-        written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
-        rules_extra = {} if engine is None else {"derivation": rule_log, "tips": sum(s.enabled for s in tools.spots)}
-        manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
+        # inside the try: the final writes are the run's largest, the likeliest to meet a full disk; a
+        # signal stops them at once (the checkpoint covers them: --resume writes them again)
+        with contextlib.nullcontext() if signals is None else signals.immediate():
+            _check_capped(recipe, since, f"the steps after the last frame (t={t.n_steps * t.step:g})", warnings,
+                          progress)
+            final, extra = _write_outputs(recipe, out_dir, surf, tools, t.n_steps * t.step)
+            written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
+            rules_extra = {} if engine is None else {"derivation": rule_log,
+                                                     "tips": sum(s.enabled for s in tools.spots)}
+            manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
+            code = Exit.FAILED if warnings and args.strict else Exit.OK
+            if signals is not None:
+                signals.complete(code)  # done: a signal from now on does not undo it
     except KeyboardInterrupt as e:  # the checkpoint on disk is this step's, or the last frame's
         what = signal.Signals(getattr(e, "signum", signal.SIGINT)).name
         manifest.interrupt(f"{what} at step {k} of {t.n_steps}; resume with --resume")
@@ -499,11 +515,10 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
         raise
     _explain(args, rule_log)
     progress.event("done", final=str(final), frames=str(out_dir / "frames"), manifest=str(manifest_path))
-    if warnings and args.strict:
+    if code == Exit.FAILED:
         print(f"growcli run: {recipe.name}: --strict: the run ended with {len(warnings)} warning"
               f"{'s' * (len(warnings) != 1)}", file=sys.stderr)
-        return Exit.FAILED
-    return Exit.OK
+    return code
 
 
 def _check_capped(recipe, since: _Totals, what: str, warnings: list[str], progress) -> None:
@@ -619,6 +634,12 @@ def _explain(args: RunOptions, rule_log: list[dict]) -> None:
     sys.stdout.flush()
 
 
+def _with_budgets(cfg: EngineConfig, deadline: float, max_vertices: int) -> EngineConfig:
+    """``cfg`` with the run's budgets passed down into the solver and remeshing loops."""
+    remesh = None if cfg.remesh is None else replace(cfg.remesh, deadline=deadline, max_vertices=max_vertices)
+    return replace(cfg, solver=replace(cfg.solver, deadline=deadline), remesh=remesh)
+
+
 def _check_budgets(surf: Surface, rep, limits, elapsed: float, cfg: EngineConfig, k: int, n: int, t1: float) -> None:
     if not np.isfinite(surf.V).all() or not math.isfinite(rep.solve.energy):
         raise RunFailed(f"diverged at step {k} of {n} (t={t1:g}): non-finite positions or energy")
@@ -694,6 +715,10 @@ def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, wr
 
 def _write_outputs(recipe, out_dir, surf, tools, time_: float) -> tuple[Path, dict]:
     out = recipe.output
+    for j, ratio in enumerate(out.lod):  # before any final file: a failed run leaves no final mesh
+        problem = io.lod_problem(ratio, len(surf.F))
+        if problem:
+            raise RunFailed(f"output.lod.{j}: on the final mesh: {problem}")
     attrs = vertex_attributes(surf, tools, out.attributes, time_)
     uv, info = surface_uv(recipe, surf), file_info(recipe, time_)
     paths = []

@@ -1,13 +1,25 @@
 """SIGINT and SIGTERM as interrupts: what a terminal's Ctrl-C and a render-farm scheduler's
 pre-emption send. Both stop a command with :class:`Interrupted` and exit code ``128 + signum``
-(130, 143); ``growcli run`` first lets the step under way finish and checkpoints it (:class:`StopRequests`)."""
+(130, 143).
+
+One handler serves a process from start-up to exit (:class:`Signals`, installed by
+:func:`growcli.cli.main` before anything heavy is imported). It raises :class:`Interrupted` at once,
+except while a caller defers signals (:class:`StopRequests`): ``growcli run``'s setup and steps,
+which stop at the next safe point (the end of a step, checkpointed); a second signal raises at once.
+Once a run has completed (:meth:`Signals.complete`) a signal no longer undoes it: the command ends
+with the run's own exit code.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import threading
+from collections.abc import Iterator
 
-__all__ = ["Interrupted", "StopRequests", "interrupt_behind", "sigterm_interrupts"]
+__all__ = ["Interrupted", "Signals", "StopRequests", "interrupt_behind"]
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class Interrupted(KeyboardInterrupt):
@@ -40,42 +52,88 @@ def interrupt_behind(exc: BaseException) -> KeyboardInterrupt | None:
     return None
 
 
-class _Handlers:
-    """Install handlers for some signals while the context lasts (main thread only), then restore."""
+_CURRENT: list[Signals] = []  # the installed handler, innermost last
 
-    signals: tuple[int, ...] = ()
 
-    def __enter__(self):
+class Signals:
+    """SIGINT and SIGTERM for as long as the context lasts (main thread only; elsewhere a no-op).
+
+    Attributes
+    ----------
+    pending : int or None
+        The first signal noted while deferred (None before any).
+    completed : int or None
+        The exit code of a command whose work completed (:meth:`complete`): signals after it are
+        noted, never raised.
+    """
+
+    def __init__(self, deferred: bool = False):
+        self.pending: int | None = None
+        self.completed: int | None = None
+        self._defer = int(deferred)
         self._old: dict[int, object] = {}
+
+    def __enter__(self) -> Signals:
         if threading.current_thread() is threading.main_thread():
-            for s in self.signals:
+            for s in SIGNALS:
                 self._old[s] = signal.signal(s, self._handle)
+        _CURRENT.append(self)
         return self
 
-    def __exit__(self, *exc):
-        for s, h in self._old.items():
-            signal.signal(s, h)
+    def __exit__(self, *exc) -> None:
+        self.restore()
 
-    def _handle(self, signum, frame):
+    def restore(self) -> None:
+        """Put back the handlers found on entry."""
+        if self in _CURRENT:
+            _CURRENT.remove(self)
+        for s, h in self._old.items():
+            signal.signal(s, h)  # type: ignore[arg-type]
+        self._old = {}
+
+    def _handle(self, signum, frame) -> None:
+        if self.completed is not None or (self._defer and self.pending is None):
+            self.pending = self.pending or int(signum)
+            return
         raise Interrupted(signum)
 
+    def start(self) -> None:
+        """End the start-up deferral: a signal noted before now is raised here."""
+        self._defer = 0
+        self.check()
 
-class sigterm_interrupts(_Handlers):
-    """SIGTERM raises :class:`Interrupted` at once, as SIGINT raises ``KeyboardInterrupt``."""
+    def check(self) -> None:
+        """Raise :class:`Interrupted` for a noted signal (a safe point)."""
+        if self.pending is not None and self.completed is None:
+            raise Interrupted(self.pending)
 
-    signals = (signal.SIGTERM,)
+    @contextlib.contextmanager
+    def immediate(self) -> Iterator[None]:
+        """Raise on a signal at once while the context lasts (a noted one first), even inside a
+        deferral: the final writes of a run, which a checkpoint already covers."""
+        saved, self._defer = self._defer, 0
+        try:
+            self.check()
+            yield
+        finally:
+            self._defer = saved
+
+    def complete(self, code: int) -> None:
+        """The command's work is done with exit ``code``: a signal from now on changes nothing."""
+        self.completed = int(code)
 
 
-class StopRequests(_Handlers):
-    """SIGINT and SIGTERM ask a loop to stop at its next safe point: ``pending`` is the first
-    signal's number (``None`` before any). A second signal raises :class:`Interrupted` at once."""
+class StopRequests:
+    """Defer SIGINT and SIGTERM to the caller's safe points while the context lasts; gives the
+    process's :class:`Signals` (one installed for the context when there is none)."""
 
-    signals = (signal.SIGINT, signal.SIGTERM)
+    def __enter__(self) -> Signals:
+        self._own = None if _CURRENT else Signals().__enter__()
+        self.signals = _CURRENT[-1]
+        self.signals._defer += 1
+        return self.signals
 
-    def __init__(self):
-        self.pending: int | None = None
-
-    def _handle(self, signum, frame):
-        if self.pending is not None:
-            raise Interrupted(signum)
-        self.pending = int(signum)
+    def __exit__(self, *exc) -> None:
+        self.signals._defer -= 1
+        if self._own is not None:
+            self._own.restore()

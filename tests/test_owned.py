@@ -174,3 +174,74 @@ def test_a_resume_with_nothing_to_resume_starts_afresh(tmp_path):
     (out / "r" / "manifest.json").write_text(json.dumps(m))
     assert _run(recipe, out, "--resume") == Exit.OK
     assert _tree(out) == want and _status(out / "r")["status"] == "done"
+
+
+# --------------------------------------------------------------------------------------------
+# Random sequences of commands and user writes into one folder
+# --------------------------------------------------------------------------------------------
+
+from hypothesis import HealthCheck, example, given, settings, strategies as st  # noqa: E402
+
+_USER_PLACES = ["r/notes.txt", "r/frames/mine.txt", "r.previous/mine.txt", "mine.txt", "r/v0000/mine.txt"]
+_OPS = st.one_of(st.just(("run",)), st.just(("resume",)), st.just(("batch",)),
+                 st.tuples(st.just("user"), st.sampled_from(_USER_PLACES)))
+
+
+def _snapshot(out: Path) -> dict[str, bytes]:
+    return {p.relative_to(out).as_posix(): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()} \
+        if out.exists() else {}
+
+
+def _listed(snapshot: dict[str, bytes], folder: str) -> set[str]:
+    """The files the run in ``folder`` of a snapshot says it wrote (its manifest included)."""
+    try:
+        m = json.loads(snapshot[f"{folder}/manifest.json"])
+    except (KeyError, ValueError):
+        return set()
+    return {f"{folder}/{x}" for x in [*m.get("files", []), "manifest.json"]}
+
+
+@pytest.mark.slow
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(ops=st.lists(_OPS, min_size=2, max_size=5))
+@example(ops=[("run",), ("batch",), ("run",), ("run",)])  # the issue's: a batch's files deleted by reruns
+@example(ops=[("run",), ("user", "r/notes.txt"), ("run",), ("run",)])  # a user's notes deleted by a rerun
+def test_no_file_is_lost_without_a_refusal(tmp_path_factory, ops):
+    """After each command: a refusal (exit 2) changed nothing; otherwise every file a user wrote
+    is there with its bytes, and every other file is still there, except an earlier run's own
+    files, which a rerun moves to r.previous (bytes kept) and a later rerun replaces there."""
+    tmp = tmp_path_factory.mktemp("seq")
+    recipe = tmp / "r.yaml"
+    recipe.write_text(TINY.replace("output: {preview: {size: 32}}\n", ""))
+    out = tmp / "o"
+    users: dict[str, bytes] = {}
+    for n, op in enumerate(ops):
+        before = _snapshot(out)
+        if op[0] == "user":
+            p = out / op[1]
+            p.parent.mkdir(parents=True, exist_ok=True)
+            p.write_bytes(f"user {n}\n".encode())
+            users[op[1]] = p.read_bytes()
+            continue
+        if op[0] == "batch":
+            code = main(["batch", str(recipe), "--variants", "1", "-o", str(out), "--quiet", "--no-contact-sheet"])
+        else:
+            code = _run(recipe, out, *(["--resume"] if op[0] == "resume" else []))
+        after = _snapshot(out)
+        assert code in (Exit.OK, Exit.USAGE), (ops, n, code)
+        if code == Exit.USAGE:
+            assert after == before, (ops, n)
+            continue
+        for rel, data in users.items():
+            assert after.get(rel) == data, (ops, n, rel)
+        rerun = op[0] == "run" and "r/manifest.json" in before  # a rerun over an earlier run
+        moved = _listed(before, "r") if rerun else set()
+        replaced = _listed(before, "r.previous") if rerun else set()
+        for rel, data in before.items():
+            if rel in users or rel in replaced:
+                continue
+            if rel in moved:  # set aside, bytes kept
+                prev = "r.previous/" + rel[len("r/"):]
+                assert rel.endswith("manifest.json") or after.get(prev) == data, (ops, n, rel)
+            else:
+                assert rel in after, (ops, n, rel)
