@@ -122,8 +122,8 @@ def atomic_write(path, write: Callable[[Path], None]) -> None:
         if fd >= 0:
             os.close(fd)
         tmp.unlink(missing_ok=True)
-        if isinstance(e, OSError) and e.filename is None:  # a write or fsync met the full disk: say where
-            e.filename = str(path)
+        if isinstance(e, OSError) and e.errno is not None and e.filename is None:
+            e.filename = str(path)  # a write or an fsync met the full disk: say where
         raise
     _fsync_dir(path.parent)
 

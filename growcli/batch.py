@@ -28,7 +28,6 @@ import hashlib
 import json
 import os
 import re
-import shutil
 import sys
 import time
 import uuid
@@ -38,7 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from . import io, recipe as rc
+from . import io, recipe as rc, runfolder
 from .contact_sheet import Tile, write_contact_sheet
 from .exitcodes import Exit, system_fault
 from .options import RunOptions
@@ -357,8 +356,12 @@ def _grow_variant(task: dict, t0: float) -> dict:
     m = _manifest_status(folder)
     if m is not None and m.get("status") in ("running", "interrupted") and (folder / runmod.CHECKPOINT).is_file() and _compatible(m, recipe):
         resume = True
-    elif folder.exists():
-        shutil.rmtree(folder)  # a partial or failed attempt, never a finished one (the parent checks)
+    elif folder.exists():  # a partial or failed attempt, never a finished one (the parent checks): its own files
+        try:
+            runfolder.clear(folder, recipe.name)
+        except runfolder.FolderRefused as e:
+            return {"index": task["index"], "status": "failed", "reason": str(e), "resumed": False,
+                    "seconds": round(time.perf_counter() - t0, 3), "files": {}}
     if task.get("hook") is not None:  # fault injection: batch_command's worker_hook (tests)
         task["hook"](task)
     args = RunOptions(output=str(folder.parent), quiet=True, resume=resume)
@@ -704,12 +707,14 @@ def _batch(args, worker_hook: Callable[[dict], None] | None = None) -> int:
         if state == "adopt":
             record(v, {"status": "done", "files": file_records(folder)}, 0, adopted=True)
             continue
-        if state == "corrupt":
-            aside = folder.with_name(v.folder + ".previous")
-            if aside.exists():
-                shutil.rmtree(aside)
-            folder.rename(aside)
-            say(f"{v.folder}: {detail}; the old folder is kept as {aside.name}, redoing")
+        if state == "corrupt":  # its run's own files go to vNNNN.previous/ (growcli/runfolder.py)
+            try:
+                with runfolder.FolderLock(folder, "growcli batch (setting a changed variant aside)"):
+                    runfolder.set_aside(folder, recipes[k].name)
+            except runfolder.FolderRefused as e:
+                record(v, {"status": "failed", "reason": str(e)}, 0)
+                continue
+            say(f"{v.folder}: {detail}; the old run is kept as {v.folder}.previous, redoing")
         r = recipes[k]
         if r.source is not None:  # workers may run elsewhere (a Dask cluster): absolute paths
             r._source = Path(r.source).resolve()

@@ -499,7 +499,7 @@ def _within_budget(st, passes: int, deadline: float | None, max_vertices: int | 
     from .mesh import OverBudget
 
     if deadline is not None and time.perf_counter() > deadline:
-        raise OverBudget(f"the time budget ran out inside remeshing, before pass {passes}")
+        raise OverBudget(f"time budget exceeded inside remeshing (limits.max_seconds), before pass {passes}")
     if max_vertices is not None and (n := int(st.alive.sum())) > max_vertices:
         raise OverBudget(f"vertex budget exceeded inside remeshing: {n:,} vertices before pass {passes} "
                          f"> limits.max_vertices = {max_vertices:,}")

@@ -441,8 +441,7 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
             except _NUMERICAL as e:
                 raise _diverged(k, t.n_steps, t1, e) from e
             except OverBudget as e:
-                raise RunFailed(f"step {k} of {t.n_steps} (t={t1:g}): {e} (limits.max_seconds = {limits.max_seconds:g}, "
-                                f"limits.max_vertices = {limits.max_vertices:,})") from None
+                raise RunFailed(f"{e}, at step {k} of {t.n_steps} (t={t1:g})") from None
             for record in records:
                 derivation.append(record)
                 progress.event("event", **record)

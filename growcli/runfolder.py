@@ -190,6 +190,18 @@ def remove_owned(folder: Path, owned: set[str]) -> None:
                 break
 
 
+def clear(folder: Path, name: str) -> None:
+    """Delete the files of an unfinished run of ``name`` in ``folder`` (a batch's partial attempt),
+    and killed writes' temporaries; refuses (:class:`FolderRefused`) when it holds anything else."""
+    with FolderLock(folder, "growcli batch (clearing a partial attempt)"):
+        if any(p.name != LOCK and not is_temp(p.name) for p in folder.iterdir()):
+            remove_owned(folder, check_run_folder(folder, name))
+        for dirpath, _, filenames in os.walk(folder):
+            for f in filenames:
+                if is_temp(f):
+                    (Path(dirpath) / f).unlink()
+
+
 def set_aside(folder: Path, name: str) -> None:
     """Move the earlier run of ``name`` in ``folder`` (held locked by the caller) to
     ``<folder>.previous/``, deleting the run kept there before; temporaries of killed writes are

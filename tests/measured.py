@@ -27,7 +27,9 @@ def run_cli(*args: str, timeout: float = 120) -> tuple[subprocess.CompletedProce
 # Many command lines in one child, each with its own stderr, exit code, wall time and peak memory:
 # writing 5 to /proc/self/clear_refs resets VmHWM to the current resident size (Linux >= 4.0), so
 # each command's peak is its own, on top of what the interpreter already holds.
-_MANY = ("import contextlib, io, json, re, sys, time\nfrom growcli.cli import main\n"
+# growcli.recipe is imported up front: growcli.cli imports it on first use (its signal handler comes
+# first), and that one-off library import is not a command's own memory.
+_MANY = ("import contextlib, io, json, re, sys, time\nfrom growcli.cli import main\nimport growcli.recipe\n"
          "def hwm():\n    return int(re.search(r'VmHWM:\\s+(\\d+) kB', open('/proc/self/status').read())[1])\n"
          "for line in sys.stdin:\n    argv = json.loads(line)\n"
          "    open('/proc/self/clear_refs', 'w').write('5')\n"

@@ -56,7 +56,7 @@ def test_wrong_paths_are_usage_errors_naming_errno_and_path(tmp_path):
     mesh = _recipe(tmp_path, SPHERE.replace("mesh: {shape: icosphere, radius: 1.0, edge: 0.3}",
                                             f"mesh: {{file: {LONG}.obj, edge: 0.3}}"), "m.yaml")
     cases = [
-        (["run", str(recipe), "-o", str(tmp_path / "afile")], f"File exists (EEXIST) at {tmp_path / 'afile'}"),
+        (["run", str(recipe), "-o", str(tmp_path / "afile")], f"Not a directory (ENOTDIR) at {tmp_path / 'afile'}"),
         (["run", str(recipe), "-o", str(tmp_path / "afile" / "sub")], f"(ENOTDIR) at {tmp_path / 'afile' / 'sub'}"),
         (["run", str(recipe), "-o", str(tmp_path / LONG)], f"File name too long (ENAMETOOLONG) at {tmp_path / LONG}"),
         (["run", str(mesh), "-o", str(tmp_path / "o")], f"{mesh}:2:14: mesh.file: mesh file: File name too long "
@@ -174,7 +174,8 @@ def test_the_time_budget_is_checked_inside_the_solver_loop(tmp_path, monkeypatch
     assert main(["run", str(_recipe(tmp_path, text)), "-o", str(tmp_path / "o"), "--quiet"]) == Exit.FAILED
     elapsed = time.monotonic() - t0
     err = capsys.readouterr().err
-    assert "step 1 of 1 (t=0.1): the time budget ran out inside the solve, at iteration" in err, err
+    assert re.search(r"time budget exceeded inside the solve \(limits.max_seconds\), at iteration \d+, at step 1 of 1 "
+                     r"\(t=0.1\)", err), err
     assert elapsed < 2 + 6, elapsed  # setup, one iteration's line search, the manifest
 
 
@@ -185,10 +186,10 @@ def test_remeshing_stops_at_its_budgets_between_passes():
     from growcli.mesh import build_topology
 
     V, F = make_primitive("icosphere", radius=1.0, edge=0.5)
-    E = build_topology(F).E
+    E = build_topology(F, len(V)).E
     rest = edge_lengths(V, E)
     H = np.zeros(len(V))
-    with pytest.raises(OverBudget, match="time budget ran out inside remeshing, before pass 1"):
+    with pytest.raises(OverBudget, match=r"time budget exceeded inside remeshing \(limits.max_seconds\), before pass 1"):
         remesh(V, F, rest, H, 0.05, deadline=time.perf_counter() - 1.0)
     with pytest.raises(OverBudget, match=r"vertex budget exceeded inside remeshing: \d[\d,]* vertices before pass "):
         remesh(V, F, rest, H, 0.05, max_vertices=100)
@@ -201,14 +202,14 @@ def test_a_lod_that_keeps_no_triangle_of_the_final_mesh_fails_before_any_final_f
     from growcli import io
     from growcli.primitives import make_primitive
 
-    V, F = make_primitive("icosphere", radius=1.0, edge=0.9)  # 80 triangles
+    V, F = make_primitive("icosphere", radius=1.0, edge=0.9)  # 20 triangles
     io.write_mesh(tmp_path / "ball.ply", V, F)
     text = ("name: lod\nmesh: {file: ball.ply, edge: 0.9}\ntime: {duration: 0.1, step: 0.1}\n"
-            "remesh: {enabled: false}\noutput: {lod: [0.5, 0.02]}\n")
+            "remesh: {enabled: false}\noutput: {lod: [0.5, 0.1]}\n")
     out = tmp_path / "o"
     assert main(["run", str(_recipe(tmp_path, text)), "-o", str(out), "--quiet"]) == Exit.FAILED
     err = capsys.readouterr().err
-    assert "output.lod.1: on the final mesh: 0.02 of 80 triangles keeps 2, fewer than the 4 a mesh needs" in err, err
+    assert "output.lod.1: on the final mesh: 0.1 of 20 triangles keeps 2, fewer than the 4 a mesh needs" in err, err
     assert "internal error" not in err
     assert sorted(p.name for p in (out / "lod").iterdir()) == ["checkpoint.npz", "frames", "manifest.json"]
 

@@ -331,7 +331,7 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
             if options.deadline is not None and time.perf_counter() > options.deadline:
                 from ..mesh import OverBudget
 
-                raise OverBudget(f"the time budget ran out inside the solve, at iteration {it}")
+                raise OverBudget(f"time budget exceeded inside the solve (limits.max_seconds), at iteration {it}")
             if lbfgs:
                 P = -_two_loop(G, hist, precond, obj)
             else:
