@@ -482,10 +482,10 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
             written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
             rules_extra = {} if engine is None else {"derivation": rule_log,
                                                      "tips": sum(s.enabled for s in tools.spots)}
-            manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
             code = Exit.FAILED if warnings and args.strict else Exit.OK
-            if signals is not None:
-                signals.complete(code)  # done: a signal from now on does not undo it
+            if signals is not None:  # every output is on disk: the manifest's `done` is not cut off, nor undone
+                signals.complete(code)
+            manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
     except KeyboardInterrupt as e:  # the checkpoint on disk is this step's, or the last frame's
         what = signal.Signals(getattr(e, "signum", signal.SIGINT)).name
         manifest.interrupt(f"{what} at step {k} of {t.n_steps}; resume with --resume")

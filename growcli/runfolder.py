@@ -36,9 +36,11 @@ class FolderRefused(Exception):
 def inside(root: Path, rel: str, what: str) -> Path:
     """``root / rel`` when it resolves inside ``root`` (symbolic links followed); raises
     :class:`FolderRefused` naming ``what`` otherwise."""
+    if not isinstance(rel, str) or not rel or os.path.isabs(rel):
+        raise FolderRefused(f"{what}: {rel!r} is not a path inside {root}: refusing to follow it")
     base = Path(os.path.realpath(root))
     p = Path(os.path.realpath(base / rel))
-    if not isinstance(rel, str) or not rel or os.path.isabs(rel) or (p != base and base not in p.parents):
+    if p != base and base not in p.parents:
         raise FolderRefused(f"{what}: {rel!r} leads outside {root}: refusing to follow it")
     return root / rel
 

@@ -118,3 +118,65 @@ def test_a_batch_stopped_by_a_signal_marks_its_running_variant_interrupted(tmp_p
     again = _growcli("batch", str(recipe), "--variants", "2", "-o", str(out), "--quiet", "--no-contact-sheet")
     _, err = again.communicate(timeout=300)
     assert again.returncode == Exit.OK, err
+
+
+# Deterministic moments, in-process (growcli.cli.main installs its handler and restores it).
+
+TINY = RECIPE.replace("lod: [0.5], ", "")
+
+
+def _ref(tmp_path: Path) -> dict[str, bytes]:
+    from growcli.cli import main
+
+    recipe = tmp_path / "r.yaml"
+    recipe.write_text(TINY)
+    assert main(["run", str(recipe), "-o", str(tmp_path / "ref"), "--quiet"]) == Exit.OK
+    return _tree(tmp_path / "ref")
+
+
+def _signal_self(sig):
+    os.kill(os.getpid(), sig)
+
+
+@pytest.mark.parametrize("moment", ["start-up", "last checkpoint", "final render", "manifest done"])
+def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_path, monkeypatch, moment):
+    from growcli import cli, io, preview
+    from growcli.cli import main
+
+    want = _ref(tmp_path)
+    sig = signal.SIGTERM
+    if moment == "start-up":  # before the command starts: noted, honoured before anything is written
+        real_parser = cli.build_parser
+        monkeypatch.setattr(cli, "build_parser", lambda: (_signal_self(sig), real_parser())[1])
+    elif moment == "last checkpoint":  # after the last step's checkpoint, before the final writes
+        real_save = io.save_checkpoint
+
+        def save(path, arrays, meta):
+            real_save(path, arrays, meta)
+            if meta["step"] == 3:
+                _signal_self(sig)
+        monkeypatch.setattr(io, "save_checkpoint", save)
+    elif moment == "final render":  # inside the final preview render
+        real_render = preview.render
+        monkeypatch.setattr(preview, "render", lambda *a, **k: (_signal_self(sig), real_render(*a, **k))[1])
+    else:  # once the manifest says done: the run completed before the signal
+        real_finish = io.Manifest.finish
+
+        def finish(self, *a, **k):
+            real_finish(self, *a, **k)
+            _signal_self(sig)
+        monkeypatch.setattr(io.Manifest, "finish", finish)
+    recipe, out = tmp_path / "r.yaml", tmp_path / "o"
+    code = main(["run", str(recipe), "-o", str(out), "--quiet"])
+    monkeypatch.undo()
+    if moment == "manifest done":
+        assert code == Exit.OK
+    else:
+        assert code == 128 + sig
+        if moment == "start-up":
+            assert not out.exists()  # nothing written
+        else:
+            m = json.loads((out / "sig" / "manifest.json").read_text())
+            assert m["status"] == "interrupted" and m["reason"].startswith("SIGTERM at step 3 of 3"), m
+        assert main(["run", str(recipe), "-o", str(out), "--quiet", "--resume"]) == Exit.OK
+    assert _tree(out) == want
