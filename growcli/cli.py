@@ -179,6 +179,13 @@ def _run(args: argparse.Namespace) -> int:
         except ValueError as e:
             print(f"growcli run: --frames {args.frames}: {e}", file=sys.stderr)
             return Exit.USAGE
+    from growcli.signals import StopRequests
+
+    with StopRequests():  # a run stops at its safe points only, from here (growcli/run.py)
+        return _run_recipe(args, frames)
+
+
+def _run_recipe(args: argparse.Namespace, frames: tuple[int, ...] | None) -> int:
     from growcli.options import RunOptions
     from growcli.recipe import RecipeError, load_recipe
 

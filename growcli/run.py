@@ -7,20 +7,22 @@ continues a killed run and ends byte-identical to an uninterrupted one.
 
 Layout of ``DIR/<name>/``: ``manifest.json``, ``<name>.<fmt>`` (final mesh per format),
 ``<name>.lod25pct.<fmt>``, ``<name>.png`` (preview), ``frames/<name>.0001.<fmt>`` ... (every
-format), ``checkpoint.npz``. A fresh run into a folder that holds an earlier run first moves that run
-to ``DIR/<name>.previous/`` (replacing an older one there), so nothing is lost by accident; a folder
-there that is not an earlier run of that recipe is never touched (the run refuses to start).
+format), ``checkpoint.npz``. The run holds the folder locked for its life, and its manifest lists
+every file it writes; a fresh run into a folder that holds an earlier run first moves that run's
+files to ``DIR/<name>.previous/`` (replacing an older one there) and refuses to start when either
+folder holds anything else (growcli/runfolder.py).
 
-SIGINT and SIGTERM (what render-farm schedulers send on pre-emption) stop the run at the end of the
-step under way: the state is checkpointed there, the manifest says ``interrupted``, and the exit
-code is 130 or 143; ``--resume`` continues byte-identical. A second signal stops at once (the last
-frame's checkpoint stays). stdout gets the paths written, one per line, or one JSON object with
+SIGINT and SIGTERM (what render-farm schedulers send on pre-emption) are noted during setup and
+stop the run at the end of the step under way: the state is checkpointed there, the manifest says
+``interrupted``, and the exit code is 130 or 143; ``--resume`` continues byte-identical. During the
+final writes a signal stops them after the file under way (the checkpoint covers them); once they
+are on disk the run has completed and a signal no longer changes that. A second signal stops at once (the last frame's
+checkpoint stays). stdout gets the paths written, one per line, or one JSON object with
 ``--log-format json``; progress and messages go to stderr.
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import signal
@@ -301,6 +303,7 @@ def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
     code = Exit.USAGE
     try:
         with StopRequests() as signals:
+            signals.check()  # one noted while the recipe was read and the engine imported: nothing written yet
             code = run_into(recipe, args, out_dir, progress, written=written, signals=signals)
     except SetupError as e:
         print(f"growcli run: {recipe.source}: {e}", file=sys.stderr)
@@ -357,16 +360,10 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
     """
     written = [] if written is None else written
     try:
-        lock = runfolder.FolderLock(out_dir)
-        lock.__enter__()
-    except runfolder.FolderRefused as e:
+        with runfolder.FolderLock(out_dir):
+            return _run_owned(recipe, args, out_dir, progress, written, signals)
+    except runfolder.FolderRefused as e:  # a folder in use, or holding what no earlier run wrote
         raise SetupError(str(e)) from None
-    try:
-        return _run_owned(recipe, args, out_dir, progress, written, signals)
-    except runfolder.FolderRefused as e:
-        raise SetupError(str(e)) from None
-    finally:
-        lock.__exit__()
 
 
 def _run_owned(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, written: list[Path],
@@ -474,18 +471,18 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
             if signals is not None and signals.pending is not None:  # the last step too: its state is saved
                 raise Interrupted(signals.pending)
         # inside the try: the final writes are the run's largest, the likeliest to meet a full disk; a
-        # signal stops them at once (the checkpoint covers them: --resume writes them again)
-        with contextlib.nullcontext() if signals is None else signals.immediate():
-            _check_capped(recipe, since, f"the steps after the last frame (t={t.n_steps * t.step:g})", warnings,
-                          progress)
-            final, extra = _write_outputs(recipe, out_dir, surf, tools, t.n_steps * t.step)
-            written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
-            rules_extra = {} if engine is None else {"derivation": rule_log,
-                                                     "tips": sum(s.enabled for s in tools.spots)}
-            code = Exit.FAILED if warnings and args.strict else Exit.OK
-            if signals is not None:  # every output is on disk: the manifest's `done` is not cut off, nor undone
-                signals.complete(code)
-            manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
+        # signal stops them after the file under way (the checkpoint covers them: --resume writes them
+        # again), never inside a library's code
+        safe_point = (lambda: None) if signals is None else signals.check
+        _check_capped(recipe, since, f"the steps after the last frame (t={t.n_steps * t.step:g})", warnings, progress)
+        final, extra = _write_outputs(recipe, out_dir, surf, tools, t.n_steps * t.step, safe_point)
+        written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
+        rules_extra = {} if engine is None else {"derivation": rule_log, "tips": sum(s.enabled for s in tools.spots)}
+        code = Exit.FAILED if warnings and args.strict else Exit.OK
+        safe_point()
+        if signals is not None:  # every output is on disk: the manifest's `done` is not cut off, nor undone
+            signals.complete(code)
+        manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
     except KeyboardInterrupt as e:  # the checkpoint on disk is this step's, or the last frame's
         what = signal.Signals(getattr(e, "signum", signal.SIGINT)).name
         manifest.interrupt(f"{what} at step {k} of {t.n_steps}; resume with --resume")
@@ -712,7 +709,8 @@ def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, wr
     return paths
 
 
-def _write_outputs(recipe, out_dir, surf, tools, time_: float) -> tuple[Path, dict]:
+def _write_outputs(recipe, out_dir, surf, tools, time_: float, safe_point=lambda: None) -> tuple[Path, dict]:
+    """The final meshes, LODs and preview; ``safe_point()`` after each (where a signal stops them)."""
     out = recipe.output
     for j, ratio in enumerate(out.lod):  # before any final file: a failed run leaves no final mesh
         problem = io.lod_problem(ratio, len(surf.F))
@@ -725,14 +723,18 @@ def _write_outputs(recipe, out_dir, surf, tools, time_: float) -> tuple[Path, di
         p = out_dir / f"{recipe.name}.{fmt}"
         io.write_mesh(p, surf.V, surf.F, attrs, uv=uv, info=info)
         paths.append(p)
+        safe_point()
     extra = {"outputs": paths, "vertices": len(surf.V), "faces": len(surf.F)}
     if out.lod:
         extra["lods"] = io.write_lods(out_dir, recipe.name, surf.V, surf.F, out.lod, out.formats, attrs, uv=uv,
                                       info=info)
+        safe_point()
     if out.preview.enabled:
         from .preview import blade_faces, render, write_image
 
         pv = out_dir / f"{recipe.name}.{out.preview.format}"
-        write_image(pv, render(surf.V, surf.F, size=out.preview.size, sheets=blade_faces(surf.fields, surf.F)))
+        picture = render(surf.V, surf.F, size=out.preview.size, sheets=blade_faces(surf.fields, surf.F))
+        safe_point()  # a signal during the render stops the run here
+        write_image(pv, picture)
         extra["preview"] = pv
     return paths[0], extra

@@ -4,18 +4,17 @@ pre-emption send. Both stop a command with :class:`Interrupted` and exit code ``
 
 One handler serves a process from start-up to exit (:class:`Signals`, installed by
 :func:`growcli.cli.main` before anything heavy is imported). It raises :class:`Interrupted` at once,
-except while a caller defers signals (:class:`StopRequests`): ``growcli run``'s setup and steps,
-which stop at the next safe point (the end of a step, checkpointed); a second signal raises at once.
+except while a caller defers signals (:class:`StopRequests`): all of ``growcli run``, which stops at
+its safe points (before it writes, after setup, at the end of a step, between the final files:
+never inside a library's code); a second signal raises at once.
 Once a run has completed (:meth:`Signals.complete`) a signal no longer undoes it: the command ends
 with the run's own exit code.
 """
 
 from __future__ import annotations
 
-import contextlib
 import signal
 import threading
-from collections.abc import Iterator
 
 __all__ = ["Interrupted", "Signals", "StopRequests", "interrupt_behind"]
 
@@ -106,17 +105,6 @@ class Signals:
         """Raise :class:`Interrupted` for a noted signal (a safe point)."""
         if self.pending is not None and self.completed is None:
             raise Interrupted(self.pending)
-
-    @contextlib.contextmanager
-    def immediate(self) -> Iterator[None]:
-        """Raise on a signal at once while the context lasts (a noted one first), even inside a
-        deferral: the final writes of a run, which a checkpoint already covers."""
-        saved, self._defer = self._defer, 0
-        try:
-            self.check()
-            yield
-        finally:
-            self._defer = saved
 
     def complete(self, code: int) -> None:
         """The command's work is done with exit ``code``: a signal from now on changes nothing."""

@@ -82,7 +82,9 @@ def test_a_signal_at_any_moment_ends_done_or_resumable_to_the_same_bytes(tmp_pat
             assert r.returncode == Exit.OK, (i, at, err)
         assert _tree(out) == want, (i, at, p.returncode)
         assert not (out / "sig.previous").exists()
-        ends.append(p.returncode)
+        ends.append((round(at, 2), p.returncode))
+    print("moment (s), exit code:", sorted(ends), f"(the uninterrupted process lived {life:.1f} s)")
+    ends = [c for _, c in ends]
     assert Exit.OK in ends and any(c in (130, 143) for c in ends), ends  # both kinds of moment were met
 
 
