@@ -8,15 +8,17 @@ continues a killed run and ends byte-identical to an uninterrupted one.
 Layout of ``DIR/<name>/``: ``manifest.json``, ``<name>.<fmt>`` (final mesh per format),
 ``<name>_LOD1.<fmt>`` (``output.lod_names``), ``<name>.png`` (preview), ``frames/<name>.0001.<fmt>``
 ... (every format), ``checkpoint.npz`` (``output.final_only``: no frames, and the checkpoint removed
-at success). Every written mesh is moved to its ``output.pivot`` (:mod:`growcli.pivot`). A fresh run
-into a folder that holds an earlier run first moves that run to ``DIR/<name>.previous/`` (replacing
-an older one there), so nothing is lost by accident; a folder there that is not an earlier run of
-that recipe is never touched (the run refuses to start).
+at success). Every written mesh is moved to its ``output.pivot`` (:mod:`growcli.pivot`). The run holds
+the folder locked for its life, and its manifest lists every file it writes; a fresh run into a folder
+that holds an earlier run first moves that run's files to ``DIR/<name>.previous/`` (replacing an older
+one there) and refuses to start when either folder holds anything else (growcli/runfolder.py).
 
-SIGINT and SIGTERM (what render-farm schedulers send on pre-emption) stop the run at the end of the
-step under way: the state is checkpointed there, the manifest says ``interrupted``, and the exit
-code is 130 or 143; ``--resume`` continues byte-identical. A second signal stops at once (the last
-frame's checkpoint stays). stdout gets the paths written, one per line, or one JSON object with
+SIGINT and SIGTERM (what render-farm schedulers send on pre-emption) are noted during setup and
+stop the run at the end of the step under way: the state is checkpointed there, the manifest says
+``interrupted``, and the exit code is 130 or 143; ``--resume`` continues byte-identical. During the
+final writes a signal stops them after the file under way (the checkpoint covers them); once they
+are on disk the run has completed and a signal no longer changes that. A second signal stops at once (the last frame's
+checkpoint stays). stdout gets the paths written, one per line, or one JSON object with
 ``--log-format json``; progress and messages go to stderr.
 """
 
@@ -24,16 +26,15 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import signal
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from . import io
+from . import io, runfolder
 from . import recipe as rc
 from .exitcodes import Exit
 from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, ORIGIN, UV, attach_field
@@ -42,14 +43,14 @@ from .mechanics.foundation import Foundation
 from .mechanics.gravity import Gravity
 from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
-from .mesh import MeshError, edge_lengths
+from .mesh import MeshError, OverBudget, edge_lengths
 from .options import RunOptions
 from .pivot import pivot_offset
-from .signals import Interrupted, StopRequests, exit_code, interrupt_behind
+from .signals import Interrupted, Signals, StopRequests, exit_code, interrupt_behind
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
 
-CHECKPOINT = "checkpoint.npz"
+CHECKPOINT = runfolder.CHECKPOINT
 
 
 class RunFailed(Exception):
@@ -304,17 +305,18 @@ def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
     code = Exit.USAGE
     try:
         with StopRequests() as signals:
+            signals.check()  # one noted while the recipe was read and the engine imported: nothing written yet
             code = run_into(recipe, args, out_dir, progress, written=written, signals=signals)
     except SetupError as e:
         print(f"growcli run: {recipe.source}: {e}", file=sys.stderr)
         return Exit.USAGE
-    except OSError as e:  # a full disk, a read-only or forbidden folder: the system's fault, said so
-        from .exitcodes import is_system_fault, system_fault
+    except OSError as e:  # a wrong path (2) or the system refusing (4): said so, errno and path named
+        from .exitcodes import os_error_exit, system_fault
 
-        if not is_system_fault(e):
-            raise  # a missing file or a bug: the CLI's internal-error path
+        if interrupt_behind(e) is not None:
+            raise
         print(f"growcli run: {recipe.name}: {system_fault(e)}", file=sys.stderr)
-        code = Exit.SYSTEM
+        code = os_error_exit(e)
     except KeyboardInterrupt as e:
         code = exit_code(e)
         print(f"growcli run: {recipe.name} interrupted by {signal.Signals(code - 128).name}; continue with --resume",
@@ -348,15 +350,26 @@ def _save_state(out_dir: Path, surf: Surface, k: int, rng, tools, derivation, ru
 
 
 def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, *,
-             written: list[Path] | None = None, signals: StopRequests | None = None) -> int:
-    """The run itself, into ``out_dir`` (``growcli batch`` gives each variant its own folder).
+             written: list[Path] | None = None, signals: Signals | None = None) -> int:
+    """The run itself, into ``out_dir`` (``growcli batch`` gives each variant its own folder),
+    which it holds locked for its life (growcli/runfolder.py).
 
-    Returns 0 done or 1 failed; raises :class:`SetupError` for a recipe that does not fit its mesh
-    or a resume that cannot be done, and :class:`Interrupted` (a ``KeyboardInterrupt``) after
-    marking the manifest ``interrupted`` when ``signals`` got a signal or the user pressed Ctrl-C.
-    ``written`` collects the paths of the files written.
+    Returns 0 done or 1 failed; raises :class:`SetupError` for a recipe that does not fit its mesh,
+    a folder in use or holding files no earlier run wrote, or a resume that cannot be done, and
+    :class:`Interrupted` (a ``KeyboardInterrupt``) after marking the manifest ``interrupted`` when
+    ``signals`` got a signal or the user pressed Ctrl-C. ``written`` collects the paths of the
+    files written.
     """
     written = [] if written is None else written
+    try:
+        with runfolder.FolderLock(out_dir):
+            return _run_owned(recipe, args, out_dir, progress, written, signals)
+    except runfolder.FolderRefused as e:  # a folder in use, or holding what no earlier run wrote
+        raise SetupError(str(e)) from None
+
+
+def _run_owned(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, written: list[Path],
+               signals: Signals | None) -> int:
     from .tools import ToolSet
 
     cfg = engine_config(recipe)
@@ -366,7 +379,7 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
     if recipe.output.final_only:  # the final asset only (the checkpoints are still kept until success)
         wanted = set()
     manifest_path = out_dir / "manifest.json"
-    if args.resume:
+    if args.resume and _resumable(recipe, out_dir, manifest_path):
         surf, tools, rng, start, manifest, derivation, rule_log, since, warnings = _resume(
             recipe, out_dir, manifest_path)
         progress.event("resume", step=start, of=t.n_steps)
@@ -388,10 +401,20 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         derivation = []
         rule_log = []  # the rules' derivation (growcli/rules.py), kept in the checkpoint for --resume
         warnings: list[str] = []  # frames that self-intersect (kept in the checkpoint too)
-        _set_aside(out_dir, recipe.name)
+        runfolder.set_aside(out_dir, recipe.name)
         manifest = io.Manifest(manifest_path, name=recipe.name, recipe_path=recipe.source,
                                recipe_sha256=recipe.sha256, seed=recipe.seed, parameters=recipe.resolved(),
                                versions=io.versions(), command=["growcli", *sys.argv[1:]])
+    with io.before_writes(manifest.claim):
+        return _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest, surf, tools, rng, start,
+                          since, derivation, rule_log, warnings, wanted)
+
+
+def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest, surf, tools, rng, start, since,
+               derivation, rule_log, warnings, wanted) -> int:
+    t = recipe.time
+    frame_steps = t.frame_steps()
+    manifest_path = manifest.path
     limits = recipe.limits
     engine = None
     if recipe.rules is not None:
@@ -399,12 +422,17 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
 
         engine = RuleEngine(recipe)
     t_start = time.perf_counter()
+    cfg = _with_budgets(cfg, t_start + limits.max_seconds, limits.max_vertices)
     k = start
     try:
+        if signals is not None:
+            signals.check()  # a signal during setup: the folder now says interrupted, resumable
         for k in range(start + 1, t.n_steps + 1):
             t0, t1 = (k - 1) * t.step, k * t.step
             try:
                 logM, dH = tools.growth_field(surf, t0, t.step)
+            except _NUMERICAL as e:  # before ValueError: LinAlgError is one
+                raise _diverged(k, t.n_steps, t1, e) from e
             except ValueError as e:  # a painted value gone bad mid-run (a field at a remeshed vertex)
                 raise RunFailed(str(e)) from e
             try:
@@ -413,6 +441,8 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
                 records = tools.apply_events(surf, t0, t1, rng)
             except _NUMERICAL as e:
                 raise _diverged(k, t.n_steps, t1, e) from e
+            except OverBudget as e:
+                raise RunFailed(f"{e}, at step {k} of {t.n_steps} (t={t1:g})") from None
             for record in records:
                 derivation.append(record)
                 progress.event("event", **record)
@@ -442,13 +472,20 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
                 _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since, warnings)
             elif signals is not None and signals.pending is not None:
                 _save_state(out_dir, surf, k, rng, tools, derivation, rule_log, since, warnings)
-            if signals is not None and signals.pending is not None and k < t.n_steps:
+            if signals is not None and signals.pending is not None:  # the last step too: its state is saved
                 raise Interrupted(signals.pending)
-        # inside the try: the final writes are the run's largest, the likeliest to meet a full disk
+        # inside the try: the final writes are the run's largest, the likeliest to meet a full disk; a
+        # signal stops them after the file under way (the checkpoint covers them: --resume writes them
+        # again), never inside a library's code
+        safe_point = (lambda: None) if signals is None else signals.check
         _check_capped(recipe, since, f"the steps after the last frame (t={t.n_steps * t.step:g})", warnings, progress)
-        final, extra = _write_outputs(recipe, out_dir, surf, tools, t.n_steps * t.step)
+        final, extra = _write_outputs(recipe, out_dir, surf, tools, t.n_steps * t.step, safe_point)
         written += [*extra["outputs"], *extra.get("lods", []), *([extra["preview"]] if "preview" in extra else [])]
         rules_extra = {} if engine is None else {"derivation": rule_log, "tips": sum(s.enabled for s in tools.spots)}
+        code = Exit.FAILED if warnings and args.strict else Exit.OK
+        safe_point()
+        if signals is not None:  # every output is on disk: the manifest's `done` is not cut off, nor undone
+            signals.complete(code)
         manifest.finish(final, extra={**extra, "events": derivation, **rules_extra}, warnings=warnings)
         if recipe.output.final_only:  # nothing is left to resume: the folder holds the asset only
             (out_dir / CHECKPOINT).unlink(missing_ok=True)
@@ -463,9 +500,9 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         print(f"growcli run: {recipe.name} failed: {e}", file=sys.stderr)
         return Exit.FAILED
     except Exception as e:  # a bug or the system's fault: the manifest must not claim the run goes on
-        from .exitcodes import is_system_fault, system_fault
+        from .exitcodes import system_fault
 
-        if is_system_fault(e):  # a full disk, a read-only folder: said so, not a bug
+        if isinstance(e, OSError) and interrupt_behind(e) is None:  # a full disk, a folder gone: said so, not a bug
             try:
                 manifest.fail(f"at step {k}: {system_fault(e)}")
             except OSError:
@@ -480,11 +517,10 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         raise
     _explain(args, rule_log)
     progress.event("done", final=str(final), frames=str(out_dir / "frames"), manifest=str(manifest_path))
-    if warnings and args.strict:
+    if code == Exit.FAILED:
         print(f"growcli run: {recipe.name}: --strict: the run ended with {len(warnings)} warning"
               f"{'s' * (len(warnings) != 1)}", file=sys.stderr)
-        return Exit.FAILED
-    return Exit.OK
+    return code
 
 
 def _check_capped(recipe, since: _Totals, what: str, warnings: list[str], progress) -> None:
@@ -527,36 +563,6 @@ def _check_intersections(recipe, surf: Surface, index: int, time_: float, warnin
     progress.event("warning", frame=index, time=round(time_, 9), intersections=n)
 
 
-def _set_aside(out_dir: Path, name: str) -> None:
-    """Keep an earlier run in ``out_dir`` as ``<folder>.previous``, replacing an older one there.
-
-    Only folders growcli made for a run of ``name`` are moved or deleted (a ``manifest.json`` that
-    names it): anything else at those paths is the user's, and the run refuses to start instead.
-    """
-    if not out_dir.exists() and not out_dir.is_symlink():
-        return
-    if out_dir.is_dir() and not out_dir.is_symlink() and not any(out_dir.iterdir()):
-        return
-    prev = out_dir.with_name(out_dir.name + ".previous")
-    for d in (out_dir, prev):
-        if (d is out_dir or d.exists() or d.is_symlink()) and not _is_run_folder(d, name):
-            raise SetupError(f"{d} is not an earlier growcli run of {name!r} (no manifest.json naming it): "
-                             "refusing to move or delete it; choose another -o")
-    if prev.exists():
-        shutil.rmtree(prev)
-    out_dir.rename(prev)
-
-
-def _is_run_folder(d: Path, name: str) -> bool:
-    if d.is_symlink() or not d.is_dir():
-        return False
-    try:  # by its name only: a manifest of an older schema still marks growcli's own folder
-        data = json.loads((d / "manifest.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    return isinstance(data, dict) and data.get("name") == name
-
-
 def manifest_matches(manifest: dict, recipe: rc.Recipe) -> bool:
     """Whether a run folder's manifest (as a dict) was written for this recipe file and these
     resolved parameters: the condition to resume it (``--resume``, and ``growcli batch``)."""
@@ -564,11 +570,28 @@ def manifest_matches(manifest: dict, recipe: rc.Recipe) -> bool:
             and manifest.get("parameters") == json.loads(json.dumps(recipe.resolved())))
 
 
+def _resumable(recipe: rc.Recipe, out_dir: Path, manifest_path: Path) -> bool:
+    """Whether ``--resume`` continues a checkpoint; False when there is none to continue (no run
+    started, or one stopped before its first checkpoint, whose own files are then removed): the
+    run starts afresh, as the uninterrupted one did. Raises :class:`SetupError` for a folder that
+    holds a run this one cannot continue."""
+    if not manifest_path.is_file():
+        return False
+    if (out_dir / CHECKPOINT).is_file():
+        return True
+    try:
+        data = json.loads(manifest_path.read_text(encoding="utf-8"))
+    except ValueError:
+        return True  # _resume says what is wrong
+    if not isinstance(data, dict) or not manifest_matches(data, recipe) or data.get("status") in io.FINISHED:
+        return True  # _resume says what is wrong
+    runfolder.remove_owned(out_dir, runfolder.check_run_folder(out_dir, recipe.name))
+    return False
+
+
 def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
     from .tools import ToolSet
 
-    if not manifest_path.is_file():
-        raise SetupError(f"--resume: {out_dir} holds no run to resume (no manifest.json); run without --resume")
     try:
         manifest = io.Manifest.load(manifest_path)
         data = manifest.as_dict()
@@ -611,6 +634,12 @@ def _explain(args: RunOptions, rule_log: list[dict]) -> None:
     for rec in rule_log:
         print(format_record(rec))
     sys.stdout.flush()
+
+
+def _with_budgets(cfg: EngineConfig, deadline: float, max_vertices: int) -> EngineConfig:
+    """``cfg`` with the run's budgets passed down into the solver and remeshing loops."""
+    remesh = None if cfg.remesh is None else replace(cfg.remesh, deadline=deadline, max_vertices=max_vertices)
+    return replace(cfg, solver=replace(cfg.solver, deadline=deadline), remesh=remesh)
 
 
 def _check_budgets(surf: Surface, rep, limits, elapsed: float, cfg: EngineConfig, k: int, n: int, t1: float) -> None:
@@ -687,8 +716,13 @@ def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, wr
     return paths
 
 
-def _write_outputs(recipe, out_dir, surf, tools, time_: float) -> tuple[Path, dict]:
+def _write_outputs(recipe, out_dir, surf, tools, time_: float, safe_point=lambda: None) -> tuple[Path, dict]:
+    """The final meshes, LODs and preview; ``safe_point()`` after each (where a signal stops them)."""
     out = recipe.output
+    for j, ratio in enumerate(out.lod):  # before any final file: a failed run leaves no final mesh
+        problem = io.lod_problem(ratio, len(surf.F))
+        if problem:
+            raise RunFailed(f"output.lod.{j}: on the final mesh: {problem}")
     attrs = vertex_attributes(surf, tools, out.attributes, time_)
     uv, info = surface_uv(recipe, surf), file_info(recipe, time_)
     V = surf.V + pivot_offset(surf.V, out.pivot)  # the LODs share the final mesh's offset
@@ -697,14 +731,18 @@ def _write_outputs(recipe, out_dir, surf, tools, time_: float) -> tuple[Path, di
         p = out_dir / f"{recipe.name}.{fmt}"
         io.write_mesh(p, V, surf.F, attrs, uv=uv, info=info)
         paths.append(p)
+        safe_point()
     extra = {"outputs": paths, "vertices": len(surf.V), "faces": len(surf.F)}
     if out.lod:
         extra["lods"] = io.write_lods(out_dir, recipe.name, V, surf.F, out.lod, out.formats, attrs, uv=uv,
                                       info=info, naming=out.lod_names)
+        safe_point()
     if out.preview.enabled:
         from .preview import blade_faces, render, write_image
 
         pv = out_dir / f"{recipe.name}.{out.preview.format}"
-        write_image(pv, render(surf.V, surf.F, size=out.preview.size, sheets=blade_faces(surf.fields, surf.F)))
+        picture = render(surf.V, surf.F, size=out.preview.size, sheets=blade_faces(surf.fields, surf.F))
+        safe_point()  # a signal during the render stops the run here
+        write_image(pv, picture)
         extra["preview"] = pv
     return paths[0], extra
