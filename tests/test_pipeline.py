@@ -439,11 +439,11 @@ def test_stdout_lists_the_files_written_and_json_gives_one_object(pipe, tmp_path
     assert all(json.loads(x)["event"] for x in cap.err.splitlines())  # progress stays on stderr
 
 
-def test_resume_without_a_manifest_says_so(pipe, tmp_path, capsys):
+def test_resume_without_a_manifest_starts_afresh(pipe, tmp_path):
+    # a farm wrapper that always passes --resume needs no special case for a run never started
     recipe, _ = pipe
-    assert run(recipe, tmp_path / "none", "--resume") == 2
-    err = capsys.readouterr().err
-    assert "no manifest.json" in err and "Errno" not in err
+    assert run(recipe, tmp_path / "none", "--resume") == 0
+    assert json.loads((tmp_path / "none" / "pipe" / "manifest.json").read_text())["status"] == "done"
 
 
 def test_batch_json_log_and_stdout(tmp_path, capsys):
