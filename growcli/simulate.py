@@ -109,7 +109,7 @@ def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | No
     face_stiff = None if stiffness is None else stiffness[surf.F].mean(axis=1)
     return Objective(surf.topo, surf.rest_len, surf.rest_H, cfg.material, attachments=surf.attachments(),
                      colliders=tuple(cfg.colliders), contact=contact, face_stiffness=face_stiff,
-                     vertex_stiffness=stiffness)
+                     vertex_stiffness=stiffness, rest_b=surf.rest_b)
 
 
 def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = None,

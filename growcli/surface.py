@@ -7,7 +7,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .mechanics import bending
+from .mechanics import bending, shell
 from .mechanics.constraints import Attachments
 from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, attach_field
 from .mesh import Topology, build_topology, edge_lengths
@@ -30,7 +30,11 @@ class Surface:
     rest_len : (k,) float64
         Rest length per edge of ``topo.E``.
     rest_H : (n,) float64
-        Rest mean curvature per vertex.
+        Rest mean curvature per vertex (the ``hinge`` and ``mean_curvature`` bending forms).
+    rest_b : (m, 3) float64
+        Rest second fundamental form per face, as its values ``b̄(ē_i, ē_i)`` on the face's rest
+        edges (the ``shell`` form, :mod:`growcli.mechanics.shell`); None: the isotropic
+        ``b̄ = H̄ ā`` of ``rest_H``.
     fields : dict of str to (n, ...) arrays
         Per-vertex fields (growth parameters, birth time, attachment masks...).
     anchor_face : (p,) int64
@@ -43,9 +47,16 @@ class Surface:
     F: np.ndarray
     rest_len: np.ndarray
     rest_H: np.ndarray
+    rest_b: np.ndarray | None = None
     fields: dict = field(default_factory=dict)
     anchor_face: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     anchor_bary: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    def rest_form(self) -> np.ndarray:
+        """``(m, 3) float64`` the rest second fundamental form (``rest_b``, or ``b̄ = H̄ ā``)."""
+        if self.rest_b is not None:
+            return self.rest_b
+        return shell.isotropic_rest_b(self.topo, self.rest_len, self.rest_H)
 
     @cached_property
     def topo(self) -> Topology:
@@ -62,8 +73,10 @@ class Surface:
         L = edge_lengths(V, topo.E)
         hinges, _ = bending.hinge_table(topo)
         theta = bending.dihedral_angles(V, hinges)
-        H = bending.mean_curvature(V, topo, L) if np.abs(theta).max(initial=0.0) > flat_tol else np.zeros(len(V))
-        s = cls(V=V, F=F, rest_len=L, rest_H=H, fields={BIRTH: np.zeros(len(V))})
+        bent = np.abs(theta).max(initial=0.0) > flat_tol
+        H = bending.mean_curvature(V, topo, L) if bent else np.zeros(len(V))
+        B = shell.second_form(V, topo) if bent else np.zeros((len(F), 3))
+        s = cls(V=V, F=F, rest_len=L, rest_H=H, rest_b=B, fields={BIRTH: np.zeros(len(V))})
         s.__dict__["topo"] = topo
         return s
 

@@ -16,13 +16,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..mesh import Topology, rest_triangle_areas, scatter_faces
-from . import bending, membrane, pressure
+from . import bending, membrane, pressure, shell
 from .colliders import collider_energy, default_stiffness
 from .foundation import Foundation, foundation_energy, stiffness_for_wavelength
 from .gravity import Gravity, gravity_energy, vertex_weights
 from .constraints import Attachments
 
 PRESSURE_MODES = ("follower", "volume")
+#: bending forms: the shell on fundamental forms (:mod:`.shell`, the default) and the dihedral-angle
+#: forms of :mod:`.bending`
+BENDING_FORMS = ("shell",) + bending.FORMS
 
 
 @dataclass(frozen=True)
@@ -38,7 +41,7 @@ class Material:
     thickness : float
         Shell thickness (length); membrane stiffness ∝ t, bending ∝ t³.
     bending : str
-        ``"hinge"`` (default) or ``"mean_curvature"``.
+        ``"shell"``, ``"hinge"`` (default) or ``"mean_curvature"`` (:data:`BENDING_FORMS`).
     pressure : float
         Global pressure (force / area), along the normals.
     pressure_mode : str
@@ -74,8 +77,8 @@ class Material:
             raise ValueError("poisson must be in [0, 0.5)")
         if not self.thickness > 0:
             raise ValueError("thickness must be > 0")
-        if self.bending not in bending.FORMS:
-            raise ValueError(f"bending must be one of {', '.join(bending.FORMS)}")
+        if self.bending not in BENDING_FORMS:
+            raise ValueError(f"bending must be one of {', '.join(BENDING_FORMS)}")
         if self.pressure_mode not in PRESSURE_MODES:
             raise ValueError(f"pressure_mode must be one of {', '.join(PRESSURE_MODES)}")
 
@@ -109,11 +112,12 @@ class _Membrane(EnergyTerm):
 class _Bending(EnergyTerm):
     name = "bending"
 
-    def __init__(self, params: bending.BendingParams):
+    def __init__(self, params: bending.BendingParams | shell.ShellParams):
         self.params = params
+        self._energy = shell.energy if isinstance(params, shell.ShellParams) else bending.energy
 
     def energy(self, V, G):
-        return bending.energy(V, self.params, G)[0]
+        return self._energy(V, self.params, G)[0]
 
 
 class _Follower(EnergyTerm):
@@ -212,6 +216,7 @@ class Objective:
     topo : Topology
     rest_len : (k,) float64
     rest_H : (n,) float64
+        Rest mean curvature per vertex (the ``hinge`` and ``mean_curvature`` forms).
     material : Material
     attachments : Attachments, optional
     colliders : sequence, optional
@@ -223,6 +228,9 @@ class Objective:
         Membrane stiffness multiplier per face (rigid regions).
     vertex_stiffness : (n,) float64, optional
         Bending stiffness multiplier per vertex.
+    rest_b : (m, 3) float64, optional
+        Rest second fundamental form per face (the ``shell`` form, :mod:`.shell`); None: the
+        isotropic ``b̄ = H̄ ā`` of ``rest_H`` (each face the mean of its vertices').
     """
 
     topo: Topology
@@ -235,6 +243,7 @@ class Objective:
     contact: object | None = None
     face_stiffness: np.ndarray | None = None
     vertex_stiffness: np.ndarray | None = None
+    rest_b: np.ndarray | None = None
 
     def __post_init__(self):
         m = self.material
@@ -243,8 +252,16 @@ class Objective:
             raise ValueError("volume pressure needs a closed mesh; use pressure_mode: follower")
         self.membrane = membrane.prepare(t.F, t.FE, self.rest_len, m.young, m.poisson, m.thickness,
                                          self.face_stiffness)
-        self.bending = bending.prepare(t, self.rest_len, self.rest_H, m.young, m.poisson, m.thickness,
-                                       m.bending, self.vertex_stiffness)
+        self.bending: bending.BendingParams | shell.ShellParams
+        if m.bending == "shell":
+            rest_b = self.rest_b
+            if rest_b is None:
+                rest_b = shell.isotropic_rest_b(t, self.rest_len, self.rest_H)
+            self.bending = shell.prepare(t, self.rest_len, rest_b, m.young, m.poisson, m.thickness,
+                                         self.vertex_stiffness)
+        else:
+            self.bending = bending.prepare(t, self.rest_len, self.rest_H, m.young, m.poisson, m.thickness,
+                                           m.bending, self.vertex_stiffness)
         face_area = rest_triangle_areas(self.rest_len, t.FE)
         area = float(face_area.sum())
         h = float(self.rest_len.mean()) if len(self.rest_len) else 1.0
