@@ -12,7 +12,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .mesh import vertex_normals
+from .mesh import Topology, vertex_normals
 
 
 def tangent_frames(N: np.ndarray) -> np.ndarray:
@@ -68,6 +68,33 @@ def log_tensor(d1, d2, angle, direction: np.ndarray, N: np.ndarray, weight=1.0) 
     d2 = np.asarray(d2, dtype=np.float64)
     if np.any(d1 <= 0) or np.any(d2 <= 0):
         raise ValueError("expansion factors d1, d2 must be > 0")
+    return _principal_tensor(2.0 * np.log(d1), 2.0 * np.log(d2), angle, direction, N, weight)
+
+
+def bend_tensor(along, across, angle, direction: np.ndarray, N: np.ndarray, weight=1.0) -> np.ndarray:
+    """Ambient rate of the rest second fundamental form of a tool's ``bend: {along, across}``.
+
+    The rates of normal curvature along the first principal direction of the tool's growth frame
+    (``direction`` turned by ``angle`` about the normal, as :func:`log_tensor`'s ``d1``) and across it.
+
+    Parameters
+    ----------
+    along, across : float or (n,) float64
+        Curvature rates (1/length per unit time), the sign of ``H̄``'s (:func:`grow`).
+    angle : float or (n,) float64
+    direction, N : (n, 3) float64
+    weight : float or (n,) float64
+
+    Returns
+    -------
+    K : (n, 3, 3) float64
+    """
+    return _principal_tensor(np.asarray(along, dtype=np.float64), np.asarray(across, dtype=np.float64), angle,
+                             direction, N, weight)
+
+
+def _principal_tensor(k1, k2, angle, direction, N, weight):
+    """``weight (k1 a aᵀ + k2 b bᵀ)``, ``a`` the tangent ``direction`` turned by ``angle``, ``b = N x a``."""
     u = direction - np.einsum("ij,ij->i", direction, N)[:, None] * N
     norm = np.linalg.norm(u, axis=1, keepdims=True)
     # Where the frame direction is normal (or zero) any tangent will do; isotropic growth ignores it.
@@ -78,9 +105,15 @@ def log_tensor(d1, d2, angle, direction: np.ndarray, N: np.ndarray, weight=1.0) 
     a = c * u + s * w
     b = np.cross(N, a)
     weight = np.asarray(weight, dtype=np.float64)
-    k1 = (2.0 * np.log(d1) * weight)[..., None, None]
-    k2 = (2.0 * np.log(d2) * weight)[..., None, None]
+    k1 = (k1 * weight)[..., None, None]
+    k2 = (k2 * weight)[..., None, None]
     return k1 * a[:, :, None] * a[:, None, :] + k2 * b[:, :, None] * b[:, None, :]
+
+
+def mean_bend_rate(dK: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """``(n,)`` the rate of ``H̄`` of a bend rate tensor ``dK : (n, 3, 3)``: half its tangent trace
+    (``N : (n, 3)`` unit normals), what the ``hinge`` and ``mean_curvature`` forms take of it."""
+    return 0.5 * (np.trace(dK, axis1=1, axis2=2) - np.einsum("ni,nij,nj->n", N, dK, N))
 
 
 def uniform_log_tensor(N: np.ndarray, rate: float) -> np.ndarray:
@@ -232,6 +265,45 @@ def grow(V: np.ndarray, F: np.ndarray, E: np.ndarray, rest_len: np.ndarray, rest
     return rest_len * g, H if dH is None else H + dt * dH
 
 
+def grow_rest_form(V: np.ndarray, topo: Topology, rest_b: np.ndarray, rest_len: np.ndarray, grown_len: np.ndarray,
+                   logM: np.ndarray, dt: float, dK: np.ndarray | None = None) -> np.ndarray:
+    """The rest second fundamental form after one growth step (:mod:`growcli.mechanics.shell`).
+
+    ``q̄_i = b̄(ē_i, ē_i)`` keeps the normal curvature ``q̄_i / l̄_i²`` along each edge over the
+    isotropic length factor ``s`` of :func:`grow` (the face's mean: ``H̄ / s``, so uniform growth keeps
+    the rest shape), then adds ``dt · l̄_i² · ½ (ê_iᵀ K_p ê_i + ê_iᵀ K_q ê_i)``: the edge's normal
+    curvature grows by the mean of the rates at its tips ``p, q`` along its current direction
+    ``ê_i`` (as an edge's length grows by the mean expansion at its tips).
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    topo : Topology
+    rest_b : (m, 3) float64
+    rest_len, grown_len : (k,) float64
+        Rest lengths before and after the step's growth.
+    logM : (n, 3, 3) float64
+    dt : float
+    dK : (n, 3, 3) float64, optional
+        Rate of the rest second fundamental form per vertex (the tools' ``bend``: ``bend · I`` for
+        an isotropic one, :func:`bend_tensor` for ``{along, across}``); None: 0.
+
+    Returns
+    -------
+    rest_b : (m, 3) float64
+    """
+    E, FE = topo.E, topo.FE
+    face_s = np.exp(dt * np.trace(logM, axis1=1, axis2=2) / 4.0)[topo.F].mean(axis=1)
+    ratio = np.divide(grown_len, rest_len, out=np.ones_like(grown_len), where=rest_len > 0)
+    q = rest_b * ratio[FE] ** 2 / face_s[:, None]
+    if dK is None:
+        return q
+    d = V[E[:, 1]] - V[E[:, 0]]
+    d = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
+    r = 0.5 * (np.einsum("ei,eij,ej->e", d, dK[E[:, 0]], d) + np.einsum("ei,eij,ej->e", d, dK[E[:, 1]], d))
+    return q + dt * grown_len[FE] ** 2 * r[FE]
+
+
 def plasticity(rest_len: np.ndarray, length: np.ndarray, threshold: float, rate: float) -> np.ndarray:
     """Relax rest lengths that stray more than ``threshold`` from the current ones (paper §3.1).
 
@@ -256,7 +328,8 @@ def plasticity(rest_len: np.ndarray, length: np.ndarray, threshold: float, rate:
 
 
 def curvature_plasticity(rest_H: np.ndarray, H: np.ndarray, rate: float) -> np.ndarray:
-    """``H̄ ← (1−k) H̄ + k H``: lets bent regions keep their bend (the same idea on curvature)."""
+    """``H̄ ← (1−k) H̄ + k H``: lets bent regions keep their bend (the same idea on curvature); the
+    same on the rest second fundamental form, ``q̄ ← (1−k) q̄ + k q`` (any shape of arrays)."""
     return (1.0 - rate) * rest_H + rate * H
 
 

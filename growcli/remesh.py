@@ -35,6 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .mechanics.membrane import rest_layout
+from .mechanics.shell import form_tensor, form_values
 from .mesh import Topology, build_topology, edge_keys, edge_lengths, vertex_adjacency
 from .remesh_kernels import (
     _csr,
@@ -73,6 +75,8 @@ class RemeshResult:
         Aligned with ``build_topology(F, n').E``.
     rest_H : (n',) float64
         Rest mean curvature per vertex.
+    rest_b : (m', 3) float64 or None
+        Rest second fundamental form per face (:mod:`growcli.mechanics.shell`), if one was given.
     fields : dict of str to (n', ...) arrays
     anchor_face : (p,) int64
     anchor_bary : (p, 3) float64
@@ -97,6 +101,7 @@ class RemeshResult:
     stats: dict
     locked: np.ndarray | None = field(default=None)
     born: np.ndarray | None = field(default=None)
+    rest_b: np.ndarray | None = field(default=None)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -172,6 +177,45 @@ def unfolded_diagonal(
 
 
 
+def _split_rest_form(L: np.ndarray, q: np.ndarray, i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rest forms of the two halves of faces split on the edge opposite corner ``i : (t,)``.
+
+    Each parent (rest lengths ``L : (t, 3)`` and form ``q : (t, 3)`` per corner) is laid flat; the
+    halves ``(c, u, p)`` and ``(c, p, w)`` (``c`` corner ``i``, ``p`` the edge's midpoint) are
+    sub-triangles of that layout, so their forms are the parent's, exactly (polarisation).
+    """
+    P = rest_layout(L)[0]
+    B = form_tensor(P, q)
+    r = np.arange(len(i))
+    Pc, Pu, Pw = P[r, i], P[r, (i + 1) % 3], P[r, (i + 2) % 3]
+    mid = 0.5 * (Pu + Pw)
+    return form_values(np.stack([Pc, Pu, mid], axis=1), B), form_values(np.stack([Pc, mid, Pw], axis=1), B)
+
+
+def _flip_rest_form(F, rest_b, a, b, c0, c1, f0, f1, l_ab, l_a0, l_b0, l_a1, l_b1):
+    """The rest forms of flipped pairs: the faces ``f0 = (a, b, c0)``, ``f1 = (b, a, c1)`` unfolded
+    into one frame (as the new diagonal's rest length is), their forms' area-weighted mean on the new
+    faces ``(a, c1, c0)`` and ``(b, c0, c1)``. Exact where the two agree (a smooth rest form)."""
+    t = len(a)
+    pos = np.zeros((t, 4, 2))  # a, b, c0, c1
+    pos[:, 1, 0] = l_ab
+    pos[:, 2] = np.stack(_apex_2d(l_ab, l_a0, l_b0, 1.0), axis=1)
+    pos[:, 3] = np.stack(_apex_2d(l_ab, l_a1, l_b1, -1.0), axis=1)
+    ids = np.stack([a, b, c0, c1], axis=1)
+    r = np.arange(t)[:, None]
+
+    def layout(faces):  # corner positions in the faces' own corner order
+        return pos[r, np.argmax(faces[:, :, None] == ids[:, None, :], axis=2)]
+
+    P0, P1 = layout(F[f0]), layout(F[f1])
+    A0 = 0.5 * l_ab * np.abs(pos[:, 2, 1])
+    A1 = 0.5 * l_ab * np.abs(pos[:, 3, 1])
+    w0 = (A0 / np.maximum(A0 + A1, 1e-300))[:, None, None]
+    B = w0 * form_tensor(P0, rest_b[f0]) + (1.0 - w0) * form_tensor(P1, rest_b[f1])
+    return (form_values(layout(np.stack([a, c1, c0], axis=1)), B),
+            form_values(layout(np.stack([b, c0, c1], axis=1)), B))
+
+
 # --------------------------------------------------------------------------------------------------
 # Pass machinery
 
@@ -179,11 +223,12 @@ def unfolded_diagonal(
 class _State:
     """Mutable mesh state during one :func:`remesh` call. Vertex indices are stable until the end."""
 
-    def __init__(self, V, F, rest, rest_H, fields, locked, anchor_face, anchor_bary):
+    def __init__(self, V, F, rest, rest_H, fields, locked, anchor_face, anchor_bary, rest_b=None):
         self.V = V
         self.topo = build_topology(F, len(V))
         self.rest = rest
         self.rest_H = rest_H
+        self.rest_b = rest_b
         self.fields = fields
         self.locked = locked
         self.alive = np.ones(len(V), dtype=bool)
@@ -275,6 +320,7 @@ def _split_pass(st: _State, max_len: float) -> int:
     op_a, op_b, op_r = [a, p], [p, b], [half, half]
     face_op = np.full(m, -1, dtype=np.int64)
     op_ids, op_faces, added = [], [], []
+    rb, rb_added = (None, []) if st.rest_b is None else (st.rest_b.copy(), [])
     for side in range(2):
         f = EF[sel, side]
         has = f >= 0
@@ -284,6 +330,9 @@ def _split_pass(st: _State, max_len: float) -> int:
         u = F[f, (i + 1) % 3]
         w = F[f, (i + 2) % 3]
         F_new[f] = np.stack([c, u, pp], axis=1)
+        if rb is not None:
+            rb[f], q2 = _split_rest_form(st.rest[FE[f]], st.rest_b[f], i)
+            rb_added.append(q2)
         g = m + sum(len(x) for x in added) + np.arange(len(f), dtype=np.int64)
         added.append(np.stack([c, pp, w], axis=1))
         op_a.append(pp)
@@ -293,6 +342,8 @@ def _split_pass(st: _State, max_len: float) -> int:
         op_ids += [op, op]
         op_faces += [f, g]
     F_new = np.concatenate([F_new] + added)
+    if rb is not None:
+        st.rest_b = np.concatenate([rb] + rb_added)
     st.extend_vertices(a, b)
     st.commit(
         V_new, F_new, np.concatenate(op_a), np.concatenate(op_b), np.concatenate(op_r),
@@ -358,7 +409,13 @@ def _collapse_pass(st: _State, min_len: float, max_len: float, cos_normal: float
         x[km] = _interp_field(x, km, rm)
     st.alive = st.alive.copy()
     st.alive[rem] = False
+    old_rest = st.rest[topo.FE][live]
     st.commit(V_new, F_new, ra, rb, rv, face_map, face_op, new_op[new_faces], new_faces, q)
+    if st.rest_b is not None:
+        # the documented approximation: each face keeps the normal curvature q̄_i / l̄_i² along its
+        # corners' edges, over the rest lengths the collapse gives them
+        ratio = np.divide(st.rest[st.topo.FE], old_rest, out=np.ones_like(old_rest), where=old_rest > 0)
+        st.rest_b = st.rest_b[live] * ratio**2
     return q
 
 
@@ -410,6 +467,11 @@ def _flip_pass(st: _State, max_len: float, max_dihedral: float, angle_floor: flo
     F_new = F.copy()
     F_new[f0[c]] = np.stack([a[c], c1[c], c0[c]], axis=1)
     F_new[f1[c]] = np.stack([b[c], c0[c], c1[c]], axis=1)
+    if st.rest_b is not None:
+        rb = st.rest_b.copy()
+        rb[f0[c]], rb[f1[c]] = _flip_rest_form(F, st.rest_b, a[c], b[c], c0[c], c1[c], f0[c], f1[c], R[ie[c]],
+                                              l_a0[c], l_b0[c], l_a1[c], l_b1[c])
+        st.rest_b = rb
     ops = np.arange(q, dtype=np.int64)
     face_op = np.full(m, -1, dtype=np.int64)
     face_op[f0[c]] = ops
@@ -510,6 +572,7 @@ def remesh(
     max_normal_change_deg: float = 30.0,
     max_flip_dihedral_deg: float = 30.0,
     reorder: bool = True,
+    rest_b: np.ndarray | None = None,
 ) -> RemeshResult:
     """Split, collapse and flip edges until current lengths are near ``target``, carrying the rest state.
 
@@ -561,6 +624,11 @@ def remesh(
         Subset of ``("split", "collapse", "flip")``.
     angle_floor_deg, max_normal_change_deg, max_flip_dihedral_deg : float
         Quality guards, see above.
+    rest_b : (m, 3) float64, optional
+        Rest second fundamental form per face (:mod:`growcli.mechanics.shell`): exact through splits
+        (a half is a sub-triangle of its parent's rest layout); through a flip the area-weighted mean
+        of the pair's forms unfolded into one frame; through a collapse each face keeps its normal
+        curvature along its edges (an approximation, like the collapse's rest lengths).
     reorder : bool
         Renumber vertices and faces with :func:`reorder` at the end. Skipped (and the input returned
         as copies) when no operation applied, so repeated calls on a settled mesh keep its numbering.
@@ -604,7 +672,11 @@ def remesh(
     if locked.shape != (n,):
         raise ValueError(f"remesh: locked must be ({n},), got {locked.shape}")
 
-    st = _State(V, F, rest_len, rest_H, fields, locked, anchor_face, anchor_bary)
+    if rest_b is not None:
+        rest_b = np.array(rest_b, dtype=np.float64)
+        if rest_b.shape != (len(F), 3):
+            raise ValueError(f"remesh: rest_b must be ({len(F)}, 3), got {rest_b.shape}")
+    st = _State(V, F, rest_len, rest_H, fields, locked, anchor_face, anchor_bary, rest_b)
     if rest_len.shape != (len(st.topo.E),):
         raise ValueError(f"remesh: rest_len must be aligned with the {len(st.topo.E)} edges, got {rest_len.shape}")
 
@@ -637,7 +709,7 @@ def remesh(
 
     changed = counts["splits"] + counts["collapses"] + counts["flips"] > 0
     V, F, rest, E = st.V, st.topo.F, st.rest, st.topo.E
-    rest_H, fields, lk = st.rest_H, st.fields, st.locked
+    rest_H, fields, lk, rest_b = st.rest_H, st.fields, st.locked, st.rest_b
     a_face, a_bary = st.anchor_face, st.anchor_bary
     if changed:
         # Drop collapsed vertices, then renumber: one vertex map and one face map for everything.
@@ -651,6 +723,7 @@ def remesh(
             new_of_old[old_of_new] = np.arange(len(old_of_new), dtype=np.int64)
         n_out = len(old_of_new)
         F = new_of_old[F[face_perm]]
+        rest_b = None if rest_b is None else rest_b[face_perm]
         face_new = np.empty(len(face_perm), dtype=np.int64)
         face_new[face_perm] = np.arange(len(face_perm), dtype=np.int64)
         a_face = face_new[a_face]
@@ -673,7 +746,7 @@ def remesh(
     stats.update(_quality(V, topo))
     return RemeshResult(
         V=V, F=F, rest_len=rest, rest_H=rest_H, fields=fields, anchor_face=a_face, anchor_bary=a_bary,
-        stats=stats, locked=None if locked_in is None else lk, born=born,
+        stats=stats, locked=None if locked_in is None else lk, born=born, rest_b=rest_b,
     )
 
 

@@ -213,7 +213,7 @@ def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np
 
 def _checkpoint_arrays(surf: Surface) -> dict[str, np.ndarray]:
     arrays = {"V": surf.V, "F": surf.F, "rest_len": surf.rest_len, "rest_H": surf.rest_H,
-              "anchor_face": surf.anchor_face, "anchor_bary": surf.anchor_bary}
+              "rest_b": surf.rest_form(), "anchor_face": surf.anchor_face, "anchor_bary": surf.anchor_bary}
     for k, v in surf.fields.items():
         arrays["field." + k.replace(":", "..")] = np.asarray(v)
     return arrays
@@ -221,8 +221,10 @@ def _checkpoint_arrays(surf: Surface) -> dict[str, np.ndarray]:
 
 def _surface_from_checkpoint(arrays: dict[str, np.ndarray]) -> Surface:
     fields = {k[len("field."):].replace("..", ":"): v for k, v in arrays.items() if k.startswith("field.")}
+    # a checkpoint written before the rest form existed: None, its isotropic b̄ = H̄ ā
     return Surface(V=arrays["V"], F=arrays["F"], rest_len=arrays["rest_len"], rest_H=arrays["rest_H"],
-                   fields=fields, anchor_face=arrays["anchor_face"], anchor_bary=arrays["anchor_bary"])
+                   rest_b=arrays.get("rest_b"), fields=fields, anchor_face=arrays["anchor_face"],
+                   anchor_bary=arrays["anchor_bary"])
 
 
 # ------------------------------------------------------------------------------------------------
@@ -399,12 +401,12 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         for k in range(start + 1, t.n_steps + 1):
             t0, t1 = (k - 1) * t.step, k * t.step
             try:
-                logM, dH = tools.growth_field(surf, t0, t.step)
+                logM, dK = tools.growth_field(surf, t0, t.step)
             except ValueError as e:  # a painted value gone bad mid-run (a field at a remeshed vertex)
                 raise RunFailed(str(e)) from e
             try:
                 surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1, stiffness=tools.stiffness(surf),
-                                 dH=dH)
+                                 dK=dK)
                 records = tools.apply_events(surf, t0, t1, rng)
             except _NUMERICAL as e:
                 raise _diverged(k, t.n_steps, t1, e) from e

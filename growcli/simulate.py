@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import growth
-from .mechanics import bending
+from .mechanics import bending, shell
 from .mechanics.objective import Material, Objective
 from .mechanics.solver import SolverOptions, SolveReport, solve
 from .fields import BIRTH, LEAF, attach_field
@@ -126,7 +126,7 @@ def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = No
 
 def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.random.Generator,
          step_index: int = 0, time_end: float | None = None,
-         stiffness: np.ndarray | None = None, dH: np.ndarray | None = None) -> tuple[Surface, StepReport]:
+         stiffness: np.ndarray | None = None, dK: np.ndarray | None = None) -> tuple[Surface, StepReport]:
     """One growth step: grow -> perturb -> solve -> plasticity -> remesh.
 
     Parameters
@@ -145,8 +145,9 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
         (field ``birth``) of the vertices this step's remeshing creates.
     stiffness : (n,) float64, optional
         Multiplier of ``young`` per vertex for this step's solve (rigid, stiffer regions).
-    dH : (n,) float64, optional
-        Rate of the rest mean curvature (the tools' ``bend``), per unit time; None: 0.
+    dK : (n, 3, 3) float64, optional
+        Rate of the rest second fundamental form (the tools' ``bend``, :func:`growcli.growth.grow_rest_form`),
+        per unit time; the rest mean curvature takes its half tangent trace. None: 0.
 
     Returns
     -------
@@ -154,13 +155,15 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     """
     t0 = time.perf_counter()
     topo = surf.topo
+    dH = None if dK is None else growth.mean_bend_rate(dK, vertex_normals(surf.V, surf.F))
     rest_len, rest_H = growth.grow(surf.V, surf.F, topo.E, surf.rest_len, surf.rest_H, logM, dt, dH)
+    rest_b = growth.grow_rest_form(surf.V, topo, surf.rest_form(), surf.rest_len, rest_len, logM, dt, dK)
     V = surf.V
     if cfg.perturbation > 0:
         V = growth.perturb(V, vertex_normals(V, surf.F), cfg.perturbation * float(rest_len.mean()), rng)
         locked = surf.locked()
         V[locked] = surf.V[locked]
-    grown = surf.with_(V=V, rest_len=rest_len, rest_H=rest_H, fields=dict(surf.fields))
+    grown = surf.with_(V=V, rest_len=rest_len, rest_H=rest_H, rest_b=rest_b, fields=dict(surf.fields))
     grown, report = relax(grown, cfg, rng, stiffness)
     if cfg.plasticity is not None:
         a, k = cfg.plasticity
@@ -168,6 +171,8 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     if cfg.curvature_plasticity:
         H = bending.mean_curvature(grown.V, topo, grown.rest_len)
         grown.rest_H = growth.curvature_plasticity(grown.rest_H, H, cfg.curvature_plasticity)
+        grown.rest_b = growth.curvature_plasticity(grown.rest_b, shell.second_form(grown.V, topo),
+                                                   cfg.curvature_plasticity)
     remesh_stats: dict = {}
     if cfg.remesh is not None and step_index % cfg.remesh.every == 0:
         born_at = (step_index + 1) * dt if time_end is None else time_end
@@ -190,10 +195,10 @@ def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None
 
     res = remesh(surf.V, surf.F, surf.rest_len, surf.rest_H, opts.target, fields=surf.fields,
                  anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary, locked=surf.locked(),
-                 split_ratio=opts.split_ratio, collapse_ratio=opts.collapse_ratio)
+                 split_ratio=opts.split_ratio, collapse_ratio=opts.collapse_ratio, rest_b=surf.rest_form())
     fields = res.fields
     if time is not None and BIRTH in fields and res.born.any():
         fields[BIRTH] = np.where(res.born, float(time), fields[BIRTH])
-    out = Surface(V=res.V, F=res.F, rest_len=res.rest_len, rest_H=res.rest_H, fields=fields,
+    out = Surface(V=res.V, F=res.F, rest_len=res.rest_len, rest_H=res.rest_H, rest_b=res.rest_b, fields=fields,
                   anchor_face=res.anchor_face, anchor_bary=res.anchor_bary)
     return out, res.stats

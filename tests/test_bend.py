@@ -30,7 +30,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from growcli import io, primitives
+from growcli import growth, io, primitives
 from growcli import recipe as rc
 from growcli.cli import main
 from growcli.mechanics import bending
@@ -63,7 +63,8 @@ def _toolset(text: str, tmp_path: Path, shape: str = "rectangle, width: 2.0, hei
 def test_a_surface_bend_rate_is_weighted_like_its_growth(tmp_path):
     ts, surf = _toolset("  - surface: {name: s, region: {box: {center: [0.5, 0, 0], size: [1.2, 2, 1]}}, bend: 0.8,\n"
                         "      intensity: 0.5, activation: {keys: [[0, 0], [1, 1]]}}\n", tmp_path)
-    logM, dH = ts.growth_field(surf, 0.0, 0.5)
+    logM, dK = ts.growth_field(surf, 0.0, 0.5)
+    dH = growth.mean_bend_rate(dK, vertex_normals(surf.V, surf.F))
     inside = surf.V[:, 0] >= -0.1
     # mean intensity over [0, 0.5] of the ramp is 0.25; times intensity 0.5 and the rate
     assert dH[inside] == pytest.approx(0.8 * 0.5 * 0.25)
@@ -75,7 +76,8 @@ def test_spot_and_curve_bends_take_the_weight_of_their_growth(tmp_path):
                         "      growth: {d1: 2.0, d2: 2.0}}\n"
                         "  - curve: {name: c, points: [{point: [0.4, -0.3, 0]}, {point: [0.4, 0.3, 0]}], radius: 0.2,\n"
                         "      kernel: smooth, bend: 1.0, d_tangent: 2.0, d_normal: 2.0}\n", tmp_path)
-    logM, dH = ts.growth_field(surf, 0.0, 0.25)
+    logM, dK = ts.growth_field(surf, 0.0, 0.25)
+    dH = growth.mean_bend_rate(dK, vertex_normals(surf.V, surf.F))
     w = np.trace(logM, axis1=1, axis2=2) / (4 * np.log(2.0))  # isotropic doubling at weight w
     spot = surf.V[:, 0] < 0
     assert w[spot].max() == pytest.approx(1.0, abs=0.15) and (w[~spot] > 0.9).any()
@@ -88,7 +90,8 @@ def test_a_rigid_region_does_not_bend_and_a_rigid_bend_is_refused(tmp_path):
     ts, surf = _toolset("  - surface: {name: s, region: {all: true}, bend: 1.0}\n"
                         "  - surface: {name: r, region: {box: {center: [0.5, 0, 0], size: [1.2, 2, 1]}}, rigid: true}\n",
                         tmp_path)
-    _, dH = ts.growth_field(surf, 0.0, 0.25)
+    _, dK = ts.growth_field(surf, 0.0, 0.25)
+    dH = growth.mean_bend_rate(dK, vertex_normals(surf.V, surf.F))
     assert not dH[surf.V[:, 0] >= -0.1].any() and dH[surf.V[:, 0] < -0.1] == pytest.approx(1.0)
     with pytest.raises(rc.RecipeError, match="rigid surface does not grow"):
         _toolset("  - surface: {name: r, region: {all: true}, rigid: true, bend: 1.0}\n", tmp_path)

@@ -421,3 +421,60 @@ def test_random_planar_remesh_invariants(seed, scale, jitter):
     # Orientation is kept: every face still faces +z.
     n = np.cross(r.V[r.F[:, 1]] - r.V[r.F[:, 0]], r.V[r.F[:, 2]] - r.V[r.F[:, 0]])
     assert np.all(n[:, 2] > 0)
+
+
+def uniform_form(V, F, B):
+    """``(m, 3)`` ``q_i = e_iᵀ B e_i`` of a flat mesh in ``z = 0`` (its rest layout up to a rotation)."""
+    e = (V[F[:, [2, 0, 1]]] - V[F[:, [1, 2, 0]]])[..., :2]
+    return np.einsum("tia,ab,tib->ti", e, B, e)
+
+
+@pytest.mark.parametrize("ops", [("split",), ("split", "flip"), ("split", "collapse", "flip")])
+def test_a_uniform_rest_form_survives_every_operation(ops):
+    """Splits and flips carry a uniform anisotropic rest form exactly; collapses an isotropic one."""
+    V, F = grid(jitter=0.25)
+    B = np.array([[1.3, 0.4], [0.4, -0.7]]) if "collapse" not in ops else 0.8 * np.eye(2)
+    target = 0.05 if "collapse" not in ops else 0.15
+    r = remesh(V, F, relaxed(V, F), np.zeros(len(V)), target, operations=ops, rest_b=uniform_form(V, F, B))
+    done = [k for k in ("split", "flip", "collapse") if r.stats[k + "s"] > 0]
+    assert done == [k for k in ("split", "flip", "collapse") if k in ops and (k != "split" or "collapse" not in ops)]
+    # splits and flips keep rest lengths = current on a planar relaxed mesh; collapses do not, so the
+    # isotropic form is compared against its rest lengths
+    if "collapse" in ops:
+        topo = build_topology(r.F, len(r.V))
+        expected = 0.8 * r.rest_len[topo.FE] ** 2
+    else:
+        expected = uniform_form(r.V, r.F, B)
+    np.testing.assert_allclose(r.rest_b, expected, atol=1e-12 * np.abs(expected).max())
+
+
+def test_a_bent_plate_keeps_its_shape_through_remeshing():
+    """A free plate whose rest form is a cylinder's (``b̄ = κ e_x e_xᵀ``) rolls into that cylinder.
+    Remeshed through splits and flips, then collapses and flips, and solved again, it rolls into the
+    cylinder the same mesh gives with the exact rest form (the transfer loses nothing that matters).
+    That cylinder is 10-15 % below κ: the averaged mid-edge normals are biased on the irregular
+    remeshed triangles (docs/model.md, "Bending")."""
+    from growcli.mechanics.objective import Material, Objective
+    from growcli.mechanics.solver import SolverOptions, solve
+    from test_bend import cylinder
+
+    kappa = 2.0
+    V, F = grid(15, 9, jitter=0.1)
+    mat = Material(young=1.0, poisson=0.3, thickness=0.01, bending="shell")
+    opts = SolverOptions(max_iterations=3000, escapes=0)
+
+    def curl(V, F, rest, rest_b):
+        obj = Objective(build_topology(F, len(V)), rest, np.zeros(len(V)), mat, rest_b=rest_b)
+        X, _ = solve(obj, V + np.c_[np.zeros((len(V), 2)), 0.05 * (V[:, 0] - 0.5) ** 2], opts)
+        _, k, spread, _ = cylinder(X, F)
+        assert spread < 0.02  # a cylinder
+        return k
+
+    rest_b = uniform_form(V, F, np.diag([kappa, 0.0]))
+    assert curl(V, F, relaxed(V, F), rest_b) == pytest.approx(kappa, rel=0.05)
+    fine = remesh(V, F, relaxed(V, F), np.zeros(len(V)), 0.045, rest_b=rest_b)
+    r = remesh(fine.V, fine.F, fine.rest_len, fine.rest_H, 0.1, rest_b=fine.rest_b)
+    assert min(fine.stats["splits"], fine.stats["flips"], r.stats["collapses"], r.stats["flips"]) > 0
+    exact = curl(r.V, r.F, r.rest_len, uniform_form(r.V, r.F, np.diag([kappa, 0.0])))
+    assert curl(r.V, r.F, r.rest_len, r.rest_b) == pytest.approx(exact, rel=0.03)
+    assert exact == pytest.approx(kappa, rel=0.2)

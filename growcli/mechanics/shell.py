@@ -201,6 +201,26 @@ def _shell_kernel(V, F, FE, EF, K, rest_b, want_grad, Q, G):
     return E
 
 
+def _edges_2d(P: np.ndarray) -> np.ndarray:
+    """``(t, 3, 2)`` edge vectors ``e_i = P_{i+2} − P_{i+1}`` of 2D triangles ``P : (t, 3, 2)``."""
+    return P[:, [2, 0, 1]] - P[:, [1, 2, 0]]
+
+
+def form_tensor(P: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``(t, 2, 2)`` the symmetric form ``B`` with ``e_iᵀ B e_i = q_i`` on the edges of the 2D
+    triangles ``P : (t, 3, 2)`` (a rest layout), ``q : (t, 3)``."""
+    e = _edges_2d(P)
+    M = np.stack([e[..., 0] ** 2, 2.0 * e[..., 0] * e[..., 1], e[..., 1] ** 2], axis=-1)
+    x = np.linalg.solve(M, q[..., None])[..., 0]
+    return np.stack([x[:, :2], x[:, 1:]], axis=1)
+
+
+def form_values(P: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``(t, 3)`` ``q_i = e_iᵀ B e_i`` on the edges of the 2D triangles ``P : (t, 3, 2)``."""
+    e = _edges_2d(P)
+    return np.einsum("tia,tab,tib->ti", e, B, e)
+
+
 _EMPTY_G = np.zeros((0, 3))
 _EMPTY_K = np.zeros((0, 3, 3))
 

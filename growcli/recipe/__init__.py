@@ -142,6 +142,7 @@ from .tool_schema import (  # noqa: F401
     TOOL_KINDS,
     Activation,
     Around,
+    BendTensor,
     Curve,
     CurveTool,
     Expression,

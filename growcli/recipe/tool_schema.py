@@ -79,13 +79,28 @@ class Keys(_Model):
 Activation = _keyed([("keys", Keys), (("start", "duration"), Window)], default=Window, what="activation")
 
 
+class BendTensor(_Model):
+    """An anisotropic ``bend``: rates of normal curvature along the first principal direction of the
+    tool's growth frame (the direction ``d1`` grows along) and across it (growcli/growth.py
+    ``bend_tensor``)."""
+
+    along: CurvatureRate = 0.0
+    across: CurvatureRate = 0.0
+
+
+def bends(bend: float | BendTensor) -> bool:
+    """Whether a tool's ``bend`` is not zero."""
+    return bool(bend.along or bend.across) if isinstance(bend, BendTensor) else bend != 0
+
+
 class _Tool(_Model):
     name: Name
     enabled: bool = True  # a disabled tool waits for a `start` event
     activation: Activation = Field(default_factory=Window)
-    # rate of the rest mean curvature H̄ (1/length per time unit), weighted like the tool's growth;
-    # sign as H̄'s: > 0 convex on the normal side (growcli/growth.py, docs/engine.md "Bend")
-    bend: CurvatureRate = 0.0
+    # a number: rate of the rest mean curvature H̄ (1/length per time unit), the same in every
+    # direction; {along, across}: rates of normal curvature in the tool's frame. Weighted like the
+    # tool's growth; sign as H̄'s: > 0 convex on the normal side (growcli/growth.py, docs/engine.md "Bend")
+    bend: CurvatureRate | BendTensor = 0.0
 
 
 NO_GROWTH = {"d1": 1.0, "d2": 1.0}
@@ -109,7 +124,7 @@ class Spot(_Tool):
 
     @model_validator(mode="after")
     def _growth_or_bend(self):
-        if "growth" not in self.model_fields_set and self.bend == 0:
+        if "growth" not in self.model_fields_set and not bends(self.bend):
             raise _check("growth", "missing required key 'growth' (a spot needs growth, bend or both)")
         return self
 
@@ -505,7 +520,7 @@ class Surface(_Tool):
             raise _check("interpolate", "a rigid surface does not grow (remove interpolate or rigid)")
         if self.rigid and self.field is not None:
             raise _check("field", "a rigid surface does not grow (remove field or rigid)")
-        if self.rigid and self.bend != 0:
+        if self.rigid and bends(self.bend):
             raise _check("bend", "a rigid surface does not grow (remove bend or rigid)")
         mapped = () if self.texture is None else self.texture.channels.mapped()
         spread = () if self.interpolate is None else self.interpolate.painted()
@@ -519,7 +534,7 @@ class Surface(_Tool):
                 source = "the texture" if k in mapped else "interpolate"
                 raise _check(f"field.{k}", f"{source} and field both paint {k} (keep one source per value)")
         painted = {"d1", "d2"} <= set(mapped + spread + computed)
-        if not self.rigid and self.growth is None and not painted and self.bend == 0:
+        if not self.rigid and self.growth is None and not painted and not bends(self.bend):
             raise _check("growth", "missing required key 'growth' (a surface that is not rigid needs growth, "
                          "bend or both)")
         return self

@@ -58,8 +58,9 @@ class SetupContext:
 class GrowthContext:
     """One interval ``[t, t + dt]`` of :meth:`ToolSet.growth_field`.
 
-    ``logM : (n, 3, 3)`` and ``dH : (n,)`` (the rest mean curvature's rate, 1/length per unit time)
-    are the sums the kinds add to, in registry order, each tool through :meth:`add` with the
+    ``logM : (n, 3, 3)`` and ``dK : (n, 3, 3)`` (the rate of the rest second fundamental form,
+    1/length per unit time: ``bend · I`` for an isotropic ``bend``, :func:`growcli.growth.bend_tensor`
+    for ``{along, across}``) are the sums the kinds add to, in registry order, each tool through :meth:`add` with the
     per-vertex weight of its growth; ``frame : (n, 3)`` the painted frame (or None); ``rigid : (n,)``
     the largest mask of the enabled rigid tools, applied after every kind has contributed.
     :meth:`heat` is one heat-method factorisation shared by all.
@@ -72,7 +73,7 @@ class GrowthContext:
     logM: np.ndarray
     frame: np.ndarray | None
     rigid: np.ndarray
-    dH: np.ndarray
+    dK: np.ndarray
     _solver: HeatSolver | None = field(default=None, repr=False)
     _frames: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
@@ -84,12 +85,23 @@ class GrowthContext:
     def F(self) -> np.ndarray:
         return self.surface.F
 
-    def add(self, idx: np.ndarray, logM: np.ndarray, weight: np.ndarray, bend: float) -> None:
+    def add(self, idx: np.ndarray, logM: np.ndarray, weight: np.ndarray, bend: Any,
+            direction: np.ndarray | None = None, angle: Any = 0.0) -> None:
         """Add one tool's growth at vertices ``idx : (q,)``: its weighted log metric ``logM : (q, 3, 3)``
-        and its ``bend`` rate times the same ``weight : (q,)`` (kernel, mask, intensity, activation)."""
+        and its ``bend`` rate times the same ``weight : (q,)`` (kernel, mask, intensity, activation).
+
+        ``bend`` is a number (isotropic) or has ``along``/``across`` rates in the frame of the tool's
+        growth: ``direction : (q, 3)`` turned by ``angle`` (radians, float or (q,)), as ``log_tensor``'s.
+        """
         self.logM[idx] += logM
-        if bend:
-            self.dH[idx] += bend * weight
+        along = getattr(bend, "along", None)
+        if along is None:
+            if bend:
+                self.dK[idx] += (bend * weight)[:, None, None] * np.eye(3)
+            return
+        if along or bend.across:
+            assert direction is not None, "a bend tensor needs the tool's frame"
+            self.dK[idx] += growth.bend_tensor(along, bend.across, angle, direction, self.N[idx], weight)
 
     def painted_frame(self, name: str) -> np.ndarray:
         """``(n, 3)`` the painted frame field ``name`` (:mod:`growcli.fields`) projected into the

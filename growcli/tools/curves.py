@@ -391,7 +391,8 @@ class CurveKind(ToolKind):
             else:
                 dT = sample_texture(spec.d_tangent_values, fr.u[keep], p, spec.closed)
             idx = fr.idx[keep]
-            ctx.add(idx, growth.log_tensor(dT, dN, 0.0, fr.tangent[keep], N[idx], w[keep]), w[keep], spec.bend)
+            ctx.add(idx, growth.log_tensor(dT, dN, 0.0, fr.tangent[keep], N[idx], w[keep]), w[keep], spec.bend,
+                    fr.tangent[keep])
 
     def state(self, c: LiveCurve) -> dict:
         return {"name": c.name, "anchors": list(c.anchors), "enabled": c.enabled,

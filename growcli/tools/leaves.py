@@ -143,6 +143,7 @@ def attach_blade(surface, Vb: np.ndarray, Fb: np.ndarray, base: np.ndarray, leaf
     (k,) int64 the blade's vertex indices in ``surface``.
     """
     n0 = len(surface.V)
+    old_b = surface.rest_form()  # on the old topology, before it is replaced
     V = np.vstack([surface.V, Vb])
     F = np.vstack([surface.F, Fb + n0])
     topo = build_topology(F, len(V))
@@ -175,7 +176,9 @@ def attach_blade(surface, Vb: np.ndarray, Fb: np.ndarray, base: np.ndarray, leaf
     surface.V, surface.F, surface.rest_len = V, F, rest
     from ..surface import Surface
 
-    surface.rest_H = np.concatenate([surface.rest_H, Surface.from_mesh(Vb, Fb).rest_H])
+    blade = Surface.from_mesh(Vb, Fb)
+    surface.rest_H = np.concatenate([surface.rest_H, blade.rest_H])
+    surface.rest_b = np.concatenate([old_b, blade.rest_form()])
     surface.fields = fields
     surface.__dict__["topo"] = topo
     return np.arange(n0, n0 + m)

@@ -71,8 +71,8 @@ class SpotKind(ToolKind):
                 idx = np.flatnonzero(w > 0)
                 if len(idx) == 0:
                     continue
-                # an isotropic tensor ignores its frame: skip the gradient
-                if spec.growth.d1 == spec.growth.d2:
+                # an isotropic tensor ignores its frame: skip the gradient (unless a bend tensor reads it)
+                if spec.growth.d1 == spec.growth.d2 and not isinstance(spec.bend, rc.BendTensor):
                     R = np.zeros_like(V)
                 elif spec.frame is None:
                     R = radial_directions(V, F, d)
@@ -80,7 +80,7 @@ class SpotKind(ToolKind):
                     R = np.broadcast_to(unit(spec.frame), V.shape)
                 ang = np.radians(spec.growth.angle + spec.twist * t_mid)
                 ctx.add(idx, growth.log_tensor(spec.growth.d1, spec.growth.d2, ang, R[idx], N[idx], w[idx]), w[idx],
-                        spec.bend)
+                        spec.bend, R[idx], ang)
 
     def state(self, s: LiveSpot) -> dict:
         return {"name": s.name, "root": s.root, "anchor": s.anchor, "enabled": s.enabled, "born": s.born,

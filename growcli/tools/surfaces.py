@@ -165,7 +165,7 @@ class SurfaceKind(ToolKind):
                 idx = np.flatnonzero(w > 0)
                 if len(idx):
                     ctx.add(idx, growth.log_tensor(gg.d1, gg.d2, np.radians(gg.angle), frame[idx], N[idx], w[idx]),
-                            w[idx], spec.bend)
+                            w[idx], spec.bend, frame[idx], np.radians(gg.angle))
                 continue
             # painted values (a texture's channels, interpolated points) replace the constants
             tex = {k: surface.fields.get(texture_field(s.name, k)) for k in ("d1", "d2", "angle", "intensity")}
@@ -180,7 +180,8 @@ class SurfaceKind(ToolKind):
 
                 d1, d2 = value("d1", gg.d1), value("d2", gg.d2)
                 ang = np.radians(value("angle", gg.angle))
-                ctx.add(idx, growth.log_tensor(d1, d2, ang, frame[idx], N[idx], w[idx]), w[idx], spec.bend)
+                ctx.add(idx, growth.log_tensor(d1, d2, ang, frame[idx], N[idx], w[idx]), w[idx], spec.bend, frame[idx],
+                        ang)
 
     def stiffness(self, tools, live: list[LiveSurface], surface) -> np.ndarray | None:
         """``(n,)`` stiffness multiplier, ``Π (1 + mask · (stiffness − 1))`` over enabled surface

@@ -2,7 +2,8 @@
 
 :class:`ToolSet` turns them into the growth field the engine's :func:`growcli.simulate.step` takes,
 one interval ``[t, t + dt]`` at a time: the per-vertex log metric ``logM : (n, 3, 3)`` and the rate
-of the rest mean curvature ``dH : (n,)`` (each tool's ``bend`` times the weight of its growth). The
+of the rest second fundamental form ``dK : (n, 3, 3)`` (each tool's ``bend`` times the weight of its
+growth, :meth:`growcli.tools.base.GrowthContext.add`). The
 recipe's global ``growth`` comes first; then each tool kind of the registry
 (:mod:`growcli.tools.registry`) adds its tools' weighted log metrics (:mod:`growcli.growth`) and
 bends; rigid regions then cancel all of it.
@@ -167,8 +168,9 @@ class ToolSet:
     # ---- growth field ----------------------------------------------------------------------
 
     def growth_field(self, surface: Surface, t: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """The growth field for ``[t, t + dt]``, per unit time: ``(logM (n, 3, 3), dH (n,))``, the
-        log metric and the rate of the rest mean curvature (:func:`growcli.growth.grow`).
+        """The growth field for ``[t, t + dt]``, per unit time: ``(logM (n, 3, 3), dK (n, 3, 3))``, the
+        log metric and the rate of the rest second fundamental form (:func:`growcli.growth.grow_rest_form`;
+        :func:`growcli.growth.mean_bend_rate` gives the rest mean curvature's).
 
         Intensities are averaged exactly over the interval (module notes). Also re-projects the
         painted frames (``frame_dir`` and each ``frame_dir:<tool>``) into the current tangent planes
@@ -178,10 +180,10 @@ class ToolSet:
         from . import leaves
 
         leaves.before_step(self, surface)  # tracked apexes onto their tips, blades onto their anchors
-        logM, dH, frames = self._compute(surface, t, dt)
+        logM, dK, frames = self._compute(surface, t, dt)
         surface.fields.update(frames)
         self.last = (float(t), float(dt))
-        return logM, dH
+        return logM, dK
 
     def log_metric(self, surface: Surface, t: float, dt: float) -> np.ndarray:
         """The log metric of :meth:`growth_field` alone (with the same side effects)."""
@@ -192,7 +194,7 @@ class ToolSet:
         n = len(V)
         N = vertex_normals(V, F)
         logM = np.zeros((n, 3, 3))
-        ctx = GrowthContext(surface, t, dt, N, logM, None, np.zeros(n), np.zeros(n))
+        ctx = GrowthContext(surface, t, dt, N, logM, None, np.zeros(n), np.zeros((n, 3, 3)))
         g = self.recipe.growth
         if FRAME_DIR in surface.fields or self.surfaces or isinstance(g, rc.TensorGrowth):
             ctx.frame = ctx.painted_frame(FRAME_DIR)
@@ -204,16 +206,16 @@ class ToolSet:
                                       ctx.painted_frame(frame_field(None)) if own else ctx.frame, N)
         for kind in KINDS:
             kind.contribute(self, self.live[kind.name], ctx)
-        dH = ctx.dH
+        dK = ctx.dK
         if ctx.rigid.any():
             logM *= (1.0 - ctx.rigid)[:, None, None]
-            dH *= 1.0 - ctx.rigid
+            dK *= (1.0 - ctx.rigid)[:, None, None]
         if self.leaves:  # a blade grows by its own rate only (growcli/tools/leaves.py), and does not bend
             from . import leaves
 
             logM = leaves.blade_growth(self.leaves, surface, N, logM, t, dt)
-            dH[np.rint(surface.fields.get(LEAF, np.zeros(n))) > 0] = 0.0
-        return logM, dH, ctx.painted_frames()
+            dK[np.rint(surface.fields.get(LEAF, np.zeros(n))) > 0] = 0.0
+        return logM, dK, ctx.painted_frames()
 
     def fields(self, surface: Surface) -> dict[str, np.ndarray]:
         """Per-vertex output attributes on ``surface``.
