@@ -2,14 +2,11 @@
 # an elastic bed (material.foundation, a Winkler foundation whose stiffness k = D (2π/λ)⁴ makes
 # wrinkles of wavelength λ the cheapest; docs/engine.md) grows 2 % along its length between pinned
 # ends and wrinkles. Its long edges are held in their plane (y) so the strip cannot buckle sideways
-# instead. The wavelength follows `material.foundation.wavelength`: 0.5 gives wrinkles 0.67 long,
-# 1.0 gives 1.33 (the measured/requested ratio 1.33 is the hinge bending's stiffness on this mesh,
-# about 3 D for bending across its rows, against the plate's D: (3)^¼ = 1.32).
-# One growth step, solved with NCG: from the flat compressed strip (perturbed by seeded noise), the
-# L-BFGS solver stays in metastable short wrinkles of about 10 edges whatever λ; NCG's path reaches
-# the foundation's wavelength (docs/engine.md).
-# Test (tests/test_mechanisms.py): wavelength 0.5 and 1.0 give measured wavelengths in the ratio 2
-# within 15 %.
+# instead. The wavelength follows `material.foundation.wavelength`: the `shell` bending has the plate's
+# own rigidity D in every direction, so the wrinkles come out at the set wavelength 2π (D/k)^¼.
+# One growth step, solved with the default solver from the flat compressed strip (perturbed by
+# seeded noise).
+# Test (tests/test_mechanisms.py): wavelength 0.5 and 1.0 are measured within 8 % of the set ones.
 name: wrinkles
 seed: 1
 description: A growing strip on an elastic bed wrinkles at the wavelength the recipe sets (paper §2).
@@ -19,7 +16,7 @@ material: {young: 1.0, poisson: 0.3, thickness: 0.01, foundation: {wavelength: 0
 time: {duration: 1.0, step: 1.0, frames: {count: 1}}
 growth: {d1: 1.02, d2: 1.0, angle: 0, frame: [1, 0, 0]}
 remesh: {enabled: false}
-solver: {method: ncg, max_iterations: 60000, perturbation: 0.01}
+solver: {max_iterations: 60000, perturbation: 0.01}
 
 constraints:
   - pin: {select: {box: {center: [-2, 0, 0], size: [0.02, 1, 1]}}}     # the ends

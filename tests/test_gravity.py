@@ -43,11 +43,12 @@ def test_a_hanging_strip_stretches_by_its_own_weight():
     assert np.abs(X[:, 2]).max() < 1e-12  # nothing pulls it out of its plane
 
 
-def cantilever(form: str, t: float, w: float, edge: float = 0.025):
+def cantilever(form: str, t: float, w: float, edge: float = 0.025, poisson: float = 0.3):
     """A 1 x 0.2 strip clamped at x = 0 (two rows pinned), sagging under its weight along -z."""
     V, F, topo, rest = strip(1.0, 0.2, edge)
     clamp = np.flatnonzero(V[:, 0] < 0.6 * edge)
-    obj = Objective(topo, rest, np.zeros(len(V)), Material(thickness=t, bending=form, gravity=Gravity(w)),
+    mat = Material(thickness=t, poisson=poisson, bending=form, gravity=Gravity(w))
+    obj = Objective(topo, rest, np.zeros(len(V)), mat,
                     attachments=Attachments.build(len(V), [("pin", clamp, None)]))
     X, rep = solve(obj, V.copy(), TIGHT)
     assert rep.stop != "max_iterations"
@@ -80,6 +81,29 @@ def test_a_cantilever_sags_as_a_plate_under_its_weight():
     sag8 = -float(cantilever("hinge", 2 * t, 8 * w)[1][tip, 2].mean())
     assert sag2 / sag == pytest.approx(2.0, rel=0.01)
     assert sag8 / sag == pytest.approx(1.0, rel=0.02)
+
+
+def test_a_cantilever_sags_as_the_plate_with_the_shell_form():
+    """The default ``shell`` bending, ν = 0: the tip sags ``w L⁴ / (8 D)`` with the plate's own
+    ``D = Y t³ / 12``, along the plate's deflected shape, and the strip does not curl across its width
+    (a plate with ν = 0 has no anticlastic or synclastic curvature)."""
+    t, w = 0.01, 1.5e-8
+    V, X, topo, rest = cantilever("shell", t, w, poisson=0.0)
+    D = bending.bending_stiffness(1.0, 0.0, t)
+    tip = V[:, 0] > 1.0 - 1e-9
+    sag = -float(X[tip, 2].mean())
+    assert sag == pytest.approx(w / (8 * D), rel=0.05)
+    mid = np.abs(V[:, 1]) < 0.03
+    x = V[mid, 0]
+    assert np.abs(-X[mid, 2] / sag - x**2 * (x**2 - 4 * x + 6) / 3.0).max() < 0.06
+    # curvature across the width (a parabola in y fitted at each section) against the curvature along
+    # it there, w (L − x)² / (2D), over the middle of the strip
+    ratios = []
+    for x0 in (0.3, 0.5, 0.7):
+        sec = np.abs(V[:, 0] - x0) < 0.02
+        c = np.polyfit(V[sec, 1], X[sec, 2], 2)[0]
+        ratios.append(2 * c / (w * (1 - x0) ** 2 / (2 * D)))
+    assert np.abs(ratios).max() < 0.05, ratios
 
 
 def test_the_weight_grows_with_the_matter_growth_adds():

@@ -387,8 +387,9 @@ def measured_wavelength(V, length=4.0, bins=80):
 
 
 def test_wrinkle_wavelength_follows_the_foundation_wavelength(tmp_path):
-    """recipes/wrinkles.yaml with material.foundation.wavelength 0.5 and 1.0: the measured wavelengths
-    are in the ratio 2 within 15 % (both measures), and each solve ends on a tolerance, not the cap."""
+    """recipes/wrinkles.yaml (the default solver and bending) with material.foundation.wavelength 0.5
+    and 1.0: the measured wavelengths (both measures) are the set ones, 2π (D/k)^¼ with the plate's
+    D, within 8 %, and each solve ends on a tolerance, not the cap."""
     import json
 
     import trimesh
@@ -404,8 +405,7 @@ def test_wrinkle_wavelength_follows_the_foundation_wavelength(tmp_path):
         V = np.asarray(trimesh.load(run / "wrinkles.ply", process=False).vertices)
         assert np.abs(V[:, 2]).max() > 0.01  # it wrinkled
         got[lam] = measured_wavelength(V)
-    for i in range(2):
-        assert got[1.0][i] / got[0.5][i] == pytest.approx(2.0, rel=0.15), got
+        assert got[lam] == pytest.approx((lam, lam), rel=0.08), got
 
 
 @pytest.mark.parametrize("value, where", [(0, "material.foundation.wavelength"),

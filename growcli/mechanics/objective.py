@@ -41,7 +41,7 @@ class Material:
     thickness : float
         Shell thickness (length); membrane stiffness ∝ t, bending ∝ t³.
     bending : str
-        ``"shell"``, ``"hinge"`` (default) or ``"mean_curvature"`` (:data:`BENDING_FORMS`).
+        ``"shell"`` (default), ``"hinge"`` or ``"mean_curvature"`` (:data:`BENDING_FORMS`).
     pressure : float
         Global pressure (force / area), along the normals.
     pressure_mode : str
@@ -58,7 +58,7 @@ class Material:
     young: float = 1.0
     poisson: float = 0.3
     thickness: float = 0.02
-    bending: str = "hinge"
+    bending: str = "shell"
     pressure: float = 0.0
     pressure_mode: str = "follower"
     compression_gain: float = 0.0

@@ -226,7 +226,7 @@ class Material(_Model):
     young: Modulus = 1.0
     poisson: Annotated[float, Field(ge=0, lt=0.5)] = 0.3
     thickness: Length = 0.02
-    bending: Literal["shell", "hinge", "mean_curvature"] = "hinge"
+    bending: Literal["shell", "hinge", "mean_curvature"] = "shell"
     pressure: Pressure = 0.0
     pressure_mode: Literal["follower", "volume"] = "follower"
     compression_pressure: NonNegPressure = 0.0
