@@ -85,14 +85,17 @@ def test_a_cantilever_sags_as_a_plate_under_its_weight():
 
 def test_a_cantilever_sags_as_the_plate_with_the_shell_form():
     """The default ``shell`` bending, ν = 0: the tip sags ``w L⁴ / (8 D)`` with the plate's own
-    ``D = Y t³ / 12``, along the plate's deflected shape, and the strip does not curl across its width
-    (a plate with ν = 0 has no anticlastic or synclastic curvature)."""
+    ``D = Y t³ / 12`` and ``L`` the free length beyond the pinned rows (measured 1.000 of it; 0.951 of
+    the whole strip's, ``(1 − 0.0125)⁴``), along the plate's deflected shape, and the strip does not
+    curl across its width (a plate with ν = 0 has no anticlastic or synclastic curvature: measured
+    under 0.1 % of the curvature along it)."""
     t, w = 0.01, 1.5e-8
     V, X, topo, rest = cantilever("shell", t, w, poisson=0.0)
     D = bending.bending_stiffness(1.0, 0.0, t)
     tip = V[:, 0] > 1.0 - 1e-9
     sag = -float(X[tip, 2].mean())
-    assert sag == pytest.approx(w / (8 * D), rel=0.05)
+    free = 1.0 - V[V[:, 0] < 0.6 * 0.025, 0].max()
+    assert sag == pytest.approx(w * free**4 / (8 * D), rel=0.05)
     mid = np.abs(V[:, 1]) < 0.03
     x = V[mid, 0]
     assert np.abs(-X[mid, 2] / sag - x**2 * (x**2 - 4 * x + 6) / 3.0).max() < 0.06
@@ -103,7 +106,7 @@ def test_a_cantilever_sags_as_the_plate_with_the_shell_form():
         sec = np.abs(V[:, 0] - x0) < 0.02
         c = np.polyfit(V[sec, 1], X[sec, 2], 2)[0]
         ratios.append(2 * c / (w * (1 - x0) ** 2 / (2 * D)))
-    assert np.abs(ratios).max() < 0.05, ratios
+    assert np.abs(ratios).max() < 0.01, ratios
 
 
 def test_the_weight_grows_with_the_matter_growth_adds():
