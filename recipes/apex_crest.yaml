@@ -14,7 +14,7 @@ seed: 1
 description: A hot curve made across a stem's apex grows a crest in its plane (paper §4.2).
 
 mesh: {shape: icosphere, radius: 0.3, edge: 0.06}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell, pressure: 0.0}
 time: {duration: 7.0, step: 0.2, frames: {every: 1.0}}
 
 tools:

@@ -13,7 +13,7 @@ seed: 3
 description: Random apex splitting grows a coral from a sphere (fig. 2g).
 
 mesh: {shape: icosphere, radius: 0.5, edge: 0.07}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell, pressure: 0.0}
 time: {duration: 7.2, step: 0.15, frames: {every: 2.4}}
 contact: {enabled: true, distance: 0.025}
 constraints:

@@ -34,7 +34,7 @@ seed: 1
 description: A thin disc painted with an expansion texture rising steeply to the rim crinkles like a cabbage leaf (fig. 2f).
 
 mesh: {shape: disc, radius: 1.0, edge: 0.03}
-material: {young: 1.0, poisson: 0.3, thickness: 0.002, bending: hinge, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.002, bending: shell, pressure: 0.0}
 time: {duration: 2.0, step: 0.5, frames: {every: 0.5}}
 # seeded noise so the flat sheet leaves its unstable flat state; the cap is well above the most a
 # step needs (7043, the first, from flat), so every solve ends at equilibrium

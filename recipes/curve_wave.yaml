@@ -12,7 +12,7 @@ seed: 1
 description: A hot curve with per-point anisotropy and a growth wave along it (paper §4.2).
 
 mesh: {shape: rectangle, width: 2.0, height: 1.0, edge: 0.05}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell}
 solver: {max_iterations: 3000}
 time: {duration: 3.5, step: 0.25, frames: {every: 0.75}}
 remesh: {enabled: false}     # growth is modest: vertices keep their identity, so stretches are measurable

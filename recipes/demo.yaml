@@ -6,7 +6,7 @@ description: A hot spot at the top of a sphere grows a bulb.
 
 mesh: {shape: icosphere, radius: 1.0, edge: 0.1}
 
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.01}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell, pressure: 0.01}
 
 time:
   duration: 3.0    # time units; a growth factor d applies d**t

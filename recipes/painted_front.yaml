@@ -13,7 +13,7 @@ seed: 1
 description: A growth front with a painted time window, interpolated from two painted curves (paper §4.3).
 
 mesh: {shape: rectangle, width: 2.0, height: 1.0, edge: 0.05}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell}
 time: {duration: 3.5, step: 0.25, frames: {every: 0.5}}
 solver: {max_iterations: 3000}
 remesh: {enabled: false}     # vertices keep their identity, so the edges' growth is measurable

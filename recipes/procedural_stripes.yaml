@@ -11,7 +11,7 @@ seed: 3
 description: A disc painted with expression-defined radial stripes ruffles into eight lobes.
 
 mesh: {shape: disc, radius: 1.0, edge: 0.07}
-material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: shell, pressure: 0.0}
 time: {duration: 1.5, step: 0.1, frames: {every: 0.5}}
 solver: {perturbation: 1.0e-4, max_iterations: 3000}   # seeded noise so the flat sheet leaves its unstable
                                   # flat state; the lobes settle slowly (500 ended 11 of 15 steps on the cap)

@@ -8,7 +8,7 @@ seed: 1
 description: Rigid meridian lines on a uniformly growing sphere make a lobed pumpkin (fig. 2c).
 
 mesh: {shape: icosphere, radius: 1.0, edge: 0.06}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.02}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell, pressure: 0.02}
 time: {duration: 2.0, step: 0.1, frames: {every: 0.5}}
 
 growth: {uniform: 1.25}            # everywhere, except where a rigid tool cancels it

@@ -9,7 +9,7 @@ seed: 1
 description: Anisotropic hot spot (radial d1 > circumferential d2) grows a horn (fig. 2a).
 
 mesh: {shape: icosphere, radius: 1.0, edge: 0.06}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.01}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell, pressure: 0.01}
 time: {duration: 3.0, step: 0.1, frames: {every: 0.5}}
 
 tools:

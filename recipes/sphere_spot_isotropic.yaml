@@ -8,7 +8,7 @@ seed: 1
 description: Isotropic hot spot on a sphere grows a round bulb (Combaz & Neyret 2006, fig. 2a).
 
 mesh: {shape: icosphere, radius: 1.0, edge: 0.06}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.01}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell, pressure: 0.01}
 time: {duration: 3.0, step: 0.1, frames: {every: 0.5}}
 
 tools:

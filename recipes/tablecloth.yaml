@@ -16,7 +16,7 @@ seed: 1
 description: Cylinder with tangential growth painted at the bottom, none on top, interpolated between, folds like a tablecloth (fig. 2e).
 
 mesh: {shape: cylinder, radius: 1.0, height: 1.0, edge: 0.05}
-material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: shell, pressure: 0.0}
 time: {duration: 2.0, step: 0.1, frames: {every: 0.5}}
 solver: {perturbation: 1.0e-4, max_iterations: 1500}   # the folding hem takes up to ~300 iterations a step
 

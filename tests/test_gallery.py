@@ -16,7 +16,7 @@ import pytest
 
 from growcli import io
 from growcli.cli import main
-from growcli.mesh import build_topology
+from growcli.mesh import build_topology, vertex_normals
 
 RECIPES = Path(__file__).resolve().parent.parent / "recipes"
 
@@ -394,33 +394,46 @@ def test_unmade_bed_drapes_over_the_mattress_and_its_folds_rise(tmp_path):
     assert count_intersections(V, F) == 0
 
 
-def test_flower_grows_one_petal_per_rim_spot(tmp_path):
-    V, F = grow(tmp_path, "flower", "mesh.edge=0.08")
+@pytest.fixture(scope="module")
+def flower(tmp_path_factory):
+    """Final mesh and manifest of the flower at the test size."""
+    tmp = tmp_path_factory.mktemp("flower")
+    V, F = grow(tmp, "flower", "mesh.edge=0.08")
+    return V, F, json.loads((tmp / "run" / "flower" / "manifest.json").read_text())
+
+
+def test_flower_grows_one_petal_per_rim_spot(flower):
+    V, F, _ = flower
     (loop,) = boundary_loops(V, F)
     phi = np.arctan2(V[loop, 1], V[loop, 0])
     r = np.hypot(V[loop, 0], V[loop, 1])
     bins = ((phi + np.pi) / (2 * np.pi) * 60).astype(int) % 60
     rb = np.array([r[bins == k].max() for k in range(60)])
     assert cyclic_maxima(rb, prominence=0.05) == 5, np.round(rb, 2)
-    for k in range(5):  # the petals are at the spots (azimuths 90 + 72 k), grown out of the disc
-        d = np.array([np.cos(np.radians(90 + 72 * k)), np.sin(np.radians(90 + 72 * k)), 0.0])
-        tip = loop[np.argmax(V[loop] @ d)]
-        assert V[tip] @ d > 1.1, k
+    # the petals are at the spots (azimuths 90 + 72 k), grown out of the disc: the rim there is
+    # more than 1.1 from the centre along the surface (a rolled petal curls back over itself, so
+    # its projected radius no longer shows how far it grew)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    E = build_topology(F, len(V)).E
+    graph = coo_matrix((np.linalg.norm(V[E[:, 1]] - V[E[:, 0]], axis=1), (E[:, 0], E[:, 1])), (len(V),) * 2)
+    centre = int(np.argmin(np.hypot(V[:, 0], V[:, 1])))  # the disc centre stays on the axis
+    dist = dijkstra(graph, directed=False, indices=centre)
+    for k in range(5):
+        near = np.abs((np.degrees(phi) - (90 + 72 * k) + 180) % 360 - 180) < 20
+        assert dist[loop[near]].max() > 1.1, k
     # between two petals the rim stays near the disc's radius (it did not grow there)
     assert rb.min() < 1.02
-    # the petals' extra length bends the rim out of the plane (to a side the test does not check:
-    # the recipe does not control it)
+    # the petals' extra length bends the rim out of the plane
     assert np.ptp(V[loop, 2]) > 0.2
 
 
-def test_flower_petals_all_curl_to_the_same_side(tmp_path):
+def test_flower_petals_all_curl_to_the_same_side(flower):
     """Per petal, the vertices beyond r = 0.8 within 20° of its spot: their mean height above the
-    centre (r < 0.3) is above it for all five, and at least 90 % of each petal's are on that side
-    (before the petals' bend, at this size: +0.09/−0.29/+0.01/−0.09/−0.12, with 61–100 % on a side;
-    with it +0.21/+0.22/+0.22/+0.36/+0.26, each 100 %). The solves end
-    at equilibria, and no frame self-intersects."""
-    V, F = grow(tmp_path, "flower", "mesh.edge=0.08")
-    m = json.loads((tmp_path / "run" / "flower" / "manifest.json").read_text())
+    centre (r < 0.3) is above it for all five, and at least 90 % of each petal's are on that side.
+    The solves end at equilibria, and no frame self-intersects."""
+    V, F, m = flower
     assert m["status"] == "done" and all(f["capped_steps"] == 0 and f["intersections"] == 0 for f in m["frames"])
     r = np.hypot(V[:, 0], V[:, 1])
     phi = np.degrees(np.arctan2(V[:, 1], V[:, 0]))
@@ -434,6 +447,27 @@ def test_flower_petals_all_curl_to_the_same_side(tmp_path):
     # every one up, the side the petals' bend (< 0: towards the disc's +z normal) asks for
     assert min(means) > 0.05, np.round(means, 3)
     assert min(shares) >= 0.9, np.round(shares, 2)
+
+
+def test_flower_petals_roll_over_past_vertical(flower):
+    """The petals' bend is along their axes only (``bend: {along: -6}``), so each rolls along its
+    length instead of lifting into a cup: near every petal's tip the side that faced up (+z, the
+    disc's normal) has turned past vertical, its normal pointing down (n_z < −0.3) and, being rolled
+    over towards the centre, with the centre side of the petal behind it (the tip above the petal's
+    root). With the recipe's earlier isotropic ``bend: -10`` under the hinge form the lowest normals were
+    +0.11 to +0.43: cups, not rolls."""
+    V, F, _ = flower
+    N = vertex_normals(V, F)
+    r = np.hypot(V[:, 0], V[:, 1])
+    phi = np.degrees(np.arctan2(V[:, 1], V[:, 0]))
+    z0 = V[r < 0.3, 2].mean()
+    lowest = []
+    for k in range(5):
+        petal = (r > 0.5) & (np.abs((phi - (90 + 72 * k) + 180) % 360 - 180) < 15)
+        i = np.flatnonzero(petal)[np.argmin(N[petal, 2])]
+        lowest.append(N[i, 2])
+        assert V[i, 2] - z0 > 0.2, k  # the turned part is up in the air, not a fold at the root
+    assert max(lowest) < -0.3, np.round(lowest, 2)
 
 
 # ---- (f) expansion texture ---------------------------------------------------------------------
