@@ -23,7 +23,7 @@ seed: 1
 description: A normalised hot curve down one side of a stem tip grows a blade (fig. 2b, leaves).
 
 mesh: {shape: icosphere, radius: 0.3, edge: 0.05}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.0}
 time: {duration: 10.0, step: 0.2, frames: {every: 1.0}}
 
 tools:

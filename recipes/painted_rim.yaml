@@ -11,7 +11,7 @@ seed: 1
 description: Growth painted at nine points and spread by Laplace interpolation ruffles a disc's rim.
 
 mesh: {shape: disc, radius: 1.0, edge: 0.035}
-material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: shell, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.0}
 time: {duration: 2.0, step: 0.1, frames: {every: 0.5}}
 solver: {perturbation: 1.0e-4, max_iterations: 3000}   # seeded noise so the flat sheet leaves its unstable
                                   # flat state; the ruffling rim settles slowly (500 ended every step on the cap)

@@ -19,7 +19,7 @@ seed: 5
 description: A stem that grows a spiral of thin petioled leaf blades behind its apex, in one of two habits.
 
 mesh: {shape: icosphere, radius: 0.5, edge: 0.07}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.0}
 time: {duration: 6.0, step: 0.15, frames: {every: 1.5}}
 contact: {enabled: true, distance: 0.03, stiffness: 40}
 constraints:

@@ -12,7 +12,7 @@ seed: 1
 description: Anisotropic hot spot whose frame turns as it grows winds a knob into a twist (fig. 2a).
 
 mesh: {shape: icosphere, radius: 1.0, edge: 0.06}
-material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.001}
+material: {young: 1.0, poisson: 0.3, thickness: 0.014, bending: shell, pressure: 0.0014}
 time: {duration: 6.0, step: 0.1, frames: {every: 1.0}}
 
 tools:

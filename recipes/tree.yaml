@@ -16,7 +16,7 @@ seed: 4
 description: A trunk that stands and sheds branches in a 137.5-degree spiral, each shedding thinner twigs.
 
 mesh: {shape: icosphere, radius: 0.5, edge: 0.07}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.0}
 time: {duration: 8.1, step: 0.15, frames: {every: 2.7}}
 contact: {enabled: true, distance: 0.035}
 constraints:

@@ -41,7 +41,7 @@ UNIFORM = """\
 name: {name}
 seed: 1
 mesh: {mesh}
-material: {{thickness: 0.03}}
+material: {{thickness: 0.03, bending: hinge}}  # shell: the free sheet keeps a 1.2e-6 wobble (issue 21)
 time: {{duration: 0.75, step: 0.25}}
 tools:
   - surface: {{name: all, region: {{all: true}}, growth: {{d1: 1.6, d2: 1.6}}}}

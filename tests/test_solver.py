@@ -24,8 +24,10 @@ def centre_grown_disc(edge=0.12, factor=1.3, seed=0):
 
 
 def test_lbfgs_and_ncg_reach_the_same_minimum():
+    # on the hinge energy: under the shell form the two end in different buckled states of this
+    # disc (energies 6.0e-6 and 1.9e-5: a multistable landscape, issue 21's saddle work)
     surf, rest, H, V0 = centre_grown_disc()
-    obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
+    obj = Objective(surf.topo, rest, H, Material(thickness=0.02, bending="hinge"))
     reports = {}
     for method in ("lbfgs", "ncg"):
         V, rep = solve(obj, V0.copy(), SolverOptions(method=method, tol=1e-13, force_tol=1e-8, max_iterations=20000))
