@@ -1,4 +1,4 @@
-"""Growth of the rest mean curvature: the tools' ``bend`` rate (docs/engine.md, "Bend").
+"""Growth of the rest curvature: the tools' ``bend`` rate (docs/engine.md, "Bend").
 
 A tool's ``bend`` changes ``H̄`` by ``bend · w · dt`` per step, ``w`` the per-vertex weight of its
 growth (kernel, mask, intensity, activation); ``H̄`` has the bending energy's sign (``> 0`` convex on
@@ -172,8 +172,9 @@ def test_free_plate_curls_as_the_hinge_energy_predicts(tmp_path):
     assert k == pytest.approx(best, rel=0.03)  # measured 0.663 against 0.667
 
 
-def test_a_bending_run_resumes_byte_identical(tmp_path, monkeypatch):
-    text = PLATE.format(form="hinge", bend=-1.0, thickness=0.01).replace(
+@pytest.mark.parametrize("form", ["hinge", "shell"])
+def test_a_bending_run_resumes_byte_identical(tmp_path, monkeypatch, form):
+    text = PLATE.format(form=form, bend=-1.0, thickness=0.01).replace(
         "step: 0.1}", "step: 0.25, frames: {every: 0.5}}").replace("edge: 0.08", "edge: 0.2")
     p = tmp_path / "b.yaml"
     p.write_text(text)
@@ -184,3 +185,44 @@ def test_a_bending_run_resumes_byte_identical(tmp_path, monkeypatch):
         assert (tmp_path / "k" / "plate" / name).read_bytes() == (tmp_path / "full" / "plate" / name).read_bytes()
     a, b = (np.load(tmp_path / x / "plate" / "checkpoint.npz") for x in ("k", "full"))
     assert a["rest_H"].tobytes() == b["rest_H"].tobytes() and a["rest_H"].min() == pytest.approx(-1.0)
+    assert a["rest_b"].tobytes() == b["rest_b"].tobytes() and a["rest_b"].min() < 0
+
+
+def test_a_bend_tensor_is_in_the_tools_growth_frame(tmp_path):
+    """``bend: {along, across}`` on a surface (its painted frame: +x on a flat sheet) and on a curve
+    (its tangent, +y here): rate tensors ``w (along a aᵀ + across b bᵀ)``; the rest mean curvature
+    takes half their trace."""
+    ts, surf = _toolset("  - surface: {name: s, region: {all: true}, bend: {along: 0.8, across: 0.2}}\n", tmp_path)
+    _, dK = ts.growth_field(surf, 0.0, 0.25)
+    np.testing.assert_allclose(dK[:, 0, 0], 0.8, atol=1e-12)
+    np.testing.assert_allclose(dK[:, 1, 1], 0.2, atol=1e-12)
+    assert np.abs(dK[:, 0, 1]).max() < 1e-12 and np.abs(dK[:, 2]).max() < 1e-12
+    assert growth.mean_bend_rate(dK, vertex_normals(surf.V, surf.F)) == pytest.approx(0.5)
+    ts, surf = _toolset("  - curve: {name: c, points: [{point: [0, -0.4, 0]}, {point: [0, 0.4, 0]}], radius: 0.2,\n"
+                        "      kernel: smooth, bend: {along: -3.0}, d_tangent: 1.0, d_normal: 1.0}\n", tmp_path)
+    _, dK = ts.growth_field(surf, 0.0, 0.25)
+    on = np.abs(dK).max(axis=(1, 2)) > 0
+    assert on.any() and np.all(dK[on, 1, 1] < 0) and np.abs(dK[on, 0, 0]).max() < 1e-9 * np.abs(dK).max()
+
+
+def test_rest_form_growth_keeps_the_shape_under_uniform_growth_and_adds_the_bend():
+    """Uniform growth by ``s`` scales ``q̄`` by ``s`` (the rest curvature by ``1/s``, as ``H̄``); a bend
+    tensor ``K`` adds ``Δt l̄² êᵀ K ê`` on every edge of a flat sheet."""
+    from growcli.mechanics import shell
+
+    V, F = primitives.rectangle(1.0, 1.0, 0.2)
+    surf = Surface.from_mesh(V, F)
+    topo = surf.topo
+    N = vertex_normals(V, F)
+    q0 = shell.isotropic_rest_b(topo, surf.rest_len, np.full(len(V), 0.7))
+    logM = growth.uniform_log_tensor(N, 1.5)
+    rest, _ = growth.grow(V, F, topo.E, surf.rest_len, surf.rest_H, logM, 0.5)
+    q = growth.grow_rest_form(V, topo, q0, surf.rest_len, rest, logM, 0.5)
+    s = 1.5**0.5
+    np.testing.assert_allclose(rest, s * surf.rest_len, rtol=1e-12)
+    np.testing.assert_allclose(q, s * q0, rtol=1e-12)
+    K = np.zeros((len(V), 3, 3))
+    K[:, 0, 0], K[:, 0, 1], K[:, 1, 0] = 2.0, 0.5, 0.5
+    q = growth.grow_rest_form(V, topo, np.zeros((len(F), 3)), surf.rest_len, surf.rest_len, np.zeros_like(K), 0.25, K)
+    e = (V[F[:, [2, 0, 1]]] - V[F[:, [1, 2, 0]]])
+    np.testing.assert_allclose(q, 0.25 * np.einsum("tia,ab,tib->ti", e, K[0], e), atol=1e-14)
