@@ -13,12 +13,13 @@ minimises its bending energy over cylinders. For a plate whose energy density is
 
 - the paper's ``mean_curvature`` form, ``2D Σ Ā_v (H_v − H̄_v)²``, is ``ν' = 1``: ``κ = 2H̄``, the
   cylinder's mean curvature ``κ / 2`` is ``H̄`` and the energy vanishes;
-- the ``hinge`` form (discrete shells, the default) has an exact linear term (Steiner's formula,
+- the ``hinge`` form (discrete shells) has an exact linear term (Steiner's formula,
   ``Σ θ_e |ē| / 2 = ∫ H``) but on a mesh of near-equilateral rows it is about 2.8 times stiffer
   against cylindrical bending than against the spherical bending it is calibrated on (the factor
   docs/engine.md's wrinkle wavelength shows): ``ν' ≈ −1/3``, ``κ ≈ 2H̄/2.8 ≈ 0.7 H̄``. The test
   predicts ``κ`` from the hinge energy itself, as the minimiser over isometric cylinders of the plate
-  mesh about the axis the solve chose, and checks the solved shape against it.
+  mesh about the axis the solve chose, and checks the solved shape against it;
+- the default ``shell`` form is the plate itself, ``ν' = ν``: tests/test_plate.py.
 """
 
 from __future__ import annotations
