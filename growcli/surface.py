@@ -31,26 +31,26 @@ class Surface:
         Rest length per edge of ``topo.E``.
     rest_H : (n,) float64
         Rest mean curvature per vertex (the ``hinge`` and ``mean_curvature`` bending forms).
-    rest_b : (m, 3) float64
-        Rest second fundamental form per face, as its values ``b̄(ē_i, ē_i)`` on the face's rest
-        edges (the ``shell`` form, :mod:`growcli.mechanics.shell`); None: the isotropic
-        ``b̄ = H̄ ā`` of ``rest_H``.
     fields : dict of str to (n, ...) arrays
         Per-vertex fields (growth parameters, birth time, attachment masks...).
     anchor_face : (p,) int64
         Surface-attached points (tool anchors, curve control points): their face...
     anchor_bary : (p, 3) float64
         ...and barycentric coordinates.
+    rest_b : (m, 3) float64
+        Rest second fundamental form per face, as its values ``b̄(ē_i, ē_i)`` on the face's rest
+        edges (the ``shell`` form, :mod:`growcli.mechanics.shell`); None: the isotropic
+        ``b̄ = H̄ ā`` of ``rest_H``.
     """
 
     V: np.ndarray
     F: np.ndarray
     rest_len: np.ndarray
     rest_H: np.ndarray
-    rest_b: np.ndarray | None = None
     fields: dict = field(default_factory=dict)
     anchor_face: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     anchor_bary: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    rest_b: np.ndarray | None = None
 
     def rest_form(self) -> np.ndarray:
         """``(m, 3) float64`` the rest second fundamental form (``rest_b``, or ``b̄ = H̄ ā``)."""
