@@ -274,6 +274,9 @@ class _Totals:
     energy: float = float("nan")
     capped: int = 0  # steps whose solve ended on the iteration cap: not equilibria
     stalled: int = 0  # steps whose line search found no lower energy before the tolerances: not equilibria either
+    escapes: int = 0  # saddles the solves left (growcli/mechanics/stability.py)
+    lowest_curvature: float | None = None  # the last step's stability test (None: none ran)
+    cut_steps: int = 0  # steps redone with their growth split after a capped solve (growcli/simulate.py)
 
     def as_json(self) -> dict:
         d = asdict(self)
@@ -286,7 +289,8 @@ class _Totals:
             return cls()
         return cls(iterations=int(d["iterations"]), seconds=float(d["seconds"]), stop=str(d["stop"]),
                    energy=float("nan") if d["energy"] is None else float(d["energy"]), capped=int(d.get("capped", 0)),
-                   stalled=int(d.get("stalled", 0)))
+                   stalled=int(d.get("stalled", 0)), escapes=int(d.get("escapes", 0)),
+                   lowest_curvature=d.get("lowest_curvature"), cut_steps=int(d.get("cut_steps", 0)))
 
 
 def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
@@ -424,6 +428,8 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
             since.stop, since.energy = rep.solve.stop, rep.solve.energy
             since.capped += rep.solve.stop == "max_iterations"
             since.stalled += rep.solve.stop == "stalled"
+            since.escapes, since.lowest_curvature = since.escapes + rep.solve.escapes, rep.solve.lowest_curvature
+            since.cut_steps += rep.cuts > 0
             progress.event("step", step=k, time=t1, vertices=len(surf.V), energy=rep.solve.energy,
                            iterations=rep.solve.iterations, stop=rep.solve.stop, seconds=rep.seconds)
             _check_budgets(surf, rep, limits, time.perf_counter() - t_start, cfg, k, t.n_steps, t1)
@@ -673,7 +679,8 @@ def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, wr
     q = mesh_quality(surf.V, surf.F)
     manifest.add_frame(index=index, time=time_, path=path, vertices=len(surf.V), faces=len(surf.F),
                        energy=since.energy, iterations=since.iterations, stop=since.stop, seconds=since.seconds,
-                       capped_steps=since.capped, intersections=count_intersections(surf.V, surf.F),
+                       capped_steps=since.capped, cut_steps=since.cut_steps, escapes=since.escapes,
+                       lowest_curvature=since.lowest_curvature, intersections=count_intersections(surf.V, surf.F),
                        min_angle_deg=q["min_angle_deg"], max_valence=q["max_valence"], **extra)
     progress.event("frame", index=index, time=round(time_, 9), vertices=len(surf.V), path=str(path))
     return paths

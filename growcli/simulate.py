@@ -7,7 +7,7 @@ the growth field its tools produce.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -75,6 +75,7 @@ class EngineConfig:
     contact: ContactOptions | None = None
     colliders: tuple = ()
     count_intersections: bool = False
+    max_cuts: int = 2
 
 
 @dataclass(frozen=True)
@@ -85,10 +86,12 @@ class StepReport:
     remesh: dict
     intersections: int | None
     seconds: float
+    substeps: int = 1  # growth sub-steps the kept attempt was solved in
+    cuts: int = 0  # times the step was redone with its growth split in two (a solve had capped)
 
     def as_dict(self) -> dict:
         return {"solve": self.solve.as_dict(), "remesh": self.remesh, "intersections": self.intersections,
-                "seconds": self.seconds}
+                "seconds": self.seconds, "substeps": self.substeps, "cuts": self.cuts}
 
 
 def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | None = None) -> Objective:
@@ -127,7 +130,16 @@ def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = No
 def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.random.Generator,
          step_index: int = 0, time_end: float | None = None,
          stiffness: np.ndarray | None = None, dH: np.ndarray | None = None) -> tuple[Surface, StepReport]:
-    """One growth step: grow -> perturb -> solve -> plasticity -> remesh.
+    """One growth step: (grow -> perturb -> solve) per growth sub-step -> plasticity -> remesh.
+
+    The step is first solved in one growth sub-step. If a solve ends on the iteration cap, the step
+    is redone from the state before it (shape, reference state and the generator's state) with its
+    growth split into twice as many sub-steps of ``dt / 2ᵏ``, up to ``cfg.max_cuts`` times; the
+    finest attempt is kept even if one of its solves still caps (its report says so). Each sub-step
+    grows by the same rates (``logM``, ``dH``: the tools' mean rates over the whole step, as the
+    caller computed them) over its share of ``dt``, so the step's growth is applied once in total;
+    each is measured on the shape the previous sub-step solved, as a finer time step would.
+    Plasticity and remeshing run once, after the last sub-step.
 
     Parameters
     ----------
@@ -154,14 +166,15 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     """
     t0 = time.perf_counter()
     topo = surf.topo
-    rest_len, rest_H = growth.grow(surf.V, surf.F, topo.E, surf.rest_len, surf.rest_H, logM, dt, dH)
-    V = surf.V
-    if cfg.perturbation > 0:
-        V = growth.perturb(V, vertex_normals(V, surf.F), cfg.perturbation * float(rest_len.mean()), rng)
-        locked = surf.locked()
-        V[locked] = surf.V[locked]
-    grown = surf.with_(V=V, rest_len=rest_len, rest_H=rest_H, fields=dict(surf.fields))
-    grown, report = relax(grown, cfg, rng, stiffness)
+    start = rng.bit_generator.state
+    spent: list[SolveReport] = []
+    for cuts in range(cfg.max_cuts + 1):
+        rng.bit_generator.state = start
+        grown, reports = _grow_and_solve(surf, logM, dt, 2**cuts, cfg, rng, stiffness, dH)
+        spent += reports
+        if all(r.stop != "max_iterations" for r in reports):
+            break
+    report = _combined(reports, spent)
     if cfg.plasticity is not None:
         a, k = cfg.plasticity
         grown.rest_len = growth.plasticity(grown.rest_len, edge_lengths(grown.V, topo.E), a, k)
@@ -178,7 +191,37 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
 
         inter = int(count_intersections(grown.V, grown.F))
     return grown, StepReport(solve=report, remesh=remesh_stats, intersections=inter,
-                             seconds=time.perf_counter() - t0)
+                             seconds=time.perf_counter() - t0, substeps=len(reports), cuts=cuts)
+
+
+def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfig, rng, stiffness,
+                    dH) -> tuple[Surface, list[SolveReport]]:
+    """``surf`` grown over ``dt`` in ``parts`` equal sub-steps, each perturbed and solved."""
+    grown = surf
+    reports = []
+    locked = surf.locked()
+    for _ in range(parts):
+        rest_len, rest_H = growth.grow(grown.V, grown.F, grown.topo.E, grown.rest_len, grown.rest_H, logM,
+                                       dt / parts, dH)
+        V = grown.V
+        if cfg.perturbation > 0:
+            V = growth.perturb(V, vertex_normals(V, grown.F), cfg.perturbation * float(rest_len.mean()), rng)
+            V[locked] = grown.V[locked]
+        grown = grown.with_(V=V, rest_len=rest_len, rest_H=rest_H, fields=dict(grown.fields))
+        grown, rep = relax(grown, cfg, rng, stiffness)
+        reports.append(rep)
+    return grown, reports
+
+
+def _combined(kept: list[SolveReport], spent: list[SolveReport]) -> SolveReport:
+    """One report for a step: the work of every attempt (``spent``), the state of the kept one's last
+    solve, and its stop rule, except that a capped sub-step makes the step capped."""
+    last = kept[-1]
+    stop = "max_iterations" if any(r.stop == "max_iterations" for r in kept) else last.stop
+    return replace(last, stop=stop, iterations=sum(r.iterations for r in spent),
+                   evaluations=sum(r.evaluations for r in spent), escapes=sum(r.escapes for r in spent),
+                   seconds=sum(r.seconds for r in spent), energy_seconds=sum(r.energy_seconds for r in spent),
+                   probe_seconds=sum(r.probe_seconds for r in spent))
 
 
 def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None) -> tuple[Surface, dict]:

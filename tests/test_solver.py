@@ -168,24 +168,118 @@ def test_a_factorisation_that_fails_is_a_linalg_error_not_a_crash():
         factor(sp.csc_matrix((3, 3)))
 
 
-def test_saddle_probes_run_on_flat_compressed_states_only_and_keep_the_random_stream():
-    """A flat compressed sheet is probed; the curved shell it buckles into is not (probes there
-    found nothing on the gallery and cost a quarter of a solve), but the skipped probe's draws are
-    still taken, so the perturbations and rules after the step see the same random stream."""
-    from growcli.mechanics.solver import saddle_state
+def domed_disc():
+    """A free disc with a uniform rest curvature far past the axisymmetric bifurcation (H̄R²/t =
+    125) solved without the stability test: it sits on a shallow dome, a saddle."""
+    surf = Surface.from_mesh(*disc(1.0, 0.1))
+    obj = Objective(surf.topo, surf.rest_len, np.full(len(surf.V), -2.5), Material(thickness=0.02))
+    V0 = growth.perturb(surf.V, vertex_normals(surf.V, surf.F), 1e-7, np.random.default_rng(1))
+    V, rep = solve(obj, V0, SolverOptions(escapes=0, max_iterations=3000))
+    assert rep.stop in ("force", "energy")
+    return obj, V
 
+
+def _dense_pencil_lowest(obj, V, rigid):
+    """The lowest eigenvalues of the pencil (H, M) from a dense Hessian by central differences of
+    the gradient, off the rigid motions: the reference for the iterative estimate."""
+    import scipy.linalg as sl
+    import scipy.sparse as sp
+
+    n = len(V)
+    h = 1e-6 * obj.edge_scale
+    cols = []
+    for j in range(3 * n):
+        e = np.zeros(3 * n)
+        e[j] = h
+        cols.append(((obj(V + e.reshape(n, 3))[1] - obj(V - e.reshape(n, 3))[1]) / (2 * h)).ravel())
+    Hd = np.array(cols).T
+    Q = sl.null_space(rigid.T)  # the complement of the rigid motions
+    Hq = Q.T @ (0.5 * (Hd + Hd.T)) @ Q
+    Mq = Q.T @ sp.kron(Preconditioner(obj).matrix, sp.identity(3)).toarray() @ Q
+    return sl.eigh(Hq, Mq, eigvals_only=True, subset_by_index=[0, 3])
+
+
+def test_the_lowest_mode_estimate_finds_the_dome_a_saddle_and_the_cylinder_a_minimum():
+    """LOBPCG's estimate is a Rayleigh quotient, so it can only lie above the true lowest
+    eigenvalue: on the dome it must still come out negative, and on the cylinder the solver escapes
+    to, the dense Hessian's lowest eigenvalue must be positive (a minimum) as the estimate says."""
+    from growcli.mechanics import stability
+
+    obj, dome = domed_disc()
+    P = Preconditioner(obj)
+    truth = _dense_pencil_lowest(obj, dome, stability.rigid_modes(dome, obj))
+    assert truth[0] < -1e-4  # the dome is a saddle (-5.8e-4 when measured)
+    mu, v, evals, history = stability.lowest_mode(obj, dome, obj(dome)[1], P, np.random.default_rng(3))
+    assert truth[0] - 1e-9 <= mu < -stability.NOISE, (mu, truth, history)
+    assert evals <= 20
+    assert abs(np.linalg.norm(v) - 1.0) < 1e-12
+    cyl, rep = solve(obj, dome, SolverOptions(max_iterations=3000), rng=np.random.default_rng(3))
+    assert rep.escapes == 1 and rep.energy < 0.95 * obj(dome)[0]
+    assert rep.lowest_curvature is not None and rep.lowest_curvature > stability.NOISE
+    assert _dense_pencil_lowest(obj, cyl, stability.rigid_modes(cyl, obj))[0] > 0
+
+
+def test_a_stable_shape_is_kept_exactly_and_the_random_stream_takes_one_draw():
+    """The stability test leaves a minimum's bits alone, and takes one draw from the run's
+    generator per solve whatever it finds, so the perturbations and rules after the step see a
+    random stream that does not depend on the test's outcome."""
     surf, rest, H, _ = centre_grown_disc(factor=1.15)
     obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
-    assert saddle_state(obj, surf.V) == "flat"
     bumped, rep = solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=np.random.default_rng(5))
-    assert rep.escapes >= 1 and saddle_state(obj, bumped) == "curved"
+    assert rep.escapes >= 1
+    quiet, _ = solve(obj, bumped, SolverOptions(escapes=0))
     used, fresh = np.random.default_rng(7), np.random.default_rng(7)
     again, rep2 = solve(obj, bumped, SolverOptions(escapes=2), rng=used)
-    assert rep2.escapes == 0 and rep2.iterations < 60  # no 60-iteration trial from a probe
-    fresh.standard_normal(len(bumped))
+    assert rep2.escapes == 0 and rep2.lowest_curvature > 0
+    assert again.tobytes() == quiet.tobytes()
+    fresh.integers(2**63)
     assert used.standard_normal(4).tobytes() == fresh.standard_normal(4).tobytes()
-    stretched = Objective(surf.topo, surf.rest_len * 0.9, H, Material(thickness=0.02))
-    assert saddle_state(stretched, surf.V) == "stretched"
+    d = rep2.as_dict()
+    assert d["lowest_curvature"] == rep2.lowest_curvature and 0 < d["probe_seconds"] < d["seconds"]
+
+
+DISC = """\
+name: disc
+seed: {seed}
+mesh: {{shape: disc, radius: 1.0, edge: 0.1}}
+material: {{young: 1.0, poisson: 0.3, thickness: 0.02{form}}}
+time: {{duration: 1.0, step: 0.25}}
+solver: {{max_iterations: 3000}}
+tools:
+  - surface: {{name: all, region: {{all: true}}, bend: 2.5}}
+output: {{formats: [ply]}}
+"""
+
+
+def principal_curvatures(V):
+    """``(κ1, κ2)``, ``|κ1| ≥ |κ2|``: the Hessian of the quadratic ``z(x, y)`` fitted in the frame of
+    the point cloud's principal axes (its normal the least-spread one)."""
+    X = V - V.mean(axis=0)
+    X = X @ np.linalg.eigh(X.T @ X)[1]
+    z, x, y = X.T
+    a = np.linalg.lstsq(np.c_[x * x, x * y, y * y, x, y, np.ones_like(x)], z, rcond=None)[0]
+    k = np.linalg.eigvalsh(np.array([[2 * a[0], a[1]], [a[1], 2 * a[2]]]))
+    return k[np.argsort(-np.abs(k))]
+
+
+@pytest.mark.parametrize("form,seed", [("", 1), ("", 2), (", bending: hinge", 1)])
+def test_a_free_disc_bent_past_its_bifurcation_ends_a_cylinder_not_a_dome(tmp_path, form, seed):
+    """Issue 21: a uniform isotropic ``bend`` on a free disc (H̄R²/t = 125) asks for the same
+    curvature in every direction, which a flat rest metric allows only as a shallow dome; past the
+    axisymmetric bifurcation the dome is a saddle and the disc rolls into a cylinder (principal
+    curvature ratio < 0.2). Before the stability test it ended a dome (curvatures −0.33/−0.33)."""
+    import json
+
+    from growcli import meshfile
+    from growcli.cli import main
+
+    recipe = tmp_path / "disc.yaml"
+    recipe.write_text(DISC.format(form=form, seed=seed))
+    assert main(["run", str(recipe), "-o", str(tmp_path), "--quiet"]) == 0
+    k1, k2 = principal_curvatures(meshfile.read_mesh(tmp_path / "disc" / "disc.ply")[0])
+    assert abs(k2 / k1) < 0.2 and abs(k1) > 1.0, (k1, k2)  # rolled, not a dome, and well curved
+    frames = json.loads((tmp_path / "disc" / "manifest.json").read_text())["frames"]
+    assert sum(f["escapes"] for f in frames) >= 1
 
 
 def test_which_bodies_get_the_drift_limited_first_trial():

@@ -24,10 +24,10 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from .. import cholesky
+from . import stability
 from .objective import Objective
 
 METHODS = ("lbfgs", "ncg")
-PROBE_ITERATIONS = 60
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,7 @@ class SolverOptions:
     history : int
         L-BFGS memory.
     escapes : int
-        Saddle escapes allowed per solve (0 disables the stability check).
+        Saddle escapes allowed per solve (0 disables the stability test).
     """
 
     method: str = "lbfgs"
@@ -78,11 +78,16 @@ class SolveReport:
     seconds: float
     escapes: int = 0
     energy_seconds: float = 0.0  # of ``seconds``, inside energy + gradient evaluations
+    #: the last stability test's lowest pencil eigenvalue (growcli/mechanics/stability.py; < 0: a
+    #: saddle), None when no test ran (a capped solve, ``escapes: 0``)
+    lowest_curvature: float | None = None
+    probe_seconds: float = 0.0  # of ``seconds``, in the stability tests and the descents from saddles
 
     def as_dict(self) -> dict:
         return {"iterations": self.iterations, "evaluations": self.evaluations, "energy": self.energy,
                 "max_force": self.max_force, "stop": self.stop, "escapes": self.escapes,
-                "seconds": self.seconds, "energy_seconds": self.energy_seconds}
+                "lowest_curvature": self.lowest_curvature, "seconds": self.seconds,
+                "energy_seconds": self.energy_seconds, "probe_seconds": self.probe_seconds}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -137,7 +142,9 @@ class Preconditioner:
     """``M⁻¹`` applied to ``(n, 3)`` arrays: the Cholesky-factorised :func:`stiffness_matrix`."""
 
     def __init__(self, obj: Objective):
-        self.factor = cholesky.factor(stiffness_matrix(obj))
+        #: ``(n, n)`` the factorised matrix (the saddle test's metric, growcli/mechanics/stability.py)
+        self.matrix = stiffness_matrix(obj)
+        self.factor = cholesky.factor(self.matrix)
 
     def __call__(self, R: np.ndarray) -> np.ndarray:
         return self.factor.solve(R)
@@ -434,95 +441,17 @@ def _two_loop(G, hist: _History, precond, obj):
     return obj.attachments.project(r.reshape(G.shape))
 
 
-FLAT_ANGLE = 1e-3  # rad: a vertex whose hinges are all bent less than this is flat for the saddle test
-
-
-def saddle_state(obj: Objective, V: np.ndarray, threshold: float = 1e-4) -> str:
-    """``"stretched"`` when no edge is shorter than its rest length by more than ``threshold``
-    (relative); else ``"flat"`` when at half of those edges' ends or more the sheet is flat (every
-    hinge there bent less than ``FLAT_ANGLE``), the state that may be a saddle; else ``"curved"``.
-
-    A compressed flat sheet is an equilibrium by symmetry (in-plane stress has no normal component
-    there); on a curved shell it has one, and the minimiser itself follows the shape out of
-    compression. Probes of curved compressed states found a lower energy in 4 of 262 trials on the
-    gallery, each by < 10⁻⁴ relative, in none of 48 on `branching_coral` and in none of 9 on the
-    ``speedup_vs_ncg`` disc after its buckle, where they were 28 % of the solve time. The median
-    bend of the compressed ends tells the two apart by four orders (~10⁻⁵ rad flat, 0.1-0.5
-    curved); one flat end does not: a buckled disc keeps a nearly flat, slightly compressed rim
-    (docs/engine.md, "Saddle probes, gated again").
-    """
-    from ..mesh import edge_lengths
-    from .bending import dihedral_angles
-
-    E = obj.topo.E
-    short = edge_lengths(V, E) < (1.0 - threshold) * obj.rest_len
-    if not short.any():
-        return "stretched"
-    hinges = obj.bending.hinges
-    bent = (np.abs(dihedral_angles(V, hinges)) >= FLAT_ANGLE).astype(np.float64)
-    n = len(V)
-    curved = (np.bincount(hinges[:, 0], bent, n) + np.bincount(hinges[:, 1], bent, n)) > 0
-    ends = E[short].ravel()
-    return "flat" if 2 * int(np.count_nonzero(~curved[ends])) >= len(ends) else "curved"
-
-
-def smooth_probe(obj: Objective, V: np.ndarray, rng: np.random.Generator, wavelength: float = 6.0) -> np.ndarray:
-    """``(n, 3)`` a smooth, seeded normal displacement concentrated where the sheet is compressed.
-
-    White noise is a poor seed for buckling: the solver damps its rough part at once and the smooth
-    part, the one that can grow, is tiny. Diffusing the noise over ``wavelength`` edge lengths keeps
-    mostly the soft modes. Unit maximum amplitude.
-    """
-    from ..mesh import edge_lengths, vertex_normals
-    from .pressure import compression
-
-    n = len(V)
-    E = obj.topo.E
-    comp = compression(V, E, obj.rest_len)
-    tau = (wavelength * obj.edge_scale) ** 2
-    w = 1.0 / np.maximum(edge_lengths(V, E), 1e-300) ** 2
-    L = _laplacian(E, w, n)
-    phi = cholesky.factor(sp.identity(n) + tau * L).solve(rng.standard_normal(n))
-    phi *= comp / max(float(comp.max()), 1e-300)
-    D = phi[:, None] * vertex_normals(V, obj.topo.F)
-    obj.attachments.project(D)
-    return D / max(float(np.abs(D).max()), 1e-300)
-
-
-def escape_saddle(obj: Objective, V: np.ndarray, f: float, options: SolverOptions, precond: Preconditioner | None,
-                  rng: np.random.Generator) -> tuple[tuple[np.ndarray, SolveReport] | None, SolveReport]:
-    """Test a compressed equilibrium for instability, and leave it if it is a saddle.
-
-    A compressed flat sheet is an equilibrium: every stop rule is met there, yet the sheet should
-    buckle. Nudge it by a smooth probe (:func:`smooth_probe`, 5% of an edge) and minimise again; a
-    saddle falls into a lower state, a stable shape returns to its own.
-
-    Returns
-    -------
-    moved : (V, SolveReport) or None
-        The lower state and the report of its minimisation, or ``None`` (the caller keeps ``V``, so
-        a stable result does not depend on the probe).
-    trial : SolveReport
-        The capped trial minimisation from the nudged shape (its work counts either way).
-    """
-    probe = smooth_probe(obj, V, rng)
-    # a saddle shows itself within a few dozen iterations (the energy drops below f); a stable
-    # shape would only crawl back, so the trial is capped
-    trial = replace(options, max_iterations=min(options.max_iterations, PROBE_ITERATIONS))
-    Vp, rep = minimize(obj, V + 0.05 * obj.edge_scale * probe, trial, precond)
-    if rep.energy < f - (options.tol * abs(f) + obj.energy_floor) * 10.0:
-        return minimize(obj, Vp, options, precond), rep
-    return None, rep
-
-
 def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
           rng: np.random.Generator | None = None) -> tuple[np.ndarray, SolveReport]:
     """Quasi-static equilibrium of ``obj`` from ``V``, re-linearising follower loads per sub-step.
 
-    After the last sub-step, a shape that may sit on a flat-sheet saddle (:func:`saddle_state`) is
-    checked for stability and moved off the saddle if it sits on one (:func:`escape_saddle`, up to
-    ``options.escapes`` times); ``rng`` seeds the probes (default: a generator seeded with 0), so
-    results stay deterministic.
+    After the last sub-step, a converged shape is tested for stability: if the energy's lowest
+    curvature on the free directions is negative (:func:`.stability.lowest_mode`), the shape is a
+    saddle; it is moved down along that direction and solved again (an escape, up to
+    ``options.escapes`` times), and kept only if that lowers the energy. ``rng`` (default: a
+    generator seeded with 0) gives one draw per solve, whatever the test finds, which seeds the test's
+    start vector and the escape's sign: results are deterministic and the random stream after the
+    solve does not depend on the outcome.
 
     Returns the final shape and a report whose counts sum over the sub-steps and whose stop rule,
     energy and force are those of the last minimisation.
@@ -533,7 +462,7 @@ def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(
 
 def _solve(obj, V, options, rng):
     t0 = time.perf_counter()
-    # NCG never reads it (nor does its saddle probe): don't factorise for it
+    # NCG never reads it: factorised for the stability test only if that runs
     precond = Preconditioner(obj) if options.method == "lbfgs" else None
     substeps = options.substeps if (obj.uses_follower or obj.contact is not None) else 1
     its = evals = escapes = 0
@@ -546,25 +475,30 @@ def _solve(obj, V, options, rng):
         evals += report.evaluations
         t_energy += report.energy_seconds
     rng = np.random.default_rng(0) if rng is None else rng
-    while escapes < options.escapes and report.stop != "max_iterations":
-        state = saddle_state(obj, V)
-        if state != "flat":
-            if state == "curved":
-                # the skipped probe's draws are still taken: the random stream (the perturbations
-                # and rules after this step) is the one a probe that finds nothing would leave
-                rng.standard_normal(len(V))
-            break
-        moved, trial = escape_saddle(obj, V, report.energy, options, precond, rng)
-        its += trial.iterations
-        evals += trial.evaluations
-        t_energy += trial.energy_seconds
+    lowest = None
+    t_probe = 0.0
+    probe_rng = np.random.default_rng(int(rng.integers(2**63))) if options.escapes else rng
+    while options.escapes and report.stop != "max_iterations":
+        t = time.perf_counter()
+        precond = Preconditioner(obj) if precond is None else precond  # NCG solves test too
+        f, G = obj(V)
+        lowest, v, n_probe, _ = stability.lowest_mode(obj, V, G, precond, probe_rng)
+        sign = 1.0 if probe_rng.random() < 0.5 else -1.0
+        evals += n_probe + 1
+        moved = None
+        if lowest is not None and lowest < -stability.NOISE and escapes < options.escapes:
+            moved, n_ls = stability.descend(obj, V, f, v, sign)
+            evals += n_ls
+        t_probe += time.perf_counter() - t
         if moved is None:
             break
-        escapes += 1
-        V, rep = moved
+        Vn, rep = minimize(obj, moved, options, precond)
         its += rep.iterations
         evals += rep.evaluations
         t_energy += rep.energy_seconds
-        report = rep
-    return V, replace(report, iterations=its, evaluations=evals, escapes=escapes,
-                      seconds=time.perf_counter() - t0, energy_seconds=t_energy)
+        if not rep.energy < report.energy - (options.tol * abs(report.energy) + obj.energy_floor) * 10.0:
+            break  # back where it was (or nowhere lower): keep the unperturbed result exactly
+        escapes += 1
+        V, report, lowest = Vn, rep, None  # None unless the new shape is tested (not when capped)
+    return V, replace(report, iterations=its, evaluations=evals, escapes=escapes, lowest_curvature=lowest,
+                      probe_seconds=t_probe, seconds=time.perf_counter() - t0, energy_seconds=t_energy)
