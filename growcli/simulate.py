@@ -137,8 +137,11 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     growth split into twice as many sub-steps of ``dt / 2ᵏ``, up to ``cfg.max_cuts`` times; the
     finest attempt is kept even if one of its solves still caps (its report says so). Each sub-step
     grows by the same rates (``logM``, ``dH``: the tools' mean rates over the whole step, as the
-    caller computed them) over its share of ``dt``, so the step's growth is applied once in total;
-    each is measured on the shape the previous sub-step solved, as a finer time step would.
+    caller computed them) over its share of ``dt``, measured on the step's start shape as the whole
+    step is, so the step's growth is applied once in total: the same reference state as the uncut
+    step's, except that an edge whose two tips grow at different rates takes the mean of their
+    expansions per sub-step, which is not multiplicative in dt (0.6 % at a spot's border in
+    tests/test_solver.py; a finer integration of the same growth).
     Plasticity and remeshing run once, after the last sub-step.
 
     Parameters
@@ -201,7 +204,8 @@ def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfi
     reports = []
     locked = surf.locked()
     for _ in range(parts):
-        rest_len, rest_H = growth.grow(grown.V, grown.F, grown.topo.E, grown.rest_len, grown.rest_H, logM,
+        # measured on the step's start shape, on which the tools made ``logM`` (their frames)
+        rest_len, rest_H = growth.grow(surf.V, surf.F, surf.topo.E, grown.rest_len, grown.rest_H, logM,
                                        dt / parts, dH)
         V = grown.V
         if cfg.perturbation > 0:
@@ -214,12 +218,13 @@ def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfi
 
 
 def _combined(kept: list[SolveReport], spent: list[SolveReport]) -> SolveReport:
-    """One report for a step: the work of every attempt (``spent``), the state of the kept one's last
-    solve, and its stop rule, except that a capped sub-step makes the step capped."""
+    """One report for a step: the work of every attempt (``spent``); the escapes of the kept attempt
+    and the state of its last solve, and its stop rule, except that a capped sub-step makes the
+    step capped."""
     last = kept[-1]
     stop = "max_iterations" if any(r.stop == "max_iterations" for r in kept) else last.stop
     return replace(last, stop=stop, iterations=sum(r.iterations for r in spent),
-                   evaluations=sum(r.evaluations for r in spent), escapes=sum(r.escapes for r in spent),
+                   evaluations=sum(r.evaluations for r in spent), escapes=sum(r.escapes for r in kept),
                    seconds=sum(r.seconds for r in spent), energy_seconds=sum(r.energy_seconds for r in spent),
                    probe_seconds=sum(r.probe_seconds for r in spent))
 

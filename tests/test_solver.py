@@ -306,3 +306,55 @@ def test_which_bodies_get_the_drift_limited_first_trial():
     assert net_load_unpinned(body(sheet, [plane], gravity=Gravity(1e-4)))
     assert not net_load_unpinned(body(sheet, [pin], gravity=Gravity(1e-4)))  # the pin holds it
     assert not net_load_unpinned(body(sheet, [pin, plane], pressure=0.01))
+
+
+CUT = """\
+name: cut
+seed: 1
+mesh: {shape: icosphere, radius: 1.0, edge: 0.15}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, pressure: 0.01}
+time: {duration: 1.0, step: 1.0}
+solver: {max_iterations: 7}
+tools:
+  - spot: {name: tip, at: {apex: [0, 0, 1]}, radius: 0.7, kernel: smooth, growth: {d1: 2.5, d2: 2.5, angle: 0}}
+output: {formats: [ply]}
+"""
+
+
+def test_a_step_whose_solve_caps_is_redone_in_growth_sub_steps(tmp_path):
+    """One step of strong growth on a 7-iteration cap: solved whole, a solve caps; cut into 2
+    sub-steps of half the growth each, none does. The cut step grows its reference state as
+    the whole step does (each sub-step takes its share of dt at the same rates, on the step's start
+    shape), and the manifest says it was cut and not capped."""
+    import json
+    from dataclasses import replace as dc_replace
+
+    from growcli import recipe as rc
+    from growcli.cli import main
+    from growcli.run import apply_constraints, engine_config, initial_surface
+    from growcli.simulate import step
+    from growcli.tools import ToolSet
+
+    path = tmp_path / "cut.yaml"
+    path.write_text(CUT)
+    recipe = rc.load_recipe(path)
+    tools, surf = ToolSet.from_recipe(recipe, apply_constraints(recipe, initial_surface(recipe)))
+    logM, dH = tools.growth_field(surf, 0.0, 1.0)
+    cfg = dc_replace(engine_config(recipe), remesh=None)  # the same edges before and after
+    whole, rep0 = step(surf, logM, 1.0, dc_replace(cfg, max_cuts=0), np.random.default_rng(1), dH=dH)
+    assert rep0.solve.stop == "max_iterations" and rep0.cuts == 0 and rep0.substeps == 1
+    cut, rep = step(surf, logM, 1.0, cfg, np.random.default_rng(1), dH=dH)
+    assert rep.solve.stop != "max_iterations" and rep.cuts == 1 and rep.substeps == 2, rep
+    assert rep.solve.iterations > rep0.solve.iterations  # the failed attempts' work is counted
+    grown = cut.rest_len / surf.rest_len
+    assert grown.max() > 2.0  # the spot's growth, applied
+    # the same growth over the same dt: an edge's factor is the mean of its tips' expansions, which
+    # is not multiplicative in dt where the tips grow at different rates (the spot's border: 0.6 %
+    # there), so the halves' product matches the whole to 1e-2, and to the bit where nothing grows
+    np.testing.assert_allclose(cut.rest_len, whole.rest_len, rtol=1e-2)
+    still = np.isclose(whole.rest_len, surf.rest_len, rtol=0, atol=0)
+    assert still.any() and (cut.rest_len[still] == surf.rest_len[still]).all()
+    assert main(["run", str(path), "-o", str(tmp_path), "--quiet"]) == 0
+    m = json.loads((tmp_path / "cut" / "manifest.json").read_text())
+    assert m["status"] == "done"
+    assert [(f["cut_steps"], f["capped_steps"]) for f in m["frames"]] == [(1, 0)]
