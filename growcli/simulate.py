@@ -132,10 +132,13 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
          stiffness: np.ndarray | None = None, dH: np.ndarray | None = None) -> tuple[Surface, StepReport]:
     """One growth step: (grow -> perturb -> solve) per growth sub-step -> plasticity -> remesh.
 
-    The step is first solved in one growth sub-step. If a solve ends on the iteration cap, the step
-    is redone from the state before it (shape, reference state and the generator's state) with its
-    growth split into twice as many sub-steps of ``dt / 2ᵏ``, up to ``cfg.max_cuts`` times; the
-    finest attempt is kept even if one of its solves still caps (its report says so). Each sub-step
+    The step is first solved whole. If its solve ends on the iteration cap, the step is redone from
+    the state before it (shape, reference state and the generator's state) with its growth split
+    into ``2ᵏ`` sub-steps of ``dt / 2ᵏ``, ``k = 1 … cfg.max_cuts``, until an attempt's every solve
+    converges, which is kept. An attempt is abandoned at its first capped solve, and the cutting
+    stops when that is the attempt's first sub-step (a step half as large caps too: the step's size
+    is not what stops the solve, as on a buckled rim that needs thousands of iterations whatever
+    the growth); then the whole step's capped result is kept, and reported capped. Each sub-step
     grows by the same rates (``logM``, ``dH``: the tools' mean rates over the whole step, as the
     caller computed them) over its share of ``dt``, measured on the step's start shape as the whole
     step is, so the step's growth is applied once in total: the same reference state as the uncut
@@ -170,13 +173,22 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     t0 = time.perf_counter()
     topo = surf.topo
     start = rng.bit_generator.state
-    spent: list[SolveReport] = []
-    for cuts in range(cfg.max_cuts + 1):
-        rng.bit_generator.state = start
-        grown, reports = _grow_and_solve(surf, logM, dt, 2**cuts, cfg, rng, stiffness, dH)
-        spent += reports
-        if all(r.stop != "max_iterations" for r in reports):
-            break
+    grown, reports = _grow_and_solve(surf, logM, dt, 1, cfg, rng, stiffness, dH)
+    spent = list(reports)
+    cuts = 0
+    if reports[-1].stop == "max_iterations" and cfg.max_cuts:
+        after_whole = rng.bit_generator.state
+        for cuts in range(1, cfg.max_cuts + 1):
+            rng.bit_generator.state = start
+            trial, tried = _grow_and_solve(surf, logM, dt, 2**cuts, cfg, rng, stiffness, dH, until_capped=True)
+            spent += tried
+            if tried[-1].stop != "max_iterations":
+                grown, reports = trial, tried
+                break
+            if len(tried) == 1:
+                break  # a step half as large caps too: its size is not what stops the solve
+        if reports[-1].stop == "max_iterations":  # no cut converged: keep the whole step, capped
+            rng.bit_generator.state = after_whole
     report = _combined(reports, spent)
     if cfg.plasticity is not None:
         a, k = cfg.plasticity
@@ -198,8 +210,9 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
 
 
 def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfig, rng, stiffness,
-                    dH) -> tuple[Surface, list[SolveReport]]:
-    """``surf`` grown over ``dt`` in ``parts`` equal sub-steps, each perturbed and solved."""
+                    dH, until_capped: bool = False) -> tuple[Surface, list[SolveReport]]:
+    """``surf`` grown over ``dt`` in ``parts`` equal sub-steps, each perturbed and solved; with
+    ``until_capped``, abandoned after the first sub-step whose solve caps (the last report says so)."""
     grown = surf
     reports = []
     locked = surf.locked()
@@ -214,6 +227,8 @@ def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfi
         grown = grown.with_(V=V, rest_len=rest_len, rest_H=rest_H, fields=dict(grown.fields))
         grown, rep = relax(grown, cfg, rng, stiffness)
         reports.append(rep)
+        if until_capped and rep.stop == "max_iterations":
+            break
     return grown, reports
 
 

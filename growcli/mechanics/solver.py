@@ -54,7 +54,7 @@ class SolverOptions:
     method: str = "lbfgs"
     tol: float = 1e-9
     force_tol: float = 1e-6
-    max_iterations: int = 500
+    max_iterations: int = 5000
     substeps: int = 4
     history: int = 10
     escapes: int = 2

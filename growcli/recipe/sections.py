@@ -339,7 +339,7 @@ class Solver(_Model):
     method: Literal["lbfgs", "ncg"] = "lbfgs"
     tolerance: Tolerance = 1e-9
     force_tolerance: ForceTolerance = 1e-6
-    max_iterations: count(1, 1_000_000) = 500
+    max_iterations: count(1, 1_000_000) = 5000
     substeps: count(1, 1000) = 4
     perturbation: UnitFloat = 1e-6
 
