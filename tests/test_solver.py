@@ -358,3 +358,35 @@ def test_a_step_whose_solve_caps_is_redone_in_growth_sub_steps(tmp_path):
     m = json.loads((tmp_path / "cut" / "manifest.json").read_text())
     assert m["status"] == "done"
     assert [(f["cut_steps"], f["capped_steps"]) for f in m["frames"]] == [(1, 0)]
+
+
+FIRST_RIM = """\
+name: first_rim
+mesh: {shape: disc, radius: 1.0, edge: 0.08}
+time: {duration: 1.0, step: 0.1}
+tools:
+  - surface: {name: rim, region: {boundary: {within: 0.2}}, growth: {d1: 1.3, d2: 1.3}}
+output: {formats: [ply]}
+"""
+
+
+@pytest.mark.slow
+def test_a_first_try_rim_growth_disc_ends_done_on_defaults(tmp_path):
+    """A new user's first recipe, written from docs/recipes.md alone: a flat disc grown in a band
+    along its rim, every solver field left at its default. The flat state is a saddle the
+    stability test finds (the escape), and the buckled rim settles within the default cap (before
+    issue 21 one step of this recipe ended on the then 500-iteration cap)."""
+    import json
+
+    from growcli import meshfile
+    from growcli.cli import main
+
+    recipe = tmp_path / "first_rim.yaml"
+    recipe.write_text(FIRST_RIM)
+    assert main(["run", str(recipe), "-o", str(tmp_path), "--quiet", "--strict"]) == 0
+    m = json.loads((tmp_path / "first_rim" / "manifest.json").read_text())
+    assert m["status"] == "done"
+    (frame,) = m["frames"]
+    assert frame["capped_steps"] == 0 and frame["intersections"] == 0 and frame["escapes"] >= 1
+    V = meshfile.read_mesh(tmp_path / "first_rim" / "first_rim.ply")[0]
+    assert np.ptp(V[:, 2]) > 0.2  # the rim left the plane
