@@ -49,8 +49,9 @@ def rigid_modes(V: np.ndarray, obj: Objective) -> np.ndarray:
         e = np.zeros(3)
         e[a] = 1.0
         modes += [t, np.cross(e, X)]
-    keep = [m.ravel() for m in modes
-            if np.abs(obj.attachments.project(m.copy()) - m).max() <= 1e-12 * max(float(np.abs(m).max()), 1e-300)]
+    held = len(obj.attachments.vertices) > 0
+    keep = [m.ravel() for m in modes if not held or
+            np.abs(obj.attachments.project(m.copy()) - m).max() <= 1e-12 * max(float(np.abs(m).max()), 1e-300)]
     if not keep:
         return np.zeros((3 * n, 0))
     Q, R = np.linalg.qr(np.array(keep).T)
@@ -162,10 +163,10 @@ def lowest_mode(obj: Objective, V: np.ndarray, G: np.ndarray, precond, rng: np.r
     def apply_t(Z):
         return precond.factor.solve(Z.reshape(n, -1)).reshape(Z.shape)
 
-    def rayleigh_ritz(S, HS):
+    def rayleigh_ritz(S, HS, BS):
         """B-orthonormalise the basis ``S`` (dropping dependent directions) and return the Ritz
         values, and the coefficients of the Ritz vectors in ``S``."""
-        g = S.T @ apply_b(S)
+        g = S.T @ BS
         w, U = np.linalg.eigh(0.5 * (g + g.T))
         keep = w > 1e-12 * max(float(w.max()), 1e-300)
         C = U[:, keep] / np.sqrt(w[keep])
@@ -176,12 +177,12 @@ def lowest_mode(obj: Objective, V: np.ndarray, G: np.ndarray, precond, rng: np.r
     X = constrain(start_block(V, obj.topo.F, precond, rng))
     if X.shape[0] - Y.shape[1] < 20:  # too few free directions for a block method
         return None, np.zeros_like(V), 0, []
-    HX = apply_h(X)
-    theta, coef = rayleigh_ritz(X, HX)
+    HX, BX = apply_h(X), apply_b(X)
+    theta, coef = rayleigh_ritz(X, HX, BX)
     k = min(BLOCK, len(theta))
-    X, HX = X @ coef[:, :k], HX @ coef[:, :k]
+    X, HX, BX = X @ coef[:, :k], HX @ coef[:, :k], BX @ coef[:, :k]
     theta = theta[:k]
-    P = HP = None
+    P = HP = BP = None
     history = [float(theta[0])]
     for _ in range(max_iterations):
         if history[-1] < -NOISE:
@@ -189,14 +190,15 @@ def lowest_mode(obj: Objective, V: np.ndarray, G: np.ndarray, precond, rng: np.r
         left = max_iterations + 1 - len(history)
         if len(history) > 1 and history[-1] - left * (history[-2] - history[-1]) > 0:
             break  # at its last rate of descent the Ritz value would not reach zero in time
-        W = constrain(apply_t(HX - apply_b(X) * theta))
-        HW = apply_h(W)
+        W = constrain(apply_t(HX - BX * theta))
+        # H and B applied to the new directions only: those of X and P follow by linearity
         S = np.hstack([X, W] + ([P] if P is not None else []))
-        HS = np.hstack([HX, HW] + ([HP] if HP is not None else []))
-        theta, coef = rayleigh_ritz(S, HS)
+        HS = np.hstack([HX, apply_h(W)] + ([HP] if HP is not None else []))
+        BS = np.hstack([BX, apply_b(W)] + ([BP] if BP is not None else []))
+        theta, coef = rayleigh_ritz(S, HS, BS)
         coef, theta = coef[:, :k], theta[:k]
-        X, HX = S @ coef, HS @ coef
-        P, HP = S[:, k:] @ coef[k:], HS[:, k:] @ coef[k:]
+        X, HX, BX = S @ coef, HS @ coef, BS @ coef
+        P, HP, BP = S[:, k:] @ coef[k:], HS[:, k:] @ coef[k:], BS[:, k:] @ coef[k:]
         history.append(float(theta[0]))
     v = obj.attachments.project(X[:, 0].reshape(n, 3).copy())
     nv = float(np.linalg.norm(v))
