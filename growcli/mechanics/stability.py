@@ -3,19 +3,20 @@
 The minimiser stops wherever the gradient vanishes, and symmetric states (a flat compressed sheet,
 a dome that wants to be a cylinder) are equilibria whose gradient vanishes exactly. What tells a
 minimum from a saddle is the Hessian's lowest eigenvalue on the free directions. It is estimated
-here without assembling the Hessian: products ``H v`` by central differences of the gradient, fed
+here without assembling the Hessian: products ``H v`` by forward differences of the gradient, fed
 to preconditioned LOBPCG (Knyazev 2001) on the pencil ``(H, M)``, ``M`` the solver's constant
 membrane stiffness (growcli/mechanics/solver.py, :func:`~.solver.stiffness_matrix`). ``M`` is
 positive definite, so by Sylvester's law of inertia the pencil has a negative eigenvalue exactly
 when ``H`` has; its Cholesky factor (already there for L-BFGS) is the preconditioner, which makes
-the ill-conditioned membrane/bending spectrum of ``H`` a well-conditioned one and the lowest mode
-converge in a few dozen products (plain Lanczos on ``H`` needs ``~√cond(H)``, thousands).
+the ill-conditioned membrane/bending spectrum of ``H`` a well-conditioned one: a saddle shows
+within a few iterations (plain Lanczos on ``H`` needs ``~√cond(H)``, thousands).
 
 Free directions: attached vertices' gradients are projected (growcli/mechanics/constraints.py), so
 ``H`` is zero on their blocked directions; those directions get ``M``'s own diagonal instead, which
 puts them at the pencil's eigenvalue ~1, far above the soft modes. The rigid motions
-the attachments leave free (all six on an unattached body) are exact zero modes and are projected
-out (LOBPCG's constraint block), or they would sit at the bottom and hide a small negative mode.
+the attachments leave free (all six on an unattached body) are zero modes (up to the pre-stress)
+and are projected out of every block, or they would sit at the bottom and hide a small negative
+mode. docs/engine.md ("Symmetry breaking and saddles") has the measurements behind the constants.
 """
 
 from __future__ import annotations
@@ -25,16 +26,15 @@ import numpy as np
 from .objective import Objective
 
 #: finite-difference step of ``H v``: the largest vertex displacement, relative to the mean edge
-#: (docs/engine.md, "Leaving saddles": the lowest pencil eigenvalue agrees to 6 digits from 10⁻² to
-#: 10⁻⁶ with central differences; forward differences at 10⁻⁶ agree with those to 7)
+#: (on the domed disc's saddle mode the pencil's Rayleigh quotient by central differences agrees to
+#: 6 digits for steps from 10⁻⁴ to 10⁻⁸, to 3 at 10⁻²; forward differences at 10⁻⁶ agree to 7)
 FD_STEP = 1e-6
 #: pencil eigenvalues above ``-NOISE`` count as zero: rigid rotations under pre-stress and LOBPCG's
-#: unconverged Ritz values reach ~10⁻⁷ on stable shapes (docs/engine.md)
+#: unconverged Ritz values reach ~10⁻⁷ on stable shapes
 NOISE = 1e-6
-#: LOBPCG's limits (:func:`lowest_mode`): block size, iterations, and the stall rule's fraction
+#: LOBPCG's limits (:func:`lowest_mode`): block size and iterations (the domed disc needs 4)
 BLOCK = 2
 MAX_ITERATIONS = 8
-STALL = 0.1
 
 
 def rigid_modes(V: np.ndarray, obj: Objective) -> np.ndarray:
@@ -67,7 +67,7 @@ class Hessian:
     energy is not quadratic (an edge for bending, a strain of 10⁻³ for the membrane: the truncation
     error is ~``FD_STEP`` of the membrane stiffness) and far above the one at which the gradient's
     round-off (~10⁻¹⁶ of its terms, over a step of 10⁻⁶) matters. Forward differences halve the cost
-    of central ones at no loss here: both give the same eigenvalue to 7 digits."""
+    of central ones at no loss here: at 10⁻⁶ both give the same Rayleigh quotient to 7 digits."""
 
     def __init__(self, obj: Objective, V: np.ndarray, G: np.ndarray, stiff: np.ndarray):
         self.obj, self.V, self.G, self.stiff = obj, V, G, stiff
@@ -93,9 +93,9 @@ def start_block(V: np.ndarray, F: np.ndarray, precond, rng: np.random.Generator)
 
     The quadratic fields span a dome's cylinder modes, the soft modes a shell leaves a symmetric
     state by; measured on the domed disc of tests/test_solver.py (lowest eigenvalue −5.8·10⁻⁴): from
-    this block the Ritz value is −3.4·10⁻⁴ after 3 iterations (24 evaluations), from smoothed noise
-    alone still positive after 15 (a single vector) or 20 (two), from the ten monomials of degree
-    ≤ 2 also after 3 iterations but at 60 evaluations."""
+    this block the Ritz value is −2.5 to −3.4·10⁻⁴ after 4 iterations (12 evaluations), from
+    smoothed noise alone still positive after 15 iterations (a single vector) or 20 (two), from the
+    ten monomials of degree ≤ 2 negative after 3 but at 60 evaluations."""
     from ..mesh import vertex_normals
 
     N = vertex_normals(V, F)
