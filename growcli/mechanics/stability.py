@@ -29,8 +29,9 @@ from .objective import Objective
 #: (on the domed disc's saddle mode the pencil's Rayleigh quotient by central differences agrees to
 #: 6 digits for steps from 10⁻⁴ to 10⁻⁸, to 3 at 10⁻²; forward differences at 10⁻⁶ agree to 7)
 FD_STEP = 1e-6
-#: pencil eigenvalues above ``-NOISE`` count as zero: rigid rotations under pre-stress and LOBPCG's
-#: unconverged Ritz values reach ~10⁻⁷ on stable shapes
+#: pencil eigenvalues above ``-NOISE`` count as zero: the rigid modes, linearised, reach −3·10⁻⁷
+#: under the domed disc's pre-stress (dense Hessian), and a saddle worth leaving is far below
+#: (−5.8·10⁻⁴ there)
 NOISE = 1e-6
 #: LOBPCG's limits (:func:`lowest_mode`): block size and iterations (the domed disc needs 4)
 BLOCK = 2
