@@ -219,10 +219,11 @@ def test_the_lowest_mode_estimate_finds_the_dome_a_saddle_and_the_cylinder_a_min
     assert _dense_pencil_lowest(obj, cyl, stability.rigid_modes(cyl, obj))[0] > 0
 
 
-def test_a_stable_shape_is_kept_exactly_and_the_random_stream_takes_one_draw():
-    """The stability test leaves a minimum's bits alone, and takes one draw from the run's
-    generator per solve whatever it finds, so the perturbations and rules after the step see a
-    random stream that does not depend on the test's outcome."""
+def test_a_stable_shape_is_kept_exactly_and_the_random_stream_does_not_depend_on_the_test():
+    """The stability test leaves a minimum's bits alone, and draws from a generator seeded by the
+    run's; the run's own stream advances by the former probe's ``n`` normal draws on a compressed
+    state whatever the test finds (an escape or none), so the perturbations and rules after the
+    step see the stream the former engine left."""
     surf, rest, H, _ = centre_grown_disc(factor=1.15)
     obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
     bumped, rep = solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=np.random.default_rng(5))
@@ -232,8 +233,12 @@ def test_a_stable_shape_is_kept_exactly_and_the_random_stream_takes_one_draw():
     again, rep2 = solve(obj, bumped, SolverOptions(escapes=2), rng=used)
     assert rep2.escapes == 0 and rep2.lowest_curvature > 0
     assert again.tobytes() == quiet.tobytes()
-    fresh.integers(2**63)
+    fresh.standard_normal(len(bumped))  # the bump is compressed: the former probe's draws
     assert used.standard_normal(4).tobytes() == fresh.standard_normal(4).tobytes()
+    escaped, seeded = np.random.default_rng(5), np.random.default_rng(5)
+    assert solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=escaped)[1].escapes >= 1
+    seeded.standard_normal(len(bumped))
+    assert escaped.standard_normal(4).tobytes() == seeded.standard_normal(4).tobytes()
     d = rep2.as_dict()
     assert d["lowest_curvature"] == rep2.lowest_curvature and 0 < d["probe_seconds"] < d["seconds"]
 
