@@ -87,7 +87,7 @@ class StepReport:
     intersections: int | None
     seconds: float
     substeps: int = 1  # growth sub-steps the kept attempt was solved in
-    cuts: int = 0  # times the step was redone with its growth split in two (a solve had capped)
+    cuts: int = 0  # attempts redone after a capped solve, the k-th with its growth in 2**k sub-steps
 
     def as_dict(self) -> dict:
         return {"solve": self.solve.as_dict(), "remesh": self.remesh, "intersections": self.intersections,
