@@ -7,7 +7,7 @@ the growth field its tools produce.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -77,6 +77,7 @@ class EngineConfig:
     contact: ContactOptions | None = None
     colliders: tuple = ()
     count_intersections: bool = False
+    max_cuts: int = 2
 
 
 @dataclass(frozen=True)
@@ -87,10 +88,12 @@ class StepReport:
     remesh: dict
     intersections: int | None
     seconds: float
+    substeps: int = 1  # growth sub-steps the kept attempt was solved in
+    cuts: int = 0  # attempts redone after a capped solve, the k-th with its growth in 2**k sub-steps
 
     def as_dict(self) -> dict:
         return {"solve": self.solve.as_dict(), "remesh": self.remesh, "intersections": self.intersections,
-                "seconds": self.seconds}
+                "seconds": self.seconds, "substeps": self.substeps, "cuts": self.cuts}
 
 
 def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | None = None) -> Objective:
@@ -129,7 +132,22 @@ def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = No
 def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.random.Generator,
          step_index: int = 0, time_end: float | None = None,
          stiffness: np.ndarray | None = None, dK: np.ndarray | None = None) -> tuple[Surface, StepReport]:
-    """One growth step: grow -> perturb -> solve -> plasticity -> remesh.
+    """One growth step: (grow -> perturb -> solve) per growth sub-step -> plasticity -> remesh.
+
+    The step is first solved whole. If its solve ends on the iteration cap, the step is redone from
+    the state before it (shape, reference state and the generator's state) with its growth split
+    into ``2ᵏ`` sub-steps of ``dt / 2ᵏ``, ``k = 1 … cfg.max_cuts``, until an attempt's every solve
+    converges, which is kept. An attempt is abandoned at its first capped solve, and the cutting
+    stops when that is the attempt's first sub-step (a step half as large caps too: the step's size
+    is not what stops the solve, as on a buckled rim that needs thousands of iterations whatever
+    the growth); then the whole step's capped result is kept, and reported capped. Each sub-step
+    grows by the same rates (``logM``, ``dK``: the tools' mean rates over the whole step, as the
+    caller computed them) over its share of ``dt``, measured on the step's start shape as the whole
+    step is, so the step's growth is applied once in total: the same reference state as the uncut
+    step's, except that an edge whose two tips grow at different rates takes the mean of their
+    expansions per sub-step, which is not multiplicative in dt (0.6 % at a spot's border in
+    tests/test_solver.py; a finer integration of the same growth).
+    Plasticity and remeshing run once, after the last sub-step.
 
     Parameters
     ----------
@@ -157,16 +175,24 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     """
     t0 = time.perf_counter()
     topo = surf.topo
-    dH = None if dK is None else growth.mean_bend_rate(dK, vertex_normals(surf.V, surf.F))
-    rest_len, rest_H = growth.grow(surf.V, surf.F, topo.E, surf.rest_len, surf.rest_H, logM, dt, dH)
-    rest_b = growth.grow_rest_form(surf.V, topo, surf.rest_form(), surf.rest_len, rest_len, logM, dt, dK)
-    V = surf.V
-    if cfg.perturbation > 0:
-        V = growth.perturb(V, vertex_normals(V, surf.F), cfg.perturbation * float(rest_len.mean()), rng)
-        locked = surf.locked()
-        V[locked] = surf.V[locked]
-    grown = surf.with_(V=V, rest_len=rest_len, rest_H=rest_H, rest_b=rest_b, fields=dict(surf.fields))
-    grown, report = relax(grown, cfg, rng, stiffness)
+    start = rng.bit_generator.state
+    grown, reports = _grow_and_solve(surf, logM, dt, 1, cfg, rng, stiffness, dK)
+    spent = list(reports)
+    cuts = 0
+    if reports[-1].stop == "max_iterations" and cfg.max_cuts:
+        after_whole = rng.bit_generator.state
+        for cuts in range(1, cfg.max_cuts + 1):
+            rng.bit_generator.state = start
+            trial, tried = _grow_and_solve(surf, logM, dt, 2**cuts, cfg, rng, stiffness, dK, until_capped=True)
+            spent += tried
+            if tried[-1].stop != "max_iterations":
+                grown, reports = trial, tried
+                break
+            if len(tried) == 1:
+                break  # a step half as large caps too: its size is not what stops the solve
+        if reports[-1].stop == "max_iterations":  # no cut converged: keep the whole step, capped
+            rng.bit_generator.state = after_whole
+    report = _combined(reports, spent)
     if cfg.plasticity is not None:
         a, k = cfg.plasticity
         grown.rest_len = growth.plasticity(grown.rest_len, edge_lengths(grown.V, topo.E), a, k)
@@ -185,7 +211,45 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
 
         inter = int(count_intersections(grown.V, grown.F))
     return grown, StepReport(solve=report, remesh=remesh_stats, intersections=inter,
-                             seconds=time.perf_counter() - t0)
+                             seconds=time.perf_counter() - t0, substeps=len(reports), cuts=cuts)
+
+
+def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfig, rng, stiffness,
+                    dK, until_capped: bool = False) -> tuple[Surface, list[SolveReport]]:
+    """``surf`` grown over ``dt`` in ``parts`` equal sub-steps, each perturbed and solved; with
+    ``until_capped``, abandoned after the first sub-step whose solve caps (the last report says so)."""
+    grown = surf
+    reports = []
+    locked = surf.locked()
+    # measured on the step's start shape, on which the tools made ``logM`` and ``dK`` (their frames)
+    dH = None if dK is None else growth.mean_bend_rate(dK, vertex_normals(surf.V, surf.F))
+    for _ in range(parts):
+        rest_len, rest_H = growth.grow(surf.V, surf.F, surf.topo.E, grown.rest_len, grown.rest_H, logM,
+                                       dt / parts, dH)
+        rest_b = growth.grow_rest_form(surf.V, surf.topo, grown.rest_form(), grown.rest_len, rest_len, logM,
+                                       dt / parts, dK)
+        V = grown.V
+        if cfg.perturbation > 0:
+            V = growth.perturb(V, vertex_normals(V, grown.F), cfg.perturbation * float(rest_len.mean()), rng)
+            V[locked] = grown.V[locked]
+        grown = grown.with_(V=V, rest_len=rest_len, rest_H=rest_H, rest_b=rest_b, fields=dict(grown.fields))
+        grown, rep = relax(grown, cfg, rng, stiffness)
+        reports.append(rep)
+        if until_capped and rep.stop == "max_iterations":
+            break
+    return grown, reports
+
+
+def _combined(kept: list[SolveReport], spent: list[SolveReport]) -> SolveReport:
+    """One report for a step: the work of every attempt (``spent``); the escapes of the kept attempt
+    and the state of its last solve, and its stop rule, except that a capped sub-step makes the
+    step capped."""
+    last = kept[-1]
+    stop = "max_iterations" if any(r.stop == "max_iterations" for r in kept) else last.stop
+    return replace(last, stop=stop, iterations=sum(r.iterations for r in spent),
+                   evaluations=sum(r.evaluations for r in spent), escapes=sum(r.escapes for r in kept),
+                   seconds=sum(r.seconds for r in spent), energy_seconds=sum(r.energy_seconds for r in spent),
+                   probe_seconds=sum(r.probe_seconds for r in spent))
 
 
 def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None) -> tuple[Surface, dict]:

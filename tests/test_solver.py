@@ -170,24 +170,123 @@ def test_a_factorisation_that_fails_is_a_linalg_error_not_a_crash():
         factor(sp.csc_matrix((3, 3)))
 
 
-def test_saddle_probes_run_on_flat_compressed_states_only_and_keep_the_random_stream():
-    """A flat compressed sheet is probed; the curved shell it buckles into is not (probes there
-    found nothing on the gallery and cost a quarter of a solve), but the skipped probe's draws are
-    still taken, so the perturbations and rules after the step see the same random stream."""
-    from growcli.mechanics.solver import saddle_state
+def domed_disc():
+    """A free disc with a uniform rest curvature far past the axisymmetric bifurcation (H̄R²/t =
+    125) solved without the stability test: it sits on a shallow dome, a saddle."""
+    surf = Surface.from_mesh(*disc(1.0, 0.1))
+    obj = Objective(surf.topo, surf.rest_len, np.full(len(surf.V), -2.5), Material(thickness=0.02))
+    V0 = growth.perturb(surf.V, vertex_normals(surf.V, surf.F), 1e-7, np.random.default_rng(1))
+    V, rep = solve(obj, V0, SolverOptions(escapes=0, max_iterations=3000))
+    assert rep.stop in ("force", "energy")
+    return obj, V
 
+
+def _dense_pencil_lowest(obj, V, rigid):
+    """The lowest eigenvalues of the pencil (H, M) from a dense Hessian by central differences of
+    the gradient, off the rigid motions: the reference for the iterative estimate."""
+    import scipy.linalg as sl
+    import scipy.sparse as sp
+
+    n = len(V)
+    h = 1e-6 * obj.edge_scale
+    cols = []
+    for j in range(3 * n):
+        e = np.zeros(3 * n)
+        e[j] = h
+        cols.append(((obj(V + e.reshape(n, 3))[1] - obj(V - e.reshape(n, 3))[1]) / (2 * h)).ravel())
+    Hd = np.array(cols).T
+    Q = sl.null_space(rigid.T)  # the complement of the rigid motions
+    Hq = Q.T @ (0.5 * (Hd + Hd.T)) @ Q
+    Mq = Q.T @ sp.kron(Preconditioner(obj).matrix, sp.identity(3)).toarray() @ Q
+    return sl.eigh(Hq, Mq, eigvals_only=True, subset_by_index=[0, 3])
+
+
+def test_the_lowest_mode_estimate_finds_the_dome_a_saddle_and_the_cylinder_a_minimum():
+    """LOBPCG's estimate is a Rayleigh quotient, so it can only lie above the true lowest
+    eigenvalue: on the dome it must still come out negative, and on the cylinder the solver escapes
+    to, the dense Hessian's lowest eigenvalue must be positive (a minimum) as the estimate says."""
+    from growcli.mechanics import stability
+
+    obj, dome = domed_disc()
+    P = Preconditioner(obj)
+    truth = _dense_pencil_lowest(obj, dome, stability.rigid_modes(dome, obj))
+    assert truth[0] < -1e-4  # the dome is a saddle (-5.8e-4 when measured)
+    mu, v, evals, history = stability.lowest_mode(obj, dome, obj(dome)[1], P, np.random.default_rng(3))
+    assert truth[0] - 1e-9 <= mu < -stability.NOISE, (mu, truth, history)
+    assert evals <= 20
+    assert abs(np.linalg.norm(v) - 1.0) < 1e-12
+    cyl, rep = solve(obj, dome, SolverOptions(max_iterations=3000), rng=np.random.default_rng(3))
+    assert rep.escapes == 1 and rep.energy < 0.95 * obj(dome)[0]
+    assert rep.lowest_curvature is not None and rep.lowest_curvature > stability.NOISE
+    assert _dense_pencil_lowest(obj, cyl, stability.rigid_modes(cyl, obj))[0] > 0
+
+
+def test_a_stable_shape_is_kept_exactly_and_the_random_stream_does_not_depend_on_the_test():
+    """The stability test leaves a minimum's bits alone, and draws from a generator seeded by the
+    run's; the run's own stream advances by the former probe's ``n`` normal draws on a compressed
+    state whatever the test finds (an escape or none), so the perturbations and rules after the
+    step see the stream the former engine left."""
     surf, rest, H, _ = centre_grown_disc(factor=1.15)
     obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
-    assert saddle_state(obj, surf.V) == "flat"
     bumped, rep = solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=np.random.default_rng(5))
-    assert rep.escapes >= 1 and saddle_state(obj, bumped) == "curved"
+    assert rep.escapes >= 1
+    quiet, _ = solve(obj, bumped, SolverOptions(escapes=0))
     used, fresh = np.random.default_rng(7), np.random.default_rng(7)
     again, rep2 = solve(obj, bumped, SolverOptions(escapes=2), rng=used)
-    assert rep2.escapes == 0 and rep2.iterations < 60  # no 60-iteration trial from a probe
-    fresh.standard_normal(len(bumped))
+    assert rep2.escapes == 0 and rep2.lowest_curvature > 0
+    assert again.tobytes() == quiet.tobytes()
+    fresh.standard_normal(len(bumped))  # the bump is compressed: the former probe's draws
     assert used.standard_normal(4).tobytes() == fresh.standard_normal(4).tobytes()
-    stretched = Objective(surf.topo, surf.rest_len * 0.9, H, Material(thickness=0.02))
-    assert saddle_state(stretched, surf.V) == "stretched"
+    escaped, seeded = np.random.default_rng(5), np.random.default_rng(5)
+    assert solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=escaped)[1].escapes >= 1
+    seeded.standard_normal(len(bumped))
+    assert escaped.standard_normal(4).tobytes() == seeded.standard_normal(4).tobytes()
+    d = rep2.as_dict()
+    assert d["lowest_curvature"] == rep2.lowest_curvature and 0 < d["probe_seconds"] < d["seconds"]
+
+
+DISC = """\
+name: disc
+seed: {seed}
+mesh: {{shape: disc, radius: 1.0, edge: 0.1}}
+material: {{young: 1.0, poisson: 0.3, thickness: 0.02{form}}}
+time: {{duration: 1.0, step: 0.25}}
+solver: {{max_iterations: 3000}}
+tools:
+  - surface: {{name: all, region: {{all: true}}, bend: 2.5}}
+output: {{formats: [ply]}}
+"""
+
+
+def principal_curvatures(V):
+    """``(κ1, κ2)``, ``|κ1| ≥ |κ2|``: the Hessian of the quadratic ``z(x, y)`` fitted in the frame of
+    the point cloud's principal axes (its normal the least-spread one)."""
+    X = V - V.mean(axis=0)
+    X = X @ np.linalg.eigh(X.T @ X)[1]
+    z, x, y = X.T
+    a = np.linalg.lstsq(np.c_[x * x, x * y, y * y, x, y, np.ones_like(x)], z, rcond=None)[0]
+    k = np.linalg.eigvalsh(np.array([[2 * a[0], a[1]], [a[1], 2 * a[2]]]))
+    return k[np.argsort(-np.abs(k))]
+
+
+@pytest.mark.parametrize("form,seed", [("", 1), ("", 2), (", bending: hinge", 1)])
+def test_a_free_disc_bent_past_its_bifurcation_ends_a_cylinder_not_a_dome(tmp_path, form, seed):
+    """Issue 21: a uniform isotropic ``bend`` on a free disc (H̄R²/t = 125) asks for the same
+    curvature in every direction, which a flat rest metric allows only as a shallow dome; past the
+    axisymmetric bifurcation the dome is a saddle and the disc rolls into a cylinder (principal
+    curvature ratio < 0.2). Before the stability test it ended a dome (curvatures −0.33/−0.33)."""
+    import json
+
+    from growcli import meshfile
+    from growcli.cli import main
+
+    recipe = tmp_path / "disc.yaml"
+    recipe.write_text(DISC.format(form=form, seed=seed))
+    assert main(["run", str(recipe), "-o", str(tmp_path), "--quiet"]) == 0
+    k1, k2 = principal_curvatures(meshfile.read_mesh(tmp_path / "disc" / "disc.ply")[0])
+    assert abs(k2 / k1) < 0.2 and abs(k1) > 1.0, (k1, k2)  # rolled, not a dome, and well curved
+    frames = json.loads((tmp_path / "disc" / "manifest.json").read_text())["frames"]
+    assert sum(f["escapes"] for f in frames) >= 1
 
 
 def test_which_bodies_get_the_drift_limited_first_trial():
@@ -214,3 +313,87 @@ def test_which_bodies_get_the_drift_limited_first_trial():
     assert net_load_unpinned(body(sheet, [plane], gravity=Gravity(1e-4)))
     assert not net_load_unpinned(body(sheet, [pin], gravity=Gravity(1e-4)))  # the pin holds it
     assert not net_load_unpinned(body(sheet, [pin, plane], pressure=0.01))
+
+
+CUT = """\
+name: cut
+seed: 1
+mesh: {shape: icosphere, radius: 1.0, edge: 0.15}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, pressure: 0.01}
+time: {duration: 1.0, step: 1.0}
+solver: {max_iterations: 7}
+tools:
+  - spot: {name: tip, at: {apex: [0, 0, 1]}, radius: 0.7, kernel: smooth, growth: {d1: 2.5, d2: 2.5, angle: 0}}
+output: {formats: [ply]}
+"""
+
+
+def test_a_step_whose_solve_caps_is_redone_in_growth_sub_steps(tmp_path):
+    """One step of strong growth on a 7-iteration cap: solved whole, a solve caps; cut into 2
+    sub-steps of half the growth each, none does. The cut step grows its reference state as
+    the whole step does (each sub-step takes its share of dt at the same rates, on the step's start
+    shape), and the manifest says it was cut and not capped."""
+    import json
+    from dataclasses import replace as dc_replace
+
+    from growcli import recipe as rc
+    from growcli.cli import main
+    from growcli.run import apply_constraints, engine_config, initial_surface
+    from growcli.simulate import step
+    from growcli.tools import ToolSet
+
+    path = tmp_path / "cut.yaml"
+    path.write_text(CUT)
+    recipe = rc.load_recipe(path)
+    tools, surf = ToolSet.from_recipe(recipe, apply_constraints(recipe, initial_surface(recipe)))
+    logM, dH = tools.growth_field(surf, 0.0, 1.0)
+    cfg = dc_replace(engine_config(recipe), remesh=None)  # the same edges before and after
+    whole, rep0 = step(surf, logM, 1.0, dc_replace(cfg, max_cuts=0), np.random.default_rng(1), dH=dH)
+    assert rep0.solve.stop == "max_iterations" and rep0.cuts == 0 and rep0.substeps == 1
+    cut, rep = step(surf, logM, 1.0, cfg, np.random.default_rng(1), dH=dH)
+    assert rep.solve.stop != "max_iterations" and rep.cuts == 1 and rep.substeps == 2, rep
+    assert rep.solve.iterations > rep0.solve.iterations  # the failed attempts' work is counted
+    grown = cut.rest_len / surf.rest_len
+    assert grown.max() > 2.0  # the spot's growth, applied
+    # the same growth over the same dt: an edge's factor is the mean of its tips' expansions, which
+    # is not multiplicative in dt where the tips grow at different rates (the spot's border: 0.6 %
+    # there), so the halves' product matches the whole to 1e-2, and to the bit where nothing grows
+    np.testing.assert_allclose(cut.rest_len, whole.rest_len, rtol=1e-2)
+    still = np.isclose(whole.rest_len, surf.rest_len, rtol=0, atol=0)
+    assert still.any() and (cut.rest_len[still] == surf.rest_len[still]).all()
+    assert main(["run", str(path), "-o", str(tmp_path), "--quiet"]) == 0
+    m = json.loads((tmp_path / "cut" / "manifest.json").read_text())
+    assert m["status"] == "done"
+    assert [(f["cut_steps"], f["capped_steps"]) for f in m["frames"]] == [(1, 0)]
+
+
+FIRST_RIM = """\
+name: first_rim
+mesh: {shape: disc, radius: 1.0, edge: 0.08}
+time: {duration: 1.0, step: 0.1}
+tools:
+  - surface: {name: rim, region: {boundary: {within: 0.2}}, growth: {d1: 1.3, d2: 1.3}}
+output: {formats: [ply]}
+"""
+
+
+@pytest.mark.slow
+def test_a_first_try_rim_growth_disc_ends_done_on_defaults(tmp_path):
+    """A new user's first recipe, written from docs/recipes.md alone: a flat disc grown in a band
+    along its rim, every solver field left at its default. The flat state is a saddle the
+    stability test finds (the escape), and the buckled rim settles within the default cap (before
+    issue 21 one step of this recipe ended on the then 500-iteration cap)."""
+    import json
+
+    from growcli import meshfile
+    from growcli.cli import main
+
+    recipe = tmp_path / "first_rim.yaml"
+    recipe.write_text(FIRST_RIM)
+    assert main(["run", str(recipe), "-o", str(tmp_path), "--quiet", "--strict"]) == 0
+    m = json.loads((tmp_path / "first_rim" / "manifest.json").read_text())
+    assert m["status"] == "done"
+    (frame,) = m["frames"]
+    assert frame["capped_steps"] == 0 and frame["intersections"] == 0 and frame["escapes"] >= 1
+    V = meshfile.read_mesh(tmp_path / "first_rim" / "first_rim.ply")[0]
+    assert np.ptp(V[:, 2]) > 0.2  # the rim left the plane
