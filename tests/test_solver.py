@@ -346,11 +346,11 @@ def test_a_step_whose_solve_caps_is_redone_in_growth_sub_steps(tmp_path):
     path.write_text(CUT)
     recipe = rc.load_recipe(path)
     tools, surf = ToolSet.from_recipe(recipe, apply_constraints(recipe, initial_surface(recipe)))
-    logM, dH = tools.growth_field(surf, 0.0, 1.0)
+    logM, dK = tools.growth_field(surf, 0.0, 1.0)
     cfg = dc_replace(engine_config(recipe), remesh=None)  # the same edges before and after
-    whole, rep0 = step(surf, logM, 1.0, dc_replace(cfg, max_cuts=0), np.random.default_rng(1), dH=dH)
+    whole, rep0 = step(surf, logM, 1.0, dc_replace(cfg, max_cuts=0), np.random.default_rng(1), dK=dK)
     assert rep0.solve.stop == "max_iterations" and rep0.cuts == 0 and rep0.substeps == 1
-    cut, rep = step(surf, logM, 1.0, cfg, np.random.default_rng(1), dH=dH)
+    cut, rep = step(surf, logM, 1.0, cfg, np.random.default_rng(1), dK=dK)
     assert rep.solve.stop != "max_iterations" and rep.cuts == 1 and rep.substeps == 2, rep
     assert rep.solve.iterations > rep0.solve.iterations  # the failed attempts' work is counted
     grown = cut.rest_len / surf.rest_len
