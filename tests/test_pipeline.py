@@ -599,11 +599,15 @@ def test_final_only_engine_lod_names_and_the_base_pivot(tmp_path, capsys):
         assert report["errors"] == 0 and report["warnings"] == 0, report
     # base: the lowest point at z = 0, x and y centred on the base; the LODs share the final mesh's
     # offset (an engine swaps them in place), so theirs is within the decimation's movement of it
-    for stem, tol in (("small", 1e-6), ("small_LOD1", 0.02), ("small_LOD2", 0.02)):
-        V = io.read_mesh(d / f"{stem}.ply")[0]
-        assert V[:, 2].min() == pytest.approx(0.0, abs=tol * np.ptp(V[:, 2])), stem
-        base = V[V[:, 2] <= V[:, 2].min() + 0.05 * np.ptp(V[:, 2])]
-        assert np.abs(base[:, :2].mean(axis=0)).max() < 0.1, stem
+    V = io.read_mesh(d / "small.ply")[0]
+    assert V[:, 2].min() == pytest.approx(0.0, abs=1e-6 * np.ptp(V[:, 2]))
+    base = V[V[:, 2] <= V[:, 2].min() + 0.05 * np.ptp(V[:, 2])]
+    assert np.abs(base[:, :2].mean(axis=0)).max() < 0.1
+    # a decimated level may keep only a vertex or two of the base, so its bounding box is compared
+    for stem in ("small_LOD1", "small_LOD2"):
+        VL = io.read_mesh(d / f"{stem}.ply")[0]
+        assert np.abs(VL.min(axis=0) - V.min(axis=0)).max() < 0.02 * np.ptp(V, axis=0).max(), stem
+        assert np.abs(VL.max(axis=0) - V.max(axis=0)).max() < 0.02 * np.ptp(V, axis=0).max(), stem
     Vg = io.read_mesh(d / "small.glb")[0]
     assert np.allclose(Vg, io.read_mesh(d / "small.ply")[0], atol=1e-5)
     # against the same run at the origin: one translation, the shape unchanged
