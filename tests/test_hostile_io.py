@@ -23,17 +23,7 @@ from growcli.cli import main
 from growcli.exitcodes import Exit
 
 from measured import run_many
-
-SPHERE = """\
-name: hostile
-mesh: {shape: icosphere, radius: 1.0, edge: 0.3}
-time: {duration: 0.4, step: 0.1, frames: {count: 2}}
-tools:
-  - spot: {name: tip, at: {apex: [0, 0, 1]}, radius: 0.5, growth: {d1: 1.5, d2: 1.5}}
-"""
-
-SECONDS = 20.0
-PEAK_MIB = 64
+from test_hostile import PEAK_MIB, SECONDS, SPHERE  # the corpus's recipe and bounds
 LONG = "a" * 300  # past NAME_MAX (255) of every common file system
 
 
