@@ -100,23 +100,41 @@ class Hessian:
 
 
 def start_block(V: np.ndarray, F: np.ndarray, precond, rng: np.random.Generator) -> np.ndarray:
-    """``(3n, 4)`` LOBPCG's start: the normal displacements ``u² N``, ``v² N``, ``w² N`` (``u, v, w``
-    the centred positions along the shape's principal axes, scaled to 1) and one seeded noise vector
-    smoothed by ``M⁻¹``, so a mode orthogonal to the three is not missed.
+    """``(3n, 6)`` LOBPCG's start: the near-isometric modes of a shallow cap with 2 and 3 waves
+    round it (cosine and sine each, below), the normal displacement ``(u² + v²) N`` (``u, v`` the
+    centred positions along the shape's two most spread principal axes, scaled to 1: a flat
+    sheet's axisymmetric buckle) and one seeded noise vector smoothed by ``M⁻¹``, so a mode
+    orthogonal to them is not missed.
 
-    The quadratic fields span a dome's cylinder modes, the soft modes a shell leaves a symmetric
-    state by; measured on the domed disc of tests/test_solver.py (lowest eigenvalue −5.8·10⁻⁴): from
-    this block the Ritz value is −2.5 to −3.4·10⁻⁴ after 4 iterations (12 evaluations), from
-    smoothed noise alone still positive after 15 iterations (a single vector) or 20 (two), from the
-    ten monomials of degree ≤ 2 negative after 3 but at 60 evaluations."""
+    A dome leaves its symmetric state by an inextensional mode. On a shallow cap
+    ``w = κ (u² + v²) / 2`` (``κ`` the mean of the fitted quadratic's curvatures) a harmonic normal
+    field ``φ = Re zᵐ`` (``z = u + iv``) stretches the surface by ``κ φ`` to first order, cancelled
+    by the tangential field ``κ ((Re, Im) zᵐ⁺¹/(m+1) − (u, v) φ)`` (the shallow-shell strain
+    ``sym ∇u_t + κ sym((u, v) ⊗ ∇φ)`` is then zero). Measured on the domed disc of
+    tests/test_solver.py under the ``shell`` form: the dense Hessian's lowest mode has 3 waves
+    (pencil eigenvalue −5.7·10⁻⁴, the 2-wave pair next at −4.4·10⁻⁴); the former start (``u² N``,
+    ``v² N``, ``w² N``, normal fields only) began at +4.4·10⁻³ and needed 8 iterations to go
+    negative, the 2-wave mode alone is at +8.3·10⁻² without its tangential part and +3.2·10⁻² with."""
     from ..mesh import vertex_normals
 
     N = vertex_normals(V, F)
     X = V - V.mean(axis=0)
     _, axes = np.linalg.eigh(X.T @ X)
-    U = X @ axes
+    frame = axes[:, ::-1]  # u, v the most spread, w the normal axis of a shallow shape
+    U = X @ frame
     U /= max(float(np.abs(U).max()), 1e-300)
-    cols = [((U[:, a] ** 2)[:, None] * N).ravel() for a in range(3)]
+    u, v, w = U.T
+    fit = np.linalg.lstsq(np.c_[u * u, u * v, v * v, u, v, np.ones_like(u)], w, rcond=None)[0]
+    kappa = float(fit[0] + fit[2])
+    z = u + 1j * v
+    cols = []
+    for m in (2, 3):
+        for rot in (1.0, -1j):  # cosine and sine
+            phi = (rot * z ** m).real
+            g = rot * z ** (m + 1) / (m + 1)
+            local = np.c_[kappa * (g.real - u * phi), kappa * (g.imag - v * phi), phi]
+            cols.append((local @ frame.T).ravel())
+    cols.append(((u * u + v * v)[:, None] * N).ravel())
     noise = precond.factor.solve(rng.standard_normal(V.shape)).ravel()
     return np.column_stack([*cols, noise])
 
