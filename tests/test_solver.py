@@ -25,7 +25,8 @@ def centre_grown_disc(edge=0.12, factor=1.3, seed=0):
 
 def test_lbfgs_and_ncg_reach_the_same_minimum():
     # on the hinge energy: under the shell form the two end in different buckled states of this
-    # disc (energies 6.0e-6 and 1.9e-5: a multistable landscape, issue 21's saddle work)
+    # disc, both minima (energies 6.0e-6 and 1.9e-5; the dense Hessian's lowest pencil eigenvalue is
+    # +1.1e-4 at each), so no saddle test can bring them together: a multistable landscape
     surf, rest, H, V0 = centre_grown_disc()
     obj = Objective(surf.topo, rest, H, Material(thickness=0.02, bending="hinge"))
     reports = {}
@@ -249,24 +250,38 @@ DISC = """\
 name: disc
 seed: {seed}
 mesh: {{shape: disc, radius: 1.0, edge: 0.1}}
-material: {{young: 1.0, poisson: 0.3, thickness: 0.02{form}}}
+material: {{young: 1.0, poisson: 0.3, thickness: 0.008{form}}}
 time: {{duration: 1.0, step: 0.25}}
 solver: {{max_iterations: 3000}}
 tools:
-  - surface: {{name: all, region: {{all: true}}, bend: 2.5}}
+  - surface: {{name: all, region: {{all: true}}, bend: 1.0}}
 output: {{formats: [ply]}}
 """
 
 
-def principal_curvatures(V):
-    """``(κ1, κ2)``, ``|κ1| ≥ |κ2|``: the Hessian of the quadratic ``z(x, y)`` fitted in the frame of
-    the point cloud's principal axes (its normal the least-spread one)."""
-    X = V - V.mean(axis=0)
-    X = X @ np.linalg.eigh(X.T @ X)[1]
-    z, x, y = X.T
-    a = np.linalg.lstsq(np.c_[x * x, x * y, y * y, x, y, np.ones_like(x)], z, rcond=None)[0]
-    k = np.linalg.eigvalsh(np.array([[2 * a[0], a[1]], [a[1], 2 * a[2]]]))
-    return k[np.argsort(-np.abs(k))]
+def principal_curvatures(V, F):
+    """``(κ1, κ2)``, ``|κ1| ≥ |κ2|``: the area-weighted means over the interior faces of each face's
+    principal curvatures (the eigenvalues of its mid-edge second fundamental form,
+    growcli/mechanics/shell.py, in an orthonormal frame of the current face), ordered by size per
+    face. Unlike a quadratic fitted to the whole sheet it holds on a sheet that curls past a
+    shallow shape."""
+    from growcli.mechanics import shell
+    from growcli.mesh import build_topology
+
+    topo = build_topology(F, len(V))
+    q = shell.second_form(V, topo)
+    T = V[topo.F]
+    e1 = T[:, 1] - T[:, 0]
+    n = np.cross(e1, T[:, 2] - T[:, 0])
+    area = 0.5 * np.linalg.norm(n, axis=1)
+    x = e1 / np.linalg.norm(e1, axis=1)[:, None]
+    y = np.cross(n / (2 * area)[:, None], x)
+    P = np.stack([np.einsum("tia,ta->ti", T - T[:, :1], x), np.einsum("tia,ta->ti", T - T[:, :1], y)], axis=-1)
+    k = np.linalg.eigvalsh(shell.form_tensor(P, q))
+    k = np.take_along_axis(k, np.argsort(-np.abs(k), axis=1), axis=1)
+    interior = ~topo.boundary_edges[topo.FE].any(axis=1)
+    w = area * interior
+    return tuple(float(c) for c in (w @ k) / w.sum())
 
 
 @pytest.mark.parametrize("form,seed", [("", 1), ("", 2), (", bending: hinge", 1)])
@@ -274,7 +289,9 @@ def test_a_free_disc_bent_past_its_bifurcation_ends_a_cylinder_not_a_dome(tmp_pa
     """Issue 21: a uniform isotropic ``bend`` on a free disc (H̄R²/t = 125) asks for the same
     curvature in every direction, which a flat rest metric allows only as a shallow dome; past the
     axisymmetric bifurcation the dome is a saddle and the disc rolls into a cylinder (principal
-    curvature ratio < 0.2). Before the stability test it ended a dome (curvatures −0.33/−0.33)."""
+    curvature ratio < 0.2). Before the stability test it ended a dome. H̄ = 1 (t = 0.008) keeps the
+    cylinder's curvature, (1 + ν) H̄ = 1.3 under the shell form, from wrapping the unit disc (at
+    H̄ = 2.5 it asked for a tube of radius 0.31, and self-contact is off)."""
     import json
 
     from growcli import meshfile
@@ -283,8 +300,9 @@ def test_a_free_disc_bent_past_its_bifurcation_ends_a_cylinder_not_a_dome(tmp_pa
     recipe = tmp_path / "disc.yaml"
     recipe.write_text(DISC.format(form=form, seed=seed))
     assert main(["run", str(recipe), "-o", str(tmp_path), "--quiet"]) == 0
-    k1, k2 = principal_curvatures(meshfile.read_mesh(tmp_path / "disc" / "disc.ply")[0])
-    assert abs(k2 / k1) < 0.2 and abs(k1) > 1.0, (k1, k2)  # rolled, not a dome, and well curved
+    k1, k2 = principal_curvatures(*meshfile.read_mesh(tmp_path / "disc" / "disc.ply")[:2])
+    # rolled, not a dome, and well curved (the hinge form's cylinder is at ~0.67 H̄, tests/test_bend.py)
+    assert abs(k2 / k1) < 0.2 and abs(k1) > 0.5, (k1, k2)
     frames = json.loads((tmp_path / "disc" / "manifest.json").read_text())["frames"]
     assert sum(f["escapes"] for f in frames) >= 1
 
