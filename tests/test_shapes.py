@@ -66,9 +66,12 @@ def test_disc_with_spherical_cap_metric_becomes_a_dome(K, ramp):
     surf = Surface.from_mesh(*disc(1.0, 0.05))
     flat = surf.V.copy()
     surf.V = growth.perturb(surf.V, vertex_normals(surf.V, surf.F), 1e-6, np.random.default_rng(3))
-    # hinge: under the shell form the thin disc settles from flat in a wrinkled equilibrium (at K = 1
-    # radius 0.72, bending energy ~10x the dome's), a state the solver does not leave (issue 21)
-    cfg = EngineConfig(material=Material(thickness=0.005, bending="hinge"), solver=SolverOptions(max_iterations=5000))
+    # straight from flat (ramp 1) on the hinge form: under the shell form the sheet settles there in
+    # a wrinkled state (radius 0.72, energy 4.8e-7 against the dome's 4.1e-8) that is a minimum, not
+    # a saddle (the dense Hessian's lowest pencil eigenvalue +2.9e-5), so the stability test rightly
+    # leaves it; the ramp reaches the dome under the default form
+    form = "hinge" if ramp == 1 else Material().bending
+    cfg = EngineConfig(material=Material(thickness=0.005, bending=form), solver=SolverOptions(max_iterations=5000))
     for k in np.linspace(K / ramp, K, ramp):
         surf.rest_len = cap_rest_lengths(flat, surf.topo.E, k)
         surf, rep = relax(surf, cfg)
@@ -141,7 +144,9 @@ def test_relaxed_dome_remeshed_is_still_relaxed(target, collapse):
     surf = Surface.from_mesh(*disc(1.0, 0.08))
     surf.rest_len = cap_rest_lengths(surf.V, surf.topo.E, 1.0)
     surf.V = growth.perturb(surf.V, vertex_normals(surf.V, surf.F), 1e-6, np.random.default_rng(3))
-    # hinge: under the shell form the dome relaxes to the wrinkled state above (radius 0.93)
+    # hinge: under the shell form the remesh moves the relaxed sheet's membrane energy by 1.6e-7 to
+    # 2.9e-7, above the 1e-8 bound (1e-4 of the 9.8e-5 put in), a remeshing question the stability
+    # test does not touch (issue 21)
     cfg = EngineConfig(material=Material(thickness=0.005, bending="hinge"), solver=SolverOptions(max_iterations=5000))
     scale = build_objective(surf, cfg)(surf.V)[0]  # the energy the metric change puts in
     for _ in range(2):

@@ -171,11 +171,11 @@ def test_a_factorisation_that_fails_is_a_linalg_error_not_a_crash():
         factor(sp.csc_matrix((3, 3)))
 
 
-def domed_disc():
+def domed_disc(bending=Material().bending):
     """A free disc with a uniform rest curvature far past the axisymmetric bifurcation (H̄R²/t =
     125) solved without the stability test: it sits on a shallow dome, a saddle."""
     surf = Surface.from_mesh(*disc(1.0, 0.1))
-    obj = Objective(surf.topo, surf.rest_len, np.full(len(surf.V), -2.5), Material(thickness=0.02))
+    obj = Objective(surf.topo, surf.rest_len, np.full(len(surf.V), -2.5), Material(thickness=0.02, bending=bending))
     V0 = growth.perturb(surf.V, vertex_normals(surf.V, surf.F), 1e-7, np.random.default_rng(1))
     V, rep = solve(obj, V0, SolverOptions(escapes=0, max_iterations=3000))
     assert rep.stop in ("force", "energy")
@@ -220,6 +220,19 @@ def test_the_lowest_mode_estimate_finds_the_dome_a_saddle_and_the_cylinder_a_min
     assert rep.escapes == 1 and rep.energy < 0.95 * obj(dome)[0]
     assert rep.lowest_curvature is not None and rep.lowest_curvature > stability.NOISE
     assert _dense_pencil_lowest(obj, cyl, stability.rigid_modes(cyl, obj))[0] > 0
+
+
+def test_the_lowest_mode_estimate_finds_the_hinge_dome_a_saddle_too():
+    """The same estimate on the flatter dome the hinge form settles on (the start block is built
+    for either form's dome, growcli/mechanics/stability.py)."""
+    from growcli.mechanics import stability
+
+    obj, dome = domed_disc("hinge")
+    truth = _dense_pencil_lowest(obj, dome, stability.rigid_modes(dome, obj))
+    assert truth[0] < -1e-5
+    mu, _, evals, history = stability.lowest_mode(obj, dome, obj(dome)[1], Preconditioner(obj),
+                                                  np.random.default_rng(3))
+    assert truth[0] - 1e-9 <= mu < -stability.NOISE and evals <= 20, (mu, truth, history)
 
 
 def test_a_stable_shape_is_kept_exactly_and_the_random_stream_does_not_depend_on_the_test():

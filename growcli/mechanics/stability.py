@@ -35,7 +35,8 @@ FD_STEP = 1e-6
 #: under the domed disc's pre-stress (dense Hessian), and a saddle worth leaving is far below
 #: (−5.8·10⁻⁴ there)
 NOISE = 1e-6
-#: LOBPCG's limits (:func:`lowest_mode`): block size and iterations (the domed disc needs 4)
+#: LOBPCG's limits (:func:`lowest_mode`): block size and iterations (the domed disc needs 3 under
+#: ``shell``, 2 under ``hinge``)
 BLOCK = 2
 MAX_ITERATIONS = 8
 
@@ -148,9 +149,9 @@ def lowest_mode(obj: Objective, V: np.ndarray, G: np.ndarray, precond, rng: np.r
     stops as soon as the lowest Ritz value is below ``-NOISE`` (a saddle: its vector is already a
     direction of negative curvature); or when, still positive, it would not reach zero within the
     iterations left if it kept falling at its last iteration's rate (a minimum, or a saddle too far
-    to find on this budget: Ritz values fall fastest near the end on the domed disc of
-    tests/test_solver.py, 5.5, 4.5, 2.7, 0.2, −0.3 ·10⁻³, and slow down on stable shapes, the
-    demo's sphere 0.51, 0.35, 0.30); or after ``max_iterations``. Own code rather than scipy's
+    to find on this budget: on the domed disc of tests/test_solver.py they go 27, 3.8, 0.67,
+    −0.31 ·10⁻³ under ``shell`` (9.3, 0.99, −0.08 ·10⁻³ under ``hinge``), and slow down on stable
+    shapes, the demo's sphere 0.51, 0.35, 0.30); or after ``max_iterations``. Own code rather than scipy's
     ``lobpcg``, which has no early stop and whose dense bookkeeping took 3x the energy
     evaluations' time on a 1.4k-vertex sphere.
 
