@@ -354,7 +354,7 @@ material: {young: 1.0, poisson: 0.3, thickness: 0.02, pressure: 0.01}
 time: {duration: 1.0, step: 1.0}
 solver: {max_iterations: 7}
 tools:
-  - spot: {name: tip, at: {apex: [0, 0, 1]}, radius: 0.7, kernel: smooth, growth: {d1: 2.5, d2: 2.5, angle: 0}}
+  - spot: {name: tip, at: {apex: [0, 0, 1]}, radius: 0.7, kernel: smooth, growth: {d1: 2.2, d2: 2.2, angle: 0}}
 output: {formats: [ply]}
 """
 
