@@ -14,7 +14,8 @@
 # this is a thick, fleshy blade, not a thin lamina. The paper's half circle through the apex (its
 # ends on both sides) grows a T-shaped crest whose ends hang down (docs/gallery.md).
 # Pressure 0: 0.001 thickens the blade by a fifth, 0.005 by 40 %.
-# Thickness 0.02: at 0.01 the blade comes out creased with a spike at its top end. The curve starts
+# Thickness 0.029 on the shell bending (0.02 on the old hinge form, 3x too stiff in cylindrical
+# bending: 0.02 x 3^(1/3)); at half that the blade came out creased with a spike at its top end. The curve starts
 # 15° off the apex: started on it, the blade's top edge curled into a loop at some headings.
 # Test: the blade lies in the curve's plane, on the +x side, > 2.5x the stem radius long, and
 # < 0.35x as thick as long and < 1.25 stem radii thick.
@@ -23,7 +24,7 @@ seed: 1
 description: A normalised hot curve down one side of a stem tip grows a blade (fig. 2b, leaves).
 
 mesh: {shape: icosphere, radius: 0.3, edge: 0.05}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.029, pressure: 0.0}
 time: {duration: 10.0, step: 0.2, frames: {every: 1.0}}
 
 tools:
