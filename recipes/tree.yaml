@@ -11,6 +11,11 @@
 # (`divergence: 180`), and the first side shoots one twig: three generations of branching. Nothing
 # here is random (divergence fixes every phase), so seeds change only the solver's symmetry-breaking
 # noise. `growcli run recipes/tree.yaml --explain` lists which bud sprouted when.
+# bending: hinge, not the default shell (issue 21), measured at the test size (edge 0.085): on the
+# shell with t = 0.029 (the hinge's cylindrical stiffness) the trunk above the branches thins into a
+# crumpled strand with a flattened tip (last frame stalled, a sliver of 0.8 degrees); t = 0.035
+# also self-intersected (193 pairs); pressure 0.002 kept the strand; pressure 0.008 ends done with
+# 0 intersections but the trunk leans far off vertical and wrinkles. Not yet retuned.
 name: tree
 seed: 4
 description: A trunk that stands and sheds branches in a 137.5-degree spiral, each shedding thinner twigs.
