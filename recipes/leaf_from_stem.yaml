@@ -15,7 +15,10 @@
 # ends on both sides) grows a T-shaped crest whose ends hang down (docs/gallery.md).
 # Pressure 0: 0.001 thickens the blade by a fifth, 0.005 by 40 %.
 # Thickness 0.029 on the shell bending (0.02 on the old hinge form, 3x too stiff in cylindrical
-# bending: 0.02 x 3^(1/3)); at half that the blade came out creased with a spike at its top end. The curve starts
+# bending: 0.02 x 3^(1/3)); at half that the blade came out creased with a spike at its top end.
+# Step 0.1 on the shell: at 0.2 the full-size run (edge 0.05) grew that spike at t = 7-9 (slivers
+# under 1 degree, stalled steps, 9-14 intersecting pairs at t = 0.025, 0.029 and 0.035 alike);
+# at 0.1 every step ends on its energy stop with no intersections. The curve starts
 # 15° off the apex: started on it, the blade's top edge curled into a loop at some headings.
 # Test: the blade lies in the curve's plane, on the +x side, > 2.5x the stem radius long, and
 # < 0.35x as thick as long and < 1.25 stem radii thick.
@@ -25,7 +28,7 @@ description: A normalised hot curve down one side of a stem tip grows a blade (f
 
 mesh: {shape: icosphere, radius: 0.3, edge: 0.05}
 material: {young: 1.0, poisson: 0.3, thickness: 0.029, pressure: 0.0}
-time: {duration: 10.0, step: 0.2, frames: {every: 1.0}}
+time: {duration: 10.0, step: 0.1, frames: {every: 1.0}}
 
 tools:
   - curve:                                   # the stem: an extruding ring at the equator
