@@ -14,6 +14,10 @@
 # degrees. So seeds differ in habit and leaf placement (a fork, tried, made the stem swell under
 # fresh welds: some frames self-intersected). Contact keeps blades and stem apart.
 # `growcli run recipes/plant.yaml --explain` lists the habit and the leaves as they appear.
+# bending: hinge, not the default shell (issue 21), measured at the test size (edge 0.1, step
+# 0.25): on the shell with t = 0.029 (the hinge's cylindrical stiffness) the stem stays short and
+# its apex opens into a funnel (stalled steps, 68 intersecting pairs in the last frame); t = 0.036
+# still ends with 3 intersecting pairs and stalls. Not yet retuned.
 name: plant
 seed: 5
 description: A stem that grows a spiral of thin petioled leaf blades behind its apex, in one of two habits.
