@@ -15,7 +15,8 @@
 # shell with t = 0.029 (the hinge's cylindrical stiffness) the trunk above the branches thins into a
 # crumpled strand with a flattened tip (last frame stalled, a sliver of 0.8 degrees); t = 0.035
 # also self-intersected (193 pairs); pressure 0.002 kept the strand; pressure 0.008 ends done with
-# 0 intersections but the trunk leans far off vertical and wrinkles. Not yet retuned.
+# 0 intersections but the trunk leans far off vertical and wrinkles; half the step (0.075, t = 0.029)
+# stalled on slivers from t = 2.7 and ended with 43 intersecting pairs. Not yet retuned.
 name: tree
 seed: 4
 description: A trunk that stands and sheds branches in a 137.5-degree spiral, each shedding thinner twigs.
