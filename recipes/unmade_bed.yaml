@@ -20,7 +20,7 @@
 # stiffness at t = 0.01) folded the band at y = -0.45 into low waves (it rose 0.013) and t = 0.01
 # self-intersected; t = 0.018 rose every band (0.09-0.14) but with the old weight 2e-4 its
 # overhang stood out (0.10 below the top, not 0.11); t = 0.018 with weight 4e-4 (about the same
-# bending length as before) rises 0.09-0.11 and hangs 0.48 down.
+# bending length as before) rises 0.09-0.11 and hangs 0.47 below the top (these on the current layout).
 # The bands start at t = 0.4, once the sheet has draped (the drape and the first growth in one solve
 # took over 6000 iterations; apart, 1500 + 2000). perturbation: 1e-3 of an edge per step breaks the
 # flat bands' symmetry (at 1e-4 one band of the coarse test mesh stayed flat). (The trials quoted
