@@ -27,7 +27,7 @@ seed: 1
 description: A normalised circular hot curve, spawned at the tip of a stem raised from a triangle, grows a smooth mushroom cap (fig. 2b).
 
 mesh: {shape: triangle, size: 2.0, edge: 0.05}
-material: {young: 1.0, poisson: 0.3, thickness: 0.015, bending: hinge, pressure: 0.005}
+material: {young: 1.0, poisson: 0.3, thickness: 0.015, pressure: 0.005}
 time: {duration: 7.0, step: 0.2, frames: {every: 1.0}}
 constraints:
   - pin: {select: {boundary: {within: 0.05}}}   # the rim: the ground
