@@ -7,7 +7,8 @@
 # Bending: still hinge (issue 21), as no shell variant tried passes the thickness test, which fails on hinge
 # too (waves 4/4/8 at thickness 0.02/0.01/0.005). Shell, test size (mesh.edge = 0.075): as here, 6/6/3 waves and
 # 21/17/0 crossing pairs; with contact, d1 = d2 = 1.18: 4/4/5; with contact, time.step = 0.05: 6/4/6 (the thin
-# sheet ripples on a large saddle whose few z crossings the count sees). Shell at 0.01 needs contact.
+# sheet ripples on a large saddle whose few z crossings the count sees); even with contact the 0.01 sheet
+# crosses itself in some frame (10-11 pairs).
 name: rim_leaf
 seed: 1
 description: A disc grown only at its edge ruffles into waves (fig. 2c).
