@@ -4,11 +4,11 @@
 # "lettuce" rim; Klein, Efrati & Sharon 2007). Thinner sheets (lower bending stiffness) make more,
 # shorter waves: the several wave frequencies of the leaves in fig. 2(c).
 # Test: several waves along the rim (sign changes of z), and more of them when the thickness falls.
-# Bending: still hinge (issue 21), as no shell variant tried passes the thickness test, which fails on hinge
-# too (waves 4/4/8 at thickness 0.02/0.01/0.005). Shell, test size (mesh.edge = 0.075): as here, 6/6/3 waves and
-# 21/17/0 crossing pairs; with contact, d1 = d2 = 1.18: 4/4/5; with contact, time.step = 0.05: 6/4/6 (the thin
-# sheet ripples on a large saddle whose few z crossings the count sees); even with contact the 0.01 sheet
-# crosses itself in some frame (10-11 pairs).
+# Bending: still hinge (issue 21): no shell variant tried passes the thickness test (shell, test size
+# mesh.edge = 0.075: 6/6/3 waves at thickness 0.02/0.01/0.005 and 21/17/0 crossing pairs; with contact,
+# d1 = d2 = 1.18: 4/4/5; with contact, time.step = 0.05: 6/4/6, the thin sheet rippling on a large saddle
+# whose few z crossings the count sees; even with contact the 0.01 sheet crosses itself in some frame).
+# Contact is on: without it the 0.02 sheet's waves pass through each other (63 pairs at the test size).
 name: rim_leaf
 seed: 1
 description: A disc grown only at its edge ruffles into waves (fig. 2c).
@@ -24,5 +24,7 @@ tools:
       name: rim
       region: {boundary: {within: 0.15}}
       growth: {d1: 1.25, d2: 1.25, angle: 0}
+
+contact: {enabled: true}   # the waves of the thicker sheets would otherwise pass through each other
 
 output: {formats: [ply], attributes: [growth, strain], preview: true}

@@ -12,7 +12,11 @@ seed: 1
 description: Anisotropic hot spot whose frame turns as it grows winds a knob into a twist (fig. 2a).
 
 mesh: {shape: icosphere, radius: 1.0, edge: 0.06}
-material: {young: 1.0, poisson: 0.3, thickness: 0.014, bending: shell, pressure: 0.0014}
+# Stays on the hinge bending for now: on the default shell (thickness 0.014, pressure 0.0014, the hinge's
+# cylindrical stiffness) the test-size knob winds the right way, but the full-size run's neck folds through
+# itself in its last two frames (1, then 66-71 intersecting pairs; with contact on, 58), where this one ends
+# done with none.
+material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.001}
 time: {duration: 6.0, step: 0.1, frames: {every: 1.0}}
 
 tools:

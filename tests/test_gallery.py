@@ -348,8 +348,14 @@ def test_rim_leaf_ruffles_with_several_waves(rim_leaves):
 
 
 def test_rim_leaf_has_more_waves_when_thinner(rim_leaves):
+    from growcli.mechanics.contact import count_intersections
+
     waves = [rim_waves(*rim_leaves[th]) for th in (0.02, 0.01, 0.005)]
     assert waves[0] < waves[1] < waves[2], waves
+    # a count is only a shape's when the sheet does not pass through itself (without contact the
+    # 0.02 sheet's waves crossed: 63 pairs)
+    assert [count_intersections(*rim_leaves[th]) for th in (0.02, 0.01, 0.005)] == [0, 0, 0]
+    assert [count_intersections(*rim_leaves[th]) for th in (0.02, 0.01, 0.005)] == [0, 0, 0]
 
 
 def test_tablecloth_top_keeps_its_length_while_the_bottom_grows(tmp_path):
