@@ -6,17 +6,12 @@
 # them (averaging the coefficients would fade it to 1.30 x 1.05 half-way); the rim gains length, the
 # radius does not, and the edge ruffles into waves, like fig. 2(c)'s leaves.
 # Test (tests/test_painting.py): the rim lengthens while the radius stays, and the disc leaves the plane.
-# Bending: hinge, not the default shell, for the test's sake only (issue 21). On shell the test-size run
-# (mesh.edge = 0.08, duration 1) ends done, 0 intersections, rim 1.303, z range 0.65, and its rim's mean
-# distance to the true centre (the vertex furthest from the rim) is 0.92; but the test measures from V[0],
-# which remeshing's renumbering puts on the rim, and that reads 1.13 (1.08 at thickness 0.0144, 1.15 at 0.02),
-# over its 1.02. On hinge V[0] happens to lie inside (0.58 from the axis: 0.885). Switch once the test finds the centre.
 name: painted_rim
 seed: 1
 description: Growth painted at nine points and spread by Laplace interpolation ruffles a disc's rim.
 
 mesh: {shape: disc, radius: 1.0, edge: 0.035}
-material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.01, pressure: 0.0}
 time: {duration: 2.0, step: 0.1, frames: {every: 0.5}}
 solver: {perturbation: 1.0e-4, max_iterations: 3000}   # seeded noise so the flat sheet leaves its unstable
                                   # flat state; the ruffling rim settles slowly (500 ended every step on the cap)

@@ -337,6 +337,9 @@ def test_painted_rim_recipe_lengthens_its_rim_not_its_radius(tmp_path):
     rim = edges[count == 1]
     rim_growth = np.linalg.norm(V[rim[:, 0]] - V[rim[:, 1]], axis=1).sum() / (2 * np.pi)
     assert 1.2 < rim_growth < 1.35  # measured 1.305
-    centre = V[0]  # the disc's centre vertex comes first; nothing grows radially
+    from scipy.spatial import cKDTree
+
+    # the centre: the vertex furthest from the rim (remeshing renumbers vertices, so V[0] is anywhere)
+    centre = V[np.argmax(cKDTree(V[np.unique(rim)]).query(V)[0])]  # nothing grows radially
     assert np.linalg.norm(V[np.unique(rim)] - centre, axis=1).mean() < 1.02  # measured 0.94
     assert np.ptp(V[:, 2]) > 0.2  # measured 0.74
