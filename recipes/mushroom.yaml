@@ -19,12 +19,7 @@
 # surplus buckles the cap into pleats. (At 1.45 the pleats fold so tightly at the test size,
 # mesh.edge = 0.08, that creases pass through themselves within contact's ring exemption: 91
 # intersecting triangle pairs in the last frame at thickness 0.01, 48 at 0.015, 21 at 1.42; at 1.4
-# none, and the thicker sheet keeps the pleats deeper than 0.01 does, RMS twist 0.30 against 0.26.
-# Those figures are from the old hinge bending. On the default shell, softer in cylindrical bending, the
-# pleats fold tighter at 0.015: 23 crossing pairs at t = 7 (also with contact.rings = 2: 12, or stiffness
-# 40: 23); d_tangent 1.38 stays clean but too smooth (twist 0.23); 1.39 is clean but stalls a step.
-# Thickness 0.018 (about 1.44^(1/2) x: part way to the hinge's cylindrical stiffness, which 0.0216
-# would match but there 23 pairs cross) with contact rings 1 ends done, 0 pairs, twist 0.31.)
+# none, and the thicker sheet keeps the pleats deeper than 0.01 does, RMS twist 0.30 against 0.26.)
 # Test: the sheet keeps its three-cornered rim, the stem rises > 3 stem radii from it, the cap is
 # > 1.8x wider than the stem, and far from a surface of revolution (its normals turn around the
 # axis), unlike the normalised cap; no intersecting triangle pairs.
@@ -33,13 +28,15 @@ seed: 1
 description: A circular hot curve with a constant tangential rate, spawned at the tip of a stem raised from a triangle, grows a pleated mushroom cap (fig. 2b).
 
 mesh: {shape: triangle, size: 2.0, edge: 0.05}
-material: {young: 1.0, poisson: 0.3, thickness: 0.018, pressure: 0.005}
+# Bending: still hinge (issue 21). On the default shell at this thickness the pleats fold through each
+# other (23 pairs at t = 7, test size); at thickness 0.018 with contact rings 1 the test size ends done,
+# but the full-size run ends done_with_warnings (3 stalled steps in frame 7) where this one ends done.
+material: {young: 1.0, poisson: 0.3, thickness: 0.015, bending: hinge, pressure: 0.005}
 time: {duration: 7.0, step: 0.2, frames: {every: 1.0}}
 constraints:
   - pin: {select: {boundary: {within: 0.05}}}   # the rim: the ground
 
-contact: {enabled: true, rings: 1}          # the pleats fold against each other: keep them apart, also
-                                             # where a tight crease brings 2-3 rings together
+contact: {enabled: true}                    # the pleats fold against each other: keep them apart
 
 solver: {max_iterations: 2000}                # pleats pressing on each other settle slowly
 
