@@ -206,6 +206,7 @@ def _listed(snapshot: dict[str, bytes], folder: str) -> set[str]:
 @given(ops=st.lists(_OPS, min_size=2, max_size=5))
 @example(ops=[("run",), ("batch",), ("run",), ("run",)])  # the issue's: a batch's files deleted by reruns
 @example(ops=[("run",), ("user", "r/notes.txt"), ("run",), ("run",)])  # a user's notes deleted by a rerun
+@example(ops=[("user", "r/v0000/mine.txt"), ("batch",)])  # a user's file where a batch puts its variant
 def test_no_file_is_lost_without_a_refusal(tmp_path_factory, ops):
     """After each command: a refusal (exit 2) changed nothing; otherwise every file a user wrote
     is there with its bytes, and every other file is still there, except an earlier run's own
@@ -228,7 +229,8 @@ def test_no_file_is_lost_without_a_refusal(tmp_path_factory, ops):
         else:
             code = _run(recipe, out, *(["--resume"] if op[0] == "resume" else []))
         after = _snapshot(out)
-        assert code in (Exit.OK, Exit.USAGE), (ops, n, code)
+        # a batch whose variant folder holds a user's file refuses that variant and says some failed
+        assert code in (Exit.OK, Exit.USAGE) or (op[0] == "batch" and code == Exit.SOME_FAILED), (ops, n, code)
         if code == Exit.USAGE:
             assert after == before, (ops, n)
             continue
