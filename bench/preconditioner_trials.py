@@ -46,6 +46,7 @@ import scipy.sparse as sp  # noqa: E402
 
 from growcli import cholesky, growth  # noqa: E402
 from growcli.mechanics import solver  # noqa: E402
+from growcli.mechanics import bending  # noqa: E402
 from growcli.mechanics.bending import hinge_angle_gradients  # noqa: E402
 from growcli.mechanics.objective import Material, Objective  # noqa: E402
 from growcli.mesh import vertex_normals  # noqa: E402
@@ -77,7 +78,7 @@ def gauss_newton(obj: Objective, V: np.ndarray, dirs: np.ndarray) -> sp.csr_matr
     rows = [E[:, 0], E[:, 1], E[:, 0], E[:, 1]]
     cols = [E[:, 0], E[:, 1], E[:, 1], E[:, 0]]
     vals = [w * cp * cp, w * cq * cq, w * cp * cq, w * cp * cq]
-    H4 = obj.bending.hinges
+    H4 = bending.hinge_table(obj.topo)[0]
     if len(H4) and obj.bending.form == "hinge":
         _, grad = hinge_angle_gradients(V, H4)
         gam = np.einsum("hkj,hkj->hk", grad, dirs[H4])  # (h, 4)
@@ -186,7 +187,7 @@ def block_gauss_newton(obj: Objective, V: np.ndarray) -> sp.csr_matrix:
     add(E[:, 1], E[:, 1], Bs)
     add(E[:, 0], E[:, 1], -Bs)
     add(E[:, 1], E[:, 0], -Bs)
-    H4 = obj.bending.hinges
+    H4 = bending.hinge_table(obj.topo)[0]
     if len(H4) and obj.bending.form == "hinge":
         _, g = hinge_angle_gradients(V, H4)
         k = obj.bending.weight[:, None, None]

@@ -31,7 +31,7 @@ import numba as nb
 import numpy as np
 
 from ..mesh import Topology
-from . import bending, membrane
+from . import membrane
 
 
 @dataclass(frozen=True)
@@ -46,9 +46,6 @@ class ShellParams:
         Per-face quadratic forms of ``d = q − q̄``.
     rest_b : (m, 3) float64
         ``q̄``: the rest second fundamental form on the face's rest edges.
-    hinges : (h, 4) int64
-        The interior edges as :func:`growcli.mechanics.bending.hinge_table` lists them (the
-        solver's flatness test reads them off whichever form it is given).
     """
 
     F: np.ndarray
@@ -56,7 +53,6 @@ class ShellParams:
     EF: np.ndarray
     K: np.ndarray
     rest_b: np.ndarray
-    hinges: np.ndarray
 
 
 def isotropic_rest_b(topo: Topology, rest_len: np.ndarray, rest_H: np.ndarray) -> np.ndarray:
@@ -84,8 +80,7 @@ def prepare(topo: Topology, rest_len: np.ndarray, rest_b: np.ndarray, young: flo
     return ShellParams(F=mem.F, FE=np.ascontiguousarray(topo.FE, dtype=np.int64),
                        EF=np.ascontiguousarray(topo.EF, dtype=np.int64),
                        K=np.ascontiguousarray(mem.K * (thickness**2 / 3.0)),
-                       rest_b=np.ascontiguousarray(rest_b, dtype=np.float64),
-                       hinges=bending.hinge_table(topo)[0])
+                       rest_b=np.ascontiguousarray(rest_b, dtype=np.float64))
 
 
 @nb.njit(cache=True, fastmath={"contract", "arcp"}, error_model="numpy")
