@@ -160,14 +160,21 @@ def _print_diagnostics(err) -> None:
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from growcli.recipe import RecipeError, load_recipe
+    from growcli.recipe import RecipeError, load_recipe, setup_diagnostic
+    from growcli.run import SetupError, check_setup
 
     bad = False
     for path in args.recipes:
         try:
-            load_recipe(path, args.overrides)
+            recipe = load_recipe(path, args.overrides)
         except RecipeError as e:
             _print_diagnostics(e)
+            bad = True
+            continue
+        try:  # what `growcli run` checks before its first step too: the scene the recipe sets up
+            check_setup(recipe)
+        except SetupError as e:
+            print(setup_diagnostic(recipe, str(e)), file=sys.stderr)
             bad = True
         else:
             print(f"OK {path}")

@@ -31,6 +31,7 @@ import sys
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -49,6 +50,9 @@ from .pivot import pivot_offset
 from .signals import Interrupted, Signals, StopRequests, exit_code, interrupt_behind
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
+
+if TYPE_CHECKING:
+    from .tools import ToolSet
 
 CHECKPOINT = runfolder.CHECKPOINT
 
@@ -374,10 +378,33 @@ def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progr
         raise SetupError(str(e)) from None
 
 
-def _run_owned(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, written: list[Path],
-               signals: Signals | None) -> int:
+def set_up(recipe: rc.Recipe, cfg: EngineConfig) -> tuple[Surface, ToolSet]:
+    """The scene before the first step: the initial mesh, its tools and constraints, each checked
+    against it. Every refusal here is a :class:`SetupError`; ``growcli validate`` runs this too, so
+    it refuses whatever ``growcli run`` would refuse before its first step."""
     from .tools import ToolSet
 
+    surf = initial_surface(recipe)
+    try:
+        tools, surf = ToolSet.from_recipe(recipe, surf)
+    except (ValueError, NotImplementedError) as e:
+        raise SetupError(str(e)) from e
+    surf = apply_constraints(recipe, surf)
+    check_colliders_clear(cfg.colliders, surf.V)
+    try:  # a mesh file's size is known only now
+        _check_ring_budget(len(surf.V), cfg, recipe.limits)
+    except RunFailed as e:
+        raise SetupError(f"contact.rings: {e}") from None
+    return surf, tools
+
+
+def check_setup(recipe: rc.Recipe) -> None:
+    """Refuse (:class:`SetupError`) what :func:`set_up` refuses, writing nothing: ``growcli validate``."""
+    set_up(recipe, engine_config(recipe))
+
+
+def _run_owned(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, written: list[Path],
+               signals: Signals | None) -> int:
     cfg = engine_config(recipe)
     t = recipe.time
     frame_steps = t.frame_steps()
@@ -390,17 +417,7 @@ def _run_owned(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Pro
             recipe, out_dir, manifest_path)
         progress.event("resume", step=start, of=t.n_steps)
     else:
-        surf = initial_surface(recipe)
-        try:
-            tools, surf = ToolSet.from_recipe(recipe, surf)
-        except (ValueError, NotImplementedError) as e:
-            raise SetupError(str(e)) from e
-        surf = apply_constraints(recipe, surf)
-        check_colliders_clear(cfg.colliders, surf.V)
-        try:  # a mesh file's size is known only now
-            _check_ring_budget(len(surf.V), cfg, recipe.limits)
-        except RunFailed as e:
-            raise SetupError(f"contact.rings: {e}") from None
+        surf, tools = set_up(recipe, cfg)
         rng = np.random.default_rng(recipe.seed)
         start = 0
         since = _Totals()

@@ -69,6 +69,48 @@ def test_run_refuses_each_bad_recipe_at_its_line(path, refused):
     assert r["peak_kib"] - r["base_kib"] < PEAK_MIB * 1024, (r["peak_kib"], r["base_kib"])
 
 
+def test_validate_refuses_every_corpus_recipe_that_run_refuses(refused, capsys):
+    out, results = refused
+    for path in CORPUS:
+        if results[path]["code"] == Exit.USAGE and not (out / path.stem).exists():  # refused before a step
+            assert main(["validate", str(path)]) == Exit.USAGE, path
+    assert "OK" not in capsys.readouterr().out
+
+
+# Recipes that load (the schema holds them) but that `growcli run` refuses while it sets the scene
+# up, before its first step; `growcli validate` must refuse them too, at the field's line:
+# (name, the tools or other lines after SPHERE's mesh and time, line:col or "-", the message's words).
+SETUP_REFUSED = [
+    ("rigid_intensity", "tools:\n  - surface: {name: r, region: {all: true}, rigid: true,\n      intensity: 0.5}\n",
+     "6:18: tools.0.surface.intensity", "a partial intensity on a rigid surface is not supported yet"),
+    ("rigid_activation", "tools:\n  - surface: {name: r, region: {all: true}, rigid: true,\n"
+     "      activation: {start: 0.1}}\n", "6:7: tools.0.surface.activation", "an activation curve on a rigid surface"),
+    ("rigid_window", "tools:\n  - surface: {name: r, region: {all: true}, rigid: true, time_offset: 1.0}\n",
+     "5:71: tools.0.surface.time_offset", "a time window (time_offset, pace) on a rigid surface"),
+    ("vertex_out_of_range", "tools:\n  - spot: {name: s, at: {vertex: 99999}, radius: 0.5, growth: {d1: 1.5, d2: 1.5}}\n",
+     "5:34: tools.0.spot.at.vertex", "vertex 99999 does not exist"),
+    ("circle_too_large", "tools:\n  - curve: {name: c, around: {apex: [0, 0, 1], distance: 9.0}, radius: 0.2,\n"
+     "      d_normal: 1.5}\n", "5:58: tools.0.curve.around.distance", "no geodesic circle of radius 9"),
+    ("inside_a_collider", "colliders:\n  - sphere: {center: [0, 0, 1], radius: 0.3}\n",
+     "5:5: colliders.0.sphere", "vertices of the initial mesh start inside it"),
+]
+
+
+@pytest.mark.parametrize("name, lines, where, words", SETUP_REFUSED, ids=[c[0] for c in SETUP_REFUSED])
+def test_validate_refuses_what_run_refuses_at_setup(tmp_path, capsys, name, lines, where, words):
+    head = "\n".join(SPHERE.splitlines()[:3]) + "\n"
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(head + lines)
+    assert main(["run", str(path), "-o", str(tmp_path / "o"), "--quiet"]) == Exit.USAGE
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and words in err, err
+    assert not (tmp_path / "o").exists()  # refused before the first step: nothing made
+    assert main(["validate", str(path)]) == Exit.USAGE
+    out, err = capsys.readouterr()
+    assert "OK" not in out and "Traceback" not in err, err
+    assert err.startswith(f"{path}:{where}: ") and words in err, err
+
+
 # Numbers given on the command line are held to the same ranges, reported under the override.
 OVERRIDES = [
     ("material.pressure=1e308", "material.pressure: got the number 1e+308 (expected a pressure in"),

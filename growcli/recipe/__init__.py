@@ -38,6 +38,7 @@ from .loading import (  # noqa: F401
     RecipeFamily,
     load_family,
     load_recipe,
+    setup_diagnostic,
 )
 from .reference import (  # noqa: F401
     describe_tools,

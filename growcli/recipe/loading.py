@@ -110,6 +110,28 @@ def _load(path: Path, raw: bytes, overrides: Sequence[str], seed: int | None) ->
     return recipe
 
 
+def setup_diagnostic(recipe: Recipe, message: str) -> Diagnostic:
+    """A refusal of the scene set-up (``tools.0.surface.intensity: ...``, :func:`growcli.run.set_up`)
+    as a diagnostic at the line of the field it names, read again from the recipe's file and
+    overrides; at the file alone when the message names no field of it."""
+    label = str(recipe.source)
+    head, sep, rest = message.partition(": ")
+    path = tuple(int(k) if k.isdigit() else k for k in head.split("."))
+    tree = None
+    if sep and recipe.source is not None and head and " " not in head:
+        try:
+            tree, _ = _parse(_read(recipe.source), label)
+        except (OSError, RecipeError):  # the file changed or went since it was read
+            tree = None
+    if tree is not None:
+        for text in recipe.overrides:
+            _apply_override(tree, text)
+    if tree is None or tree.at(path[:1]) is None:
+        return Diagnostic(label, None, None, "", message)
+    p = tree.pos(path)  # the field, or the nearest enclosing one the recipe writes (a default is not written)
+    return Diagnostic(p.file, p.line, p.col, head, rest)
+
+
 class RecipeFamily:
     """A recipe and its sweep, as ``growcli batch`` reads them: :func:`load_family`."""
 
