@@ -460,7 +460,7 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
                 raise RunFailed(str(e)) from e
             try:
                 surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1, stiffness=tools.stiffness(surf),
-                                 dK=dK)
+                                 dK=dK, ties=tools.ties)
                 records = tools.apply_events(surf, t0, t1, rng)
             except _NUMERICAL as e:
                 raise _diverged(k, t.n_steps, t1, e) from e

@@ -7,6 +7,7 @@ the growth field its tools produce.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -15,7 +16,7 @@ from . import growth
 from .mechanics import bending, shell
 from .mechanics.objective import Material, Objective
 from .mechanics.solver import SolverOptions, SolveReport, solve
-from .fields import BIRTH, LEAF, attach_field
+from .fields import BIRTH
 from .mesh import edge_lengths, vertex_normals
 from .surface import Surface
 
@@ -96,20 +97,24 @@ class StepReport:
                 "seconds": self.seconds, "substeps": self.substeps, "cuts": self.cuts}
 
 
-def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | None = None) -> Objective:
+#: What joins pairs of vertices for self-contact to leave alone: called on the surface about to be
+#: solved, it returns ``(k, 2) int64`` vertex pairs, or None for none (the caller's scene owns the
+#: pairs: :meth:`growcli.tools.ToolSet.ties` welds a blade's base row to its stem).
+Ties = Callable[[Surface], "np.ndarray | None"]
+
+
+def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | None = None,
+                    ties: Ties | None = None) -> Objective:
     """The energy of ``surf``'s current reference state under ``cfg``; ``stiffness : (n,)``
-    multiplies ``young`` per vertex (None: 1 everywhere)."""
+    multiplies ``young`` per vertex (None: 1 everywhere); ``ties`` gives the vertex pairs
+    self-contact exempts (:data:`Ties`)."""
     contact = None
     if cfg.contact is not None:
         from .mechanics.contact import SelfContact
 
         m = cfg.material
         k = cfg.contact.stiffness * m.young * m.thickness / float(surf.rest_len.mean())
-        links = None
-        if LEAF in surf.fields:  # blades are welded to their stem at their base rows
-            from .tools.leaves import weld_links
-
-            links = weld_links(surf.V, surf.fields[LEAF], surf.fields.get(attach_field("pin")))
+        links = None if ties is None else ties(surf)
         contact = SelfContact(surf.F, len(surf.V), cfg.contact.distance, k, rings=cfg.contact.rings, links=links)
     face_stiff = None if stiffness is None else stiffness[surf.F].mean(axis=1)
     return Objective(surf.topo, surf.rest_len, surf.rest_H, cfg.material, attachments=surf.attachments(),
@@ -118,9 +123,9 @@ def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | No
 
 
 def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = None,
-          stiffness: np.ndarray | None = None) -> tuple[Surface, SolveReport]:
+          stiffness: np.ndarray | None = None, ties: Ties | None = None) -> tuple[Surface, SolveReport]:
     """Solve for the equilibrium shape of ``surf``'s reference state (no growth, no remeshing)."""
-    obj = build_objective(surf, cfg, stiffness)
+    obj = build_objective(surf, cfg, stiffness, ties)
     V, report = solve(obj, surf.V, cfg.solver, rng)
     if cfg.colliders:
         from .mechanics.colliders import project_out
@@ -131,7 +136,8 @@ def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = No
 
 def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.random.Generator,
          step_index: int = 0, time_end: float | None = None,
-         stiffness: np.ndarray | None = None, dK: np.ndarray | None = None) -> tuple[Surface, StepReport]:
+         stiffness: np.ndarray | None = None, dK: np.ndarray | None = None,
+         ties: Ties | None = None) -> tuple[Surface, StepReport]:
     """One growth step: (grow -> perturb -> solve) per growth sub-step -> plasticity -> remesh.
 
     The step is first solved whole. If its solve ends on the iteration cap, the step is redone from
@@ -168,6 +174,8 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     dK : (n, 3, 3) float64, optional
         Rate of the rest second fundamental form (the tools' ``bend``, :func:`growcli.growth.grow_rest_form`),
         per unit time; the rest mean curvature takes its half tangent trace. None: 0.
+    ties : Ties, optional
+        The vertex pairs self-contact exempts, asked of each solved surface (None: none).
 
     Returns
     -------
@@ -176,14 +184,14 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     t0 = time.perf_counter()
     topo = surf.topo
     start = rng.bit_generator.state
-    grown, reports = _grow_and_solve(surf, logM, dt, 1, cfg, rng, stiffness, dK)
+    grown, reports = _grow_and_solve(surf, logM, dt, 1, cfg, rng, stiffness, dK, ties)
     spent = list(reports)
     cuts = 0
     if reports[-1].stop == "max_iterations" and cfg.max_cuts:
         after_whole = rng.bit_generator.state
         for cuts in range(1, cfg.max_cuts + 1):
             rng.bit_generator.state = start
-            trial, tried = _grow_and_solve(surf, logM, dt, 2**cuts, cfg, rng, stiffness, dK, until_capped=True)
+            trial, tried = _grow_and_solve(surf, logM, dt, 2**cuts, cfg, rng, stiffness, dK, ties, until_capped=True)
             spent += tried
             if tried[-1].stop != "max_iterations":
                 grown, reports = trial, tried
@@ -215,7 +223,7 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
 
 
 def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfig, rng, stiffness,
-                    dK, until_capped: bool = False) -> tuple[Surface, list[SolveReport]]:
+                    dK, ties, until_capped: bool = False) -> tuple[Surface, list[SolveReport]]:
     """``surf`` grown over ``dt`` in ``parts`` equal sub-steps, each perturbed and solved; with
     ``until_capped``, abandoned after the first sub-step whose solve caps (the last report says so)."""
     grown = surf
@@ -233,7 +241,7 @@ def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfi
             V = growth.perturb(V, vertex_normals(V, grown.F), cfg.perturbation * float(rest_len.mean()), rng)
             V[locked] = grown.V[locked]
         grown = grown.with_(V=V, rest_len=rest_len, rest_H=rest_H, rest_b=rest_b, fields=dict(grown.fields))
-        grown, rep = relax(grown, cfg, rng, stiffness)
+        grown, rep = relax(grown, cfg, rng, stiffness, ties)
         reports.append(rep)
         if until_capped and rep.stop == "max_iterations":
             break

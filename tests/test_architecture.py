@@ -106,5 +106,5 @@ def test_tool_kinds_match_between_schema_and_engine():
     from growcli import recipe as rc
     from growcli.tools import KINDS
 
-    assert [k.name for k in KINDS] == list(rc.TOOL_KINDS)
+    assert [k.name for k in KINDS if k.listed] == list(rc.TOOL_KINDS)
     assert len({k.state_key for k in KINDS}) == len(KINDS)

@@ -34,6 +34,14 @@ def point_normals(V: np.ndarray, F: np.ndarray, face: np.ndarray, bary: np.ndarr
     return N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
 
 
+def point_frame(surface: Surface, anchor: int, VN: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(position (3,), unit normal (3,))`` of the surface point ``anchor``, normals from ``VN : (n, 3)``."""
+    f, b = surface.anchor_face[anchor], surface.anchor_bary[anchor]
+    P = b @ surface.V[surface.F[f]]
+    n = b @ VN[surface.F[f]]
+    return P, n / max(np.linalg.norm(n), 1e-300)
+
+
 def not_supported(where: str, what: str):
     raise NotImplementedError(f"{where}: {what} not supported yet")
 
@@ -129,14 +137,35 @@ class GrowthContext:
 
 
 class ToolKind(ABC):
-    """One kind of growth tool. Subclasses set ``name`` and ``state_key`` and implement the four methods."""
+    """One kind of growth tool. Subclasses set ``name`` and ``state_key`` and implement the four
+    abstract methods; the other hooks are optional contributions (none by default)."""
 
     name: ClassVar[str]  # the recipe key (``spot``) and the prefix of error paths
     state_key: ClassVar[str]  # the key of its live tools in the checkpoint state (``spots``)
     needs_frame: ClassVar[bool] = False  # its tools read the painted frame ``frame_dir``
+    #: the events that may target its tools by name; ``stop``/``start`` set the live tool's ``enabled``,
+    #: which its :meth:`contribute` and other hooks must honour
+    events: ClassVar[tuple[str, ...]] = ("stop", "start")
+    listed: ClassVar[bool] = True  # its tools are entries of a recipe's ``tools:`` (blades are not: rules make them)
 
     def check(self, spec: Any, where: str) -> None:
         """Refuse a recipe tool this kind cannot run (``NotImplementedError`` with its path)."""
+
+    def before_step(self, tools: Any, live: list, surface: Surface) -> None:
+        """Move what its tools hold onto the surface about to grow (anchors, attached vertices), in place."""
+
+    def finish(self, tools: Any, live: list, ctx: GrowthContext) -> None:
+        """Change ``ctx.logM`` / ``ctx.dK`` in place after every kind has contributed and the rigid
+        masks have cancelled growth (a part that grows by its own rule only)."""
+
+    def stiffness(self, tools: Any, live: list, surface: Surface) -> np.ndarray | None:
+        """``(n,)`` multiplier of Young's modulus its tools ask for (``None``: 1 everywhere); the
+        kinds' multipliers are multiplied."""
+        return None
+
+    def ties(self, tools: Any, live: list, surface: Surface) -> np.ndarray | None:
+        """``(k, 2) int64`` vertex pairs its tools join, that self-contact must not push apart (``None``: none)."""
+        return None
 
     @abstractmethod
     def setup(self, index: int, body: Any, where: str, ctx: SetupContext) -> Any:

@@ -25,13 +25,18 @@ Functions here are pure (arrays in, arrays out) except :func:`attach_blade`, whi
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from .. import growth
 from ..fields import FRAME_DIR, LEAF, attach_field
-from ..mesh import build_topology, edge_lengths
+from ..mesh import build_topology, edge_lengths, vertex_normals
+from .base import GrowthContext, SetupContext, ToolKind, point_frame
 
-__all__ = ["LEAF", "blade_mesh", "blade_frame", "attach_blade", "follow", "seat", "weld_links", "blade_extents"]
+__all__ = ["LEAF", "LeafKind", "LiveLeaf", "blade_mesh", "blade_frame", "attach_blade", "follow", "seat", "weld_links",
+           "blade_extents", "spawn"]
 
 PIN = attach_field("pin")  # a blade's base row is held like a pinned constraint
 _TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade without slivers
@@ -298,76 +303,101 @@ def blade_extents(P: np.ndarray) -> tuple[float, float, float]:
 # The live side: called by growcli.tools.ToolSet every step and by growcli.rules on a `leaf` firing
 
 
-def _point_frame(surface, anchor: int, VN: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(position, unit normal)`` of the surface point ``anchor``."""
-    f, b = surface.anchor_face[anchor], surface.anchor_bary[anchor]
-    P = b @ surface.V[surface.F[f]]
-    n = b @ VN[surface.F[f]]
-    return P, n / max(np.linalg.norm(n), 1e-300)
+@dataclass
+class LiveLeaf:
+    """A blade a rule spawned (:func:`spawn`): ``id`` its ``leaf_id``, ``spot`` and ``base`` the spot
+    and production that made it, ``anchor`` its stem anchor, ``gap`` its base's height off the stem,
+    ``growth`` its isotropic rate from ``start`` for ``duration`` (None: no end)."""
+
+    id: int
+    name: str
+    spot: str
+    base: str
+    anchor: int
+    gap: float
+    growth: float
+    start: float
+    duration: float | None
+    enabled: bool = True
 
 
-def before_step(tools, surface) -> None:
-    """Re-anchor ``track: true`` spots on their tips (:mod:`growcli.tools.apex`) and move every blade onto
-    its stem anchor (:func:`follow`). Mutates ``surface`` (anchors, positions) in place."""
-    from . import apex
-    from ..mesh import vertex_areas, vertex_normals
+class LeafKind(ToolKind):
+    """Blades: no recipe ``tools:`` entry (rules spawn them), so no events target them; they hold
+    their base rows on the stem (:meth:`before_step`), grow by their own rate only (:meth:`finish`)
+    and are welded to the stem for self-contact (:meth:`ties`)."""
 
-    tracked = [s for s in tools.spots if s.enabled and tools.spot_spec(s).track]
-    if not tracked and not tools.leaves:
-        return
-    V, F = surface.V, surface.F
-    VN = vertex_normals(V, F)
-    blade = np.rint(surface.fields.get(LEAF, np.zeros(len(V)))) > 0
-    if tracked:
-        area = vertex_areas(V, F)
-        face, bary = surface.anchor_face.copy(), surface.anchor_bary.copy()
-        for s in tracked:
-            P, _ = _point_frame(surface, s.anchor, VN)
-            v = apex.tip_vertex(V, VN, area, P, tools.spot_spec(s).radius, blade)
-            rows, cols = np.nonzero(F == v)
-            face[s.anchor] = rows[0]
-            bary[s.anchor] = np.eye(3)[cols[0]]
-        surface.anchor_face, surface.anchor_bary = face, bary
-    if tools.leaves:
+    name = "leaf"
+    state_key = "leaves"
+    events = ()
+    listed = False
+
+    def setup(self, index: int, body: Any, where: str, ctx: SetupContext) -> LiveLeaf:
+        raise ValueError(f"{where}: blades are made by a rules' leaf production, not listed as tools")
+
+    def contribute(self, tools, live: list[LiveLeaf], ctx: GrowthContext) -> None:
+        """Nothing: a blade's growth replaces the others' in :meth:`finish`."""
+
+    def before_step(self, tools, live: list[LiveLeaf], surface) -> None:
+        """Move every blade onto its stem anchor (:func:`follow`) and seat its base row the gap off
+        the stem (:func:`seat`), in place."""
+        if not live:
+            return
+        V, F = surface.V, surface.F
+        VN = vertex_normals(V, F)
+        blade = np.rint(surface.fields.get(LEAF, np.zeros(len(V)))) > 0
         targets = []
-        for lf in tools.leaves:
-            P, n = _point_frame(surface, lf["anchor"], VN)
-            targets.append(P + lf["gap"] * n)
+        for lf in live:
+            P, n = point_frame(surface, lf.anchor, VN)
+            targets.append(P + lf.gap * n)
         pinned = surface.fields.get(PIN, np.zeros(len(V), dtype=bool))
         lid = surface.fields[LEAF]
         stemF = F[~blade[F].any(axis=1)]
-        out = follow(V, lid, pinned, [lf["id"] for lf in tools.leaves], np.array(targets), surface.topo.E,
-                     surface.rest_len)
+        out = follow(V, lid, pinned, [lf.id for lf in live], np.array(targets), surface.topo.E, surface.rest_len)
         # every blade's base row in one query (one k-d tree of the stem per step, not one per blade)
         gap = np.zeros(len(V))
-        for lf in tools.leaves:
-            gap[pinned & (np.rint(lid) == lf["id"])] = lf["gap"]
+        for lf in live:
+            gap[pinned & (np.rint(lid) == lf.id)] = lf.gap
         base = np.flatnonzero(pinned & (np.rint(lid) > 0))
         out[base] = seat(out[base], V, stemF, VN, gap[base])
         surface.V = out
 
+    def finish(self, tools, live: list[LiveLeaf], ctx: GrowthContext) -> None:
+        """Every blade vertex grows by its blade's isotropic rate over ``[t, t + dt]`` (0 outside its
+        window ``[start, start + duration)``, or when stopped) and does not bend. The base row does not
+        grow: a stalk stays narrow where it meets the stem (a wide straight base row on a curved stem
+        would cut into it between its seated ends)."""
+        if not live:
+            return
+        surface, N, t, dt = ctx.surface, ctx.N, ctx.t, ctx.dt
+        lid = np.rint(surface.fields.get(LEAF, np.zeros(len(N)))).astype(np.int64)
+        on = lid > 0
+        ctx.dK[on] = 0.0
+        if not on.any():
+            return
+        ctx.logM[on] = 0.0
+        base = np.asarray(surface.fields.get(PIN, np.zeros(len(N), dtype=bool)), dtype=bool)
+        for lf in live:
+            mine = np.flatnonzero((lid == lf.id) & ~base)
+            end = math.inf if lf.duration is None else lf.start + lf.duration
+            share = max(0.0, min(t + dt, end) - max(t, lf.start)) / dt if lf.enabled else 0.0
+            if share > 0 and len(mine):
+                ctx.logM[mine] = share * growth.uniform_log_tensor(N[mine], lf.growth)
 
-def blade_growth(leaves: list[dict], surface, N: np.ndarray, logM: np.ndarray, t: float, dt: float) -> np.ndarray:
-    """``logM`` with every blade vertex's growth replaced by its blade's isotropic rate over
-    ``[t, t + dt]`` (0 outside its window ``[start, start + duration)``). The base row does not
-    grow: a stalk stays narrow where it meets the stem (a wide straight base row on a curved stem
-    would cut into it between its seated ends)."""
-    from .. import growth
+    def ties(self, tools, live: list[LiveLeaf], surface) -> np.ndarray | None:
+        """The welds of every blade's base row to the stem (:func:`weld_links`)."""
+        if LEAF not in surface.fields:
+            return None
+        return weld_links(surface.V, surface.fields[LEAF], surface.fields.get(PIN))
 
-    lid = np.rint(surface.fields.get(LEAF, np.zeros(len(N)))).astype(np.int64)
-    on = lid > 0
-    if not on.any():
-        return logM
-    out = logM.copy()
-    out[on] = 0.0
-    base = np.asarray(surface.fields.get(PIN, np.zeros(len(N), dtype=bool)), dtype=bool)
-    for lf in leaves:
-        mine = np.flatnonzero((lid == lf["id"]) & ~base)
-        end = math.inf if lf["duration"] is None else lf["start"] + lf["duration"]
-        share = max(0.0, min(t + dt, end) - max(t, lf["start"])) / dt
-        if share > 0 and len(mine):
-            out[mine] = share * growth.uniform_log_tensor(N[mine], lf["growth"])
-    return out
+    def state(self, lf: LiveLeaf) -> dict:
+        return {"id": lf.id, "name": lf.name, "spot": lf.spot, "base": lf.base, "anchor": lf.anchor, "gap": lf.gap,
+                "growth": lf.growth, "start": lf.start, "duration": lf.duration,
+                **({} if lf.enabled else {"enabled": False})}
+
+    def restore(self, d: dict, names: set[str]) -> LiveLeaf:
+        return LiveLeaf(int(d["id"]), d["name"], d["spot"], d["base"], int(d["anchor"]), float(d["gap"]),
+                        float(d["growth"]), float(d["start"]), None if d["duration"] is None else float(d["duration"]),
+                        bool(d.get("enabled", True)))
 
 
 _TRIES = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 150.0, -150.0, 180.0)
@@ -400,7 +430,7 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
     V, F = surface.V, surface.F
     VN = vertex_normals(V, F)
     blade = np.rint(surface.fields.get(LEAF, np.zeros(len(V)))) > 0
-    P0, _ = _point_frame(surface, spot.anchor, VN)
+    P0, _ = point_frame(surface, spot.anchor, VN)
     axis = apex.tip_heading(V[~blade], VN[~blade], vertex_areas(V, F)[~blade], P0, tools.spot_spec(spot).radius)
     f0, b0 = surface.anchor_face[spot.anchor], surface.anchor_bary[spot.anchor]
     top = int(F[f0, int(np.argmax(b0))])
@@ -440,11 +470,10 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
     anchor = len(surface.anchor_face)
     surface.anchor_face = np.concatenate([surface.anchor_face, [f]])
     surface.anchor_bary = np.concatenate([surface.anchor_bary, b[None]])
-    leaf_id = 1 + max((lf["id"] for lf in tools.leaves), default=0)
-    k = 1 + sum(1 for lf in tools.leaves if lf["spot"] == spot.name and lf["base"] == spec.name)
+    leaf_id = 1 + max((lf.id for lf in tools.leaves), default=0)
+    k = 1 + sum(1 for lf in tools.leaves if lf.spot == spot.name and lf.base == spec.name)
     name = f"{spot.name}.{spec.name}{k}"
     ids = attach_blade(surface, Vw, Fl, base, leaf_id)
-    tools.leaves.append({"id": leaf_id, "name": name, "spot": spot.name, "base": spec.name, "anchor": anchor,
-                         "gap": float(gap), "growth": float(spec.growth), "start": float(t),
-                         "duration": spec.duration})
+    tools.leaves.append(LiveLeaf(leaf_id, name, spot.name, spec.name, anchor, float(gap), float(spec.growth), float(t),
+                                 spec.duration))
     return {"leaf": name, "vertices": int(len(ids)), "heading": (heading + off) % 360.0}

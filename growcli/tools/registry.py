@@ -10,6 +10,7 @@ from typing import Any
 
 from .base import ToolKind
 from .curves import CurveKind
+from .leaves import LeafKind
 from .spots import SpotKind
 from .surfaces import SurfaceKind
 
@@ -17,6 +18,7 @@ KINDS: tuple[ToolKind, ...] = (
     SpotKind(),
     CurveKind(),
     SurfaceKind(),
+    LeafKind(),
 )
 
 KIND: dict[str, ToolKind] = {k.name: k for k in KINDS}

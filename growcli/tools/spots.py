@@ -19,7 +19,7 @@ from .. import growth
 from .. import recipe as rc
 from ..geodesic import radial_directions
 from ..selectors import selector_point, unit
-from .base import GrowthContext, SetupContext, ToolKind
+from .base import GrowthContext, SetupContext, ToolKind, point_frame
 from .kernels import kernel_weight, mean_intensity
 
 
@@ -48,6 +48,29 @@ class LiveSpot:
 class SpotKind(ToolKind):
     name = "spot"
     state_key = "spots"
+    events = ("stop", "start", "split")
+
+    def before_step(self, tools, live: list[LiveSpot], surface) -> None:
+        """Re-anchor ``track: true`` spots on their tips (:mod:`growcli.tools.apex`), in place."""
+        from . import apex
+        from ..fields import LEAF
+        from ..mesh import vertex_areas, vertex_normals
+
+        tracked = [s for s in live if s.enabled and tools.spot_spec(s).track]
+        if not tracked:
+            return
+        V, F = surface.V, surface.F
+        VN = vertex_normals(V, F)
+        blade = np.rint(surface.fields.get(LEAF, np.zeros(len(V)))) > 0
+        area = vertex_areas(V, F)
+        face, bary = surface.anchor_face.copy(), surface.anchor_bary.copy()
+        for s in tracked:
+            P, _ = point_frame(surface, s.anchor, VN)
+            v = apex.tip_vertex(V, VN, area, P, tools.spot_spec(s).radius, blade)
+            rows, cols = np.nonzero(F == v)
+            face[s.anchor] = rows[0]
+            bary[s.anchor] = np.eye(3)[cols[0]]
+        surface.anchor_face, surface.anchor_bary = face, bary
 
     def setup(self, index: int, body: rc.Spot, where: str, ctx: SetupContext) -> LiveSpot:
         f, b = selector_point(body.at, ctx.V, ctx.F, f"{where}.at")

@@ -34,12 +34,13 @@ import numpy as np
 
 from .. import growth
 from .. import recipe as rc
-from ..fields import FRAME_DIR, GROWTH, LEAF, frame_field
+from ..fields import FRAME_DIR, GROWTH, frame_field
 from ..geodesic import closest_points
 from ..mesh import vertex_normals
 from ..surface import Surface
 from .base import CANDIDATES, GrowthContext, SetupContext, point_normals
 from .curves import LiveCurve, across_vertex_points, around_vertex_points
+from .leaves import LiveLeaf
 from .registry import KIND, KINDS, kind_of
 from .spots import LiveSpot
 from .surfaces import LiveSurface
@@ -59,10 +60,8 @@ class ToolSet:
 
     STATE_VERSION = 1
 
-    def __init__(self, recipe: rc.Recipe, live: dict[str, list], fired: set[int], last: tuple[float, float] | None,
-                 leaves: list[dict] | None = None):
+    def __init__(self, recipe: rc.Recipe, live: dict[str, list], fired: set[int], last: tuple[float, float] | None):
         self.recipe = recipe
-        self.leaves = list(leaves or [])  # blades spawned by rules (growcli/tools/leaves.py), JSON-able
         self.specs = {rc.tool_body(t).name: rc.tool_body(t) for t in recipe.tools}  # name -> recipe tool model
         self.paths = {rc.tool_body(t).name: f"tools.{i}.{rc.tool_kind(t)}" for i, t in enumerate(recipe.tools)}
         self.live = {k.name: list(live.get(k.name, [])) for k in KINDS}
@@ -88,6 +87,11 @@ class ToolSet:
     @property
     def surfaces(self) -> list[LiveSurface]:
         return self.live["surface"]
+
+    @property
+    def leaves(self) -> list[LiveLeaf]:
+        """The blades rules spawned (growcli/tools/leaves.py)."""
+        return self.live["leaf"]
 
     # ---- construction ----------------------------------------------------------------------
 
@@ -152,7 +156,6 @@ class ToolSet:
             **{k.state_key: [k.state(x) for x in self.live[k.name]] for k in KINDS},
             "fired": sorted(self.fired),
             "last": None if self.last is None else [float(self.last[0]), float(self.last[1])],
-            **({"leaves": self.leaves} if self.leaves else {}),
         }
 
     @classmethod
@@ -161,9 +164,9 @@ class ToolSet:
         if state.get("version") != cls.STATE_VERSION:
             raise ValueError(f"tool state version {state.get('version')!r} (expected {cls.STATE_VERSION})")
         names = {rc.tool_body(t).name for t in recipe.tools}
-        live = {k.name: [k.restore(x, names) for x in state[k.state_key]] for k in KINDS}
+        live = {k.name: [k.restore(x, names) for x in state.get(k.state_key, [])] for k in KINDS}
         last = None if state["last"] is None else (float(state["last"][0]), float(state["last"][1]))
-        return cls(recipe, live, {int(i) for i in state["fired"]}, last, state.get("leaves"))
+        return cls(recipe, live, {int(i) for i in state["fired"]}, last)
 
     # ---- growth field ----------------------------------------------------------------------
 
@@ -177,9 +180,8 @@ class ToolSet:
         and stores them back (the frames are carried as the surface turns), and remembers the
         interval for :meth:`fields`.
         """
-        from . import leaves
-
-        leaves.before_step(self, surface)  # tracked apexes onto their tips, blades onto their anchors
+        for kind in KINDS:  # what the tools hold moves with the surface (tracked apexes, blades' bases)
+            kind.before_step(self, self.live[kind.name], surface)
         logM, dK, frames = self._compute(surface, t, dt)
         surface.fields.update(frames)
         self.last = (float(t), float(dt))
@@ -196,7 +198,8 @@ class ToolSet:
         logM = np.zeros((n, 3, 3))
         ctx = GrowthContext(surface, t, dt, N, logM, None, np.zeros(n), np.zeros((n, 3, 3)))
         g = self.recipe.growth
-        if FRAME_DIR in surface.fields or self.surfaces or isinstance(g, rc.TensorGrowth):
+        if (FRAME_DIR in surface.fields or isinstance(g, rc.TensorGrowth)
+                or any(k.needs_frame and self.live[k.name] for k in KINDS)):
             ctx.frame = ctx.painted_frame(FRAME_DIR)
         if isinstance(g, rc.UniformGrowth):
             logM += growth.uniform_log_tensor(N, g.uniform)
@@ -210,11 +213,8 @@ class ToolSet:
         if ctx.rigid.any():
             logM *= (1.0 - ctx.rigid)[:, None, None]
             dK *= (1.0 - ctx.rigid)[:, None, None]
-        if self.leaves:  # a blade grows by its own rate only (growcli/tools/leaves.py), and does not bend
-            from . import leaves
-
-            logM = leaves.blade_growth(self.leaves, surface, N, logM, t, dt)
-            dK[np.rint(surface.fields.get(LEAF, np.zeros(n))) > 0] = 0.0
+        for kind in KINDS:  # parts that grow by their own rule only (blades)
+            kind.finish(self, self.live[kind.name], ctx)
         return logM, dK, ctx.painted_frames()
 
     def fields(self, surface: Surface) -> dict[str, np.ndarray]:
@@ -229,18 +229,33 @@ class ToolSet:
         return {GROWTH: np.exp(np.trace(logM, axis1=1, axis2=2) / 4.0) - 1.0}
 
     def stiffness(self, surface: Surface) -> np.ndarray | None:
-        """``(n,)`` stiffness multiplier, ``Π (1 + mask · (stiffness − 1))`` over enabled surface
-        tools; ``None`` when every multiplier is 1."""
-        return KIND["surface"].stiffness(self, self.surfaces, surface)
+        """``(n,)`` multiplier of Young's modulus, the product of every kind's
+        (:meth:`~growcli.tools.base.ToolKind.stiffness`: the surface tools' ``1 + mask · (stiffness − 1)``);
+        ``None`` when every multiplier is 1."""
+        out = None
+        for kind in KINDS:
+            m = kind.stiffness(self, self.live[kind.name], surface)
+            if m is not None:
+                out = m if out is None else out * m
+        return out
+
+    def ties(self, surface: Surface) -> np.ndarray | None:
+        """``(k, 2) int64`` vertex pairs the tools join (a blade's base row welded to its stem), which
+        self-contact does not push apart: :data:`growcli.simulate.Ties`. ``None``: no kind ties any."""
+        pairs = [p for kind in KINDS if (p := kind.ties(self, self.live[kind.name], surface)) is not None]
+        return None if not pairs else pairs[0] if len(pairs) == 1 else np.concatenate(pairs)
 
     # ---- events ----------------------------------------------------------------------------
 
-    def _find(self, name: str):
-        for group in (self.spots, self.curves, self.surfaces):
-            for item in group:
+    def _find(self, name: str, action: str, where: str):
+        """The live tool named ``name`` of any kind, and that its kind takes event ``action``."""
+        for kind in KINDS:
+            for item in self.live[kind.name]:
                 if item.name == name:
+                    if action not in kind.events:
+                        raise ValueError(f"{where}: a {kind.name} takes no {action} event")
                     return item
-        raise ValueError(f"no tool named {name!r} exists now")
+        raise ValueError(f"{where}: no tool named {name!r} exists now")
 
     def apply_events(self, surface: Surface, t0: float, t1: float, rng: np.random.Generator) -> list[dict]:
         """Fire the events due by ``t1`` (``at <= t1``, up to rounding) not fired yet, in time order.
@@ -264,13 +279,11 @@ class ToolSet:
             self.fired.add(i)
             action = rc.event_action(ev)
             body = getattr(ev, action)
-            item = self._find(body.tool)
+            item = self._find(body.tool, action, f"events.{i}.{action}.tool")
             rec = {"t": float(ev.at), "event": action, "tool": body.tool}
             if action in ("stop", "start"):
                 item.enabled = action == "start"
             elif action == "split":
-                if not isinstance(item, LiveSpot):
-                    raise ValueError(f"events.{i}.split.tool: only spots split, and {body.tool!r} is not one")
                 rec.update(self._split(surface, item, body.into, body.spread, rng, float(ev.at)))
             records.append(rec)
         return records
