@@ -35,11 +35,12 @@ Expressions are evaluated only where the tool's region mask is > 0. There ``d1``
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 import numpy as np
 
 from . import expr
-from . import recipe as rc
+from .schema import sections, tool_parts
 from .fields import UV, distance_field, value_field
 from .growth import tangent_frames
 from .selectors import selector_point
@@ -75,7 +76,7 @@ def material_variables(P: np.ndarray, center, axis, names) -> dict[str, np.ndarr
     return {k: v for k, v in out.items() if k in names}
 
 
-def _env(names, P, spec: rc.Procedural, fields: dict, tool: str, idx: np.ndarray) -> dict[str, np.ndarray]:
+def _env(names, P, spec: tool_parts.Procedural, fields: dict, tool: str, idx: np.ndarray) -> dict[str, np.ndarray]:
     env = material_variables(P[idx], spec.center, spec.axis, names) if names & _POSITIONAL else {}
     if names & {"u", "v"}:
         uv = np.asarray(fields[UV], dtype=np.float64)[idx]
@@ -119,7 +120,7 @@ def _neutral(value: str) -> float:
     return 1.0 if value in _POSITIVE else 0.0
 
 
-def _check_times(time: rc.Time, n: int) -> np.ndarray:
+def _check_times(time: sections.Time, n: int) -> np.ndarray:
     """Step midpoints to try an expression at, for ``n`` vertices: every one, or evenly spaced ones
     (the first and the last among them) within :data:`CHECK_TIMES` and :data:`_BUDGET`."""
     mid = (np.arange(time.n_steps) + 0.5) * time.step
@@ -129,7 +130,7 @@ def _check_times(time: rc.Time, n: int) -> np.ndarray:
     return mid
 
 
-def setup(body: rc.Surface, recipe: rc.Recipe, V: np.ndarray, F: np.ndarray, fields: dict, mask: np.ndarray,
+def setup(body: Any, recipe: Any, V: np.ndarray, F: np.ndarray, fields: dict, mask: np.ndarray,
           where: str) -> dict[str, np.ndarray]:
     """The carried fields a surface tool's ``field`` needs, computed on the initial mesh (module notes).
 
@@ -202,7 +203,7 @@ def setup(body: rc.Surface, recipe: rc.Recipe, V: np.ndarray, F: np.ndarray, fie
     return out
 
 
-def values(body: rc.Surface, seed: int, fields: dict, mask: np.ndarray, t: float, where: str) -> dict[str, np.ndarray]:
+def values(body: Any, seed: int, fields: dict, mask: np.ndarray, t: float, where: str) -> dict[str, np.ndarray]:
     """Per-vertex values ``{value: (n,) float64}`` of every expression of ``body.field`` at time ``t``:
     stored ones read back, time-dependent ones evaluated on the carried material variables where
     ``mask > 0`` (neutral elsewhere).

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import recipe as rc
+from .schema import sections as rc
 from .geodesic import HeatSolver, closest_points
 from .mesh import build_topology
 
@@ -120,7 +120,7 @@ def _mask(region: rc.MaskRegion, V, F, uv, where) -> np.ndarray:
     return sampled(textures.mask_values, region.mask, V, uv, f"{where}.mask")
 
 
-# One line per region type of the schema (recipe.sections._REGIONS).
+# One line per region type of the schema (schema.sections._REGIONS).
 _REGIONS = {
     rc.AllRegion: _all,
     rc.BoundaryRegion: _boundary,

@@ -80,7 +80,8 @@ def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
 def test_the_graph_sees_function_local_imports():
     graph = import_graph()
     assert "growcli.run" in graph["growcli.cli"]  # imported inside a function only
-    assert "growcli.recipe" in graph["growcli.tools.spots"]  # `from .. import recipe as rc`
+    assert "growcli.schema" in graph["growcli.tools.spots"]  # the package `from ..schema.blocks import` runs
+    assert "growcli.rules" in graph["growcli.run"] and "growcli.recipe" in graph["growcli.rules"]
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
 
 
@@ -97,6 +98,17 @@ def test_the_engine_does_not_import_the_recipe():
         assert not any(d.startswith("growcli.recipe") for d in graph[m]), m
 
 
+def test_the_tool_kinds_sit_below_the_recipe():
+    """The recipe's ``tools:`` list is assembled from the kind registry, so the kinds (and what they
+    build their schemas on, growcli/schema/) must not import the recipe back (docs/architecture.md)."""
+    graph = import_graph()
+    below = [m for m in graph if m.startswith(("growcli.tools", "growcli.schema"))
+             or m in ("growcli.selectors", "growcli.procedural")]
+    assert "growcli.tools.registry" in graph["growcli.recipe.tool_schema"]
+    for m in below:
+        assert not any(d.startswith("growcli.recipe") for d in graph[m]), m
+
+
 def test_no_module_is_overgrown():
     long = {m: n for m, p in _modules().items() if (n := len(p.read_text().splitlines())) > MAX_LINES}
     assert not long, long
@@ -106,5 +118,5 @@ def test_tool_kinds_match_between_schema_and_engine():
     from growcli import recipe as rc
     from growcli.tools import KINDS
 
-    assert [k.name for k in KINDS if k.listed] == list(rc.TOOL_KINDS)
+    assert [k.name for k in KINDS if k.schema is not None] == list(rc.TOOL_KINDS)
     assert len({k.state_key for k in KINDS}) == len(KINDS)

@@ -249,7 +249,7 @@ def test_curve_across_an_apex_is_the_half_circle_over_it():
 def test_across_refuses_an_arc_and_closed(tmp_path, capsys):
     import yaml
 
-    # any given arc, 360 too: the rule a rule's `spawn` follows (recipe/tool_schema.ArcOrAcross)
+    # any given arc, 360 too: the rule a rule's `spawn` follows (schema/tool_parts.ArcOrAcross)
     for extra, where in (({"arc": 180}, "around.arc: an arc is a part"), ({"arc": 360}, "around.arc: an arc is a part"),
                          ({"closed": True}, "closed: a curve across")):
         c = {"name": "c", "around": {"apex": [0, 0, 1], "distance": 0.5, "across": True, **({} if "closed" in extra

@@ -18,7 +18,8 @@ from hypothesis import strategies as st
 from pydantic import BaseModel
 
 from growcli import __version__, recipe as R
-from growcli.recipe import blocks as _blocks, schema as _schema, sections as _sections, tool_schema as _tool_schema, yamltree as _yamltree
+from growcli.recipe import schema as _schema
+from growcli.schema import blocks as _blocks, sections as _sections, tool_parts as _tool_parts, yamltree as _yamltree
 from growcli.cli import main, parse_frames_spec
 from growcli.recipe import Diagnostic, Recipe, RecipeError, load_recipe
 
@@ -586,10 +587,16 @@ def test_internal_errors_are_reported_not_raised(fake_engine, monkeypatch, capsy
 # --------------------------------------------------------------------------------------------
 
 
+def _schema_models() -> list[type[BaseModel]]:
+    """Every model of the recipe schema: the building blocks', the recipe's and each tool kind's body."""
+    models = [m for mod in (_blocks, _sections, _tool_parts, _schema) for m in vars(mod).values()
+              if isinstance(m, type) and issubclass(m, BaseModel) and m.__module__ == mod.__name__]
+    return models + [body for _, body in R.TOOL_KINDS.values()]
+
+
 def test_docs_name_every_field():
     docs = (ROOT / "docs" / "recipes.md").read_text()
-    models = [m for mod in (_blocks, _sections, _tool_schema, _schema) for m in vars(mod).values()
-              if isinstance(m, type) and issubclass(m, BaseModel) and m.__module__ == mod.__name__]
+    models = _schema_models()
     missing = sorted({f"{m.__name__}.{f}" for m in models for f in m.model_fields if f"`{f}`" not in docs})
     assert not missing, missing
     for shape in R.SHAPES:
@@ -734,8 +741,7 @@ def test_tools_command_lists_every_field_from_the_schema(capsys):
 def _literal_fields():
     import typing
 
-    models = [m for mod in (_blocks, _sections, _tool_schema, _schema) for m in vars(mod).values()
-              if isinstance(m, type) and issubclass(m, BaseModel) and m.__module__ == mod.__name__]
+    models = _schema_models()
     for m in models:
         for name, f in m.model_fields.items():
             tp = f.annotation

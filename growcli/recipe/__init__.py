@@ -20,7 +20,7 @@ reported path can be pasted into an override. Units and defaults are documented 
 from __future__ import annotations
 
 # The package's public names, so that callers write ``from growcli import recipe as rc``.
-from .blocks import (  # noqa: F401
+from ..schema.blocks import (  # noqa: F401
     MESH_SUFFIXES,
     MIN_LENGTH,
     NAME_PATTERN,
@@ -80,9 +80,10 @@ from .schema import (  # noqa: F401
     StopEvent,
     ToolRef,
     event_action,
+    use_tool_kinds,
     ring_entries,
 )
-from .sections import (  # noqa: F401
+from ..schema.sections import (  # noqa: F401
     MAX_STEPS,
     OPEN_SHAPES,
     SHAPES,
@@ -136,16 +137,12 @@ from .sweeps import (  # noqa: F401
     SWEEP_DISTRIBUTIONS,
     SweepPoint,
 )
-from .tool_schema import (  # noqa: F401
+from ..schema.tool_parts import (  # noqa: F401
     FIELD_VALUES,
     NO_GROWTH,
-    TOOL_KIND_OF_BODY,
-    TOOL_KINDS,
     Activation,
     Around,
     BendTensor,
-    Curve,
-    CurveTool,
     Expression,
     Interpolate,
     Keys,
@@ -153,20 +150,23 @@ from .tool_schema import (  # noqa: F401
     PaintedCurve,
     PaintedPoint,
     Procedural,
-    Spot,
-    SpotTool,
-    Surface,
-    SurfaceTool,
     TexChannel,
     Texture,
     TextureChannel,
     TextureChannels,
-    Tool,
+    ToolBody,
     Window,
+)
+from ..tools.curves import Curve  # noqa: F401
+from ..tools.spots import Spot  # noqa: F401
+from ..tools.surfaces import Surface  # noqa: F401
+from .tool_schema import (  # noqa: F401
+    TOOL_KINDS,
+    Tool,
     tool_body,
     tool_kind,
 )
-from .yamltree import (  # noqa: F401
+from ..schema.yamltree import (  # noqa: F401
     MAX_NESTING,
     MAX_RECIPE_BYTES,
     Diagnostic,

@@ -12,9 +12,13 @@ from pydantic import (
 
 from .messages import did_you_mean
 from .schema import Event, Production, event_action
-from .sections import _STEP_TOL, OPEN_SHAPES, Material, Mesh, Time
-from .tool_schema import TOOL_KINDS, Spot, Tool, Window, tool_body
-from .yamltree import Diagnostic, _Tree
+from ..schema.sections import _STEP_TOL, OPEN_SHAPES, Material, Mesh, Time
+from ..schema.tool_parts import Window
+from ..tools.spots import Spot
+from ..tools import registry
+from . import tool_schema
+from .tool_schema import TOOL_KINDS, tool_body
+from ..schema.yamltree import Diagnostic, _Tree
 
 # --------------------------------------------------------------------------------------------
 # Checks across sections
@@ -75,7 +79,7 @@ def _cross_checks(tree: _Tree, ctx: dict) -> list[Diagnostic]:
             out.append(tree.diag(npath, f"duplicate tool name {name!r} (first used at {where(first[name])})"))
             continue
         first[name], kinds[name] = npath, kind
-        typed = _typed(Tool, entry, ctx)
+        typed = _typed(tool_schema.Tool, entry, ctx)
         if typed is not None:
             typed_tools[name] = tool_body(typed)
             act = typed_tools[name].activation
@@ -109,10 +113,12 @@ def _cross_checks(tree: _Tree, ctx: dict) -> list[Diagnostic]:
                 message = f"unknown tool {name!r} ({did_you_mean(name, alive)}tools at t={ev.at:g}: {known})"
                 out.append(tree.diag(tpath, message))
             continue
-        if action != "split":
+        takes = [k.name for k in registry.KINDS if action in k.events]  # what each kind declares it takes
+        if alive[name] not in takes:  # refused at run time too (ToolSet._find)
+            doers = " and ".join(f"{k}s" for k in takes) or "no tools"
+            out.append(tree.diag(tpath, f"only {doers} can {action}, and {name!r} is a {alive[name]}"))
             continue
-        if alive[name] != "spot":
-            out.append(tree.diag(tpath, f"only spots can split, and {name!r} is a {alive[name]}"))
+        if action != "split":
             continue
         if name in radius and body.spread > radius[name]:
             message = (

@@ -23,7 +23,7 @@ from .sweeps import (
     _sweep_blocks,
     _take_sweep,
 )
-from .yamltree import MAX_RECIPE_BYTES, Diagnostic, RecipeError, _apply_override, _parse, _set, _Tree
+from ..schema.yamltree import MAX_RECIPE_BYTES, Diagnostic, RecipeError, _apply_override, _parse, _set, _Tree
 
 # --------------------------------------------------------------------------------------------
 # Loading

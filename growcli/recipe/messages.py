@@ -15,9 +15,9 @@ from pydantic import (
     ValidationError,
 )
 
-from .blocks import _ONE_OF, _TAGS, NAME_PATTERN, Meaning
+from ..schema.blocks import _ONE_OF, _TAGS, NAME_PATTERN, Meaning
 from .schema import Recipe
-from .yamltree import Diagnostic, _describe, _Tree
+from ..schema.yamltree import Diagnostic, _describe, _Tree
 
 # --------------------------------------------------------------------------------------------
 # Pydantic errors → diagnostics
@@ -77,7 +77,7 @@ def _type_at(loc: Sequence) -> Any:
 
 
 def _meaning_at(loc: Sequence) -> str:
-    """The :class:`~growcli.recipe.blocks.Meaning` of the number at ``loc``, or ''."""
+    """The :class:`~growcli.schema.blocks.Meaning` of the number at ``loc``, or ''."""
     tp = _type_at(loc)
     while get_origin(tp) is Annotated:
         for meta in get_args(tp)[1:]:

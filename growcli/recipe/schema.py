@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, ClassVar, Literal, Union
 
 from pydantic import (
     Discriminator,
@@ -16,7 +16,7 @@ from pydantic import (
     model_validator,
 )
 
-from .blocks import (
+from ..schema.blocks import (
     Angle,
     BoundValue,
     Direction,
@@ -43,7 +43,7 @@ from .blocks import (
     _one_of,
     _tag,
 )
-from .sections import (
+from ..schema.sections import (
     Ball,
     Box,
     Growth,
@@ -57,7 +57,9 @@ from .sections import (
     Time,
     _Primitive,
 )
-from .tool_schema import ArcOrAcross, Normalize, Tool, tool_body
+from ..schema.tool_parts import ArcOrAcross, Normalize
+from . import tool_schema
+from .tool_schema import Tool, tool_body
 
 # --------------------------------------------------------------------------------------------
 # Constraints, colliders, contact, events, limits, output
@@ -161,23 +163,26 @@ class ToolRef(_Model):
 class SplitEvent(_Model):
     at: Instant
     split: Split
+    action: ClassVar[str] = "split"  # the event's key (not a field)
 
 
 class StopEvent(_Model):
     at: Instant
     stop: ToolRef
+    action: ClassVar[str] = "stop"
 
 
 class StartEvent(_Model):
     at: Instant
     start: ToolRef
+    action: ClassVar[str] = "start"
 
 
 Event = _keyed([("split", SplitEvent), ("stop", StopEvent), ("start", StartEvent)], what="event")
 
 
 def event_action(ev: SplitEvent | StopEvent | StartEvent) -> str:
-    return {SplitEvent: "split", StopEvent: "stop", StartEvent: "start"}[type(ev)]
+    return ev.action
 
 
 def ring_entries(n_vertices: int, rings: int) -> int:
@@ -531,3 +536,10 @@ class Recipe(_Model):
         return [tool_body(t).name for t in self.tools]
 
 
+def use_tool_kinds() -> None:
+    """Assemble the ``tools:`` list again from the kind registry, after a kind was registered or
+    removed (:func:`growcli.tools.registry.register`): :data:`~growcli.recipe.tool_schema.TOOL_KINDS`
+    and the ``Recipe.tools`` union."""
+    tool_schema.Tool = tool_schema.assemble()
+    Recipe.model_fields["tools"].annotation = list[tool_schema.Tool]  # type: ignore[name-defined]
+    Recipe.model_rebuild(force=True)

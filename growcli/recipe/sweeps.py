@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .messages import did_you_mean
-from .yamltree import Diagnostic, _describe, _path_str, _set, _Tree
+from ..schema.yamltree import Diagnostic, _describe, _path_str, _set, _Tree
 
 # --------------------------------------------------------------------------------------------
 # Sweeps (``growcli batch``): the ``sweep:`` section

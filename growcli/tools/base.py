@@ -1,12 +1,15 @@
 """The interface every tool kind implements, and the contexts :class:`~growcli.tools.ToolSet` hands it.
 
-A tool kind (spot, curve, surface) is one :class:`ToolKind` subclass in its own module, registered in
-``growcli/tools/registry.py``, plus its schema entry in ``growcli/recipe/tool_schema.py``
-(``TOOL_KINDS``). The kind turns a recipe tool into a *live* tool on the initial surface
-(:meth:`ToolKind.setup`), adds its tools' growth to the log metric of each interval and their
-``bend`` to its rest-curvature rate (:meth:`ToolKind.contribute`), and writes and reads its live tools in the checkpoint state
-(:meth:`ToolKind.state`, :meth:`ToolKind.restore`). Live tools are plain dataclasses with at least
-``name`` and ``enabled``; :mod:`growcli.rules` edits the spots' in place.
+A tool kind (spot, curve, surface, leaf) is one :class:`ToolKind` subclass in its own module, which
+also declares the kind's recipe body model (``schema``, on ``growcli.schema.tool_parts.ToolBody``),
+and one line in ``growcli/tools/registry.py``; the recipe's ``tools:`` list is assembled from the
+registry (``growcli/recipe/tool_schema.py``). The kind turns a recipe tool into a *live* tool on the
+initial surface (:meth:`ToolKind.setup`), adds its tools' growth to the log metric of each interval
+and their ``bend`` to its rest-curvature rate (:meth:`ToolKind.contribute`), and writes and reads its
+live tools in the checkpoint state (:meth:`ToolKind.state`, :meth:`ToolKind.restore`); optionally it
+moves what it holds before a step, overrides growth after the rigid masks, multiplies the stiffness
+and ties vertex pairs for self-contact. Live tools are plain dataclasses with at least ``name`` and
+``enabled``; :mod:`growcli.rules` edits the spots' in place.
 """
 
 from __future__ import annotations
@@ -146,7 +149,9 @@ class ToolKind(ABC):
     #: the events that may target its tools by name; ``stop``/``start`` set the live tool's ``enabled``,
     #: which its :meth:`contribute` and other hooks must honour
     events: ClassVar[tuple[str, ...]] = ("stop", "start")
-    listed: ClassVar[bool] = True  # its tools are entries of a recipe's ``tools:`` (blades are not: rules make them)
+    #: its recipe body model (a ``growcli.schema.tool_parts.ToolBody``), the ``tools:`` entry ``{name: ...}``;
+    #: None for a kind whose tools no recipe lists (blades: rules make them)
+    schema: ClassVar[type | None] = None
 
     def check(self, spec: Any, where: str) -> None:
         """Refuse a recipe tool this kind cannot run (``NotImplementedError`` with its path)."""

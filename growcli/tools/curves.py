@@ -36,8 +36,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from typing import Annotated
+
+from pydantic import Field, model_serializer, model_validator
+
 from .. import growth
-from .. import recipe as rc
+from ..schema.blocks import Kernel, Length, Pace, SignedTime, UnitFloat, _check, _omit_defaults
+from ..schema.sections import Selector
+from ..schema.tool_parts import Around, CurveRates, Normalize, ToolBody
 from ..geodesic import HeatSolver, closest_points
 from ..mesh import build_topology, edge_lengths, vertex_normals
 from ..selectors import apex_vertex, selector_point, vertex_point
@@ -47,7 +53,7 @@ from .kernels import effective_radius, kernel_weight, mean_intensity
 MIN_NORMALIZED_RATE = 1e-3  # floor of a normalised dT (a strongly shrinking, tightly curved curve)
 
 
-def around_points(around: rc.Around, closed: bool, V: np.ndarray, F: np.ndarray,
+def around_points(around: Around, closed: bool, V: np.ndarray, F: np.ndarray,
                   where: str = "around") -> tuple[np.ndarray, np.ndarray]:
     """Control points of an ``around`` curve: on the geodesic circle of radius ``distance``.
 
@@ -331,6 +337,65 @@ def _curve_frame(V, F, face, bary, closed: bool, radius: float, solver: HeatSolv
     return _CurveFrame(idx=idx, dist=d, u=u, tangent=T, kappa=(1 - ff) * kc[kk] + ff * kc[k1])
 
 
+class Curve(ToolBody):
+    """A curve's recipe body (``tools: - curve: {...}``)."""
+
+
+    points: Annotated[list[Selector], Field(min_length=2)] | None = None
+    around: Around | None = None
+    closed: bool | None = None  # default: False for points, arc == 360 for around
+    radius: Length
+    kernel: Kernel = "gaussian"
+    d_tangent: CurveRates = 1.0
+    d_normal: CurveRates = 1.0
+    normalize: Normalize | None = None
+    intensity: Annotated[list[UnitFloat], Field(min_length=1)] | None = None
+    time_offset: Annotated[list[SignedTime], Field(min_length=1)] | None = None
+    pace: Annotated[list[Pace], Field(min_length=1)] | None = None
+    # I(s) over the normalised local time s = (t − t0(u))·pace(u) in [0, 1] (growcli/tools/curves.py)
+    profile: Annotated[list[UnitFloat], Field(min_length=1, max_length=4096)] | None = None
+
+    @property
+    def d_tangent_values(self) -> list[float]:
+        """``d_tangent`` as a 1D texture (one value: a constant)."""
+        return self.d_tangent if isinstance(self.d_tangent, list) else [self.d_tangent]
+
+    @property
+    def d_normal_values(self) -> list[float]:
+        """``d_normal`` as a 1D texture (one value: a constant)."""
+        return self.d_normal if isinstance(self.d_normal, list) else [self.d_normal]
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_defaults(handler(self), self, profile=None, bend=0.0)
+
+    @model_validator(mode="after")
+    def _shape(self):
+        if (self.points is None) == (self.around is None):
+            raise _check("", "a curve needs exactly one of: points, around")
+        if self.profile is not None and self.pace is None:
+            raise _check("profile", "a profile is a function of s = (t − time_offset)·pace: give pace (and time_offset, "
+                         "default 0)")
+        if self.normalize is not None and isinstance(self.d_tangent, list):
+            raise _check("d_tangent", "normalize computes d_tangent from d_normal (remove d_tangent or normalize)")
+        if self.around is not None and self.around.across:
+            if self.closed:
+                raise _check("closed", "a curve across an apex is open (remove closed)")
+            self.closed = False
+        elif self.around is not None:
+            full = self.around.arc == 360
+            if self.closed is not None and self.closed != full:
+                raise _check(
+                    "closed",
+                    f"closed: {str(self.closed).lower()} contradicts around.arc {self.around.arc:g}"
+                    " (an arc closes only at 360; remove closed)",
+                )
+            self.closed = full
+        elif self.closed is None:
+            self.closed = False
+        return self
+
+
 @dataclass
 class LiveCurve:
     name: str
@@ -342,8 +407,9 @@ class LiveCurve:
 class CurveKind(ToolKind):
     name = "curve"
     state_key = "curves"
+    schema = Curve
 
-    def setup(self, index: int, body: rc.Curve, where: str, ctx: SetupContext) -> LiveCurve:
+    def setup(self, index: int, body: Curve, where: str, ctx: SetupContext) -> LiveCurve:
         V, F = ctx.V, ctx.F
         if body.points is not None:
             pts = [selector_point(s, V, F, f"{where}.points.{j}") for j, s in enumerate(body.points)]

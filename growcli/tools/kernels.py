@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .. import recipe as rc
+from ..schema import tool_parts as rc
 
 KERNELS = ("gaussian", "smooth", "linear", "constant")
 _G1 = math.exp(-4.5)  # the gaussian at 3σ

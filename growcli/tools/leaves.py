@@ -329,7 +329,6 @@ class LeafKind(ToolKind):
     name = "leaf"
     state_key = "leaves"
     events = ()
-    listed = False
 
     def setup(self, index: int, body: Any, where: str, ctx: SetupContext) -> LiveLeaf:
         raise ValueError(f"{where}: blades are made by a rules' leaf production, not listed as tools")

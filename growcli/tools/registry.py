@@ -1,7 +1,9 @@
 """The tool kinds, in the order their growth is summed (and their state written).
 
-A new kind is one :class:`~growcli.tools.base.ToolKind` module, its schema entry in
-``growcli/recipe/tool_schema.py`` (``TOOL_KINDS``) and one line here.
+A kind is one :class:`~growcli.tools.base.ToolKind` module declaring its recipe body model
+(``schema``) and its behaviour; a new kind is that module and one line in ``KINDS``. The recipe's
+``tools:`` list, ``growcli tools`` and the cross-section checks are assembled from this registry
+(``growcli/recipe/tool_schema.py``).
 """
 
 from __future__ import annotations
@@ -14,18 +16,40 @@ from .leaves import LeafKind
 from .spots import SpotKind
 from .surfaces import SurfaceKind
 
-KINDS: tuple[ToolKind, ...] = (
+KINDS: list[ToolKind] = [
     SpotKind(),
     CurveKind(),
     SurfaceKind(),
     LeafKind(),
-)
+]
 
 KIND: dict[str, ToolKind] = {k.name: k for k in KINDS}
 
 
-def kind_of(spec: Any) -> ToolKind:
-    """The kind of a recipe tool model (``recipe.Spot`` -> the spot kind)."""
-    from .. import recipe as rc
+def register(kind: ToolKind) -> None:
+    """Add ``kind`` after the others (its growth summed last); then rebuild the recipe schema
+    (``growcli.recipe.use_tool_kinds``)."""
+    if kind.name in KIND:
+        raise ValueError(f"a tool kind named {kind.name!r} is already registered")
+    KINDS.append(kind)
+    KIND[kind.name] = kind
 
-    return KIND[rc.TOOL_KIND_OF_BODY[type(spec)]]
+
+def unregister(name: str) -> None:
+    """Remove the kind ``name`` (a kind a test registered for its own use)."""
+    KINDS.remove(KIND.pop(name))
+
+
+def tool_kind(entry: Any) -> str:
+    """The kind of a recipe ``tools:`` entry: its one key (``spot``)."""
+    return next(iter(type(entry).model_fields))
+
+
+def tool_body(entry: Any) -> Any:
+    """The tool body inside a ``tools:`` entry (its kind's ``schema`` model)."""
+    return getattr(entry, tool_kind(entry))
+
+
+def kind_of(spec: Any) -> ToolKind:
+    """The kind whose ``schema`` a recipe tool body is (a ``Spot`` -> the spot kind)."""
+    return next(k for k in KINDS if type(spec) is k.schema)

@@ -15,12 +15,42 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pydantic import Field, model_serializer, model_validator
+
 from .. import growth
-from .. import recipe as rc
 from ..geodesic import radial_directions
+from ..schema.blocks import Angle, Direction, Kernel, Length, _check, _omit_defaults
+from ..schema.sections import Selector, TensorGrowth
+from ..schema.tool_parts import NO_GROWTH, BendTensor, ToolBody, bends
 from ..selectors import selector_point, unit
 from .base import GrowthContext, SetupContext, ToolKind, point_frame
 from .kernels import kernel_weight, mean_intensity
+
+
+class Spot(ToolBody):
+    """A spot's recipe body (``tools: - spot: {...}``)."""
+
+
+    at: Selector
+    radius: Length
+    kernel: Kernel = "gaussian"
+    growth: TensorGrowth = Field(default_factory=lambda: TensorGrowth(**NO_GROWTH))  # required unless bend
+    twist: Angle = 0.0
+    # None: `angle` from the radial direction (geodesic polar frame); a direction: from that world
+    # direction projected into each tangent plane (a spot that is not symmetric about its anchor)
+    frame: Direction | None = None
+    # re-anchor on the tip before every step (growcli/tools/apex.py): a spot that stays on its branch's apex
+    track: bool = False
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_defaults(handler(self), self, frame=None, track=False, bend=0.0)
+
+    @model_validator(mode="after")
+    def _growth_or_bend(self):
+        if "growth" not in self.model_fields_set and not bends(self.bend):
+            raise _check("growth", "missing required key 'growth' (a spot needs growth, bend or both)")
+        return self
 
 
 @dataclass
@@ -48,6 +78,7 @@ class LiveSpot:
 class SpotKind(ToolKind):
     name = "spot"
     state_key = "spots"
+    schema = Spot
     events = ("stop", "start", "split")
 
     def before_step(self, tools, live: list[LiveSpot], surface) -> None:
@@ -72,7 +103,7 @@ class SpotKind(ToolKind):
             bary[s.anchor] = np.eye(3)[cols[0]]
         surface.anchor_face, surface.anchor_bary = face, bary
 
-    def setup(self, index: int, body: rc.Spot, where: str, ctx: SetupContext) -> LiveSpot:
+    def setup(self, index: int, body: Spot, where: str, ctx: SetupContext) -> LiveSpot:
         f, b = selector_point(body.at, ctx.V, ctx.F, f"{where}.at")
         return LiveSpot(body.name, body.name, ctx.add(f, b)[0], body.enabled, lineage=(index,))
 
@@ -95,7 +126,7 @@ class SpotKind(ToolKind):
                 if len(idx) == 0:
                     continue
                 # an isotropic tensor ignores its frame: skip the gradient (unless a bend tensor reads it)
-                if spec.growth.d1 == spec.growth.d2 and not isinstance(spec.bend, rc.BendTensor):
+                if spec.growth.d1 == spec.growth.d2 and not isinstance(spec.bend, BendTensor):
                     R = np.zeros_like(V)
                 elif spec.frame is None:
                     R = radial_directions(V, F, d)

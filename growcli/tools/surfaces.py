@@ -26,13 +26,69 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pydantic import model_serializer, model_validator
+
 from .. import growth, procedural
-from .. import recipe as rc
+from ..schema.blocks import Direction, Pace, SignedTime, StiffnessRatio, UnitFloat, _check, _omit_defaults
+from ..schema.sections import Region, TensorGrowth
+from ..schema.tool_parts import NO_GROWTH, Interpolate, Procedural, Texture, ToolBody, Window, bends
 from ..fields import FRAME_DIR, UV, frame_field, mask_field, texture_field
 from ..mesh import vertex_normals
 from ..selectors import region_mask, sampled, selector_point
 from .base import GrowthContext, SetupContext, ToolKind, not_supported
 from .kernels import mean_intensity
+
+
+class Surface(ToolBody):
+    """A surface tool's recipe body (``tools: - surface: {...}``)."""
+
+
+    region: Region
+    growth: TensorGrowth | None = None
+    intensity: UnitFloat = 1.0
+    time_offset: SignedTime = 0.0
+    pace: Pace | None = None  # None: no end
+    rigid: bool = False
+    stiffness: StiffnessRatio = 1.0
+    texture: Texture | None = None  # per-vertex values painted from an image (growcli/textures.py)
+    field: Procedural | None = None  # per-vertex values from expressions (growcli/procedural.py)
+    interpolate: Interpolate | None = None  # sparse painted values, spread by Laplace interpolation
+    # None: `angle` from the recipe's +z projected into each tangent plane (growcli.growth.axis_frames,
+    # the default painted frame); a direction: from that one projected instead
+    frame: Direction | None = None
+
+    @model_validator(mode="after")
+    def _growth(self):
+        if self.rigid and self.growth is not None:
+            raise _check("growth", "a rigid surface does not grow (remove growth or rigid)")
+        if self.rigid and self.texture is not None:
+            raise _check("texture", "a rigid surface does not grow (remove texture or rigid)")
+        if self.rigid and self.interpolate is not None:
+            raise _check("interpolate", "a rigid surface does not grow (remove interpolate or rigid)")
+        if self.rigid and self.field is not None:
+            raise _check("field", "a rigid surface does not grow (remove field or rigid)")
+        if self.rigid and bends(self.bend):
+            raise _check("bend", "a rigid surface does not grow (remove bend or rigid)")
+        mapped = () if self.texture is None else self.texture.channels.mapped()
+        spread = () if self.interpolate is None else self.interpolate.painted()
+        both = [k for k in mapped if k in spread]
+        if both:
+            raise _check("interpolate", f"the texture and interpolate both paint {', '.join(both)} (keep one source "
+                         "per value)")
+        computed = () if self.field is None else tuple(self.field.expressions())
+        for k in computed:
+            if k in mapped + spread:
+                source = "the texture" if k in mapped else "interpolate"
+                raise _check(f"field.{k}", f"{source} and field both paint {k} (keep one source per value)")
+        painted = {"d1", "d2"} <= set(mapped + spread + computed)
+        if not self.rigid and self.growth is None and not painted and not bends(self.bend):
+            raise _check("growth", "missing required key 'growth' (a surface that is not rigid needs growth, "
+                         "bend or both)")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_defaults(handler(self), self, texture=None, interpolate=None, field=None, frame=None, bend=0.0)
 
 
 @dataclass
@@ -45,7 +101,7 @@ class LiveSurface:
         return mask_field(self.name)
 
 
-def _texture_fields(body: rc.Surface, V: np.ndarray, uv: np.ndarray | None, where: str) -> dict[str, np.ndarray]:
+def _texture_fields(body: Surface, V: np.ndarray, uv: np.ndarray | None, where: str) -> dict[str, np.ndarray]:
     """The ``tex:<name>:<value>`` fields of a surface tool's texture, sampled on the initial mesh."""
     from .. import textures
 
@@ -55,7 +111,7 @@ def _texture_fields(body: rc.Surface, V: np.ndarray, uv: np.ndarray | None, wher
     return {texture_field(body.name, k): v for k, v in values.items()}
 
 
-def _interpolated_fields(body: rc.Surface, V: np.ndarray, F: np.ndarray, fields: dict, where: str) -> dict:
+def _interpolated_fields(body: Surface, V: np.ndarray, F: np.ndarray, fields: dict, where: str) -> dict:
     """The ``tex:<name>:<value>`` fields of a surface tool's ``interpolate`` (:mod:`growcli.painting`),
     spread on the initial mesh from the nearest vertex of each painted point and the vertices along
     each painted curve (a point wins over a curve at its vertex; curves meeting at a vertex average)."""
@@ -104,12 +160,13 @@ def _interpolated_fields(body: rc.Surface, V: np.ndarray, F: np.ndarray, fields:
 class SurfaceKind(ToolKind):
     name = "surface"
     state_key = "surfaces"
+    schema = Surface
     needs_frame = True
 
-    def check(self, spec: rc.Surface, where: str) -> None:
+    def check(self, spec: Surface, where: str) -> None:
         if spec.rigid:
             # rigidity (growth suppression and stiffness) is a material property for the whole run
-            if not (isinstance(spec.activation, rc.Window) and spec.activation.start == 0
+            if not (isinstance(spec.activation, Window) and spec.activation.start == 0
                     and spec.activation.duration is None):
                 not_supported(f"{where}.activation", "an activation curve on a rigid surface is")
             if spec.time_offset != 0 or spec.pace is not None:
@@ -117,7 +174,7 @@ class SurfaceKind(ToolKind):
             if spec.intensity != 1:
                 not_supported(f"{where}.intensity", "a partial intensity on a rigid surface is")
 
-    def setup(self, index: int, body: rc.Surface, where: str, ctx: SetupContext) -> LiveSurface:
+    def setup(self, index: int, body: Surface, where: str, ctx: SetupContext) -> LiveSurface:
         V, F, fields = ctx.V, ctx.F, ctx.fields
         live = LiveSurface(body.name, body.enabled)
         fields[live.field] = region_mask(body.region, V, F, f"{where}.region",
@@ -159,7 +216,7 @@ class SurfaceKind(ToolKind):
                 pace = spec.pace if window["pace"] is None else np.asarray(window["pace"], float)
                 end = np.inf if pace is None else t0 + 1.0 / pace
                 a = mean_intensity(spec.activation, t, dt, t0, end) * spec.intensity
-            gg = spec.growth or rc.TensorGrowth(**rc.NO_GROWTH)  # none: a bend-only (or painted) surface
+            gg = spec.growth or TensorGrowth(**NO_GROWTH)  # none: a bend-only (or painted) surface
             if spec.texture is None and spec.interpolate is None and spec.field is None:
                 w = mask * a
                 idx = np.flatnonzero(w > 0)

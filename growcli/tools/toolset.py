@@ -32,17 +32,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from typing import Any
+
 from .. import growth
-from .. import recipe as rc
 from ..fields import FRAME_DIR, GROWTH, frame_field
 from ..geodesic import closest_points
 from ..mesh import vertex_normals
+from ..schema.sections import GlobalTensorGrowth, TensorGrowth, UniformGrowth
 from ..surface import Surface
 from .base import CANDIDATES, GrowthContext, SetupContext, point_normals
-from .curves import LiveCurve, across_vertex_points, around_vertex_points
+from .curves import Curve, LiveCurve, across_vertex_points, around_vertex_points
 from .leaves import LiveLeaf
-from .registry import KIND, KINDS, kind_of
-from .spots import LiveSpot
+from .registry import KIND, KINDS, kind_of, tool_body, tool_kind
+from .spots import LiveSpot, Spot
 from .surfaces import LiveSurface
 
 _TOL = 1e-9  # relative tolerance on event times
@@ -60,19 +62,19 @@ class ToolSet:
 
     STATE_VERSION = 1
 
-    def __init__(self, recipe: rc.Recipe, live: dict[str, list], fired: set[int], last: tuple[float, float] | None):
+    def __init__(self, recipe: Any, live: dict[str, list], fired: set[int], last: tuple[float, float] | None):
         self.recipe = recipe
-        self.specs = {rc.tool_body(t).name: rc.tool_body(t) for t in recipe.tools}  # name -> recipe tool model
-        self.paths = {rc.tool_body(t).name: f"tools.{i}.{rc.tool_kind(t)}" for i, t in enumerate(recipe.tools)}
+        self.specs = {tool_body(t).name: tool_body(t) for t in recipe.tools}  # name -> recipe tool model
+        self.paths = {tool_body(t).name: f"tools.{i}.{tool_kind(t)}" for i, t in enumerate(recipe.tools)}
         self.live = {k.name: list(live.get(k.name, [])) for k in KINDS}
-        self._spot_specs: dict[str, rc.Spot] = {}  # cache of spot_spec
+        self._spot_specs: dict[str, Spot] = {}  # cache of spot_spec
         self.fired = set(fired)
         self.last = last
         for name, spec in self.specs.items():
             kind_of(spec).check(spec, self.paths[name])
         for c in self.curves:  # leaves spawned by rules (validated as recipe curves; no recipe path)
             if c.spec is not None:
-                self.specs[c.name] = rc.Curve.model_validate(c.spec)
+                self.specs[c.name] = Curve.model_validate(c.spec)
         # events in firing order: time, then list order
         self._events = sorted(range(len(recipe.events)), key=lambda i: (recipe.events[i].at, i))
 
@@ -96,7 +98,7 @@ class ToolSet:
     # ---- construction ----------------------------------------------------------------------
 
     @classmethod
-    def from_recipe(cls, recipe: rc.Recipe, surface: Surface) -> tuple["ToolSet", Surface]:
+    def from_recipe(cls, recipe: Any, surface: Surface) -> tuple["ToolSet", Surface]:
         """Resolve every tool on the **initial** surface.
 
         Spot and curve anchors are appended to ``surface.anchor_face/anchor_bary`` (after any already
@@ -134,15 +136,15 @@ class ToolSet:
             return ids
 
         ctx = SetupContext(recipe, V, F, fields, add)
-        need_frame = isinstance(recipe.growth, rc.TensorGrowth)
+        need_frame = isinstance(recipe.growth, TensorGrowth)
         for i, entry in enumerate(recipe.tools):
-            kind = KIND[rc.tool_kind(entry)]
-            live[kind.name].append(kind.setup(i, rc.tool_body(entry), f"tools.{i}.{kind.name}", ctx))
+            kind = KIND[tool_kind(entry)]
+            live[kind.name].append(kind.setup(i, tool_body(entry), f"tools.{i}.{kind.name}", ctx))
             need_frame = need_frame or kind.needs_frame
         if need_frame and FRAME_DIR not in fields:
             fields[FRAME_DIR] = growth.axis_frames(vertex_normals(V, F))
         g = recipe.growth
-        if isinstance(g, rc.GlobalTensorGrowth) and g.frame is not None:
+        if isinstance(g, GlobalTensorGrowth) and g.frame is not None:
             fields[frame_field(None)] = growth.axis_frames(vertex_normals(V, F), g.frame)
         out = surface.with_(fields=fields, anchor_face=np.concatenate(faces), anchor_bary=np.concatenate(barys))
         return cls(recipe, live, set(), None), out
@@ -159,11 +161,11 @@ class ToolSet:
         }
 
     @classmethod
-    def restore(cls, recipe: rc.Recipe, state: dict) -> "ToolSet":
+    def restore(cls, recipe: Any, state: dict) -> "ToolSet":
         """The ToolSet :meth:`state` described, for the same recipe (the surface comes from the checkpoint)."""
         if state.get("version") != cls.STATE_VERSION:
             raise ValueError(f"tool state version {state.get('version')!r} (expected {cls.STATE_VERSION})")
-        names = {rc.tool_body(t).name for t in recipe.tools}
+        names = {tool_body(t).name for t in recipe.tools}
         live = {k.name: [k.restore(x, names) for x in state.get(k.state_key, [])] for k in KINDS}
         last = None if state["last"] is None else (float(state["last"][0]), float(state["last"][1]))
         return cls(recipe, live, {int(i) for i in state["fired"]}, last)
@@ -198,13 +200,13 @@ class ToolSet:
         logM = np.zeros((n, 3, 3))
         ctx = GrowthContext(surface, t, dt, N, logM, None, np.zeros(n), np.zeros((n, 3, 3)))
         g = self.recipe.growth
-        if (FRAME_DIR in surface.fields or isinstance(g, rc.TensorGrowth)
+        if (FRAME_DIR in surface.fields or isinstance(g, TensorGrowth)
                 or any(k.needs_frame and self.live[k.name] for k in KINDS)):
             ctx.frame = ctx.painted_frame(FRAME_DIR)
-        if isinstance(g, rc.UniformGrowth):
+        if isinstance(g, UniformGrowth):
             logM += growth.uniform_log_tensor(N, g.uniform)
-        elif isinstance(g, rc.TensorGrowth):
-            own = isinstance(g, rc.GlobalTensorGrowth) and g.frame is not None
+        elif isinstance(g, TensorGrowth):
+            own = isinstance(g, GlobalTensorGrowth) and g.frame is not None
             logM += growth.log_tensor(g.d1, g.d2, np.radians(g.angle),
                                       ctx.painted_frame(frame_field(None)) if own else ctx.frame, N)
         for kind in KINDS:
@@ -277,7 +279,7 @@ class ToolSet:
             if i in self.fired or ev.at > t1 + tol:
                 continue
             self.fired.add(i)
-            action = rc.event_action(ev)
+            action = ev.action
             body = getattr(ev, action)
             item = self._find(body.tool, action, f"events.{i}.{action}.tool")
             rec = {"t": float(ev.at), "event": action, "tool": body.tool}
@@ -330,7 +332,7 @@ class ToolSet:
 
     # ---- rules (growcli/rules.py) ------------------------------------------------------------
 
-    def spot_spec(self, spot: LiveSpot) -> rc.Spot:
+    def spot_spec(self, spot: LiveSpot) -> Spot:
         """The spot parameters ``spot`` grows with: its root's, with ``spot.params`` overriding
         (``growth``, ``radius``, ``twist``: what a rule's ``set`` changes)."""
         if not spot.params:
@@ -339,7 +341,7 @@ class ToolSet:
         spec = self._spot_specs.get(key)
         if spec is None:
             base = self.specs[spot.root].model_dump()
-            spec = self._spot_specs[key] = rc.Spot.model_validate({**base, **spot.params})
+            spec = self._spot_specs[key] = Spot.model_validate({**base, **spot.params})
         return spec
 
     def spot_point(self, surface: Surface, spot: LiveSpot) -> tuple[np.ndarray, np.ndarray]:
@@ -382,7 +384,7 @@ class ToolSet:
         around = {"apex": [float(x) for x in nrm], "distance": float(distance), "heading": float(heading),
                   "plane": plane, "across": bool(across), **({} if across else {"arc": float(arc)})}
         full = {**spec, "name": name, "closed": closed, "around": around}
-        self.specs[name] = rc.Curve.model_validate(full)
+        self.specs[name] = Curve.model_validate(full)
         first = len(surface.anchor_face)
         surface.anchor_face = np.concatenate([surface.anchor_face, faces])
         surface.anchor_bary = np.concatenate([surface.anchor_bary, barys])
