@@ -80,6 +80,7 @@ def _band_radius(V: np.ndarray) -> float:
     return float(np.linalg.norm(V[np.abs(V[:, 2]) < 0.2][:, :2], axis=1).mean())
 
 
+@pytest.mark.e2e  # three runs of a 3-step recipe: left out of make test-fast, as tests/conftest.py's files
 def test_the_kind_runs_stops_on_its_event_and_resumes_byte_identical(ring, tmp_path, monkeypatch):
     p = _write(tmp_path)
     assert main(["run", str(p), "-o", str(tmp_path / "full"), "--quiet"]) == 0

@@ -607,7 +607,9 @@ def test_docs_name_every_field():
 # Property: mutated recipes give 0 or 2, never an exception, and well-formed diagnostics
 # --------------------------------------------------------------------------------------------
 
-BASES = [yaml.safe_load(FULL), yaml.safe_load(DEMO.read_text())]
+# demo's mesh coarser: a mutant that loads is also set up by validate (its mesh built, its tools resolved)
+BASES = [yaml.safe_load(FULL), {**yaml.safe_load(DEMO.read_text()), "mesh": {"shape": "icosphere", "radius": 1.0,
+                                                                          "edge": 0.3}}]
 
 junk = st.recursive(
     st.none() | st.booleans() | st.integers(-10**6, 10**6) | st.floats() | st.text(max_size=8)
@@ -651,8 +653,10 @@ def _mutate(tree, path, op, value, key):
 
 
 def _check_validate(path: Path):
+    from growcli.run import SetupError, check_setup
+
     try:
-        load_recipe(path)
+        recipe = load_recipe(path)
         ok = True
     except RecipeError as e:  # the only exception allowed
         ok = False
@@ -661,6 +665,12 @@ def _check_validate(path: Path):
             assert d.file == str(path) and d.message
             assert d.line is None or (d.line >= 1 and d.col >= 1)
             assert DIAG_LINE.match(str(d)), str(d)
+    if ok:
+        try:  # what run refuses before its first step (a selector past the mesh, ...)
+            check_setup(recipe)
+        except SetupError as e:
+            ok = False
+            assert DIAG_LINE.match(str(R.setup_diagnostic(recipe, str(e)))), str(e)
     assert main(["validate", str(path)]) == (0 if ok else 2)
 
 
@@ -686,7 +696,7 @@ def test_mutated_trees_never_crash(base, data, op, value, key):
 @pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    base=st.sampled_from([FULL, DEMO.read_text()]),
+    base=st.sampled_from([FULL, DEMO.read_text().replace("edge: 0.1}", "edge: 0.3}")]),  # coarse: BASES
     data=st.data(),
     insert=st.lists(st.sampled_from(list("\t :-[]{},'\"#&*!%@`|>?\n0e.\x00é") + ["yes", "  "]), max_size=4).map("".join),
     cut=st.integers(0, 12),

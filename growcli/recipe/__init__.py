@@ -162,7 +162,6 @@ from ..tools.spots import Spot  # noqa: F401
 from ..tools.surfaces import Surface  # noqa: F401
 from .tool_schema import (  # noqa: F401
     TOOL_KINDS,
-    Tool,
     tool_body,
     tool_kind,
 )
