@@ -34,11 +34,9 @@ output: {formats: [ply], attributes: [], preview: false}
 
 @pytest.fixture
 def ring():
-    registry.register(RingKind())  # the one registry line
-    rc.use_tool_kinds()
+    registry.register(RingKind())  # the one registry line (it rebuilds the recipe schema)
     yield
     registry.unregister("ring")
-    rc.use_tool_kinds()
 
 
 def _write(tmp_path, text=RING, name="r.yaml"):

@@ -314,10 +314,12 @@ def test_cli_reports_painting_errors_with_line_and_column(tmp_path, capsys, tool
 def test_cli_reports_setup_errors_of_painted_points(tmp_path, capsys):
     p = write_recipe(tmp_path, "      region: {all: true}\n      interpolate: {points: [{at: {vertex: 0}, intensity: 1},"
                                " {at: {vertex: 0}, intensity: 0}]}\n      growth: {d1: 1.2, d2: 1.2}\n")
-    assert main(["validate", str(p)]) == 0
-    capsys.readouterr()
+    words = "tools.0.surface.interpolate.points.1.at: lands on vertex 0, like points.0"
+    assert main(["validate", str(p)]) == 2  # validate sets the scene up as run does (docs/recipes.md)
+    err = capsys.readouterr().err
+    assert err.startswith(f"{p}:") and words in err, err
     assert main(["run", str(p), "-o", str(tmp_path / "out"), "--quiet"]) == 2
-    assert "tools.0.surface.interpolate.points.1.at: lands on vertex 0, like points.0" in capsys.readouterr().err
+    assert words in capsys.readouterr().err
 
 
 def test_painted_rim_recipe_lengthens_its_rim_not_its_radius(tmp_path):

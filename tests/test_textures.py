@@ -272,8 +272,9 @@ def test_cli_reports_bad_textures_with_line_and_column(tmp_path, capsys):
     assert f"{p}:9:23: tools.0.surface.texture.file: texture file not found: {tmp_path.resolve() / 'nope.png'}" in err
     left_half_image(tmp_path / "left.png")
     p = write_recipe(tmp_path, "{file: left.png, projection: uv, channels: {intensity: r}}")
-    assert main(["validate", str(p)]) == 0
-    capsys.readouterr()
+    assert main(["validate", str(p)]) == 2  # validate sets the scene up as run does: the mesh has no UVs
+    err = capsys.readouterr().err
+    assert f"{p}:9:" in err and "tools.0.surface.texture.projection: the mesh has no UV" in err, err
     assert main(["run", str(p), "-o", str(tmp_path / "out")]) == 2
     assert "tools.0.surface.texture.projection: the mesh has no UV" in capsys.readouterr().err
 

@@ -58,6 +58,7 @@ from ..schema.sections import (
     _Primitive,
 )
 from ..schema.tool_parts import ArcOrAcross, Normalize
+from ..tools import registry
 from . import tool_schema
 from .tool_schema import Tool, tool_body
 
@@ -537,9 +538,11 @@ class Recipe(_Model):
 
 
 def use_tool_kinds() -> None:
-    """Assemble the ``tools:`` list again from the kind registry, after a kind was registered or
-    removed (:func:`growcli.tools.registry.register`): :data:`~growcli.recipe.tool_schema.TOOL_KINDS`
-    and the ``Recipe.tools`` union."""
+    """Assemble the ``tools:`` list again from the kind registry (:data:`~growcli.recipe.tool_schema.TOOL_KINDS`
+    and the ``Recipe.tools`` union); :func:`growcli.tools.registry.register` calls it."""
     tool_schema.Tool = tool_schema.assemble()
     Recipe.model_fields["tools"].annotation = list[tool_schema.Tool]  # type: ignore[name-defined]
     Recipe.model_rebuild(force=True)
+
+
+registry.on_change(use_tool_kinds)

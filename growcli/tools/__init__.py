@@ -1,8 +1,9 @@
 """Growth tools (paper §4; docs/model.md): a recipe's ``growth``, ``tools`` and ``events`` as a growth field.
 
 :class:`ToolSet` (:mod:`.toolset`) sums the log metric of every tool kind of the registry
-(:mod:`.registry`): spots (:mod:`.spots`), curves (:mod:`.curves`) and surface tools
-(:mod:`.surfaces`), each a :class:`~.base.ToolKind`. Kernels and activation curves are in
+(:mod:`.registry`): spots (:mod:`.spots`), curves (:mod:`.curves`), surface tools
+(:mod:`.surfaces`) and the blades rules spawn (:mod:`.leaves`), each a :class:`~.base.ToolKind`
+declaring its recipe body model beside its behaviour. Kernels and activation curves are in
 :mod:`.kernels`; selectors and regions in :mod:`growcli.selectors`. The recipe side of every field is
 documented in docs/recipes.md.
 """

@@ -8,6 +8,7 @@ A kind is one :class:`~growcli.tools.base.ToolKind` module declaring its recipe 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from .base import ToolKind
@@ -25,19 +26,32 @@ KINDS: list[ToolKind] = [
 
 KIND: dict[str, ToolKind] = {k.name: k for k in KINDS}
 
+# What is assembled from the registry and must be again when it changes: the recipe's ``tools:``
+# list (growcli/recipe/schema.py adds ``use_tool_kinds`` here; the registry cannot import the recipe).
+_ASSEMBLED: list[Callable[[], None]] = []
+
+
+def on_change(rebuild: Callable[[], None]) -> None:
+    """Call ``rebuild`` after every :func:`register` and :func:`unregister`."""
+    _ASSEMBLED.append(rebuild)
+
 
 def register(kind: ToolKind) -> None:
-    """Add ``kind`` after the others (its growth summed last); then rebuild the recipe schema
-    (``growcli.recipe.use_tool_kinds``)."""
+    """Add ``kind`` after the others (its growth summed last) and rebuild what is assembled from
+    the registry (the recipe schema): a kind a test defines registers with this one line."""
     if kind.name in KIND:
         raise ValueError(f"a tool kind named {kind.name!r} is already registered")
     KINDS.append(kind)
     KIND[kind.name] = kind
+    for rebuild in _ASSEMBLED:
+        rebuild()
 
 
 def unregister(name: str) -> None:
-    """Remove the kind ``name`` (a kind a test registered for its own use)."""
+    """Remove the kind ``name`` (a kind a test registered for its own use), and rebuild."""
     KINDS.remove(KIND.pop(name))
+    for rebuild in _ASSEMBLED:
+        rebuild()
 
 
 def tool_kind(entry: Any) -> str:
