@@ -108,3 +108,12 @@ def test_a_kinds_stiffness_is_the_tool_sets(ring, tmp_path):
     k = tools.stiffness(surf)
     band = np.abs(surf.V[:, 2]) <= 0.35
     assert k is not None and np.all(k[band] == 2.0) and np.all(k[~band] == 1.0)
+
+
+def test_a_recipe_with_an_assembled_entry_pickles(ring, tmp_path):
+    """growcli batch hands recipes to worker processes: the entry models built from the registry pickle."""
+    import pickle
+
+    recipe = rc.load_recipe(_write(tmp_path))
+    again = pickle.loads(pickle.dumps(recipe))
+    assert type(again.tools[0]).__name__ == "RingTool" and again.resolved() == recipe.resolved()

@@ -20,12 +20,19 @@ TOOL_KINDS: dict[str, tuple[type[_Model], type[_Model]]] = {}
 
 
 def assemble() -> Any:
-    """Fill :data:`TOOL_KINDS` from the registry (in its order) and return the ``tools:`` entry union."""
+    """Fill :data:`TOOL_KINDS` from the registry (in its order) and return the ``tools:`` entry union.
+
+    Each entry model is also a name of this module (``SpotTool``), so a recipe pickles (growcli
+    batch hands recipes to its worker processes)."""
+    for entry, _ in TOOL_KINDS.values():
+        globals().pop(entry.__name__, None)
     TOOL_KINDS.clear()
     for kind in registry.KINDS:
         if kind.schema is not None:
             body = kind.schema
-            entry = create_model(f"{body.__name__}Tool", __base__=_Model, **{kind.name: (body, ...)})
+            entry = create_model(f"{body.__name__}Tool", __base__=_Model, __module__=__name__,
+                                 **{kind.name: (body, ...)})
+            globals()[entry.__name__] = entry
             TOOL_KINDS[kind.name] = (entry, body)
     return _keyed([(name, entry) for name, (entry, _) in TOOL_KINDS.items()], what="tool")
 
