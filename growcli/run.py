@@ -39,9 +39,6 @@ from . import recipe as rc
 from .exitcodes import Exit
 from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, ORIGIN, UV, attach_field
 from .mechanics import colliders as col
-from .mechanics.foundation import Foundation
-from .mechanics.gravity import Gravity
-from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
 from .mesh import MeshError, OverBudget, edge_lengths
 from .options import RunOptions
@@ -112,11 +109,7 @@ def initial_surface(recipe: rc.Recipe) -> Surface:
 def engine_config(recipe: rc.Recipe) -> EngineConfig:
     """The engine settings a recipe asks for."""
     m, s, r = recipe.material, recipe.solver, recipe.remesh
-    material = Material(young=m.young, poisson=m.poisson, thickness=m.thickness, bending=m.bending,
-                        pressure=m.pressure, pressure_mode=m.pressure_mode, compression_gain=m.compression_pressure,
-                        foundation=None if m.foundation is None else Foundation(
-                            m.foundation.wavelength, tuple(m.foundation.point), tuple(m.foundation.normal)),
-                        gravity=None if m.gravity is None else Gravity(m.gravity.weight, tuple(m.gravity.direction)))
+    material = m.engine()
     solver = SolverOptions(method=s.method, tol=s.tolerance, force_tol=s.force_tolerance,
                            max_iterations=s.max_iterations, substeps=s.substeps)
     remesh = (RemeshOptions(target=r.edge, split_ratio=r.split_ratio, collapse_ratio=r.collapse_ratio, every=r.every)

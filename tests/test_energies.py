@@ -242,8 +242,8 @@ def test_objective_total_gradient_with_every_term():
     rest = edge_lengths(V, topo.E) * 1.1
     H = bending.mean_curvature(V, topo, rest)
     contact = SelfContact(F, len(V), 0.4, 5.0, rings=2)
-    obj = Objective(topo, rest, H, Material(pressure=0.1, compression_gain=0.5, thickness=0.05,
-                                            gravity=Gravity(0.05, (0.0, 0.2, -1.0))),
+    obj = Objective(topo, rest, H, Material(pressure=0.1, compression_pressure=0.5, thickness=0.05,
+                                            blocks={"gravity": Gravity(0.05, (0.0, 0.2, -1.0))}),
                     colliders=(Plane(point=[0, 0, -0.9], normal=[0, 0, 1]), Sphere(center=[0.9, 0, 0], radius=0.2)),
                     contact=contact)
     obj.linearise(V)

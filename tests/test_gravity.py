@@ -33,7 +33,7 @@ def test_a_hanging_strip_stretches_by_its_own_weight():
     L, t, w = 1.0, 0.01, 2e-5
     V, F, topo, rest = strip(L, 0.1, 0.025)
     top = np.flatnonzero(V[:, 0] > L - 1e-9)
-    obj = Objective(topo, rest, np.zeros(len(V)), Material(thickness=t, gravity=Gravity(w, (-1.0, 0.0, 0.0))),
+    obj = Objective(topo, rest, np.zeros(len(V)), Material(thickness=t, blocks={"gravity": Gravity(w, (-1.0, 0.0, 0.0))}),
                     attachments=Attachments.build(len(V), [("pin", top, None)]))
     X, rep = solve(obj, V.copy(), TIGHT)
     assert rep.stop != "max_iterations"
@@ -47,7 +47,7 @@ def cantilever(form: str, t: float, w: float, edge: float = 0.025, poisson: floa
     """A 1 x 0.2 strip clamped at x = 0 (two rows pinned), sagging under its weight along -z."""
     V, F, topo, rest = strip(1.0, 0.2, edge)
     clamp = np.flatnonzero(V[:, 0] < 0.6 * edge)
-    mat = Material(thickness=t, poisson=poisson, bending=form, gravity=Gravity(w))
+    mat = Material(thickness=t, poisson=poisson, bending=form, blocks={"gravity": Gravity(w)})
     obj = Objective(topo, rest, np.zeros(len(V)), mat,
                     attachments=Attachments.build(len(V), [("pin", clamp, None)]))
     X, rep = solve(obj, V.copy(), TIGHT)
@@ -113,7 +113,7 @@ def test_the_weight_grows_with_the_matter_growth_adds():
     V, F, topo, rest = strip(1.0, 0.5, 0.1)
     w = 1e-3
     for s in (1.0, 1.3):
-        obj = Objective(topo, rest * s, np.zeros(len(V)), Material(gravity=Gravity(w, (0, 0, -2))),
+        obj = Objective(topo, rest * s, np.zeros(len(V)), Material(blocks={"gravity": Gravity(w, (0, 0, -2))}),
                         attachments=Attachments.build(len(V), [("pin", [0], None)]))
         G = np.zeros_like(V)
         obj.linearise(V)
@@ -127,7 +127,7 @@ def test_the_weight_grows_with_the_matter_growth_adds():
 
 def test_the_potential_is_measured_from_the_start_of_the_sub_step():
     V, F, topo, rest = strip(1.0, 0.5, 0.1)
-    obj = Objective(topo, rest, np.zeros(len(V)), Material(gravity=Gravity(1e-3)),
+    obj = Objective(topo, rest, np.zeros(len(V)), Material(blocks={"gravity": Gravity(1e-3)}),
                     attachments=Attachments.build(len(V), [("pin", [0], None)]))
     far = V + np.array([0.0, 0.0, 100.0])
     obj.linearise(far)

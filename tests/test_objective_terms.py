@@ -18,7 +18,7 @@ def test_terms_are_named_and_sum_to_the_total():
     topo = build_topology(F, len(V))
     rest = edge_lengths(V, topo.E) * 1.1
     H = bending.mean_curvature(V, topo, rest)
-    obj = Objective(topo, rest, H, Material(pressure=0.1, compression_gain=0.5, thickness=0.05),
+    obj = Objective(topo, rest, H, Material(pressure=0.1, compression_pressure=0.5, thickness=0.05),
                     colliders=(Plane(point=[0, 0, -0.9], normal=[0, 0, 1]),),
                     contact=SelfContact(F, len(V), 0.4, 5.0, rings=2))
     assert [t.name for t in obj.energy_terms] == ["membrane", "bending", "follower", "colliders", "contact"]

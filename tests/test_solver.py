@@ -339,10 +339,10 @@ def test_which_bodies_get_the_drift_limited_first_trial():
     assert not net_load_unpinned(body(sheet))  # internal forces only
     assert not net_load_unpinned(body(ball, pressure=0.01))  # a closed mesh's pressure sums to zero
     assert not net_load_unpinned(body(sheet, pressure=0.01))  # a free sheet's load is balanced
-    assert net_load_unpinned(body(ball, pressure=0.01, compression_gain=1.0))
+    assert net_load_unpinned(body(ball, pressure=0.01, compression_pressure=1.0))
     assert net_load_unpinned(body(sheet, [plane], pressure=0.01))  # held by a plane only: not balanced
-    assert net_load_unpinned(body(sheet, [plane], gravity=Gravity(1e-4)))
-    assert not net_load_unpinned(body(sheet, [pin], gravity=Gravity(1e-4)))  # the pin holds it
+    assert net_load_unpinned(body(sheet, [plane], blocks={"gravity": Gravity(1e-4)}))
+    assert not net_load_unpinned(body(sheet, [pin], blocks={"gravity": Gravity(1e-4)}))  # the pin holds it
     assert not net_load_unpinned(body(sheet, [pin, plane], pressure=0.01))
 
 

@@ -25,6 +25,7 @@ import numba as nb
 import numpy as np
 
 from ..mesh import Topology, rest_triangle_areas
+from .term import EnergyTerm
 
 FORMS = ("hinge", "mean_curvature")
 
@@ -350,3 +351,23 @@ def hinge_energy_numpy(V: np.ndarray, params: BendingParams) -> tuple[float, np.
     np.add.at(G, p, -(1.0 - ta) * ga - (1.0 - tb) * gb)
     np.add.at(G, q, -ta * ga - tb * gb)
     return E, G
+
+
+class BendingTerm(EnergyTerm):
+    """The bending energy of ``Objective.bending``: the shell form (growcli/mechanics/shell.py) or a
+    dihedral-angle form of this module."""
+
+    name = "bending"
+
+    def __init__(self, params):
+        from . import shell
+
+        self.params = params
+        self._energy = shell.energy if isinstance(params, shell.ShellParams) else energy
+
+    @classmethod
+    def build(cls, obj):
+        return cls(obj.bending)
+
+    def energy(self, V, G):
+        return self._energy(V, self.params, G)[0]

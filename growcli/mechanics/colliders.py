@@ -14,12 +14,15 @@ from typing import Sequence
 
 import numpy as np
 
+from .term import EnergyTerm
+
 __all__ = [
     "Collider",
     "Plane",
     "Sphere",
     "Box",
     "Capsule",
+    "CollidersTerm",
     "collider_energy",
     "default_stiffness",
     "project_out",
@@ -394,3 +397,24 @@ def project_out(
         f"{int(max_sweeps)} sweeps (first: vertex {worst} at {out[worst].tolist()}); "
         "the colliders leave no room there"
     )
+
+
+class CollidersTerm(EnergyTerm):
+    """The penalty of ``Objective.colliders`` (:func:`collider_energy`)."""
+
+    name, load = "colliders", True
+
+    def __init__(self, colliders: tuple, stiffness: float):
+        self.colliders, self.stiffness = colliders, stiffness
+
+    @classmethod
+    def build(cls, obj):
+        return cls(obj.colliders, obj.collider_stiffness) if obj.colliders else None
+
+    def energy(self, V, G):
+        Ec, Gc = collider_energy(V, self.colliders, self.stiffness)
+        G += Gc
+        return Ec
+
+    def sums_to_zero(self, obj):
+        return False

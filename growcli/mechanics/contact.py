@@ -17,8 +17,9 @@ import numpy as np
 from numba import njit
 
 from ..mesh import build_topology, vertex_adjacency
+from .term import EnergyTerm
 
-__all__ = ["SelfContact", "count_intersections", "intersecting_face_pairs", "triangles_intersect"]
+__all__ = ["ContactTerm", "SelfContact", "count_intersections", "intersecting_face_pairs", "triangles_intersect"]
 
 # Grid resolution cap per axis; keeps int64 cell keys far from overflow (2**60 cells at most).
 _MAX_CELLS_PER_AXIS = 1 << 20
@@ -667,3 +668,24 @@ def count_intersections(V: np.ndarray, F: np.ndarray) -> int:
     count : int
     """
     return int(len(intersecting_face_pairs(V, F)))
+
+
+class ContactTerm(EnergyTerm):
+    """Self-contact repulsion (:class:`SelfContact`); its candidate pairs follow the shape."""
+
+    name, load, follows_shape = "contact", True, True
+
+    def __init__(self, contact: SelfContact):
+        self.contact = contact
+
+    @classmethod
+    def build(cls, obj):
+        return None if obj.contact is None else cls(obj.contact)
+
+    def linearise(self, V):
+        self.contact.update(V)
+
+    def energy(self, V, G):
+        Ec, Gc = self.contact.energy(V)
+        G += Gc
+        return Ec

@@ -18,11 +18,13 @@ large fraction of it (the wrinkle-to-fold transition of a sheet on a soft bed, a
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Foundation", "stiffness_for_wavelength", "foundation_energy"]
+from .term import EnergyTerm, block_of
+
+__all__ = ["Foundation", "FoundationTerm", "stiffness_for_wavelength", "foundation_energy"]
 
 
 @dataclass(frozen=True)
@@ -39,9 +41,11 @@ class Foundation:
         The plane's normal (normalised on use).
     """
 
-    wavelength: float
-    point: tuple = (0.0, 0.0, 0.0)
-    normal: tuple = (0.0, 0.0, 1.0)
+    # metadata["recipe"]: the recipe's type of the field (growcli/recipe/blocks.py), which the
+    # schema of ``material.foundation`` is built from
+    wavelength: float = field(metadata={"recipe": "Length"})
+    point: tuple = field(default=(0.0, 0.0, 0.0), metadata={"recipe": "Vec3"})
+    normal: tuple = field(default=(0.0, 0.0, 1.0), metadata={"recipe": "Direction"})
 
     def __post_init__(self):
         if not (math.isfinite(self.wavelength) and self.wavelength > 0):
@@ -81,3 +85,28 @@ def foundation_energy(V: np.ndarray, point: np.ndarray, normal: np.ndarray, area
     if G is not None:
         G += (k * area * d)[:, None] * normal[None, :]
     return float(0.5 * k * np.dot(area, d * d)), G
+
+
+class FoundationTerm(EnergyTerm):
+    """The elastic foundation, weighted by the rest vertex areas (recipe block ``material.foundation``)."""
+
+    name = "foundation"
+    block = ("foundation", Foundation)
+
+    def __init__(self, f: Foundation, rigidity: float, area: np.ndarray):
+        self.point = np.asarray(f.point, dtype=np.float64)
+        n = np.asarray(f.normal, dtype=np.float64)
+        self.normal = n / np.linalg.norm(n)
+        self.k = stiffness_for_wavelength(rigidity, f.wavelength)
+        self.area = area
+
+    @classmethod
+    def build(cls, obj):
+        f = block_of(obj, cls)
+        return None if f is None else cls(f, obj.material.rigidity, obj.vertex_area)
+
+    def energy(self, V, G):
+        return foundation_energy(V, self.point, self.normal, self.area, self.k, G)[0]
+
+    def sums_to_zero(self, obj):
+        return False

@@ -19,11 +19,13 @@ refuses a recipe where nothing does.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Gravity", "gravity_energy", "vertex_weights", "unheld_part", "line_blocks"]
+from .term import EnergyTerm, block_of
+
+__all__ = ["Gravity", "GravityTerm", "gravity_energy", "vertex_weights", "unheld_part", "line_blocks"]
 
 
 @dataclass(frozen=True)
@@ -38,8 +40,10 @@ class Gravity:
         The direction it pulls in (normalised on use).
     """
 
-    weight: float
-    direction: tuple[float, float, float] = (0.0, 0.0, -1.0)
+    # metadata["recipe"]: the recipe's type of the field (growcli/recipe/blocks.py), which the
+    # schema of ``material.gravity`` is built from
+    weight: float = field(metadata={"recipe": "PositivePressure"})
+    direction: tuple[float, float, float] = field(default=(0.0, 0.0, -1.0), metadata={"recipe": "Direction"})
 
     def __post_init__(self):
         if not (math.isfinite(self.weight) and self.weight > 0):
@@ -117,3 +121,31 @@ def line_blocks(direction) -> list[np.ndarray]:
     a = np.cross(d, np.eye(3)[int(np.argmin(np.abs(d)))])
     a /= np.linalg.norm(a)
     return [a, np.cross(d, a)]
+
+
+class GravityTerm(EnergyTerm):
+    """The weight, measured from the shape the sub-step starts from (recipe block ``material.gravity``).
+
+    Its :meth:`linearise` only moves the linear potential's zero (module notes): the force does not
+    follow the shape, so it asks for no sub-steps."""
+
+    name, load = "gravity", True
+    block = ("gravity", Gravity)
+
+    def __init__(self, g: Gravity, area: np.ndarray):
+        self.force = vertex_weights(area, g)
+        self.X0 = np.zeros_like(self.force)  # the world origin until the first linearise
+
+    @classmethod
+    def build(cls, obj):
+        g = block_of(obj, cls)
+        return None if g is None else cls(g, obj.vertex_area)
+
+    def linearise(self, V):
+        self.X0 = V.copy()
+
+    def energy(self, V, G):
+        return gravity_energy(V, self.X0, self.force, G)[0]
+
+    def sums_to_zero(self, obj):
+        return False

@@ -14,6 +14,7 @@ import numba as nb
 import numpy as np
 
 from ..mesh import MIN_REST_SLACK, clamp_rest_triangles
+from .term import EnergyTerm
 
 
 @dataclass(frozen=True)
@@ -244,3 +245,26 @@ def strain_energy_density_check(young: float, poisson: float, thickness: float, 
     """St Venant-Kirchhoff density ``λ/2 (tr ε)² + μ tr(ε²)`` for a 2x2 Green strain (test oracle)."""
     lam, mu = lame_plane_stress(young, poisson, thickness)
     return 0.5 * lam * np.trace(eps) ** 2 + mu * np.trace(eps @ eps)
+
+
+class MembraneTerm(EnergyTerm):
+    """The membrane energy of ``Objective.membrane``; the preconditioner's edge weights are its."""
+
+    name = "membrane"
+
+    def __init__(self, params: MembraneParams):
+        self.params = params
+
+    @classmethod
+    def build(cls, obj):
+        return cls(obj.membrane)
+
+    def energy(self, V, G):
+        return energy(V, self.params, G)[0]
+
+    def edge_stiffness(self, obj):
+        """The stiffness along each edge at rest: edge ``e`` of face ``t`` contributes
+        ``4 K_t[i,i] l̄_i²``, the Hessian of ``½ K s²`` along the edge."""
+        mp = self.params
+        w_face = 4.0 * np.einsum("tii->ti", mp.K) * mp.rest_sq  # (m, 3), per edge opposite each corner
+        return np.maximum(np.bincount(obj.topo.FE.ravel(), w_face.ravel(), len(obj.topo.E)), 0.0)

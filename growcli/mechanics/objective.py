@@ -1,26 +1,26 @@
 """The total energy of a surface against its reference state, as the solver sees it.
 
 ``E = E_membrane + E_bending + E_pressure (+ colliders + self-contact)``, with attachments applied
-as projections of the gradient. Each term is an :class:`EnergyTerm` (a name, its energy adding its
-gradient, an optional :meth:`EnergyTerm.linearise`); :attr:`Objective.energy_terms` lists those a
-surface needs. Everything that depends only on the rest state is prepared once in the constructor;
+as projections of the gradient. Each term is a :class:`growcli.mechanics.term.EnergyTerm` listed in
+:data:`growcli.mechanics.registry.TERMS`; :attr:`Objective.energy_terms` holds those a surface has. Everything that depends only on the rest state is prepared once in the constructor;
 :meth:`Objective.linearise` refreshes what follows the shape between sub-steps (the follower load,
 the contact candidate pairs).
 """
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..mesh import Topology, rest_triangle_areas, scatter_faces
-from . import bending, membrane, pressure, shell
-from .colliders import collider_energy, default_stiffness
-from .foundation import Foundation, foundation_energy, stiffness_for_wavelength
-from .gravity import Gravity, gravity_energy, vertex_weights
+from . import bending, membrane, pressure, registry, shell
+from .colliders import default_stiffness
 from .constraints import Attachments
+from .pressure import FollowerTerm
+from .term import EnergyTerm
 
 PRESSURE_MODES = ("follower", "volume")
 #: bending forms: the shell on fundamental forms (:mod:`.shell`, the default) and the dihedral-angle
@@ -47,12 +47,11 @@ class Material:
     pressure_mode : str
         ``"follower"`` (per-vertex normal load re-linearised per sub-step) or ``"volume"``
         (``−p·Volume``, closed meshes only).
-    compression_gain : float
+    compression_pressure : float
         Extra follower pressure per unit in-plane compression (steers the fold side).
-    foundation : Foundation or None
-        An elastic foundation whose stiffness selects the wrinkle wavelength (:mod:`.foundation`).
-    gravity : Gravity or None
-        A weight load per unit rest area (:mod:`.gravity`).
+    blocks : mapping of str to dataclass
+        The terms' recipe blocks by key (:func:`.registry.blocks`): ``foundation``
+        (:class:`.foundation.Foundation`), ``gravity`` (:class:`.gravity.Gravity`), ...
     """
 
     young: float = 1.0
@@ -61,9 +60,8 @@ class Material:
     bending: str = "shell"
     pressure: float = 0.0
     pressure_mode: str = "follower"
-    compression_gain: float = 0.0
-    foundation: Foundation | None = None
-    gravity: Gravity | None = None
+    compression_pressure: float = 0.0
+    blocks: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def rigidity(self) -> float:
@@ -81,130 +79,11 @@ class Material:
             raise ValueError(f"bending must be one of {', '.join(BENDING_FORMS)}")
         if self.pressure_mode not in PRESSURE_MODES:
             raise ValueError(f"pressure_mode must be one of {', '.join(PRESSURE_MODES)}")
-
-
-class EnergyTerm(ABC):
-    """One term of the energy. ``load`` terms are summed apart, into ``Objective.terms()['loads']``:
-    the elastic terms' sum plus the loads' sum is the order the total is rounded in."""
-
-    name: str = ""
-    load: bool = False
-
-    @abstractmethod
-    def energy(self, V: np.ndarray, G: np.ndarray | None) -> float:
-        """The term's energy at ``V : (n, 3)``; adds its gradient into ``G : (n, 3)`` when given
-        (load terms are always given one)."""
-
-    def linearise(self, V: np.ndarray) -> None:  # most terms do not follow the shape: nothing to do
-        """Freeze what follows the shape at ``V``, the start of a solver sub-step."""
-
-
-class _Membrane(EnergyTerm):
-    name = "membrane"
-
-    def __init__(self, params: membrane.MembraneParams):
-        self.params = params
-
-    def energy(self, V, G):
-        return membrane.energy(V, self.params, G)[0]
-
-
-class _Bending(EnergyTerm):
-    name = "bending"
-
-    def __init__(self, params: bending.BendingParams | shell.ShellParams):
-        self.params = params
-        self._energy = shell.energy if isinstance(params, shell.ShellParams) else bending.energy
-
-    def energy(self, V, G):
-        return self._energy(V, self.params, G)[0]
-
-
-class _Follower(EnergyTerm):
-    """The follower pressure, re-linearised per sub-step (:func:`pressure.follower_load`)."""
-
-    name, load = "follower", True
-
-    def __init__(self, obj: Objective):
-        self.obj = obj
-        self.follower: pressure.FollowerLoad | None = None
-
-    def linearise(self, V):
-        o, m = self.obj, self.obj.material
-        self.follower = pressure.follower_load(V, o.topo.F, m.pressure, m.compression_gain, o.topo.E, o.rest_len,
-                                               balanced=o.free_sheet)
-
-    def energy(self, V, G):
-        return 0.0 if self.follower is None else pressure.follower_energy(V, self.follower, G)[0]
-
-
-class _Volume(EnergyTerm):
-    name, load = "volume", True
-
-    def __init__(self, F: np.ndarray, p: float):
-        self.F, self.p = F, p
-
-    def energy(self, V, G):
-        return pressure.volume_energy(V, self.F, self.p, G)[0]
-
-
-class _Colliders(EnergyTerm):
-    name, load = "colliders", True
-
-    def __init__(self, colliders: tuple, stiffness: float):
-        self.colliders, self.stiffness = colliders, stiffness
-
-    def energy(self, V, G):
-        Ec, Gc = collider_energy(V, self.colliders, self.stiffness)
-        G += Gc
-        return Ec
-
-
-class _Foundation(EnergyTerm):
-    """The elastic foundation (:mod:`.foundation`), weighted by the rest vertex areas."""
-
-    name = "foundation"
-
-    def __init__(self, f: Foundation, rigidity: float, area: np.ndarray):
-        self.point = np.asarray(f.point, dtype=np.float64)
-        n = np.asarray(f.normal, dtype=np.float64)
-        self.normal = n / np.linalg.norm(n)
-        self.k = stiffness_for_wavelength(rigidity, f.wavelength)
-        self.area = area
-
-    def energy(self, V, G):
-        return foundation_energy(V, self.point, self.normal, self.area, self.k, G)[0]
-
-
-class _Gravity(EnergyTerm):
-    """The weight (:mod:`.gravity`), measured from the shape the sub-step starts from."""
-
-    name, load = "gravity", True
-
-    def __init__(self, g: Gravity, area: np.ndarray):
-        self.force = vertex_weights(area, g)
-        self.X0 = np.zeros_like(self.force)  # the world origin until the first linearise
-
-    def linearise(self, V):
-        self.X0 = V.copy()
-
-    def energy(self, V, G):
-        return gravity_energy(V, self.X0, self.force, G)[0]
-
-
-class _Contact(EnergyTerm):
-    name, load = "contact", True
-
-    def __init__(self, contact):
-        self.contact = contact
-
-    def linearise(self, V):
-        self.contact.update(V)
-
-    def energy(self, V, G):
-        Ec, Gc = self.contact.energy(V)
-        G += Gc
-        return Ec
+        known = registry.blocks()
+        for key, value in self.blocks.items():
+            if key not in known or not isinstance(value, known[key]):
+                raise ValueError(f"material block {key!r} must be one of the terms' blocks: "
+                                 + ", ".join(f"{k} ({c.__name__})" for k, c in known.items()))
 
 
 @dataclass
@@ -273,36 +152,47 @@ class Objective:
         self.energy_floor = 1e-14 * m.young * m.thickness * area
         if self.collider_stiffness is None:
             self.collider_stiffness = default_stiffness(m.young, m.thickness)
-        self._follower = _Follower(self) if self.uses_follower else None
-        vertex_area = scatter_faces(t.F, face_area / 3.0, t.n_vertices)
-        terms: list[EnergyTerm | None] = [
-            _Membrane(self.membrane),
-            _Bending(self.bending),
-            self._follower,
-            _Volume(t.F, m.pressure) if m.pressure_mode == "volume" and m.pressure else None,
-            _Colliders(self.colliders, self.collider_stiffness) if self.colliders else None,
-            None if m.foundation is None else _Foundation(m.foundation, m.rigidity, vertex_area),
-            None if m.gravity is None else _Gravity(m.gravity, vertex_area),
-            _Contact(self.contact) if self.contact is not None else None,
-        ]
+        #: ``(n,)`` a third of each vertex's rest triangles' area (the body loads' weights)
+        self.vertex_area = scatter_faces(t.F, face_area / 3.0, t.n_vertices)
+        built = (term.build(self) for term in registry.TERMS)
         #: the terms of this surface's energy, in the order they are summed
-        self.energy_terms: list[EnergyTerm] = [x for x in terms if x is not None]
+        self.energy_terms: list[EnergyTerm] = [x for x in built if x is not None]
 
     @property
     def follower(self) -> pressure.FollowerLoad | None:
         """The follower load of the last :meth:`linearise` (None before it, or without one)."""
-        return None if self._follower is None else self._follower.follower
+        term = next((x for x in self.energy_terms if isinstance(x, FollowerTerm)), None)
+        return None if term is None else term.follower
+
+    @property
+    def follows_shape(self) -> bool:
+        """Whether a term re-linearises what follows the shape: the solver then takes sub-steps."""
+        return any(term.follows_shape for term in self.energy_terms)
+
+    @property
+    def sums_to_zero(self) -> bool:
+        """Whether every term's forces sum to zero (otherwise something must hold the body)."""
+        return all(term.sums_to_zero(self) for term in self.energy_terms)
+
+    def edge_stiffness(self) -> np.ndarray:
+        """``(k,)`` the terms' constant edge stiffnesses at rest (the preconditioner's Laplacian)."""
+        w = np.zeros(len(self.topo.E))
+        for term in self.energy_terms:
+            extra = term.edge_stiffness(self)
+            if extra is not None:
+                w = w + extra
+        return w
 
     @property
     def free_sheet(self) -> bool:
         """An open mesh that nothing holds: no attachment, no collider (its follower load is balanced)."""
         return (not self.topo.is_closed and not len(self.attachments.vertices) and not self.colliders
-                and self.material.foundation is None)
+                and "foundation" not in self.material.blocks)
 
     @property
     def uses_follower(self) -> bool:
         m = self.material
-        return m.pressure_mode == "follower" and (m.pressure != 0.0 or m.compression_gain != 0.0)
+        return m.pressure_mode == "follower" and (m.pressure != 0.0 or m.compression_pressure != 0.0)
 
     def linearise(self, V: np.ndarray) -> None:
         """Freeze the shape-following parts at ``V : (n, 3)``, the start of a sub-step."""

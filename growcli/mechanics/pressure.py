@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh import edge_lengths, face_normals, scatter_faces
+from .term import EnergyTerm
 
 
 @dataclass(frozen=True)
@@ -79,7 +80,7 @@ def balance(force: np.ndarray, X: np.ndarray, area: np.ndarray) -> np.ndarray:
     return out - a[:, None] * np.cross(omega, r)
 
 
-def follower_load(V: np.ndarray, F: np.ndarray, pressure: float, compression_gain: float = 0.0,
+def follower_load(V: np.ndarray, F: np.ndarray, pressure: float, compression_pressure: float = 0.0,
                   E: np.ndarray | None = None, rest_len: np.ndarray | None = None,
                   balanced: bool = False) -> FollowerLoad:
     """Linearise the follower pressure at ``V``.
@@ -90,14 +91,14 @@ def follower_load(V: np.ndarray, F: np.ndarray, pressure: float, compression_gai
     F : (m, 3) int64
     pressure : float
         Global pressure ``p`` (force per area; positive pushes along the normals).
-    compression_gain : float
+    compression_pressure : float
         ``c``; needs ``E : (k, 2)`` and ``rest_len : (k,)``.
     balanced : bool
         Remove the load's net force and torque (:func:`balance`), for a sheet nothing holds.
     """
     p = np.full(len(V), float(pressure))
-    if compression_gain:
-        p = p + compression_gain * compression(V, E, rest_len)
+    if compression_pressure:
+        p = p + compression_pressure * compression(V, E, rest_len)
     AN = vertex_area_normals(V, F)
     force = p[:, None] * AN
     if balanced:
@@ -124,3 +125,47 @@ def volume_energy(V: np.ndarray, F: np.ndarray, pressure: float, G: np.ndarray |
     np.add.at(G, F[:, 1], s * np.cross(c, a))
     np.add.at(G, F[:, 2], s * np.cross(a, b))
     return -pressure * vol, G
+
+
+class FollowerTerm(EnergyTerm):
+    """The follower pressure, re-linearised per sub-step (:func:`follower_load`)."""
+
+    name, load, follows_shape = "follower", True, True
+
+    def __init__(self, obj):
+        self.obj = obj
+        self.follower: FollowerLoad | None = None
+
+    @classmethod
+    def build(cls, obj):
+        return cls(obj) if obj.uses_follower else None
+
+    def linearise(self, V):
+        o, m = self.obj, self.obj.material
+        self.follower = follower_load(V, o.topo.F, m.pressure, m.compression_pressure, o.topo.E, o.rest_len,
+                                      balanced=o.free_sheet)
+
+    def energy(self, V, G):
+        return 0.0 if self.follower is None else follower_energy(V, self.follower, G)[0]
+
+    def sums_to_zero(self, obj):
+        # a closed mesh's uniform pressure sums to zero, and a free sheet's load is balanced on
+        # purpose; a pressure on an open sheet held by planes or lines, or a compression gain, is not
+        return obj.material.compression_pressure == 0.0 and (obj.topo.is_closed or obj.free_sheet)
+
+
+class VolumeTerm(EnergyTerm):
+    """``−p·Volume`` on a closed mesh (``pressure_mode: volume``)."""
+
+    name, load = "volume", True
+
+    def __init__(self, F: np.ndarray, p: float):
+        self.F, self.p = F, p
+
+    @classmethod
+    def build(cls, obj):
+        m = obj.material
+        return cls(obj.topo.F, m.pressure) if m.pressure_mode == "volume" and m.pressure else None
+
+    def energy(self, V, G):
+        return volume_energy(V, self.F, self.p, G)[0]

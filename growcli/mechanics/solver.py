@@ -112,15 +112,8 @@ def stiffness_matrix(obj: Objective) -> sp.csc_matrix:
     matrix cut iterations ~10x on a buckled disc, but SuperLU took seconds to factor it (fill 26M
     for 30k unknowns) and it misleads the solver at a flat start, where it leaves z soft.
     """
-    A = _laplacian(obj.topo.E, edge_stiffness(obj), obj.topo.n_vertices)
+    A = _laplacian(obj.topo.E, obj.edge_stiffness(), obj.topo.n_vertices)
     return (A + sp.diags(attachment_diagonal(obj, float(A.diagonal().mean()) if A.shape[0] else 1.0))).tocsc()
-
-
-def edge_stiffness(obj: Objective) -> np.ndarray:
-    """``(k,)`` the membrane's stiffness along each edge at rest (the Laplacian's edge weights)."""
-    mp = obj.membrane
-    w_face = 4.0 * np.einsum("tii->ti", mp.K) * mp.rest_sq  # (m, 3), per edge opposite each corner
-    return np.maximum(np.bincount(obj.topo.FE.ravel(), w_face.ravel(), len(obj.topo.E)), 0.0)
 
 
 def attachment_diagonal(obj: Objective, scale: float) -> np.ndarray:
@@ -282,13 +275,10 @@ def _max_sq_norm(G):
 
 
 def net_load_unpinned(obj: Objective) -> bool:
-    """Whether the energy has terms whose forces need not sum to zero while no pin holds the body's
-    translation in the preconditioner: a weight, colliders, a foundation, or a follower load that is
-    not balanced (a closed mesh's uniform pressure sums to zero, and a free sheet's load is balanced
-    on purpose; a pressure on an open sheet held by planes or lines, or a compression gain, is not)."""
-    m = obj.material
-    follower = obj.uses_follower and (m.compression_gain != 0.0 or not (obj.topo.is_closed or obj.free_sheet))
-    return not len(obj.attachments.pinned) and bool(obj.colliders or m.gravity or m.foundation or follower)
+    """Whether a term's forces need not sum to zero (``EnergyTerm.sums_to_zero``: a weight,
+    colliders, a foundation, an unbalanced follower load) while no pin holds the body's translation
+    in the preconditioner."""
+    return not len(obj.attachments.pinned) and not obj.sums_to_zero
 
 
 def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
@@ -487,7 +477,7 @@ def _solve(obj, V, options, rng):
     t0 = time.perf_counter()
     # NCG never reads it: factorised for the stability test only if that runs
     precond = Preconditioner(obj) if options.method == "lbfgs" else None
-    substeps = options.substeps if (obj.uses_follower or obj.contact is not None) else 1
+    substeps = options.substeps if obj.follows_shape else 1
     its = evals = escapes = 0
     t_energy = 0.0
     report = None

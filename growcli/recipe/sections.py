@@ -4,10 +4,12 @@ activation sections (the tool models build on the last three).
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import (
+    create_model,
     AfterValidator,
     BaseModel,
     BeforeValidator,
@@ -32,7 +34,6 @@ from .blocks import (
     Length,
     Modulus,
     NonNegPressure,
-    PositivePressure,
     Pressure,
     Ratio,
     Size3,
@@ -49,6 +50,9 @@ from .blocks import (
     _one_of,
     _tag,
 )
+from . import blocks as _blocks
+from ..mechanics import objective as _engine
+from ..mechanics import registry as _terms
 from ..primitives import mesh_size
 from ..textures import image_problem
 from .yamltree import _describe
@@ -216,33 +220,46 @@ class Plasticity(_Model):
     rate: UnitFloat
 
 
-class Foundation(_Model):
-    """An elastic bed under the sheet whose stiffness selects the wrinkle wavelength
-    (growcli/mechanics/foundation.py)."""
+def block_model(dc: type) -> type[_Model]:
+    """The recipe model of an energy term's block (growcli/mechanics/term.py): one field per field
+    of the engine dataclass ``dc``, typed by the name in its ``metadata["recipe"]`` (a type of
+    growcli/recipe/blocks.py), with the dataclass's default. The engine owns the block; the recipe
+    only reads it."""
+    fields: dict[str, Any] = {}
+    for f in dataclasses.fields(dc):
+        kind = getattr(_blocks, f.metadata.get("recipe", ""), None)
+        if kind is None:
+            raise TypeError(f"{dc.__name__}.{f.name}: metadata['recipe'] must name a type of growcli/recipe/blocks.py")
+        if f.default is dataclasses.MISSING:
+            fields[f.name] = (kind, ...)
+        elif isinstance(f.default, tuple):  # a vector: a list in the recipe
+            fields[f.name] = (kind, Field(default_factory=lambda d=f.default: list(d)))
+        else:
+            fields[f.name] = (kind, f.default)
+    return create_model(dc.__name__, __base__=_Model, __doc__=dc.__doc__, __module__=__name__, **fields)
 
-    wavelength: Length
-    point: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
-    normal: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+
+def engine_block(dc: type, model: _Model):
+    """The engine dataclass ``dc`` of a validated block model (lists become tuples)."""
+    return dc(**{f.name: tuple(v) if isinstance(v := getattr(model, f.name), list) else v
+                 for f in dataclasses.fields(dc)})
 
 
-class Gravity(_Model):
-    """A weight load: ``weight`` per unit rest area, pulling along ``direction``
-    (growcli/mechanics/gravity.py)."""
-
-    weight: PositivePressure
-    direction: Direction = Field(default_factory=lambda: [0.0, 0.0, -1.0])
+#: the terms' recipe blocks, ``material.<key>``: ``{key: (engine dataclass, recipe model)}``
+BLOCKS = {key: (dc, block_model(dc)) for key, dc in _terms.blocks().items()}
+_D = _engine.Material()  # the engine's defaults, which the schema's are
 
 
-class Material(_Model):
-    young: Modulus = 1.0
-    poisson: Annotated[float, Field(ge=0, lt=0.5)] = 0.3
-    thickness: Length = 0.02
-    bending: Literal["shell", "hinge", "mean_curvature"] = "shell"
-    pressure: Pressure = 0.0
-    pressure_mode: Literal["follower", "volume"] = "follower"
-    compression_pressure: NonNegPressure = 0.0
-    foundation: Foundation | None = None
-    gravity: Gravity | None = None
+class _Material(_Model):
+    """The fields of ``material`` besides the terms' blocks (:data:`BLOCKS`, added by :data:`Material`)."""
+
+    young: Modulus = _D.young
+    poisson: Annotated[float, Field(ge=0, lt=0.5)] = _D.poisson
+    thickness: Length = _D.thickness
+    bending: Literal[_engine.BENDING_FORMS] = _D.bending  # type: ignore[valid-type]
+    pressure: Pressure = _D.pressure
+    pressure_mode: Literal[_engine.PRESSURE_MODES] = _D.pressure_mode  # type: ignore[valid-type]
+    compression_pressure: NonNegPressure = _D.compression_pressure
     plasticity: Plasticity | None = None
     curvature_plasticity: UnitFloat = 0.0
 
@@ -254,14 +271,28 @@ class Material(_Model):
             p = getattr(self, k)
             if abs(p) > self.young:
                 raise _check(k, f"got {p:g}, more than young = {self.young:g} in size (expected |{k}| <= young)")
-        if self.gravity is not None and self.gravity.weight > self.young:  # the same bound, for the same reason
-            raise _check("gravity.weight", f"got {self.gravity.weight:g}, more than young = {self.young:g} "
+        gravity = getattr(self, "gravity", None)
+        if gravity is not None and gravity.weight > self.young:  # the same bound, for the same reason
+            raise _check("gravity.weight", f"got {gravity.weight:g}, more than young = {self.young:g} "
                                            "(expected weight <= young)")
         return self
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, foundation=None, gravity=None)
+        return _omit_defaults(handler(self), self, **{key: None for key in BLOCKS})
+
+    def engine(self) -> _engine.Material:
+        """The engine's material (the terms' blocks as their engine dataclasses)."""
+        return _engine.Material(
+            young=self.young, poisson=self.poisson, thickness=self.thickness, bending=self.bending,
+            pressure=self.pressure, pressure_mode=self.pressure_mode, compression_pressure=self.compression_pressure,
+            blocks={key: engine_block(dc, getattr(self, key)) for key, (dc, _) in BLOCKS.items()
+                    if getattr(self, key) is not None})
+
+
+#: ``material``: :class:`_Material` and one optional field per term block, ``material.<key>``
+Material = create_model("Material", __base__=_Material, __module__=__name__,
+                        **{key: (model | None, None) for key, (_, model) in BLOCKS.items()})
 
 
 class FramesEvery(_Model):
