@@ -22,6 +22,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 
+from growcli.streams import Streams  # noqa: E402
 from growcli import growth  # noqa: E402
 from growcli.mechanics import bending, membrane  # noqa: E402
 from growcli.mechanics.objective import Material, Objective  # noqa: E402
@@ -126,7 +127,7 @@ def bench_icosphere(quick: bool) -> list[dict]:
     steps = 50 if not quick else 5
     cfg = EngineConfig(material=Material(thickness=0.01, pressure=0.002), remesh=RemeshOptions(target=edge),
                        solver=SolverOptions(max_iterations=500, substeps=2))
-    rng = np.random.default_rng(0)
+    rng = Streams(0)
     apex = np.array([0.0, 0.0, 1.0])
     # baseline: the same machine's speed at the numpy membrane, to compare runs across machines
     base = bench_unit()
@@ -228,7 +229,7 @@ def large_disc_child(quick: bool) -> None:
     steps = 10
     w = np.exp(-np.sum(surf.V[:, :2] ** 2, axis=1) / 0.1)
     cfg = EngineConfig(material=Material(thickness=0.01))
-    rng = np.random.default_rng(0)
+    rng = Streams(0)
     t0 = time.perf_counter()
     its = []
     for i in range(steps):

@@ -2,7 +2,7 @@
 
 A batch is a plan of variants, numbered 0 ... n-1. Variant ``k`` takes sweep point ``k % P`` (of
 the recipe's ``P`` sweep points, 1 without a sweep) and replica ``k // P``, and its seed is drawn
-from ``numpy.random.SeedSequence(entropy=(recipe sha256, batch seed), spawn_key=(k,))``: a variant
+from the stream ``variant`` (``k``) of ``(recipe sha256, batch seed)`` (growcli/streams.py): a variant
 depends on nothing but the recipe, the batch seed and its own number, so it is the same run alone
 (``--only k``), in any batch that contains it, on any executor and any number of workers.
 
@@ -63,7 +63,9 @@ def variant_seed(sha256: str, batch_seed: int, index: int) -> int:
     """Seed of variant ``index`` (63 bits, a valid recipe seed)."""
     import numpy as np
 
-    ss = np.random.SeedSequence(entropy=(int(sha256, 16), int(batch_seed)), spawn_key=(int(index),))
+    from .streams import seed_sequence
+
+    ss = seed_sequence((int(sha256, 16), int(batch_seed)), "variant", index)
     return int(ss.generate_state(1, np.uint64)[0]) >> 1
 
 
@@ -745,7 +747,7 @@ def _batch(args, worker_hook: Callable[[dict], None] | None = None) -> int:
             finished = [(v.folder, v.seed, dict(plan.family.points[v.point].values)) for v in plan.variants
                         if records.get(v.index, {}).get("status") == "done" and records[v.index].get("seed") == v.seed]
             if finished:
-                usd.export_batch(plan.root, finished)
+                usd.export_batch(plan.root, finished, plan.family.base.output.meters_per_unit)
     failed = [f for f in summary["failed"] if f["index"] in set(plan.selected)]
     done = sum(1 for k in plan.selected if records.get(k, {}).get("status") == "done")
     say(f"growcli batch: {done} of {len(plan.selected)} selected variants done, {len(failed)} failed"

@@ -39,13 +39,14 @@ from __future__ import annotations
 
 import difflib
 import functools
-import hashlib
 import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+
+from .streams import stream
 
 __all__ = [
     "CONSTANTS",
@@ -496,9 +497,8 @@ class NoiseTable:
 
 def noise_table(seed: int, key: str = "") -> NoiseTable:
     """The noise of ``seed`` and ``key`` (e.g. a tool name): order-independent, the same on every
-    machine (a SHA-256 of the key, not Python's salted ``hash``)."""
-    k = int.from_bytes(hashlib.sha256(key.encode("utf-8")).digest()[:8], "little")
-    rng = np.random.default_rng(np.random.SeedSequence(entropy=int(seed), spawn_key=(k,)))
+    machine (growcli/streams.py: a SHA-256 of the key, not Python's salted ``hash``)."""
+    rng = stream(seed, "noise:" + key)
     p = rng.permutation(256).astype(np.int64)
     return NoiseTable(np.concatenate([p, p]), rng.uniform(0.0, 256.0, 3))
 

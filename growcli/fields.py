@@ -35,6 +35,8 @@ BIRTH = "birth"
 ORIGIN = "origin"
 FRAME_DIR = "frame_dir"
 GROWTH = "growth"
+#: the per-vertex attributes a run can write (``output.attributes``; growcli/run.py ``vertex_attributes``)
+OUTPUT_ATTRIBUTES = (GROWTH, "strain", "age", "rest_ratio")
 ATTACH_KINDS = ("pin", "plane", "line")
 ATTACH_DIR = "attach_dir"
 

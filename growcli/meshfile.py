@@ -535,7 +535,7 @@ def read_mesh(path, uv: bool = False):
         V = V @ Z_UP_TO_Y_UP  # the inverse (transpose) of the rotation, applied to row vectors
     if fmt == "glb":
         extras = glb_json(path).get("asset", {}).get("extras", {}).get("growcli", {})
-        V = V / float(extras.get("meters_per_unit", 1.0))
+        V = V / float(extras.get("meters_per_unit", FileInfo.meters_per_unit))
     attributes: dict[str, np.ndarray] = {}
     n_file = len(mesh.vertices)
     raw = mesh.metadata.get("_ply_raw")

@@ -13,8 +13,8 @@ name; split children inherit it; a ``set`` may change it). After every step, at 
   (age 0) and a spawn resets the spot's age, periodic branching and periodic leaves emerge.
 - **Stochastic choice.** When several productions become eligible on one spot at once, one fires,
   picked with probability proportional to ``weight``; the others are consumed for this eligibility.
-- **Randomness** comes from the spot's own stream, ``default_rng(SeedSequence(seed,
-  spawn_key=lineage))``, ``lineage`` = (index of the recipe spot in ``tools``, child index of every
+- **Randomness** comes from the spot's own stream, ``streams.stream(seed, "rules", *lineage)``
+  (growcli/streams.py), ``lineage`` = (index of the recipe spot in ``tools``, child index of every
   split since). One uniform draw per firing decision, one more for a split without ``divergence``
   (its phase). Adding a rule that fires on one branch therefore leaves every other branch's draws,
   and so its derivation, unchanged (the mechanics still couple them through the shape).
@@ -40,6 +40,7 @@ import math
 import numpy as np
 
 from . import recipe as rc
+from .streams import stream
 
 __all__ = ["RuleEngine", "RuleFailed", "RuleLimitExceeded", "choose", "conditions_hold", "format_record",
            "split_azimuths", "tool_rng"]
@@ -58,7 +59,7 @@ class RuleLimitExceeded(RuleFailed):
 def tool_rng(seed: int, lineage: tuple[int, ...], state: dict | None = None) -> np.random.Generator:
     """A spot's random stream: ``default_rng(SeedSequence(seed, spawn_key=lineage))``, or the
     stream resumed at a saved ``bit_generator.state``."""
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=tuple(int(k) for k in lineage)))
+    rng = stream(seed, "rules", *lineage)
     if state is not None:
         rng.bit_generator.state = state
     return rng

@@ -37,13 +37,14 @@ import numpy as np
 from . import io, runfolder
 from . import recipe as rc
 from .exitcodes import Exit
-from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, ORIGIN, UV, attach_field
+from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, ORIGIN, OUTPUT_ATTRIBUTES, UV, attach_field
 from .mechanics import colliders as col
 from .mechanics.solver import SolverOptions
 from .mesh import MeshError, OverBudget, edge_lengths
 from .options import RunOptions
 from .pivot import pivot_offset
 from .signals import Interrupted, Signals, StopRequests, exit_code, interrupt_behind
+from .streams import Streams
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
 
@@ -201,6 +202,8 @@ def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np
             out[name] = time_ - surf.fields.get(BIRTH, np.zeros(n))
         elif name == "rest_ratio":
             out[name] = vmean(surf.rest_len / L)
+        else:
+            raise ValueError(f"output attribute {name!r} is not one of {', '.join(OUTPUT_ATTRIBUTES)}")
     return out
 
 
@@ -344,7 +347,7 @@ def _print_written(args: RunOptions, out_dir: Path, written: list[Path], code: i
 
 def _save_state(out_dir: Path, surf: Surface, k: int, rng, tools, derivation, rule_log, since, warnings) -> None:
     io.save_checkpoint(out_dir / CHECKPOINT, _checkpoint_arrays(surf),
-                       {"step": k, "rng": rng.bit_generator.state, "tools": tools.state(), "events": derivation,
+                       {"step": k, "rng": rng.state(), "tools": tools.state(), "events": derivation,
                         "derivation": rule_log, "since": since.as_json(), "warnings": warnings})
 
 
@@ -394,7 +397,7 @@ def _run_owned(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Pro
             _check_ring_budget(len(surf.V), cfg, recipe.limits)
         except RunFailed as e:
             raise SetupError(f"contact.rings: {e}") from None
-        rng = np.random.default_rng(recipe.seed)
+        rng = Streams(recipe.seed)
         start = 0
         since = _Totals()
         derivation = []
@@ -437,7 +440,7 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
             try:
                 surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1, stiffness=tools.stiffness(surf),
                                  dK=dK)
-                records = tools.apply_events(surf, t0, t1, rng)
+                records = tools.apply_events(surf, t0, t1, rng("events"))
             except _NUMERICAL as e:
                 raise _diverged(k, t.n_steps, t1, e) from e
             except OverBudget as e:
@@ -606,8 +609,11 @@ def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
     io.remove_temps(out_dir)  # the killed write's, so the folder ends as an uninterrupted run's
     surf = _surface_from_checkpoint(arrays)
     tools = ToolSet.restore(recipe, meta["tools"])
-    rng = np.random.default_rng()
-    rng.bit_generator.state = meta["rng"]
+    rng = Streams(recipe.seed)
+    try:
+        rng.restore(meta["rng"])
+    except ValueError as e:
+        raise SetupError(f"--resume: {e}") from e
     manifest.resume()
     since = _Totals.from_json(meta.get("since"))
     return (surf, tools, rng, int(meta["step"]), manifest, list(meta["events"]), list(meta.get("derivation", [])),

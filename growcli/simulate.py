@@ -17,6 +17,7 @@ from .mechanics.objective import Material, Objective
 from .mechanics.solver import SolverOptions, SolveReport, solve
 from .fields import BIRTH, LEAF, attach_field
 from .mesh import edge_lengths, vertex_normals
+from .streams import Streams
 from .surface import Surface
 
 
@@ -117,11 +118,12 @@ def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | No
                      vertex_stiffness=stiffness, rest_b=surf.rest_b)
 
 
-def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = None,
+def relax(surf: Surface, cfg: EngineConfig, rng: Streams | None = None,
           stiffness: np.ndarray | None = None) -> tuple[Surface, SolveReport]:
-    """Solve for the equilibrium shape of ``surf``'s reference state (no growth, no remeshing)."""
+    """Solve for the equilibrium shape of ``surf``'s reference state (no growth, no remeshing); the
+    stability test draws from ``rng("stability")`` (None: the solver's default stream)."""
     obj = build_objective(surf, cfg, stiffness)
-    V, report = solve(obj, surf.V, cfg.solver, rng)
+    V, report = solve(obj, surf.V, cfg.solver, None if rng is None else rng("stability"))
     if cfg.colliders:
         from .mechanics.colliders import project_out
 
@@ -129,13 +131,13 @@ def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = No
     return surf.with_(V=V), report
 
 
-def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.random.Generator,
+def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: Streams,
          step_index: int = 0, time_end: float | None = None,
          stiffness: np.ndarray | None = None, dK: np.ndarray | None = None) -> tuple[Surface, StepReport]:
     """One growth step: (grow -> perturb -> solve) per growth sub-step -> plasticity -> remesh.
 
     The step is first solved whole. If its solve ends on the iteration cap, the step is redone from
-    the state before it (shape, reference state and the generator's state) with its growth split
+    the state before it (shape, reference state and the streams' state) with its growth split
     into ``2ᵏ`` sub-steps of ``dt / 2ᵏ``, ``k = 1 … cfg.max_cuts``, until an attempt's every solve
     converges, which is kept. An attempt is abandoned at its first capped solve, and the cutting
     stops when that is the attempt's first sub-step (a step half as large caps too: the step's size
@@ -156,8 +158,9 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
         Growth field (see :mod:`growcli.growth`), per unit time.
     dt : float
     cfg : EngineConfig
-    rng : numpy.random.Generator
-        The run's generator (symmetry breaking); same seed, same result.
+    rng : growcli.streams.Streams
+        The run's streams: ``perturbation`` (symmetry breaking) and ``stability`` (the solver's
+        saddle test); same seed, same result.
     step_index : int
         Remeshing runs on steps where ``step_index % remesh.every == 0``.
     time_end : float, optional
@@ -175,14 +178,14 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     """
     t0 = time.perf_counter()
     topo = surf.topo
-    start = rng.bit_generator.state
+    start = rng.state()
     grown, reports = _grow_and_solve(surf, logM, dt, 1, cfg, rng, stiffness, dK)
     spent = list(reports)
     cuts = 0
     if reports[-1].stop == "max_iterations" and cfg.max_cuts:
-        after_whole = rng.bit_generator.state
+        after_whole = rng.state()
         for cuts in range(1, cfg.max_cuts + 1):
-            rng.bit_generator.state = start
+            rng.restore(start)
             trial, tried = _grow_and_solve(surf, logM, dt, 2**cuts, cfg, rng, stiffness, dK, until_capped=True)
             spent += tried
             if tried[-1].stop != "max_iterations":
@@ -191,7 +194,7 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
             if len(tried) == 1:
                 break  # a step half as large caps too: its size is not what stops the solve
         if reports[-1].stop == "max_iterations":  # no cut converged: keep the whole step, capped
-            rng.bit_generator.state = after_whole
+            rng.restore(after_whole)
     report = _combined(reports, spent)
     if cfg.plasticity is not None:
         a, k = cfg.plasticity
@@ -230,7 +233,8 @@ def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfi
                                        dt / parts, dK)
         V = grown.V
         if cfg.perturbation > 0:
-            V = growth.perturb(V, vertex_normals(V, grown.F), cfg.perturbation * float(rest_len.mean()), rng)
+            V = growth.perturb(V, vertex_normals(V, grown.F), cfg.perturbation * float(rest_len.mean()),
+                                rng("perturbation"))
             V[locked] = grown.V[locked]
         grown = grown.with_(V=V, rest_len=rest_len, rest_H=rest_H, rest_b=rest_b, fields=dict(grown.fields))
         grown, rep = relax(grown, cfg, rng, stiffness)

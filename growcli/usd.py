@@ -54,12 +54,12 @@ def validation_errors(path) -> list[str]:
     return [f"{e.GetIdentifier()}: {e.GetMessage()}" for e in errors if not e.HasNoError()]
 
 
-def _stage_metadata(stage, manifest: dict) -> None:
-    """Axes, units and provenance of a stage written from a run's manifest."""
+def _stage_metadata(stage, manifest: dict, meters_per_unit: float) -> None:
+    """Axes, units (``meters_per_unit``, the recipe's ``output.meters_per_unit``) and provenance of
+    a stage written from a run's manifest."""
     _, _, UsdGeom, _ = _pxr()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
-    mpu = float(manifest.get("parameters", {}).get("output", {}).get("meters_per_unit", 1.0))
-    UsdGeom.SetStageMetersPerUnit(stage, mpu)
+    UsdGeom.SetStageMetersPerUnit(stage, float(meters_per_unit))
     stage.GetRootLayer().customLayerData = {
         "growcli": {"version": str(manifest.get("versions", {}).get("growcli", "")),
                     "recipe_sha256": str(manifest["recipe_sha256"]), "seed": int(manifest["seed"]),
@@ -133,7 +133,7 @@ def export_run(run_dir, out_path=None) -> Path:
 
         from .mesh import vertex_normals
 
-        _stage_metadata(stage, manifest)
+        _stage_metadata(stage, manifest, manifest["parameters"]["output"]["meters_per_unit"])
         stage.SetStartTimeCode(meshes[0][0])
         stage.SetEndTimeCode(meshes[-1][0])
         stage.SetTimeCodesPerSecond(24)
@@ -183,11 +183,12 @@ def export_run(run_dir, out_path=None) -> Path:
     return _write_stage(out, build)
 
 
-def export_batch(root, variants, out_path=None) -> Path:
+def export_batch(root, variants, meters_per_unit: float, out_path=None) -> Path:
     """Write ``<root>/<name>.usda``: a variant set over the finished variants.
 
     ``variants``: (folder, seed, sweep values dict) of each variant to include, in order; each
-    one's run is exported to ``<root>/usd/<folder>.usdc`` first."""
+    one's run is exported to ``<root>/usd/<folder>.usdc`` first. ``meters_per_unit``: the batch
+    recipe's ``output.meters_per_unit``, the stage's ``metersPerUnit``."""
     Sdf, Usd, UsdGeom, _ = _pxr()
     root = Path(root)
     name = root.name
@@ -204,7 +205,7 @@ def export_batch(root, variants, out_path=None) -> Path:
     def build(stage) -> None:
         from pxr import Kind
 
-        _stage_metadata(stage, manifest)
+        _stage_metadata(stage, manifest, meters_per_unit)
         data = dict(stage.GetRootLayer().customLayerData)
         del data["growcli"]["seed"]  # each variant has its own, in its custom data
         stage.GetRootLayer().customLayerData = data

@@ -123,7 +123,7 @@ def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
     root = tmp_path / "pipe"
     for v in ("v0000", "v0001"):
         shutil.copytree(d, root / v)
-    batch_stage = usd.export_batch(root, [("v0000", 5, {}), ("v0001", 5, {})])
+    batch_stage = usd.export_batch(root, [("v0000", 5, {}), ("v0001", 5, {})], MPU)
     stages = [run_stage, batch_stage, root / "usd" / "v0000.usdc", root / "usd" / "v0001.usdc"]
     for path in stages:
         assert usd.validation_errors(path) == [], path
@@ -531,7 +531,7 @@ def test_one_material_reaches_glb_obj_and_usd(pipe, tmp_path):
     root = tmp_path / "pipe"
     shutil.copytree(d, root / "v0000")
     for path, prim in ((usd.export_run(d, tmp_path / "run.usda"), "/pipe/mesh"),
-                       (usd.export_batch(root, [("v0000", 5, {})]), "/pipe/mesh")):
+                       (usd.export_batch(root, [("v0000", 5, {})], MPU), "/pipe/mesh")):
         stage = Usd.Stage.Open(str(path))
         mesh = stage.GetPrimAtPath(prim)
         assert mesh.IsA(UsdGeom.Mesh) and mesh.HasAPI(UsdShade.MaterialBindingAPI)

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from growcli.streams import Streams
 from growcli import growth
 from growcli.mechanics.objective import Material
 from growcli.mechanics.solver import SolverOptions
@@ -21,7 +22,7 @@ def fit_sphere(V):
 
 
 def grow_uniform(surf, rate, steps, cfg, seed=0):
-    rng = np.random.default_rng(seed)
+    rng = Streams(seed)
     for i in range(steps):
         logM = growth.uniform_log_tensor(vertex_normals(surf.V, surf.F), rate)
         surf, rep = step(surf, logM, 1.0 / steps, cfg, rng, i)
@@ -104,7 +105,7 @@ def test_plasticity_in_a_step_relaxes_pinned_stretch():
     out = {}
     for name, plast in (("elastic", None), ("plastic", (a, k))):
         cfg = EngineConfig(material=Material(thickness=0.01), plasticity=plast)
-        out[name], _ = step(surf, logM, 1.0, cfg, np.random.default_rng(0))
+        out[name], _ = step(surf, logM, 1.0, cfg, Streams(0))
         assert np.array_equal(out[name].V[rim], V[rim])  # pins held exactly
     el, pl = out["elastic"], out["plastic"]
     assert np.array_equal(el.V, pl.V)
@@ -123,7 +124,7 @@ def test_same_seed_bit_identical_and_seed_matters():
         surf = Surface.from_mesh(*disc(1.0, 0.15))
         center = np.exp(-np.linalg.norm(surf.V[:, :2], axis=1) ** 2 / 0.2)
         cfg = EngineConfig(material=Material(thickness=0.01), perturbation=1e-3)
-        rng = np.random.default_rng(seed)
+        rng = Streams(seed)
         for i in range(3):
             N = vertex_normals(surf.V, surf.F)
             logM = growth.log_tensor(1.5, 1.5, 0.0, growth.tangent_frames(N), N, weight=center)

@@ -10,6 +10,7 @@ from growcli.mechanics.solver import Preconditioner, SolverOptions, line_search,
 from growcli.mesh import vertex_normals
 from growcli.primitives import disc
 from growcli.surface import Surface
+from growcli.streams import Streams
 
 
 def centre_grown_disc(edge=0.12, factor=1.3, seed=0):
@@ -235,26 +236,26 @@ def test_the_lowest_mode_estimate_finds_the_hinge_dome_a_saddle_too():
     assert truth[0] - 1e-9 <= mu < -stability.NOISE and evals <= 20, (mu, truth, history)
 
 
-def test_a_stable_shape_is_kept_exactly_and_the_random_stream_does_not_depend_on_the_test():
-    """The stability test leaves a minimum's bits alone, and draws from a generator seeded by the
-    run's; the run's own stream advances by the former probe's ``n`` normal draws on a compressed
-    state whatever the test finds (an escape or none), so the perturbations and rules after the
-    step see the stream the former engine left."""
+def test_a_stable_shape_is_kept_exactly_and_the_test_draws_from_its_own_stream():
+    """The stability test leaves a minimum's bits alone; it draws only from the generator it is
+    given (the run's ``stability`` stream, growcli/streams.py), the same draws for the same seed,
+    so no other consumer's stream depends on what the test found."""
     surf, rest, H, _ = centre_grown_disc(factor=1.15)
     obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
     bumped, rep = solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=np.random.default_rng(5))
     assert rep.escapes >= 1
+    again_bumped, _ = solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=np.random.default_rng(5))
+    assert again_bumped.tobytes() == bumped.tobytes()  # same stream, same escape
     quiet, _ = solve(obj, bumped, SolverOptions(escapes=0))
     used, fresh = np.random.default_rng(7), np.random.default_rng(7)
     again, rep2 = solve(obj, bumped, SolverOptions(escapes=2), rng=used)
     assert rep2.escapes == 0 and rep2.lowest_curvature > 0
     assert again.tobytes() == quiet.tobytes()
-    fresh.standard_normal(len(bumped))  # the bump is compressed: the former probe's draws
-    assert used.standard_normal(4).tobytes() == fresh.standard_normal(4).tobytes()
-    escaped, seeded = np.random.default_rng(5), np.random.default_rng(5)
-    assert solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=escaped)[1].escapes >= 1
-    seeded.standard_normal(len(bumped))
-    assert escaped.standard_normal(4).tobytes() == seeded.standard_normal(4).tobytes()
+    assert used.standard_normal(4).tobytes() != fresh.standard_normal(4).tobytes()  # the test drew from it
+    # the run's streams: the solver's stability draws leave the perturbation stream where it was
+    run, other = Streams(3), Streams(3)
+    solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=run("stability"))
+    assert run("perturbation").standard_normal(4).tobytes() == other("perturbation").standard_normal(4).tobytes()
     d = rep2.as_dict()
     assert d["lowest_curvature"] == rep2.lowest_curvature and 0 < d["probe_seconds"] < d["seconds"]
 
@@ -379,9 +380,9 @@ def test_a_step_whose_solve_caps_is_redone_in_growth_sub_steps(tmp_path):
     tools, surf = ToolSet.from_recipe(recipe, apply_constraints(recipe, initial_surface(recipe)))
     logM, dK = tools.growth_field(surf, 0.0, 1.0)
     cfg = dc_replace(engine_config(recipe), remesh=None)  # the same edges before and after
-    whole, rep0 = step(surf, logM, 1.0, dc_replace(cfg, max_cuts=0), np.random.default_rng(1), dK=dK)
+    whole, rep0 = step(surf, logM, 1.0, dc_replace(cfg, max_cuts=0), Streams(1), dK=dK)
     assert rep0.solve.stop == "max_iterations" and rep0.cuts == 0 and rep0.substeps == 1
-    cut, rep = step(surf, logM, 1.0, cfg, np.random.default_rng(1), dK=dK)
+    cut, rep = step(surf, logM, 1.0, cfg, Streams(1), dK=dK)
     assert rep.solve.stop != "max_iterations" and rep.cuts == 1 and rep.substeps == 2, rep
     assert rep.solve.iterations > rep0.solve.iterations  # the failed attempts' work is counted
     grown = cut.rest_len / surf.rest_len

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from growcli.streams import Streams
 from growcli import recipe as rc
 from growcli import tools
 from growcli.mechanics.objective import Material
@@ -128,7 +129,7 @@ def test_isotropic_spot_grows_a_bulge():
     apex = int(np.argmax(surf.V[:, 2]))
     assert rate(first[apex:apex + 1], np.array([[1.0, 0, 0]]))[0] == pytest.approx(1.6, abs=0.005)  # ~full weight there
     cfg = EngineConfig(material=Material(thickness=0.02))
-    rng = np.random.default_rng(0)
+    rng = Streams(0)
     top, bottom = surf.V[:, 2].max(), surf.V[:, 2].min()
     for i in range(4):
         surf, rep = step(surf, ts.log_metric(surf, i * 0.25, 0.25), 0.25, cfg, rng, i)
@@ -189,7 +190,7 @@ def test_anisotropic_bulge_is_longer_along_d1():
         ts, surf = ToolSet.from_recipe(recipe, sphere())
         V0, E, L0 = surf.V.copy(), surf.topo.E, surf.rest_len.copy()
         cfg = EngineConfig(material=Material(thickness=0.02))
-        rng = np.random.default_rng(0)
+        rng = Streams(0)
         for i in range(4):
             surf, _ = step(surf, ts.log_metric(surf, i * 0.25, 0.25), 0.25, cfg, rng, i)
         heights[angle] = surf.V[:, 2].max()

@@ -24,6 +24,7 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from .. import cholesky
+from ..streams import stream
 from . import stability
 from .objective import Objective
 
@@ -439,21 +440,6 @@ def _two_loop(G, hist: _History, precond, obj):
     return obj.attachments.project(r.reshape(G.shape))
 
 
-def _former_probe_draws(obj: Objective, V: np.ndarray, rng: np.random.Generator) -> None:
-    """Take from ``rng`` the ``n`` normal draws the former saddle probe took after a converged
-    solve on a compressed state (an edge shorter than rest by > 10⁻⁴), and nothing else.
-
-    The stability test itself draws from a derived generator (:func:`.stability.derived_generator`);
-    these draws keep the run's stream the one the former engine left, so a run on which the test
-    finds nothing keeps its bits. Without them the gallery's `branching_coral` grows one branch
-    fewer at its test size (a clearance stop fires on another perturbation sequence, with no
-    escape anywhere: tests/test_plants.py asks for 8 spots and gets 7), and `tree` one shorter."""
-    from ..mesh import edge_lengths
-
-    if (edge_lengths(V, obj.topo.E) < (1.0 - 1e-4) * obj.rest_len).any():
-        rng.standard_normal(len(V))
-
-
 def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
           rng: np.random.Generator | None = None) -> tuple[np.ndarray, SolveReport]:
     """Quasi-static equilibrium of ``obj`` from ``V``, re-linearising follower loads per sub-step.
@@ -461,10 +447,10 @@ def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(
     After the last sub-step, a converged shape is tested for stability: if the energy's lowest
     curvature on the free directions is negative (:func:`.stability.lowest_mode`), the shape is a
     saddle; it is moved down along that direction and solved again (an escape, up to
-    ``options.escapes`` times), and kept only if that lowers the energy. The test's start vector and
-    the escape's side come from a generator seeded by ``rng``'s state (default: a generator seeded
-    with 0): results are deterministic, and ``rng`` advances as the former engine's did whatever the
-    test finds (:func:`_former_probe_draws`).
+    ``options.escapes`` times), and kept only if that lowers the energy. The test's start vectors and
+    the escape's side are drawn from ``rng``, the run's ``stability`` stream (growcli/streams.py;
+    default: that stream of seed 0), which nothing else draws from: results are deterministic, and
+    what the test draws shifts no other consumer's stream.
 
     Returns the final shape and a report whose counts sum over the sub-steps and whose stop rule,
     energy and force are those of the last minimisation.
@@ -487,12 +473,9 @@ def _solve(obj, V, options, rng):
         its += report.iterations
         evals += report.evaluations
         t_energy += report.energy_seconds
-    rng = np.random.default_rng(0) if rng is None else rng
+    probe_rng = stream(0, "stability") if rng is None else rng
     lowest = None
     t_probe = 0.0
-    probe_rng = stability.derived_generator(rng)
-    if options.escapes and report.stop != "max_iterations":
-        _former_probe_draws(obj, V, rng)
     while options.escapes and report.stop != "max_iterations":
         t = time.perf_counter()
         precond = Preconditioner(obj) if precond is None else precond  # NCG solves test too

@@ -21,7 +21,6 @@ mode. docs/engine.md ("Symmetry breaking and saddles") has the measurements behi
 
 from __future__ import annotations
 
-import hashlib
 
 import numpy as np
 
@@ -39,16 +38,6 @@ NOISE = 1e-6
 #: ``shell``, 2 under ``hinge``)
 BLOCK = 2
 MAX_ITERATIONS = 8
-
-
-def derived_generator(rng: np.random.Generator) -> np.random.Generator:
-    """A generator seeded by ``rng``'s current state, which it leaves as it is.
-
-    The stability test draws from it, so the run's own stream (the perturbations, split
-    directions and rules after the solve) does not depend on what the test found or how many
-    iterations it took (growcli/mechanics/solver.py, ``_former_probe_draws``)."""
-    digest = hashlib.sha256(repr(rng.bit_generator.state).encode()).digest()
-    return np.random.default_rng(int.from_bytes(digest[:16], "little"))
 
 
 def rigid_modes(V: np.ndarray, obj: Objective) -> np.ndarray:

@@ -29,7 +29,9 @@ MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".glb", ".gltf")
 
 Name = Annotated[str, StringConstraints(pattern=NAME_PATTERN)]
 UnitFloat = Annotated[float, Field(ge=0, le=1)]
-Kernel = Literal["gaussian", "smooth", "linear", "constant"]
+#: the tools' falloff kernels (growcli/tools/kernels.py computes them, from this list)
+KERNELS = ("gaussian", "smooth", "linear", "constant")
+Kernel = Literal[KERNELS]  # type: ignore[valid-type]
 
 
 def _omit_defaults(out: Any, model: BaseModel, **defaults: Any) -> Any:

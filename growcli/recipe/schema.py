@@ -43,6 +43,8 @@ from .blocks import (
     _one_of,
     _tag,
 )
+from ..fields import OUTPUT_ATTRIBUTES
+from ..meshfile import ATTRIBUTE_FORMATS, FORMATS, FileInfo
 from .sections import (
     Ball,
     Box,
@@ -204,8 +206,6 @@ class Limits(_Model):
         return _omit_defaults(handler(self), self, max_ring_entries=RING_ENTRIES)
 
 
-FORMATS = ("ply", "obj", "glb", "stl")
-ATTRIBUTE_FORMATS = ("ply", "glb")
 
 
 class Preview(_Model):
@@ -223,7 +223,7 @@ def _pick_preview(v: Any) -> str | None:
 
 class Output(_Model):
     formats: Annotated[list[Literal[FORMATS]], Field(min_length=1)] = ["ply"]  # type: ignore[valid-type]
-    attributes: list[Literal["growth", "strain", "age", "rest_ratio"]] = []
+    attributes: list[Literal[OUTPUT_ATTRIBUTES]] = []  # type: ignore[valid-type]
     # kept faces: the LOD builder keeps at least one
     lod: list[FaceFraction] = []
     lod_names: Literal["engine", "percent"] = "engine"  # NAME_LOD1.glb (+ NAME.lodgroup.glb) or NAME.lod25pct.glb
@@ -231,7 +231,7 @@ class Output(_Model):
     pivot: Literal["base", "centroid", "origin"] | None = None  # None: base with rules, origin otherwise
     # metres per recipe length unit (docs/manifest.md, "Axes and units"): GLB is scaled to metres,
     # USD records it as metersPerUnit, the other formats as a comment
-    meters_per_unit: Scale = 1.0
+    meters_per_unit: Scale = FileInfo.meters_per_unit
     preview: Annotated[
         Union[Annotated[bool, Tag(_tag("bool"))], Annotated[Preview, Tag(_tag("preview"))]],  # noqa: UP007 - tagged members
         Discriminator(

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from ..streams import stream
 from .messages import did_you_mean
 from .yamltree import Diagnostic, _describe, _path_str, _set, _Tree
 
@@ -199,7 +200,7 @@ def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]
             if ok:
                 points = []
                 for i in range(samples):
-                    rng = np.random.default_rng(np.random.SeedSequence(entropy=seed, spawn_key=(i,)))
+                    rng = stream(seed, "sweep", i)
                     point = []
                     for path, F, spec in specs:
                         (dist, arg), = spec.items()

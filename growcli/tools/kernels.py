@@ -24,12 +24,13 @@ The gaussian is shifted by its value at 3σ (1.1 %) so that it, too, reaches 0 a
 from __future__ import annotations
 
 import math
+from typing import get_args
 
 import numpy as np
 
 from .. import recipe as rc
 
-KERNELS = ("gaussian", "smooth", "linear", "constant")
+KERNELS = get_args(rc.Kernel)  # the recipe's list (growcli/recipe/blocks.py)
 _G1 = math.exp(-4.5)  # the gaussian at 3σ
 
 
