@@ -15,6 +15,7 @@ and their state for the checkpoint.
 from __future__ import annotations
 
 import hashlib
+from typing import Any
 
 import numpy as np
 
@@ -52,11 +53,11 @@ class Streams:
             g = self._live[name] = stream(self.seed, name)
         return g
 
-    def state(self) -> dict[str, dict]:
+    def state(self) -> dict[str, Any]:
         """The state of every stream used so far, by name (JSON-serialisable)."""
         return {name: g.bit_generator.state for name, g in sorted(self._live.items())}
 
-    def restore(self, state: dict[str, dict]) -> None:
+    def restore(self, state: dict[str, Any]) -> None:
         """Set the streams to ``state`` (of :meth:`state`); a stream it does not name starts afresh."""
         if not isinstance(state, dict) or not all(isinstance(s, dict) and "state" in s for s in state.values()):
             raise ValueError("the checkpoint's random streams are not named streams (an older growcli's?)")
