@@ -2,9 +2,11 @@
 
 ``E = E_membrane + E_bending + E_pressure (+ colliders + self-contact)``, with attachments applied
 as projections of the gradient. Each term is a :class:`growcli.mechanics.term.EnergyTerm` listed in
-:data:`growcli.mechanics.registry.TERMS`; :attr:`Objective.energy_terms` holds those a surface has. Everything that depends only on the rest state is prepared once in the constructor;
-:meth:`Objective.linearise` refreshes what follows the shape between sub-steps (the follower load,
-the contact candidate pairs).
+:data:`growcli.mechanics.registry.TERMS`; :attr:`Objective.energy_terms` holds those a surface
+has, and the solver asks the terms, through :attr:`Objective.follows_shape`,
+:attr:`Objective.sums_to_zero` and :meth:`Objective.edge_stiffness`, what it needs to know. Everything
+that depends only on the rest state is prepared once in the constructor; :meth:`Objective.linearise`
+refreshes what follows the shape between sub-steps (the follower load, the contact candidate pairs).
 """
 
 from __future__ import annotations
