@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from . import io
-from .meshfile import CLAY
+from .meshfile import CLAY, FileInfo
 
 
 class UsdUnavailable(ImportError):
@@ -133,7 +133,9 @@ def export_run(run_dir, out_path=None) -> Path:
 
         from .mesh import vertex_normals
 
-        _stage_metadata(stage, manifest, manifest["parameters"]["output"]["meters_per_unit"])
+        # a manifest older than output.meters_per_unit: the mesh files' default unit
+        mpu = manifest.get("parameters", {}).get("output", {}).get("meters_per_unit", FileInfo.meters_per_unit)
+        _stage_metadata(stage, manifest, mpu)
         stage.SetStartTimeCode(meshes[0][0])
         stage.SetEndTimeCode(meshes[-1][0])
         stage.SetTimeCodesPerSecond(24)
