@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from growcli import batch as bt
+from growcli import streams
 from growcli import io
 from growcli.cli import build_parser, main
 from growcli.recipe import RecipeError, load_family
@@ -131,7 +132,8 @@ def test_variant_seeds_come_from_recipe_hash_batch_seed_and_index_only():
     assert bt.variant_seed(sha, 7, 17) == seeds[17]
     assert bt.variant_seed(sha, 8, 17) != seeds[17]
     assert bt.variant_seed("cd" * 32, 7, 17) != seeds[17]
-    ss = np.random.SeedSequence(entropy=(int(sha, 16), 7), spawn_key=(17,))
+    # the batch's stream "variant" (growcli/streams.py), sub-stream k, of (recipe hash, batch seed)
+    ss = np.random.SeedSequence(entropy=(int(sha, 16), 7), spawn_key=(streams.key("variant"), 17))
     assert seeds[17] == int(ss.generate_state(1, np.uint64)[0]) >> 1
 
 
