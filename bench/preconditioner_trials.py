@@ -74,7 +74,7 @@ def gauss_newton(obj: Objective, V: np.ndarray, dirs: np.ndarray) -> sp.csr_matr
     # edge stretch rate for unit motions of its ends along their directions
     cp = -np.einsum("ij,ij->i", d, dirs[E[:, 0]])
     cq = np.einsum("ij,ij->i", d, dirs[E[:, 1]])
-    w = obj.edge_stiffness()
+    w = solver.edge_stiffness(obj)
     rows = [E[:, 0], E[:, 1], E[:, 0], E[:, 1]]
     cols = [E[:, 0], E[:, 1], E[:, 1], E[:, 0]]
     vals = [w * cp * cp, w * cq * cq, w * cp * cq, w * cp * cq]
@@ -174,7 +174,7 @@ def block_gauss_newton(obj: Objective, V: np.ndarray) -> sp.csr_matrix:
     E = obj.topo.E
     d = V[E[:, 1]] - V[E[:, 0]]
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    Bs = obj.edge_stiffness()[:, None, None] * d[:, :, None] * d[:, None, :]  # (k, 3, 3)
+    Bs = solver.edge_stiffness(obj)[:, None, None] * d[:, :, None] * d[:, None, :]  # (k, 3, 3)
     rows, cols, vals = [], [], []
     k3 = np.arange(3)
 

@@ -113,8 +113,14 @@ def stiffness_matrix(obj: Objective) -> sp.csc_matrix:
     matrix cut iterations ~10x on a buckled disc, but SuperLU took seconds to factor it (fill 26M
     for 30k unknowns) and it misleads the solver at a flat start, where it leaves z soft.
     """
-    A = _laplacian(obj.topo.E, obj.edge_stiffness(), obj.topo.n_vertices)
+    A = _laplacian(obj.topo.E, edge_stiffness(obj), obj.topo.n_vertices)
     return (A + sp.diags(attachment_diagonal(obj, float(A.diagonal().mean()) if A.shape[0] else 1.0))).tocsc()
+
+
+def edge_stiffness(obj: Objective) -> np.ndarray:
+    """``(k,)`` the Laplacian's edge weights: what the energy terms contribute
+    (``EnergyTerm.edge_stiffness``; the membrane's stiffness along each edge at rest today)."""
+    return obj.edge_stiffness()
 
 
 def attachment_diagonal(obj: Objective, scale: float) -> np.ndarray:
