@@ -38,16 +38,14 @@ import numpy as np
 from . import io, runfolder
 from . import recipe as rc
 from .exitcodes import Exit
-from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, ORIGIN, UV, attach_field
+from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, ORIGIN, OUTPUT_ATTRIBUTES, UV, attach_field
 from .mechanics import colliders as col
-from .mechanics.foundation import Foundation
-from .mechanics.gravity import Gravity
-from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
 from .mesh import MeshError, OverBudget, edge_lengths
 from .options import RunOptions
 from .pivot import pivot_offset
 from .signals import Interrupted, Signals, StopRequests, exit_code, interrupt_behind
+from .streams import Streams
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
 
@@ -116,11 +114,7 @@ def initial_surface(recipe: rc.Recipe) -> Surface:
 def engine_config(recipe: rc.Recipe) -> EngineConfig:
     """The engine settings a recipe asks for."""
     m, s, r = recipe.material, recipe.solver, recipe.remesh
-    material = Material(young=m.young, poisson=m.poisson, thickness=m.thickness, bending=m.bending,
-                        pressure=m.pressure, pressure_mode=m.pressure_mode, compression_gain=m.compression_pressure,
-                        foundation=None if m.foundation is None else Foundation(
-                            m.foundation.wavelength, tuple(m.foundation.point), tuple(m.foundation.normal)),
-                        gravity=None if m.gravity is None else Gravity(m.gravity.weight, tuple(m.gravity.direction)))
+    material = m.engine()
     solver = SolverOptions(method=s.method, tol=s.tolerance, force_tol=s.force_tolerance,
                            max_iterations=s.max_iterations, substeps=s.substeps)
     remesh = (RemeshOptions(target=r.edge, split_ratio=r.split_ratio, collapse_ratio=r.collapse_ratio, every=r.every)
@@ -212,6 +206,8 @@ def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np
             out[name] = time_ - surf.fields.get(BIRTH, np.zeros(n))
         elif name == "rest_ratio":
             out[name] = vmean(surf.rest_len / L)
+        else:
+            raise ValueError(f"output attribute {name!r} is not one of {', '.join(OUTPUT_ATTRIBUTES)}")
     return out
 
 
@@ -355,7 +351,7 @@ def _print_written(args: RunOptions, out_dir: Path, written: list[Path], code: i
 
 def _save_state(out_dir: Path, surf: Surface, k: int, rng, tools, derivation, rule_log, since, warnings) -> None:
     io.save_checkpoint(out_dir / CHECKPOINT, _checkpoint_arrays(surf),
-                       {"step": k, "rng": rng.bit_generator.state, "tools": tools.state(), "events": derivation,
+                       {"step": k, "rng": rng.state(), "tools": tools.state(), "events": derivation,
                         "derivation": rule_log, "since": since.as_json(), "warnings": warnings})
 
 
@@ -418,7 +414,7 @@ def _run_owned(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Pro
         progress.event("resume", step=start, of=t.n_steps)
     else:
         surf, tools = set_up(recipe, cfg)
-        rng = np.random.default_rng(recipe.seed)
+        rng = Streams(recipe.seed)
         start = 0
         since = _Totals()
         derivation = []
@@ -461,7 +457,7 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
             try:
                 surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1, stiffness=tools.stiffness(surf),
                                  dK=dK, ties=tools.ties)
-                records = tools.apply_events(surf, t0, t1, rng)
+                records = tools.apply_events(surf, t0, t1, rng("events"))
             except _NUMERICAL as e:
                 raise _diverged(k, t.n_steps, t1, e) from e
             except OverBudget as e:
@@ -630,8 +626,11 @@ def _resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path):
     io.remove_temps(out_dir)  # the killed write's, so the folder ends as an uninterrupted run's
     surf = _surface_from_checkpoint(arrays)
     tools = ToolSet.restore(recipe, meta["tools"])
-    rng = np.random.default_rng()
-    rng.bit_generator.state = meta["rng"]
+    rng = Streams(recipe.seed)
+    try:
+        rng.restore(meta["rng"])
+    except ValueError as e:
+        raise SetupError(f"--resume: {e}") from e
     manifest.resume()
     since = _Totals.from_json(meta.get("since"))
     return (surf, tools, rng, int(meta["step"]), manifest, list(meta["events"]), list(meta.get("derivation", [])),

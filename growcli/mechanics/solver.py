@@ -24,6 +24,7 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from .. import cholesky
+from ..streams import stream
 from . import stability
 from .objective import Objective
 
@@ -117,10 +118,9 @@ def stiffness_matrix(obj: Objective) -> sp.csc_matrix:
 
 
 def edge_stiffness(obj: Objective) -> np.ndarray:
-    """``(k,)`` the membrane's stiffness along each edge at rest (the Laplacian's edge weights)."""
-    mp = obj.membrane
-    w_face = 4.0 * np.einsum("tii->ti", mp.K) * mp.rest_sq  # (m, 3), per edge opposite each corner
-    return np.maximum(np.bincount(obj.topo.FE.ravel(), w_face.ravel(), len(obj.topo.E)), 0.0)
+    """``(k,)`` the Laplacian's edge weights: what the energy terms contribute
+    (``EnergyTerm.edge_stiffness``; the membrane's stiffness along each edge at rest today)."""
+    return obj.edge_stiffness()
 
 
 def attachment_diagonal(obj: Objective, scale: float) -> np.ndarray:
@@ -282,13 +282,10 @@ def _max_sq_norm(G):
 
 
 def net_load_unpinned(obj: Objective) -> bool:
-    """Whether the energy has terms whose forces need not sum to zero while no pin holds the body's
-    translation in the preconditioner: a weight, colliders, a foundation, or a follower load that is
-    not balanced (a closed mesh's uniform pressure sums to zero, and a free sheet's load is balanced
-    on purpose; a pressure on an open sheet held by planes or lines, or a compression gain, is not)."""
-    m = obj.material
-    follower = obj.uses_follower and (m.compression_gain != 0.0 or not (obj.topo.is_closed or obj.free_sheet))
-    return not len(obj.attachments.pinned) and bool(obj.colliders or m.gravity or m.foundation or follower)
+    """Whether a term's forces need not sum to zero (``EnergyTerm.sums_to_zero``: a weight,
+    colliders, a foundation, an unbalanced follower load) while no pin holds the body's translation
+    in the preconditioner."""
+    return not len(obj.attachments.pinned) and not obj.sums_to_zero
 
 
 def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
@@ -449,21 +446,6 @@ def _two_loop(G, hist: _History, precond, obj):
     return obj.attachments.project(r.reshape(G.shape))
 
 
-def _former_probe_draws(obj: Objective, V: np.ndarray, rng: np.random.Generator) -> None:
-    """Take from ``rng`` the ``n`` normal draws the former saddle probe took after a converged
-    solve on a compressed state (an edge shorter than rest by > 10⁻⁴), and nothing else.
-
-    The stability test itself draws from a derived generator (:func:`.stability.derived_generator`);
-    these draws keep the run's stream the one the former engine left, so a run on which the test
-    finds nothing keeps its bits. Without them the gallery's `branching_coral` grows one branch
-    fewer at its test size (a clearance stop fires on another perturbation sequence, with no
-    escape anywhere: tests/test_plants.py asks for 8 spots and gets 7), and `tree` one shorter."""
-    from ..mesh import edge_lengths
-
-    if (edge_lengths(V, obj.topo.E) < (1.0 - 1e-4) * obj.rest_len).any():
-        rng.standard_normal(len(V))
-
-
 def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
           rng: np.random.Generator | None = None) -> tuple[np.ndarray, SolveReport]:
     """Quasi-static equilibrium of ``obj`` from ``V``, re-linearising follower loads per sub-step.
@@ -471,10 +453,10 @@ def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(
     After the last sub-step, a converged shape is tested for stability: if the energy's lowest
     curvature on the free directions is negative (:func:`.stability.lowest_mode`), the shape is a
     saddle; it is moved down along that direction and solved again (an escape, up to
-    ``options.escapes`` times), and kept only if that lowers the energy. The test's start vector and
-    the escape's side come from a generator seeded by ``rng``'s state (default: a generator seeded
-    with 0): results are deterministic, and ``rng`` advances as the former engine's did whatever the
-    test finds (:func:`_former_probe_draws`).
+    ``options.escapes`` times), and kept only if that lowers the energy. The test's start vectors and
+    the escape's side are drawn from ``rng``, the run's ``stability`` stream (growcli/streams.py;
+    default: that stream of seed 0), which nothing else draws from: results are deterministic, and
+    what the test draws shifts no other consumer's stream.
 
     Returns the final shape and a report whose counts sum over the sub-steps and whose stop rule,
     energy and force are those of the last minimisation.
@@ -487,7 +469,7 @@ def _solve(obj, V, options, rng):
     t0 = time.perf_counter()
     # NCG never reads it: factorised for the stability test only if that runs
     precond = Preconditioner(obj) if options.method == "lbfgs" else None
-    substeps = options.substeps if (obj.uses_follower or obj.contact is not None) else 1
+    substeps = options.substeps if obj.follows_shape else 1
     its = evals = escapes = 0
     t_energy = 0.0
     report = None
@@ -497,12 +479,9 @@ def _solve(obj, V, options, rng):
         its += report.iterations
         evals += report.evaluations
         t_energy += report.energy_seconds
-    rng = np.random.default_rng(0) if rng is None else rng
+    probe_rng = stream(0, "stability") if rng is None else rng
     lowest = None
     t_probe = 0.0
-    probe_rng = stability.derived_generator(rng)
-    if options.escapes and report.stop != "max_iterations":
-        _former_probe_draws(obj, V, rng)
     while options.escapes and report.stop != "max_iterations":
         t = time.perf_counter()
         precond = Preconditioner(obj) if precond is None else precond  # NCG solves test too

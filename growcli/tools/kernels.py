@@ -28,8 +28,8 @@ import math
 import numpy as np
 
 from ..schema import tool_parts as rc
+from ..schema.blocks import KERNELS  # the recipe's list, defined once
 
-KERNELS = ("gaussian", "smooth", "linear", "constant")
 _G1 = math.exp(-4.5)  # the gaussian at 3σ
 
 
