@@ -9,6 +9,7 @@ import subprocess
 import sys
 import tempfile
 import types
+import typing
 from pathlib import Path
 
 import pytest
@@ -586,14 +587,98 @@ def test_internal_errors_are_reported_not_raised(fake_engine, monkeypatch, capsy
 # --------------------------------------------------------------------------------------------
 
 
-def test_docs_name_every_field():
+def _doc_sections(text: str) -> list[tuple[int, str, list[str], list[str]]]:
+    """The headings of a markdown page outside code fences: (level, title, own lines up to the next
+    heading, full lines up to the next heading of the same or a higher level)."""
+    lines, fenced, heads = text.splitlines(), False, []
+    for i, line in enumerate(lines):
+        fenced ^= line.startswith("```")
+        if not fenced and (m := re.match(r"(#+) (.+)", line)):
+            heads.append((i, len(m[1]), m[2].strip()))
+    out = []
+    for k, (i, level, title) in enumerate(heads):
+        own = heads[k + 1][0] if k + 1 < len(heads) else len(lines)
+        full = next((j for j, lv, _ in heads[k + 1:] if lv <= level), len(lines))
+        out.append((level, title, lines[i:own], lines[i:full]))
+    return out
+
+
+def _anchor(title: str) -> str:
+    return re.sub(r"[^a-z0-9 _-]", "", title.lower()).replace(" ", "-")
+
+
+def _models_in(annotation) -> list[type[BaseModel]]:
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return [m for a in typing.get_args(annotation) for m in _models_in(a)]
+
+
+def _undocumented_fields(docs: str) -> list[str]:
+    """Every recipe field, from the schema reached from ``Recipe``, named (backticked) where its
+    block is documented: the section a field's table row links to in its type cell
+    (``[texture](#texture)``) and that row, else the subsection named after the field with its parents' own text (a `spot` under
+    `tools`, whose intro lists the fields every tool has), else the parent block's own section."""
+    secs = _doc_sections(docs)
+    by_anchor = {_anchor(t): k for k, (_, t, _, _) in enumerate(secs)}
+
+    def link(chunks: list[list[str]], field: str) -> tuple[str, str] | None:
+        """The first table row whose first cell names ``field``, and the section its type cell
+        links to: (the row, the anchor), or None."""
+        ln = next((ln for c in chunks for ln in c if re.match(rf"\|[^|]*`{field}`", ln)), "||")
+        m = re.search(r"\]\(#([a-z0-9_-]+)\)", ln.split("|")[2])
+        return (ln, m[1]) if m else None
+
+    def child(chunks_at: list[int], field: str) -> int | None:
+        for k in chunks_at:
+            level = secs[k][0]
+            for j in range(k + 1, len(secs)):
+                if secs[j][0] <= level:
+                    break
+                if secs[j][0] == level + 1 and secs[j][1].lower() == field:
+                    return j
+        return None
+
+    missing, seen = [], set()
+    top = by_anchor["top-level"]
+    stack: list[tuple[type[BaseModel], str, list[int], list[list[str]]]] = [(Recipe, "", [top], [secs[top][2]])]
+    while stack:
+        model, path, heads, chunks = stack.pop()
+        if (model, path) in seen:
+            continue
+        seen.add((model, path))
+        for field, info in model.model_fields.items():
+            where = f"{path}.{field}".lstrip(".")
+            if not any(f"`{field}`" in ln for c in chunks for ln in c):
+                missing.append(f"{where} ({model.__name__}, in {' / '.join(secs[k][1] for k in heads)})")
+            subs = _models_in(info.annotation)
+            if not subs or where.count(".") > 10:
+                continue
+            linked = link(chunks, field)
+            if linked and linked[1] in by_anchor:
+                k = by_anchor[linked[1]]
+                nxt = ([k], [secs[k][3], [linked[0]]])
+            elif (k := child(heads, field)) is not None:
+                nxt = ([k, *heads], [secs[k][3], *(secs[h][2] for h in heads)])
+            else:
+                nxt = (heads, chunks)
+            stack.extend((m, where, *nxt) for m in subs)
+    return sorted(set(missing))
+
+
+def test_docs_name_every_field_in_its_own_section():
     docs = (ROOT / "docs" / "recipes.md").read_text()
-    models = [m for mod in (_blocks, _sections, _tool_schema, _schema) for m in vars(mod).values()
-              if isinstance(m, type) and issubclass(m, BaseModel) and m.__module__ == mod.__name__]
-    missing = sorted({f"{m.__name__}.{f}" for m in models for f in m.model_fields if f"`{f}`" not in docs})
-    assert not missing, missing
-    for shape in R.SHAPES:
-        assert f"`{shape}`" in docs
+    missing = _undocumented_fields(docs)
+    assert not missing, "\n".join(missing)
+    mesh = next(s[3] for s in _doc_sections(docs) if s[1] == "mesh")
+    assert all(any(f"`{shape}`" in ln for ln in mesh) for shape in R.SHAPES)
+
+
+def test_the_docs_check_finds_a_field_documented_only_elsewhere():
+    """The check can fail: `track` named only in the curve section is not a spot's field documented."""
+    docs = (ROOT / "docs" / "recipes.md").read_text()
+    spot = docs[docs.index("### spot"):docs.index("### curve")]
+    moved = docs.replace(spot, spot.replace("`track`", "`trak`")).replace("### curve\n", "### curve\n\n`track`\n")
+    assert any(m.startswith("tools.spot.track ") for m in _undocumented_fields(moved)), _undocumented_fields(moved)
 
 
 # --------------------------------------------------------------------------------------------
