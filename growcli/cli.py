@@ -243,8 +243,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     One signal handler serves the whole command (growcli/signals.py), installed first: a signal
     during start-up ends the command with 130 / 143 before it writes anything. Called as the
     process's own entry (``argv`` None) the handler stays to the end of the process, so a signal
-    after the work completed cannot kill it on its way out; called with ``argv`` it is restored on
-    return.
+    after the work completed cannot kill it on its way out; called with ``argv`` (in-process) it is
+    restored on return and a signal it took is handed on to the handler restored, so the caller
+    is interrupted too (``KeyboardInterrupt`` from here under Python's default SIGINT handler).
     """
     lifetime = Signals(deferred=True).__enter__()
     try:

@@ -9,6 +9,9 @@ its safe points (before it writes, after setup, at the end of a step, between th
 never inside a library's code); a second signal raises at once.
 Once a run has completed (:meth:`Signals.complete`) a signal no longer undoes it: the command ends
 with the run's own exit code.
+Called in-process (a test, an embedding tool), the handler lasts only as long as the command, and a
+signal it took is handed on to the handler it puts back when the command ends: Ctrl-C to pytest
+still stops pytest, after the run has stopped at its safe point.
 """
 
 from __future__ import annotations
@@ -64,11 +67,15 @@ class Signals:
     completed : int or None
         The exit code of a command whose work completed (:meth:`complete`): signals after it are
         noted, never raised.
+    received : int or None
+        The first signal the handler took, deferred or raised (None before any): :meth:`restore`
+        hands it on to the handler it puts back.
     """
 
     def __init__(self, deferred: bool = False):
         self.pending: int | None = None
         self.completed: int | None = None
+        self.received: int | None = None
         self._defer = int(deferred)
         self._old: dict[int, object] = {}
 
@@ -83,14 +90,20 @@ class Signals:
         self.restore()
 
     def restore(self) -> None:
-        """Put back the handlers found on entry."""
+        """Put back the handlers found on entry, then hand a signal taken meanwhile on to the one
+        put back (its own action: KeyboardInterrupt, a caller's handler, the default that ends
+        the process; nothing when it was ignored), as if growcli had never held it."""
         if self in _CURRENT:
             _CURRENT.remove(self)
-        for s, h in self._old.items():
+        old, self._old = self._old, {}
+        for s, h in old.items():
             signal.signal(s, h)  # type: ignore[arg-type]
-        self._old = {}
+        signum, self.received = self.received, None
+        if signum in old and old[signum] not in (signal.SIG_IGN, None):
+            signal.raise_signal(signum)
 
     def _handle(self, signum, frame) -> None:
+        self.received = self.received or int(signum)
         if self.completed is not None or (self._defer and self.pending is None):
             self.pending = self.pending or int(signum)
             return

@@ -140,8 +140,22 @@ def _signal_self(sig):
     os.kill(os.getpid(), sig)
 
 
+@pytest.fixture
+def caller_sigterm():
+    """The test process's own SIGTERM handler while the test lasts (pytest's is the default, which
+    would end the session): the signals growcli hands on when its command ends, in order."""
+    got: list[int] = []
+
+    def note(signum, frame):
+        got.append(signum)
+    previous = signal.signal(signal.SIGTERM, note)
+    yield got, note
+    signal.signal(signal.SIGTERM, previous)
+
+
 @pytest.mark.parametrize("moment", ["start-up", "last checkpoint", "final render", "manifest done"])
-def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_path, monkeypatch, moment):
+def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_path, monkeypatch, moment,
+                                                                         caller_sigterm):
     from growcli import cli, io, preview
     from growcli.cli import main
 
@@ -169,8 +183,11 @@ def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_pa
             _signal_self(sig)
         monkeypatch.setattr(io.Manifest, "finish", finish)
     recipe, out = tmp_path / "r.yaml", tmp_path / "o"
+    got, note = caller_sigterm
     code = main(["run", str(recipe), "-o", str(out), "--quiet"])
     monkeypatch.undo()
+    # the run had the signal; once it returned, the caller's handler is back and had it too
+    assert got == [sig] and signal.getsignal(sig) is note
     if moment == "manifest done":
         assert code == Exit.OK
     else:
@@ -182,3 +199,41 @@ def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_pa
             assert m["status"] == "interrupted" and m["reason"].startswith("SIGTERM at step 3 of 3"), m
         assert main(["run", str(recipe), "-o", str(out), "--quiet", "--resume"]) == Exit.OK
     assert _tree(out) == want
+
+
+def test_ctrl_c_to_a_process_running_growcli_in_process_still_interrupts_it(tmp_path, monkeypatch):
+    """pytest (or any caller of ``main``) keeps its Ctrl-C: the run stops at its safe point and
+    leaves a resumable folder, then the KeyboardInterrupt reaches the caller, not a return code."""
+    from growcli import io
+    from growcli.cli import main
+
+    recipe, out = tmp_path / "r.yaml", tmp_path / "o"
+    recipe.write_text(TINY)
+    real_save = io.save_checkpoint
+
+    def save(path, arrays, meta):
+        real_save(path, arrays, meta)
+        if meta["step"] == 1:
+            _signal_self(signal.SIGINT)
+    monkeypatch.setattr(io, "save_checkpoint", save)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with pytest.raises(KeyboardInterrupt):
+        main(["run", str(recipe), "-o", str(out), "--quiet"])
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back, not left installed
+    m = json.loads((out / "sig" / "manifest.json").read_text())
+    assert m["status"] == "interrupted" and m["reason"].startswith("SIGINT at step 1 of 3"), m
+    monkeypatch.undo()
+    assert main(["run", str(recipe), "-o", str(out), "--quiet", "--resume"]) == Exit.OK  # nothing pending any more
+
+
+def test_a_signal_the_caller_ignores_stays_ignored(monkeypatch):
+    from growcli import cli
+
+    real_parser = cli.build_parser
+    monkeypatch.setattr(cli, "build_parser", lambda: (_signal_self(signal.SIGTERM), real_parser())[1])
+    previous = signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    try:
+        assert cli.main(["tools"]) == 128 + signal.SIGTERM  # the command had it; the process lives on
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGTERM, previous)
