@@ -9,7 +9,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,8 @@ import trimesh
 
 from growcli import io
 from growcli.cli import main
+
+import held
 
 ROOT = Path(__file__).resolve().parents[1]
 VALIDATOR = ROOT / ".tools" / "node_modules" / "gltf-validator"
@@ -398,24 +399,20 @@ def test_provenance_in_glb_ply_and_obj(pipe):
 
 def test_sigterm_checkpoints_marks_interrupted_exits_143_and_resumes_identical(pipe, tmp_path):
     recipe, d = pipe
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    cmd = [sys.executable, "-m", "growcli", "run", str(recipe), "--quiet", "-o", str(tmp_path / "t")]
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    env = {"OMP_NUM_THREADS": "1"}
+    args = ["run", str(recipe), "--quiet", "-o", str(tmp_path / "t")]
     part = tmp_path / "t" / "pipe"
-    deadline = time.time() + 120
-    while not (part / "frames" / "pipe.0001.ply").exists() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.01)
+    proc = held.start(*args, at=os.path.join("frames", "pipe.0001.ply"), env=env)  # after frame 1 of 2
     proc.send_signal(signal.SIGTERM)
-    out, err = proc.communicate(timeout=300)
-    if proc.returncode == 0:
-        pytest.skip("the run finished before the signal landed")
+    out, err = (x.decode() for x in proc.communicate(timeout=300))
     assert proc.returncode == 143, err
     m = json.loads((part / "manifest.json").read_text())
     assert m["status"] == "interrupted" and "SIGTERM" in m["reason"] and io.validate_manifest(m) == []
     assert "SIGTERM" in err and "--resume" in err
     assert str(part / "manifest.json") in out.splitlines()  # what it wrote, on stdout
     assert (part / "checkpoint.npz").is_file() and not (part / "pipe.ply").exists()
-    p = subprocess.run(cmd + ["--resume"], env=env, capture_output=True, text=True)
+    p = subprocess.run([sys.executable, "-m", "growcli", *args, "--resume"], env={**os.environ, **env},
+                       capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert mesh_bytes(part) == mesh_bytes(d)
     assert json.loads((part / "manifest.json").read_text())["status"] == "done"
@@ -464,27 +461,19 @@ def test_batch_json_log_and_stdout(tmp_path, capsys):
 
 def test_sigterm_stops_a_batch_with_143_and_a_rerun_finishes_it(pipe, tmp_path):
     recipe, d = pipe
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    cmd = [sys.executable, "-m", "growcli", "batch", str(recipe), "--quiet", "--no-contact-sheet",
-           "-o", str(tmp_path / "b")]
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    env = {"OMP_NUM_THREADS": "1"}
+    args = ["batch", str(recipe), "--quiet", "--no-contact-sheet", "-o", str(tmp_path / "b")]
     ckpt = tmp_path / "b" / "pipe" / "v0000" / "checkpoint.npz"
-    deadline = time.time() + 120
-    while not ckpt.exists() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.01)
+    proc = held.start(*args, at=os.path.join("v0000", "checkpoint.npz"), env=env)  # the worker, after step 1
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:
-        pytest.skip("the batch finished before the signal landed")
-    assert proc.returncode == 143, err
-    # The signal may land after the variant's last write, while the batch journals it: the variant
-    # is then whole and the rerun has nothing to resume.
-    left = json.loads((ckpt.parent / "manifest.json").read_text())["status"]
-    assert left in ("interrupted", "running", "done"), left
-    p = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    assert proc.returncode == 143, err.decode()
+    assert json.loads((ckpt.parent / "manifest.json").read_text())["status"] == "interrupted"
+    p = subprocess.run([sys.executable, "-m", "growcli", *args], env={**os.environ, **env}, capture_output=True,
+                       text=True)
     assert p.returncode == 0, p.stderr
     rec = [json.loads(x) for x in (tmp_path / "b" / "pipe" / "batch.jsonl").read_text().splitlines()]
-    assert rec[-1]["status"] == "done" and rec[-1]["resumed"] is (left != "done")
+    assert rec[-1]["status"] == "done" and rec[-1]["resumed"] is True
 
 
 def test_batch_records_a_complete_command_that_regrows_the_variant_beside_the_batch(tmp_path, capsys):

@@ -218,30 +218,26 @@ def test_json_log_format(tmp_path, capsys):
     assert kinds.count("step") == 4 and kinds.count("frame") == 2 and kinds[-1] == "done"
 
 
-def test_sigkilled_process_resumes_byte_identical(tmp_path):
-    """A real kill: the run process gets SIGKILL after its first checkpoint, then --resume."""
-    import os
+def test_sigkilled_process_resumes_byte_identical(finished, tmp_path):
+    """A real kill: the run process gets SIGKILL right after its first checkpoint, then --resume."""
     import signal
     import subprocess
     import sys
-    import time
 
-    recipe = write_recipe(tmp_path, **{"duration: 0.8": "duration: 1.6"})
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    cmd = [sys.executable, "-m", "growcli", "run", str(recipe), "--quiet"]
-    assert subprocess.run(cmd + ["-o", str(tmp_path / "whole")], env=env).returncode == 0
-    proc = subprocess.Popen(cmd + ["-o", str(tmp_path / "killed")], env=env)
-    ckpt = tmp_path / "killed" / "tiny" / "checkpoint.npz"
-    deadline = time.time() + 120
-    while not ckpt.exists() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.01)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    import held
+
+    recipe, d = finished
+    args = ["run", str(recipe), "--quiet", "-o", str(tmp_path / "killed")]
+    proc = held.start(*args, at="checkpoint.npz", env={"OMP_NUM_THREADS": "1"})
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
     part = tmp_path / "killed" / "tiny"
-    if (part / "tiny.ply").exists():
-        pytest.skip("the run finished before the kill landed")
-    assert subprocess.run(cmd + ["-o", str(tmp_path / "killed"), "--resume"], env=env).returncode == 0
-    assert mesh_bytes(part) == mesh_bytes(tmp_path / "whole" / "tiny")
+    assert not (part / "tiny.ply").exists()
+    done = subprocess.run([sys.executable, "-m", "growcli", *args, "--resume"], env={**os.environ, "OMP_NUM_THREADS": "1"},
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert mesh_bytes(part) == mesh_bytes(d)
 
 
 def test_engine_error_marks_the_manifest_failed(tmp_path, monkeypatch):
