@@ -245,6 +245,28 @@ def large_disc_child(quick: bool) -> None:
     print(json.dumps({"wall": wall, "peak_mb": peak_mb, "triangles": len(surf.F)}))
 
 
+def bench_sphere_20k(quick: bool) -> list[dict]:
+    """A 20k-face icosphere: the heat method's build and one source, and one 512-pixel preview (the
+    timings tests/test_geodesic.py and tests/test_preview.py asserted until issue 25)."""
+    from growcli import preview
+    from growcli.geodesic import HeatSolver
+
+    V, F = icosphere(1.0, frequency=32 if not quick else 8)
+    build = median_time(lambda: HeatSolver(V, F), 3)
+    solver = HeatSolver(V, F)
+    f = int(np.flatnonzero((F == 7).any(axis=1))[0])
+    one = median_time(lambda: solver.distance([f], [(F[f] == 7).astype(float)]), 5)
+    preview.render(V, F, size=64, supersample=2)  # compile (or load the cached kernels)
+    render = median_time(lambda: preview.render(V, F, size=512, supersample=2), 3)
+    print(f"sphere_20k: {len(F)} faces, heat-method build {build:.3f}s, one source {one:.4f}s, "
+          f"512-pixel preview {render:.3f}s")
+    return [
+        {"name": "geodesic_build_20k", "value": build, "unit": "s", "target": "< 1.5", "met": build < 1.5},
+        {"name": "geodesic_one_source_20k", "value": one, "unit": "s", "target": "< 0.3", "met": one < 0.3},
+        {"name": "preview_512_20k", "value": render, "unit": "s", "target": "< 1.0", "met": render < 1.0},
+    ]
+
+
 def bench_unit() -> float:
     """Median seconds of a fixed numpy workload: the in-run baseline for absolute timings."""
     V, F = rectangle(1.0, 1.0, 0.01)
@@ -254,7 +276,8 @@ def bench_unit() -> float:
 
 
 BENCHES = {"throughput": bench_throughput, "speedup_vs_ncg": bench_speedup_vs_ncg, "icosphere": bench_icosphere,
-           "energy_share_recipe": bench_energy_share_recipe, "large_disc": bench_large_disc}
+           "energy_share_recipe": bench_energy_share_recipe, "large_disc": bench_large_disc,
+           "sphere_20k": bench_sphere_20k}
 
 
 def main(argv=None) -> int:

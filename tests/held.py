@@ -63,13 +63,13 @@ def start(*args: str, at: str, **popen) -> subprocess.Popen:
     proc = subprocess.Popen([sys.executable, str(HERE), *args], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, bufsize=0, **popen)
     lines = []
-    while not (line := proc.stderr.readline()).startswith(b"held: "):  # type: ignore[union-attr]
+    while not (line := proc.stderr.readline()).startswith(b"held: "):
         if not line:  # the child ended without holding
             out, err = proc.communicate(timeout=60)
             raise AssertionError(f"exit {proc.returncode} before writing {at}:\n{b''.join(lines).decode()}"
                                  f"{err.decode()}")
         lines.append(line)
-    proc.before = b"".join(lines).decode()  # type: ignore[attr-defined]
+    proc.before = b"".join(lines).decode()
     return proc
 
 

@@ -563,13 +563,17 @@ def test_shards_finishing_together_leave_a_summary_of_every_shards_variants(tmp_
     assert s["done"] == 4 and not s["missing"] and len(bt.read_records(out / "tiny" / "batch.jsonl")) == 4
 
 
-def test_a_plan_over_max_variants_is_refused_before_any_variant_is_made(tmp_path, capsys):
+def test_a_plan_over_max_variants_is_refused_before_any_variant_is_made(tmp_path, capsys, monkeypatch):
+    from growcli import recipe as rc
+
     recipe = write(tmp_path)
-    t0 = time.monotonic()
+    calls = []
+    real = rc.RecipeFamily.variant
+    monkeypatch.setattr(rc.RecipeFamily, "variant", lambda self, p, s: calls.append(p) or real(self, p, s))
     assert main(["batch", str(recipe), "-o", str(tmp_path / "o"), "--variants", "100000000000", "--dry-run"]) == 2
     err = capsys.readouterr().err
-    assert "100,000,000,000 variants, over --max-variants 100,000" in err and time.monotonic() - t0 < 10
-    assert not (tmp_path / "o").exists()
+    assert "100,000,000,000 variants, over --max-variants 100,000" in err
+    assert calls == [] and not (tmp_path / "o").exists()  # refused from the plan's size: no variant was made
 
 
 def test_a_long_dry_run_validates_each_sweep_point_once(tmp_path, capsys, monkeypatch):

@@ -1,7 +1,5 @@
 """Heat-method geodesic distances, radial directions and closest points (growcli.geodesic)."""
 
-import time
-
 import numpy as np
 import pytest
 
@@ -19,9 +17,7 @@ def vertex_source(F, v):
 def sphere20k():
     V, F = icosphere(1.0, frequency=32)
     assert len(F) == 20480
-    t0 = time.perf_counter()
-    solver = HeatSolver(V, F)
-    return V, F, solver, time.perf_counter() - t0
+    return V, F, HeatSolver(V, F)
 
 
 def test_cotan_laplacian_is_symmetric_and_kills_constants_and_linear_functions_on_flat_meshes():
@@ -38,7 +34,7 @@ def test_cotan_laplacian_is_symmetric_and_kills_constants_and_linear_functions_o
 
 
 def test_sphere_vertex_source_against_great_circle(sphere20k):
-    V, F, solver, _ = sphere20k
+    V, F, solver = sphere20k
     f, b = vertex_source(F, 0)
     d = solver.distance([f], [b])[0]
     exact = np.arccos(np.clip(V @ V[0], -1, 1))
@@ -51,7 +47,7 @@ def test_sphere_vertex_source_against_great_circle(sphere20k):
 
 
 def test_sphere_source_inside_a_face(sphere20k):
-    V, F, solver, _ = sphere20k
+    V, F, solver = sphere20k
     f, b = 123, np.array([0.2, 0.3, 0.5])
     p = b @ V[F[f]]
     p /= np.linalg.norm(p)
@@ -64,14 +60,25 @@ def test_sphere_source_inside_a_face(sphere20k):
     assert err.max() < 0.015
 
 
-def test_sphere_cost(sphere20k):
-    V, F, solver, build = sphere20k
-    t0 = time.perf_counter()
-    solver.distance(*vertex_source(F, 7))
-    one = time.perf_counter() - t0
-    # measured: build 0.12 s, one source 0.016 s (2 shared cores: generous bounds)
-    assert build < 1.5
-    assert one < 0.3
+@pytest.mark.parametrize("shape, systems", [("icosphere", 2), ("disc", 3)])
+def test_a_mesh_is_factorised_once_for_every_source(monkeypatch, shape, systems):
+    """What the cost rests on: building factorises the heat and Poisson systems (and the Dirichlet
+    heat system on a mesh with a boundary) once; each source is back-substitutions only. The
+    timings (0.12 s to build, 0.016 s a source, on the 20k-face sphere) are `make bench`'s
+    sphere_20k."""
+    from growcli import cholesky
+
+    made = []
+    real = cholesky.Cholesky.__init__
+    monkeypatch.setattr(cholesky.Cholesky, "__init__", lambda self, A: made.append(A.shape) or real(self, A))
+    V, F = icosphere(1.0, frequency=8) if shape == "icosphere" else disc(1.0, 0.1)
+    solver = HeatSolver(V, F)
+    assert len(made) == systems
+    for v in (0, 7, 50):
+        assert np.isfinite(solver.distance(*vertex_source(F, v))).all()
+    faces = [int(np.flatnonzero((F == v).any(axis=1))[0]) for v in (3, 9)]
+    solver.distance(faces, [np.full(3, 1 / 3)] * 2)
+    assert len(made) == systems
 
 
 def test_several_sources_match_one_at_a_time():
@@ -114,7 +121,7 @@ def test_flat_disc_against_euclidean(centre, mean_tol, max_tol):
 
 
 def test_radial_directions_follow_great_circles(sphere20k):
-    V, F, solver, _ = sphere20k
+    V, F, solver = sphere20k
     d = solver.distance(*vertex_source(F, 0))[0]
     R = radial_directions(V, F, d)
     s = V[0]

@@ -24,7 +24,7 @@ BAD = Path(__file__).resolve().parent / "bad_recipes"
 CORPUS = sorted(BAD.glob("*.yaml"))
 EXPECT = re.compile(r"# expect: (\d+):(\d+) (\S+) \| (.+)")
 
-SECONDS = 20.0  # per refused input, on 2 shared cores (they take well under a second)
+CPU_SECONDS = 20.0  # CPU time per refused input, whatever the load (they take well under a second)
 PEAK_MIB = 64  # memory a refused input may add to the interpreter's (none builds anything large)
 
 SPHERE = """\
@@ -65,7 +65,7 @@ def test_run_refuses_each_bad_recipe_at_its_line(path, refused):
         text = text.replace("{dir}", str(BAD.resolve()))
         assert any(x.startswith(prefix) and text in x for x in err.splitlines()), f"want {prefix}…{text}\n{err}"
     assert not (out / path.stem).exists()  # nothing made, not even the output folder
-    assert r["seconds"] < SECONDS, r["seconds"]
+    assert r["cpu_seconds"] < CPU_SECONDS, r["cpu_seconds"]
     assert r["peak_kib"] - r["base_kib"] < PEAK_MIB * 1024, (r["peak_kib"], r["base_kib"])
 
 
@@ -92,7 +92,7 @@ def test_overrides_are_held_to_the_ranges(tmp_path):
     wants.append("contact.rings: 3 rings on the initial 162 vertices take about 10,368 contact neighbour entries")
     for r, want in zip(run_many(commands), wants):
         assert r["code"] == Exit.USAGE and want in r["stderr"], (r["argv"], r["stderr"])
-        assert "Traceback" not in r["stderr"] and r["seconds"] < SECONDS
+        assert "Traceback" not in r["stderr"] and r["cpu_seconds"] < CPU_SECONDS
         assert r["peak_kib"] - r["base_kib"] < PEAK_MIB * 1024
     assert not (tmp_path / "o").exists()
 
@@ -270,16 +270,13 @@ limits: {max_vertices: 20000}
 def test_stacked_split_forever_growth_ends_in_a_budget_or_a_named_failure(tmp_path):
     """Sixteen laterals per step stacked on one apex, at the largest rule budget: it used to end in
     "internal error: LinAlgError: Singular matrix"."""
-    import time
-
-    t0 = time.monotonic()
     done, rss = run_cli("run", str(_recipe(tmp_path, SPLIT_FOREVER)), "-o", str(tmp_path / "o"), "--quiet",
                         timeout=300)
     assert done.returncode == Exit.FAILED, done.stderr
     assert "internal error" not in done.stderr and "Traceback" not in done.stderr
     reason = json.loads((tmp_path / "o" / "forever" / "manifest.json").read_text())["reason"]
     assert reason.startswith("diverged at step") or "max_tools" in reason, reason
-    assert time.monotonic() - t0 < 120 and 0 < rss < 600 * 1024  # measured: 13 s, 250 MiB
+    assert done.cpu_seconds < 120 and 0 < rss < 600 * 1024, (done.cpu_seconds, rss)  # measured: 13 s, 250 MiB
 
 
 # --------------------------------------------------------------------------------------------

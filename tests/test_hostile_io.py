@@ -23,7 +23,7 @@ from growcli.cli import main
 from growcli.exitcodes import Exit
 
 from measured import run_many
-from test_hostile import PEAK_MIB, SECONDS, SPHERE  # the corpus's recipe and bounds
+from test_hostile import CPU_SECONDS, PEAK_MIB, SPHERE  # the corpus's recipe and bounds
 LONG = "a" * 300  # past NAME_MAX (255) of every common file system
 
 
@@ -36,7 +36,7 @@ def _recipe(tmp_path: Path, text: str = SPHERE, name: str = "r.yaml") -> Path:
 def _clean(r: dict) -> None:
     err = r["stderr"]
     assert "Traceback" not in err and "internal error" not in err, err
-    assert r["seconds"] < SECONDS, r["seconds"]
+    assert r["cpu_seconds"] < CPU_SECONDS, r["cpu_seconds"]
     assert r["peak_kib"] - r["base_kib"] < PEAK_MIB * 1024, (r["peak_kib"], r["base_kib"])
 
 
@@ -100,12 +100,14 @@ def test_a_device_as_recipe_stops_at_the_budget_while_reading(tmp_path, device, 
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
     argv = [command, device] + (["-o", str(tmp_path / "o")] if command != "validate" else [])
-    t0 = time.monotonic()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     done = subprocess.run([sys.executable, "-m", "growcli", *argv], capture_output=True, text=True, timeout=120,
                           preexec_fn=cap)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime  # the child's, load or not
     assert done.returncode == Exit.USAGE, done.stderr
     assert f"{device}:1:1: the recipe is over its size limit (at most 1,048,576 bytes" in done.stderr, done.stderr
-    assert "Traceback" not in done.stderr and time.monotonic() - t0 < 60
+    assert "Traceback" not in done.stderr and cpu < 60, cpu
     assert not (tmp_path / "o").exists()
 
 
@@ -146,27 +148,35 @@ def test_a_blade_that_would_overflow_the_vertex_budget_is_refused_before_it_is_b
 
 
 def test_the_time_budget_is_checked_inside_the_solver_loop(tmp_path, monkeypatch, capsys):
-    """Every energy evaluation made slow: one step's solve alone would take minutes; a 2 s budget
-    stops the run within a couple of seconds of it, inside the solve."""
+    """Every energy evaluation made to cost 0.25 s of a simulated clock: one step's solve alone would
+    take minutes of it; a 2 s budget stops the run within one iteration of running out, inside the
+    solve. The clock is the one the budget reads (time.perf_counter), advanced by the evaluations
+    only, so the check counts evaluations and holds whatever the machine's load."""
     from growcli.mechanics.objective import Objective
 
     real = Objective.__call__
+    clock = {"t": 1000.0, "evaluations": 0, "over": None}
+    deadline = clock["t"] + 2
 
-    def slow(self, X):
-        time.sleep(0.2)
+    def costly(self, X):
+        clock["t"] += 0.25  # exact in binary: the ninth evaluation is the first past the deadline
+        clock["evaluations"] += 1
+        if clock["over"] is None and clock["t"] > deadline:
+            clock["over"] = clock["evaluations"]  # the budget ran out at this evaluation
         return real(self, X)
 
-    monkeypatch.setattr(Objective, "__call__", slow)
+    monkeypatch.setattr(Objective, "__call__", costly)
+    monkeypatch.setattr(time, "perf_counter", lambda: clock["t"])
     text = SPHERE.replace("time: {duration: 0.4, step: 0.1, frames: {count: 2}}", "time: {duration: 0.1, step: 0.1}")
     text += "solver: {tolerance: 1e-16, force_tolerance: 1e-16, max_iterations: 100000, substeps: 1}\n"
     text += "limits: {max_seconds: 2}\n"
-    t0 = time.monotonic()
     assert main(["run", str(_recipe(tmp_path, text)), "-o", str(tmp_path / "o"), "--quiet"]) == Exit.FAILED
-    elapsed = time.monotonic() - t0
+    monkeypatch.undo()
     err = capsys.readouterr().err
     assert re.search(r"time budget exceeded inside the solve \(limits.max_seconds\), at iteration \d+, at step 1 of 1 "
                      r"\(t=0.1\)", err), err
-    assert elapsed < 2 + 6, elapsed  # setup, one iteration's line search, the manifest
+    # 8 evaluations spend the budget; after that, at most the rest of one iteration's line search
+    assert clock["over"] == 9 and clock["evaluations"] - clock["over"] <= 30, clock
 
 
 def test_remeshing_stops_at_its_budgets_between_passes():

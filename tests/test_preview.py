@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
 import OpenImageIO as oiio
@@ -161,16 +160,6 @@ def test_render_rejects_bad_input(kwargs, message):
         preview.render(V, F, **kwargs)
 
 
-def test_speed_20k_faces_at_512(sphere):
-    V, F = icosphere(1.0, frequency=32)
-    assert len(F) == 20480
-    preview.render(V, F, size=64, supersample=2)  # compile (or load the cached kernels)
-    t = time.perf_counter()
-    preview.render(V, F, size=512, supersample=2)
-    seconds = time.perf_counter() - t
-    assert seconds < 1.0, seconds
-
-
 # --------------------------------------------------------------------------------------------------
 # Image files
 # --------------------------------------------------------------------------------------------------
@@ -200,9 +189,12 @@ def test_exr_round_trip(tmp_path, sphere_image):
 def test_image_bytes_are_reproducible(tmp_path, sphere_image, suffix):
     a, b = tmp_path / f"a.{suffix}", tmp_path / f"b.{suffix}"
     preview.write_image(a, sphere_image)
-    time.sleep(1.05)  # a time stamp in the file would now differ
     preview.write_image(b, sphere_image.copy())
     assert a.read_bytes() == b.read_bytes()
+    # nor would they differ a second later: no time stamp (OpenImageIO reads PNG tIME and EXR capDate
+    # as DateTime)
+    assert read_image(a)[0].getattribute("DateTime") is None
+    assert b"tIME" not in a.read_bytes() and b"capDate" not in a.read_bytes()
 
 
 def test_write_image_is_atomic(tmp_path, monkeypatch, sphere_image):

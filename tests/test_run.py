@@ -196,14 +196,11 @@ def test_a_recipe_file_name_that_is_not_utf8_runs_and_resumes(tmp_path):
 
 def test_a_mesh_over_the_vertex_budget_is_refused_before_it_is_built(tmp_path):
     """edge 0.0015 on a unit sphere is 6.5M vertices: refused at its line, in bounded time and memory."""
-    import time
-
     from measured import run_cli
 
     recipe = write_recipe(tmp_path, **{"edge: 0.35": "edge: 0.0015"})
-    t0 = time.monotonic()
     done, rss = run_cli("run", str(recipe), "-o", str(tmp_path / "o"))
-    assert done.returncode == 2 and time.monotonic() - t0 < 60
+    assert done.returncode == 2 and done.cpu_seconds < 60, done.cpu_seconds  # CPU time: the same under load
     assert f"{recipe}:3:45: mesh.edge: edge 0.0015 makes 6,448,092 vertices" in done.stderr
     assert "limits.max_vertices" in done.stderr and "Traceback" not in done.stderr
     assert 0 < rss < 400 * 1024  # KiB: no mesh was built (6.4 M vertices would be gigabytes)
