@@ -14,12 +14,14 @@ _CHILD = ("import re, sys, time\nfrom growcli.cli import main\ncode = main(sys.a
           "sys.exit(code)\n")
 
 
-def run_cli(*args: str, timeout: float = 120) -> tuple[subprocess.CompletedProcess, int]:
+def run_cli(*args: str, timeout: float = 120, preexec_fn=None) -> tuple[subprocess.CompletedProcess, int]:
     """``growcli ARGS`` in a new interpreter; returns the finished process (stderr without the
-    report line) and its peak resident memory in KiB. The process's ``cpu_seconds`` is the CPU time
+    report line) and its peak resident memory in KiB; ``preexec_fn`` runs in the child before it
+    starts, as for subprocess. The process's ``cpu_seconds`` is the CPU time
     the child spent, start-up included: work done, which the machine's load does not change (its
     wall time would)."""
-    done = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, timeout=timeout)
+    done = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, timeout=timeout,
+                          preexec_fn=preexec_fn)
     lines = done.stderr.splitlines()
     report = lines[-1].split() if lines and lines[-1].startswith("MAXRSS_KIB ") else None
     rss = int(report[1]) if report else -1

@@ -361,13 +361,27 @@ def test_a_read_only_or_forbidden_output_folder_is_reported_as_such(tmp_path, mo
     assert not out.exists()
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes through chmod 555")
+def _without_root_file_access() -> None:
+    """In a child about to exec: drop the capabilities that let root write through file modes
+    (CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH) from its bounding set, so the program it runs as root
+    meets a folder's mode as anyone would (prctl PR_CAPBSET_DROP; root holds CAP_SETPCAP for it)."""
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    for cap in (1, 2):  # CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH
+        if libc.prctl(24, cap, 0, 0, 0) != 0:  # PR_CAPBSET_DROP
+            raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP) failed")
+
+
 def test_a_chmod_read_only_folder_is_reported_as_such(tmp_path):
+    """A real read-only folder (chmod 555). Root writes through a folder's mode, so as root (CI's
+    containers) the child runs without that power: the test checks on every machine, never skips."""
     out = tmp_path / "o"
     out.mkdir()
     out.chmod(0o555)
     try:
-        done, _ = run_cli("run", str(_recipe(tmp_path)), "-o", str(out), "--quiet")
+        done, _ = run_cli("run", str(_recipe(tmp_path)), "-o", str(out), "--quiet",
+                          preexec_fn=_without_root_file_access if os.geteuid() == 0 else None)
     finally:
         out.chmod(0o755)
     assert done.returncode == Exit.SYSTEM and "permission denied (EACCES)" in done.stderr, done.stderr
