@@ -334,7 +334,7 @@ def test_two_workers_give_the_same_bytes_as_one(reference, tmp_path):
 
 
 def test_dask_local_cluster_gives_the_same_files_and_retries_a_killed_worker(reference, tmp_path, monkeypatch):
-    pytest.importorskip("distributed")
+    import distributed  # noqa: F401  (a test requirement, pyproject [test]: an error if missing, not a skip)
     recipe, root = reference
     monkeypatch.setenv("GROWCLI_TEST_KILL", f"1:1:{tmp_path}")  # variant 1's worker dies once, mid-run
     assert hooked(str(recipe), "-o", str(tmp_path / "d"), "--quiet", "--variants", "3", "--workers", "2",
@@ -344,7 +344,7 @@ def test_dask_local_cluster_gives_the_same_files_and_retries_a_killed_worker(ref
 
 
 def test_an_existing_dask_scheduler_by_address(reference, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed
     recipe, root = reference
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as cluster:
@@ -518,7 +518,6 @@ def test_contact_sheet_tiles_the_previews_with_labels(reference, tmp_path):
 def test_usd_export_of_a_batch_is_a_variant_set_of_time_sampled_meshes(reference, tmp_path):
     import shutil
 
-    pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom
 
     recipe, root = reference

@@ -113,7 +113,6 @@ def test_the_validator_test_would_catch_a_bad_file(pipe, tmp_path):
 
 
 def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
-    pytest.importorskip("pxr")
     from pxr import Kind, Usd, UsdGeom
 
     from growcli import usd
@@ -159,7 +158,6 @@ def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
 
 
 def test_usd_validator_test_would_catch_a_stage_without_units(tmp_path):
-    pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom
 
     from growcli import usd
@@ -172,7 +170,6 @@ def test_usd_validator_test_would_catch_a_stage_without_units(tmp_path):
 
 
 def test_an_open_sheet_is_double_sided_in_glb_and_usd(tmp_path):
-    pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom
 
     from growcli import usd
@@ -361,7 +358,7 @@ def test_the_seam_path_at_a_pole_and_across_the_seam():
 
 
 def test_frames_in_every_format_and_lods_outside_the_sequence(pipe):
-    fileseq = pytest.importorskip("fileseq")
+    import fileseq
     _, d = pipe
     m = json.loads((d / "manifest.json").read_text())
     for fmt in ("ply", "obj", "glb"):
@@ -512,7 +509,6 @@ def test_one_material_reaches_glb_obj_and_usd(pipe, tmp_path):
     kd = np.asarray(material.diffuse[:3], dtype=float) / 255
     assert np.allclose(kd, io.CLAY.base_color, atol=1 / 255)
     # USD: a UsdPreviewSurface bound to the mesh, in the run's stage and through a batch's reference
-    pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom, UsdShade
 
     from growcli import usd

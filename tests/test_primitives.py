@@ -480,7 +480,6 @@ def test_load_rejects_empty_and_garbage(tmp_path):
 ])
 def test_mesh_size_is_the_built_meshs_counts(shape, sizes, edge):
     extents = [2 * v if k == "radius" else v for k, v in sizes.items()]
-    if edge > min(extents):
-        pytest.skip("edge larger than the shape")
+    assert edge <= min(extents), "a case the builders refuse: not a size to count"
     V, F = make_primitive(shape, edge=edge, **sizes)
     assert mesh_size(shape, edge, **sizes) == (len(V), len(F))
