@@ -202,7 +202,9 @@ def _listed(snapshot: dict[str, bytes], folder: str) -> set[str]:
 
 
 @pytest.mark.slow
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+# 3 random sequences besides the 3 explicit ones below (each sequence is up to 5 runs and batches;
+# tests/test_owned.py's deterministic tests above cover each refusal and each move on its own)
+@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(ops=st.lists(_OPS, min_size=2, max_size=5))
 @example(ops=[("run",), ("batch",), ("run",), ("run",)])  # the issue's: a batch's files deleted by reruns
 @example(ops=[("run",), ("user", "r/notes.txt"), ("run",), ("run",)])  # a user's notes deleted by a rerun

@@ -17,6 +17,8 @@ import pytest
 
 from growcli.exitcodes import Exit
 
+import held
+
 RECIPE = """\
 name: sig
 mesh: {shape: icosphere, radius: 1.0, edge: 0.5}
@@ -58,9 +60,12 @@ def test_a_signal_at_any_moment_ends_done_or_resumable_to_the_same_bytes(tmp_pat
     want = _tree(tmp_path / "ref")
     rng = random.Random(26)
     ends = []
-    for i in range(20):
+    # one seeded moment in each twelfth of 1.2 lives: every phase of the process is met, the last
+    # twelfth after it exited (20 uniform draws cost more and left a fifth of the life without one)
+    n = 12
+    for i in range(n):
         sig = (signal.SIGINT, signal.SIGTERM)[i % 2]
-        at = rng.uniform(0.0, 1.1 * life)
+        at = (i + rng.random()) / n * 1.2 * life
         out = tmp_path / f"o{i}"
         p = _growcli("run", str(recipe), "-o", str(out), "--quiet")
         time.sleep(at)
@@ -91,7 +96,7 @@ def test_a_signal_at_any_moment_ends_done_or_resumable_to_the_same_bytes(tmp_pat
 BATCH = """\
 name: tiny
 mesh: {shape: icosphere, radius: 1.0, edge: 0.35}
-time: {duration: 2.0, step: 0.1, frames: {every: 1.0}}
+time: {duration: 0.6, step: 0.1, frames: {every: 0.2}}
 tools:
   - spot: {name: tip, at: {apex: [0, 0, 1]}, radius: 0.9, growth: {d1: 1.6, d2: 1.6}}
 """
@@ -102,19 +107,16 @@ def test_a_batch_stopped_by_a_signal_marks_its_running_variant_interrupted(tmp_p
     recipe = tmp_path / "b.yaml"
     recipe.write_text(BATCH)
     out = tmp_path / "o"
-    # its own process group, as a farm job or a terminal's foreground job has
-    p = _growcli("batch", str(recipe), "--variants", "2", "-o", str(out), "--quiet", "--no-contact-sheet",
-                 start_new_session=True)
-    deadline = time.monotonic() + 240
-    while not (out / "tiny" / "v0000" / "checkpoint.npz").exists():
-        assert p.poll() is None and time.monotonic() < deadline, p.communicate()
-        time.sleep(0.05)
+    # its own process group, as a farm job or a terminal's foreground job has; variant 0's worker
+    # holds after its first checkpoint (step 2 of 6) until the signal reaches it
+    p = held.start("batch", str(recipe), "--variants", "2", "-o", str(out), "--quiet", "--no-contact-sheet",
+                   at=os.path.join("v0000", "checkpoint.npz"), start_new_session=True)
     if sig == signal.SIGINT:
         os.killpg(p.pid, sig)  # Ctrl-C reaches the whole foreground group
     else:
         p.send_signal(sig)  # a scheduler signals the job's process
     _, err = p.communicate(timeout=120)
-    assert p.returncode == 128 + sig, err
+    assert p.returncode == 128 + sig, err.decode()
     m = json.loads((out / "tiny" / "v0000" / "manifest.json").read_text())
     assert m["status"] == "interrupted" and signal.Signals(sig).name in m["reason"], m
     again = _growcli("batch", str(recipe), "--variants", "2", "-o", str(out), "--quiet", "--no-contact-sheet")
