@@ -47,16 +47,17 @@ _MANY = ("import contextlib, io, json, re, sys, time\nfrom growcli.cli import ma
          "                      'cpu_seconds': time.process_time() - t0, 'peak_kib': hwm(), 'base_kib': base}), flush=True)\n")
 
 
-def run_many(commands: list[list[str]], timeout: float = 600) -> list[dict]:
+def run_many(commands: list[list[str]], timeout: float = 600, preexec_fn=None) -> list[dict]:
     """Each of ``commands`` (growcli argument lists) run by ``growcli.cli.main`` in one new
     interpreter, in order. Returns per command: ``code``, ``stderr``, ``stdout``, ``cpu_seconds`` (the
     CPU time it took, which the machine's load does not change),
     ``peak_kib`` (the process's peak resident memory during that command) and ``base_kib`` (its
-    resident memory when the command started)."""
+    resident memory when the command started). ``preexec_fn`` runs in the child before it starts."""
     import json
 
     feed = "".join(json.dumps(c) + "\n" for c in commands)
-    done = subprocess.run([sys.executable, "-c", _MANY], input=feed, capture_output=True, text=True, timeout=timeout)
+    done = subprocess.run([sys.executable, "-c", _MANY], input=feed, capture_output=True, text=True, timeout=timeout,
+                          preexec_fn=preexec_fn)
     results = [json.loads(x) for x in done.stdout.splitlines() if x.startswith("{")]
     assert len(results) == len(commands), done.stderr[-2000:]
     return results

@@ -90,24 +90,21 @@ def test_a_full_disk_names_the_path(tmp_path, monkeypatch, capsys):
     assert [p for p in out.rglob(".*") if atomic.is_temp(p)] == []
 
 
-@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom"])
-@pytest.mark.parametrize("command", ["validate", "run", "batch"])
-def test_a_device_as_recipe_stops_at_the_budget_while_reading(tmp_path, device, command):
-    """Memory bounded by the kernel (RLIMIT_AS): a read that did not stop would die, not pass."""
+def test_a_device_as_recipe_stops_at_the_budget_while_reading(tmp_path):
+    """Memory bounded by the kernel (RLIMIT_AS): a read that did not stop would die, not pass. The
+    six commands share one capped child (one interpreter start, not six)."""
     limit = 2 << 30  # the interpreter and its libraries map ~1.3 GiB of address space
 
     def cap():
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
-    argv = [command, device] + (["-o", str(tmp_path / "o")] if command != "validate" else [])
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    done = subprocess.run([sys.executable, "-m", "growcli", *argv], capture_output=True, text=True, timeout=120,
-                          preexec_fn=cap)
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime  # the child's, load or not
-    assert done.returncode == Exit.USAGE, done.stderr
-    assert f"{device}:1:1: the recipe is over its size limit (at most 1,048,576 bytes" in done.stderr, done.stderr
-    assert "Traceback" not in done.stderr and cpu < 60, cpu
+    commands = [[command, device] + (["-o", str(tmp_path / "o")] if command != "validate" else [])
+                for device in ("/dev/zero", "/dev/urandom") for command in ("validate", "run", "batch")]
+    for argv, r in zip(commands, run_many(commands, preexec_fn=cap)):
+        device = argv[1]
+        assert r["code"] == Exit.USAGE, (argv, r["stderr"])
+        assert f"{device}:1:1: the recipe is over its size limit (at most 1,048,576 bytes" in r["stderr"], r
+        _clean(r)
     assert not (tmp_path / "o").exists()
 
 
