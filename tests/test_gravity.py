@@ -189,6 +189,7 @@ def test_a_body_nothing_holds_against_its_weight_is_refused(tmp_path, capsys, ho
         assert f"{path}:" in err and "material.gravity: nothing holds the body against its weight" in err
 
 
+@pytest.mark.slow  # a whole run through the CLI, ~2000 iterations: 20 CPU-seconds, the fast loop's largest
 def test_an_unpinned_sheet_falls_onto_a_box_and_drapes(tmp_path):
     """Nothing pins the sheet: the box alone holds it. The weight is a net force, which the
     preconditioner's translation mode (held by a 1e-9 diagonal) amplified into a first trial step
