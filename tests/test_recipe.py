@@ -778,6 +778,7 @@ def test_mutated_text_never_crashes(base, data, insert, cut):
         _check_validate(p)
 
 
+@pytest.mark.slow  # 100 random overrides, 6 CPU-seconds; the fast loop keeps test_bad_overrides' fixed cases
 @settings(max_examples=100, deadline=None)
 @given(
     key=st.sampled_from([p for p in _paths(BASES[1]) if p]).map(lambda p: ".".join(map(str, p)))
