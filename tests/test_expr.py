@@ -408,6 +408,7 @@ def test_noise_field_is_seeded_by_the_recipe_seed_and_tool_name():
     assert 0.3 < np.ptp(a) < 2.0
 
 
+@pytest.mark.slow  # three runs of a shipped recipe through the CLI, 6 CPU-seconds
 def test_procedural_stripes_recipe_is_deterministic_and_ruffles(tmp_path):
     recipe = ROOT / "recipes" / "procedural_stripes.yaml"
     common = ["--quiet", "--set", "mesh.edge=0.12", "--set", "time.duration=1.0", "--set", "output.preview=false"]

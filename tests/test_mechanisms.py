@@ -335,6 +335,7 @@ def _head_widths(tmp_path, tag, *sets):
     return float(np.ptp(head[:, 0])), float(np.ptp(head[:, 1]))
 
 
+@pytest.mark.slow  # two runs of a shipped recipe through the CLI, 8 CPU-seconds
 def test_apex_crest_recipe_grows_a_crest_in_the_plane_of_its_heading(tmp_path):
     """recipes/apex_crest.yaml at a reduced size: the curve across the apex flattens the head in its
     own plane, which its heading turns (0: x-z, 90: y-z)."""
@@ -386,6 +387,7 @@ def measured_wavelength(V, length=4.0, bins=80):
     return by_fft, by_crossings
 
 
+@pytest.mark.slow  # recipes/wrinkles.yaml twice at full size through the CLI, 7 CPU-seconds
 def test_wrinkle_wavelength_follows_the_foundation_wavelength(tmp_path):
     """recipes/wrinkles.yaml (the default solver and bending) with material.foundation.wavelength 0.5
     and 1.0: the measured wavelengths (both measures) are the set ones, 2π (D/k)^¼ with the plate's
