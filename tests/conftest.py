@@ -9,7 +9,10 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(os.path.dirname(__file__), "..", ".numba_cache"))
 
 # The files that grow whole recipes through the CLI or the run loop: most of the suite's time.
-# `make test-fast` leaves them (and tests marked `slow`) out; `make test` runs everything.
+# `make test-fast` leaves them out, and the tests marked `slow`: the other files' whole runs of a
+# shipped recipe, the fuzzers and the property tests over many runs (each says its cost where it is
+# marked). `make test` runs everything. A test bounds work, never wall time (CPU seconds,
+# iterations, evaluations); timings are `make bench`'s.
 END_TO_END = {"test_gallery.py", "test_plants.py", "test_batch.py", "test_pipeline.py", "test_run.py",
               "test_hostile.py"}
 
