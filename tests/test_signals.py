@@ -129,13 +129,16 @@ def test_a_batch_stopped_by_a_signal_marks_its_running_variant_interrupted(tmp_p
 TINY = RECIPE.replace("lod: [0.5], ", "")
 
 
-def _ref(tmp_path: Path) -> dict[str, bytes]:
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> tuple[Path, dict[str, bytes]]:
+    """The TINY recipe and the files its uninterrupted run writes (one run for the module)."""
     from growcli.cli import main
 
-    recipe = tmp_path / "r.yaml"
+    tmp = tmp_path_factory.mktemp("tiny")
+    recipe = tmp / "r.yaml"
     recipe.write_text(TINY)
-    assert main(["run", str(recipe), "-o", str(tmp_path / "ref"), "--quiet"]) == Exit.OK
-    return _tree(tmp_path / "ref")
+    assert main(["run", str(recipe), "-o", str(tmp / "ref"), "--quiet"]) == Exit.OK
+    return recipe, _tree(tmp / "ref")
 
 
 def _signal_self(sig):
@@ -157,11 +160,11 @@ def caller_sigterm():
 
 @pytest.mark.parametrize("moment", ["start-up", "last checkpoint", "final render", "manifest done"])
 def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_path, monkeypatch, moment,
-                                                                         caller_sigterm):
+                                                                         caller_sigterm, tiny):
     from growcli import cli, io, preview
     from growcli.cli import main
 
-    want = _ref(tmp_path)
+    recipe, want = tiny
     sig = signal.SIGTERM
     if moment == "start-up":  # before the command starts: noted, honoured before anything is written
         real_parser = cli.build_parser
@@ -184,7 +187,7 @@ def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_pa
             real_finish(self, *a, **k)
             _signal_self(sig)
         monkeypatch.setattr(io.Manifest, "finish", finish)
-    recipe, out = tmp_path / "r.yaml", tmp_path / "o"
+    out = tmp_path / "o"
     got, note = caller_sigterm
     code = main(["run", str(recipe), "-o", str(out), "--quiet"])
     monkeypatch.undo()
@@ -203,14 +206,13 @@ def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_pa
     assert _tree(out) == want
 
 
-def test_ctrl_c_to_a_process_running_growcli_in_process_still_interrupts_it(tmp_path, monkeypatch):
+def test_ctrl_c_to_a_process_running_growcli_in_process_still_interrupts_it(tmp_path, monkeypatch, tiny):
     """pytest (or any caller of ``main``) keeps its Ctrl-C: the run stops at its safe point and
     leaves a resumable folder, then the KeyboardInterrupt reaches the caller, not a return code."""
     from growcli import io
     from growcli.cli import main
 
-    recipe, out = tmp_path / "r.yaml", tmp_path / "o"
-    recipe.write_text(TINY)
+    (recipe, want), out = tiny, tmp_path / "o"
     real_save = io.save_checkpoint
 
     def save(path, arrays, meta):
@@ -226,6 +228,7 @@ def test_ctrl_c_to_a_process_running_growcli_in_process_still_interrupts_it(tmp_
     assert m["status"] == "interrupted" and m["reason"].startswith("SIGINT at step 1 of 3"), m
     monkeypatch.undo()
     assert main(["run", str(recipe), "-o", str(out), "--quiet", "--resume"]) == Exit.OK  # nothing pending any more
+    assert _tree(out) == want
 
 
 def test_a_signal_the_caller_ignores_stays_ignored(monkeypatch):
