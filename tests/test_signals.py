@@ -102,6 +102,7 @@ tools:
 """
 
 
+@pytest.mark.slow  # four interpreters each (a batch and its spawned worker, twice): 10 CPU-seconds
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_a_batch_stopped_by_a_signal_marks_its_running_variant_interrupted(tmp_path, sig):
     recipe = tmp_path / "b.yaml"
