@@ -320,6 +320,7 @@ def test_cli_reports_setup_errors_of_painted_points(tmp_path, capsys):
     assert "tools.0.surface.interpolate.points.1.at: lands on vertex 0, like points.0" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # a shipped recipe grown whole through the CLI, 5.5 CPU-seconds
 def test_painted_rim_recipe_lengthens_its_rim_not_its_radius(tmp_path):
     """recipes/painted_rim.yaml at a reduced size: strokes of circumferential growth painted at eight
     rim points (d1 = 1.35 along the rim, d2 = 1 across) and spread by interpolation lengthen the rim
