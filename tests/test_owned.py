@@ -63,8 +63,9 @@ sys.exit(main(sys.argv[2:]))
 """
 
 
-@pytest.mark.parametrize("second", [[], ["--resume"], ["--seed", "2"]])
-def test_a_second_run_into_a_held_folder_is_refused_and_the_first_completes(tmp_path, capsys, second):
+def test_a_second_run_into_a_held_folder_is_refused_and_the_first_completes(tmp_path, capsys):
+    """A rerun, a resume and another seed, each tried while one run holds the folder (one held child
+    for the three)."""
     recipe, out = _recipe(tmp_path), tmp_path / "o"
     gate = tmp_path / "gate"
     gate.touch()
@@ -75,11 +76,12 @@ def test_a_second_run_into_a_held_folder_is_refused_and_the_first_completes(tmp_
         while not (out / "r" / "checkpoint.npz").exists():
             assert first.poll() is None and time.monotonic() < deadline, first.communicate()
             time.sleep(0.05)
-        capsys.readouterr()
-        assert _run(recipe, out, *second) == Exit.USAGE
-        err = capsys.readouterr().err
-        assert f"{out / 'r'} is in use by growcli run (pid {first.pid} on host " in err, err
-        assert "Traceback" not in err
+        for second in ([], ["--resume"], ["--seed", "2"]):
+            capsys.readouterr()
+            assert _run(recipe, out, *second) == Exit.USAGE, second
+            err = capsys.readouterr().err
+            assert f"{out / 'r'} is in use by growcli run (pid {first.pid} on host " in err, (second, err)
+            assert "Traceback" not in err
     finally:
         gate.unlink()
         _, err = first.communicate(timeout=120)
