@@ -273,6 +273,7 @@ def _stretch(V0, V, E, where, direction):
     return float(np.mean(np.linalg.norm(V[E[sel, 1]] - V[E[sel, 0]], axis=1) / L0[sel]))
 
 
+@pytest.mark.slow  # a shipped recipe grown whole through the CLI, 2.3 CPU-seconds
 def test_curve_wave_recipe_grows_across_at_its_start_along_at_its_end_and_later(tmp_path):
     """recipes/curve_wave.yaml at a reduced size (no remeshing: vertices keep their identity)."""
     import trimesh
@@ -299,6 +300,7 @@ def test_curve_wave_recipe_grows_across_at_its_start_along_at_its_end_and_later(
     assert abs(_stretch(V0, early, E, end, x) - 1.0) < 0.02
 
 
+@pytest.mark.slow  # a shipped recipe grown whole through the CLI, 2.0 CPU-seconds
 def test_painted_front_recipe_grows_each_side_in_its_painted_window(tmp_path):
     """recipes/painted_front.yaml at a reduced size: the left side grows during [0, 1), the right
     during [1, 3) (t0 and pace painted along the two sides, interpolated between)."""
