@@ -71,7 +71,8 @@ def rolled(V: np.ndarray, F: np.ndarray, poisson: float, rest_b: np.ndarray | No
     return X
 
 
-SIZES = [0.12, 0.08, pytest.param(0.05, marks=pytest.mark.slow)]
+# the fast loop checks the theory at 0.12; the finer meshes (1.4 and ~4 CPU-s a case) with make test
+SIZES = [0.12, pytest.param(0.08, marks=pytest.mark.slow), pytest.param(0.05, marks=pytest.mark.slow)]
 
 
 @pytest.mark.parametrize("edge", SIZES)
