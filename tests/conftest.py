@@ -33,3 +33,43 @@ def pytest_runtest_makereport(item, call):
         reason = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
         rep.outcome = "failed"
         rep.longrepr = f"skipped in CI ({reason}): CI must run every test"
+
+
+# `--cpu-durations=N`: the N tests that took the most CPU seconds (the process's and its waited-for
+# children's), and the total. The machines are shared: CPU seconds compare across loads, wall
+# seconds (`--durations`) do not.
+def pytest_addoption(parser):
+    parser.addoption("--cpu-durations", type=int, default=None, metavar="N",
+                     help="show the N tests with the most CPU seconds (0: all) and the total")
+
+
+def _cpu_seconds() -> float:
+    import resource
+
+    s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
+
+
+_CPU: dict[str, float] = {}
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    if item.config.getoption("--cpu-durations") is None:
+        yield
+        return
+    t0 = _cpu_seconds()
+    yield
+    _CPU[item.nodeid] = _cpu_seconds() - t0
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    n = config.getoption("--cpu-durations")
+    if n is None or not _CPU:
+        return
+    terminalreporter.section("CPU seconds (self + children)")
+    top = sorted(_CPU.items(), key=lambda kv: -kv[1])
+    for nodeid, sec in top[: n or None]:
+        terminalreporter.write_line(f"{sec:8.2f}  {nodeid}")
+    terminalreporter.write_line(f"{sum(_CPU.values()):8.2f}  total over {len(_CPU)} tests, "
+                                f"{_cpu_seconds():.2f} for the whole session")
