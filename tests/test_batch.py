@@ -336,7 +336,7 @@ def test_two_workers_give_the_same_bytes_as_one(reference, tmp_path):
 
 
 def test_dask_local_cluster_gives_the_same_files_and_retries_a_killed_worker(reference, tmp_path, monkeypatch):
-    pytest.importorskip("distributed")
+    import distributed  # noqa: F401  (a test requirement, pyproject [test]: an error if missing, not a skip)
     recipe, root = reference
     monkeypatch.setenv("GROWCLI_TEST_KILL", f"1:1:{tmp_path}")  # variant 1's worker dies once, mid-run
     assert hooked(str(recipe), "-o", str(tmp_path / "d"), "--quiet", "--variants", "3", "--workers", "2",
@@ -346,7 +346,7 @@ def test_dask_local_cluster_gives_the_same_files_and_retries_a_killed_worker(ref
 
 
 def test_an_existing_dask_scheduler_by_address(reference, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed
     recipe, root = reference
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as cluster:
@@ -520,7 +520,6 @@ def test_contact_sheet_tiles_the_previews_with_labels(reference, tmp_path):
 def test_usd_export_of_a_batch_is_a_variant_set_of_time_sampled_meshes(reference, tmp_path):
     import shutil
 
-    pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom
 
     recipe, root = reference
@@ -565,13 +564,17 @@ def test_shards_finishing_together_leave_a_summary_of_every_shards_variants(tmp_
     assert s["done"] == 4 and not s["missing"] and len(bt.read_records(out / "tiny" / "batch.jsonl")) == 4
 
 
-def test_a_plan_over_max_variants_is_refused_before_any_variant_is_made(tmp_path, capsys):
+def test_a_plan_over_max_variants_is_refused_before_any_variant_is_made(tmp_path, capsys, monkeypatch):
+    from growcli import recipe as rc
+
     recipe = write(tmp_path)
-    t0 = time.monotonic()
+    calls = []
+    real = rc.RecipeFamily.variant
+    monkeypatch.setattr(rc.RecipeFamily, "variant", lambda self, p, s: calls.append(p) or real(self, p, s))
     assert main(["batch", str(recipe), "-o", str(tmp_path / "o"), "--variants", "100000000000", "--dry-run"]) == 2
     err = capsys.readouterr().err
-    assert "100,000,000,000 variants, over --max-variants 100,000" in err and time.monotonic() - t0 < 10
-    assert not (tmp_path / "o").exists()
+    assert "100,000,000,000 variants, over --max-variants 100,000" in err
+    assert calls == [] and not (tmp_path / "o").exists()  # refused from the plan's size: no variant was made
 
 
 def test_a_long_dry_run_validates_each_sweep_point_once(tmp_path, capsys, monkeypatch):

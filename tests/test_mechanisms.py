@@ -273,6 +273,7 @@ def _stretch(V0, V, E, where, direction):
     return float(np.mean(np.linalg.norm(V[E[sel, 1]] - V[E[sel, 0]], axis=1) / L0[sel]))
 
 
+@pytest.mark.slow  # a shipped recipe grown whole through the CLI, 2.3 CPU-seconds
 def test_curve_wave_recipe_grows_across_at_its_start_along_at_its_end_and_later(tmp_path):
     """recipes/curve_wave.yaml at a reduced size (no remeshing: vertices keep their identity)."""
     import trimesh
@@ -299,6 +300,7 @@ def test_curve_wave_recipe_grows_across_at_its_start_along_at_its_end_and_later(
     assert abs(_stretch(V0, early, E, end, x) - 1.0) < 0.02
 
 
+@pytest.mark.slow  # a shipped recipe grown whole through the CLI, 2.0 CPU-seconds
 def test_painted_front_recipe_grows_each_side_in_its_painted_window(tmp_path):
     """recipes/painted_front.yaml at a reduced size: the left side grows during [0, 1), the right
     during [1, 3) (t0 and pace painted along the two sides, interpolated between)."""
@@ -335,6 +337,7 @@ def _head_widths(tmp_path, tag, *sets):
     return float(np.ptp(head[:, 0])), float(np.ptp(head[:, 1]))
 
 
+@pytest.mark.slow  # two runs of a shipped recipe through the CLI, 8 CPU-seconds
 def test_apex_crest_recipe_grows_a_crest_in_the_plane_of_its_heading(tmp_path):
     """recipes/apex_crest.yaml at a reduced size: the curve across the apex flattens the head in its
     own plane, which its heading turns (0: x-z, 90: y-z)."""
@@ -386,6 +389,7 @@ def measured_wavelength(V, length=4.0, bins=80):
     return by_fft, by_crossings
 
 
+@pytest.mark.slow  # recipes/wrinkles.yaml twice at full size through the CLI, 7 CPU-seconds
 def test_wrinkle_wavelength_follows_the_foundation_wavelength(tmp_path):
     """recipes/wrinkles.yaml (the default solver and bending) with material.foundation.wavelength 0.5
     and 1.0: the measured wavelengths (both measures) are the set ones, 2π (D/k)^¼ with the plate's

@@ -63,8 +63,9 @@ sys.exit(main(sys.argv[2:]))
 """
 
 
-@pytest.mark.parametrize("second", [[], ["--resume"], ["--seed", "2"]])
-def test_a_second_run_into_a_held_folder_is_refused_and_the_first_completes(tmp_path, capsys, second):
+def test_a_second_run_into_a_held_folder_is_refused_and_the_first_completes(tmp_path, capsys):
+    """A rerun, a resume and another seed, each tried while one run holds the folder (one held child
+    for the three)."""
     recipe, out = _recipe(tmp_path), tmp_path / "o"
     gate = tmp_path / "gate"
     gate.touch()
@@ -75,11 +76,12 @@ def test_a_second_run_into_a_held_folder_is_refused_and_the_first_completes(tmp_
         while not (out / "r" / "checkpoint.npz").exists():
             assert first.poll() is None and time.monotonic() < deadline, first.communicate()
             time.sleep(0.05)
-        capsys.readouterr()
-        assert _run(recipe, out, *second) == Exit.USAGE
-        err = capsys.readouterr().err
-        assert f"{out / 'r'} is in use by growcli run (pid {first.pid} on host " in err, err
-        assert "Traceback" not in err
+        for second in ([], ["--resume"], ["--seed", "2"]):
+            capsys.readouterr()
+            assert _run(recipe, out, *second) == Exit.USAGE, second
+            err = capsys.readouterr().err
+            assert f"{out / 'r'} is in use by growcli run (pid {first.pid} on host " in err, (second, err)
+            assert "Traceback" not in err
     finally:
         gate.unlink()
         _, err = first.communicate(timeout=120)
@@ -202,7 +204,9 @@ def _listed(snapshot: dict[str, bytes], folder: str) -> set[str]:
 
 
 @pytest.mark.slow
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+# 3 random sequences besides the 3 explicit ones below (each sequence is up to 5 runs and batches;
+# tests/test_owned.py's deterministic tests above cover each refusal and each move on its own)
+@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(ops=st.lists(_OPS, min_size=2, max_size=5))
 @example(ops=[("run",), ("batch",), ("run",), ("run",)])  # the issue's: a batch's files deleted by reruns
 @example(ops=[("run",), ("user", "r/notes.txt"), ("run",), ("run",)])  # a user's notes deleted by a rerun

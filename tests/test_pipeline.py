@@ -9,7 +9,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,8 @@ import trimesh
 
 from growcli import io
 from growcli.cli import main
+
+import held
 
 ROOT = Path(__file__).resolve().parents[1]
 VALIDATOR = ROOT / ".tools" / "node_modules" / "gltf-validator"
@@ -112,7 +113,6 @@ def test_the_validator_test_would_catch_a_bad_file(pipe, tmp_path):
 
 
 def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
-    pytest.importorskip("pxr")
     from pxr import Kind, Usd, UsdGeom
 
     from growcli import usd
@@ -158,7 +158,6 @@ def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
 
 
 def test_usd_validator_test_would_catch_a_stage_without_units(tmp_path):
-    pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom
 
     from growcli import usd
@@ -171,7 +170,6 @@ def test_usd_validator_test_would_catch_a_stage_without_units(tmp_path):
 
 
 def test_an_open_sheet_is_double_sided_in_glb_and_usd(tmp_path):
-    pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom
 
     from growcli import usd
@@ -360,7 +358,7 @@ def test_the_seam_path_at_a_pole_and_across_the_seam():
 
 
 def test_frames_in_every_format_and_lods_outside_the_sequence(pipe):
-    fileseq = pytest.importorskip("fileseq")
+    import fileseq
     _, d = pipe
     m = json.loads((d / "manifest.json").read_text())
     for fmt in ("ply", "obj", "glb"):
@@ -398,24 +396,20 @@ def test_provenance_in_glb_ply_and_obj(pipe):
 
 def test_sigterm_checkpoints_marks_interrupted_exits_143_and_resumes_identical(pipe, tmp_path):
     recipe, d = pipe
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    cmd = [sys.executable, "-m", "growcli", "run", str(recipe), "--quiet", "-o", str(tmp_path / "t")]
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    env = {"OMP_NUM_THREADS": "1"}
+    args = ["run", str(recipe), "--quiet", "-o", str(tmp_path / "t")]
     part = tmp_path / "t" / "pipe"
-    deadline = time.time() + 120
-    while not (part / "frames" / "pipe.0001.ply").exists() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.01)
+    proc = held.start(*args, at=os.path.join("frames", "pipe.0001.ply"), env=env)  # after frame 1 of 2
     proc.send_signal(signal.SIGTERM)
-    out, err = proc.communicate(timeout=300)
-    if proc.returncode == 0:
-        pytest.skip("the run finished before the signal landed")
+    out, err = (x.decode() for x in proc.communicate(timeout=300))
     assert proc.returncode == 143, err
     m = json.loads((part / "manifest.json").read_text())
     assert m["status"] == "interrupted" and "SIGTERM" in m["reason"] and io.validate_manifest(m) == []
     assert "SIGTERM" in err and "--resume" in err
     assert str(part / "manifest.json") in out.splitlines()  # what it wrote, on stdout
     assert (part / "checkpoint.npz").is_file() and not (part / "pipe.ply").exists()
-    p = subprocess.run(cmd + ["--resume"], env=env, capture_output=True, text=True)
+    p = subprocess.run([sys.executable, "-m", "growcli", *args, "--resume"], env={**os.environ, **env},
+                       capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert mesh_bytes(part) == mesh_bytes(d)
     assert json.loads((part / "manifest.json").read_text())["status"] == "done"
@@ -464,27 +458,19 @@ def test_batch_json_log_and_stdout(tmp_path, capsys):
 
 def test_sigterm_stops_a_batch_with_143_and_a_rerun_finishes_it(pipe, tmp_path):
     recipe, d = pipe
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    cmd = [sys.executable, "-m", "growcli", "batch", str(recipe), "--quiet", "--no-contact-sheet",
-           "-o", str(tmp_path / "b")]
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    env = {"OMP_NUM_THREADS": "1"}
+    args = ["batch", str(recipe), "--quiet", "--no-contact-sheet", "-o", str(tmp_path / "b")]
     ckpt = tmp_path / "b" / "pipe" / "v0000" / "checkpoint.npz"
-    deadline = time.time() + 120
-    while not ckpt.exists() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.01)
+    proc = held.start(*args, at=os.path.join("v0000", "checkpoint.npz"), env=env)  # the worker, after step 1
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:
-        pytest.skip("the batch finished before the signal landed")
-    assert proc.returncode == 143, err
-    # The signal may land after the variant's last write, while the batch journals it: the variant
-    # is then whole and the rerun has nothing to resume.
-    left = json.loads((ckpt.parent / "manifest.json").read_text())["status"]
-    assert left in ("interrupted", "running", "done"), left
-    p = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    assert proc.returncode == 143, err.decode()
+    assert json.loads((ckpt.parent / "manifest.json").read_text())["status"] == "interrupted"
+    p = subprocess.run([sys.executable, "-m", "growcli", *args], env={**os.environ, **env}, capture_output=True,
+                       text=True)
     assert p.returncode == 0, p.stderr
     rec = [json.loads(x) for x in (tmp_path / "b" / "pipe" / "batch.jsonl").read_text().splitlines()]
-    assert rec[-1]["status"] == "done" and rec[-1]["resumed"] is (left != "done")
+    assert rec[-1]["status"] == "done" and rec[-1]["resumed"] is True
 
 
 def test_batch_records_a_complete_command_that_regrows_the_variant_beside_the_batch(tmp_path, capsys):
@@ -523,7 +509,6 @@ def test_one_material_reaches_glb_obj_and_usd(pipe, tmp_path):
     kd = np.asarray(material.diffuse[:3], dtype=float) / 255
     assert np.allclose(kd, io.CLAY.base_color, atol=1 / 255)
     # USD: a UsdPreviewSurface bound to the mesh, in the run's stage and through a batch's reference
-    pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom, UsdShade
 
     from growcli import usd

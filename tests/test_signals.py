@@ -17,6 +17,8 @@ import pytest
 
 from growcli.exitcodes import Exit
 
+import held
+
 RECIPE = """\
 name: sig
 mesh: {shape: icosphere, radius: 1.0, edge: 0.5}
@@ -58,9 +60,12 @@ def test_a_signal_at_any_moment_ends_done_or_resumable_to_the_same_bytes(tmp_pat
     want = _tree(tmp_path / "ref")
     rng = random.Random(26)
     ends = []
-    for i in range(20):
+    # one seeded moment in each twelfth of 1.2 lives: every phase of the process is met, the last
+    # twelfth after it exited (20 uniform draws cost more and left a fifth of the life without one)
+    n = 12
+    for i in range(n):
         sig = (signal.SIGINT, signal.SIGTERM)[i % 2]
-        at = rng.uniform(0.0, 1.1 * life)
+        at = (i + rng.random()) / n * 1.2 * life
         out = tmp_path / f"o{i}"
         p = _growcli("run", str(recipe), "-o", str(out), "--quiet")
         time.sleep(at)
@@ -91,30 +96,28 @@ def test_a_signal_at_any_moment_ends_done_or_resumable_to_the_same_bytes(tmp_pat
 BATCH = """\
 name: tiny
 mesh: {shape: icosphere, radius: 1.0, edge: 0.35}
-time: {duration: 2.0, step: 0.1, frames: {every: 1.0}}
+time: {duration: 0.6, step: 0.1, frames: {every: 0.2}}
 tools:
   - spot: {name: tip, at: {apex: [0, 0, 1]}, radius: 0.9, growth: {d1: 1.6, d2: 1.6}}
 """
 
 
+@pytest.mark.slow  # four interpreters each (a batch and its spawned worker, twice): 10 CPU-seconds
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_a_batch_stopped_by_a_signal_marks_its_running_variant_interrupted(tmp_path, sig):
     recipe = tmp_path / "b.yaml"
     recipe.write_text(BATCH)
     out = tmp_path / "o"
-    # its own process group, as a farm job or a terminal's foreground job has
-    p = _growcli("batch", str(recipe), "--variants", "2", "-o", str(out), "--quiet", "--no-contact-sheet",
-                 start_new_session=True)
-    deadline = time.monotonic() + 240
-    while not (out / "tiny" / "v0000" / "checkpoint.npz").exists():
-        assert p.poll() is None and time.monotonic() < deadline, p.communicate()
-        time.sleep(0.05)
+    # its own process group, as a farm job or a terminal's foreground job has; variant 0's worker
+    # holds after its first checkpoint (step 2 of 6) until the signal reaches it
+    p = held.start("batch", str(recipe), "--variants", "2", "-o", str(out), "--quiet", "--no-contact-sheet",
+                   at=os.path.join("v0000", "checkpoint.npz"), start_new_session=True)
     if sig == signal.SIGINT:
         os.killpg(p.pid, sig)  # Ctrl-C reaches the whole foreground group
     else:
         p.send_signal(sig)  # a scheduler signals the job's process
     _, err = p.communicate(timeout=120)
-    assert p.returncode == 128 + sig, err
+    assert p.returncode == 128 + sig, err.decode()
     m = json.loads((out / "tiny" / "v0000" / "manifest.json").read_text())
     assert m["status"] == "interrupted" and signal.Signals(sig).name in m["reason"], m
     again = _growcli("batch", str(recipe), "--variants", "2", "-o", str(out), "--quiet", "--no-contact-sheet")
@@ -127,25 +130,42 @@ def test_a_batch_stopped_by_a_signal_marks_its_running_variant_interrupted(tmp_p
 TINY = RECIPE.replace("lod: [0.5], ", "")
 
 
-def _ref(tmp_path: Path) -> dict[str, bytes]:
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> tuple[Path, dict[str, bytes]]:
+    """The TINY recipe and the files its uninterrupted run writes (one run for the module)."""
     from growcli.cli import main
 
-    recipe = tmp_path / "r.yaml"
+    tmp = tmp_path_factory.mktemp("tiny")
+    recipe = tmp / "r.yaml"
     recipe.write_text(TINY)
-    assert main(["run", str(recipe), "-o", str(tmp_path / "ref"), "--quiet"]) == Exit.OK
-    return _tree(tmp_path / "ref")
+    assert main(["run", str(recipe), "-o", str(tmp / "ref"), "--quiet"]) == Exit.OK
+    return recipe, _tree(tmp / "ref")
 
 
 def _signal_self(sig):
     os.kill(os.getpid(), sig)
 
 
+@pytest.fixture
+def caller_sigterm():
+    """The test process's own SIGTERM handler while the test lasts (pytest's is the default, which
+    would end the session): the signals growcli hands on when its command ends, in order."""
+    got: list[int] = []
+
+    def note(signum, frame):
+        got.append(signum)
+    previous = signal.signal(signal.SIGTERM, note)
+    yield got, note
+    signal.signal(signal.SIGTERM, previous)
+
+
 @pytest.mark.parametrize("moment", ["start-up", "last checkpoint", "final render", "manifest done"])
-def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_path, monkeypatch, moment):
+def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_path, monkeypatch, moment,
+                                                                         caller_sigterm, tiny):
     from growcli import cli, io, preview
     from growcli.cli import main
 
-    want = _ref(tmp_path)
+    recipe, want = tiny
     sig = signal.SIGTERM
     if moment == "start-up":  # before the command starts: noted, honoured before anything is written
         real_parser = cli.build_parser
@@ -168,9 +188,12 @@ def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_pa
             real_finish(self, *a, **k)
             _signal_self(sig)
         monkeypatch.setattr(io.Manifest, "finish", finish)
-    recipe, out = tmp_path / "r.yaml", tmp_path / "o"
+    out = tmp_path / "o"
+    got, note = caller_sigterm
     code = main(["run", str(recipe), "-o", str(out), "--quiet"])
     monkeypatch.undo()
+    # the run had the signal; once it returned, the caller's handler is back and had it too
+    assert got == [sig] and signal.getsignal(sig) is note
     if moment == "manifest done":
         assert code == Exit.OK
     else:
@@ -182,3 +205,41 @@ def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_pa
             assert m["status"] == "interrupted" and m["reason"].startswith("SIGTERM at step 3 of 3"), m
         assert main(["run", str(recipe), "-o", str(out), "--quiet", "--resume"]) == Exit.OK
     assert _tree(out) == want
+
+
+def test_ctrl_c_to_a_process_running_growcli_in_process_still_interrupts_it(tmp_path, monkeypatch, tiny):
+    """pytest (or any caller of ``main``) keeps its Ctrl-C: the run stops at its safe point and
+    leaves a resumable folder, then the KeyboardInterrupt reaches the caller, not a return code."""
+    from growcli import io
+    from growcli.cli import main
+
+    (recipe, want), out = tiny, tmp_path / "o"
+    real_save = io.save_checkpoint
+
+    def save(path, arrays, meta):
+        real_save(path, arrays, meta)
+        if meta["step"] == 1:
+            _signal_self(signal.SIGINT)
+    monkeypatch.setattr(io, "save_checkpoint", save)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with pytest.raises(KeyboardInterrupt):
+        main(["run", str(recipe), "-o", str(out), "--quiet"])
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back, not left installed
+    m = json.loads((out / "sig" / "manifest.json").read_text())
+    assert m["status"] == "interrupted" and m["reason"].startswith("SIGINT at step 1 of 3"), m
+    monkeypatch.undo()
+    assert main(["run", str(recipe), "-o", str(out), "--quiet", "--resume"]) == Exit.OK  # nothing pending any more
+    assert _tree(out) == want
+
+
+def test_a_signal_the_caller_ignores_stays_ignored(monkeypatch):
+    from growcli import cli
+
+    real_parser = cli.build_parser
+    monkeypatch.setattr(cli, "build_parser", lambda: (_signal_self(signal.SIGTERM), real_parser())[1])
+    previous = signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    try:
+        assert cli.main(["tools"]) == 128 + signal.SIGTERM  # the command had it; the process lives on
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGTERM, previous)
