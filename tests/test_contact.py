@@ -54,15 +54,22 @@ def folded_strip(n_along=40, n_across=4, h=0.1, radius=0.08):
     return out, F
 
 
+def point_face_distances(V, F, P):
+    """Distance from vertex ``P[:, 0]`` to face ``P[:, 1]`` (trimesh's closest point, independent of ours)."""
+    q = trimesh.triangles.closest_point(V[F[P[:, 1]]], V[P[:, 0]])
+    return np.linalg.norm(V[P[:, 0]] - q, axis=1)
+
+
 def brute_pairs(V, F, r, rings):
-    """All pairs closer than ``r`` and more than ``rings`` edges apart, by brute force."""
+    """All (vertex, face) pairs closer than ``r`` with every corner more than ``rings`` edges from
+    the vertex, by brute force."""
     n = len(V)
     E = build_topology(F, n).E
     A = sp.csr_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n))
     hops = shortest_path(A, directed=False, unweighted=True)
-    D = np.linalg.norm(V[:, None] - V[None], axis=2)
-    i, j = np.nonzero(np.triu((D < r) & (hops > rings), 1))
-    return np.column_stack([i, j])
+    i, f = np.nonzero(hops[:, F].min(axis=2) > rings)
+    P = np.column_stack([i, f])
+    return P[point_face_distances(V, F, P) < r]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -82,8 +89,24 @@ def test_parallel_sheets_repel():
     assert np.all(force[:n, 2] <= 0) and force[:n, 2].sum() < 0  # bottom sheet pushed down
     assert np.allclose(force.sum(axis=0), 0, atol=1e-12)  # internal forces balance
     # Every pair couples the two sheets, never a sheet with itself.
-    assert np.all((sc.pairs[:, 0] < n) & (sc.pairs[:, 1] >= n))
+    assert np.all((sc.pairs[:, 0] < n) != (F[sc.pairs[:, 1], 0] < n))
     assert sc.energy(V + 1e-3 * force)[0] < E
+
+
+def test_vertex_over_a_face_centre_is_repelled():
+    # A vertex 0.1 h above the centre of a triangle of edge h is 0.58 h from its corners: vertex-vertex
+    # repulsion at d0 = h / 2 would let it through; the distance to the face stops it.
+    h = 1.0
+    tri = np.array([[0, 0, 0], [h, 0, 0], [h / 2, h * np.sqrt(3) / 2, 0]])
+    other = np.array([[h / 2, h / np.sqrt(12), 0.1 * h], [h / 2, h / np.sqrt(12), 5], [h / 2 + 1, h / np.sqrt(12), 5]])
+    V = np.vstack([tri, other])
+    F = np.array([[0, 1, 2], [3, 4, 5]])
+    sc = SelfContact(F, len(V), d0=0.5 * h, stiffness=1.0, rings=0)
+    E, G = sc.energy(V)
+    assert np.linalg.norm(V[3] - V[:3], axis=1).min() > 0.5 * h
+    assert E == pytest.approx(0.5 * (0.5 - 0.1) ** 2)
+    assert G[3, 2] < 0 and np.allclose(G[3, :2], 0, atol=1e-12)  # pushed up, off the face
+    assert np.allclose(G[:3, 2], G[3, 2] * -np.ones(3) / 3)  # the face's corners share the reaction
 
 
 def test_flat_sheet_has_no_contact():
@@ -114,7 +137,7 @@ def test_energy_matches_direct_sum():
     sc = SelfContact(F, len(V), d0=d0, stiffness=k, rings=2)
     E, _ = sc.energy(V)
     P = brute_pairs(V, F, d0, 2)
-    d = np.linalg.norm(V[P[:, 0]] - V[P[:, 1]], axis=1)
+    d = point_face_distances(V, F, P)
     assert len(P) > 10
     assert E == pytest.approx(0.5 * k * np.sum((d0 - d) ** 2), rel=1e-12)
 
@@ -124,7 +147,7 @@ def test_energy_gradient_fd():
     V = V + np.random.default_rng(7).normal(scale=0.02, size=V.shape)
     sc = SelfContact(F, len(V), d0=0.1, stiffness=2.0, rings=3)
     E, G = sc.energy(V)
-    d = np.linalg.norm(V[sc.pairs[:, 0]] - V[sc.pairs[:, 1]], axis=1)
+    d = point_face_distances(V, F, sc.pairs)
     assert E > 0 and np.sum(d < 0.1) > 10 and np.any(d >= 0.1)  # active and inactive candidates
     fd = fd_gradient(lambda X: sc.energy(X)[0], V, 1e-6)
     assert np.linalg.norm(G - fd) / np.linalg.norm(fd) < 1e-6
@@ -147,7 +170,7 @@ def test_unreferenced_vertices_take_no_part():
     V = np.vstack([V, V[:3] + [0, 0, 0.01]])  # stray vertices right on top of the bottom sheet
     sc = SelfContact(F, len(V), d0=0.1, stiffness=1.0, rings=3)
     sc.update(V)
-    assert len(sc.pairs) > 0 and sc.pairs.max() < len(V) - 3
+    assert len(sc.pairs) > 0 and sc.pairs[:, 0].max() < len(V) - 3
 
 
 def test_self_contact_validation():

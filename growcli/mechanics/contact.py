@@ -1,10 +1,11 @@
 """Self-contact of a growing surface and a triangle-triangle intersection counter.
 
-:class:`SelfContact` repels pairs of vertices that come closer than ``d0`` in space while being more
-than ``rings`` edges apart on the mesh, so folds do not pass through each other but neighbours on the
-same sheet never push each other. Candidate pairs come from a uniform grid (sorted cell keys), built
-with a skin so the list stays valid while vertices move a little; :meth:`SelfContact.energy` is a
-single allocation-light loop over that list.
+:class:`SelfContact` repels a vertex from every triangle closer than ``d0`` in space whose corners
+are all more than ``rings`` edges from it on the mesh, so folds do not pass through each other but
+neighbours on the same sheet never push each other. Candidate pairs come from a uniform grid of the
+vertices (sorted cell keys) that each triangle's box searches, over the whole surface, built with a
+skin so the list stays valid while vertices move a little; :meth:`SelfContact.energy` is a single
+allocation-light loop over that list.
 
 :func:`count_intersections` counts pairs of triangles that share no vertex and intersect, using a
 uniform AABB grid and the Guigue-Devillers orientation-predicate test (closed triangles: touching
@@ -76,90 +77,130 @@ def _in_sorted(indices, start, stop, j):
 
 
 @njit(cache=True)
-def _close_pairs(V, order, cell_keys, cell_start, dims, r, ring_ptr, ring_idx):
-    """Pairs ``i < j`` with ``|V_i - V_j| < r`` and ``j`` outside the k-ring of ``i``.
+def _closest_bary(p, a, b, c):
+    """Barycentric weights ``(wa, wb, wc)`` of the point of triangle ``abc`` closest to ``p``
+    (Ericson, Real-Time Collision Detection, 5.1.5: the Voronoi region of ``p``)."""
+    abx, aby, abz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    acx, acy, acz = c[0] - a[0], c[1] - a[1], c[2] - a[2]
+    apx, apy, apz = p[0] - a[0], p[1] - a[1], p[2] - a[2]
+    d1 = abx * apx + aby * apy + abz * apz
+    d2 = acx * apx + acy * apy + acz * apz
+    if d1 <= 0.0 and d2 <= 0.0:
+        return 1.0, 0.0, 0.0
+    bpx, bpy, bpz = p[0] - b[0], p[1] - b[1], p[2] - b[2]
+    d3 = abx * bpx + aby * bpy + abz * bpz
+    d4 = acx * bpx + acy * bpy + acz * bpz
+    if d3 >= 0.0 and d4 <= d3:
+        return 0.0, 1.0, 0.0
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        t = d1 / (d1 - d3)
+        return 1.0 - t, t, 0.0
+    cpx, cpy, cpz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+    d5 = abx * cpx + aby * cpy + abz * cpz
+    d6 = acx * cpx + acy * cpy + acz * cpz
+    if d6 >= 0.0 and d5 <= d6:
+        return 0.0, 0.0, 1.0
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        t = d2 / (d2 - d6)
+        return 1.0 - t, 0.0, t
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        t = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        return 0.0, 1.0 - t, t
+    den = va + vb + vc
+    if den <= 0.0:  # degenerate (zero-area) triangle outside every edge region: its first corner
+        return 1.0, 0.0, 0.0
+    v = vb / den
+    w = vc / den
+    return 1.0 - v - w, v, w
+
+
+@njit(cache=True)
+def _point_face_gap(V, F, i, f):
+    """Vector ``p - q`` from the closest point ``q`` of face ``f`` to vertex ``i``, and ``q``'s weights."""
+    wa, wb, wc = _closest_bary(V[i], V[F[f, 0]], V[F[f, 1]], V[F[f, 2]])
+    e = np.empty(3)
+    for k in range(3):
+        e[k] = V[i, k] - (wa * V[F[f, 0], k] + wb * V[F[f, 1], k] + wc * V[F[f, 2], k])
+    return e, wa, wb, wc
+
+
+@njit(cache=True)
+def _close_pairs(V, F, order, cell_keys, cell_start, lo, cell, dims, r, ring_ptr, ring_idx):
+    """Pairs ``(i, f)`` of a vertex and a face closer than ``r``, no corner of ``f`` within the
+    k-ring of ``i``.
 
     ``order`` lists the vertices sorted by cell key, cell ``c`` holding
-    ``order[cell_start[c]:cell_start[c+1]]``; the cell size is >= ``r`` so the 27 cells around a
-    cell hold every candidate.
+    ``order[cell_start[c]:cell_start[c+1]]``; each face looks in the cells its box, grown by ``r``,
+    overlaps.
     """
     r2 = r * r
-    nx, ny, nz = dims[0], dims[1], dims[2]
+    nx, ny = dims[0], dims[1]
     ncell = len(cell_keys)
     cap = max(64, len(order))
     out = np.empty((cap, 2), np.int64)
     cnt = 0
-    for a in range(ncell):
-        key = cell_keys[a]
-        cx = key % nx
-        cy = (key // nx) % ny
-        cz = key // (nx * ny)
-        for dz in range(-1, 2):
-            z = cz + dz
-            if z < 0 or z >= nz:
-                continue
-            for dy in range(-1, 2):
-                y = cy + dy
-                if y < 0 or y >= ny:
-                    continue
-                for dx in range(-1, 2):
-                    x = cx + dx
-                    if x < 0 or x >= nx:
+    c0 = np.empty(3, np.int64)
+    c1 = np.empty(3, np.int64)
+    for f in range(F.shape[0]):
+        for k in range(3):
+            a = min(V[F[f, 0], k], V[F[f, 1], k], V[F[f, 2], k]) - r
+            b = max(V[F[f, 0], k], V[F[f, 1], k], V[F[f, 2], k]) + r
+            c0[k] = max(np.int64(np.floor((a - lo[k]) / cell)), 0)
+            c1[k] = min(np.int64(np.floor((b - lo[k]) / cell)), dims[k] - 1)
+        for z in range(c0[2], c1[2] + 1):
+            for y in range(c0[1], c1[1] + 1):
+                for x in range(c0[0], c1[0] + 1):
+                    key = x + nx * (y + ny * z)
+                    b = np.searchsorted(cell_keys, key)
+                    if b == ncell or cell_keys[b] != key:
                         continue
-                    nkey = x + nx * (y + ny * z)
-                    b = np.searchsorted(cell_keys, nkey)
-                    if b == ncell or cell_keys[b] != nkey:
-                        continue
-                    for ii in range(cell_start[a], cell_start[a + 1]):
+                    for ii in range(cell_start[b], cell_start[b + 1]):
                         i = order[ii]
-                        for jj in range(cell_start[b], cell_start[b + 1]):
-                            j = order[jj]
-                            # Each unordered pair is met once from each side: keep i < j only.
-                            if j <= i:
-                                continue
-                            ex = V[i, 0] - V[j, 0]
-                            ey = V[i, 1] - V[j, 1]
-                            ez = V[i, 2] - V[j, 2]
-                            if ex * ex + ey * ey + ez * ez >= r2:
-                                continue
-                            if _in_sorted(ring_idx, ring_ptr[i], ring_ptr[i + 1], j):
-                                continue
-                            if cnt == cap:
-                                cap *= 2
-                                grown = np.empty((cap, 2), np.int64)
-                                grown[:cnt] = out[:cnt]
-                                out = grown
-                            out[cnt, 0] = i
-                            out[cnt, 1] = j
-                            cnt += 1
+                        s0, s1 = ring_ptr[i], ring_ptr[i + 1]
+                        if (_in_sorted(ring_idx, s0, s1, F[f, 0]) or _in_sorted(ring_idx, s0, s1, F[f, 1])
+                                or _in_sorted(ring_idx, s0, s1, F[f, 2])):
+                            continue
+                        e, _, _, _ = _point_face_gap(V, F, i, f)
+                        if e[0] * e[0] + e[1] * e[1] + e[2] * e[2] >= r2:
+                            continue
+                        if cnt == cap:
+                            cap *= 2
+                            grown = np.empty((cap, 2), np.int64)
+                            grown[:cnt] = out[:cnt]
+                            out = grown
+                        out[cnt, 0] = i
+                        out[cnt, 1] = f
+                        cnt += 1
     return out[:cnt].copy()
 
 
 @njit(cache=True)
-def _pair_energy(V, pairs, d0, k, G):
-    """``0.5 k sum (d0 - d)^2`` over pairs with ``d < d0``; adds the gradient into ``G``."""
+def _pair_energy(V, F, pairs, d0, k, G):
+    """``0.5 k sum (d0 - d)^2`` over vertex-face pairs at distance ``d < d0``; adds the gradient
+    into ``G``. The distance to the closest point is C1 and its gradient moves the closest point's
+    corners by its weights (the weights are optimal, so their own change does not count)."""
     E = 0.0
-    d02 = d0 * d0
     for p in range(pairs.shape[0]):
         i = pairs[p, 0]
-        j = pairs[p, 1]
-        ex = V[i, 0] - V[j, 0]
-        ey = V[i, 1] - V[j, 1]
-        ez = V[i, 2] - V[j, 2]
-        dd = ex * ex + ey * ey + ez * ez
-        if dd >= d02:
+        f = pairs[p, 1]
+        e, wa, wb, wc = _point_face_gap(V, F, i, f)
+        dd = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
+        if dd >= d0 * d0:
             continue
         d = np.sqrt(dd)
         gap = d0 - d
         E += 0.5 * k * gap * gap
-        if d > 0.0:  # coincident vertices: no defined direction, no force
+        if d > 0.0:  # the vertex on the face: no defined direction, no force
             s = -k * gap / d
-            G[i, 0] += s * ex
-            G[i, 1] += s * ey
-            G[i, 2] += s * ez
-            G[j, 0] -= s * ex
-            G[j, 1] -= s * ey
-            G[j, 2] -= s * ez
+            for c in range(3):
+                g = s * e[c]
+                G[i, c] += g
+                G[F[f, 0], c] -= wa * g
+                G[F[f, 1], c] -= wb * g
+                G[F[f, 2], c] -= wc * g
     return E
 
 
@@ -177,10 +218,13 @@ def _moved_beyond(V, Vref, limit):
 
 
 class SelfContact:
-    """Vertex-vertex repulsion between parts of a surface that are far apart along it.
+    """Vertex-face repulsion between parts of a surface that are far apart along it.
 
-    Energy ``E = 0.5 * stiffness * sum_{(i,j)} (d0 - |x_i - x_j|)**2`` over pairs closer than ``d0``
-    whose graph distance on the mesh exceeds ``rings`` edges (C1 in ``V``).
+    Energy ``E = 0.5 * stiffness * sum_{(i,f)} (d0 - dist(x_i, f))**2`` over pairs of a vertex and a
+    triangle closer than ``d0`` with no corner of ``f`` within ``rings`` edges of ``i`` (C1 in ``V``).
+    The distance is to the closest point of the triangle, so a vertex cannot slip through a face
+    between its corners, as it could between vertices repelling only each other (the centre of a
+    triangle of edge ``h`` is ``h / sqrt 3`` from its corners, more than the default ``d0 = h / 2``).
 
     Parameters
     ----------
@@ -189,7 +233,7 @@ class SelfContact:
     n_vertices : int
         Number of vertices; vertices referenced by no face take no part in contact.
     d0 : float
-        Contact distance, > 0; comparable to the edge length.
+        Contact distance, > 0; comparable to the edge length (the default is half of it).
     stiffness : float
         Repulsion stiffness (energy / length**2), >= 0.
     rings : int
@@ -228,6 +272,7 @@ class SelfContact:
         self.rings = int(rings)
         self.skin = skin
         self._active = np.unique(F)
+        self._F = F
         links = np.empty((0, 2), np.int64) if links is None else np.asarray(links, dtype=np.int64).reshape(-1, 2)
         if links.size and (links.min() < 0 or links.max() >= n):
             raise ValueError(f"links must index vertices in [0, {n}), got [{links.min()}, {links.max()}]")
@@ -256,11 +301,11 @@ class SelfContact:
 
     @property
     def pairs(self) -> np.ndarray:
-        """``(p, 2) int64`` candidate pairs ``i < j`` from the last rebuild, sorted."""
+        """``(p, 2) int64`` candidate pairs ``(vertex, face)`` from the last rebuild, sorted."""
         return self._pairs
 
     def update(self, V: np.ndarray) -> None:
-        """Rebuild the candidate pairs: all far-apart pairs closer than ``d0 * (1 + skin)``.
+        """Rebuild the candidate pairs: all far-apart vertex-face pairs closer than ``d0 * (1 + skin)``.
 
         Parameters
         ----------
@@ -281,7 +326,7 @@ class SelfContact:
         keys = keys[srt]
         first = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
         cell_start = np.r_[first, len(keys)].astype(np.int64)
-        pairs = _close_pairs(V, self._active[srt], keys[first], cell_start, dims, r,
+        pairs = _close_pairs(V, self._F, self._active[srt], keys[first], cell_start, lo, cell, dims, r,
                              self._ring_ptr, self._ring_idx)
         self._pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
         self._Vref = V.copy()
@@ -305,7 +350,7 @@ class SelfContact:
         if self._Vref is None or _moved_beyond(V, self._Vref, 0.5 * self.skin * self.d0):
             self.update(V)
         G = np.zeros_like(V)
-        E = _pair_energy(V, self._pairs, self.d0, self.stiffness, G)
+        E = _pair_energy(V, self._F, self._pairs, self.d0, self.stiffness, G)
         return float(E), G
 
 
