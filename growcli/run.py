@@ -282,7 +282,8 @@ class _Totals:
     stalled: int = 0  # steps whose line search found no lower energy before the tolerances: not equilibria either
     escapes: int = 0  # saddles the solves left (growcli/mechanics/stability.py)
     lowest_curvature: float | None = None  # the last step's stability test (None: none ran)
-    cut_steps: int = 0  # steps redone with their growth split after a capped solve (growcli/simulate.py)
+    cut_steps: int = 0  # steps redone with their growth split after a failed solve (growcli/simulate.py)
+    crossed_steps: int = 0  # steps kept although their solves added intersecting pairs (contact on)
 
     def as_json(self) -> dict:
         d = asdict(self)
@@ -296,7 +297,8 @@ class _Totals:
         return cls(iterations=int(d["iterations"]), seconds=float(d["seconds"]), stop=str(d["stop"]),
                    energy=float("nan") if d["energy"] is None else float(d["energy"]), capped=int(d.get("capped", 0)),
                    stalled=int(d.get("stalled", 0)), escapes=int(d.get("escapes", 0)),
-                   lowest_curvature=d.get("lowest_curvature"), cut_steps=int(d.get("cut_steps", 0)))
+                   lowest_curvature=d.get("lowest_curvature"), cut_steps=int(d.get("cut_steps", 0)),
+                   crossed_steps=int(d.get("crossed_steps", 0)))
 
 
 def run_recipe(recipe: rc.Recipe, args: RunOptions) -> int:
@@ -467,6 +469,7 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
             since.stalled += rep.solve.stop == "stalled"
             since.escapes, since.lowest_curvature = since.escapes + rep.solve.escapes, rep.solve.lowest_curvature
             since.cut_steps += rep.cuts > 0
+            since.crossed_steps += rep.crossed > 0
             progress.event("step", step=k, time=t1, vertices=len(surf.V), energy=rep.solve.energy,
                            iterations=rep.solve.iterations, stop=rep.solve.stop, seconds=rep.seconds)
             _check_budgets(surf, rep, limits, time.perf_counter() - t_start, cfg, k, t.n_steps, t1)
@@ -534,8 +537,8 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
 def _check_capped(recipe, since: _Totals, what: str, warnings: list[str], progress) -> None:
     """Steps whose solve ended on the iteration cap, or stalled (no step lowered the energy while
     the forces were above the tolerance: a solve that cannot move ends where it started), are not
-    equilibria: a warning per frame, on stderr and in the manifest (status ``done_with_warnings``),
-    never plain success."""
+    equilibria, and steps whose folds passed through each other are not assets: a warning per frame,
+    on stderr and in the manifest (status ``done_with_warnings``), never plain success."""
     if since.capped:
         cap = recipe.solver.max_iterations
         text = f"{what}: {since.capped} step{'s' * (since.capped != 1)} ended on the iteration cap " \
@@ -549,6 +552,13 @@ def _check_capped(recipe, since: _Totals, what: str, warnings: list[str], progre
         warnings.append(text)
         print(f"growcli run: warning: {recipe.name}: {text}", file=sys.stderr, flush=True)
         progress.event("warning", stalled_steps=since.stalled, where=what)
+    if since.crossed_steps:
+        n = since.crossed_steps
+        text = f"{what}: {n} step{'s' * (n != 1)} passed folds through each other (more intersecting triangle " \
+               "pairs after the solve than before it) and no cut step avoided it"
+        warnings.append(text)
+        print(f"growcli run: warning: {recipe.name}: {text}", file=sys.stderr, flush=True)
+        progress.event("warning", crossed_steps=n, where=what)
 
 
 def _check_intersections(recipe, surf: Surface, index: int, time_: float, warnings: list[str], progress) -> None:
@@ -718,7 +728,8 @@ def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, wr
     q = mesh_quality(surf.V, surf.F)
     manifest.add_frame(index=index, time=time_, path=path, vertices=len(surf.V), faces=len(surf.F),
                        energy=since.energy, iterations=since.iterations, stop=since.stop, seconds=since.seconds,
-                       capped_steps=since.capped, cut_steps=since.cut_steps, escapes=since.escapes,
+                       capped_steps=since.capped, cut_steps=since.cut_steps, crossed_steps=since.crossed_steps,
+                       escapes=since.escapes,
                        lowest_curvature=since.lowest_curvature, intersections=count_intersections(surf.V, surf.F),
                        min_angle_deg=q["min_angle_deg"], max_valence=q["max_valence"], **extra)
     progress.event("frame", index=index, time=round(time_, 9), vertices=len(surf.V), path=str(path))

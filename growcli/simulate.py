@@ -66,6 +66,8 @@ class EngineConfig:
     colliders : tuple of growcli.mechanics.colliders.Collider
     count_intersections : bool
         Report intersecting triangle pairs after each solve (costs a spatial hash pass).
+    max_cuts : int
+        How many times a failed step is redone with its growth halved again (see :func:`step`).
     """
 
     material: Material = field(default_factory=Material)
@@ -89,11 +91,12 @@ class StepReport:
     intersections: int | None
     seconds: float
     substeps: int = 1  # growth sub-steps the kept attempt was solved in
-    cuts: int = 0  # attempts redone after a capped solve, the k-th with its growth in 2**k sub-steps
+    cuts: int = 0  # attempts redone after a failed one, the k-th with its growth in 2**k sub-steps
+    crossed: int = 0  # intersecting triangle pairs the kept attempt's solves added (contact on; else 0)
 
     def as_dict(self) -> dict:
         return {"solve": self.solve.as_dict(), "remesh": self.remesh, "intersections": self.intersections,
-                "seconds": self.seconds, "substeps": self.substeps, "cuts": self.cuts}
+                "seconds": self.seconds, "substeps": self.substeps, "cuts": self.cuts, "crossed": self.crossed}
 
 
 def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | None = None) -> Objective:
@@ -134,13 +137,16 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
          stiffness: np.ndarray | None = None, dK: np.ndarray | None = None) -> tuple[Surface, StepReport]:
     """One growth step: (grow -> perturb -> solve) per growth sub-step -> plasticity -> remesh.
 
-    The step is first solved whole. If its solve ends on the iteration cap, the step is redone from
+    An attempt fails when a solve ends on the iteration cap or, with contact on, when a solve leaves
+    more intersecting triangle pairs than the step started with (folds that passed through each
+    other: contact's penalty is finite, and a large step can carry a fold through it).
+    The step is first solved whole. If it fails, the step is redone from
     the state before it (shape, reference state and the generator's state) with its growth split
-    into ``2ᵏ`` sub-steps of ``dt / 2ᵏ``, ``k = 1 … cfg.max_cuts``, until an attempt's every solve
-    converges, which is kept. An attempt is abandoned at its first capped solve, and the cutting
-    stops when that is the attempt's first sub-step (a step half as large caps too: the step's size
+    into ``2ᵏ`` sub-steps of ``dt / 2ᵏ``, ``k = 1 … cfg.max_cuts``, until an attempt does not fail,
+    which is kept. An attempt is abandoned at its first failed solve, and the cutting
+    stops when that is the attempt's first sub-step (a step half as large fails too: the step's size
     is not what stops the solve, as on a buckled rim that needs thousands of iterations whatever
-    the growth); then the whole step's capped result is kept, and reported capped. Each sub-step
+    the growth); then the whole step's result is kept, and reported capped or ``crossed``. Each sub-step
     grows by the same rates (``logM``, ``dK``: the tools' mean rates over the whole step, as the
     caller computed them) over its share of ``dt``, measured on the step's start shape as the whole
     step is, so the step's growth is applied once in total: the same reference state as the uncut
@@ -176,21 +182,27 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     t0 = time.perf_counter()
     topo = surf.topo
     start = rng.bit_generator.state
-    grown, reports = _grow_and_solve(surf, logM, dt, 1, cfg, rng, stiffness, dK)
+    before = None
+    if cfg.contact is not None:
+        from .mechanics.contact import count_intersections
+
+        before = count_intersections(surf.V, surf.F)
+    grown, reports, crossed = _grow_and_solve(surf, logM, dt, 1, cfg, rng, stiffness, dK, before)
     spent = list(reports)
     cuts = 0
-    if reports[-1].stop == "max_iterations" and cfg.max_cuts:
+    if _failed(reports, crossed) and cfg.max_cuts:
         after_whole = rng.bit_generator.state
         for cuts in range(1, cfg.max_cuts + 1):
             rng.bit_generator.state = start
-            trial, tried = _grow_and_solve(surf, logM, dt, 2**cuts, cfg, rng, stiffness, dK, until_capped=True)
+            trial, tried, crossing = _grow_and_solve(surf, logM, dt, 2**cuts, cfg, rng, stiffness, dK, before,
+                                                     until_failed=True)
             spent += tried
-            if tried[-1].stop != "max_iterations":
-                grown, reports = trial, tried
+            if not _failed(tried, crossing):
+                grown, reports, crossed = trial, tried, crossing
                 break
             if len(tried) == 1:
-                break  # a step half as large caps too: its size is not what stops the solve
-        if reports[-1].stop == "max_iterations":  # no cut converged: keep the whole step, capped
+                break  # a step half as large fails too: its size is not what stops the solve
+        if _failed(reports, crossed):  # no cut succeeded: keep the whole step, reported failed
             rng.bit_generator.state = after_whole
     report = _combined(reports, spent)
     if cfg.plasticity is not None:
@@ -211,15 +223,21 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
 
         inter = int(count_intersections(grown.V, grown.F))
     return grown, StepReport(solve=report, remesh=remesh_stats, intersections=inter,
-                             seconds=time.perf_counter() - t0, substeps=len(reports), cuts=cuts)
+                             seconds=time.perf_counter() - t0, substeps=len(reports), cuts=cuts, crossed=crossed)
+
+
+def _failed(reports: list[SolveReport], crossed: int) -> bool:
+    return crossed > 0 or reports[-1].stop == "max_iterations"
 
 
 def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfig, rng, stiffness,
-                    dK, until_capped: bool = False) -> tuple[Surface, list[SolveReport]]:
-    """``surf`` grown over ``dt`` in ``parts`` equal sub-steps, each perturbed and solved; with
-    ``until_capped``, abandoned after the first sub-step whose solve caps (the last report says so)."""
+                    dK, before: int | None, until_failed: bool = False) -> tuple[Surface, list[SolveReport], int]:
+    """``surf`` grown over ``dt`` in ``parts`` equal sub-steps, each perturbed and solved, and the
+    intersecting triangle pairs its solves added to the ``before`` the step started with (None: not
+    counted, 0); with ``until_failed``, abandoned after the first sub-step that caps or adds some."""
     grown = surf
     reports = []
+    crossed = 0
     locked = surf.locked()
     # measured on the step's start shape, on which the tools made ``logM`` and ``dK`` (their frames)
     dH = None if dK is None else growth.mean_bend_rate(dK, vertex_normals(surf.V, surf.F))
@@ -235,9 +253,13 @@ def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfi
         grown = grown.with_(V=V, rest_len=rest_len, rest_H=rest_H, rest_b=rest_b, fields=dict(grown.fields))
         grown, rep = relax(grown, cfg, rng, stiffness)
         reports.append(rep)
-        if until_capped and rep.stop == "max_iterations":
+        if before is not None:
+            from .mechanics.contact import count_intersections
+
+            crossed = max(0, count_intersections(grown.V, grown.F) - before)
+        if until_failed and _failed(reports, crossed):
             break
-    return grown, reports
+    return grown, reports, crossed
 
 
 def _combined(kept: list[SolveReport], spent: list[SolveReport]) -> SolveReport:
