@@ -409,6 +409,51 @@ output: {formats: [ply]}
 
 
 @pytest.mark.slow
+def test_a_step_whose_solve_crosses_folds_is_cut_and_a_kept_crossing_is_warned(tmp_path, monkeypatch):
+    """With contact on, a solve that leaves more intersecting triangle pairs than its step started
+    with fails the step as a cap does. The counter is replaced by one that reports 3 pairs after
+    the whole step's solve only (the cut is then kept), or after every solve (the whole step is
+    kept, counted in ``crossed_steps`` and warned): the control flow, not the counting, on test."""
+    import json
+    from dataclasses import replace as dc_replace
+
+    from growcli import recipe as rc
+    from growcli.cli import main
+    from growcli.mechanics import contact
+    from growcli.run import apply_constraints, engine_config, initial_surface
+    from growcli.simulate import step
+    from growcli.tools import ToolSet
+
+    path = tmp_path / "cut.yaml"
+    path.write_text(CUT.replace("max_iterations: 7", "max_iterations: 2000") + "contact: {enabled: true}\n")
+    recipe = rc.load_recipe(path)
+    tools, surf = ToolSet.from_recipe(recipe, apply_constraints(recipe, initial_surface(recipe)))
+    logM, dK = tools.growth_field(surf, 0.0, 1.0)
+    cfg = dc_replace(engine_config(recipe), remesh=None)
+    calls = []
+
+    def once(V, F):  # the step's start, then 3 after the whole step's solve, then none
+        calls.append(len(calls))
+        return 3 if len(calls) == 2 else 0
+
+    monkeypatch.setattr(contact, "count_intersections", once)
+    _, rep = step(surf, logM, 1.0, cfg, np.random.default_rng(1), dK=dK)
+    assert len(calls) == 4 and rep.cuts == 1 and rep.substeps == 2 and rep.crossed == 0, rep
+    def always(V, F):  # none at the start of the first step, 3 after every solve
+        calls.append(len(calls))
+        return 3 if len(calls) > 1 else 0
+
+    calls.clear()
+    monkeypatch.setattr(contact, "count_intersections", always)
+    _, rep = step(surf, logM, 1.0, cfg, np.random.default_rng(1), dK=dK)
+    assert rep.cuts == 1 and rep.substeps == 1 and rep.crossed == 3, rep  # the half step crossed too
+    calls.clear()
+    assert main(["run", str(path), "-o", str(tmp_path), "--quiet"]) == 0
+    m = json.loads((tmp_path / "cut" / "manifest.json").read_text())
+    assert m["status"] == "done_with_warnings" and m["frames"][-1]["crossed_steps"] == 1
+    assert any("passed folds through each other" in w for w in m["extra"]["warnings"])
+
+
 def test_a_first_try_rim_growth_disc_ends_done_on_defaults(tmp_path):
     """A new user's first recipe, written from docs/recipes.md alone: a flat disc grown in a band
     along its rim, every solver field left at its default. The flat state is a saddle the
