@@ -444,8 +444,10 @@ def _run_steps(recipe, args, out_dir, progress, written, signals, cfg, manifest,
             except ValueError as e:  # a painted value gone bad mid-run (a field at a remeshed vertex)
                 raise RunFailed(str(e)) from e
             try:
+                # the stability test on the steps that end a frame (and flat shapes): where it
+                # finds nothing it cost 0.25 of the demo's solve time run on every step (docs/engine.md)
                 surf, rep = step(surf, logM, t.step, cfg, rng, k - 1, time_end=t1, stiffness=tools.stiffness(surf),
-                                 dK=dK)
+                                 dK=dK, test=k in frame_steps or k == t.n_steps)
                 records = tools.apply_events(surf, t0, t1, rng)
             except _NUMERICAL as e:
                 raise _diverged(k, t.n_steps, t1, e) from e

@@ -121,10 +121,11 @@ def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | No
 
 
 def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = None,
-          stiffness: np.ndarray | None = None) -> tuple[Surface, SolveReport]:
-    """Solve for the equilibrium shape of ``surf``'s reference state (no growth, no remeshing)."""
+          stiffness: np.ndarray | None = None, test: bool = True) -> tuple[Surface, SolveReport]:
+    """Solve for the equilibrium shape of ``surf``'s reference state (no growth, no remeshing);
+    ``test``: test its stability (:func:`growcli.mechanics.solver.solve`)."""
     obj = build_objective(surf, cfg, stiffness)
-    V, report = solve(obj, surf.V, cfg.solver, rng)
+    V, report = solve(obj, surf.V, cfg.solver, rng, test)
     if cfg.colliders:
         from .mechanics.colliders import project_out
 
@@ -134,7 +135,8 @@ def relax(surf: Surface, cfg: EngineConfig, rng: np.random.Generator | None = No
 
 def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.random.Generator,
          step_index: int = 0, time_end: float | None = None,
-         stiffness: np.ndarray | None = None, dK: np.ndarray | None = None) -> tuple[Surface, StepReport]:
+         stiffness: np.ndarray | None = None, dK: np.ndarray | None = None,
+         test: bool = True) -> tuple[Surface, StepReport]:
     """One growth step: (grow -> perturb -> solve) per growth sub-step -> plasticity -> remesh.
 
     An attempt fails when a solve ends on the iteration cap or, with contact on, when a solve leaves
@@ -174,6 +176,9 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     dK : (n, 3, 3) float64, optional
         Rate of the rest second fundamental form (the tools' ``bend``, :func:`growcli.growth.grow_rest_form`),
         per unit time; the rest mean curvature takes its half tangent trace. None: 0.
+    test : bool
+        Test the solved shapes' stability (and leave saddles); flat shapes are tested whatever it
+        says (:func:`growcli.mechanics.solver.solve`). The run sets it on the steps that end a frame.
 
     Returns
     -------
@@ -187,7 +192,7 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
         from .mechanics.contact import count_intersections
 
         before = count_intersections(surf.V, surf.F)
-    grown, reports, crossed = _grow_and_solve(surf, logM, dt, 1, cfg, rng, stiffness, dK, before)
+    grown, reports, crossed = _grow_and_solve(surf, logM, dt, 1, cfg, rng, stiffness, dK, before, test)
     spent = list(reports)
     cuts = 0
     if _failed(reports, crossed) and cfg.max_cuts:
@@ -195,7 +200,7 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
         for cuts in range(1, cfg.max_cuts + 1):
             rng.bit_generator.state = start
             trial, tried, crossing = _grow_and_solve(surf, logM, dt, 2**cuts, cfg, rng, stiffness, dK, before,
-                                                     until_failed=True)
+                                                     test, until_failed=True)
             spent += tried
             if not _failed(tried, crossing):
                 grown, reports, crossed = trial, tried, crossing
@@ -231,7 +236,8 @@ def _failed(reports: list[SolveReport], crossed: int) -> bool:
 
 
 def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfig, rng, stiffness,
-                    dK, before: int | None, until_failed: bool = False) -> tuple[Surface, list[SolveReport], int]:
+                    dK, before: int | None, test: bool,
+                    until_failed: bool = False) -> tuple[Surface, list[SolveReport], int]:
     """``surf`` grown over ``dt`` in ``parts`` equal sub-steps, each perturbed and solved, and the
     intersecting triangle pairs its solves added to the ``before`` the step started with (None: not
     counted, 0); with ``until_failed``, abandoned after the first sub-step that caps or adds some."""
@@ -251,7 +257,7 @@ def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfi
             V = growth.perturb(V, vertex_normals(V, grown.F), cfg.perturbation * float(rest_len.mean()), rng)
             V[locked] = grown.V[locked]
         grown = grown.with_(V=V, rest_len=rest_len, rest_H=rest_H, rest_b=rest_b, fields=dict(grown.fields))
-        grown, rep = relax(grown, cfg, rng, stiffness)
+        grown, rep = relax(grown, cfg, rng, stiffness, test)
         reports.append(rep)
         if before is not None:
             from .mechanics.contact import count_intersections

@@ -259,6 +259,24 @@ def test_a_stable_shape_is_kept_exactly_and_the_random_stream_does_not_depend_on
     assert d["lowest_curvature"] == rep2.lowest_curvature and 0 < d["probe_seconds"] < d["seconds"]
 
 
+def test_the_stability_test_can_be_skipped_except_on_a_flat_sheet():
+    """``test=False`` (the run's steps that do not end a frame) skips the test on a curved shape,
+    keeping its bits and the run's stream; a flat compressed sheet is tested anyway."""
+    from growcli.mechanics.stability import is_flat
+
+    surf, rest, H, _ = centre_grown_disc(factor=1.15)
+    obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
+    assert is_flat(surf.V)
+    flat, rep = solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=np.random.default_rng(5), test=False)
+    assert rep.escapes >= 1 and not is_flat(flat)  # the flat saddle is left all the same
+    tested, untested = np.random.default_rng(7), np.random.default_rng(7)
+    a, rep_a = solve(obj, flat, SolverOptions(escapes=2), rng=tested)
+    b, rep_b = solve(obj, flat, SolverOptions(escapes=2), rng=untested, test=False)
+    assert rep_a.lowest_curvature > 0 and rep_b.lowest_curvature is None and rep_b.probe_seconds == 0.0
+    assert a.tobytes() == b.tobytes()
+    assert tested.standard_normal(4).tobytes() == untested.standard_normal(4).tobytes()
+
+
 DISC = """\
 name: disc
 seed: {seed}

@@ -465,10 +465,12 @@ def _former_probe_draws(obj: Objective, V: np.ndarray, rng: np.random.Generator)
 
 
 def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(),
-          rng: np.random.Generator | None = None) -> tuple[np.ndarray, SolveReport]:
+          rng: np.random.Generator | None = None, test: bool = True) -> tuple[np.ndarray, SolveReport]:
     """Quasi-static equilibrium of ``obj`` from ``V``, re-linearising follower loads per sub-step.
 
-    After the last sub-step, a converged shape is tested for stability: if the energy's lowest
+    After the last sub-step, a converged shape is tested for stability when ``test`` is set or the
+    shape is flat (:func:`.stability.is_flat`: a flat sheet under compression is the saddle every
+    sheet start meets, and leaving it late changes the buckle): if the energy's lowest
     curvature on the free directions is negative (:func:`.stability.lowest_mode`), the shape is a
     saddle; it is moved down along that direction and solved again (an escape, up to
     ``options.escapes`` times), and kept only if that lowers the energy. The test's start vector and
@@ -480,10 +482,10 @@ def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(
     energy and force are those of the last minimisation.
     """
     with threadpool_limits(1):  # the loop is sequential; BLAS threads only add overhead
-        return _solve(obj, V, options, rng)
+        return _solve(obj, V, options, rng, test)
 
 
-def _solve(obj, V, options, rng):
+def _solve(obj, V, options, rng, test):
     t0 = time.perf_counter()
     # NCG never reads it: factorised for the stability test only if that runs
     precond = Preconditioner(obj) if options.method == "lbfgs" else None
@@ -503,7 +505,8 @@ def _solve(obj, V, options, rng):
     probe_rng = stability.derived_generator(rng)
     if options.escapes and report.stop != "max_iterations":
         _former_probe_draws(obj, V, rng)
-    while options.escapes and report.stop != "max_iterations":
+    test = test or stability.is_flat(V)
+    while test and options.escapes and report.stop != "max_iterations":
         t = time.perf_counter()
         precond = Preconditioner(obj) if precond is None else precond  # NCG solves test too
         f, G = obj(V)

@@ -39,6 +39,18 @@ NOISE = 1e-6
 #: ``shell``, 2 under ``hinge``)
 BLOCK = 2
 MAX_ITERATIONS = 8
+#: a shape whose smallest principal extent is below this fraction of its largest is flat
+#: (:func:`is_flat`): the per-step noise (10⁻⁴ of an edge on ``rim_leaf``) is ~10⁻⁶ of a disc's
+#: extent, and a sheet that has buckled is out of plane by a good fraction of an edge
+FLAT = 1e-3
+
+
+def is_flat(V: np.ndarray) -> bool:
+    """Whether ``V : (n, 3)`` lies in a plane to within ``FLAT`` of its largest extent (a flat
+    sheet, perturbed by the solver's seeded noise only)."""
+    X = V - V.mean(axis=0)
+    s = np.linalg.svd(X, compute_uv=False)  # (3,) principal extents, largest first
+    return bool(s[-1] <= FLAT * s[0])
 
 
 def derived_generator(rng: np.random.Generator) -> np.random.Generator:
