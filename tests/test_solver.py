@@ -426,7 +426,6 @@ output: {formats: [ply]}
 """
 
 
-@pytest.mark.slow
 def test_a_step_whose_solve_crosses_folds_is_cut_and_a_kept_crossing_is_warned(tmp_path, monkeypatch):
     """With contact on, a solve that leaves more intersecting triangle pairs than its step started
     with fails the step as a cap does. The counter is replaced by one that reports 3 pairs after
@@ -472,6 +471,7 @@ def test_a_step_whose_solve_crosses_folds_is_cut_and_a_kept_crossing_is_warned(t
     assert any("passed folds through each other" in w for w in m["extra"]["warnings"])
 
 
+@pytest.mark.slow
 def test_a_first_try_rim_growth_disc_ends_done_on_defaults(tmp_path):
     """A new user's first recipe, written from docs/recipes.md alone: a flat disc grown in a band
     along its rim, every solver field left at its default. The flat state is a saddle the
