@@ -119,12 +119,14 @@ def _closest_bary(p, a, b, c):
 
 @njit(cache=True)
 def _point_face_gap(V, F, i, f):
-    """Vector ``p - q`` from the closest point ``q`` of face ``f`` to vertex ``i``, and ``q``'s weights."""
-    wa, wb, wc = _closest_bary(V[i], V[F[f, 0]], V[F[f, 1]], V[F[f, 2]])
-    e = np.empty(3)
-    for k in range(3):
-        e[k] = V[i, k] - (wa * V[F[f, 0], k] + wb * V[F[f, 1], k] + wc * V[F[f, 2], k])
-    return e, wa, wb, wc
+    """Vector ``p - q`` from the closest point ``q`` of face ``f`` to vertex ``i`` (three scalars:
+    no allocation in the pair loops), and ``q``'s weights."""
+    a, b, c = F[f, 0], F[f, 1], F[f, 2]
+    wa, wb, wc = _closest_bary(V[i], V[a], V[b], V[c])
+    ex = V[i, 0] - (wa * V[a, 0] + wb * V[b, 0] + wc * V[c, 0])
+    ey = V[i, 1] - (wa * V[a, 1] + wb * V[b, 1] + wc * V[c, 1])
+    ez = V[i, 2] - (wa * V[a, 2] + wb * V[b, 2] + wc * V[c, 2])
+    return ex, ey, ez, wa, wb, wc
 
 
 @njit(cache=True)
@@ -144,12 +146,14 @@ def _close_pairs(V, F, order, cell_keys, cell_start, lo, cell, dims, r, ring_ptr
     cnt = 0
     c0 = np.empty(3, np.int64)
     c1 = np.empty(3, np.int64)
+    blo = np.empty(3)
+    bhi = np.empty(3)
     for f in range(F.shape[0]):
         for k in range(3):
-            a = min(V[F[f, 0], k], V[F[f, 1], k], V[F[f, 2], k]) - r
-            b = max(V[F[f, 0], k], V[F[f, 1], k], V[F[f, 2], k]) + r
-            c0[k] = max(np.int64(np.floor((a - lo[k]) / cell)), 0)
-            c1[k] = min(np.int64(np.floor((b - lo[k]) / cell)), dims[k] - 1)
+            blo[k] = min(V[F[f, 0], k], V[F[f, 1], k], V[F[f, 2], k]) - r
+            bhi[k] = max(V[F[f, 0], k], V[F[f, 1], k], V[F[f, 2], k]) + r
+            c0[k] = max(np.int64(np.floor((blo[k] - lo[k]) / cell)), 0)
+            c1[k] = min(np.int64(np.floor((bhi[k] - lo[k]) / cell)), dims[k] - 1)
         for z in range(c0[2], c1[2] + 1):
             for y in range(c0[1], c1[1] + 1):
                 for x in range(c0[0], c1[0] + 1):
@@ -159,12 +163,15 @@ def _close_pairs(V, F, order, cell_keys, cell_start, lo, cell, dims, r, ring_ptr
                         continue
                     for ii in range(cell_start[b], cell_start[b + 1]):
                         i = order[ii]
+                        if (V[i, 0] < blo[0] or V[i, 0] > bhi[0] or V[i, 1] < blo[1] or V[i, 1] > bhi[1]
+                                or V[i, 2] < blo[2] or V[i, 2] > bhi[2]):
+                            continue  # outside the grown box: farther than r
                         s0, s1 = ring_ptr[i], ring_ptr[i + 1]
                         if (_in_sorted(ring_idx, s0, s1, F[f, 0]) or _in_sorted(ring_idx, s0, s1, F[f, 1])
                                 or _in_sorted(ring_idx, s0, s1, F[f, 2])):
                             continue
-                        e, _, _, _ = _point_face_gap(V, F, i, f)
-                        if e[0] * e[0] + e[1] * e[1] + e[2] * e[2] >= r2:
+                        ex, ey, ez, _, _, _ = _point_face_gap(V, F, i, f)
+                        if ex * ex + ey * ey + ez * ez >= r2:
                             continue
                         if cnt == cap:
                             cap *= 2
@@ -186,8 +193,8 @@ def _pair_energy(V, F, pairs, d0, k, G):
     for p in range(pairs.shape[0]):
         i = pairs[p, 0]
         f = pairs[p, 1]
-        e, wa, wb, wc = _point_face_gap(V, F, i, f)
-        dd = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
+        ex, ey, ez, wa, wb, wc = _point_face_gap(V, F, i, f)
+        dd = ex * ex + ey * ey + ez * ez
         if dd >= d0 * d0:
             continue
         d = np.sqrt(dd)
@@ -196,7 +203,7 @@ def _pair_energy(V, F, pairs, d0, k, G):
         if d > 0.0:  # the vertex on the face: no defined direction, no force
             s = -k * gap / d
             for c in range(3):
-                g = s * e[c]
+                g = s * (ex if c == 0 else (ey if c == 1 else ez))
                 G[i, c] += g
                 G[F[f, 0], c] -= wa * g
                 G[F[f, 1], c] -= wb * g
@@ -319,7 +326,10 @@ class SelfContact:
             self._Vref = V.copy()
             return
         lo = X.min(axis=0)
-        cell, dims = _grid(lo, X.max(axis=0), r)
+        # cells about a triangle wide: each triangle's grown box then spans ~3 cells per axis
+        T = V[self._F]
+        size = float((T.max(axis=1) - T.min(axis=1)).max(axis=1).mean()) if len(T) else 0.0
+        cell, dims = _grid(lo, X.max(axis=0), max(r, size))
         C = np.minimum(np.floor((X - lo) / cell).astype(np.int64), dims - 1)
         keys = C[:, 0] + dims[0] * (C[:, 1] + dims[1] * C[:, 2])
         srt = np.argsort(keys, kind="stable")
