@@ -31,6 +31,8 @@ mesh: {shape: triangle, size: 2.0, edge: 0.05}
 # Bending: still hinge (issue 21). On the default shell at this thickness the pleats fold through each
 # other (23 pairs at t = 7, test size); at thickness 0.018 with contact rings 1 the test size ends done,
 # but the full-size run ends done_with_warnings (3 stalled steps in frame 7) where this one ends done.
+# With the vertex-face contact, shell at 0.015: test-size frames 1-6 clean (0 pairs), frame 7 (the pleats
+# pressed together) not finished after 45 min wall on the loaded machine (untried further).
 material: {young: 1.0, poisson: 0.3, thickness: 0.015, bending: hinge, pressure: 0.005}
 time: {duration: 7.0, step: 0.2, frames: {every: 1.0}}
 constraints:

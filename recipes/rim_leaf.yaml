@@ -8,6 +8,10 @@
 # mesh.edge = 0.075: 6/6/3 waves at thickness 0.02/0.01/0.005 and 21/17/0 crossing pairs; with contact,
 # d1 = d2 = 1.18: 4/4/5; with contact, time.step = 0.05: 6/4/6, the thin sheet rippling on a large saddle
 # whose few z crossings the count sees; even with contact the 0.01 sheet crosses itself in some frame).
+# With the vertex-face contact (a vertex no longer slips through a face between its corners) the shell's
+# sheets stay clean (0 pairs in every frame at 0.02/0.01/0.005) but the waves go 4/6/3, with
+# solver.perturbation 1e-4 or 1e-3 alike: the 0.005 sheet ripples finely on a large saddle, and the
+# count of z crossings round the rim sees the saddle.
 # Contact is on: without it the 0.02 sheet's waves pass through each other (63 pairs at the test size).
 name: rim_leaf
 seed: 1

@@ -15,7 +15,10 @@ mesh: {shape: icosphere, radius: 1.0, edge: 0.06}
 # Stays on the hinge bending for now: on the default shell (thickness 0.014, pressure 0.0014, the hinge's
 # cylindrical stiffness) the test-size knob winds the right way, but the full-size run's neck folds through
 # itself in its last two frames (1, then 66-71 intersecting pairs; with contact on, 58), where this one ends
-# done with none.
+# done with none. With the vertex-face contact (and a step that crosses folds cut and retried): at 0.014
+# frame 5 still has 1 pair and 3 stalled steps; at thickness 0.016, pressure 0.0016 every frame has 0 pairs
+# but frame 6 has a stalled step (done_with_warnings, 25 min wall on the loaded machine), and so does the
+# test size (twist 25: handedness 0.028, one stalled step in frame 4; min angles ~28 deg, not slivers).
 material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.001}
 time: {duration: 6.0, step: 0.1, frames: {every: 1.0}}
 
