@@ -260,6 +260,24 @@ def test_a_stable_shape_is_kept_exactly_and_the_test_draws_from_its_own_stream()
     assert d["lowest_curvature"] == rep2.lowest_curvature and 0 < d["probe_seconds"] < d["seconds"]
 
 
+def test_the_stability_test_can_be_skipped_except_on_a_flat_sheet():
+    """``test=False`` (the run's steps that do not end a frame) skips the test on a curved shape,
+    keeping its bits and the run's stream; a flat compressed sheet is tested anyway."""
+    from growcli.mechanics.stability import is_flat
+
+    surf, rest, H, _ = centre_grown_disc(factor=1.15)
+    obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
+    assert is_flat(surf.V)
+    flat, rep = solve(obj, surf.V.copy(), SolverOptions(escapes=2), rng=np.random.default_rng(5), test=False)
+    assert rep.escapes >= 1 and not is_flat(flat)  # the flat saddle is left all the same
+    tested, untested = np.random.default_rng(7), np.random.default_rng(7)
+    a, rep_a = solve(obj, flat, SolverOptions(escapes=2), rng=tested)
+    b, rep_b = solve(obj, flat, SolverOptions(escapes=2), rng=untested, test=False)
+    assert rep_a.lowest_curvature > 0 and rep_b.lowest_curvature is None and rep_b.probe_seconds == 0.0
+    assert a.tobytes() == b.tobytes()
+    assert tested.standard_normal(4).tobytes() == untested.standard_normal(4).tobytes()
+
+
 DISC = """\
 name: disc
 seed: {seed}
@@ -407,6 +425,51 @@ tools:
   - surface: {name: rim, region: {boundary: {within: 0.2}}, growth: {d1: 1.3, d2: 1.3}}
 output: {formats: [ply]}
 """
+
+
+def test_a_step_whose_solve_crosses_folds_is_cut_and_a_kept_crossing_is_warned(tmp_path, monkeypatch):
+    """With contact on, a solve that leaves more intersecting triangle pairs than its step started
+    with fails the step as a cap does. The counter is replaced by one that reports 3 pairs after
+    the whole step's solve only (the cut is then kept), or after every solve (the whole step is
+    kept, counted in ``crossed_steps`` and warned): the control flow, not the counting, on test."""
+    import json
+    from dataclasses import replace as dc_replace
+
+    from growcli import recipe as rc
+    from growcli.cli import main
+    from growcli.mechanics import contact
+    from growcli.run import apply_constraints, engine_config, initial_surface
+    from growcli.simulate import step
+    from growcli.tools import ToolSet
+
+    path = tmp_path / "cut.yaml"
+    path.write_text(CUT.replace("max_iterations: 7", "max_iterations: 2000") + "contact: {enabled: true}\n")
+    recipe = rc.load_recipe(path)
+    tools, surf = ToolSet.from_recipe(recipe, apply_constraints(recipe, initial_surface(recipe)))
+    logM, dK = tools.growth_field(surf, 0.0, 1.0)
+    cfg = dc_replace(engine_config(recipe), remesh=None)
+    calls = []
+
+    def once(V, F):  # the step's start, then 3 after the whole step's solve, then none
+        calls.append(len(calls))
+        return 3 if len(calls) == 2 else 0
+
+    monkeypatch.setattr(contact, "count_intersections", once)
+    _, rep = step(surf, logM, 1.0, cfg, np.random.default_rng(1), dK=dK)
+    assert len(calls) == 4 and rep.cuts == 1 and rep.substeps == 2 and rep.crossed == 0, rep
+    def always(V, F):  # none at the start of the first step, 3 after every solve
+        calls.append(len(calls))
+        return 3 if len(calls) > 1 else 0
+
+    calls.clear()
+    monkeypatch.setattr(contact, "count_intersections", always)
+    _, rep = step(surf, logM, 1.0, cfg, np.random.default_rng(1), dK=dK)
+    assert rep.cuts == 1 and rep.substeps == 1 and rep.crossed == 3, rep  # the half step crossed too
+    calls.clear()
+    assert main(["run", str(path), "-o", str(tmp_path), "--quiet"]) == 0
+    m = json.loads((tmp_path / "cut" / "manifest.json").read_text())
+    assert m["status"] == "done_with_warnings" and m["frames"][-1]["crossed_steps"] == 1
+    assert any("passed folds through each other" in w for w in m["extra"]["warnings"])
 
 
 @pytest.mark.slow
