@@ -57,3 +57,18 @@ def test_elastic_hessian_is_the_sum():
     H = hessian.elastic_hessian(V, Pm, Pb, pat)
     ref = hessian.membrane_hessian(V, Pm, pat) + hessian.shell_hessian(V, Pb, pat)
     assert abs(H - ref).max() <= 1e-12 * abs(ref).max()
+
+
+def test_lumped_hessian_dominates_and_keeps_the_edge_pattern():
+    V, topo, rest, rng = _setup(irregular_disc)
+    Pm = membrane.prepare(topo.F, topo.FE, rest, 1.0, 0.3, 0.1)
+    Pb = shell.prepare(topo, rest, shell.second_form(V, topo), 1.0, 0.3, 0.1)
+    pat = hessian.pattern(topo)
+    H = hessian.elastic_hessian(V, Pm, Pb, pat).toarray()
+    L = hessian.elastic_hessian(V, Pm, Pb, pat, lump=True)
+    assert np.linalg.eigvalsh(L.toarray() - H).min() >= -1e-12 * np.abs(H).max()
+    i, j = np.nonzero(L.toarray())
+    pairs = set(zip((i // 3).tolist(), (j // 3).tolist()))
+    edges = set(map(tuple, topo.E.tolist())) | {(b, a) for a, b in topo.E.tolist()}
+    assert pairs <= edges | {(v, v) for v in range(len(V))}
+    assert len(hessian.elastic_hessian(V, Pm, Pb, pat).nonzero()[0]) > len(i)  # far blocks existed

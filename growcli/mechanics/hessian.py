@@ -41,12 +41,18 @@ class Pattern:
     indptr : (n + 1,) int64
     indices : (nb,) int64
         The block pattern, row-major (a BSR matrix's).
+    rows : (nb,) int64
+        Each block's row.
+    near : (nb,) bool
+        Blocks on the diagonal or a mesh edge (the others couple vertices two edges apart).
     """
 
     stencil: np.ndarray
     slot: np.ndarray
     indptr: np.ndarray
     indices: np.ndarray
+    rows: np.ndarray
+    near: np.ndarray
 
     @property
     def n_vertices(self) -> int:
@@ -71,13 +77,33 @@ def pattern(topo: Topology) -> Pattern:
     rows = uniq // n
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    cols = uniq % n
+    E = topo.E
+    near = np.isin(uniq, np.concatenate([E[:, 0] * n + E[:, 1], E[:, 1] * n + E[:, 0]])) | (rows == cols)
     return Pattern(stencil=stencil, slot=np.ascontiguousarray(slot), indptr=indptr,
-                   indices=np.ascontiguousarray(uniq % n))
+                   indices=np.ascontiguousarray(cols), rows=rows, near=near)
 
 
 def _to_matrix(blocks: np.ndarray, pat: Pattern) -> sp.csr_matrix:
     n = pat.n_vertices
     return sp.bsr_matrix((blocks, pat.indices, pat.indptr), shape=(3 * n, 3 * n)).tocsr()
+
+
+def lump_far(blocks: np.ndarray, pat: Pattern) -> sp.csr_matrix:
+    """``(3n, 3n)`` the matrix of ``blocks : (nb, 3, 3)`` with each block coupling vertices two edges
+    apart (the shell's wing-to-wing terms) replaced by its Frobenius norm on both vertices'
+    diagonals: a matrix ``≥`` the full one (``[[0, B], [Bᵀ, 0]] ≤ |B| I``) on the mesh-edge
+    pattern, whose factor has a fraction of the full pattern's fill."""
+    n = pat.n_vertices
+    far = ~pat.near
+    norms = np.sqrt(np.einsum("kab,kab->k", blocks[far], blocks[far]))
+    diag = np.bincount(pat.rows[far], norms, minlength=n)
+    near = np.flatnonzero(pat.near)
+    counts = np.bincount(pat.rows[near], minlength=n)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=indptr[1:])
+    kept = sp.bsr_matrix((blocks[near], pat.indices[near], indptr), shape=(3 * n, 3 * n))
+    return (kept.tocsr() + sp.diags(np.repeat(diag, 3))).tocsr()
 
 
 def membrane_hessian(V: np.ndarray, params: MembraneParams, pat: Pattern) -> sp.csr_matrix:
@@ -96,16 +122,16 @@ def shell_hessian(V: np.ndarray, params: ShellParams, pat: Pattern) -> sp.csr_ma
 
 
 def elastic_hessian(V: np.ndarray, params_m: MembraneParams, params_b: ShellParams | None,
-                    pat: Pattern) -> sp.csr_matrix:
+                    pat: Pattern, lump: bool = False) -> sp.csr_matrix:
     """``(3n, 3n)`` exact Hessian of membrane + shell bending (bending left out when None), in one
-    block accumulation."""
+    block accumulation; ``lump``: its far blocks lumped onto the diagonal (:func:`lump_far`)."""
     blocks = np.zeros((len(pat.indices), 3, 3))
     X = np.ascontiguousarray(V, dtype=np.float64)
     _membrane_blocks(X, params_m.F, params_m.K, params_m.rest_sq, pat.slot, blocks)
     if params_b is not None:
         _shell_blocks(X, params_b.F, params_b.FE, params_b.EF, params_b.K, params_b.rest_b, pat.stencil,
                       pat.slot, blocks)
-    return _to_matrix(blocks, pat)
+    return lump_far(blocks, pat) if lump else _to_matrix(blocks, pat)
 
 
 @nb.njit(cache=True)
@@ -171,9 +197,10 @@ def _normalise_hessian(g, y, r, out):
 
 
 @nb.njit(cache=True)
-def _add_JtHJ(H, J, M):
-    """``H += Jᵀ M J`` for ``J : (3, 18)``, ``M : (3, 3)``, skipping J's zero columns."""
-    MJ = np.zeros((3, 18))
+def _add_JtHJ(H, J, M, MJ):
+    """``H += Jᵀ M J`` for ``J : (3, 18)``, ``M : (3, 3)``, skipping J's zero columns (``MJ : (3, 18)``
+    scratch)."""
+    MJ[:, :] = 0.0
     for a in range(3):
         for b in range(3):
             m = M[a, b]
@@ -215,6 +242,9 @@ def _shell_blocks(V, F, FE, EF, K, rest_b, stencil, slot, blocks):
     B = np.zeros(3)
     S = np.zeros((3, 3))
     lu = np.zeros(3)
+    MJ = np.zeros((3, 18))
+    d = np.zeros(3)
+    cq = np.zeros(3)
     for t in range(F.shape[0]):
         for s in range(6):
             v = stencil[t, s]
@@ -297,7 +327,6 @@ def _shell_blocks(V, F, FE, EF, K, rest_b, stencil, slot, blocks):
                     for col in range(18):
                         Jm[i, p, col] = Jn[0, p, col]
         # q_i = 2 (m_p − m_q) · e_i, e_i from corner i+1 to corner i+2
-        d = np.zeros(3)
         for i in range(3):
             ta = (i + 1) % 3
             hd = (i + 2) % 3
@@ -317,7 +346,6 @@ def _shell_blocks(V, F, FE, EF, K, rest_b, stencil, slot, blocks):
                 dm = 2.0 * (Mm[pp, k] - Mm[qq, k])
                 Jq[i, 3 * hd + k] += dm
                 Jq[i, 3 * ta + k] -= dm
-        cq = np.zeros(3)
         for i in range(3):
             cq[i] = K[t, i, 0] * d[0] + K[t, i, 1] * d[1] + K[t, i, 2] * d[2]
         # Gauss-Newton part Jqᵀ K Jq
@@ -351,7 +379,7 @@ def _shell_blocks(V, F, FE, EF, K, rest_b, stencil, slot, blocks):
         for i in range(3):
             if inner[i]:
                 _normalise_hessian(lm[i], Mm[i], ru[i], Mh)
-                _add_JtHJ(H, Ju[i], Mh)
+                _add_JtHJ(H, Ju[i], Mh, MJ)
                 lmm = lm[i, 0] * Mm[i, 0] + lm[i, 1] * Mm[i, 1] + lm[i, 2] * Mm[i, 2]
                 for k in range(3):
                     lu[k] = (lm[i, k] - lmm * Mm[i, k]) / ru[i]
@@ -365,15 +393,19 @@ def _shell_blocks(V, F, FE, EF, K, rest_b, stencil, slot, blocks):
             if not has[f]:
                 continue
             _normalise_hessian(ln[f], Nn[f], rN[f], Mh)
-            _add_JtHJ(H, JN[f], Mh)
+            _add_JtHJ(H, JN[f], Mh, MJ)
             lnn = ln[f, 0] * Nn[f, 0] + ln[f, 1] * Nn[f, 1] + ln[f, 2] * Nn[f, 2]
             for k in range(3):
                 lu[k] = (ln[f, k] - lnn * Nn[f, k]) / rN[f]
             # λ · (A × B): ∂²/∂A∂B = −[λ]×, A = x_b − x_a, B = x_c − x_a
             _skew(lu, S, -1.0)
             a, b, c = loc[f, 0], loc[f, 1], loc[f, 2]
-            for (ua, sa) in ((b, 1.0), (a, -1.0)):
-                for (wb, sb) in ((c, 1.0), (a, -1.0)):
+            for x in range(2):
+                ua = b if x == 0 else a
+                sa = 1.0 if x == 0 else -1.0
+                for y in range(2):
+                    wb = c if y == 0 else a
+                    sb = 1.0 if y == 0 else -1.0
                     for p in range(3):
                         for k in range(3):
                             h = sa * sb * S[p, k]

@@ -24,10 +24,13 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from .. import cholesky
-from . import stability
+from . import hessian, stability
 from .objective import Objective
+from .shell import ShellParams
 
-METHODS = ("lbfgs", "ncg")
+METHODS = ("lbfgs", "ncg", "lbfgs_newton")
+#: ``lbfgs_newton`` refactors its initial Hessian after this many iterations of a minimisation
+REFACTOR_EVERY = 40
 
 
 @dataclass(frozen=True)
@@ -36,7 +39,7 @@ class SolverOptions:
 
     Attributes
     ----------
-    method : {"lbfgs", "ncg"}
+    method : {"lbfgs", "ncg", "lbfgs_newton"}
     tol : float
         Relative energy change between iterations that stops the solve.
     force_tol : float
@@ -150,8 +153,81 @@ class Preconditioner:
         self.matrix = stiffness_matrix(obj)
         self.factor = cholesky.factor(self.matrix)
 
+    def refresh(self, V: np.ndarray) -> None:
+        """Follow the shape ``V``: a constant matrix has nothing to do."""
+
     def __call__(self, R: np.ndarray) -> np.ndarray:
         return self.factor.solve(R)
+
+
+class NewtonPreconditioner(Preconditioner):
+    """``A⁻¹`` applied to ``(n, 3)`` arrays, ``A = H + σ (M ⊗ I₃)``: the exact Hessian ``H`` of
+    membrane + ``shell`` bending at the last :meth:`refresh` shape (:mod:`.hessian`; the dihedral
+    forms contribute no bending block), blended with the constant stiffness ``M`` of
+    :class:`Preconditioner` by the smallest ``σ`` of the ladder ``BLENDS`` that makes it factor.
+
+    The blend keeps what a per-element PSD projection would remove, the compressive softening the
+    slow buckling modes are made of. Load terms (pressure, contact, colliders, weight, foundation)
+    are left to the L-BFGS pairs. ``M``'s own factor stays the saddle test's metric, and the
+    preconditioner until the first refresh.
+    """
+
+    #: blend weights tried in turn, from one below the smallest that factored last time
+    LUMP = False
+    BLENDS = (1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 3e-1, 1.0)
+
+    def __init__(self, obj: Objective):
+        super().__init__(obj)
+        self.obj = obj
+        self.pattern = hessian.pattern(obj.topo)
+        n = obj.topo.n_vertices
+        base = sp.kron(self.matrix, sp.identity(3), format="csr")
+        self._w = edge_stiffness(obj)
+        pins = np.repeat(self.matrix.diagonal() - _laplacian(obj.topo.E, self._w, n).diagonal(), 3)
+        self._pins = sp.diags(pins)  # the attachment diagonal, kept whole whatever σ
+        self._base = base - self._pins
+        self._rung = 0
+        self.hfactor: cholesky.Cholesky | None = None
+        self.blend: float | None = None  # σ of the current factor
+        self.refreshes = 0
+
+    def refresh(self, V: np.ndarray) -> None:
+        obj = self.obj
+        shell_p = obj.bending if isinstance(obj.bending, ShellParams) else None
+        H = hessian.elastic_hessian(V, obj.membrane, shell_p, self.pattern, lump=self.LUMP) + self._pins
+        self.refreshes += 1
+        for rung in range(self._first_rung(V), len(self.BLENDS)):
+            try:
+                self.hfactor = cholesky.factor(H + self.BLENDS[rung] * self._base)
+            except np.linalg.LinAlgError:
+                continue
+            self._rung, self.blend = rung, self.BLENDS[rung]
+            return
+        self.hfactor, self.blend = None, None  # not definite even at σ = 1: the constant stiffness
+
+    def _first_rung(self, V: np.ndarray) -> int:
+        """The rung to try first: one below the last that factored (the blend a solve needs falls as
+        it buckles), and none above half the largest ratio of an edge's compressive geometric
+        stiffness to its elastic one (σ at that ratio makes the membrane's Hessian definite; half of
+        it factored on the shipped solves measured, a failed factor costs nearly a whole one)."""
+        mp = self.obj.membrane
+        e = V[mp.F[:, [2, 0, 1]]] - V[mp.F[:, [1, 2, 0]]]
+        q = np.einsum("tij,tj->ti", mp.K, np.einsum("tij,tij->ti", e, e) - mp.rest_sq)
+        qe = np.bincount(self.obj.topo.FE.ravel(), q.ravel(), len(self._w))
+        ratio = float(np.max(-2.0 * qe / np.maximum(self._w, 1e-300), initial=0.0))
+        guess = int(np.searchsorted(self.BLENDS, 0.5 * ratio, side="right")) - 1
+        last = self._rung - 1 if self.refreshes > 1 else len(self.BLENDS)
+        return max(min(guess, last), 0)
+
+    def __call__(self, R: np.ndarray) -> np.ndarray:
+        if self.hfactor is None:
+            return self.factor.solve(R)
+        return self.hfactor.solve(np.ascontiguousarray(R, dtype=np.float64).ravel()).reshape(R.shape)
+
+
+def make_preconditioner(obj: Objective, method: str) -> Preconditioner:
+    """The preconditioner ``method`` uses (NCG: the constant one, for the stability test only)."""
+    return NewtonPreconditioner(obj) if method == "lbfgs_newton" else Preconditioner(obj)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -309,9 +385,9 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
     report : SolveReport
     """
     t0 = time.perf_counter()
-    lbfgs = options.method == "lbfgs"
+    lbfgs = options.method != "ncg"
     if lbfgs and precond is None:
-        precond = Preconditioner(obj)
+        precond = make_preconditioner(obj, options.method)
     t_energy = 0.0
 
     def fun(X):
@@ -323,6 +399,7 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
 
     f, G = fun(V)
     evals = 1
+    since_refresh = 0
     fmax_stop = options.force_tol * obj.force_scale
     hist = _History(options.history, V.size) if lbfgs else None
     drifts = net_load_unpinned(obj)
@@ -340,6 +417,9 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
 
                 raise OverBudget(f"time budget exceeded inside the solve (limits.max_seconds), at iteration {it}")
             if lbfgs:
+                if since_refresh % REFACTOR_EVERY == 0:  # the first iteration, then on schedule
+                    precond.refresh(V)
+                since_refresh += 1
                 P = -_two_loop(G, hist, precond, obj)
             else:
                 if P_prev is None:
@@ -351,6 +431,8 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
                 P = -G if not lbfgs else -obj.attachments.project(precond(G))
                 if lbfgs:
                     hist.clear()
+                    if since_refresh > 1:  # a stale Hessian: refactor here for the next ones
+                        since_refresh = 0
                 if float(np.vdot(P, G)) >= 0:
                     P = -G
             if lbfgs:
@@ -486,7 +568,7 @@ def solve(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptions(
 def _solve(obj, V, options, rng):
     t0 = time.perf_counter()
     # NCG never reads it: factorised for the stability test only if that runs
-    precond = Preconditioner(obj) if options.method == "lbfgs" else None
+    precond = make_preconditioner(obj, options.method) if options.method != "ncg" else None
     substeps = options.substeps if (obj.uses_follower or obj.contact is not None) else 1
     its = evals = escapes = 0
     t_energy = 0.0
