@@ -157,6 +157,55 @@ def bench_icosphere(quick: bool) -> list[dict]:
     ]
 
 
+#: (vertices wanted, disc edge, repeats) of the bending-dominated step benchmark
+BENDING_SIZES = ((5000, 0.027, 3), (20000, 0.0135, 3), (50000, 0.0085, 1))
+
+
+def bench_bending_step(quick: bool) -> list[dict]:
+    """One bending-dominated step, solved by ``lbfgs_newton`` and by ``lbfgs`` from the same state in
+    the same run, at about 5k, 20k and 50k vertices (``--quick``: about 1.5k).
+
+    A thin disc (t = 0.003, shell bending) grows at its rim (weight ``exp(−(1 − r)/0.15)``, 1.25x
+    over the step) after a first such step solved with the default solver: the timed solve starts
+    from a buckled rim that must ruffle further, the regime of cabbage_leaf and rim_leaf. Printed
+    per size: the median wall time of each method, their ratio, iterations, stop rules and the final
+    largest force over the force tolerance."""
+    sizes = ((1500, 0.05, 3),) if quick else BENDING_SIZES
+    mat = Material(thickness=0.003)
+    records = []
+    for want, edge, repeats in sizes:
+        surf = Surface.from_mesh(*disc(1.0, edge))
+        r = np.hypot(surf.V[:, 0], surf.V[:, 1])
+        w = np.exp(-(1.0 - r) / 0.15)
+        rng = np.random.default_rng(0)
+        state = surf.V
+        rest, H = surf.rest_len, surf.rest_H
+        for k in range(2):
+            N = vertex_normals(state, surf.F)
+            logM = growth.log_tensor(1.25, 1.25, 0.0, growth.tangent_frames(N), N, weight=w)
+            rest, H = growth.grow(state, surf.F, surf.topo.E, rest, H, logM, 1.0)
+            V0 = growth.perturb(state, N, 1e-3 * edge, rng)
+            obj = Objective(surf.topo, rest, H, mat)
+            if k == 0:
+                state, _ = solve(obj, V0, SolverOptions(max_iterations=3000))
+        out = {}
+        for method in ("lbfgs", "lbfgs_newton"):
+            times = []
+            for _ in range(repeats):
+                _, rep = solve(obj, V0.copy(), SolverOptions(method=method))
+                times.append(rep.seconds)
+            out[method] = (float(np.median(times)), rep)
+        (tl, rl), (tn, rn) = out["lbfgs"], out["lbfgs_newton"]
+        tol = SolverOptions().force_tol * obj.force_scale
+        ratio = tl / tn
+        print(f"bending_step_{want}: {len(surf.V)} vertices, median of {repeats}: lbfgs {tl:.1f}s "
+              f"({rl.iterations} it, {rl.stop}, force/tol {rl.max_force / tol:.3g}) | lbfgs_newton {tn:.1f}s "
+              f"({rn.iterations} it, {rn.stop}, force/tol {rn.max_force / tol:.3g}) -> lbfgs/newton {ratio:.2f}x")
+        records.append({"name": f"bending_step_{want}", "value": ratio, "unit": f"x lbfgs/lbfgs_newton ({len(surf.V)} vertices)",
+                        "target": "reported", "met": True})
+    return records
+
+
 GALLERY_RECIPE = "rim_leaf"
 
 
@@ -254,7 +303,8 @@ def bench_unit() -> float:
 
 
 BENCHES = {"throughput": bench_throughput, "speedup_vs_ncg": bench_speedup_vs_ncg, "icosphere": bench_icosphere,
-           "energy_share_recipe": bench_energy_share_recipe, "large_disc": bench_large_disc}
+           "energy_share_recipe": bench_energy_share_recipe, "large_disc": bench_large_disc,
+           "bending_step": bench_bending_step}
 
 
 def main(argv=None) -> int:

@@ -428,3 +428,26 @@ def test_a_first_try_rim_growth_disc_ends_done_on_defaults(tmp_path):
     assert frame["capped_steps"] == 0 and frame["intersections"] == 0 and frame["escapes"] >= 1
     V = meshfile.read_mesh(tmp_path / "first_rim" / "first_rim.ply")[0]
     assert np.ptp(V[:, 2]) > 0.2  # the rim left the plane
+
+
+def test_newton_initial_hessian_reaches_the_lbfgs_minimum_in_fewer_iterations():
+    """``lbfgs_newton`` on the shell: a buckled equilibrium at the force tolerance (``lbfgs`` started
+    there has nothing to do), in fewer iterations than ``lbfgs``; capped solves still report
+    ``max_iterations``. (This disc is multistable under the shell, see above: the two need not end
+    in the same buckled state.)"""
+    from growcli.mechanics.solver import NewtonPreconditioner
+
+    surf, rest, H, V0 = centre_grown_disc()
+    obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
+    opts = dict(tol=1e-13, force_tol=1e-7, max_iterations=20000, escapes=0)
+    _, ref = solve(obj, V0.copy(), SolverOptions(method="lbfgs", **opts))
+    V, rep = solve(obj, V0.copy(), SolverOptions(method="lbfgs_newton", **opts))
+    assert rep.stop == "force" and np.ptp(V[:, 2]) > 0.05
+    assert rep.iterations < ref.iterations
+    _, again = solve(obj, V, SolverOptions(method="lbfgs", **opts))
+    assert again.stop == "force" and again.iterations == 0
+    _, capped = solve(obj, V0.copy(), SolverOptions(method="lbfgs_newton", max_iterations=2))
+    assert capped.stop == "max_iterations" and capped.iterations == 2
+    P = NewtonPreconditioner(obj)
+    P.refresh(V)
+    assert P.hfactor is not None and P.blend is not None
