@@ -159,6 +159,7 @@ def bench_icosphere(quick: bool) -> list[dict]:
 
 #: (vertices wanted, disc edge, repeats) of the bending-dominated step benchmark
 BENDING_SIZES = ((5000, 0.027, 3), (20000, 0.0135, 3), (50000, 0.0085, 1))
+SIZES: list[int] = []  # --bending-sizes: a subset of BENDING_SIZES (all when empty)
 
 
 def bench_bending_step(quick: bool) -> list[dict]:
@@ -170,7 +171,7 @@ def bench_bending_step(quick: bool) -> list[dict]:
     from a buckled rim that must ruffle further, the regime of cabbage_leaf and rim_leaf. Printed
     per size: the median wall time of each method, their ratio, iterations, stop rules and the final
     largest force over the force tolerance."""
-    sizes = ((1500, 0.05, 3),) if quick else BENDING_SIZES
+    sizes = ((1500, 0.05, 3),) if quick else tuple(x for x in BENDING_SIZES if not SIZES or x[0] in SIZES)
     mat = Material(thickness=0.003)
     records = []
     for want, edge, repeats in sizes:
@@ -312,7 +313,10 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="small sizes, for a smoke test")
     ap.add_argument("--only", nargs="*", choices=sorted(BENCHES), help="run only these")
     ap.add_argument("--large-disc-child", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--bending-sizes", nargs="*", type=int, choices=[x[0] for x in BENDING_SIZES], default=[],
+                    help="bending_step at these sizes only")
     args = ap.parse_args(argv)
+    SIZES[:] = args.bending_sizes
     if args.large_disc_child:
         large_disc_child(args.quick)
         return 0

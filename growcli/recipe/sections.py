@@ -347,7 +347,7 @@ class Time(_Model):
 
 
 class Solver(_Model):
-    method: Literal["lbfgs", "ncg"] = "lbfgs"
+    method: Literal["lbfgs", "ncg", "lbfgs_newton"] = "lbfgs"
     tolerance: Tolerance = 1e-9
     force_tolerance: ForceTolerance = 1e-6
     max_iterations: count(1, 1_000_000) = 5000
