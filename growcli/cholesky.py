@@ -12,11 +12,14 @@ its results are reproducible.
 
 from __future__ import annotations
 
+import os
+import sys
+
 import cholespy
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["Cholesky", "factor"]
+__all__ = ["Cholesky", "factor", "try_factor"]
 
 
 class Cholesky:
@@ -48,3 +51,21 @@ class Cholesky:
 def factor(A: sp.spmatrix) -> Cholesky:
     """Cholesky factor of the SPD matrix ``A : (n, n)`` (only its lower triangle is read)."""
     return Cholesky(A)
+
+
+def try_factor(A: sp.spmatrix) -> Cholesky | None:
+    """:func:`factor`, or None when ``A`` is not positive definite: a probe (the solver's blend
+    ladder), so CHOLMOD's own warning, written to the process's stderr, is held back meanwhile."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            try:
+                return Cholesky(A)
+            except np.linalg.LinAlgError:
+                return None
+            finally:
+                os.dup2(saved, 2)
+    finally:
+        os.close(saved)

@@ -171,6 +171,17 @@ def test_a_factorisation_that_fails_is_a_linalg_error_not_a_crash():
         factor(sp.csc_matrix((3, 3)))
 
 
+def test_try_factor_returns_none_on_an_indefinite_matrix_and_writes_nothing(capfd):
+    import scipy.sparse as sp
+
+    from growcli.cholesky import try_factor
+
+    assert try_factor(sp.csc_matrix(np.array([[1.0, 2.0], [2.0, 1.0]]))) is None
+    f = try_factor(sp.csc_matrix(np.array([[2.0, 1.0], [1.0, 2.0]])))
+    assert f is not None and np.allclose(f.solve(np.array([3.0, 3.0])), [1.0, 1.0])
+    assert capfd.readouterr().err == ""
+
+
 def domed_disc(bending=Material().bending):
     """A free disc with a uniform rest curvature far past the axisymmetric bifurcation (H̄R²/t =
     125) solved without the stability test: it sits on a shallow dome, a saddle."""

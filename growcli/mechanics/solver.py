@@ -201,12 +201,10 @@ class NewtonPreconditioner(Preconditioner):
         H = hessian.elastic_hessian(V, obj.membrane, shell_p, self.pattern, lump=self.LUMP) + self._pins
         self.refreshes += 1
         for rung in range(self._first_rung(V), len(self.BLENDS)):
-            try:
-                self.hfactor = cholesky.factor(H + self.BLENDS[rung] * self._base)
-            except np.linalg.LinAlgError:
-                continue
-            self._rung, self.blend = rung, self.BLENDS[rung]
-            return
+            self.hfactor = cholesky.try_factor(H + self.BLENDS[rung] * self._base)
+            if self.hfactor is not None:
+                self._rung, self.blend = rung, self.BLENDS[rung]
+                return
         self.hfactor, self.blend = None, None  # not definite even at σ = 1: the constant stiffness
 
     def _first_rung(self, V: np.ndarray) -> int:
