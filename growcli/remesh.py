@@ -223,8 +223,9 @@ def _flip_rest_form(F, rest_b, a, b, c0, c1, f0, f1, l_ab, l_a0, l_b0, l_a1, l_b
 class _State:
     """Mutable mesh state during one :func:`remesh` call. Vertex indices are stable until the end."""
 
-    def __init__(self, V, F, rest, rest_H, fields, locked, anchor_face, anchor_bary, rest_b=None):
+    def __init__(self, V, F, rest, rest_H, fields, locked, anchor_face, anchor_bary, rest_b, size):
         self.V = V
+        self.size = size  # target edge length per vertex, carried like a float field
         self.topo = build_topology(F, len(V))
         self.rest = rest
         self.rest_H = rest_H
@@ -238,6 +239,10 @@ class _State:
     @property
     def n(self) -> int:
         return len(self.V)
+
+    def edge_target(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Target length of edges ``(a, b)``: the mean of their ends' (exactly ``h`` when uniform)."""
+        return 0.5 * (self.size[a] + self.size[b])
 
     def commit(self, V_new, F_new, op_a, op_b, op_rest, face_map, face_op, op_ids, op_new_faces, n_ops):
         """Install a batch of operations: carry rest lengths and anchors to the new topology.
@@ -282,6 +287,7 @@ class _State:
     def extend_vertices(self, a: np.ndarray, b: np.ndarray) -> None:
         """Append per-vertex data for vertices interpolated between ``a`` and ``b`` (new at the end)."""
         self.rest_H = np.concatenate([self.rest_H, 0.5 * (self.rest_H[a] + self.rest_H[b])])
+        self.size = np.concatenate([self.size, 0.5 * (self.size[a] + self.size[b])])
         self.fields = {k: np.concatenate([x, _interp_field(x, a, b)]) for k, x in self.fields.items()}
         self.locked = np.concatenate([self.locked, np.zeros(len(a), dtype=bool)])
         self.alive = np.concatenate([self.alive, np.ones(len(a), dtype=bool)])
@@ -296,11 +302,11 @@ def _interp_field(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x[a].copy()
 
 
-def _split_pass(st: _State, max_len: float) -> int:
+def _split_pass(st: _State, split_ratio: float) -> int:
     topo = st.topo
     E, EF, FE, F = topo.E, topo.EF, topo.FE, topo.F
     L = edge_lengths(st.V, E)
-    long_ = L > max_len
+    long_ = L > split_ratio * st.edge_target(E[:, 0], E[:, 1])
     if not long_.any():
         return 0
     # Split an edge only once it is the longest candidate of both its faces: a triangle's long sides
@@ -353,11 +359,12 @@ def _split_pass(st: _State, max_len: float) -> int:
 
 
 
-def _collapse_pass(st: _State, min_len: float, max_len: float, cos_normal: float, angle_floor: float) -> int:
+def _collapse_pass(st: _State, collapse_ratio: float, split_ratio: float, cos_normal: float,
+                   angle_floor: float) -> int:
     topo = st.topo
     E, F = topo.E, topo.F
     L = edge_lengths(st.V, E)
-    cand = np.flatnonzero((L < min_len) & topo.interior_edges)
+    cand = np.flatnonzero((L < collapse_ratio * st.edge_target(E[:, 0], E[:, 1])) & topo.interior_edges)
     if not len(cand):
         return 0
     bnd = topo.boundary_vertices
@@ -376,8 +383,8 @@ def _collapse_pass(st: _State, min_len: float, max_len: float, cos_normal: float
     fid = np.repeat(np.arange(m, dtype=np.int64), 3)
     vf_ptr, _, vf = _csr(F.ravel(), fid, fid, N)
     keep, rem, edge, pos, moved, ra, rb, rv = _select_collapses(
-        order, st.V, F, E, topo.EO, nbr_ptr, nbr, nbr_edge, vf_ptr, vf, fixed, bnd, st.rest, max_len,
-        cos_normal, angle_floor,
+        order, st.V, F, E, topo.EO, nbr_ptr, nbr, nbr_edge, vf_ptr, vf, fixed, bnd, st.rest,
+        split_ratio * st.size, cos_normal, angle_floor,
     )
     q = len(keep)
     if not q:
@@ -404,6 +411,8 @@ def _collapse_pass(st: _State, min_len: float, max_len: float, cos_normal: float
     km, rm = keep[moved], rem[moved]
     st.rest_H = st.rest_H.copy()
     st.rest_H[km] = 0.5 * (st.rest_H[km] + st.rest_H[rm])
+    st.size = st.size.copy()
+    st.size[km] = 0.5 * (st.size[km] + st.size[rm])
     st.fields = {name: x.copy() for name, x in st.fields.items()}
     for x in st.fields.values():
         x[km] = _interp_field(x, km, rm)
@@ -419,7 +428,7 @@ def _collapse_pass(st: _State, min_len: float, max_len: float, cos_normal: float
     return q
 
 
-def _flip_pass(st: _State, max_len: float, max_dihedral: float, angle_floor: float) -> int:
+def _flip_pass(st: _State, split_ratio: float, max_dihedral: float, angle_floor: float) -> int:
     topo = st.topo
     E, EF, EO, FE, F, V = topo.E, topo.EF, topo.EO, topo.FE, topo.F, st.V
     N = st.n
@@ -450,7 +459,7 @@ def _flip_pass(st: _State, max_len: float, max_dihedral: float, angle_floor: flo
     valid = (
         convex & ~dup & (c0 != c1)
         & (n_old <= max_dihedral) & (n_new <= max_dihedral)
-        & (np.linalg.norm(V[c0] - V[c1], axis=1) <= max_len)
+        & (np.linalg.norm(V[c0] - V[c1], axis=1) <= split_ratio * st.edge_target(c0, c1))
     )
     c = np.flatnonzero(valid & ((dv < 0) | (gain > FLIP_MIN_GAIN)))
     if not len(c):
@@ -572,7 +581,7 @@ def remesh(
     F: np.ndarray,
     rest_len: np.ndarray,
     rest_H: np.ndarray,
-    target: float,
+    target: float | np.ndarray,
     *,
     fields: dict[str, np.ndarray] | None = None,
     anchor_face: np.ndarray | None = None,
@@ -625,8 +634,9 @@ def remesh(
         Rest lengths aligned with ``build_topology(F, n).E``.
     rest_H : (n,) float64
         Rest mean curvature.
-    target : float
-        Target edge length ``h``.
+    target : float or (n,) float64
+        Target edge length ``h``, uniform or per vertex (a sizing field, :mod:`growcli.sizing`): an
+        edge's target is then the mean of its ends', and new vertices take the mean of the edge's.
     fields : dict of str to (n, ...) arrays, optional
         Per-vertex fields (float, bool or integer dtypes).
     anchor_face : (p,) int, optional
@@ -660,8 +670,9 @@ def remesh(
     n = len(V)
     if V.ndim != 2 or V.shape[1] != 3 or F.ndim != 2 or F.shape[1] != 3:
         raise ValueError("remesh: V must be (n, 3) and F (m, 3)")
-    if not np.isfinite(target) or target <= 0:
-        raise ValueError(f"remesh: target must be a positive length, got {target}")
+    size = np.broadcast_to(np.asarray(target, dtype=np.float64), (n,)).copy()
+    if not (np.isfinite(size).all() and (size > 0).all()):
+        raise ValueError("remesh: target must be a positive length (or one per vertex)")
     if not 0 <= collapse_ratio < split_ratio:
         raise ValueError("remesh: need 0 <= collapse_ratio < split_ratio")
     unknown = set(operations) - set(OPERATIONS)
@@ -692,12 +703,10 @@ def remesh(
         rest_b = np.array(rest_b, dtype=np.float64)
         if rest_b.shape != (len(F), 3):
             raise ValueError(f"remesh: rest_b must be ({len(F)}, 3), got {rest_b.shape}")
-    st = _State(V, F, rest_len, rest_H, fields, locked, anchor_face, anchor_bary, rest_b)
+    st = _State(V, F, rest_len, rest_H, fields, locked, anchor_face, anchor_bary, rest_b, size)
     if rest_len.shape != (len(st.topo.E),):
         raise ValueError(f"remesh: rest_len must be aligned with the {len(st.topo.E)} edges, got {rest_len.shape}")
 
-    max_len = split_ratio * target
-    min_len = collapse_ratio * target
     cos_normal = float(np.cos(np.radians(max_normal_change_deg)))
     floor = float(np.radians(angle_floor_deg))
     max_dihedral = float(np.radians(max_flip_dihedral_deg))
@@ -709,15 +718,15 @@ def remesh(
         done = 0
         _within_budget(st, passes, deadline, max_vertices)
         if "split" in operations:
-            k = _split_pass(st, max_len)
+            k = _split_pass(st, split_ratio)
             counts["splits"] += k
             done += k
         if "collapse" in operations:
-            k = _collapse_pass(st, min_len, max_len, cos_normal, floor)
+            k = _collapse_pass(st, collapse_ratio, split_ratio, cos_normal, floor)
             counts["collapses"] += k
             done += k
         if "flip" in operations:
-            k = _flip_pass(st, max_len, max_dihedral, floor)
+            k = _flip_pass(st, split_ratio, max_dihedral, floor)
             counts["flips"] += k
             done += k
         if not done:

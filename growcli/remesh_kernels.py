@@ -219,11 +219,12 @@ def _flip_prefilter(V, E, EO, ideal, valence):
 def _collapse_geometry_ok(keep, rem, pos, moved, V, F, nbr_ptr, nbr, vf_ptr, vf, max_len, cos_normal, angle_floor):
     """Geometric checks of collapsing ``rem`` into ``keep`` placed at ``pos``.
 
-    No edge longer than ``max_len`` is created; no face whose geometry changes turns by more than
-    ``acos(cos_normal)`` or degenerates; their smallest angle stays above
+    No edge ``(x, merged)`` longer than the mean of ``max_len : (n,)`` at its ends is created (the merged
+    vertex takes the mean of ``keep`` and ``rem`` if it moved, else ``keep``'s); no face whose geometry
+    changes turns by more than ``acos(cos_normal)`` or degenerates; their smallest angle stays above
     ``min(angle_floor, their smallest angle before)``.
     """
-    max_len2 = max_len * max_len
+    own = 0.5 * (max_len[keep] + max_len[rem]) if moved else max_len[keep]
     for s in range(2):
         w = rem if s == 0 else keep
         if s == 1 and not moved:
@@ -232,7 +233,8 @@ def _collapse_geometry_ok(keep, rem, pos, moved, V, F, nbr_ptr, nbr, vf_ptr, vf,
         for t in range(nbr_ptr[w], nbr_ptr[w + 1]):
             x = nbr[t]
             d0, d1, d2 = V[x, 0] - pos[0], V[x, 1] - pos[1], V[x, 2] - pos[2]
-            if x != other and d0 * d0 + d1 * d1 + d2 * d2 > max_len2:
+            lim = 0.5 * (max_len[x] + own)
+            if x != other and d0 * d0 + d1 * d1 + d2 * d2 > lim * lim:
                 return False
     old_min = np.inf
     new_min = np.inf
