@@ -47,7 +47,7 @@ from .mesh import MeshError, OverBudget, edge_lengths
 from .options import RunOptions
 from .pivot import pivot_offset
 from .signals import Interrupted, Signals, StopRequests, exit_code, interrupt_behind
-from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
+from .simulate import Adaptive, ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
 
 CHECKPOINT = runfolder.CHECKPOINT
@@ -119,8 +119,11 @@ def engine_config(recipe: rc.Recipe) -> EngineConfig:
                         gravity=None if m.gravity is None else Gravity(m.gravity.weight, tuple(m.gravity.direction)))
     solver = SolverOptions(method=s.method, tol=s.tolerance, force_tol=s.force_tolerance,
                            max_iterations=s.max_iterations, substeps=s.substeps)
-    remesh = (RemeshOptions(target=r.edge, split_ratio=r.split_ratio, collapse_ratio=r.collapse_ratio, every=r.every)
-              if r.enabled else None)
+    a = r.adaptive
+    ad = None if a is None else Adaptive(min_edge=a.min_edge, turning=float(np.radians(a.turning)), grading=a.grading,
+                                         growth_rate=a.growth_rate)
+    remesh = (RemeshOptions(target=r.edge, split_ratio=r.split_ratio, collapse_ratio=r.collapse_ratio, every=r.every,
+                            adaptive=ad) if r.enabled else None)
     c = recipe.contact
     contact = ContactOptions(distance=c.distance, stiffness=c.stiffness, rings=c.rings) if c.enabled else None
     plast = None if m.plasticity is None else (m.plasticity.threshold, m.plasticity.rate)

@@ -21,6 +21,16 @@ from .surface import Surface
 
 
 @dataclass(frozen=True)
+class Adaptive:
+    """Sizing field settings (:func:`growcli.sizing.sizing_field`): ``target`` is the flat, still size."""
+
+    min_edge: float
+    turning: float = float(np.radians(15.0))  # radians
+    grading: float = 1.5
+    growth_rate: float | None = None
+
+
+@dataclass(frozen=True)
 class RemeshOptions:
     """Remeshing settings: keep current edge lengths within ``[collapse, split] · target``."""
 
@@ -30,10 +40,13 @@ class RemeshOptions:
     every: int = 1
     deadline: float | None = None  # time.perf_counter() past which remeshing stops (limits.max_seconds)
     max_vertices: int | None = None  # vertices past which remeshing stops (limits.max_vertices)
+    adaptive: Adaptive | None = None  # None: every edge near ``target``
 
     def __post_init__(self):
         if not self.target > 0:
             raise ValueError("remesh target edge length must be > 0")
+        if self.adaptive is not None and not 0 < self.adaptive.min_edge <= self.target:
+            raise ValueError("adaptive remeshing needs 0 < min_edge <= target")
         if not 0 < self.collapse_ratio < 1 < self.split_ratio:
             raise ValueError("remesh needs 0 < collapse_ratio < 1 < split_ratio")
 
@@ -204,7 +217,7 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: np.
     remesh_stats: dict = {}
     if cfg.remesh is not None and step_index % cfg.remesh.every == 0:
         born_at = (step_index + 1) * dt if time_end is None else time_end
-        grown, remesh_stats = remesh_surface(grown, cfg.remesh, born_at)
+        grown, remesh_stats = remesh_surface(grown, cfg.remesh, born_at, logM)
     inter = None
     if cfg.count_intersections:
         from .mechanics.contact import count_intersections
@@ -252,14 +265,23 @@ def _combined(kept: list[SolveReport], spent: list[SolveReport]) -> SolveReport:
                    probe_seconds=sum(r.probe_seconds for r in spent))
 
 
-def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None) -> tuple[Surface, dict]:
-    """Remesh ``surf`` to ``opts.target``, carrying its reference state, fields and anchors.
+def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None,
+                   logM: np.ndarray | None = None) -> tuple[Surface, dict]:
+    """Remesh ``surf`` to ``opts.target`` (or its sizing field), carrying its reference state, fields and anchors.
 
     Fields are interpolated (a collapse's merged vertex gets the mean ``birth``), except that the
-    vertices a split creates are born at ``time`` (field ``birth``, when given and present)."""
+    vertices a split creates are born at ``time`` (field ``birth``, when given and present).
+    ``logM : (n, 3, 3)``, the step's growth rate, feeds the sizing field's growth term."""
+    from . import sizing
     from .remesh import remesh
 
-    res = remesh(surf.V, surf.F, surf.rest_len, surf.rest_H, opts.target, fields=surf.fields,
+    target: float | np.ndarray = opts.target
+    if (ad := opts.adaptive) is not None:
+        kappa = np.maximum(sizing.vertex_curvature(surf.V, surf.topo), np.abs(surf.rest_H))
+        rate = None if logM is None or ad.growth_rate is None else sizing.growth_rate(logM)
+        target = sizing.sizing_field(kappa, rate, surf.topo.E, edge=opts.target, min_edge=ad.min_edge,
+                                     turning=ad.turning, grading=ad.grading, growth_rate=ad.growth_rate)
+    res = remesh(surf.V, surf.F, surf.rest_len, surf.rest_H, target, fields=surf.fields,
                  anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary, locked=surf.locked(),
                  split_ratio=opts.split_ratio, collapse_ratio=opts.collapse_ratio, deadline=opts.deadline,
                  max_vertices=opts.max_vertices, rest_b=surf.rest_form())

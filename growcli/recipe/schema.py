@@ -466,6 +466,9 @@ class Recipe(_Model):
     def _defaults(self):
         if self.remesh.edge is None:
             self.remesh.edge = self.mesh.edge
+        if (ad := self.remesh.adaptive) is not None and ad.min_edge > self.remesh.edge:
+            raise _check("remesh.adaptive.min_edge",
+                         f"{ad.min_edge:g} is above remesh.edge = {self.remesh.edge:g} (the coarsest, flat size)")
         if self.contact.distance is None:
             self.contact.distance = 0.5 * self.mesh.edge
         if self.output.pivot is None:  # a grown plant stands on its base; anything else stays where it grew

@@ -30,6 +30,7 @@ from .blocks import (
     Factor,
     Index,
     Length,
+    Pace,
     Modulus,
     NonNegPressure,
     PositivePressure,
@@ -355,6 +356,16 @@ class Solver(_Model):
     perturbation: UnitFloat = 1e-6
 
 
+class AdaptiveRemesh(_Model):
+    """A target edge length per vertex (growcli/sizing.py): ``remesh.edge`` where flat and still, down
+    to ``min_edge`` where curved (each edge turns the normal by at most ``turning``) or growing fast."""
+
+    min_edge: Length
+    turning: Annotated[float, Field(gt=0, le=90)] = 15.0  # degrees
+    grading: Annotated[float, Field(gt=1, le=10)] = 1.5
+    growth_rate: Pace | None = None
+
+
 class Remesh(_Model):
     enabled: bool = True
     edge: Length | None = None  # default: mesh.edge
@@ -365,6 +376,7 @@ class Remesh(_Model):
     # candidates, or splits and collapses undo each other and every collapse strains the rest state.
     collapse_ratio: Annotated[float, Field(gt=0, lt=1)] = 0.6
     every: count(1, 1_000_000) = 1
+    adaptive: AdaptiveRemesh | None = None  # None: uniform, every edge near `edge`
 
 
 class UniformGrowth(_Model):

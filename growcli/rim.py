@@ -1,0 +1,184 @@
+"""Measurements of a grown sheet's rim: its height along the arc length, its waves and their bands.
+
+A ruffled margin is read as the height ``z(s)`` of the boundary loop against its arc length ``s``,
+resampled uniformly and taken as periodic. Its Fourier mode ``k`` is ``k`` waves along the rim. The
+overall bowl (mode 0) and tilt (mode 1) are removed; a warp of the whole leaf into 2–4 lobes is a
+shape, not a generation of waves, so wave bands are looked for from mode 5 up. Two generations
+(waves on waves) are two separated peaks of the power spectrum (Audoly & Boudaoud's cascade near
+a growing edge).
+
+Pure array functions; the tests (tests/test_gallery.py) and bench/ scripts measure with them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .mesh import build_topology
+
+#: Modes below this are the leaf's overall shape (bowl, tilt, a warp into 2–4 lobes), not waves.
+FIRST_WAVE_MODE = 5
+
+
+def boundary_loops(V: np.ndarray, F: np.ndarray) -> list[np.ndarray]:
+    """Vertex loops of the mesh boundary, each in walking order, longest first.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int
+
+    Returns
+    -------
+    list of (p,) int64
+    """
+    topo = build_topology(np.asarray(F, dtype=np.int64), len(V))
+    E = topo.E[topo.boundary_edges]
+    nxt: dict[int, list[int]] = {}
+    for a, b in E:
+        nxt.setdefault(int(a), []).append(int(b))
+        nxt.setdefault(int(b), []).append(int(a))
+    seen: set[int] = set()
+    loops = []
+    for start in sorted(nxt):
+        if start in seen:
+            continue
+        loop, prev, cur = [start], -1, start
+        seen.add(start)
+        while True:
+            cand = [w for w in nxt[cur] if w != prev and w not in seen]
+            if not cand:
+                break
+            prev, cur = cur, cand[0]
+            seen.add(cur)
+            loop.append(cur)
+        loops.append(np.array(loop, dtype=np.int64))
+    return sorted(loops, key=len, reverse=True)
+
+
+def rim_profile(V: np.ndarray, loop: np.ndarray, samples: int = 4096) -> tuple[np.ndarray, float]:
+    """Height of a closed loop against its arc length, resampled at ``samples`` equal steps.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    loop : (p,) int
+        Vertex indices in walking order (closed: the last joins the first).
+    samples : int
+
+    Returns
+    -------
+    z : (samples,) float64
+        Height ``V[:, 2]`` along the loop, with its mean (the bowl) removed.
+    length : float
+        The loop's length.
+    """
+    P = np.asarray(V, dtype=np.float64)[loop]
+    seg = np.linalg.norm(np.roll(P, -1, axis=0) - P, axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    length = float(s[-1])
+    z = np.concatenate([P[:, 2], P[:1, 2]])
+    u = np.linspace(0.0, length, samples, endpoint=False)
+    zi = np.interp(u, s, z)
+    return zi - zi.mean(), length
+
+
+def power_spectrum(z: np.ndarray) -> np.ndarray:
+    """One-sided power per mode ``k`` (``k`` waves along the loop) of a periodic signal, ``(len(z)//2 + 1,)``.
+
+    Mode ``k``'s entry is the mean square of its sinusoid (``a²/2`` for amplitude ``a``), so the
+    entries sum to the signal's variance (Parseval). Modes 0 and 1 (bowl and tilt) are set to 0.
+    """
+    c = np.fft.rfft(np.asarray(z, dtype=np.float64)) / len(z)
+    p = 2.0 * np.abs(c) ** 2
+    p[: min(2, len(p))] = 0.0
+    return p
+
+
+@dataclass(frozen=True)
+class Band:
+    """A band of the rim's spectrum: its peak mode, the modes it spans and its power."""
+
+    peak: int
+    lo: int
+    hi: int
+    power: float
+
+    @property
+    def amplitude(self) -> float:
+        """Amplitude of one sinusoid with the band's power (``sqrt(2 · power)``)."""
+        return float(np.sqrt(2.0 * self.power))
+
+
+def wave_bands(power: np.ndarray, *, first: int = FIRST_WAVE_MODE, width: float = 1.5, floor: float = 0.01,
+               max_bands: int = 4) -> list[Band]:
+    """Separated peaks of a rim spectrum, strongest first.
+
+    The strongest mode from ``first`` up is a band's peak; the band spans the modes within a factor
+    ``width`` of it, and its power is their sum. Further bands are found the same way outside the
+    bands already taken, down to ``floor`` times the first band's power, and only where their peak
+    is a local maximum of the spectrum (not the tail of a taken band).
+
+    Parameters
+    ----------
+    power : (K,) float64
+        :func:`power_spectrum`.
+    first : int
+    width : float
+        ``> 1``.
+    floor : float
+    max_bands : int
+
+    Returns
+    -------
+    list of Band
+    """
+    p = np.asarray(power, dtype=np.float64)
+    free = np.zeros(len(p), dtype=bool)
+    free[first:] = True
+    bands: list[Band] = []
+    while free.any() and len(bands) < max_bands:
+        k = int(np.flatnonzero(free)[np.argmax(p[free])])
+        lo, hi = max(int(np.floor(k / width)), first), min(int(np.ceil(k * width)), len(p) - 1)
+        power_k = float(p[lo:hi + 1][free[lo:hi + 1]].sum())
+        local_max = p[k] >= p[max(k - 1, 0)] and p[k] >= p[min(k + 1, len(p) - 1)]
+        free[lo:hi + 1] = False
+        if bands and (power_k < floor * bands[0].power or p[k] <= 0.0):
+            break
+        if local_max:
+            bands.append(Band(peak=k, lo=lo, hi=hi, power=power_k))
+    return bands
+
+
+def two_generations(bands: list[Band], *, coarse_min: int = FIRST_WAVE_MODE, ratio: float = 3.0,
+                    share: float = 0.1) -> tuple[Band, Band] | None:
+    """The coarsest band with ``>= coarse_min`` waves and a finer band with ``>= ratio`` times its waves and
+    ``>= share`` of its power (waves on waves), or None."""
+    ranked = sorted(bands, key=lambda b: b.peak)
+    for c in ranked:
+        if c.peak < coarse_min:
+            continue
+        for f in ranked:
+            if f.peak >= ratio * c.peak and f.power >= share * c.power:
+                return c, f
+    return None
+
+
+def rim_waves(V: np.ndarray, F: np.ndarray, samples: int = 4096) -> tuple[int, float, list[Band]]:
+    """Wave count, RMS height and bands of a mesh's longest boundary loop.
+
+    Returns
+    -------
+    waves : int
+        The strongest mode (waves along the rim; from 2 up, a warp into lobes counts here).
+    rms : float
+        Root-mean-square height along the rim, bowl and tilt removed.
+    bands : list of Band
+    """
+    loop = boundary_loops(V, F)[0]
+    z, _ = rim_profile(V, loop, samples)
+    p = power_spectrum(z)
+    bands = wave_bands(p)
+    return int(np.argmax(p)), float(np.sqrt(p.sum())), bands

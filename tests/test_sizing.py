@@ -1,0 +1,88 @@
+"""Adaptive remeshing: the sizing field (curvature, growth rate, bounds, grading) and remeshing to it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from growcli import sizing
+from growcli.mesh import build_topology, edge_lengths
+from growcli.primitives import cylinder, disc
+from growcli.remesh import remesh
+
+
+def test_curvature_of_a_cylinder_is_one_over_its_radius():
+    for r in (0.5, 2.0):
+        V, F = cylinder(r, 2.0, 0.08 * r)
+        topo = build_topology(F, len(V))
+        k = sizing.vertex_curvature(V, topo)
+        inner = ~topo.boundary_vertices
+        # the largest normal curvature at a vertex of a cylinder is 1/r (across the axis)
+        assert np.median(k[inner]) == pytest.approx(1.0 / r, rel=0.15)
+
+
+def test_a_flat_mesh_has_no_curvature():
+    V, F = disc(1.0, 0.1)
+    assert np.abs(sizing.vertex_curvature(V, build_topology(F, len(V)))).max() < 1e-9
+
+
+def test_growth_rate_is_the_largest_principal_rate():
+    logM = np.zeros((3, 3, 3))
+    logM[1] = np.diag([0.2, -0.5, 0.0])
+    logM[2] = np.diag([0.3, 0.1, 0.0])
+    np.testing.assert_allclose(sizing.growth_rate(logM), [0.0, 0.5, 0.3])
+
+
+def test_grading_limits_the_ratio_across_every_edge_and_only_lowers():
+    n = 12
+    E = np.stack([np.arange(n - 1), np.arange(1, n)], axis=1)  # a path
+    h = np.full(n, 1.0)
+    h[0] = 0.01
+    g = sizing.grade(h, E, 2.0)
+    np.testing.assert_allclose(g, np.minimum(1.0, 0.01 * 2.0 ** np.arange(n)))
+    assert (g <= h).all()
+    assert (g[E].max(axis=1) / g[E].min(axis=1) <= 2.0 + 1e-12).all()
+    np.testing.assert_array_equal(sizing.grade(g, E, 2.0), g)  # already graded: unchanged
+
+
+def test_sizing_field_bounds_curvature_and_growth_terms():
+    E = np.zeros((0, 2), dtype=np.int64)
+    kw = dict(edge=0.1, min_edge=0.02, turning=0.25, grading=1.5)
+    h = sizing.sizing_field(np.array([0.0, 1.0, 5.0, 1e3]), None, E, **kw)
+    np.testing.assert_allclose(h, [0.1, 0.1, 0.05, 0.02])  # turning / κ within the bounds
+    rate = np.array([0.0, 0.05, 0.1, 1.0])
+    h = sizing.sizing_field(np.zeros(4), rate, E, growth_rate=0.1, **kw)
+    np.testing.assert_allclose(h, [0.1, 0.1 * 0.2**0.5, 0.02, 0.02])  # geometric from edge to min_edge
+    with pytest.raises(ValueError):
+        sizing.sizing_field(np.zeros(4), None, E, edge=0.1, min_edge=0.2, turning=0.25, grading=1.5)
+
+
+def test_remesh_to_a_per_vertex_target_puts_vertices_where_it_is_small():
+    V, F = disc(1.0, 0.1)
+    rest = edge_lengths(V, build_topology(F, len(V)).E)
+    target = sizing.grade(np.where(V[:, 0] > 0.0, 0.04, 0.1), build_topology(F, len(V)).E, 1.5)
+    r = remesh(V, F, rest, np.zeros(len(V)), target, max_passes=30)
+    right = (r.V[:, 0] > 0.1).sum()
+    left = (r.V[:, 0] < -0.1).sum()
+    assert right > 3.5 * left  # (0.1 / 0.04)² = 6.25 in the limit, less near the interface
+    # the rest state of a flat relaxed sheet survives exactly: every edge is still at rest
+    np.testing.assert_allclose(r.rest_len, edge_lengths(r.V, build_topology(r.F, len(r.V)).E), rtol=1e-9)
+    assert r.stats["min_angle_deg"] > 20.0
+
+
+def test_a_uniform_per_vertex_target_is_the_scalar_target():
+    V, F = disc(1.0, 0.1)
+    rest = edge_lengths(V, build_topology(F, len(V)).E)
+    a = remesh(V, F, rest, np.zeros(len(V)), 0.06)
+    b = remesh(V, F, rest, np.zeros(len(V)), np.full(len(V), 0.06))
+    np.testing.assert_array_equal(a.F, b.F)
+    np.testing.assert_array_equal(a.V, b.V)
+    np.testing.assert_array_equal(a.rest_len, b.rest_len)
+
+
+def test_coarsening_keeps_a_flat_rest_state_at_rest():
+    V, F = disc(1.0, 0.04)
+    rest = edge_lengths(V, build_topology(F, len(V)).E)
+    r = remesh(V, F, rest, np.zeros(len(V)), 0.12, max_passes=30)
+    assert len(r.V) < len(V) / 3
+    np.testing.assert_allclose(r.rest_len, edge_lengths(r.V, build_topology(r.F, len(r.V)).E), rtol=1e-9)
