@@ -1,0 +1,57 @@
+"""The rim measurements (growcli/rim.py) on synthetic rims whose waves are known."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from growcli.primitives import disc
+from growcli.rim import boundary_loops, power_spectrum, rim_profile, rim_waves, two_generations, wave_bands
+
+
+def wavy_disc(*waves: tuple[int, float], bowl: float = 0.0, tilt: float = 0.0):
+    """A unit disc whose height is a sum of ``a · sin(k θ)`` plus a bowl ``bowl · r²`` and a tilt."""
+    V, F = disc(1.0, 0.03)
+    theta = np.arctan2(V[:, 1], V[:, 0])
+    r = np.hypot(V[:, 0], V[:, 1])
+    V[:, 2] = bowl * r**2 + tilt * V[:, 0] + sum(a * r**4 * np.sin(k * theta) for k, a in waves)
+    return V, F
+
+
+def test_a_single_wave_is_its_mode_and_amplitude():
+    V, F = wavy_disc((7, 0.1), bowl=0.3, tilt=0.2)  # the bowl and the tilt are not waves
+    waves, rms, bands = rim_waves(V, F)
+    assert waves == 7
+    # (the rim is a polygon of ~19 vertices a wave: its piecewise linear height holds a few % less)
+    assert rms == pytest.approx(0.1 / np.sqrt(2), rel=0.05)
+    assert bands[0].peak == 7 and bands[0].amplitude == pytest.approx(0.1, rel=0.05)
+    assert two_generations(bands) is None
+
+
+def test_waves_on_waves_are_two_generations():
+    V, F = wavy_disc((6, 0.1), (24, 0.04))
+    loop = boundary_loops(V, F)[0]
+    z, length = rim_profile(V, loop)
+    assert length > 2 * np.pi  # the 3-d length of the wavy loop
+    p = power_spectrum(z)
+    assert p.sum() == pytest.approx(np.mean(z**2), rel=1e-9)  # Parseval, modes 0 and 1 are 0 here
+    bands = wave_bands(p)
+    pair = two_generations(bands)
+    assert pair is not None
+    coarse, fine = pair
+    assert (coarse.peak, fine.peak) == (6, 24)
+    # 0.16 in the polar angle; along the 3-d arc length (longer where the fine wave is steep) the fine
+    # wave's power spreads over neighbouring modes, so its band holds less
+    assert 0.1 < fine.power / coarse.power <= 0.16
+
+
+def test_a_weak_or_near_second_band_is_not_a_generation():
+    assert two_generations(wave_bands(power_spectrum(rim_profile(*_rim((6, 0.1), (24, 0.02)))[0]))) is None  # 4 % power
+    assert two_generations(wave_bands(power_spectrum(rim_profile(*_rim((6, 0.1), (12, 0.08)))[0]))) is None  # 2x only
+    # a warp into 3 lobes is the leaf's shape: no band starts below mode 5
+    assert all(b.peak >= 5 for b in wave_bands(power_spectrum(rim_profile(*_rim((3, 0.3), (9, 0.05)))[0])))
+
+
+def _rim(*waves):
+    V, F = wavy_disc(*waves)
+    return V, boundary_loops(V, F)[0]
