@@ -3,8 +3,9 @@
     .venv/bin/python bench/adaptive_rim.py [outdir] [--only NAME ...]
 
 Grows recipes/rim_leaf.yaml under each variant below (``--set`` overrides, in-process through the
-CLI) and prints, per variant: final vertices and faces, the rim's dominant wave count and its RMS
-height (growcli/rim.py: height along the arc length, bowl and tilt removed), the manifest's status,
+CLI) and prints, per variant: final vertices and faces, the rim's wave count (peak of the strongest
+band from mode 5 up) and that band's amplitude, the RMS rim height (growcli/rim.py: height along
+the arc length, bowl and tilt removed), the manifest's status,
 capped steps and intersecting pairs, and the wall time. The uniform variants bracket the mesh that
 resolves the waves; the adaptive ones keep the interior coarse (``remesh.edge``) and the rim at
 ``min_edge`` through the growth term (the band grows at ln 1.25 = 0.22 per unit time).
@@ -30,6 +31,8 @@ VARIANTS: dict[str, list[str]] = {
     "uniform_0.07": ["mesh.edge=0.07"],
     "adaptive_0.105": ["remesh.edge=0.105", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2}"],
     "adaptive_0.14": ["remesh.edge=0.14", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2}"],
+    "adaptive_0.14_30deg": ["remesh.edge=0.14", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2, turning: 30}"],
+    "adaptive_0.14_45deg": ["remesh.edge=0.14", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2, turning: 45}"],
 }
 
 
@@ -44,9 +47,11 @@ def run(out: Path, name: str, sets: list[str]) -> dict:
     folder = out / name / "rim_leaf"
     V, F, _ = io.read_mesh(folder / "rim_leaf.ply")
     man = json.loads((folder / "manifest.json").read_text())
-    waves, rms, _ = rim_waves(V, F)
+    waves, rms, bands = rim_waves(V, F)
     frames = man["frames"]
-    return {"variant": name, "exit": code, "vertices": len(V), "faces": len(F), "waves": waves, "rms": rms,
+    amplitude = bands[0].amplitude if bands else 0.0
+    return {"variant": name, "exit": code, "vertices": len(V), "faces": len(F), "waves": waves, "amplitude": amplitude,
+            "rms": rms,
             "status": man["status"], "capped": sum(f.get("capped_steps", 0) for f in frames),
             "intersections": max((f.get("intersections") or 0) for f in frames), "wall": wall}
 
@@ -54,11 +59,12 @@ def run(out: Path, name: str, sets: list[str]) -> dict:
 def main(argv: list[str]) -> int:
     out = Path(argv[0]) if argv and not argv[0].startswith("--") else ROOT / "outputs" / "bench" / "adaptive_rim"
     names = argv[argv.index("--only") + 1:] if "--only" in argv else list(VARIANTS)
-    print(f"{'variant':16} {'exit':>4} {'vertices':>8} {'faces':>7} {'waves':>5} {'rms':>7} {'status':>8} "
+    print(f"{'variant':16} {'exit':>4} {'vertices':>8} {'faces':>7} {'waves':>5} {'amp':>6} {'rms':>7} {'status':>8} "
           f"{'capped':>6} {'inter':>5} {'wall s':>7}")
     for name in names:
         r = run(out, name, VARIANTS[name])
-        print(f"{r['variant']:16} {r['exit']:4d} {r['vertices']:8d} {r['faces']:7d} {r['waves']:5d} {r['rms']:7.4f} "
+        print(f"{r['variant']:16} {r['exit']:4d} {r['vertices']:8d} {r['faces']:7d} {r['waves']:5d} "
+              f"{r['amplitude']:6.3f} {r['rms']:7.4f} "
               f"{r['status']:>8} {r['capped']:6d} {r['intersections']:5d} {r['wall']:7.1f}", flush=True)
     return 0
 

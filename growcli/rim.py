@@ -172,7 +172,7 @@ def rim_waves(V: np.ndarray, F: np.ndarray, samples: int = 4096) -> tuple[int, f
     Returns
     -------
     waves : int
-        The strongest mode (waves along the rim; from 2 up, a warp into lobes counts here).
+        Peak mode of the strongest band (waves along the rim, from :data:`FIRST_WAVE_MODE` up), 0 if none.
     rms : float
         Root-mean-square height along the rim, bowl and tilt removed.
     bands : list of Band
@@ -181,4 +181,4 @@ def rim_waves(V: np.ndarray, F: np.ndarray, samples: int = 4096) -> tuple[int, f
     z, _ = rim_profile(V, loop, samples)
     p = power_spectrum(z)
     bands = wave_bands(p)
-    return int(np.argmax(p)), float(np.sqrt(p.sum())), bands
+    return (bands[0].peak if bands else 0), float(np.sqrt(p.sum())), bands
