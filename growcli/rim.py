@@ -155,10 +155,16 @@ def wave_bands(power: np.ndarray, *, first: int = FIRST_WAVE_MODE, width: float 
 def two_generations(bands: list[Band], *, coarse_min: int = FIRST_WAVE_MODE, ratio: float = 3.0,
                     share: float = 0.1) -> tuple[Band, Band] | None:
     """The coarsest band with ``>= coarse_min`` waves and a finer band with ``>= ratio`` times its waves and
-    ``>= share`` of its power (waves on waves), or None."""
+    ``>= share`` of its power (waves on waves), or None.
+
+    The coarse band must itself hold ``>= share`` of the strongest band's power: a faint band below the
+    leaf's main waves is not their parent generation."""
+    if not bands:
+        return None
+    top = max(b.power for b in bands)
     ranked = sorted(bands, key=lambda b: b.peak)
     for c in ranked:
-        if c.peak < coarse_min:
+        if c.peak < coarse_min or c.power < share * top:
             continue
         for f in ranked:
             if f.peak >= ratio * c.peak and f.power >= share * c.power:

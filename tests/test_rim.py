@@ -48,6 +48,8 @@ def test_waves_on_waves_are_two_generations():
 def test_a_weak_or_near_second_band_is_not_a_generation():
     assert two_generations(wave_bands(power_spectrum(rim_profile(*_rim((6, 0.1), (24, 0.02)))[0]))) is None  # 4 % power
     assert two_generations(wave_bands(power_spectrum(rim_profile(*_rim((6, 0.1), (12, 0.08)))[0]))) is None  # 2x only
+    # a faint coarse band under the main waves is not their parent (2 % of the 12-wave band's power)
+    assert two_generations(wave_bands(power_spectrum(rim_profile(*_rim((6, 0.015), (12, 0.1), (40, 0.02)))[0]))) is None
     # a warp into 3 lobes is the leaf's shape: no band starts below mode 5
     assert all(b.peak >= 5 for b in wave_bands(power_spectrum(rim_profile(*_rim((3, 0.3), (9, 0.05)))[0])))
 
