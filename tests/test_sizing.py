@@ -86,3 +86,37 @@ def test_coarsening_keeps_a_flat_rest_state_at_rest():
     r = remesh(V, F, rest, np.zeros(len(V)), 0.12, max_passes=30)
     assert len(r.V) < len(V) / 3
     np.testing.assert_allclose(r.rest_len, edge_lengths(r.V, build_topology(r.F, len(r.V)).E), rtol=1e-9)
+
+
+
+def _wavy_rim(P):
+    """Height of a disc whose rim (r > 0.8) ruffles in 12 waves of amplitude 0.08 over a flat interior."""
+    r = np.hypot(P[:, 0], P[:, 1])
+    return 0.08 * np.clip((r - 0.8) / 0.2, 0.0, None) ** 2 * np.sin(12 * np.arctan2(P[:, 1], P[:, 0]))
+
+
+def _shape_error(V, F):
+    """Largest vertical distance from the wavy surface of the faces' centroids and edge midpoints."""
+    P = np.concatenate([V[F].mean(axis=1)] + [0.5 * (V[F[:, i]] + V[F[:, (i + 1) % 3]]) for i in range(3)])
+    return np.abs(P[:, 2] - _wavy_rim(P)).max()
+
+
+def test_adaptive_coarsening_keeps_the_waves_with_a_third_of_the_vertices():
+    """Detail costs vertices only where it shows: a fine mesh of a wavy rim over a flat interior,
+    remeshed to the sizing field, keeps the shape within 5 % of the waves' amplitude with >= 3x fewer
+    vertices; a uniform mesh of about as many vertices misses it by more."""
+    from growcli.rim import rim_waves
+
+    V, F = disc(1.0, 0.025)
+    V[:, 2] = _wavy_rim(V)
+    topo = build_topology(F, len(V))
+    rest = edge_lengths(V, topo.E)
+    h = sizing.sizing_field(sizing.vertex_curvature(V, topo), None, topo.E, edge=0.2, min_edge=0.04,
+                            turning=np.radians(15.0), grading=1.5)
+    a = remesh(V, F, rest, np.zeros(len(V)), h, max_passes=40)
+    assert len(a.V) * 3 <= len(V)
+    assert rim_waves(a.V, a.F)[0] == 12
+    assert _shape_error(a.V, a.F) <= 0.05 * 0.08
+    u = remesh(V, F, rest, np.zeros(len(V)), 0.025 * 1.3 * np.sqrt(len(V) / len(a.V)), max_passes=40)
+    assert len(u.V) <= 1.2 * len(a.V)
+    assert _shape_error(u.V, u.F) > 1.5 * _shape_error(a.V, a.F)
