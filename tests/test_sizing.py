@@ -120,3 +120,28 @@ def test_adaptive_coarsening_keeps_the_waves_with_a_third_of_the_vertices():
     u = remesh(V, F, rest, np.zeros(len(V)), 0.025 * 1.3 * np.sqrt(len(V) / len(a.V)), max_passes=40)
     assert len(u.V) <= 1.2 * len(a.V)
     assert _shape_error(u.V, u.F) > 1.5 * _shape_error(a.V, a.F)
+
+
+def test_remesh_surface_refines_where_the_rest_state_grows():
+    """The step's growth rate reaches the sizing field: a flat disc growing only within 0.2 of its rim
+    is meshed at min_edge there and coarsened to edge inside."""
+    from growcli.simulate import Adaptive, RemeshOptions, remesh_surface
+    from growcli.surface import Surface
+
+    V, F = disc(1.0, 0.06)
+    surf = Surface.from_mesh(V, F)
+    r = np.hypot(V[:, 0], V[:, 1])
+    logM = np.zeros((len(V), 3, 3))
+    logM[r > 0.8] = np.log(1.25) * np.diag([1.0, 1.0, 0.0])
+    opts = RemeshOptions(target=0.18, adaptive=Adaptive(min_edge=0.06, growth_rate=0.2))
+    out, stats = remesh_surface(surf, opts, logM=logM)
+    topo = build_topology(out.F, len(out.V))
+    L = edge_lengths(out.V, topo.E)
+    rm = np.hypot(out.V[:, 0], out.V[:, 1])[topo.E].min(axis=1)
+    # within the accepted band [collapse_ratio, split_ratio] x target of each: 0.06 at the rim, 0.18 inside
+    assert np.median(L[rm > 0.85]) < 0.08 and np.median(L[rm < 0.4]) > 1.5 * np.median(L[rm > 0.85])
+    assert stats["collapses"] > 0
+    uniform, _ = remesh_surface(surf, RemeshOptions(target=0.18), logM=logM)
+    assert len(uniform.V) < len(out.V) < len(V)
+    with pytest.raises(ValueError):
+        RemeshOptions(target=0.05, adaptive=Adaptive(min_edge=0.06))
