@@ -1,13 +1,14 @@
 """Wave bands along a grown leaf's rim (growcli/rim.py): the measurement of `kale`'s two generations.
 
-    .venv/bin/python bench/kale_bands.py MESH.ply [MESH.ply ...]
-    .venv/bin/python bench/kale_bands.py --run [outdir] [--set KEY=VALUE ...]
+    .venv/bin/python bench/rim_bands.py MESH.ply [MESH.ply ...]
+    .venv/bin/python bench/rim_bands.py --run RECIPE.yaml [outdir] [--set KEY=VALUE ...]
 
 Per mesh: vertices, faces, rim length, RMS rim height (bowl and tilt removed), every band the
 spectrum holds from mode 5 up (peak mode = waves along the rim, the mode range, the power and its
 share of the strongest band's), and whether two of them are two generations (the coarser >= 5
-waves, the finer >= 3x as many with >= 1/10 of its power). ``--run`` grows recipes/kale.yaml first
-(wall time and manifest status printed) with the given overrides, then measures its final mesh.
+waves, the finer >= 3x as many with >= 1/10 of its power). ``--run`` grows the recipe first (wall
+time, manifest status, capped steps and intersecting pairs printed) with the given overrides, then
+measures its final mesh.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ sys.path.insert(0, str(ROOT))
 
 from growcli import io  # noqa: E402
 from growcli.cli import main as cli  # noqa: E402
+from growcli.recipe import load_recipe  # noqa: E402
 from growcli.rim import boundary_loops, power_spectrum, rim_profile, two_generations, wave_bands  # noqa: E402
 
 
@@ -44,18 +46,18 @@ def measure(path: Path) -> None:
 
 def main(argv: list[str]) -> int:
     if argv and argv[0] == "--run":
-        rest = argv[1:]
-        out = Path(rest.pop(0)) if rest and not rest[0].startswith("--") else ROOT / "outputs" / "bench" / "kale"
-        args = ["run", str(ROOT / "recipes" / "kale.yaml"), "-o", str(out), "--quiet", "--set", "output.preview=false"]
-        args += rest
+        recipe, rest = Path(argv[1]), argv[2:]
+        out = Path(rest.pop(0)) if rest and not rest[0].startswith("--") else ROOT / "outputs" / "bench" / "rim_bands"
+        args = ["run", str(recipe), "-o", str(out), "--quiet", "--set", "output.preview=false"] + rest
         t0 = time.perf_counter()
         code = cli(args)
-        man = json.loads((out / "kale" / "manifest.json").read_text())
+        name = load_recipe(recipe, ()).name  # the run folder's name
+        man = json.loads((out / name / "manifest.json").read_text())
         inter = max((f.get("intersections") or 0) for f in man["frames"])
         capped = sum(f.get("capped_steps", 0) for f in man["frames"])
-        print(f"kale: exit {code}, {time.perf_counter() - t0:.1f} s wall, status {man['status']}, "
+        print(f"{name}: exit {code}, {time.perf_counter() - t0:.1f} s wall, status {man['status']}, "
               f"{capped} capped steps, {inter} intersecting pairs (largest over the frames)")
-        argv = [str(out / "kale" / "kale.ply")]
+        argv = [str(out / name / f"{name}.ply")]
     for a in argv:
         measure(Path(a))
     return 0
