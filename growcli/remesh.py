@@ -5,6 +5,8 @@ Current edge lengths are kept near a target ``h`` by batched passes of edge spli
 the remesher, except the merged vertex of a collapse). Each pass takes, per operation, a greedy
 independent set of candidate edges in priority order, applies it with array operations (numba for
 the sequential selection) and rebuilds the topology with :func:`growcli.mesh.build_topology`.
+The target is one length or one per vertex (a sizing field, :mod:`growcli.sizing`); an edge's is the
+mean of its ends', so a uniform field makes exactly the decisions of the scalar.
 Vertex indices stay stable during a call; removed vertices are dropped and everything is renumbered
 once at the end (:func:`reorder`).
 
