@@ -46,6 +46,7 @@ import numpy as np
 
 from .atomic import atomic_write_bytes
 from .mesh import merge_equal_vertices
+from .parts import PART, face_parts
 
 __all__ = [
     "ATTRIBUTE_FORMATS",
@@ -54,6 +55,7 @@ __all__ = [
     "FileInfo",
     "LOD_NAMINGS",
     "Look",
+    "PART_LOOKS",
     "Y_UP_FORMATS",
     "Z_UP_TO_Y_UP",
     "frame_path",
@@ -333,6 +335,8 @@ class Look:
 
 #: The clay of the previews.
 CLAY = Look(name="growcli_clay", base_color=(0.604, 0.404, 0.300), metallic=0.0, roughness=0.8)
+#: The material of each part (:data:`growcli.parts.PARTS`, indexed by part code): clay stems, green leaves.
+PART_LOOKS = (CLAY, Look(name="growcli_leaf", base_color=(0.165, 0.36, 0.08), metallic=0.0, roughness=0.6))
 
 
 def mtl_text(look: Look = CLAY) -> str:
@@ -366,7 +370,7 @@ def _glb_bytes(parts, info: FileInfo, group: str | None = None) -> bytes:
         accessors.append(acc)
         return len(accessors) - 1
 
-    meshes, open_sheet = [], False
+    meshes, open_sheet, used = [], False, 1
     for name, V, F, attributes, uv in parts:
         N = vertex_normals(V, F)  # of the connected surface, before any seam copy: smooth across the seam
         open_sheet |= is_open_sheet(F)  # seen from both sides
@@ -384,9 +388,17 @@ def _glb_bytes(parts, info: FileInfo, group: str | None = None) -> bytes:
             attrs["TEXCOORD_0"] = add(st, "VEC2", _GL_FLOAT, _GL_ARRAY_BUFFER)
         for aname, values in attributes.items():
             attrs[f"_{aname}"] = add(values, "SCALAR", _GL_FLOAT, _GL_ARRAY_BUFFER)
-        indices = add(F.astype(np.uint32).ravel(), "SCALAR", _GL_UNSIGNED_INT, _GL_ELEMENT_ARRAY_BUFFER)
-        meshes.append({"name": name, "primitives": [{"attributes": attrs, "indices": indices, "material": 0,
-                                                      "mode": 4}]})
+        if PART in attributes:  # one primitive per part, on the shared vertices, with that part's material
+            code = face_parts(attributes[PART], F)
+            groups = [(int(c), F[code == c]) for c in np.unique(code)]
+        else:
+            groups = [(0, F)]
+        prims = []
+        for c, Fp in groups:
+            indices = add(Fp.astype(np.uint32).ravel(), "SCALAR", _GL_UNSIGNED_INT, _GL_ELEMENT_ARRAY_BUFFER)
+            prims.append({"attributes": attrs, "indices": indices, "material": c, "mode": 4})
+            used = max(used, c + 1)
+        meshes.append({"name": name, "primitives": prims})
     from . import __version__
 
     nodes = [{"mesh": i, "name": m["name"]} for i, m in enumerate(meshes)]
@@ -398,10 +410,11 @@ def _glb_bytes(parts, info: FileInfo, group: str | None = None) -> bytes:
         "scenes": [{"nodes": [0] if group is not None else list(range(len(nodes)))}],
         "nodes": nodes,
         "meshes": meshes,
-        "materials": [{"name": CLAY.name, "doubleSided": open_sheet,
-                       "pbrMetallicRoughness": {"baseColorFactor": [*CLAY.base_color, 1.0],
-                                                "metallicFactor": CLAY.metallic,
-                                                "roughnessFactor": CLAY.roughness}}],
+        "materials": [{"name": look.name, "doubleSided": open_sheet,
+                       "pbrMetallicRoughness": {"baseColorFactor": [*look.base_color, 1.0],
+                                                "metallicFactor": look.metallic,
+                                                "roughnessFactor": look.roughness}}
+                      for look in PART_LOOKS[:used]],
         "accessors": accessors,
         "bufferViews": views,
         "buffers": [{"byteLength": len(blob)}],

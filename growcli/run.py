@@ -37,7 +37,7 @@ import numpy as np
 from . import io, runfolder
 from . import recipe as rc
 from .exitcodes import Exit
-from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, ORIGIN, UV, attach_field
+from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, LEAF, ORIGIN, UV, attach_field
 from .mechanics import colliders as col
 from .mechanics.foundation import Foundation
 from .mechanics.gravity import Gravity
@@ -45,6 +45,7 @@ from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
 from .mesh import MeshError, OverBudget, edge_lengths
 from .options import RunOptions
+from .parts import vertex_parts
 from .pivot import pivot_offset
 from .signals import Interrupted, Signals, StopRequests, exit_code, interrupt_behind
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
@@ -187,7 +188,8 @@ def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
 
 def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np.ndarray]:
     """Per-vertex output attributes: growth rate, strain, age (``time_`` less the vertex's birth
-    time: 0 for a vertex a split made at ``time_``), rest/current length ratio."""
+    time: 0 for a vertex a split made at ``time_``), rest/current length ratio, part code and
+    blade number (:mod:`growcli.parts`)."""
     out = {}
     if not names:
         return out
@@ -208,6 +210,10 @@ def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np
             out[name] = time_ - surf.fields.get(BIRTH, np.zeros(n))
         elif name == "rest_ratio":
             out[name] = vmean(surf.rest_len / L)
+        elif name == "part":
+            out[name] = vertex_parts(surf.fields, n)
+        elif name == "leaf_id":
+            out[name] = np.rint(surf.fields.get(LEAF, np.zeros(n)))
     return out
 
 

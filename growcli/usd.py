@@ -10,6 +10,9 @@ a batch as one stage with a variant set.
   faces across the seam of a wrapped map are right), and the recipe
   time of each frame is ``growcli:time``. ``doubleSided`` is true when the surface is an open sheet.
   The mesh is bound to the material the other formats carry (:func:`bind_look`, a UsdPreviewSurface).
+  Frames with a ``part`` attribute (:mod:`growcli.parts`) also give one ``GeomSubset`` of faces per
+  part (``/<name>/mesh/stem``, ``…/leaf``: family ``materialBind``, a partition, indices
+  time-sampled as the topology is), each bound to that part's material (:data:`growcli.meshfile.PART_LOOKS`).
   A run without frame files gets its final mesh at time code 1.
 - :func:`export_batch`: one file per variant (``usd/v0017.usdc``) and a stage ``<name>.usda`` whose
   prim ``/<name>`` (kind ``component``) has a variant set ``variant`` with one variant per finished
@@ -28,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from . import io
-from .meshfile import CLAY
+from .meshfile import CLAY, PART_LOOKS, Look
+from .parts import PART, PARTS, face_parts
 
 
 class UsdUnavailable(ImportError):
@@ -73,21 +77,47 @@ def _prim_name(name: str) -> str:
     return out if out and not out[0].isdigit() else "_" + out
 
 
-def bind_look(stage, mesh_prim) -> None:
-    """:data:`growcli.meshfile.CLAY` as a ``UsdPreviewSurface`` material ``<mesh>/Looks/<name>``,
-    bound to the mesh (``MaterialBindingAPI``). Under the mesh, so that a stage referencing the
-    mesh prim (a batch's variants) brings its material along."""
+def bind_look(stage, mesh_prim, prim=None, look: Look = CLAY) -> None:
+    """``look`` (default :data:`growcli.meshfile.CLAY`) as a ``UsdPreviewSurface`` material
+    ``<mesh>/Looks/<name>``, bound (``MaterialBindingAPI``) to ``prim`` (default: the mesh; a part's
+    ``GeomSubset``). Under the mesh, so that a stage referencing the mesh prim (a batch's variants)
+    brings its materials along."""
     from pxr import Gf, Sdf, UsdShade
 
-    path = mesh_prim.GetPath().AppendChild("Looks").AppendChild(CLAY.name)
+    prim = mesh_prim if prim is None else prim
+    path = mesh_prim.GetPath().AppendChild("Looks").AppendChild(look.name)
     material = UsdShade.Material.Define(stage, path)
     shader = UsdShade.Shader.Define(stage, path.AppendChild("PreviewSurface"))
     shader.CreateIdAttr("UsdPreviewSurface")
-    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*CLAY.base_color))
-    shader.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(float(CLAY.metallic))
-    shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(float(CLAY.roughness))
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*look.base_color))
+    shader.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(float(look.metallic))
+    shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(float(look.roughness))
     material.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
-    UsdShade.MaterialBindingAPI.Apply(mesh_prim).Bind(material)
+    UsdShade.MaterialBindingAPI.Apply(prim).Bind(material)
+
+
+def _part_subsets(stage, mesh, meshes) -> None:
+    """One ``GeomSubset`` per part found in any frame's ``part`` attribute, bound to its look; the
+    face indices time-sampled per frame (empty where a frame has none of that part yet)."""
+    from pxr import UsdGeom, UsdShade, Vt
+
+    if not any(PART in a for *_, a, _ in meshes):
+        return
+    # a frame without the attribute (none written by growcli) is all stem, so the family stays a partition
+    codes = [face_parts(a[PART], F) if PART in a else np.zeros(len(F), np.int64) for _, _, _, F, a, _ in meshes]
+    present = sorted({int(c) for fc in codes for c in np.unique(fc)})
+    api = UsdGeom.Subset
+    for code in present:
+        name = PARTS[code]
+        sub = api.Define(stage, mesh.GetPath().AppendChild(name))
+        sub.CreateElementTypeAttr(UsdGeom.Tokens.face)
+        sub.CreateFamilyNameAttr(UsdShade.Tokens.materialBind)
+        indices = sub.CreateIndicesAttr()
+        for (index, *_), fc in zip(meshes, codes):
+            indices.Set(Vt.IntArray.FromNumpy(np.flatnonzero(fc == code).astype(np.int32)), index)
+        bind_look(stage, mesh.GetPrim(), sub.GetPrim(), PART_LOOKS[code])
+    # every face is in exactly one part's subset
+    UsdGeom.Subset.SetFamilyType(mesh, UsdShade.Tokens.materialBind, UsdGeom.Tokens.partition)
 
 
 def _frames(run_dir: Path, manifest: dict) -> list[tuple[int, float, Path]]:
@@ -179,6 +209,7 @@ def export_run(run_dir, out_path=None) -> Path:
                     primvars[aname] = pv_api.CreatePrimvar(_prim_name(aname), Sdf.ValueTypeNames.FloatArray,
                                                            UsdGeom.Tokens.vertex)
                 primvars[aname].Set(Vt.FloatArray.FromNumpy(values.astype(np.float32)), index)
+        _part_subsets(stage, mesh, meshes)
 
     return _write_stage(out, build)
 
