@@ -106,6 +106,17 @@ class _Tool(_Model):
 NO_GROWTH = {"d1": 1.0, "d2": 1.0}
 
 
+class Tropism(_Model):
+    """A tracked tip's direction bias (growcli/tools/apex.py): towards ``direction`` (up: gravitropism;
+    a light's direction: phototropism) by ``strength``, times ``decay`` per branch order, plus a
+    per-tip ``wander`` towards a direction drawn from the run's seed and the tip's lineage."""
+
+    direction: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+    strength: Ratio = 0.0
+    decay: UnitFloat = 1.0
+    wander: Ratio = 0.0
+
+
 class Spot(_Tool):
     at: Selector
     radius: Length
@@ -117,15 +128,19 @@ class Spot(_Tool):
     frame: Direction | None = None
     # re-anchor on the tip before every step (growcli/tools/apex.py): a spot that stays on its branch's apex
     track: bool = False
+    # a tracked tip's direction bias: it turns towards `direction` as it grows (growcli/tools/apex.py)
+    tropism: Tropism | None = None
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, frame=None, track=False, bend=0.0)
+        return _omit_defaults(handler(self), self, frame=None, track=False, bend=0.0, tropism=None)
 
     @model_validator(mode="after")
     def _growth_or_bend(self):
         if "growth" not in self.model_fields_set and not bends(self.bend):
             raise _check("growth", "missing required key 'growth' (a spot needs growth, bend or both)")
+        if self.tropism is not None and not self.track:
+            raise _check("tropism", "a tropism steers a tracked tip: it needs track: true on this spot")
         return self
 
 

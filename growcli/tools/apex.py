@@ -10,13 +10,24 @@ its radius (the branch axis at a tip; small enough that two children of a split,
 parent's dome at first, keep apart instead of both climbing to its top). Only vertices facing that heading qualify, so a fold of another sheet
 that comes within the radius cannot capture the spot. The tip it lands on is a vertex of the
 current (remeshed) mesh, so the remesher cannot leave it behind.
+
+Tropism (a spot's ``tropism``, as L-Py's tropism and Sapling's ``attraction``): the vertex chosen is
+the one furthest along the heading plus a bias (:func:`tropism_bias`), ``strength · decay^order``
+times the tropism's direction plus ``wander`` times the tip's own random direction. So the anchor
+sits on the side of the tip dome that faces the bias, the zone grows that side more, and the branch
+turns towards it as it grows (a bias of 1 looks 45° off the heading for the tip vertex). The wander
+direction is fixed per tip, drawn from the run's seed and the tip's lineage (a stream of its own:
+the rules' streams are not touched), so it needs no state and a resumed run draws it again alike.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["tip_heading", "tip_vertex"]
+__all__ = ["WANDER_KEY", "tip_heading", "tip_vertex", "tropism_bias", "wander_direction"]
+
+#: Entropy word that keeps the wander streams apart from the rules' ``SeedSequence(seed, spawn_key=lineage)``.
+WANDER_KEY = 23
 
 
 def tip_heading(V: np.ndarray, VN: np.ndarray, area: np.ndarray, P: np.ndarray, radius: float) -> np.ndarray:
@@ -40,8 +51,39 @@ def tip_heading(V: np.ndarray, VN: np.ndarray, area: np.ndarray, P: np.ndarray, 
     return h / norm if norm > 0 else VN[near][0]
 
 
+def wander_direction(seed: int, lineage: tuple[int, ...]) -> np.ndarray:
+    """``(3,)`` a tip's own random unit direction: uniform on the sphere, from
+    ``SeedSequence((seed, WANDER_KEY), spawn_key=lineage)``."""
+    rng = np.random.default_rng(np.random.SeedSequence((int(seed), WANDER_KEY), spawn_key=tuple(map(int, lineage))))
+    v = rng.normal(size=3)
+    return v / np.linalg.norm(v)
+
+
+def tropism_bias(direction, strength: float, decay: float, wander: float, order: int, seed: int,
+                 lineage: tuple[int, ...]) -> np.ndarray:
+    """``(3,)`` the bias a tracked tip adds to its heading: ``strength · decay^order`` times the unit
+    ``direction`` plus ``wander`` times :func:`wander_direction`.
+
+    Parameters
+    ----------
+    direction : (3,) float
+        Towards what the tip turns (``[0, 0, 1]``: up, gravitropism; a light: phototropism).
+    strength, decay, wander : float
+        The bias at order 0, its factor per branch order, the random part's size.
+    order : int
+        The tip's branch order (splits since its recipe spot).
+    seed : int
+    lineage : tuple of int
+    """
+    d = np.asarray(direction, dtype=np.float64)
+    out = strength * decay ** order * d / np.linalg.norm(d)
+    if wander:
+        out = out + wander * wander_direction(seed, lineage)
+    return out
+
+
 def tip_vertex(V: np.ndarray, VN: np.ndarray, area: np.ndarray, P: np.ndarray, radius: float,
-               exclude: np.ndarray | None = None) -> int:
+               exclude: np.ndarray | None = None, bias: np.ndarray | None = None) -> int:
     """The vertex a tracked spot at ``P`` moves to: within ``radius / 2`` of ``P``, facing the
     heading (:func:`tip_heading`), furthest along it.
 
@@ -54,6 +96,9 @@ def tip_vertex(V: np.ndarray, VN: np.ndarray, area: np.ndarray, P: np.ndarray, r
         The spot's radius.
     exclude : (n,) bool or None
         Vertices that cannot hold the spot (another component, such as a leaf blade).
+    bias : (3,) float64 or None
+        Added to the heading to rank the candidates (:func:`tropism_bias`); which vertices are
+        candidates (those facing the heading) does not change.
     """
     ok = np.ones(len(V), dtype=bool) if exclude is None else ~exclude
     Vs, VNs = V[ok], VN[ok]
@@ -64,4 +109,5 @@ def tip_vertex(V: np.ndarray, VN: np.ndarray, area: np.ndarray, P: np.ndarray, r
     if not cand.any():
         return int(ids[np.argmin(np.linalg.norm(Vs - P, axis=1))])
     j = np.flatnonzero(cand)
-    return int(ids[j[np.argmax((Vs[j] - P) @ h)]])
+    rank = h if bias is None else h + bias
+    return int(ids[j[np.argmax((Vs[j] - P) @ rank)]])

@@ -323,7 +323,11 @@ def before_step(tools, surface) -> None:
         face, bary = surface.anchor_face.copy(), surface.anchor_bary.copy()
         for s in tracked:
             P, _ = _point_frame(surface, s.anchor, VN)
-            v = apex.tip_vertex(V, VN, area, P, tools.spot_spec(s).radius, blade)
+            spec = tools.spot_spec(s)
+            tr = spec.tropism
+            bias = None if tr is None else apex.tropism_bias(tr.direction, tr.strength, tr.decay, tr.wander,
+                                                               s.depth, tools.recipe.seed, s.lineage)
+            v = apex.tip_vertex(V, VN, area, P, spec.radius, blade, bias)
             rows, cols = np.nonzero(F == v)
             face[s.anchor] = rows[0]
             bary[s.anchor] = np.eye(3)[cols[0]]
