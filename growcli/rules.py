@@ -55,6 +55,18 @@ class RuleLimitExceeded(RuleFailed):
     """A production would exceed ``rules.limits`` with ``on_limit: stop``."""
 
 
+#: Entropy word that keeps the leaf-count draws apart from the spots' own streams.
+COUNT_KEY = 24
+
+
+def leaf_count(seed: int, lineage: tuple[int, ...], production: int, lo: int, hi: int) -> int:
+    """The number of blades leaf production ``production`` makes on the spot of ``lineage``: uniform
+    in ``[lo, hi]``, from ``SeedSequence((seed, COUNT_KEY, production), spawn_key=lineage)``, a stream
+    of its own (the spot's stream is not touched, so a cap changes no other draw; no state to save)."""
+    ss = np.random.SeedSequence((int(seed), COUNT_KEY, int(production)), spawn_key=tuple(int(k) for k in lineage))
+    return int(np.random.default_rng(ss).integers(lo, hi + 1))
+
+
 def tool_rng(seed: int, lineage: tuple[int, ...], state: dict | None = None) -> np.random.Generator:
     """A spot's random stream: ``default_rng(SeedSequence(seed, spawn_key=lineage))``, or the
     stream resumed at a saved ``bit_generator.state``."""
@@ -187,7 +199,8 @@ class RuleEngine:
                 gap = _clearance(points, spot, point)
             below = _descendants(tools, spot) if any(p.descendants is not None for p in prods) else 0
             holding = {i for i in ids
-                       if conditions_hold(self.rules.productions[i], age, t, spot.depth, point, n_tools, gap, below)}
+                       if conditions_hold(self.rules.productions[i], age, t, spot.depth, point, n_tools, gap, below)
+                       and not self._leaves_done(spot, i)}
             fresh = sorted(holding - set(spot.rule_state.get("holding", [])))
             spot.rule_state["holding"] = sorted(holding)
             if not fresh:
@@ -207,6 +220,14 @@ class RuleEngine:
                 rec["among"] = [f"rules.productions.{j}" for j in fresh]
             records.append(rec)
         return records
+
+    def _leaves_done(self, spot, i: int) -> bool:
+        """Whether leaf production ``i`` has made its ``count`` of blades on ``spot`` (it no longer holds)."""
+        lf = self.rules.productions[i].leaf
+        if lf is None or lf.count is None:
+            return False
+        made = int(spot.rule_state.get("blades", {}).get(str(i), 0))
+        return made >= leaf_count(self.seed, spot.lineage, i, lf.count.min, lf.count.max)
 
     def _fire(self, tools, surface, spot, i: int, t: float, rng: np.random.Generator, n_tools: int) -> dict:
         p = self.rules.productions[i]
@@ -282,6 +303,8 @@ class RuleEngine:
                 rec.update(result="blocked", reason=out["reason"], heading=round(heading, 9))
             else:  # the heading where it went (turned away from what was in the way, if anything)
                 rec.update(result=out["leaf"], leaf=out["leaf"], heading=round(out["heading"], 9))
+                blades = spot.rule_state.setdefault("blades", {})  # per production, for `count`
+                blades[str(i)] = int(blades.get(str(i), 0)) + 1
         elif action == "stop":
             spot.enabled = False
             spot.rule_state["end"] = at

@@ -14,7 +14,7 @@ description: Upward branches from a holdfast, steered by a tropism (split tips t
 
 mesh: {shape: disc, radius: 0.6, edge: 0.07}
 material: {young: 1.0, poisson: 0.3, thickness: 0.02, pressure: 0.005}
-time: {duration: 6.0, step: 0.15, frames: {every: 2.0}}
+time: {duration: 7.0, step: 0.15, frames: {every: 3.5}}
 contact: {enabled: true, distance: 0.025}
 constraints:
   - pin: {select: {boundary: {within: 0.05}}}   # the holdfast's rim: the ground
@@ -27,13 +27,13 @@ tools:
       kernel: smooth
       growth: {d1: 6.5, d2: 6.5, angle: 0}
       track: true
-      tropism: {direction: [0, 0, 1], strength: 0.6, decay: 0.9, wander: 0.4}
+      tropism: {direction: [0, 0, 1], strength: 2.0, decay: 1.0, wander: 0.3}
 
 rules:
-  limits: {max_depth: 3, max_tools: 16, on_limit: prune}
+  limits: {max_depth: 2, max_tools: 9, on_limit: prune}
   productions:
-    - {match: tip, age: {min: 1.5}, weight: 3, split: {into: 2, spread: 0.14}}
-    - {match: tip, age: {min: 1.5}, weight: 1, split: {into: 3, spread: 0.14}}
-    - {match: tip, age: {min: 1.0}, clearance: {max: 0.15}, stop: true}
+    - {match: tip, age: {min: 2.0}, weight: 3, split: {into: 2, spread: 0.16}}
+    - {match: tip, age: {min: 2.0}, weight: 1, split: {into: 3, spread: 0.16}}
+    - {match: tip, age: {min: 1.0}, clearance: {max: 0.2}, stop: true}
 
 output: {formats: [ply, glb], attributes: [growth, strain], preview: true}

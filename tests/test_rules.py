@@ -389,3 +389,46 @@ def test_rules_survive_the_resolved_round_trip(tmp_path, name):
     assert res["rules"]["productions"] and res["rules"]["limits"]["on_limit"] in ("stop", "prune")
     p = write(tmp_path, yaml.safe_dump(res, sort_keys=False), "resolved.yaml")
     assert load_recipe(p).resolved() == res
+
+
+def test_leaf_count_is_drawn_per_spot_in_its_range_and_seeds_vary_it():
+    from growcli.rules import leaf_count, tool_rng
+
+    counts = [leaf_count(seed, (0,), 2, 5, 9) for seed in range(8)]
+    assert all(5 <= c <= 9 for c in counts) and len(set(counts)) >= 3, counts
+    assert leaf_count(3, (0,), 2, 5, 9) == leaf_count(3, (0,), 2, 5, 9)  # deterministic
+    assert {leaf_count(s, (0,), 0, 4, 4) for s in range(5)} == {4}  # min = max: exactly that many
+    before = tool_rng(3, (0,)).random()
+    leaf_count(3, (0,), 2, 5, 9)
+    assert tool_rng(3, (0,)).random() == before  # its own stream: the spot's draws are unchanged
+
+
+def test_a_leaf_count_caps_the_blades_a_spot_makes(tmp_path):
+    text = """\
+name: capped
+seed: 1
+mesh: {shape: icosphere, radius: 0.5, edge: 0.14}
+material: {thickness: 0.02, pressure: 0.0}
+time: {duration: 1.5, step: 0.25}
+contact: {enabled: true, distance: 0.03, stiffness: 40}
+constraints:
+  - pin: {select: {apex: [0, 0, -1]}}
+tools:
+  - spot: {name: apex, at: {apex: [0, 0, 1]}, radius: 0.4, kernel: smooth, growth: {d1: 3, d2: 3}, track: true}
+rules:
+  productions:
+    - {match: apex, age: {min: 0.3}, leaf: {distance: 0.35, divergence: 180, angle: 65, length: 0.2, width: 0.1,
+                                            gap: 0.015, growth: 1.3, count: {min: 2, max: 2}}}
+output: {formats: [ply]}
+"""
+    def blades(*sets: str) -> list[str]:
+        out = tmp_path / str(len(sets))
+        (tmp_path / "r.yaml").write_text(text)
+        args = ["run", str(tmp_path / "r.yaml"), "-o", str(out), "--quiet"]
+        assert main(args + [a for s in sets for a in ("--set", s)]) == 0
+        m = json.loads((out / "capped" / "manifest.json").read_text())
+        return [r["result"] for r in m["extra"]["derivation"] if r["action"] == "leaf"]
+
+    # uncapped it fires every other check (t = 0.5, 1, 1.5: its age restarts at each leaf)
+    assert blades("rules.productions.0.leaf.count=null") == ["apex.leaf1", "apex.leaf2", "apex.leaf3"]
+    assert blades() == ["apex.leaf1", "apex.leaf2"]

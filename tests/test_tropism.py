@@ -9,7 +9,7 @@ import pytest
 from growcli.mesh import vertex_areas, vertex_normals
 from growcli.primitives import make_primitive
 from growcli.rules import tool_rng
-from growcli.tools.apex import tip_vertex, tropism_bias, wander_direction
+from growcli.tools.apex import RAMP, tip_vertex, tropism_bias, tropism_ramp, wander_direction
 
 
 def _branch_along_x():
@@ -43,6 +43,14 @@ def test_tropism_bias_decays_with_order_and_wanders_per_tip():
     np.testing.assert_allclose(tropism_bias([0, 0, 1], 0.0, 1.0, 0.3, 1, 7, (0, 1)), 0.3 * w)
 
 
+def test_a_tip_near_another_feels_less_of_its_tropism():
+    P, others = np.zeros(3), np.array([[0.2, 0, 0], [0, 3.0, 0]])
+    assert tropism_ramp(P, others, 0.3) == 0.0  # within a radius of a sibling: none
+    mid = 0.5 * (RAMP[0] + RAMP[1]) * 0.3
+    assert tropism_ramp(P, np.array([[0, mid, 0], [0, 3.0, 0]]), 0.3) == pytest.approx(0.5)
+    assert tropism_ramp(P, others[1:], 0.3) == 1.0 and tropism_ramp(P, np.empty((0, 3)), 0.3) == 1.0
+
+
 def test_the_wander_stream_is_not_the_rules_stream():
     """The rules draw from ``SeedSequence(seed, spawn_key=lineage)``; the wander from its own, so
     adding a wander changes no rule draw (docs/rules.md, "Randomness")."""
@@ -60,3 +68,59 @@ def test_bad_tropism_fields_are_refused(bad):
     with pytest.raises(Exception, match="tropism"):
         Recipe.model_validate({"name": "t", "mesh": {"shape": "disc", "radius": 1.0, "edge": 0.2},
                                "time": {"duration": 1.0, "step": 0.1}, "tools": [{"spot": spot}]})
+
+
+# ---- staghorn_coral at a reduced size ---------------------------------------------------------
+
+def _grow_staghorn(tmp, *sets: str):
+    """``(manifest, final PLY vertices, checkpoint arrays, tool state)`` of the coral at edge 0.085."""
+    import json
+
+    from growcli import io
+    from growcli.cli import main
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    args = ["run", str(root / "recipes" / "staghorn_coral.yaml"), "-o", str(tmp), "--quiet",
+            "--set", "output.preview=false", "--set", "output.formats=[ply]", "--set", "mesh.edge=0.085",
+            "--set", "time.step=0.25"]
+    for s in sets:
+        args += ["--set", s]
+    assert main(args) == 0
+    d = tmp / "staghorn_coral"
+    arrays, meta = io.load_checkpoint(d / "checkpoint.npz")
+    V_out, _, _ = io.read_mesh(d / "staghorn_coral.ply")
+    return json.loads((d / "manifest.json").read_text()), V_out, arrays, meta
+
+
+def tip_angles(arrays, meta) -> np.ndarray:
+    """Degrees from up of every live tip's direction: from the centroid of the surface 0.3–0.5 from
+    its anchor (the branch behind it) to the anchor."""
+    V, F = arrays["V"], arrays["F"]
+    out = []
+    for s in meta["tools"]["spots"]:
+        if not s["enabled"]:
+            continue
+        P = arrays["anchor_bary"][s["anchor"]] @ V[F[arrays["anchor_face"][s["anchor"]]]]
+        d = np.linalg.norm(V - P, axis=1)
+        h = P - V[(d > 0.3) & (d < 0.5)].mean(axis=0)
+        out.append(np.degrees(np.arccos(h[2] / np.linalg.norm(h))))
+    return np.array(out)
+
+
+@pytest.mark.e2e
+def test_staghorn_branches_turn_up_and_splay_without_their_tropism(tmp_path):
+    m, V_out, arrays, meta = _grow_staghorn(tmp_path / "on")
+    assert m["status"] == "done" and all(f["intersections"] == 0 for f in m["frames"])
+    on = tip_angles(arrays, meta)
+    m0, _, arrays0, meta0 = _grow_staghorn(tmp_path / "off", "tools.0.spot.tropism.strength=0",
+                                           "tools.0.spot.tropism.wander=0")
+    off = tip_angles(arrays0, meta0)
+    assert len(on) >= 3 and len(off) >= 3, (on, off)
+    assert on.mean() < 30.0 and off.mean() > 60.0, (on, off)
+    # grown from the ground: the holdfast is the base, no bulb under the coral, origin at the base
+    V = arrays["V"]
+    z0, z1 = V[:, 2].min(), V[:, 2].max()
+    low = V[V[:, 2] <= z0 + 0.1 * (z1 - z0)]
+    base = 2 * 0.6  # the holdfast's diameter
+    assert np.ptp(low[:, :2], axis=0).max() <= 2 * base
+    assert abs(V_out[:, 2].min()) <= 0.085

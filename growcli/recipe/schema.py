@@ -327,6 +327,20 @@ class RuleSet(_Model):
         return self
 
 
+class LeafCount(_Model):
+    """How many blades one leaf production makes on a spot: drawn per spot in ``[min, max]``
+    (growcli/rules.py ``leaf_count``)."""
+
+    min: count(0, 10_000)
+    max: count(0, 10_000)
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.min > self.max:
+            raise _check("max", f"max {self.max} is below min {self.min} (expected min <= max)")
+        return self
+
+
 class RuleLeaf(_Model):
     """A leaf blade (growcli/tools/leaves.py): a thin flat sheet pinned beside the apex that grows."""
 
@@ -343,6 +357,7 @@ class RuleLeaf(_Model):
     droop: Annotated[float, Field(ge=-90, le=90)] = 0.0  # degrees the midline arches down, base to tip
     growth: Factor = 1.5  # isotropic length factor per unit time
     duration: TimeSpan | None = None  # None: the blade grows until the end of the run
+    count: LeafCount | None = None  # None: no cap; else the production stops after that many blades per spot
 
 
 RULE_ACTIONS = ("split", "spawn", "stop", "set", "leaf")

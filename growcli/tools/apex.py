@@ -15,7 +15,10 @@ Tropism (a spot's ``tropism``, as L-Py's tropism and Sapling's ``attraction``): 
 the one furthest along the heading plus a bias (:func:`tropism_bias`), ``strength · decay^order``
 times the tropism's direction plus ``wander`` times the tip's own random direction. So the anchor
 sits on the side of the tip dome that faces the bias, the zone grows that side more, and the branch
-turns towards it as it grows (a bias of 1 looks 45° off the heading for the tip vertex). The wander
+turns towards it as it grows (a bias of 1 looks 45° off the heading for the tip vertex). A tip near
+another feels less of it (:func:`tropism_ramp`): the children of a split share their parent's dome,
+and a full bias would make them all climb to its top and merge; so they first grow apart, and turn
+only once they are a few radii apart (:data:`RAMP`), which they then stay (parallel upward branches). The wander
 direction is fixed per tip, drawn from the run's seed and the tip's lineage (a stream of its own:
 the rules' streams are not touched), so it needs no state and a resumed run draws it again alike.
 """
@@ -24,8 +27,11 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["WANDER_KEY", "tip_heading", "tip_vertex", "tropism_bias", "wander_direction"]
+__all__ = ["WANDER_KEY", "tip_heading", "tip_vertex", "tropism_bias", "tropism_ramp", "wander_direction"]
 
+#: Distances to the nearest other tip, in spot radii, over which a tip's tropism rises from 0 to
+#: its full value: siblings that lean together closer than this pinch their fork shut.
+RAMP = (1.5, 3.0)
 #: Entropy word that keeps the wander streams apart from the rules' ``SeedSequence(seed, spawn_key=lineage)``.
 WANDER_KEY = 23
 
@@ -80,6 +86,23 @@ def tropism_bias(direction, strength: float, decay: float, wander: float, order:
     if wander:
         out = out + wander * wander_direction(seed, lineage)
     return out
+
+
+def tropism_ramp(P: np.ndarray, others: np.ndarray, radius: float) -> float:
+    """The share of its tropism a tip at ``P`` feels: 0 within :data:`RAMP` ``[0]`` spot radii of
+    the nearest other tip, rising linearly to 1 at ``RAMP[1]`` radii (1 with no other tip).
+
+    Parameters
+    ----------
+    P : (3,) float64
+    others : (k, 3) float64
+        The other tracked tips' anchors.
+    radius : float
+    """
+    if not len(others):
+        return 1.0
+    d = float(np.linalg.norm(np.asarray(others) - np.asarray(P), axis=1).min())
+    return float(np.clip((d / radius - RAMP[0]) / (RAMP[1] - RAMP[0]), 0.0, 1.0))
 
 
 def tip_vertex(V: np.ndarray, VN: np.ndarray, area: np.ndarray, P: np.ndarray, radius: float,

@@ -321,12 +321,16 @@ def before_step(tools, surface) -> None:
     if tracked:
         area = vertex_areas(V, F)
         face, bary = surface.anchor_face.copy(), surface.anchor_bary.copy()
-        for s in tracked:
-            P, _ = _point_frame(surface, s.anchor, VN)
+        tips = np.array([_point_frame(surface, s.anchor, VN)[0] for s in tracked])
+        for i, s in enumerate(tracked):
+            P = tips[i]
             spec = tools.spot_spec(s)
             tr = spec.tropism
-            bias = None if tr is None else apex.tropism_bias(tr.direction, tr.strength, tr.decay, tr.wander,
-                                                               s.depth, tools.recipe.seed, s.lineage)
+            bias = None
+            if tr is not None:  # the tips as they were before this step's moves: independent of tool order
+                ramp = apex.tropism_ramp(P, np.delete(tips, i, axis=0), spec.radius)
+                bias = ramp * apex.tropism_bias(tr.direction, tr.strength, tr.decay, tr.wander, s.depth,
+                                                tools.recipe.seed, s.lineage)
             v = apex.tip_vertex(V, VN, area, P, spec.radius, blade, bias)
             rows, cols = np.nonzero(F == v)
             face[s.anchor] = rows[0]
