@@ -11,7 +11,8 @@
 # the apex (out of the growth zone, so that internode stays put), leaning 65 (upright: 42) degrees
 # off the stem axis and arching down 30 (12) degrees, growing 1.9x per time unit for 2.2 time units;
 # the apex's heading then turns by the golden angle (137.5 degrees) plus a jitter of up to 30
-# degrees. So seeds differ in habit and leaf placement (a fork, tried, made the stem swell under
+# degrees; each habit makes 5 to 9 blades, the number drawn per seed (`count`, an upper bound: a run
+# that ends first makes fewer). So seeds differ in habit, leaf count and leaf placement (a fork, tried, made the stem swell under
 # fresh welds: some frames self-intersected). Contact keeps blades and stem apart.
 # `growcli run recipes/plant.yaml --explain` lists the habit and the leaves as they appear.
 # bending: hinge, not the default shell (issue 21), measured at the test size (edge 0.1, step
@@ -47,11 +48,11 @@ rules:
     - match: spiral
       age: {min: 0.75}
       leaf: {distance: 0.55, divergence: 137.5, jitter: 30, angle: 65, droop: 30, length: 0.3,
-             width: 0.15, petiole: 0.06, gap: 0.015, growth: 1.9, duration: 2.2}
+             width: 0.15, petiole: 0.06, gap: 0.015, growth: 1.9, duration: 2.2, count: {min: 5, max: 9}}
     # upright: narrow blades held close to a taller, thinner stem
     - match: upright
       age: {min: 0.7}
       leaf: {distance: 0.42, divergence: 137.5, jitter: 30, angle: 42, droop: 12, length: 0.34,
-             width: 0.1, petiole: 0.05, gap: 0.015, growth: 1.85, duration: 2.2}
+             width: 0.1, petiole: 0.05, gap: 0.015, growth: 1.85, duration: 2.2, count: {min: 5, max: 9}}
 
-output: {formats: [ply, glb], attributes: [growth, strain], preview: true}
+output: {formats: [ply, glb], attributes: [growth, strain, part, leaf_id], preview: true}

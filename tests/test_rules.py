@@ -373,14 +373,14 @@ def test_bad_rules_exit_2_with_line_and_column(tmp_path, capsys, old, new, token
     assert run(p, tmp_path / "o") == 2
 
 
-@pytest.mark.parametrize("name", ["branching_coral", "plant", "tree"])
+@pytest.mark.parametrize("name", ["branching_coral", "plant", "tree", "staghorn_coral"])
 def test_shipped_rule_recipes_validate(name):
     r = load_recipe(ROOT / "recipes" / f"{name}.yaml")
     assert r.rules is not None and r.rules.productions
     assert r.time.n_steps <= 80 and r.mesh.edge >= 0.05  # small enough to run in about a minute
 
 
-@pytest.mark.parametrize("name", ["branching_coral", "plant", "tree"])
+@pytest.mark.parametrize("name", ["branching_coral", "plant", "tree", "staghorn_coral"])
 def test_rules_survive_the_resolved_round_trip(tmp_path, name):
     """The manifest's resolved recipe keeps the rules, defaults filled in, and reads back equal."""
     import yaml
