@@ -27,7 +27,7 @@ tools:
       kernel: smooth
       growth: {d1: 6.5, d2: 6.5, angle: 0}
       track: true
-      tropism: {direction: [0, 0, 1], strength: 2.0, decay: 1.0, wander: 0.3}
+      tropism: {direction: [0, 0, 1], strength: 1.2, decay: 1.0, wander: 0.15}
 
 rules:
   limits: {max_depth: 2, max_tools: 9, on_limit: prune}
