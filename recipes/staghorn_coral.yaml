@@ -1,12 +1,16 @@
 # A staghorn coral for set dressing: upward branches from a holdfast. A flat disc (the holdfast,
-# pinned at its rim) has a tracked hot spot at its centre (`track: true`: re-anchored on its tip
-# before every step) that raises a stalk out of it; every tip that has grown for 1.5 time units
-# splits into two (weight 3) or three (weight 1) children 0.14 away on the flanks of its dome, at a
-# random phase from the tip's own stream. Each tip's anchor is biased upwards (`tropism`: strength
-# 1.2, times 0.9 per branch order, plus a per-tip wander of 0.3 in a direction drawn from the seed
-# and its lineage), so a child that leaves its parent's dome sideways turns up as it grows: the
-# antlers of a staghorn, not a splayed bush. A tip older than 1 that comes within 0.25 of another
-# stops (`clearance`), contact keeps branches apart, and splits past the third generation are pruned.
+# pinned at its rim: what the coral grows from, not a seed sphere) has a tracked hot spot at its
+# centre (`track: true`: re-anchored on its tip before every step) that raises a stalk out of it;
+# every tip that has grown for 2 time units splits into two (weight 3) or three (weight 1) children
+# 0.16 away on the flanks of its dome, at a random phase from the tip's own stream, two generations
+# deep (later splits are pruned). Each tip's anchor is biased upwards (`tropism`: strength 1.2 plus
+# a per-tip wander of 0.15 in a direction drawn from the seed and its lineage; growcli/tools/apex.py),
+# felt once a tip is 1.5-3 spot radii clear of the others: children first leave their parent's dome
+# sideways, then turn up and grow side by side, the antlers of a staghorn instead of a splayed bush
+# (with the tropism off the same tips end 76 degrees off vertical on average, measured at the test
+# size; 24 with it). A tip older than 1 that comes within 0.2 of another stops (`clearance`) and
+# contact keeps branches apart. (A stronger pull, 1.5-2, turned the branches tighter but creased the
+# inside of their bends: 27-64 intersecting triangle pairs at the test size.)
 # `growcli run recipes/staghorn_coral.yaml --explain` lists the splits; `--seed N` grows another.
 name: staghorn_coral
 seed: 3
@@ -14,7 +18,7 @@ description: Upward branches from a holdfast, steered by a tropism (split tips t
 
 mesh: {shape: disc, radius: 0.6, edge: 0.07}
 material: {young: 1.0, poisson: 0.3, thickness: 0.02, pressure: 0.005}
-time: {duration: 7.0, step: 0.15, frames: {every: 3.5}}
+time: {duration: 7.0, step: 0.14, frames: {every: 3.5}}
 contact: {enabled: true, distance: 0.025}
 constraints:
   - pin: {select: {boundary: {within: 0.05}}}   # the holdfast's rim: the ground
