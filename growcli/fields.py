@@ -6,6 +6,9 @@ vertex attributes (docs/manifest.md). One vocabulary, spelled here only:
 - ``uv`` : (n, 2) texture coordinates of a file mesh or primitive (``projection: uv``).
 - ``leaf_id`` : (n,) 0 on the grown surface, ``k`` on the vertices of rule-spawned leaf blade ``k``
   (:mod:`growcli.tools.leaves`).
+- ``branch`` : (n,) int64, the branch order (depth) of the tracked tip whose apex last swept each
+  vertex (0: the recipe spot's stem and the initial surface; :mod:`growcli.tools.leaves`); integer,
+  so remeshing copies it, never averages it.
 - ``birth`` : (n,) the time each vertex was created (0 for the initial mesh, the step's end time
   for a split's new vertex, the mean of the two for a collapse); the output ``age`` is ``t - birth``.
 - ``origin`` : (n, 3) the initial-surface point a primitive's vertex came from, where its output
@@ -31,6 +34,7 @@ from __future__ import annotations
 
 UV = "uv"
 LEAF = "leaf_id"
+BRANCH = "branch"
 BIRTH = "birth"
 ORIGIN = "origin"
 FRAME_DIR = "frame_dir"

@@ -37,7 +37,7 @@ import numpy as np
 from . import io, runfolder
 from . import recipe as rc
 from .exitcodes import Exit
-from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, LEAF, ORIGIN, UV, attach_field
+from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, BRANCH, LEAF, ORIGIN, UV, attach_field
 from .mechanics import colliders as col
 from .mechanics.foundation import Foundation
 from .mechanics.gravity import Gravity
@@ -188,8 +188,8 @@ def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
 
 def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np.ndarray]:
     """Per-vertex output attributes: growth rate, strain, age (``time_`` less the vertex's birth
-    time: 0 for a vertex a split made at ``time_``), rest/current length ratio, part code and
-    blade number (:mod:`growcli.parts`)."""
+    time: 0 for a vertex a split made at ``time_``), rest/current length ratio, part code,
+    blade number (:mod:`growcli.parts`) and branch order."""
     out = {}
     if not names:
         return out
@@ -214,6 +214,8 @@ def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np
             out[name] = vertex_parts(surf.fields, n)
         elif name == "leaf_id":
             out[name] = np.rint(surf.fields.get(LEAF, np.zeros(n)))
+        elif name == "branch":
+            out[name] = np.asarray(surf.fields.get(BRANCH, np.zeros(n)), dtype=np.float64)
     return out
 
 

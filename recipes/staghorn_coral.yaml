@@ -40,4 +40,4 @@ rules:
     - {match: tip, age: {min: 2.0}, weight: 1, split: {into: 3, spread: 0.16}}
     - {match: tip, age: {min: 1.0}, clearance: {max: 0.2}, stop: true}
 
-output: {formats: [ply, glb], attributes: [growth, strain], preview: true}
+output: {formats: [ply, glb], attributes: [growth, strain, branch], preview: true}

@@ -82,13 +82,14 @@ def _grow_staghorn(tmp, *sets: str):
     root = __import__("pathlib").Path(__file__).resolve().parents[1]
     args = ["run", str(root / "recipes" / "staghorn_coral.yaml"), "-o", str(tmp), "--quiet",
             "--set", "output.preview=false", "--set", "output.formats=[ply]", "--set", "mesh.edge=0.085",
-            "--set", "time.step=0.25"]
+            "--set", "time.step=0.25", "--set", "output.attributes=[branch]"]
     for s in sets:
         args += ["--set", s]
     assert main(args) == 0
     d = tmp / "staghorn_coral"
     arrays, meta = io.load_checkpoint(d / "checkpoint.npz")
-    V_out, _, _ = io.read_mesh(d / "staghorn_coral.ply")
+    V_out, _, attrs = io.read_mesh(d / "staghorn_coral.ply")
+    np.testing.assert_array_equal(attrs["branch"], arrays["field.branch"])  # the branch order, written
     return json.loads((d / "manifest.json").read_text()), V_out, arrays, meta
 
 
@@ -124,3 +125,11 @@ def test_staghorn_branches_turn_up_and_splay_without_their_tropism(tmp_path):
     base = 2 * 0.6  # the holdfast's diameter
     assert np.ptp(low[:, :2], axis=0).max() <= 2 * base
     assert abs(V_out[:, 2].min()) <= 0.085
+    # branch order per vertex: the holdfast and stalk 0, each live tip's apex its own depth
+    order = arrays["field.branch"]
+    assert set(np.unique(order).tolist()) == {0, 1, 2}
+    assert (order[V[:, 2] < 0.1] == 0).all()
+    for s in meta["tools"]["spots"]:
+        if s["enabled"]:
+            P = arrays["anchor_bary"][s["anchor"]] @ V[arrays["F"][arrays["anchor_face"][s["anchor"]]]]
+            assert order[np.argmin(np.linalg.norm(V - P, axis=1))] == len(s["lineage"]) - 1

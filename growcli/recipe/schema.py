@@ -223,7 +223,7 @@ def _pick_preview(v: Any) -> str | None:
 
 class Output(_Model):
     formats: Annotated[list[Literal[FORMATS]], Field(min_length=1)] = ["ply"]  # type: ignore[valid-type]
-    attributes: list[Literal["growth", "strain", "age", "rest_ratio", "part", "leaf_id"]] = []
+    attributes: list[Literal["growth", "strain", "age", "rest_ratio", "part", "leaf_id", "branch"]] = []
     # kept faces: the LOD builder keeps at least one
     lod: list[FaceFraction] = []
     lod_names: Literal["engine", "percent"] = "engine"  # NAME_LOD1.glb (+ NAME.lodgroup.glb) or NAME.lod25pct.glb

@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from ..fields import FRAME_DIR, LEAF, attach_field
+from ..fields import BRANCH, FRAME_DIR, LEAF, attach_field
 from ..mesh import build_topology, edge_lengths
 
 __all__ = ["LEAF", "blade_mesh", "blade_frame", "attach_blade", "follow", "seat", "weld_links", "blade_extents"]
@@ -336,6 +336,13 @@ def before_step(tools, surface) -> None:
             face[s.anchor] = rows[0]
             bary[s.anchor] = np.eye(3)[cols[0]]
         surface.anchor_face, surface.anchor_bary = face, bary
+        # branch order: what each tip's apex sweeps is its branch (deeper tips last, so a child's
+        # zone on its parent's dome is the child's); not on blades
+        order = np.asarray(surface.fields.get(BRANCH, np.zeros(len(V), dtype=np.int64)), dtype=np.int64).copy()
+        for i in sorted(range(len(tracked)), key=lambda k: tracked[k].depth):
+            swept = (np.linalg.norm(V - tips[i], axis=1) <= 0.5 * tools.spot_spec(tracked[i]).radius) & ~blade
+            order[swept] = tracked[i].depth
+        surface.fields[BRANCH] = order
     if tools.leaves:
         targets = []
         for lf in tools.leaves:
