@@ -38,11 +38,12 @@ import numpy as np
 from . import io, runfolder
 from . import recipe as rc
 from .exitcodes import Exit
-from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, ORIGIN, OUTPUT_ATTRIBUTES, UV, attach_field
+from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, BRANCH, LEAF, ORIGIN, OUTPUT_ATTRIBUTES, UV, attach_field
 from .mechanics import colliders as col
 from .mechanics.solver import SolverOptions
 from .mesh import MeshError, OverBudget, edge_lengths
 from .options import RunOptions
+from .parts import vertex_parts
 from .pivot import pivot_offset
 from .signals import Interrupted, Signals, StopRequests, exit_code, interrupt_behind
 from .streams import Streams
@@ -188,7 +189,8 @@ def apply_constraints(recipe: rc.Recipe, surf: Surface) -> Surface:
 
 def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np.ndarray]:
     """Per-vertex output attributes: growth rate, strain, age (``time_`` less the vertex's birth
-    time: 0 for a vertex a split made at ``time_``), rest/current length ratio."""
+    time: 0 for a vertex a split made at ``time_``), rest/current length ratio, part code,
+    blade number (:mod:`growcli.parts`) and branch order."""
     out = {}
     if not names:
         return out
@@ -209,6 +211,12 @@ def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np
             out[name] = time_ - surf.fields.get(BIRTH, np.zeros(n))
         elif name == "rest_ratio":
             out[name] = vmean(surf.rest_len / L)
+        elif name == "part":
+            out[name] = vertex_parts(surf.fields, n)
+        elif name == "leaf_id":
+            out[name] = np.rint(surf.fields.get(LEAF, np.zeros(n)))
+        elif name == "branch":
+            out[name] = np.asarray(surf.fields.get(BRANCH, np.zeros(n)), dtype=np.float64)
         else:
             raise ValueError(f"output attribute {name!r} is not one of {', '.join(OUTPUT_ATTRIBUTES)}")
     return out

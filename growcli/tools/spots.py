@@ -19,7 +19,7 @@ from pydantic import Field, model_serializer, model_validator
 
 from .. import growth
 from ..geodesic import radial_directions
-from ..schema.blocks import Angle, Direction, Kernel, Length, _check, _omit_defaults
+from ..schema.blocks import Angle, Direction, Kernel, Length, Ratio, UnitFloat, _check, _Model, _omit_defaults
 from ..schema.sections import Selector, TensorGrowth
 from ..schema.tool_parts import NO_GROWTH, BendTensor, ToolBody, bends
 from ..selectors import selector_point, unit
@@ -27,9 +27,19 @@ from .base import GrowthContext, SetupContext, ToolKind, point_frame
 from .kernels import kernel_weight, mean_intensity
 
 
+class Tropism(_Model):
+    """A tracked tip's direction bias (growcli/tools/apex.py): towards ``direction`` (up: gravitropism;
+    a light's direction: phototropism) by ``strength``, times ``decay`` per branch order, plus a
+    per-tip ``wander`` towards a direction drawn from the run's seed and the tip's lineage."""
+
+    direction: Direction = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+    strength: Ratio = 0.0
+    decay: UnitFloat = 1.0
+    wander: Ratio = 0.0
+
+
 class Spot(ToolBody):
     """A spot's recipe body (``tools: - spot: {...}``)."""
-
 
     at: Selector
     radius: Length
@@ -41,15 +51,19 @@ class Spot(ToolBody):
     frame: Direction | None = None
     # re-anchor on the tip before every step (growcli/tools/apex.py): a spot that stays on its branch's apex
     track: bool = False
+    # a tracked tip's direction bias: it turns towards `direction` as it grows (growcli/tools/apex.py)
+    tropism: Tropism | None = None
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, frame=None, track=False, bend=0.0)
+        return _omit_defaults(handler(self), self, frame=None, track=False, bend=0.0, tropism=None)
 
     @model_validator(mode="after")
     def _growth_or_bend(self):
         if "growth" not in self.model_fields_set and not bends(self.bend):
             raise _check("growth", "missing required key 'growth' (a spot needs growth, bend or both)")
+        if self.tropism is not None and not self.track:
+            raise _check("tropism", "a tropism steers a tracked tip: it needs track: true on this spot")
         return self
 
 
@@ -82,9 +96,10 @@ class SpotKind(ToolKind):
     events = ("stop", "start", "split")
 
     def before_step(self, tools, live: list[LiveSpot], surface) -> None:
-        """Re-anchor ``track: true`` spots on their tips (:mod:`growcli.tools.apex`), in place."""
+        """Re-anchor ``track: true`` spots on their tips (:mod:`growcli.tools.apex`), turned by their
+        tropism, and paint the branch order each tip's apex sweeps (field ``branch``), in place."""
         from . import apex
-        from ..fields import LEAF
+        from ..fields import BRANCH, LEAF
         from ..mesh import vertex_areas, vertex_normals
 
         tracked = [s for s in live if s.enabled and tools.spot_spec(s).track]
@@ -95,13 +110,28 @@ class SpotKind(ToolKind):
         blade = np.rint(surface.fields.get(LEAF, np.zeros(len(V)))) > 0
         area = vertex_areas(V, F)
         face, bary = surface.anchor_face.copy(), surface.anchor_bary.copy()
-        for s in tracked:
-            P, _ = point_frame(surface, s.anchor, VN)
-            v = apex.tip_vertex(V, VN, area, P, tools.spot_spec(s).radius, blade)
+        tips = np.array([point_frame(surface, s.anchor, VN)[0] for s in tracked])
+        for i, s in enumerate(tracked):
+            P = tips[i]
+            spec = tools.spot_spec(s)
+            tr = spec.tropism
+            bias = None
+            if tr is not None:  # the tips as they were before this step's moves: independent of tool order
+                ramp = apex.tropism_ramp(P, np.delete(tips, i, axis=0), spec.radius)
+                bias = ramp * apex.tropism_bias(tr.direction, tr.strength, tr.decay, tr.wander, s.depth,
+                                                tools.recipe.seed, s.lineage)
+            v = apex.tip_vertex(V, VN, area, P, spec.radius, blade, bias)
             rows, cols = np.nonzero(F == v)
             face[s.anchor] = rows[0]
             bary[s.anchor] = np.eye(3)[cols[0]]
         surface.anchor_face, surface.anchor_bary = face, bary
+        # branch order: what each tip's apex sweeps is its branch (deeper tips last, so a child's
+        # zone on its parent's dome is the child's); not on blades
+        order = np.asarray(surface.fields.get(BRANCH, np.zeros(len(V), dtype=np.int64)), dtype=np.int64).copy()
+        for i in sorted(range(len(tracked)), key=lambda k: tracked[k].depth):
+            swept = (np.linalg.norm(V - tips[i], axis=1) <= 0.5 * tools.spot_spec(tracked[i]).radius) & ~blade
+            order[swept] = tracked[i].depth
+        surface.fields[BRANCH] = order
 
     def setup(self, index: int, body: Spot, where: str, ctx: SetupContext) -> LiveSpot:
         f, b = selector_point(body.at, ctx.V, ctx.F, f"{where}.at")
