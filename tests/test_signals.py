@@ -221,10 +221,15 @@ def test_ctrl_c_to_a_process_running_growcli_in_process_still_interrupts_it(tmp_
         if meta["step"] == 1:
             _signal_self(signal.SIGINT)
     monkeypatch.setattr(io, "save_checkpoint", save)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    with pytest.raises(KeyboardInterrupt):
-        main(["run", str(recipe), "-o", str(out), "--quiet"])
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back, not left installed
+    # Python's own SIGINT handler, as pytest run from a terminal has it (a job a shell started in
+    # the background inherits SIGINT ignored)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            main(["run", str(recipe), "-o", str(out), "--quiet"])
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back, not left installed
+    finally:
+        signal.signal(signal.SIGINT, previous)
     m = json.loads((out / "sig" / "manifest.json").read_text())
     assert m["status"] == "interrupted" and m["reason"].startswith("SIGINT at step 1 of 3"), m
     monkeypatch.undo()
