@@ -137,6 +137,7 @@ def _checks(man: dict, d: Path, H_bar: float) -> None:
     assert ck["rest_H"] == pytest.approx(H_bar, rel=1e-12)  # bend · T, exactly
 
 
+@pytest.mark.slow  # the non-default mean_curvature form, 3.9 CPU-seconds (the default shell form rolls in test_plate)
 def test_free_plate_curls_to_the_rest_mean_curvature_under_the_mean_curvature_energy(tmp_path):
     H_bar = 0.5
     V, F, man, d = plate(tmp_path, "mean_curvature", H_bar, 0.004)

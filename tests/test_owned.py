@@ -106,6 +106,7 @@ def test_a_rerun_refuses_a_folder_holding_a_user_file(tmp_path, capsys):
     assert _tree(out) == before
 
 
+@pytest.mark.slow  # a batch (with its spawned worker) and reruns, 2.5 CPU-seconds
 def test_a_batch_beside_a_run_is_never_deleted_by_a_rerun(tmp_path, capsys):
     recipe, out = _recipe(tmp_path), tmp_path / "o"
     assert _run(recipe, out) == Exit.OK

@@ -293,6 +293,7 @@ def test_texture_recipe_is_deterministic_and_round_trips(tmp_path):
     assert 0 < np.count_nonzero(np.abs(runs[0]).sum(axis=(1, 2))) < len(runs[0])  # the left half of the image
 
 
+@pytest.mark.slow  # writes a 20-megapixel image and runs a child, 2.1 CPU-seconds
 def test_an_image_over_the_pixel_limit_is_refused_from_its_header(tmp_path, capsys):
     from measured import run_cli
 
