@@ -201,7 +201,7 @@ def bench_bending_step(quick: bool) -> list[dict]:
         ratio = tl / tn
         print(f"bending_step_{want}: {len(surf.V)} vertices, median of {repeats}: lbfgs {tl:.1f}s "
               f"({rl.iterations} it, {rl.stop}, force/tol {rl.max_force / tol:.3g}) | lbfgs_newton {tn:.1f}s "
-              f"({rn.iterations} it, {rn.stop}, force/tol {rn.max_force / tol:.3g}) -> lbfgs/newton {ratio:.2f}x")
+              f"({rn.iterations} it, {rn.stop}, force/tol {rn.max_force / tol:.3g}) -> lbfgs/newton {ratio:.2f}x", flush=True)
         records.append({"name": f"bending_step_{want}", "value": ratio, "unit": f"x lbfgs/lbfgs_newton ({len(surf.V)} vertices)",
                         "target": "reported", "met": True})
     return records
