@@ -19,7 +19,7 @@ from scipy.spatial import cKDTree
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from growcli import io
+from growcli.output import state as io
 
 
 def chamfer(A: np.ndarray, B: np.ndarray) -> float:

@@ -37,8 +37,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from . import io, recipe as rc, runfolder
-from .contact_sheet import Tile, write_contact_sheet
+from . import recipe as rc
+from .output import state as io
+from .output import runfolder
+from .output.contact_sheet import Tile, write_contact_sheet
 from .exitcodes import Exit, system_fault
 from .options import RunOptions
 
@@ -646,7 +648,7 @@ def _batch(args, worker_hook: Callable[[dict], None] | None = None) -> int:
         raise BatchUsageError(f"--scheduler {scheduler}: expected local, dask-local or dask://HOST:PORT")
     if args.usd:
         try:
-            from . import usd
+            from .output import usd
 
             usd._pxr()
         except ImportError as e:
@@ -740,7 +742,7 @@ def _batch(args, worker_hook: Callable[[dict], None] | None = None) -> int:
         if not args.no_contact_sheet:
             contact_sheet(plan, plan.root / CONTACT_SHEET)
         if args.usd:
-            from . import usd
+            from .output import usd
 
             finished = [(v.folder, v.seed, dict(plan.family.points[v.point].values)) for v in plan.variants
                         if records.get(v.index, {}).get("status") == "done" and records[v.index].get("seed") == v.seed]

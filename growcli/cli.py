@@ -229,7 +229,7 @@ def _tools(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
-    from growcli.preview import render_command
+    from growcli.output.preview import render_command
 
     return render_command(args)
 

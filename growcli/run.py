@@ -34,7 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io, runfolder
+from .output import state as io
+from .output import runfolder
 from . import recipe as rc
 from .exitcodes import Exit
 from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, ORIGIN, UV, attach_field
@@ -45,7 +46,7 @@ from .mechanics.objective import Material
 from .mechanics.solver import SolverOptions
 from .mesh import MeshError, OverBudget, edge_lengths
 from .options import RunOptions
-from .pivot import pivot_offset
+from .output.pivot import pivot_offset
 from .signals import Interrupted, Signals, StopRequests, exit_code, interrupt_behind
 from .simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from .surface import Surface
@@ -686,7 +687,7 @@ def file_info(recipe: rc.Recipe, time_: float) -> io.FileInfo:
 
 def surface_uv(recipe: rc.Recipe, surf: Surface) -> np.ndarray | None:
     """The UVs written for ``surf`` (:func:`growcli.uvs.output_uv`)."""
-    from .uvs import output_uv
+    from .output.uvs import output_uv
 
     m = recipe.mesh
     if isinstance(m, rc.FileMesh):
@@ -707,13 +708,13 @@ def _write_frame(recipe, out_dir, surf, tools, index, time_, since, manifest, wr
     extra = {"files": paths} if len(paths) > 1 else {}
     pv = recipe.output.preview
     if pv.enabled and pv.every_frame:
-        from .preview import blade_faces, render, write_image
+        from .output.preview import blade_faces, render, write_image
 
         picture = path.with_suffix("." + pv.format)
         write_image(picture, render(surf.V, surf.F, size=pv.size, sheets=blade_faces(surf.fields, surf.F)))
         paths.append(picture)
     from .mechanics.contact import count_intersections
-    from .remesh import mesh_quality
+    from .remeshing.remesh import mesh_quality
 
     q = mesh_quality(surf.V, surf.F)
     manifest.add_frame(index=index, time=time_, path=path, vertices=len(surf.V), faces=len(surf.F),
@@ -747,7 +748,7 @@ def _write_outputs(recipe, out_dir, surf, tools, time_: float, safe_point=lambda
                                       info=info, naming=out.lod_names)
         safe_point()
     if out.preview.enabled:
-        from .preview import blade_faces, render, write_image
+        from .output.preview import blade_faces, render, write_image
 
         pv = out_dir / f"{recipe.name}.{out.preview.format}"
         picture = render(surf.V, surf.F, size=out.preview.size, sheets=blade_faces(surf.fields, surf.F))

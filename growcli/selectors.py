@@ -115,7 +115,7 @@ def _near(region: rc.NearRegion, V, F, uv, where) -> np.ndarray:
 
 
 def _mask(region: rc.MaskRegion, V, F, uv, where) -> np.ndarray:
-    from . import textures
+    from .paint import textures
 
     return sampled(textures.mask_values, region.mask, V, uv, f"{where}.mask")
 
@@ -150,7 +150,7 @@ def region_mask(region, V: np.ndarray, F: np.ndarray, where: str = "region",
 
 def sampled(fn, spec: rc.ImageProjection, V: np.ndarray, uv: np.ndarray | None, where: str):
     """``fn(spec, V, uv)`` (a :mod:`growcli.textures` sampler), its errors prefixed with ``where``."""
-    from . import textures
+    from .paint import textures
 
     problem = textures.uv_problem(uv) if spec.projection == "uv" else None
     if problem:

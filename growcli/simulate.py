@@ -257,7 +257,7 @@ def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None
 
     Fields are interpolated (a collapse's merged vertex gets the mean ``birth``), except that the
     vertices a split creates are born at ``time`` (field ``birth``, when given and present)."""
-    from .remesh import remesh
+    from .remeshing.remesh import remesh
 
     res = remesh(surf.V, surf.F, surf.rest_len, surf.rest_H, opts.target, fields=surf.fields,
                  anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary, locked=surf.locked(),

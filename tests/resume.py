@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from growcli import io
+from growcli.output import state as io
 from growcli.cli import main
 
 

@@ -92,7 +92,7 @@ def test_no_import_cycle():
 def test_the_engine_does_not_import_the_recipe():
     graph = import_graph()
     engine = [m for m in graph if m.startswith("growcli.mechanics") or m in (
-        "growcli.mesh", "growcli.geodesic", "growcli.growth", "growcli.surface", "growcli.simulate", "growcli.remesh")]
+        "growcli.mesh", "growcli.geodesic", "growcli.growth", "growcli.surface", "growcli.simulate") or m.startswith("growcli.remeshing")]
     for m in engine:
         assert not any(d.startswith("growcli.recipe") for d in graph[m]), m
 

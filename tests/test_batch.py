@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from growcli import batch as bt
-from growcli import io
+from growcli.output import state as io
 from growcli.cli import build_parser, main
 from growcli.recipe import RecipeError, load_family
 
@@ -391,7 +391,7 @@ def test_killed_worker_is_retried_once_and_resumes(reference, tmp_path, monkeypa
 def test_a_full_disk_in_one_variant_fails_that_variant_with_the_reason_and_leaves_no_temp_file(reference, tmp_path, monkeypatch, capsys):
     """docs/batch.md: a variant's own system fault is that variant's failure (exit 3, reason named);
     the batch's own files and the other variants are written, and a rerun with room completes it."""
-    from growcli import atomic
+    from growcli.output import atomic
 
     recipe, root = reference
     monkeypatch.setenv("GROWCLI_TEST_ENOSPC", "1")

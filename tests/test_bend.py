@@ -31,7 +31,8 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from growcli import growth, io, primitives
+from growcli import growth, primitives
+from growcli.output import state as io
 from growcli import recipe as rc
 from growcli.cli import main
 from growcli.mechanics import bending

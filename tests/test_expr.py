@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from growcli import expr as X
-from growcli import growth, io, procedural
+from growcli import growth
+from growcli.output import state as io
+from growcli.paint import procedural
 from growcli import recipe as rc
 from growcli.cli import main
 from growcli.primitives import disc, rectangle
@@ -341,7 +343,7 @@ def test_a_run_grows_the_painted_half(tmp_path):
 
 
 def test_time_dependent_fields_follow_the_material_through_remeshing():
-    from growcli.remesh import remesh
+    from growcli.remeshing.remesh import remesh
 
     recipe = make_recipe({"d1": "1 + 0.5 * (x > 0) * (t > 0.5)", "d2": "1"})
     ts, surf = ToolSet.from_recipe(recipe, sheet())

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from growcli import io
+from growcli.output import state as io
 from growcli.cli import main
 from growcli.mesh import build_topology, vertex_normals
 

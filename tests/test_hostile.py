@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from growcli import atomic, recipe as rc
+from growcli import recipe as rc
+from growcli.output import atomic
 from growcli.cli import main
 from growcli.exitcodes import Exit
 
@@ -380,7 +381,7 @@ def test_a_chmod_read_only_folder_is_reported_as_such(tmp_path):
 def test_other_commands_report_system_faults_too(tmp_path, monkeypatch, capsys):
     _fail_under(monkeypatch, tmp_path / "pics", "mkdir", errno.EROFS)
     mesh = tmp_path / "m.ply"
-    from growcli import io
+    from growcli.output import state as io
     from growcli.primitives import make_primitive
 
     V, F = make_primitive("icosphere", radius=1.0, edge=0.5)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from growcli import atomic
+from growcli.output import atomic
 from growcli.cli import main
 from growcli.exitcodes import Exit
 
@@ -172,7 +172,7 @@ def test_the_time_budget_is_checked_inside_the_solver_loop(tmp_path, monkeypatch
 def test_remeshing_stops_at_its_budgets_between_passes():
     from growcli.mesh import OverBudget, edge_lengths
     from growcli.primitives import make_primitive
-    from growcli.remesh import remesh
+    from growcli.remeshing.remesh import remesh
     from growcli.mesh import build_topology
 
     V, F = make_primitive("icosphere", radius=1.0, edge=0.5)
@@ -189,7 +189,7 @@ def test_remeshing_stops_at_its_budgets_between_passes():
 def test_a_lod_that_keeps_no_triangle_of_the_final_mesh_fails_before_any_final_file(tmp_path, capsys):
     """A file mesh's size is known only at setup, the final mesh's only at the end: refused there,
     before the final meshes are written (no final mesh beside a failed manifest)."""
-    from growcli import io
+    from growcli.output import state as io
     from growcli.primitives import make_primitive
 
     V, F = make_primitive("icosphere", radius=1.0, edge=0.9)  # 20 triangles

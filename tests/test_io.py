@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from growcli import io as gio
+from growcli.output import state as gio
 from growcli.mesh import MeshError
 from growcli.primitives import disc, icosphere
 

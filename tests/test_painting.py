@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from test_textures import left_half_image, write_image
 
-from growcli import growth, painting
+from growcli import growth
+from growcli.paint import painting
 from growcli import recipe as rc
 from growcli.cli import main
 from growcli.geodesic import cotan_laplacian
@@ -205,7 +206,7 @@ def test_uv_projection_on_a_rectangle_equals_the_planar_one(tmp_path):
         assert np.allclose(fields[0][k], fields[1][k], rtol=0, atol=1e-12)
     # the cylinder's (azimuth, height) UVs are its cylindrical projection
     V, _ = cylinder(0.5, 2.0, 0.2)
-    from growcli import textures
+    from growcli.paint import textures
 
     s, t = textures.project(V, "cylindrical", size=(1.0, 2.0))
     uv = primitive_uv("cylinder", V, radius=0.5, height=2.0, edge=0.2)
@@ -214,7 +215,7 @@ def test_uv_projection_on_a_rectangle_equals_the_planar_one(tmp_path):
 
 
 def test_uv_field_survives_remeshing_and_a_mask_reads_it(tmp_path):
-    from growcli.remesh import remesh
+    from growcli.remeshing.remesh import remesh
 
     recipe = make_recipe([], tmp_path)
     surf = initial_surface(recipe)
@@ -324,7 +325,7 @@ def test_painted_rim_recipe_lengthens_its_rim_not_its_radius(tmp_path):
     """recipes/painted_rim.yaml at a reduced size: strokes of circumferential growth painted at eight
     rim points (d1 = 1.35 along the rim, d2 = 1 across) and spread by interpolation lengthen the rim
     by up to 1.35 per unit time all around, not the radius, and the rim ruffles out of the plane."""
-    from growcli import io
+    from growcli.output import state as io
 
     recipe = Path(__file__).resolve().parent.parent / "recipes" / "painted_rim.yaml"
     out = tmp_path / "out"

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from growcli import io
+from growcli.output import state as io
 from growcli.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -115,7 +115,7 @@ def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
     pytest.importorskip("pxr")
     from pxr import Kind, Usd, UsdGeom
 
-    from growcli import usd
+    from growcli.output import usd
 
     _, d = pipe
     run_stage = usd.export_run(d, tmp_path / "run.usda")
@@ -161,7 +161,7 @@ def test_usd_validator_test_would_catch_a_stage_without_units(tmp_path):
     pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom
 
-    from growcli import usd
+    from growcli.output import usd
 
     stage = Usd.Stage.CreateNew(str(tmp_path / "bare.usda"))
     UsdGeom.Mesh.Define(stage, "/m")
@@ -174,7 +174,7 @@ def test_an_open_sheet_is_double_sided_in_glb_and_usd(tmp_path):
     pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom
 
-    from growcli import usd
+    from growcli.output import usd
 
     recipe = write(tmp_path, UNIFORM.format(name="sheet", mesh="{shape: disc, radius: 1.0, edge: 0.3}"), "s.yaml")
     assert run(recipe, tmp_path / "o", "--set", "time.duration=0.25") == 0
@@ -268,7 +268,7 @@ UV_TOL = 5e-4  # measured: 8e-5 on both shapes
 
 
 def test_uvs_survive_remeshing_on_a_sphere(uniform):
-    from growcli.uvs import sphere_uv
+    from growcli.output.uvs import sphere_uv
 
     d = uniform["ball"]
     m = json.loads((d / "manifest.json").read_text())
@@ -526,7 +526,7 @@ def test_one_material_reaches_glb_obj_and_usd(pipe, tmp_path):
     pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom, UsdShade
 
-    from growcli import usd
+    from growcli.output import usd
 
     root = tmp_path / "pipe"
     shutil.copytree(d, root / "v0000")

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from growcli import io
+from growcli.output import state as io
 from growcli.tools.apex import tip_heading, tip_vertex
 from growcli.cli import main
 from growcli.tools.leaves import blade_extents, blade_frame, blade_mesh, follow, seat, weld_links
@@ -180,7 +180,7 @@ def test_welds_exempt_a_blade_base_from_contact_with_its_stem():
 
 
 def test_blade_backs_are_lit_like_their_fronts_in_previews():
-    from growcli import preview
+    from growcli.output import preview
 
     V, F, _ = blade_mesh(1.0, 0.5, 0.05)
     flipped = F[:, ::-1]  # the camera above now sees the blade's underside

@@ -9,8 +9,8 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from growcli import io as gio
-from growcli import preview
+from growcli.output import state as gio
+from growcli.output import preview
 from growcli.cli import main
 from growcli.primitives import disc, icosphere
 

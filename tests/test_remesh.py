@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from growcli.mesh import build_topology, edge_lengths, volume
-from growcli.remesh import mesh_quality, remesh, reorder, stewart_median, unfolded_diagonal
+from growcli.remeshing.remesh import mesh_quality, remesh, reorder, stewart_median, unfolded_diagonal
 
 
 # ----------------------------------------------------------------------------------------------

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from growcli import io
+from growcli.output import state as io
 from growcli.cli import main
 from growcli.recipe import Production, load_recipe
 from growcli.rules import choose, conditions_hold, split_azimuths, tool_rng

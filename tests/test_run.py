@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from growcli import io
+from growcli.output import state as io
 from growcli.cli import main
 from resume import interrupted_after_first_checkpoint
 
@@ -336,7 +336,7 @@ def test_pressure_on_a_free_open_sheet_is_balanced(tmp_path):
     spot at its pole: a curved shell under internal pressure has one equilibrium, so the result does
     not hang on round-off (a flat disc has mirror buckles and self-intersecting lower states, and its
     solve picked one by the last bits of a kernel). Two seeds, so two perturbations, must agree."""
-    from growcli.meshfile import write_mesh
+    from growcli.output.meshfile import write_mesh
     from growcli.mechanics.contact import count_intersections
     from growcli.primitives import disc
 

@@ -142,7 +142,9 @@ def _signal_self(sig):
 
 @pytest.mark.parametrize("moment", ["start-up", "last checkpoint", "final render", "manifest done"])
 def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_path, monkeypatch, moment):
-    from growcli import cli, io, preview
+    from growcli import cli
+    from growcli.output import state as io
+    from growcli.output import preview
     from growcli.cli import main
 
     want = _ref(tmp_path)

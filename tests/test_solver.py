@@ -307,7 +307,7 @@ def test_a_free_disc_bent_past_its_bifurcation_ends_a_cylinder_not_a_dome(tmp_pa
     H̄ = 2.5 it asked for a tube of radius 0.31, and self-contact is off)."""
     import json
 
-    from growcli import meshfile
+    from growcli.output import meshfile
     from growcli.cli import main
 
     recipe = tmp_path / "disc.yaml"
@@ -416,7 +416,7 @@ def test_a_first_try_rim_growth_disc_ends_done_on_defaults(tmp_path):
     issue 21 one step of this recipe ended on the then 500-iteration cap)."""
     import json
 
-    from growcli import meshfile
+    from growcli.output import meshfile
     from growcli.cli import main
 
     recipe = tmp_path / "first_rim.yaml"

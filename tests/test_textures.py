@@ -9,7 +9,7 @@ import pytest
 
 from growcli import growth
 from growcli import recipe as rc
-from growcli import textures as T
+from growcli.paint import textures as T
 from growcli.cli import main
 from growcli.primitives import icosphere, rectangle
 from growcli.surface import Surface
@@ -238,7 +238,7 @@ def test_painted_d1_d2_replace_growth_and_growth_may_be_omitted(tmp_path):
 
 
 def test_texture_fields_survive_remeshing_like_the_mask(tmp_path):
-    from growcli.remesh import remesh
+    from growcli.remeshing.remesh import remesh
 
     left_half_image(tmp_path / "left.png")
     tex = {"file": "left.png", "size": [2.0, 1.0], "offset": [-1.0, -0.5], "wrap": "clamp",
@@ -296,7 +296,7 @@ def test_texture_recipe_is_deterministic_and_round_trips(tmp_path):
 def test_an_image_over_the_pixel_limit_is_refused_from_its_header(tmp_path, capsys):
     from measured import run_cli
 
-    from growcli.textures import MAX_TEXTURE_PIXELS
+    from growcli.paint.textures import MAX_TEXTURE_PIXELS
 
     w, h = 5000, 4000  # 20 M pixels, a 20 kB PNG
     assert w * h > MAX_TEXTURE_PIXELS

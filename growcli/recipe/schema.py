@@ -438,7 +438,7 @@ class Recipe(_Model):
     @model_validator(mode="after")
     def _lods_keep_a_mesh(self):
         # A share that leaves no triangles of the initial mesh is refused here, not after the run.
-        from ..meshfile import lod_problem
+        from ..output.meshfile import lod_problem
         from ..primitives import mesh_size
 
         if isinstance(self.mesh, _Primitive):

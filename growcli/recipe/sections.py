@@ -50,7 +50,7 @@ from .blocks import (
     _tag,
 )
 from ..primitives import mesh_size
-from ..textures import image_problem
+from ..paint.textures import image_problem
 from .yamltree import _describe
 
 # --------------------------------------------------------------------------------------------

@@ -26,7 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import growth, procedural
+from .. import growth
+from ..paint import procedural
 from .. import recipe as rc
 from ..fields import FRAME_DIR, UV, frame_field, mask_field, texture_field
 from ..mesh import vertex_normals
@@ -47,7 +48,7 @@ class LiveSurface:
 
 def _texture_fields(body: rc.Surface, V: np.ndarray, uv: np.ndarray | None, where: str) -> dict[str, np.ndarray]:
     """The ``tex:<name>:<value>`` fields of a surface tool's texture, sampled on the initial mesh."""
-    from .. import textures
+    from ..paint import textures
 
     values = sampled(textures.vertex_values, body.texture, V, uv, where)
     if any(np.any(values[k] <= 0) for k in ("d1", "d2") if k in values):
@@ -59,7 +60,7 @@ def _interpolated_fields(body: rc.Surface, V: np.ndarray, F: np.ndarray, fields:
     """The ``tex:<name>:<value>`` fields of a surface tool's ``interpolate`` (:mod:`growcli.painting`),
     spread on the initial mesh from the nearest vertex of each painted point and the vertices along
     each painted curve (a point wins over a curve at its vertex; curves meeting at a vertex average)."""
-    from .. import painting
+    from ..paint import painting
     from ..mesh import edge_lengths
     from ..mesh import build_topology
 

@@ -44,7 +44,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
-from .geodesic import cotan_laplacian
+from ..geodesic import cotan_laplacian
 
 __all__ = ["harmonic", "painted_fields", "curve_vertices", "SCALARS"]
 

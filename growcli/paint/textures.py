@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import growth
+from .. import growth
 
 __all__ = [
     "VALUES",

@@ -53,7 +53,7 @@ def write_sheet(cells: list[Cell], path: Path, tile: int = 128, use_font: bool =
     import numpy as np
     import OpenImageIO as oiio
 
-    from . import io
+    from . import state as io
 
     rows = 1 + max(c.row for c in cells)
     cols = 1 + max(c.col for c in cells)

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io
+from . import state as io
 from .meshfile import CLAY
 
 
@@ -131,7 +131,7 @@ def export_run(run_dir, out_path=None) -> Path:
     def build(stage) -> None:
         from pxr import Kind, Usd as _Usd
 
-        from .mesh import vertex_normals
+        from ..mesh import vertex_normals
 
         _stage_metadata(stage, manifest)
         stage.SetStartTimeCode(meshes[0][0])

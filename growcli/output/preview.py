@@ -33,9 +33,9 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from .io import Manifest, atomic_write, read_mesh
-from .fields import LEAF
-from .mesh import MeshError, face_normals, vertex_normals
+from .state import Manifest, atomic_write, read_mesh
+from ..fields import LEAF
+from ..mesh import MeshError, face_normals, vertex_normals
 
 __all__ = ["BACKGROUND", "IMAGE_FORMATS", "VIEWS", "parse_views", "render", "render_command", "write_image"]
 
@@ -463,7 +463,7 @@ def parse_views(spec: str) -> list[list[tuple[str, float, float]]]:
     ValueError
         An unknown name (with the closest known one), a repeated one, or a bad turntable count.
     """
-    from .recipe.messages import did_you_mean
+    from ..recipe.messages import did_you_mean
 
     named: list[tuple[str, float, float]] = []
     turn: list[tuple[str, float, float]] = []

@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from .atomic import atomic_write_bytes
-from .mesh import merge_equal_vertices
+from ..mesh import merge_equal_vertices
 
 __all__ = [
     "ATTRIBUTE_FORMATS",
@@ -350,7 +350,7 @@ def _glb_bytes(parts, info: FileInfo, group: str | None = None) -> bytes:
     """Binary glTF 2.0: one node and mesh per part ``(name, V, F, attributes, uv)``, one material,
     one buffer; Y up, metres (see module notes). With ``group``, the part nodes are the children of
     a node of that name (a LOD group: ``NAME_LOD0``, ``NAME_LOD1``, ...)."""
-    from .mesh import vertex_normals
+    from ..mesh import vertex_normals
 
     blob = bytearray()
     views: list[dict] = []
@@ -387,7 +387,7 @@ def _glb_bytes(parts, info: FileInfo, group: str | None = None) -> bytes:
         indices = add(F.astype(np.uint32).ravel(), "SCALAR", _GL_UNSIGNED_INT, _GL_ELEMENT_ARRAY_BUFFER)
         meshes.append({"name": name, "primitives": [{"attributes": attrs, "indices": indices, "material": 0,
                                                       "mode": 4}]})
-    from . import __version__
+    from .. import __version__
 
     nodes = [{"mesh": i, "name": m["name"]} for i, m in enumerate(meshes)]
     if group is not None:
@@ -519,7 +519,7 @@ def read_mesh(path, uv: bool = False):
     growcli.mesh.MeshError
         If the file cannot be parsed or holds no triangles; the message starts with the path.
     """
-    from .primitives import read_trimesh
+    from ..primitives import read_trimesh
 
     path = Path(path)
     mesh = read_trimesh(path)

@@ -178,7 +178,7 @@ def versions() -> dict[str, str]:
     """
     from importlib.metadata import PackageNotFoundError, version
 
-    from . import __version__
+    from .. import __version__
 
     out = {"growcli": __version__, "python": platform.python_version()}
     for key, dist in (

@@ -38,11 +38,11 @@ import functools
 
 import numpy as np
 
-from . import expr
-from . import recipe as rc
-from .fields import UV, distance_field, value_field
-from .growth import tangent_frames
-from .selectors import selector_point
+from .. import expr
+from .. import recipe as rc
+from ..fields import UV, distance_field, value_field
+from ..growth import tangent_frames
+from ..selectors import selector_point
 
 __all__ = ["CHECK_TIMES", "MATERIAL", "material_variables", "setup", "values"]
 
@@ -162,7 +162,7 @@ def setup(body: rc.Surface, recipe: rc.Recipe, V: np.ndarray, F: np.ndarray, fie
                          "icosphere has none, nor a mesh file without them: use x, y, z, r, theta, phi… instead)")
     if "d" in used:
         f, b = selector_point(spec.source, V, F, f"{where}.source")
-        from .geodesic import HeatSolver
+        from ..geodesic import HeatSolver
 
         out[distance_field(body.name)] = HeatSolver(V, F).distance(np.array([f]), b[None])[0]
     if any("t" in ex.names and ex.names & _POSITIONAL for ex in parsed.values()):

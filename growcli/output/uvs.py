@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .fields import ORIGIN, UV
+from ..fields import ORIGIN, UV
 
 __all__ = ["output_uv", "sphere_uv"]
 
@@ -64,7 +64,7 @@ def output_uv(shape: str | None, params: dict, fields: dict) -> np.ndarray | Non
     -------
     (n, 2) float64 or None
     """
-    from .primitives import primitive_uv
+    from ..primitives import primitive_uv
 
     if shape is None:
         uv = fields.get(UV)

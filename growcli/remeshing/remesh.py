@@ -35,10 +35,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .mechanics.membrane import rest_layout
-from .mechanics.shell import form_tensor, form_values
-from .mesh import Topology, build_topology, edge_keys, edge_lengths, vertex_adjacency
-from .remesh_kernels import (
+from ..mechanics.membrane import rest_layout
+from ..mechanics.shell import form_tensor, form_values
+from ..mesh import Topology, build_topology, edge_keys, edge_lengths, vertex_adjacency
+from .kernels import (
     _csr,
     _face_min_angle,
     _flip_prefilter,
@@ -558,7 +558,7 @@ def _within_budget(st, passes: int, deadline: float | None, max_vertices: int | 
     mesh never grows past a few times ``max_vertices`` before this sees it)."""
     import time
 
-    from .mesh import OverBudget
+    from ..mesh import OverBudget
 
     if deadline is not None and time.perf_counter() > deadline:
         raise OverBudget(f"time budget exceeded inside remeshing (limits.max_seconds), before pass {passes}")

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .io import FINISHED
+from .state import FINISHED
 from .sheet import Cell, write_sheet
 
 
@@ -44,7 +44,7 @@ def tile_picture(tile: Tile, size: int):
             a = px[..., 3:4].astype(np.float32) / 255.0
             px = np.rint(px[..., :3] * a).astype(np.uint8)
         return np.ascontiguousarray(px[..., :3])
-    from . import io
+    from . import state as io
     from .preview import blade_faces, linear_to_srgb, render
 
     final = m.get("final")
