@@ -41,7 +41,7 @@ from . import recipe as rc
 from .output import state as io
 from .output import runfolder
 from .output.contact_sheet import Tile, write_contact_sheet
-from .exitcodes import Exit, system_fault
+from .exitcodes import Exit, SetupError, system_fault
 from .options import RunOptions
 
 RECORDS = "batch.jsonl"
@@ -329,7 +329,7 @@ def limit_threads() -> None:
 
 
 def _compatible(manifest: dict, recipe: rc.Recipe) -> bool:
-    from .run import manifest_matches  # the engine is imported in the workers only
+    from .checkpoint import manifest_matches  # the engine is imported in the workers only
 
     return manifest_matches(manifest, recipe)
 
@@ -356,7 +356,7 @@ def _grow_variant(task: dict, t0: float) -> dict:
     folder = Path(task["folder"])
     resume = False
     m = _manifest_status(folder)
-    if m is not None and m.get("status") in ("running", "interrupted") and (folder / runmod.CHECKPOINT).is_file() and _compatible(m, recipe):
+    if m is not None and m.get("status") in ("running", "interrupted") and (folder / runfolder.CHECKPOINT).is_file() and _compatible(m, recipe):
         resume = True
     elif folder.exists():  # a partial or failed attempt, never a finished one (the parent checks): its own files
         try:
@@ -371,7 +371,7 @@ def _grow_variant(task: dict, t0: float) -> dict:
     reason = None
     try:
         code = runmod.run_into(recipe, args, folder, progress)
-    except runmod.SetupError as e:
+    except SetupError as e:
         code, reason = Exit.USAGE, str(e)
     finally:
         progress.close()

@@ -1,4 +1,5 @@
-"""The process exit codes of every growcli command (docs/batch.md, README), and the words for an
+"""The process exit codes of every growcli command (docs/batch.md, README), the two ways a run stops
+short (:class:`SetupError`, exit 2; :class:`RunFailed`, exit 1), and the words for an
 operating-system fault."""
 
 from __future__ import annotations
@@ -15,6 +16,14 @@ class Exit(IntEnum):
     USAGE = 2  # a bad recipe, option or input file
     SOME_FAILED = 3  # growcli batch: some variants failed
     SYSTEM = 4  # the operating system refused: disk full, read-only file system, no permission, ...
+
+
+class RunFailed(Exception):
+    """A run that cannot go on (diverged, over a budget): exit 1 with the reason."""
+
+
+class SetupError(Exception):
+    """A recipe that validated but does not fit its mesh (exit 2)."""
 
 
 # The faults a user can act on, in their words (the rest keep the system's own message).

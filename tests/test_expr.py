@@ -389,7 +389,7 @@ def test_distance_polar_variables_and_per_vertex_windows():
 
 
 def test_u_and_v_are_the_meshs_uvs():
-    from growcli.run import initial_surface
+    from growcli.scene import initial_surface
 
     recipe = make_recipe({"d1": "1 + u", "d2": "1 + v"})
     _ts, surf = ToolSet.from_recipe(recipe, initial_surface(recipe))

@@ -81,7 +81,7 @@ def test_axial_growth_of_a_cylinder_lengthens_every_meridian_and_keeps_the_secti
 @pytest.mark.parametrize("frame", [None, [1, 0, 0]])
 def test_a_frame_axis_turns_the_growth_direction(tmp_path, frame):
     from growcli import recipe as rc
-    from growcli.run import initial_surface
+    from growcli.scene import initial_surface
     from growcli.tools import ToolSet
 
     r = tmp_path / "cyl.yaml"

@@ -14,7 +14,7 @@ from growcli.cli import main
 from growcli.geodesic import cotan_laplacian
 from growcli.mesh import vertex_normals
 from growcli.primitives import cylinder, icosphere, load_mesh, primitive_uv, rectangle
-from growcli.run import apply_constraints, initial_surface
+from growcli.scene import apply_constraints, initial_surface
 from growcli.surface import Surface
 from growcli.tools import ToolSet
 

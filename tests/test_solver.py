@@ -369,7 +369,7 @@ def test_a_step_whose_solve_caps_is_redone_in_growth_sub_steps(tmp_path):
 
     from growcli import recipe as rc
     from growcli.cli import main
-    from growcli.run import apply_constraints, engine_config, initial_surface
+    from growcli.scene import apply_constraints, engine_config, initial_surface
     from growcli.simulate import step
     from growcli.tools import ToolSet
 
