@@ -168,7 +168,7 @@ def bench_energy_share_recipe(quick: bool) -> list[dict]:
 
     import growcli.run as run_mod
     from growcli.cli import main as cli_main
-    from growcli.tools import ToolSet
+    from growcli.tools.toolset import ToolSet
 
     acc = {"stepping": 0.0, "energy": 0.0, "steps": 0}
 

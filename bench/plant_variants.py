@@ -22,6 +22,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from growcli.output import state as io
 
 
+
+from growcli.output import meshfile
 def chamfer(A: np.ndarray, B: np.ndarray) -> float:
     """Symmetric mean nearest-neighbour distance between point sets ``A : (n, 3)`` and ``B : (m, 3)``."""
     return 0.5 * (float(cKDTree(B).query(A)[0].mean()) + float(cKDTree(A).query(B)[0].mean()))
@@ -33,7 +35,7 @@ def main(root: str, r0: float = 0.5) -> None:
         data = json.loads(m.read_text())
         if data["status"] not in io.FINISHED:
             continue
-        V, _, _ = io.read_mesh(m.parent / data["final"])
+        V, _, _ = meshfile.read_mesh(m.parent / data["final"])
         meshes.append((m.parent.name, data["seed"], V))
     n = len(meshes)
     D = np.zeros((n, n))

@@ -33,12 +33,13 @@ import time
 import uuid
 from collections import deque
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from . import recipe as rc
 from .output import state as io
+from .output import atomic
 from .output import runfolder
 from .output.contact_sheet import Tile, write_contact_sheet
 from .exitcodes import Exit, SetupError, system_fault
@@ -203,7 +204,7 @@ def file_records(folder: Path) -> dict[str, dict[str, Any]]:
     """Size and SHA-256 of every file under ``folder`` (relative POSIX paths, sorted)."""
     out = {}
     for p in sorted(folder.rglob("*")):
-        if p.is_file() and not io.is_temp(p):
+        if p.is_file() and not atomic.is_temp(p):
             out[p.relative_to(folder).as_posix()] = {"size": p.stat().st_size, "sha256": sha256_file(p)}
     return out
 
@@ -315,6 +316,29 @@ def variant_state(plan: Plan, v: Variant, recipes: Mapping[int, rc.Recipe], reco
 # One variant, in a worker
 
 
+@dataclass(frozen=True)
+class Task:
+    """One variant for a worker (it travels to the worker by pickle: a local pool or Dask)."""
+
+    index: int
+    folder: str  # absolute: workers may run elsewhere
+    recipe: rc.Recipe
+    hook: Callable[[Task], None] | None = None  # fault injection (tests): run in the worker before each attempt
+    attempt: int = 1
+
+
+@dataclass(frozen=True)
+class Result:
+    """What a worker reports for one task (``files``: the run's files and their hashes when done)."""
+
+    index: int
+    status: str  # "done" or "failed"
+    reason: str | None = None
+    resumed: bool = False
+    seconds: float = 0.0
+    files: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+
 def limit_threads() -> None:
     """One BLAS / OpenMP / numba / OpenImageIO thread in this process."""
     for k, v in THREAD_ENV.items():
@@ -334,8 +358,8 @@ def _compatible(manifest: dict, recipe: rc.Recipe) -> bool:
     return manifest_matches(manifest, recipe)
 
 
-def run_variant(task: dict) -> dict:
-    """Grow one variant into ``task['folder']`` (resuming an interrupted run of the same recipe);
+def run_variant(task: Task) -> Result:
+    """Grow one variant into ``task.folder`` (resuming an interrupted run of the same recipe);
     returns its result record. Runs in a worker process (local pool or Dask)."""
     limit_threads()
     import OpenImageIO as oiio
@@ -345,15 +369,14 @@ def run_variant(task: dict) -> dict:
     try:
         return _grow_variant(task, t0)
     except OSError as e:  # its folder met a full disk, a forbidden or vanished folder: this variant's failure, named
-        return {"index": task["index"], "status": "failed", "reason": system_fault(e), "resumed": False,
-                "seconds": round(time.perf_counter() - t0, 3), "files": {}}
+        return Result(task.index, "failed", system_fault(e), seconds=round(time.perf_counter() - t0, 3))
 
 
-def _grow_variant(task: dict, t0: float) -> dict:
+def _grow_variant(task: Task, t0: float) -> Result:
     from . import run as runmod
 
-    recipe: rc.Recipe = task["recipe"]
-    folder = Path(task["folder"])
+    recipe = task.recipe
+    folder = Path(task.folder)
     resume = False
     m = _manifest_status(folder)
     if m is not None and m.get("status") in ("running", "interrupted") and (folder / runfolder.CHECKPOINT).is_file() and _compatible(m, recipe):
@@ -362,10 +385,9 @@ def _grow_variant(task: dict, t0: float) -> dict:
         try:
             runfolder.clear(folder, recipe.name)
         except runfolder.FolderRefused as e:
-            return {"index": task["index"], "status": "failed", "reason": str(e), "resumed": False,
-                    "seconds": round(time.perf_counter() - t0, 3), "files": {}}
-    if task.get("hook") is not None:  # fault injection: batch_command's worker_hook (tests)
-        task["hook"](task)
+            return Result(task.index, "failed", str(e), seconds=round(time.perf_counter() - t0, 3))
+    if task.hook is not None:  # fault injection: batch_command's worker_hook (tests)
+        task.hook(task)
     args = RunOptions(output=str(folder.parent), quiet=True, resume=resume)
     progress = runmod.Progress(recipe.time.n_steps, True, "text")
     reason = None
@@ -379,9 +401,8 @@ def _grow_variant(task: dict, t0: float) -> dict:
     status = "done" if code == Exit.OK and m.get("status") in io.FINISHED else "failed"
     if status == "failed" and reason is None:
         reason = m.get("reason") or f"growcli run exited with {code}"
-    return {"index": task["index"], "status": status, "reason": reason, "resumed": resume,
-            "seconds": round(time.perf_counter() - t0, 3),
-            "files": file_records(folder) if status == "done" else {}}
+    return Result(task.index, status, reason, resume, round(time.perf_counter() - t0, 3),
+                  file_records(folder) if status == "done" else {})
 
 
 # ------------------------------------------------------------------------------------------------
@@ -424,16 +445,15 @@ def _pool_worker(conn, parent_pid: int) -> None:  # pragma: no cover - runs in a
         except KeyboardInterrupt:
             return
         except BaseException as e:  # noqa: BLE001 - reported as the variant's failure
-            result = {"index": task["index"], "status": "failed", "reason": f"internal error: {type(e).__name__}: {e}",
-                      "resumed": False, "seconds": 0.0, "files": {}}
+            result = Result(task.index, "failed", f"internal error: {type(e).__name__}: {e}")
         conn.send(result)
 
 
-def _dead(index: int, why: str) -> dict:
-    return {"index": index, "status": "failed", "reason": why, "resumed": False, "seconds": 0.0, "files": {}}
+def _dead(index: int, why: str) -> Result:
+    return Result(index, "failed", why)
 
 
-def run_local(tasks: list[dict], workers: int, report: Callable[[dict, int], None]) -> None:
+def run_local(tasks: list[Task], workers: int, report: Callable[[Result, int], None]) -> None:
     """A pool of ``workers`` spawned processes, one task at a time each; a worker that dies is
     replaced and its task retried once."""
     import multiprocessing as mp
@@ -441,7 +461,7 @@ def run_local(tasks: list[dict], workers: int, report: Callable[[dict, int], Non
 
     ctx = mp.get_context("spawn")
     pending = deque((t, 1) for t in tasks)
-    busy: dict[Any, tuple[Any, Any, dict | None, int]] = {}  # conn -> (process, conn, task, attempt)
+    busy: dict[Any, tuple[Any, Any, Task, int]] = {}  # conn -> (process, conn, task, attempt)
 
     def start():
         parent, child = ctx.Pipe()
@@ -460,7 +480,7 @@ def run_local(tasks: list[dict], workers: int, report: Callable[[dict, int], Non
                 p, conn = idle.pop()
                 task, attempt = pending.popleft()
                 try:
-                    conn.send({**task, "attempt": attempt})
+                    conn.send(replace(task, attempt=attempt))
                 except (OSError, ValueError):  # an idle worker that died: replace it, keep the task
                     p.join(1)
                     conn.close()
@@ -494,9 +514,9 @@ def run_local(tasks: list[dict], workers: int, report: Callable[[dict, int], Non
                 why = f"worker process died (exit code {p.exitcode})"
                 if attempt < MAX_ATTEMPTS:
                     pending.appendleft((task, attempt + 1))
-                    print(f"growcli batch: {Path(task['folder']).name}: {why}; retrying", file=sys.stderr)
+                    print(f"growcli batch: {Path(task.folder).name}: {why}; retrying", file=sys.stderr)
                 else:
-                    report(_dead(task["index"], f"{why} on each of {attempt} attempts"), attempt)
+                    report(_dead(task.index, f"{why} on each of {attempt} attempts"), attempt)
                 if pending:
                     idle.append(start())
     finally:
@@ -516,7 +536,7 @@ def run_local(tasks: list[dict], workers: int, report: Callable[[dict, int], Non
             conn.close()
 
 
-def run_dask(tasks: list[dict], workers: int, scheduler: str, report: Callable[[dict, int], None]) -> None:
+def run_dask(tasks: list[Task], workers: int, scheduler: str, report: Callable[[Result, int], None]) -> None:
     """On Dask: ``dask-local`` starts a LocalCluster of ``workers`` processes on 127.0.0.1 (closed
     afterwards); ``dask://HOST:PORT`` uses a running scheduler. Unique keys, ``pure=False``; a task
     whose worker dies is retried once (``distributed.scheduler.allowed-failures`` = 1 for the local
@@ -545,16 +565,16 @@ def run_dask(tasks: list[dict], workers: int, scheduler: str, report: Callable[[
             try:
                 futures = {}
                 for t in tasks:
-                    key = f"growcli-{Path(t['folder']).name}-{run_id}"
-                    futures[client.submit(run_variant, {**t, "attempt": 1}, key=key, pure=False, retries=0)] = t
+                    key = f"growcli-{Path(t.folder).name}-{run_id}"
+                    futures[client.submit(run_variant, replace(t, attempt=1), key=key, pure=False, retries=0)] = t
                 for fut in as_completed(list(futures)):
                     t = futures[fut]
                     try:
                         report(fut.result(), 1)
                     except KilledWorker:
-                        report(_dead(t["index"], f"worker process died on each of {MAX_ATTEMPTS} attempts"), MAX_ATTEMPTS)
+                        report(_dead(t.index, f"worker process died on each of {MAX_ATTEMPTS} attempts"), MAX_ATTEMPTS)
                     except Exception as e:  # noqa: BLE001 - the variant's failure
-                        report(_dead(t["index"], f"internal error: {type(e).__name__}: {e}"), 1)
+                        report(_dead(t.index, f"internal error: {type(e).__name__}: {e}"), 1)
             finally:
                 client.close()
         finally:
@@ -590,7 +610,7 @@ def summarise(plan: Plan, records: dict[int, dict], started: float, ran: int, wo
 
 
 def contact_sheet(plan: Plan, path: Path, tile: int = 128, use_font: bool = True) -> Path:
-    """Every variant's preview in a grid (:func:`growcli.contact_sheet.write_contact_sheet`), labelled
+    """Every variant's preview in a grid (:func:`growcli.output.contact_sheet.write_contact_sheet`), labelled
     ``v0017`` and its seed; missing or failed variants are dark tiles."""
     tiles = [Tile(v.index, v.folder, v.seed, plan.root / v.folder, _manifest_status(plan.root / v.folder))
              for v in plan.variants]
@@ -618,7 +638,7 @@ def _print_plan(plan: Plan, recipes: Mapping[int, rc.Recipe], records: dict[int,
         print(f"  {v.folder}  seed {v.seed:<19d}  {state:<7s}  {plan.root / v.folder}/  {texts[v.point]}")
 
 
-def batch_command(args, worker_hook: Callable[[dict], None] | None = None) -> int:
+def batch_command(args, worker_hook: Callable[[Task], None] | None = None) -> int:
     """``growcli batch``: ``args`` as parsed by growcli.cli.
 
     ``worker_hook(task)``, a module-level function (it travels to the workers by reference), is
@@ -636,7 +656,7 @@ def batch_command(args, worker_hook: Callable[[dict], None] | None = None) -> in
         return Exit.USAGE
 
 
-def _batch(args, worker_hook: Callable[[dict], None] | None = None) -> int:
+def _batch(args, worker_hook: Callable[[Task], None] | None = None) -> int:
     if args.variants < 1:
         raise BatchUsageError(f"--variants {args.variants}: expected at least 1")
     if args.workers < 1:
@@ -682,12 +702,12 @@ def _batch(args, worker_hook: Callable[[dict], None] | None = None) -> int:
         line = json.dumps({"event": "batch", "message": msg, **data}, sort_keys=True) if log_json else msg
         print(line, file=sys.stderr, flush=True)
 
-    def record(v: Variant, result: dict, attempts: int, adopted: bool = False) -> None:
+    def record(v: Variant, result: Result, attempts: int, adopted: bool = False) -> None:
         r = recipes[v.index]
         rec = {"index": v.index, "folder": v.folder, "seed": v.seed, "point": v.point,
-               "sweep": dict(plan.family.points[v.point].values), "status": result["status"],
-               "reason": result.get("reason"), "attempts": attempts, "resumed": result.get("resumed", False),
-               "adopted": adopted, "seconds": result.get("seconds", 0.0), "files": result.get("files", {}),
+               "sweep": dict(plan.family.points[v.point].values), "status": result.status,
+               "reason": result.reason, "attempts": attempts, "resumed": result.resumed,
+               "adopted": adopted, "seconds": result.seconds, "files": result.files,
                "recipe_sha256": plan.sha256, "command": variant_command(plan, v, args.overrides),
                "overrides": list(r.overrides), "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
         append_record(records_path, rec)
@@ -698,7 +718,7 @@ def _batch(args, worker_hook: Callable[[dict], None] | None = None) -> int:
         else:
             say(f"{v.folder} failed: {rec['reason']}", folder=v.folder, status="failed", reason=rec["reason"])
 
-    tasks = []
+    tasks: list[Task] = []
     for k in plan.selected:
         v = plan.variants[k]
         state, detail = states[k]
@@ -707,27 +727,27 @@ def _batch(args, worker_hook: Callable[[dict], None] | None = None) -> int:
             say(f"{v.folder} already done (verified), skipped", folder=v.folder, status="done", skipped=True)
             continue
         if state == "adopt":
-            record(v, {"status": "done", "files": file_records(folder)}, 0, adopted=True)
+            record(v, Result(v.index, "done", files=file_records(folder)), 0, adopted=True)
             continue
-        if state == "corrupt":  # its run's own files go to vNNNN.previous/ (growcli/runfolder.py)
+        if state == "corrupt":  # its run's own files go to vNNNN.previous/ (growcli/output/runfolder.py)
             try:
                 with runfolder.FolderLock(folder, "growcli batch (setting a changed variant aside)"):
                     runfolder.set_aside(folder, recipes[k].name)
             except runfolder.FolderRefused as e:
-                record(v, {"status": "failed", "reason": str(e)}, 0)
+                record(v, Result(v.index, "failed", str(e)), 0)
                 continue
             say(f"{v.folder}: {detail}; the old run is kept as {v.folder}.previous, redoing")
         r = recipes[k]
         if r.source is not None:  # workers may run elsewhere (a Dask cluster): absolute paths
             r._source = Path(r.source).resolve()
-        tasks.append({"index": k, "folder": str(folder.resolve()), "recipe": r, "hook": worker_hook})
+        tasks.append(Task(k, str(folder.resolve()), r, worker_hook))
     plan.root.mkdir(parents=True, exist_ok=True)
     by_index = {v.index: v for v in plan.variants}
     if tasks:
         say(f"growcli batch: {len(tasks)} variant{'s' * (len(tasks) != 1)} to run on {scheduler}"
             f" ({args.workers} worker{'s' * (args.workers != 1)})")
-        def report(result: dict, attempts: int) -> None:
-            record(by_index[result["index"]], result, attempts)
+        def report(result: Result, attempts: int) -> None:
+            record(by_index[result.index], result, attempts)
 
         if scheduler == "local":
             run_local(tasks, args.workers, report)
@@ -738,7 +758,7 @@ def _batch(args, worker_hook: Callable[[dict], None] | None = None) -> int:
     with _batch_lock(plan.root):
         records = read_records(records_path)
         summary = summarise(plan, records, started, len(tasks), args.workers, scheduler)
-        io.atomic_write_json(plan.root / SUMMARY, summary)
+        atomic.atomic_write_json(plan.root / SUMMARY, summary)
         if not args.no_contact_sheet:
             contact_sheet(plan, plan.root / CONTACT_SHEET)
         if args.usd:
@@ -755,7 +775,7 @@ def _batch(args, worker_hook: Callable[[dict], None] | None = None) -> int:
     for f in failed:
         print(f"growcli batch: {f['folder']} failed: {f['reason']}", file=sys.stderr)
     code = Exit.SOME_FAILED if failed else Exit.OK
-    _print_written(plan, [by_index[t["index"]] for t in tasks], records, code, log_json, args)
+    _print_written(plan, [by_index[t.index] for t in tasks], records, code, log_json, args)
     return code
 
 

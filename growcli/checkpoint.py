@@ -20,6 +20,7 @@ from . import recipe as rc
 from .exitcodes import SetupError
 from .output import runfolder
 from .output import state as io
+from .output import atomic
 from .surface import Surface
 
 CHECKPOINT = runfolder.CHECKPOINT
@@ -115,7 +116,7 @@ def resumable(recipe: rc.Recipe, out_dir: Path, manifest_path: Path) -> bool:
 def resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path) -> tuple[RunState, io.Manifest]:
     """The state of the run folder's checkpoint, and its manifest marked running again; raises
     :class:`SetupError` for a folder this recipe cannot continue."""
-    from .tools import ToolSet
+    from .tools.toolset import ToolSet
 
     try:
         manifest = io.Manifest.load(manifest_path)
@@ -127,7 +128,7 @@ def resume(recipe: rc.Recipe, out_dir: Path, manifest_path: Path) -> tuple[RunSt
         raise SetupError(f"--resume: {e}") from e
     if not manifest_matches(data, recipe):
         raise SetupError("--resume: the recipe or its overrides changed since the run started")
-    io.remove_temps(out_dir)  # the killed write's, so the folder ends as an uninterrupted run's
+    atomic.remove_temps(out_dir)  # the killed write's, so the folder ends as an uninterrupted run's
     surf = _surface_from_checkpoint(arrays)
     tools = ToolSet.restore(recipe, meta["tools"])
     rng = np.random.default_rng()

@@ -66,7 +66,7 @@ __all__ = [
 MAX_LENGTH = 1000  # characters: a formula, not a program
 MAX_DEPTH = 48  # tree levels (nesting, and the length of a chain like a + b + c + ...)
 
-#: The variables a recipe may use (growcli.procedural gives each its meaning and value).
+#: The variables a recipe may use (growcli.paint.procedural gives each its meaning and value).
 VARIABLES = ("x", "y", "z", "r", "rho", "theta", "phi", "h", "u", "v", "d", "t")
 CONSTANTS = {"pi": math.pi, "e": math.e}
 _KEYWORDS = ("and", "or", "not")

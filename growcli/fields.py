@@ -9,7 +9,7 @@ vertex attributes (docs/manifest.md). One vocabulary, spelled here only:
 - ``birth`` : (n,) the time each vertex was created (0 for the initial mesh, the step's end time
   for a split's new vertex, the mean of the two for a collapse); the output ``age`` is ``t - birth``.
 - ``origin`` : (n, 3) the initial-surface point a primitive's vertex came from, where its output
-  UVs are computed (:mod:`growcli.uvs`).
+  UVs are computed (:mod:`growcli.output.uvs`).
 - ``attach_pin``, ``attach_plane``, ``attach_line`` : (n,) bool, the vertices a constraint holds
   (:func:`attach_field`; bool fields survive remeshing by AND), and ``attach_dir`` : (n, 3) the
   plane normal or line direction of each plane- or line-held vertex.
@@ -56,8 +56,8 @@ def mask_field(tool: str) -> str:
 
 
 def texture_field(tool: str, value: str) -> str:
-    """The field holding a tool's painted ``value`` (one of :data:`growcli.textures.VALUES`): sampled
-    from its texture, or spread from its ``interpolate`` points (:mod:`growcli.painting`)."""
+    """The field holding a tool's painted ``value`` (one of :data:`growcli.paint.textures.VALUES`): sampled
+    from its texture, or spread from its ``interpolate`` points (:mod:`growcli.paint.painting`)."""
     return f"tex:{tool}:{value}"
 
 

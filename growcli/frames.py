@@ -18,7 +18,7 @@ from .checkpoint import Totals
 from .exitcodes import RunFailed
 from .fields import BIRTH
 from .mesh import edge_lengths
-from .output import state as io
+from .output import meshfile
 from .output.pivot import pivot_offset
 from .surface import Surface
 
@@ -49,11 +49,11 @@ def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np
     return out
 
 
-def file_info(recipe: rc.Recipe, time_: float) -> io.FileInfo:
+def file_info(recipe: rc.Recipe, time_: float) -> meshfile.FileInfo:
     """Units and provenance written into every mesh file of a run."""
     from . import __version__
 
-    return io.FileInfo(meters_per_unit=recipe.output.meters_per_unit,
+    return meshfile.FileInfo(meters_per_unit=recipe.output.meters_per_unit,
                        provenance={"name": recipe.name, "recipe_sha256": recipe.sha256, "seed": int(recipe.seed),
                                    "growcli": __version__, "time": round(float(time_), 12)})
 
@@ -76,10 +76,10 @@ def write_frame(recipe, out_dir: Path, surf: Surface, tools, index: int, time_: 
         return []
     attrs = vertex_attributes(surf, tools, recipe.output.attributes, time_)
     uv, info = surface_uv(recipe, surf), file_info(recipe, time_)
-    paths = [io.frame_path(out_dir, recipe.name, index, fmt) for fmt in recipe.output.formats]
+    paths = [meshfile.frame_path(out_dir, recipe.name, index, fmt) for fmt in recipe.output.formats]
     V = surf.V + pivot_offset(surf.V, recipe.output.pivot)
     for path in paths:
-        io.write_mesh(path, V, surf.F, attrs, uv=uv, info=info)
+        meshfile.write_mesh(path, V, surf.F, attrs, uv=uv, info=info)
     path = paths[0]
     extra = {"files": paths} if len(paths) > 1 else {}
     pv = recipe.output.preview
@@ -106,7 +106,7 @@ def write_final(recipe, out_dir, surf, tools, time_: float, safe_point=lambda: N
     """The final meshes, LODs and preview; ``safe_point()`` after each (where a signal stops them)."""
     out = recipe.output
     for j, ratio in enumerate(out.lod):  # before any final file: a failed run leaves no final mesh
-        problem = io.lod_problem(ratio, len(surf.F))
+        problem = meshfile.lod_problem(ratio, len(surf.F))
         if problem:
             raise RunFailed(f"output.lod.{j}: on the final mesh: {problem}")
     attrs = vertex_attributes(surf, tools, out.attributes, time_)
@@ -115,12 +115,12 @@ def write_final(recipe, out_dir, surf, tools, time_: float, safe_point=lambda: N
     paths = []
     for fmt in out.formats:
         p = out_dir / f"{recipe.name}.{fmt}"
-        io.write_mesh(p, V, surf.F, attrs, uv=uv, info=info)
+        meshfile.write_mesh(p, V, surf.F, attrs, uv=uv, info=info)
         paths.append(p)
         safe_point()
     extra = {"outputs": paths, "vertices": len(surf.V), "faces": len(surf.F)}
     if out.lod:
-        extra["lods"] = io.write_lods(out_dir, recipe.name, V, surf.F, out.lod, out.formats, attrs, uv=uv,
+        extra["lods"] = meshfile.write_lods(out_dir, recipe.name, V, surf.F, out.lod, out.formats, attrs, uv=uv,
                                       info=info, naming=out.lod_names)
         safe_point()
     if out.preview.enabled:

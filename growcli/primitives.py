@@ -680,7 +680,7 @@ def read_trimesh(path):
     """``trimesh.Trimesh`` of a mesh file, unprocessed (no merging, no reordering).
 
     The one place files become meshes: :func:`load_mesh` (simulation input) and
-    :func:`growcli.io.read_mesh` (outputs, with attributes) both start here.
+    :func:`growcli.output.meshfile.read_mesh` (outputs, with attributes) both start here.
 
     Raises
     ------
@@ -731,7 +731,7 @@ def load_mesh(path, uv: bool = False):
     (on a seam of the UV map) as copies at the same position; they are welded back, or the surface
     would tear along the seam. Vertices at bit-equal positions are merged then, and those whose
     copies have different UVs get ``NaN`` UVs (the ``uv`` projection refuses such a map,
-    :func:`growcli.textures.uv_problem`).
+    :func:`growcli.paint.textures.uv_problem`).
 
     Parameters
     ----------

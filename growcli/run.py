@@ -42,6 +42,7 @@ from .mesh import OverBudget
 from .options import RunOptions
 from .output import runfolder
 from .output import state as io
+from .output import atomic
 from .scene import engine_config, new_scene, ring_budget_problem
 from .signals import Interrupted, Signals, StopRequests, exit_code, interrupt_behind
 from .simulate import EngineConfig, step
@@ -154,7 +155,7 @@ def _print_written(args: RunOptions, out_dir: Path, written: list[Path], code: i
 def run_into(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Progress, *,
              written: list[Path] | None = None, signals: Signals | None = None) -> int:
     """The run itself, into ``out_dir`` (``growcli batch`` gives each variant its own folder),
-    which it holds locked for its life (growcli/runfolder.py).
+    which it holds locked for its life (growcli/output/runfolder.py).
 
     Returns 0 done or 1 failed; raises :class:`SetupError` for a recipe that does not fit its mesh,
     a folder in use or holding files no earlier run wrote, or a resume that cannot be done, and
@@ -204,7 +205,7 @@ def _run_owned(recipe: rc.Recipe, args: RunOptions, out_dir: Path, progress: Pro
 
         rules = RuleEngine(recipe)
     run = _Run(recipe, args, out_dir, progress, written, signals, manifest, rules)
-    with io.before_writes(manifest.claim):
+    with atomic.before_writes(manifest.claim):
         return _run_steps(run, cfg, st)
 
 

@@ -24,7 +24,7 @@ from .surface import Surface
 
 def new_scene(recipe: rc.Recipe, cfg: EngineConfig):
     """The surface and live tools (:class:`growcli.tools.ToolSet`) a fresh run starts from."""
-    from .tools import ToolSet
+    from .tools.toolset import ToolSet
 
     surf = initial_surface(recipe)
     try:
@@ -60,7 +60,7 @@ def initial_surface(recipe: rc.Recipe) -> Surface:
     surf = Surface.from_mesh(V, F)
     fields = dict(surf.fields)
     if not isinstance(m, rc.FileMesh):
-        fields[ORIGIN] = surf.V.copy()  # where the output UVs come from (growcli/uvs.py)
+        fields[ORIGIN] = surf.V.copy()  # where the output UVs come from (growcli/output/uvs.py)
     if uv is not None:  # `projection: uv` reads them on the initial mesh; a file's are also written
         fields[UV] = uv
     return surf.with_(fields=fields)

@@ -137,7 +137,7 @@ _REGIONS = {
 def region_mask(region, V: np.ndarray, F: np.ndarray, where: str = "region",
                 uv: np.ndarray | None = None) -> np.ndarray:
     """``(n,) bool`` vertices of a region (docs/recipes.md, "Selectors and regions"), or for a ``mask``
-    region ``(n,) float64`` in [0, 1] (:func:`growcli.textures.mask_values`; ``uv`` the mesh's UVs,
+    region ``(n,) float64`` in [0, 1] (:func:`growcli.paint.textures.mask_values`; ``uv`` the mesh's UVs,
     for its ``uv`` projection). Constraints select where it is ``>= 0.5``.
 
     ``boundary`` and ``near`` use the geodesic (heat) distance; ``sector`` angles are measured around
@@ -149,7 +149,7 @@ def region_mask(region, V: np.ndarray, F: np.ndarray, where: str = "region",
 
 
 def sampled(fn, spec: rc.ImageProjection, V: np.ndarray, uv: np.ndarray | None, where: str):
-    """``fn(spec, V, uv)`` (a :mod:`growcli.textures` sampler), its errors prefixed with ``where``."""
+    """``fn(spec, V, uv)`` (a :mod:`growcli.paint.textures` sampler), its errors prefixed with ``where``."""
     from .paint import textures
 
     problem = textures.uv_problem(uv) if spec.projection == "uv" else None

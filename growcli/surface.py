@@ -12,7 +12,7 @@ from .mechanics.constraints import Attachments
 from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, attach_field
 from .mesh import Topology, build_topology, edge_lengths
 
-# Per-vertex attachment fields; bool fields survive remeshing by AND (see growcli.remesh), so a
+# Per-vertex attachment fields; bool fields survive remeshing by AND (see growcli.remeshing.remesh), so a
 # vertex created between two attached vertices is attached, and one next to a free vertex is free.
 ATTACH_FIELDS = tuple(attach_field(k) for k in ATTACH_KINDS)
 

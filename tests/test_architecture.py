@@ -1,14 +1,24 @@
-"""The package's shape: no import cycle between its modules, none of them overgrown, and the tool
-kinds of the recipe schema and of the engine in step (docs/architecture.md)."""
+"""The package's shape (docs/architecture.md): the layers and what each unit may import, read from
+the doc and held against the import graph followed transitively; no import cycle, no module
+overgrown, no underscore name imported across modules, and the tool kinds of the recipe schema and
+of the engine in step."""
 
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "growcli"
+DOC = ROOT / "docs" / "architecture.md"
 MAX_LINES = 800
+ENGINE = ("mesh", "geodesic", "growth", "surface", "mechanics/", "remeshing/", "simulate")
+
+# Imports the layers do not allow yet, each with who removes it. Both edges are `simulate` reaching
+# `tools.leaves` (and so the recipe and pydantic) for `weld_links`: branch `kinds` makes leaves a tool
+# kind and removes this import; drop these lines when it is merged.
+KNOWN_EDGES = {("growcli.simulate", "growcli.tools"), ("growcli.simulate", "growcli.tools.leaves")}
 
 
 def _modules() -> dict[str, Path]:
@@ -89,12 +99,106 @@ def test_no_import_cycle():
     assert cycle is None, " -> ".join(cycle)
 
 
-def test_the_engine_does_not_import_the_recipe():
+def layers() -> tuple[list[list[str]], dict[str, set[str] | None]]:
+    """docs/architecture.md's layers (top line first) and its table: unit -> the units it may import
+    (None: everything below)."""
+    text = DOC.read_text()
+    section = text[text.index("## Layers"):]
+    block = section[section.index("```") + 3:]
+    rows = [line.split() for line in block[block.index("\n") + 1:block.index("```")].splitlines() if line.strip()]
+    table: dict[str, set[str] | None] = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and re.fullmatch(r"`[^`]+`", cells[0]):
+            table[cells[0].strip("`")] = None if cells[2] == "everything below" else set(re.findall(r"`([^`]+)`", cells[2]))
+    return rows, table
+
+
+def unit_of(module: str, units) -> str | None:
+    """The most specific unit naming ``module`` (``growcli.output.preview`` is in ``output/preview``,
+    ``growcli.output.meshfile`` in ``output/``)."""
+    rel = module.split(".", 1)[1].split(".") if "." in module else []
+    for k in range(len(rel), 0, -1):
+        name = "/".join(rel[:k])
+        if k == len(rel) and name in units:
+            return name
+        if name + "/" in units:
+            return name + "/"
+    return None
+
+
+def reach(graph: dict[str, set[str]], module: str) -> set[str]:
+    """Every module that importing ``module`` may load, the known exceptions aside."""
+    seen: set[str] = set()
+    todo = [module]
+    while todo:
+        m = todo.pop()
+        for d in graph[m]:
+            if (m, d) not in KNOWN_EDGES and d not in seen:
+                seen.add(d)
+                todo.append(d)
+    return seen
+
+
+def test_the_doc_reads_as_layers_and_a_table():
+    rows, table = layers()
+    flat = [u for row in rows for u in row]
+    assert len(flat) == len(set(flat)), "a unit on two lines of the layers"
+    assert set(flat) == set(table), set(flat) ^ set(table)
+    modules = [m for m in _modules() if m != "growcli"]
+    units = {m: unit_of(m, table) for m in modules}
+    assert all(units.values()), [m for m, u in units.items() if u is None]  # every module has its unit
+    assert set(units.values()) == set(table), set(table) - set(units.values())  # and every unit a module
+    assert unit_of("growcli.output.preview", table) == "output/preview"
+    assert unit_of("growcli.output.meshfile", table) == "output/"
+    assert unit_of("growcli.output", table) == "output/"
+
+
+def test_each_row_imports_only_lower_lines():
+    rows, table = layers()
+    line = {u: i for i, row in enumerate(rows) for u in row}
+    for u, allowed in table.items():
+        above = {a for a in (allowed or ()) if line[a] < line[u]}
+        assert not above, f"{u} may import {above}, on higher lines of the layers"
+        assert allowed is None or allowed <= set(table), allowed - set(table)
+
+
+def test_every_module_reaches_only_what_its_row_allows():
+    """Transitively: importing a module loads everything it reaches, whatever imports it on the way."""
+    rows, table = layers()
+    line = {u: i for i, row in enumerate(rows) for u in row}
     graph = import_graph()
-    engine = [m for m in graph if m.startswith("growcli.mechanics") or m in (
-        "growcli.mesh", "growcli.geodesic", "growcli.growth", "growcli.surface", "growcli.simulate") or m.startswith("growcli.remeshing")]
-    for m in engine:
-        assert not any(d.startswith("growcli.recipe") for d in graph[m]), m
+    wrong = {}
+    for m in graph:
+        if m == "growcli":
+            continue
+        u = unit_of(m, table)
+        allowed = table[u]
+        if allowed is None:
+            allowed = {a for a in table if line[a] > line[u]}
+        bad = {d for d in reach(graph, m) if d != "growcli" and unit_of(d, table) not in allowed | {u}}
+        if bad:
+            wrong[m] = sorted(bad)
+    assert not wrong, wrong
+
+
+def test_the_engine_does_not_reach_the_recipe():
+    _, table = layers()
+    for u in ENGINE:
+        assert table[u] is not None and not any(a.startswith("recipe") for a in table[u]), u
+    graph = import_graph()
+    for m in graph:
+        if unit_of(m, table) in ENGINE:
+            assert not any(d.startswith("growcli.recipe") for d in reach(graph, m)), m
+
+
+def test_the_layering_checks_can_fail():
+    graph = {"growcli.simulate": {"growcli.tools.leaves"}, "growcli.tools.leaves": {"growcli.recipe"},
+             "growcli.recipe": set()}
+    assert reach(graph, "growcli.simulate") == set()  # the one known edge
+    graph["growcli.simulate"] = {"growcli.rules"}
+    graph["growcli.rules"] = {"growcli.recipe"}
+    assert reach(graph, "growcli.simulate") == {"growcli.rules", "growcli.recipe"}
 
 
 def test_no_module_is_overgrown():
@@ -104,7 +208,7 @@ def test_no_module_is_overgrown():
 
 def test_tool_kinds_match_between_schema_and_engine():
     from growcli import recipe as rc
-    from growcli.tools import KINDS
+    from growcli.tools.registry import KINDS
 
     assert [k.name for k in KINDS] == list(rc.TOOL_KINDS)
     assert len({k.state_key for k in KINDS}) == len(KINDS)

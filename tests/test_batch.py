@@ -14,6 +14,7 @@ import pytest
 
 from growcli import batch as bt
 from growcli.output import state as io
+from growcli.output import meshfile
 from growcli.cli import build_parser, main
 from growcli.recipe import RecipeError, load_family
 
@@ -84,7 +85,7 @@ def fault_hook(task):
     if kill:
         index, upto, marks = kill.split(":", 2)
         n = len(list(Path(marks).glob(f"killed-{index}-*")))
-        if task["index"] == int(index) and n < int(upto):
+        if task.index == int(index) and n < int(upto):
             def killed(*a, **k):
                 real(*a, **k)
                 (Path(marks) / f"killed-{index}-{n}").touch()
@@ -93,11 +94,11 @@ def fault_hook(task):
             io.save_checkpoint = killed
             return
     full = os.environ.get("GROWCLI_TEST_ENOSPC")
-    if full is not None and task["index"] == int(full):  # this variant's writes find the disk full
+    if full is not None and task.index == int(full):  # this variant's writes find the disk full
         real_replace = os.replace
 
         def replace(src, dst, *a, **k):
-            if str(dst).startswith(task["folder"]):
+            if str(dst).startswith(task.folder):
                 raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(dst))
             return real_replace(src, dst, *a, **k)
 
@@ -538,7 +539,7 @@ def test_usd_export_of_a_batch_is_a_variant_set_of_time_sampled_meshes(reference
         assert mesh and mesh.GetPrim().GetCustomDataByKey("growcli:seed") == records[k]["seed"]
         assert mesh.GetPointsAttr().GetTimeSamples() == [1.0, 2.0]
         for frame in (1, 2):  # per-frame topology and points, as in the frame files
-            V, F, _ = io.read_mesh(out / f"v000{k}" / "frames" / f"tiny.000{frame}.ply")
+            V, F, _ = meshfile.read_mesh(out / f"v000{k}" / "frames" / f"tiny.000{frame}.ply")
             assert np.array_equal(np.asarray(mesh.GetPointsAttr().Get(frame)), V.astype(np.float32))
             assert np.array_equal(np.asarray(mesh.GetFaceVertexIndicesAttr().Get(frame)), F.ravel())
             assert np.asarray(mesh.GetFaceVertexCountsAttr().Get(frame)).tolist() == [3] * len(F)

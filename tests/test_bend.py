@@ -32,13 +32,13 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from growcli import growth, primitives
-from growcli.output import state as io
+from growcli.output import meshfile
 from growcli import recipe as rc
 from growcli.cli import main
 from growcli.mechanics import bending
 from growcli.mesh import build_topology, edge_lengths, vertex_normals
 from growcli.surface import Surface
-from growcli.tools import ToolSet
+from growcli.tools.toolset import ToolSet
 from resume import interrupted_after_first_checkpoint
 
 PLATE = """\
@@ -107,7 +107,7 @@ def plate(tmp_path: Path, form: str, bend: float, thickness: float) -> tuple[np.
     out = tmp_path / form
     assert main(["run", str(p), "-o", str(out), "--quiet"]) == 0
     d = out / "plate"
-    V, F, _ = io.read_mesh(d / "plate.ply")
+    V, F, _ = meshfile.read_mesh(d / "plate.ply")
     return V, np.asarray(F, dtype=np.int64), json.loads((d / "manifest.json").read_text()), d
 
 

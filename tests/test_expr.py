@@ -1,4 +1,4 @@
-"""Procedural fields: the expression language (growcli.expr) and the surface tool's `field` (growcli.procedural)."""
+"""Procedural fields: the expression language (growcli.expr) and the surface tool's `field` (growcli.paint.procedural)."""
 
 import builtins
 import math
@@ -10,12 +10,13 @@ import pytest
 from growcli import expr as X
 from growcli import growth
 from growcli.output import state as io
+from growcli.output import meshfile
 from growcli.paint import procedural
 from growcli import recipe as rc
 from growcli.cli import main
 from growcli.primitives import disc, rectangle
 from growcli.surface import Surface
-from growcli.tools import ToolSet
+from growcli.tools.toolset import ToolSet
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -419,7 +420,7 @@ def test_procedural_stripes_recipe_is_deterministic_and_ruffles(tmp_path):
         assert main(["run", str(recipe), "-o", str(out), "--seed", str(seed), *common]) == 0
         meshes.append((out / "procedural_stripes" / "procedural_stripes.ply").read_bytes())
     assert meshes[0] == meshes[1] and meshes[0] != meshes[2]
-    V, _, _ = io.read_mesh(tmp_path / "a" / "procedural_stripes" / "procedural_stripes.ply")
+    V, _, _ = meshfile.read_mesh(tmp_path / "a" / "procedural_stripes" / "procedural_stripes.ply")
     assert np.ptp(V[:, 2]) > 0.3  # measured 0.54: the striped rim leaves the plane
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from growcli.output import state as io
+from growcli.output import meshfile
 from growcli.cli import main
 from growcli.mesh import build_topology, vertex_normals
 
@@ -30,7 +30,7 @@ def grow(tmp: Path, recipe: str, *sets: str, tag: str = "run") -> tuple[np.ndarr
     for s in sets:
         args += ["--set", s]
     assert main(args) == 0
-    V, F, _ = io.read_mesh(out / recipe / f"{recipe}.ply")
+    V, F, _ = meshfile.read_mesh(out / recipe / f"{recipe}.ply")
     return V, np.asarray(F, dtype=np.int64)
 
 

@@ -82,7 +82,7 @@ def test_axial_growth_of_a_cylinder_lengthens_every_meridian_and_keeps_the_secti
 def test_a_frame_axis_turns_the_growth_direction(tmp_path, frame):
     from growcli import recipe as rc
     from growcli.scene import initial_surface
-    from growcli.tools import ToolSet
+    from growcli.tools.toolset import ToolSet
 
     r = tmp_path / "cyl.yaml"
     r.write_text(CYLINDER.replace("GROWTH", "{d1: 1.3, d2: 1.0" + ("" if frame is None else f", frame: {frame}") + "}"))

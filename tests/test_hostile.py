@@ -381,11 +381,11 @@ def test_a_chmod_read_only_folder_is_reported_as_such(tmp_path):
 def test_other_commands_report_system_faults_too(tmp_path, monkeypatch, capsys):
     _fail_under(monkeypatch, tmp_path / "pics", "mkdir", errno.EROFS)
     mesh = tmp_path / "m.ply"
-    from growcli.output import state as io
+    from growcli.output import meshfile
     from growcli.primitives import make_primitive
 
     V, F = make_primitive("icosphere", radius=1.0, edge=0.5)
-    io.write_mesh(mesh, V, F)
+    meshfile.write_mesh(mesh, V, F)
     code = main(["render", str(mesh), "-o", str(tmp_path / "pics" / "x.png")])
     err = capsys.readouterr().err
     assert code in (Exit.SYSTEM, Exit.USAGE) and "internal error" not in err, err

@@ -189,11 +189,11 @@ def test_remeshing_stops_at_its_budgets_between_passes():
 def test_a_lod_that_keeps_no_triangle_of_the_final_mesh_fails_before_any_final_file(tmp_path, capsys):
     """A file mesh's size is known only at setup, the final mesh's only at the end: refused there,
     before the final meshes are written (no final mesh beside a failed manifest)."""
-    from growcli.output import state as io
+    from growcli.output import meshfile
     from growcli.primitives import make_primitive
 
     V, F = make_primitive("icosphere", radius=1.0, edge=0.9)  # 20 triangles
-    io.write_mesh(tmp_path / "ball.ply", V, F)
+    meshfile.write_mesh(tmp_path / "ball.ply", V, F)
     text = ("name: lod\nmesh: {file: ball.ply, edge: 0.9}\ntime: {duration: 0.1, step: 0.1}\n"
             "remesh: {enabled: false}\noutput: {lod: [0.5, 0.1]}\n")
     out = tmp_path / "o"

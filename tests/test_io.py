@@ -1,4 +1,4 @@
-"""Tests for growcli.io: mesh files, frame names, LODs, checkpoints, the manifest, atomic writes."""
+"""Tests for growcli.output (state, meshfile, atomic): mesh files, frame names, LODs, checkpoints, the manifest, atomic writes."""
 
 from __future__ import annotations
 
@@ -13,6 +13,10 @@ import pytest
 import trimesh
 
 from growcli.output import state as gio
+
+from growcli.output import meshfile
+
+from growcli.output import atomic
 from growcli.mesh import MeshError
 from growcli.primitives import disc, icosphere
 
@@ -36,8 +40,8 @@ def sphere():
 def test_mesh_round_trip_keeps_attributes(tmp_path, sphere, fmt):
     V, F, attrs = sphere
     path = tmp_path / f"m.{fmt}"
-    gio.write_mesh(path, V, F, attrs)
-    V2, F2, A2 = gio.read_mesh(path)
+    meshfile.write_mesh(path, V, F, attrs)
+    V2, F2, A2 = meshfile.read_mesh(path)
     assert V2.dtype == np.float64 and F2.dtype == np.int64
     np.testing.assert_array_equal(F2, F)
     np.testing.assert_allclose(V2, V, rtol=0, atol=1e-6)  # float32 in the file
@@ -49,7 +53,7 @@ def test_mesh_round_trip_keeps_attributes(tmp_path, sphere, fmt):
 def test_glb_attributes_follow_gltf_convention(tmp_path, sphere):
     V, F, attrs = sphere
     path = tmp_path / "m.glb"
-    gio.write_mesh(path, V, F, attrs)
+    meshfile.write_mesh(path, V, F, attrs)
     mesh = trimesh.load(path, force="mesh", process=False)
     assert {"_growth", "_age"} <= set(mesh.vertex_attributes)
     np.testing.assert_allclose(np.ravel(mesh.vertex_attributes["_growth"]), attrs["growth"], rtol=1e-6)
@@ -60,26 +64,26 @@ def test_glb_attributes_follow_gltf_convention(tmp_path, sphere):
 def test_obj_stl_keep_geometry_and_drop_attributes(tmp_path, sphere, fmt):
     V, F, attrs = sphere
     path = tmp_path / f"m.{fmt}"
-    gio.write_mesh(path, V, F, attrs)
-    V2, F2, A2 = gio.read_mesh(path)
+    meshfile.write_mesh(path, V, F, attrs)
+    V2, F2, A2 = meshfile.read_mesh(path)
     assert A2 == {}
     assert len(V2) == len(V) and len(F2) == len(F)  # STL corners are merged back into shared vertices
     np.testing.assert_allclose(V2[F2], V[F], rtol=0, atol=1e-6)  # same faces, same corner order
 
 
-@pytest.mark.parametrize("fmt", gio.FORMATS)
+@pytest.mark.parametrize("fmt", meshfile.FORMATS)
 def test_mesh_bytes_are_reproducible(tmp_path, sphere, fmt):
     V, F, attrs = sphere
     a, b = tmp_path / "a" / f"m.{fmt}", tmp_path / "b" / f"m.{fmt}"
-    gio.write_mesh(a, V, F, attrs)
-    gio.write_mesh(b, V.copy(), F.copy(), dict(reversed(list(attrs.items()))))  # insertion order is irrelevant
+    meshfile.write_mesh(a, V, F, attrs)
+    meshfile.write_mesh(b, V.copy(), F.copy(), dict(reversed(list(attrs.items()))))  # insertion order is irrelevant
     assert a.read_bytes() == b.read_bytes()
 
 
 def test_ply_header_lists_attributes_as_vertex_properties(tmp_path, sphere):
     V, F, attrs = sphere
     path = tmp_path / "m.ply"
-    gio.write_mesh(path, V, F, attrs)
+    meshfile.write_mesh(path, V, F, attrs)
     header = path.read_bytes().split(b"end_header\n")[0].decode()
     assert "format binary_little_endian 1.0" in header
     assert "property float age\nproperty float growth\n" in header
@@ -103,42 +107,42 @@ def test_ply_header_lists_attributes_as_vertex_properties(tmp_path, sphere):
 def test_write_mesh_rejects_bad_input_and_writes_nothing(tmp_path, sphere, change, message):
     name, V, F, A = change(*sphere)
     with pytest.raises(ValueError, match=message):
-        gio.write_mesh(tmp_path / name, V, F, A)
+        meshfile.write_mesh(tmp_path / name, V, F, A)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_read_mesh_errors(tmp_path):
     with pytest.raises(FileNotFoundError):
-        gio.read_mesh(tmp_path / "missing.ply")
+        meshfile.read_mesh(tmp_path / "missing.ply")
     bad = tmp_path / "bad.ply"
     bad.write_bytes(b"this is not a ply file\n")
     with pytest.raises(MeshError, match=re.escape(str(bad))):
-        gio.read_mesh(bad)
+        meshfile.read_mesh(bad)
 
 
 def test_frame_path_naming(tmp_path):
-    assert gio.frame_path("out/mush", "mush", 1) == Path("out/mush/frames/mush.0001.ply")
-    assert gio.frame_path(tmp_path, "a", 42, "glb") == tmp_path / "frames" / "a.0042.glb"
-    assert gio.frame_path(tmp_path, "a", np.int64(9999)).name == "a.9999.ply"
-    assert gio.frame_path(tmp_path, "a", 12345).name == "a.12345.ply"
+    assert meshfile.frame_path("out/mush", "mush", 1) == Path("out/mush/frames/mush.0001.ply")
+    assert meshfile.frame_path(tmp_path, "a", 42, "glb") == tmp_path / "frames" / "a.0042.glb"
+    assert meshfile.frame_path(tmp_path, "a", np.int64(9999)).name == "a.9999.ply"
+    assert meshfile.frame_path(tmp_path, "a", 12345).name == "a.12345.ply"
     for bad in (0, -1, 1.0, True):
         with pytest.raises(ValueError, match="frame index"):
-            gio.frame_path(tmp_path, "a", bad)
+            meshfile.frame_path(tmp_path, "a", bad)
     with pytest.raises(ValueError, match="format"):
-        gio.frame_path(tmp_path, "a", 1, "fbx")
+        meshfile.frame_path(tmp_path, "a", 1, "fbx")
 
 
 def test_lods_face_counts_names_and_reproducibility(tmp_path):
     V, F = disc(1.0, 0.03)  # about 8000 faces, open: the boundary must not stop the decimation
-    paths = gio.write_lods(tmp_path / "a", "d", V, F, [0.25, 0.1], ["ply", "glb"])
+    paths = meshfile.write_lods(tmp_path / "a", "d", V, F, [0.25, 0.1], ["ply", "glb"])
     assert [p.name for p in paths] == ["d.lod25pct.ply", "d.lod25pct.glb", "d.lod10pct.ply", "d.lod10pct.glb"]
     for path, ratio in zip(paths, [0.25, 0.25, 0.1, 0.1]):
-        _, Fl, _ = gio.read_mesh(path)
+        _, Fl, _ = meshfile.read_mesh(path)
         assert abs(len(Fl) - ratio * len(F)) <= 0.05 * ratio * len(F), (path.name, len(Fl))
-    again = gio.write_lods(tmp_path / "b", "d", V, F, [0.25, 0.1], ["ply", "glb"])
+    again = meshfile.write_lods(tmp_path / "b", "d", V, F, [0.25, 0.1], ["ply", "glb"])
     assert [p.read_bytes() for p in paths] == [p.read_bytes() for p in again]
     with pytest.raises(ValueError, match=r"\(0, 1\)"):
-        gio.write_lods(tmp_path, "d", V, F, [1.0], ["ply"])
+        meshfile.write_lods(tmp_path, "d", V, F, [1.0], ["ply"])
 
 
 # --------------------------------------------------------------------------------------------------
@@ -222,7 +226,7 @@ def new_manifest(folder: Path, recipe: Path | None = None) -> gio.Manifest:
 
 
 def frame(folder: Path, index: int, **kw):
-    args = dict(index=index, time=0.5 * index, path=gio.frame_path(folder, "r", index), vertices=10,
+    args = dict(index=index, time=0.5 * index, path=meshfile.frame_path(folder, "r", index), vertices=10,
                 faces=16, energy=1.0 / index, iterations=np.int64(12), stop="ftol", seconds=0.25)  # fmt: skip
     args.update(kw)
     return args
@@ -364,9 +368,9 @@ def _fail_replace(*args, **kwargs):
 @pytest.mark.parametrize(
     "write",
     [
-        lambda p, s: gio.atomic_write_bytes(p, b"new"),
-        lambda p, s: gio.atomic_write_json(p, {"new": 1}),
-        lambda p, s: gio.write_mesh(p, s[0], s[1], s[2]),
+        lambda p, s: atomic.atomic_write_bytes(p, b"new"),
+        lambda p, s: atomic.atomic_write_json(p, {"new": 1}),
+        lambda p, s: meshfile.write_mesh(p, s[0], s[1], s[2]),
         lambda p, s: gio.save_checkpoint(p, {"V": s[0]}, {}),
     ],
     ids=["bytes", "json", "mesh", "checkpoint"],
@@ -387,7 +391,7 @@ def test_writer_exception_removes_temp(tmp_path):
         raise RuntimeError("crash")
 
     with pytest.raises(RuntimeError):
-        gio.atomic_write(tmp_path / "x.png", half_then_crash)
+        atomic.atomic_write(tmp_path / "x.png", half_then_crash)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -398,7 +402,7 @@ def test_atomic_write_uses_same_suffix_and_normal_permissions(tmp_path):
         seen.append(tmp)
         tmp.write_bytes(b"ok")
 
-    gio.atomic_write(tmp_path / "sub" / "pic.exr", write)
+    atomic.atomic_write(tmp_path / "sub" / "pic.exr", write)
     assert seen[0].suffix == ".exr" and seen[0].parent == tmp_path / "sub"
     mask = os.umask(0)
     os.umask(mask)
@@ -406,11 +410,11 @@ def test_atomic_write_uses_same_suffix_and_normal_permissions(tmp_path):
 
 
 def test_atomic_write_json_format(tmp_path):
-    gio.atomic_write_json(tmp_path / "a.json", {"b": [1, 2], "a": {"d": 1, "c": "é"}})
+    atomic.atomic_write_json(tmp_path / "a.json", {"b": [1, 2], "a": {"d": 1, "c": "é"}})
     assert (tmp_path / "a.json").read_text(encoding="utf-8") == (
         '{\n  "a": {\n    "c": "é",\n    "d": 1\n  },\n  "b": [\n    1,\n    2\n  ]\n}\n'
     )
     with pytest.raises(ValueError):
-        gio.atomic_write_json(tmp_path / "a.json", {"x": float("nan")})
+        atomic.atomic_write_json(tmp_path / "a.json", {"x": float("nan")})
     assert json.loads((tmp_path / "a.json").read_text())["b"] == [1, 2]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json"]

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from growcli import recipe as rc
-from growcli import tools
+from growcli.tools import curves
 from growcli.cli import main
 from growcli.primitives import rectangle
 from growcli.surface import Surface
-from growcli.tools import ToolSet
+from growcli.tools.toolset import ToolSet
 
 RECIPES = Path(__file__).resolve().parent.parent / "recipes"
 
@@ -60,11 +60,11 @@ def test_curve_anisotropy_varies_along_the_curve():
 
 def test_profile_mean_is_the_exact_mean_of_the_piecewise_linear_profile():
     prof = [0.0, 1.0, 0.0]  # a tent over s in [0, 1]
-    assert np.allclose(tools.curves.profile_mean(prof, np.array([0.0]), np.array([1.0])), 0.5)
-    assert np.allclose(tools.curves.profile_mean(prof, np.array([0.25]), np.array([0.5])), 0.75)
-    assert np.allclose(tools.curves.profile_mean(prof, np.array([-1.0]), np.array([0.0])), 0.0)  # before s = 0
-    assert np.allclose(tools.curves.profile_mean(prof, np.array([1.0]), np.array([3.0])), 0.0)  # after s = 1
-    assert np.allclose(tools.curves.profile_mean([0.7], np.array([0.5]), np.array([1.5])), 0.35)  # half inside
+    assert np.allclose(curves.profile_mean(prof, np.array([0.0]), np.array([1.0])), 0.5)
+    assert np.allclose(curves.profile_mean(prof, np.array([0.25]), np.array([0.5])), 0.75)
+    assert np.allclose(curves.profile_mean(prof, np.array([-1.0]), np.array([0.0])), 0.0)  # before s = 0
+    assert np.allclose(curves.profile_mean(prof, np.array([1.0]), np.array([3.0])), 0.0)  # after s = 1
+    assert np.allclose(curves.profile_mean([0.7], np.array([0.5]), np.array([1.5])), 0.35)  # half inside
 
 
 def test_curve_profile_over_normalised_local_time():
@@ -225,7 +225,7 @@ def test_curve_across_an_apex_is_the_half_circle_over_it():
     V, F = icosphere(1.0, 0.1)
     dist = 0.5 * np.pi * 0.8
     for heading, side in ((0.0, 0), (90.0, 1)):
-        face, bary = tools.curves.across_vertex_points(int(np.argmax(V[:, 2])), dist, heading, "normal", V, F)
+        face, bary = curves.across_vertex_points(int(np.argmax(V[:, 2])), dist, heading, "normal", V, F)
         P = np.einsum("pi,pij->pj", bary, V[F[face]])
         P /= np.linalg.norm(P, axis=1, keepdims=True)
         assert len(P) >= 9 and len(P) % 2 == 1

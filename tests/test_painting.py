@@ -1,4 +1,4 @@
-"""Painting hot surfaces: mask-image regions, Laplace interpolation of painted points (growcli.painting)
+"""Painting hot surfaces: mask-image regions, Laplace interpolation of painted points (growcli.paint.painting)
 and mesh UVs (growcli.primitives, the ``uv`` projection)."""
 
 from pathlib import Path
@@ -16,7 +16,7 @@ from growcli.mesh import vertex_normals
 from growcli.primitives import cylinder, icosphere, load_mesh, primitive_uv, rectangle
 from growcli.scene import apply_constraints, initial_surface
 from growcli.surface import Surface
-from growcli.tools import ToolSet
+from growcli.tools.toolset import ToolSet
 
 SHEET = {"shape": "rectangle", "width": 2.0, "height": 1.0, "edge": 0.1}
 # the image of left_half_image spans the 2 x 1 sheet
@@ -325,13 +325,12 @@ def test_painted_rim_recipe_lengthens_its_rim_not_its_radius(tmp_path):
     """recipes/painted_rim.yaml at a reduced size: strokes of circumferential growth painted at eight
     rim points (d1 = 1.35 along the rim, d2 = 1 across) and spread by interpolation lengthen the rim
     by up to 1.35 per unit time all around, not the radius, and the rim ruffles out of the plane."""
-    from growcli.output import state as io
-
+    from growcli.output import meshfile
     recipe = Path(__file__).resolve().parent.parent / "recipes" / "painted_rim.yaml"
     out = tmp_path / "out"
     assert main(["run", str(recipe), "-o", str(out), "--quiet", "--set", "mesh.edge=0.08", "--set", "time.duration=1.0",
                  "--set", "output.preview=false", "--set", "output.attributes=[]"]) == 0
-    V, F, _ = io.read_mesh(out / "painted_rim" / "painted_rim.ply")
+    V, F, _ = meshfile.read_mesh(out / "painted_rim" / "painted_rim.ply")
     F = np.asarray(F, dtype=np.int64)
     E = np.sort(np.r_[F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]], axis=1)
     edges, count = np.unique(E, axis=0, return_counts=True)

@@ -17,6 +17,8 @@ import pytest
 import trimesh
 
 from growcli.output import state as io
+
+from growcli.output import meshfile
 from growcli.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -99,7 +101,7 @@ def test_the_validator_test_would_catch_a_bad_file(pipe, tmp_path):
     """The validator run above can fail: a GLB whose position bounds are wrong is an error."""
     _, d = pipe
     data = bytearray((d / "pipe.glb").read_bytes())
-    doc = io.glb_json(d / "pipe.glb")
+    doc = meshfile.glb_json(d / "pipe.glb")
     position = doc["accessors"][doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]]
     old = json.dumps(position["max"], separators=(",", ":")).encode()
     new = json.dumps([x + 1.0 for x in position["max"]], separators=(",", ":")).encode()[:len(old)].ljust(len(old))
@@ -135,7 +137,7 @@ def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
     mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/pipe/mesh"))
     assert mesh.GetDoubleSidedAttr().Get() is False  # a closed sphere
     assert mesh.GetNormalsInterpolation() == UsdGeom.Tokens.vertex
-    V, F, _ = io.read_mesh(d / "frames" / "pipe.0002.ply")
+    V, F, _ = meshfile.read_mesh(d / "frames" / "pipe.0002.ply")
     N = np.asarray(mesh.GetNormalsAttr().Get(2))
     assert N.shape == V.shape and np.allclose(np.linalg.norm(N, axis=1), 1, atol=1e-5)
     assert np.einsum("ij,ij->i", N, V - V.mean(0)).min() > 0  # outward on this star-shaped surface
@@ -143,9 +145,9 @@ def test_usd_stages_pass_usd_cores_validators(pipe, tmp_path):
     assert np.allclose(ext, [V.min(0), V.max(0)], atol=1e-6)
     st = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("st")
     assert st.GetTypeName() == "texCoord2f[]" and st.GetInterpolation() == UsdGeom.Tokens.faceVarying
-    _, _, _, uv = io.read_mesh(d / "frames" / "pipe.0002.ply", uv=True)
+    _, _, _, uv = meshfile.read_mesh(d / "frames" / "pipe.0002.ply", uv=True)
     corner_uv = np.asarray(st.ComputeFlattened(2))  # (3 m, 2): the seam's corners have u + 1
-    _, F_uv, uv_all = io.unwrap_seam(F, uv)  # the one seam-aware path every writer takes
+    _, F_uv, uv_all = meshfile.unwrap_seam(F, uv)  # the one seam-aware path every writer takes
     assert corner_uv.shape == (3 * len(F), 2) and np.allclose(corner_uv, uv_all[F_uv].reshape(-1, 2), atol=1e-6)
     wraps = np.ptp(uv[F][:, :, 0], axis=1) > 0.5
     assert wraps.any() and not uv_streaks(V, F, corner_uv.reshape(-1, 3, 2)).any()
@@ -179,7 +181,7 @@ def test_an_open_sheet_is_double_sided_in_glb_and_usd(tmp_path):
     recipe = write(tmp_path, UNIFORM.format(name="sheet", mesh="{shape: disc, radius: 1.0, edge: 0.3}"), "s.yaml")
     assert run(recipe, tmp_path / "o", "--set", "time.duration=0.25") == 0
     d = tmp_path / "o" / "sheet"
-    assert io.glb_json(d / "sheet.glb")["materials"][0]["doubleSided"] is True
+    assert meshfile.glb_json(d / "sheet.glb")["materials"][0]["doubleSided"] is True
     stage = Usd.Stage.Open(str(usd.export_run(d)))
     assert UsdGeom.Mesh(stage.GetPrimAtPath("/sheet/mesh")).GetDoubleSidedAttr().Get() is True
 
@@ -190,7 +192,7 @@ def test_an_open_sheet_is_double_sided_in_glb_and_usd(tmp_path):
 
 def test_glb_world_up_is_plus_y_and_matches_the_ply_rotated(pipe):
     _, d = pipe
-    V, F, _ = io.read_mesh(d / "pipe.ply")  # the recipe frame: Z up, centimetres
+    V, F, _ = meshfile.read_mesh(d / "pipe.ply")  # the recipe frame: Z up, centimetres
     scene = trimesh.load(d / "pipe.glb", process=False)
     (world,) = [g.copy().apply_transform(scene.graph.get(node)[0]) for node in scene.graph.nodes_geometry
                 for g in [scene.geometry[scene.graph.get(node)[1]]]]
@@ -208,7 +210,7 @@ def test_glb_world_up_is_plus_y_and_matches_the_ply_rotated(pipe):
     assert np.abs(np.asarray(obj.vertices)[np.asarray(obj.faces)] - expected[F] / MPU).max() < 1e-6
     # and every reader in growcli turns them back to the recipe frame
     for fmt in ("glb", "obj"):
-        V2, F2, _ = io.read_mesh(d / f"pipe.{fmt}")
+        V2, F2, _ = meshfile.read_mesh(d / f"pipe.{fmt}")
         assert np.abs(V2 - V).max() < 1e-5 and np.array_equal(F2, F)
 
 
@@ -218,12 +220,12 @@ def test_glb_world_up_is_plus_y_and_matches_the_ply_rotated(pipe):
 
 def test_age_is_time_since_birth_and_zero_for_freshly_split_vertices(pipe):
     _, d = pipe
-    _, _, a = io.read_mesh(d / "pipe.ply")
+    _, _, a = meshfile.read_mesh(d / "pipe.ply")
     age = a["age"]
     assert age.max() == pytest.approx(0.8)  # the initial vertices
     assert age.min() >= 0 and np.ptp(age) > 0.2 and np.unique(np.round(age, 6)).size >= 3
     # the tip grew, so it was refined later: its vertices are younger than the unstretched bottom
-    V, _, _ = io.read_mesh(d / "pipe.ply")
+    V, _, _ = meshfile.read_mesh(d / "pipe.ply")
     assert age[V[:, 2] > 1.0].mean() < age[V[:, 2] < -0.5].mean()
 
 
@@ -274,7 +276,7 @@ def test_uvs_survive_remeshing_on_a_sphere(uniform):
     m = json.loads((d / "manifest.json").read_text())
     assert m["frames"][-1]["vertices"] > 2 * 92  # remeshing refined it (92 vertices at the start)
     for fmt in ("ply", "glb", "obj"):
-        V, F, _, uv = io.read_mesh(d / f"ball.{fmt}", uv=True)
+        V, F, _, uv = meshfile.read_mesh(d / f"ball.{fmt}", uv=True)
         assert uv is not None and uv.shape == (len(V), 2)
         truth = sphere_uv(V)  # uniform growth: the point came from the initial sphere along its direction
         du = np.abs(uv[:, 0] - truth[:, 0])
@@ -287,7 +289,7 @@ def test_uvs_survive_remeshing_on_a_disc(uniform):
     from growcli.primitives import primitive_uv
 
     d = uniform["sheet"]
-    V, F, a, uv = io.read_mesh(d / "sheet.ply", uv=True)
+    V, F, a, uv = meshfile.read_mesh(d / "sheet.ply", uv=True)
     V0, _ = __import__("growcli.primitives", fromlist=["disc"]).disc(1.0, 0.25)
     assert len(V) > 2 * len(V0) and np.ptp(a["age"]) > 0  # remeshing made vertices after the start
     scale = 1.6 ** 0.75  # lengths grow by d**t and a free flat sheet grows without stress
@@ -340,17 +342,17 @@ def test_a_checker_does_not_streak_on_any_file_lod_or_frame(pipe):
         V, F, corner_uv = file_corner_uv(path)
         assert not uv_streaks(V, F, corner_uv).any(), path
         if path.suffix == ".ply":  # the check can fail: the same map without the seam path streaks
-            Vm, Fm, _, uv = io.read_mesh(path, uv=True)
+            Vm, Fm, _, uv = meshfile.read_mesh(path, uv=True)
             assert uv_streaks(Vm, Fm, uv[Fm]).any(), path
 
 
 def test_the_seam_path_at_a_pole_and_across_the_seam():
     # the tip's face alone: the pole (v = 1) has no u of its own, it takes its face's mean
-    _, F_uv, uv_all = io.unwrap_seam(np.array([[0, 1, 2]]), np.array([[0, 1], [0.413, 0.99], [0.585, 0.99]]))
+    _, F_uv, uv_all = meshfile.unwrap_seam(np.array([[0, 1, 2]]), np.array([[0, 1], [0.413, 0.99], [0.585, 0.99]]))
     assert np.ptp(uv_all[F_uv][0, :, 0]) == pytest.approx(0.172)
     # across the seam: the low corner gets a copy at u + 1, the face on the low side keeps the vertex
     uv = np.array([[0.98, 0.5], [0.01, 0.6], [0.99, 0.6], [0.05, 0.6], [0.03, 0.5]])
-    src, F_uv, uv_all = io.unwrap_seam(np.array([[0, 1, 2], [1, 3, 4]]), uv)
+    src, F_uv, uv_all = meshfile.unwrap_seam(np.array([[0, 1, 2], [1, 3, 4]]), uv)
     assert src.tolist() == [1] and np.allclose(uv_all[:5], uv)
     assert np.allclose(uv_all[F_uv], [[[0.98, 0.5], [1.01, 0.6], [0.99, 0.6]], uv[[1, 3, 4]]])
 
@@ -372,16 +374,16 @@ def test_frames_in_every_format_and_lods_outside_the_sequence(pipe):
     assert [f["files"] for f in m["frames"]][0] == [f"frames/pipe.0001.{x}" for x in ("ply", "obj", "glb")]
     for seq in fileseq.findSequencesOnDisk(str(d)):
         assert seq.frameSet() is None, f"{seq} reads as a frame sequence"
-    V, F, a, uv = io.read_mesh(d / "pipe.lod50pct.ply", uv=True)
+    V, F, a, uv = meshfile.read_mesh(d / "pipe.lod50pct.ply", uv=True)
     assert set(a) == {"age", "growth"} and uv is not None and len(uv) == len(V)
-    Vf, _, af = io.read_mesh(d / "pipe.ply")
+    Vf, _, af = meshfile.read_mesh(d / "pipe.ply")
     assert a["age"].min() >= af["age"].min() - 1e-6 and a["age"].max() <= af["age"].max() + 1e-6
 
 
 def test_provenance_in_glb_ply_and_obj(pipe):
     recipe, d = pipe
     m = json.loads((d / "manifest.json").read_text())
-    extras = io.glb_json(d / "pipe.glb")["asset"]["extras"]["growcli"]
+    extras = meshfile.glb_json(d / "pipe.glb")["asset"]["extras"]["growcli"]
     assert extras["recipe_sha256"] == m["recipe_sha256"] and extras["seed"] == 5
     assert extras["growcli"] == m["versions"]["growcli"] and extras["meters_per_unit"] == MPU
     header = (d / "pipe.ply").read_bytes().split(b"end_header\n")[0].decode()
@@ -508,20 +510,20 @@ def test_batch_records_a_complete_command_that_regrows_the_variant_beside_the_ba
 
 def test_one_material_reaches_glb_obj_and_usd(pipe, tmp_path):
     _, d = pipe
-    glb = io.glb_json(d / "pipe.glb")["materials"][0]
-    assert glb["pbrMetallicRoughness"]["baseColorFactor"][:3] == list(io.CLAY.base_color)
+    glb = meshfile.glb_json(d / "pipe.glb")["materials"][0]
+    assert glb["pbrMetallicRoughness"]["baseColorFactor"][:3] == list(meshfile.CLAY.base_color)
     # OBJ: its mtllib and usemtl name the .mtl beside it, which trimesh reads as the mesh's material
     text = (d / "pipe.obj").read_text()
-    assert "mtllib pipe.mtl\n" in text and f"usemtl {io.CLAY.name}\n" in text
+    assert "mtllib pipe.mtl\n" in text and f"usemtl {meshfile.CLAY.name}\n" in text
     mtl = {line.split()[0]: line.split()[1:] for line in (d / "pipe.mtl").read_text().splitlines()
            if line and not line.startswith("#")}
-    assert mtl["newmtl"] == [io.CLAY.name] and [float(x) for x in mtl["Kd"]] == list(io.CLAY.base_color)
-    assert float(mtl["Pr"][0]) == io.CLAY.roughness and float(mtl["Pm"][0]) == io.CLAY.metallic
+    assert mtl["newmtl"] == [meshfile.CLAY.name] and [float(x) for x in mtl["Kd"]] == list(meshfile.CLAY.base_color)
+    assert float(mtl["Pr"][0]) == meshfile.CLAY.roughness and float(mtl["Pm"][0]) == meshfile.CLAY.metallic
     assert (d / "frames" / "pipe.0001.mtl").is_file() and (d / "pipe.lod50pct.mtl").is_file()
     material = trimesh.load(d / "pipe.obj", process=False).visual.material
-    assert material.name == io.CLAY.name
+    assert material.name == meshfile.CLAY.name
     kd = np.asarray(material.diffuse[:3], dtype=float) / 255
-    assert np.allclose(kd, io.CLAY.base_color, atol=1 / 255)
+    assert np.allclose(kd, meshfile.CLAY.base_color, atol=1 / 255)
     # USD: a UsdPreviewSurface bound to the mesh, in the run's stage and through a batch's reference
     pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom, UsdShade
@@ -539,8 +541,8 @@ def test_one_material_reaches_glb_obj_and_usd(pipe, tmp_path):
         assert bound, path
         source = bound.ComputeSurfaceSource()[0]
         assert source.GetIdAttr().Get() == "UsdPreviewSurface"
-        assert tuple(source.GetInput("diffuseColor").Get()) == pytest.approx(io.CLAY.base_color)
-        assert source.GetInput("roughness").Get() == pytest.approx(io.CLAY.roughness)
+        assert tuple(source.GetInput("diffuseColor").Get()) == pytest.approx(meshfile.CLAY.base_color)
+        assert source.GetInput("roughness").Get() == pytest.approx(meshfile.CLAY.roughness)
         assert usd.validation_errors(path) == [], path
 
 
@@ -552,7 +554,7 @@ def test_trimesh_opens_every_output_format(pipe, tmp_path):
         mesh = loaded.to_mesh() if isinstance(loaded, trimesh.Scene) else loaded
         assert len(mesh.faces) > 0 and mesh.visual.uv is not None, path
         mesh.copy().export(tmp_path / f"again{path.suffix}")
-    io.write_mesh(tmp_path / "s.stl", *io.read_mesh(d / "pipe.ply")[:2])
+    meshfile.write_mesh(tmp_path / "s.stl", *meshfile.read_mesh(d / "pipe.ply")[:2])
     assert len(trimesh.load(tmp_path / "s.stl").faces) > 0
 
 
@@ -584,11 +586,11 @@ def test_final_only_engine_lod_names_and_the_base_pivot(tmp_path, capsys):
     capsys.readouterr()
     assert run(recipe, tmp_path / "out", "--resume") == 2  # said so: nothing to resume, not "no checkpoint"
     assert "is already complete" in capsys.readouterr().err
-    faces = {k: len(io.read_mesh(d / f"small{k}.ply")[1]) for k in ("", "_LOD1", "_LOD2")}
+    faces = {k: len(meshfile.read_mesh(d / f"small{k}.ply")[1]) for k in ("", "_LOD1", "_LOD2")}
     assert faces[""] > faces["_LOD1"] > faces["_LOD2"]
-    assert io.glb_json(d / "small_LOD1.glb")["nodes"][0]["name"] == "small_LOD1"  # Unity reads node names
+    assert meshfile.glb_json(d / "small_LOD1.glb")["nodes"][0]["name"] == "small_LOD1"  # Unity reads node names
     # the group: one node `small` whose children are the levels, LOD0 the full mesh, in order
-    doc = io.glb_json(d / "small.lodgroup.glb")
+    doc = meshfile.glb_json(d / "small.lodgroup.glb")
     root = doc["nodes"][doc["scenes"][0]["nodes"][0]]
     levels = [doc["nodes"][i] for i in root["children"]]
     assert root["name"] == "small" and [n["name"] for n in levels] == ["small_LOD0", "small_LOD1", "small_LOD2"]
@@ -599,21 +601,21 @@ def test_final_only_engine_lod_names_and_the_base_pivot(tmp_path, capsys):
         assert report["errors"] == 0 and report["warnings"] == 0, report
     # base: the lowest point at z = 0, x and y centred on the base; the LODs share the final mesh's
     # offset (an engine swaps them in place), so theirs is within the decimation's movement of it
-    V = io.read_mesh(d / "small.ply")[0]
+    V = meshfile.read_mesh(d / "small.ply")[0]
     assert V[:, 2].min() == pytest.approx(0.0, abs=1e-6 * np.ptp(V[:, 2]))
     base = V[V[:, 2] <= V[:, 2].min() + 0.05 * np.ptp(V[:, 2])]
     assert np.abs(base[:, :2].mean(axis=0)).max() < 0.1
     # a decimated level may keep only a vertex or two of the base, so its bounding box is compared
     for stem in ("small_LOD1", "small_LOD2"):
-        VL = io.read_mesh(d / f"{stem}.ply")[0]
+        VL = meshfile.read_mesh(d / f"{stem}.ply")[0]
         assert np.abs(VL.min(axis=0) - V.min(axis=0)).max() < 0.02 * np.ptp(V, axis=0).max(), stem
         assert np.abs(VL.max(axis=0) - V.max(axis=0)).max() < 0.02 * np.ptp(V, axis=0).max(), stem
-    Vg = io.read_mesh(d / "small.glb")[0]
-    assert np.allclose(Vg, io.read_mesh(d / "small.ply")[0], atol=1e-5)
+    Vg = meshfile.read_mesh(d / "small.glb")[0]
+    assert np.allclose(Vg, meshfile.read_mesh(d / "small.ply")[0], atol=1e-5)
     # against the same run at the origin: one translation, the shape unchanged
     origin = write(tmp_path, SMALL.replace("pivot: base", "pivot: origin"), "small2.yaml")
     assert run(origin, tmp_path / "o2") == 0
-    V0, V1 = io.read_mesh(tmp_path / "o2" / "small" / "small.ply")[0], io.read_mesh(d / "small.ply")[0]
+    V0, V1 = meshfile.read_mesh(tmp_path / "o2" / "small" / "small.ply")[0], meshfile.read_mesh(d / "small.ply")[0]
     shift = V1 - V0
     assert np.ptp(shift, axis=0).max() < 1e-5 and shift[0, 2] == pytest.approx(-V0[:, 2].min(), abs=1e-5)
 
@@ -628,10 +630,10 @@ def test_the_pivot_default_is_base_with_rules_and_origin_otherwise():
 
 
 def test_percent_lod_names_are_not_read_as_a_sequence_and_engine_names_are_levels(tmp_path):
-    assert io.lod_path(tmp_path, "a", 0.25, "glb").name == "a.lod25pct.glb"
-    assert io.lod_path(tmp_path, "a", 0.25, "glb", level=2, naming="engine").name == "a_LOD2.glb"
+    assert meshfile.lod_path(tmp_path, "a", 0.25, "glb").name == "a.lod25pct.glb"
+    assert meshfile.lod_path(tmp_path, "a", 0.25, "glb", level=2, naming="engine").name == "a_LOD2.glb"
     with pytest.raises(ValueError, match="level"):
-        io.lod_path(tmp_path, "a", 0.25, "glb", naming="engine")
+        meshfile.lod_path(tmp_path, "a", 0.25, "glb", naming="engine")
 
 
 BLENDER_OBJ_CHECK = """\
@@ -654,9 +656,9 @@ def test_blender_imports_the_obj_with_its_material(pipe):
                         str(d / "pipe.obj")], capture_output=True, text=True, timeout=300)
     (line,) = [x for x in p.stdout.splitlines() if x.startswith("RESULT ")]
     got = json.loads(line[len("RESULT "):])
-    assert got["name"] == io.CLAY.name and got["uv_layers"] == 1
-    assert got["color"] == pytest.approx(list(io.CLAY.base_color), abs=1e-3)
-    assert got["roughness"] == pytest.approx(io.CLAY.roughness, abs=1e-3) and got["metallic"] == pytest.approx(0.0)
+    assert got["name"] == meshfile.CLAY.name and got["uv_layers"] == 1
+    assert got["color"] == pytest.approx(list(meshfile.CLAY.base_color), abs=1e-3)
+    assert got["roughness"] == pytest.approx(meshfile.CLAY.roughness, abs=1e-3) and got["metallic"] == pytest.approx(0.0)
 
 
 # ------------------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Tests for growcli.preview: framing, shading, image files and the ``growcli render`` command."""
+"""Tests for growcli.output.preview: framing, shading, image files and the ``growcli render`` command."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ import OpenImageIO as oiio
 import pytest
 
 from growcli.output import state as gio
+
+from growcli.output import meshfile
 from growcli.output import preview
 from growcli.cli import main
 from growcli.primitives import disc, icosphere
@@ -233,18 +235,18 @@ def run_dir(tmp_path):
                      command=["growcli", "run", "blob.yaml"])  # fmt: skip
     V, F = icosphere(1.0, subdivisions=1)
     for i in (1, 2):
-        path = gio.frame_path(run, "blob", i)
-        gio.write_mesh(path, V * i, F, {"growth": V[:, 2]})
+        path = meshfile.frame_path(run, "blob", i)
+        meshfile.write_mesh(path, V * i, F, {"growth": V[:, 2]})
         m.add_frame(index=i, time=float(i), path=path, vertices=len(V), faces=len(F), energy=0.0,
                     iterations=1, stop="ftol", seconds=0.0)  # fmt: skip
-    gio.write_mesh(run / "blob.ply", V * 3, F, {"growth": V[:, 2]})
+    meshfile.write_mesh(run / "blob.ply", V * 3, F, {"growth": V[:, 2]})
     m.finish(run / "blob.ply")
     return run
 
 
 def test_render_mesh_file_next_to_it(tmp_path, capsys):
     V, F = icosphere(1.0, subdivisions=1)
-    gio.write_mesh(tmp_path / "ball.glb", V, F)
+    meshfile.write_mesh(tmp_path / "ball.glb", V, F)
     assert main(["render", str(tmp_path / "ball.glb"), "--size", "32"]) == 0
     spec, _ = read_image(tmp_path / "ball.png")
     assert (spec.width, spec.height) == (32, 32)
@@ -266,7 +268,7 @@ def test_render_failed_run_shows_last_frame(run_dir, capsys):
     (run_dir / "manifest.json").write_text(json.dumps(data))
     assert main(["render", str(run_dir), "-o", str(run_dir / "last.png"), "--size", "32"]) == 0
     assert "last frame" in capsys.readouterr().err
-    expected = preview.render(*gio.read_mesh(run_dir / "frames" / "blob.0002.ply")[:2], size=32)
+    expected = preview.render(*meshfile.read_mesh(run_dir / "frames" / "blob.0002.ply")[:2], size=32)
     _, pixels = read_image(run_dir / "last.png")
     assert np.abs(pixels[..., :3] - preview.linear_to_srgb(expected[..., :3])).max() <= 0.5 / 255 + 1e-6
 
@@ -356,7 +358,7 @@ def test_parse_views_rows_and_errors():
 
 
 def test_render_views_writes_one_labelled_sheet(tmp_path, brick, capsys):
-    gio.write_mesh(tmp_path / "brick.ply", *brick)
+    meshfile.write_mesh(tmp_path / "brick.ply", *brick)
     argv = ["render", str(tmp_path / "brick.ply"), "--size", "48", "--views", "front,side,top,three_quarter,turntable:6"]
     assert main(argv) == 0
     sheet = tmp_path / "brick.views.png"

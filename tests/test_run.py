@@ -9,6 +9,10 @@ import numpy as np
 import pytest
 
 from growcli.output import state as io
+
+from growcli.output import meshfile
+
+from growcli.output import atomic
 from growcli.cli import main
 from resume import interrupted_after_first_checkpoint
 
@@ -58,7 +62,7 @@ def test_run_writes_every_promised_file(finished):
     for name in ["manifest.json", "tiny.ply", "tiny.obj", "tiny.glb", "tiny.stl", "tiny.png", "tiny_LOD1.ply",
                  "frames/tiny.0001.ply", "frames/tiny.0002.ply", "checkpoint.npz"]:
         assert (d / name).is_file(), name
-    V, F, attrs = io.read_mesh(d / "tiny.ply")
+    V, F, attrs = meshfile.read_mesh(d / "tiny.ply")
     assert set(attrs) == {"growth", "strain", "age", "rest_ratio"}
     # age is the time since each point was made: 0.8 for the initial vertices, less for later ones
     assert attrs["age"].max() == pytest.approx(0.8) and attrs["age"].min() >= 0.0
@@ -126,7 +130,7 @@ def test_resume_removes_the_killed_writes_temporaries_and_only_those(finished, t
 
     assert listing(part) == listing(d)
     (part / ".notes.tmp").write_text("not growcli's")  # a look-alike the user made stays
-    assert io.remove_temps(part) == [] and (part / ".notes.tmp").exists()
+    assert atomic.remove_temps(part) == [] and (part / ".notes.tmp").exists()
 
 
 def test_resume_refuses_a_changed_recipe_or_a_finished_run(finished, tmp_path, capsys):
@@ -260,7 +264,7 @@ def test_engine_error_marks_the_manifest_failed(tmp_path, monkeypatch):
 def test_a_painted_value_gone_bad_mid_run_fails_the_run_with_its_reason(tmp_path, monkeypatch, capsys):
     """A procedural field can only fail mid-run at a vertex remeshing made (setup checks the
     initial mesh at every step): the run fails with the field's message, not an internal error."""
-    from growcli.tools import ToolSet
+    from growcli.tools.toolset import ToolSet
 
     def bad(self, surface, t, dt):
         raise ValueError("tools.0.surface.field.d1: d1 is -1 at vertex 7")
@@ -297,7 +301,7 @@ def test_constraints_colliders_and_contact_from_a_recipe(tmp_path):
     p = tmp_path / "sheet.yaml"
     p.write_text(CONSTRAINED)
     assert run(p, tmp_path / "c") == 0
-    V, F, _ = io.read_mesh(tmp_path / "c" / "sheet" / "sheet.ply")
+    V, F, _ = meshfile.read_mesh(tmp_path / "c" / "sheet" / "sheet.ply")
     V0, _ = disc(1.0, 0.2)
     rim = np.linalg.norm(V0[:, :2], axis=1) > 1.0 - 0.05 - 1e-9
     np.testing.assert_allclose(V[rim], V0[rim], atol=1e-6)  # float32 PLY precision
@@ -351,7 +355,7 @@ def test_pressure_on_a_free_open_sheet_is_balanced(tmp_path):
         assert run(p, tmp_path / f"f{seed}") == 0
         m = json.loads((tmp_path / f"f{seed}" / "sheet" / "manifest.json").read_text())
         assert m["status"] == "done"
-        W, G, _ = io.read_mesh(tmp_path / f"f{seed}" / "sheet" / "sheet.ply")
+        W, G, _ = meshfile.read_mesh(tmp_path / f"f{seed}" / "sheet" / "sheet.ply")
         assert np.abs(W.mean(axis=0) - C.mean(axis=0)).max() < 0.2  # the cap (radius 1) has not drifted
         assert W[:, 2].max() > 1.0 + 0.05  # and the grown pole has bulged out
         assert count_intersections(W, G) == 0

@@ -371,7 +371,7 @@ def test_a_step_whose_solve_caps_is_redone_in_growth_sub_steps(tmp_path):
     from growcli.cli import main
     from growcli.scene import apply_constraints, engine_config, initial_surface
     from growcli.simulate import step
-    from growcli.tools import ToolSet
+    from growcli.tools.toolset import ToolSet
 
     path = tmp_path / "cut.yaml"
     path.write_text(CUT)

@@ -1,4 +1,4 @@
-"""Hot-surface textures: reading, bilinear sampling, projections, channel mapping (growcli.textures)."""
+"""Hot-surface textures: reading, bilinear sampling, projections, channel mapping (growcli.paint.textures)."""
 
 import json
 from pathlib import Path
@@ -13,7 +13,7 @@ from growcli.paint import textures as T
 from growcli.cli import main
 from growcli.primitives import icosphere, rectangle
 from growcli.surface import Surface
-from growcli.tools import ToolSet
+from growcli.tools.toolset import ToolSet
 
 
 def write_image(path: Path, pixels: np.ndarray, fmt=oiio.FLOAT) -> Path:

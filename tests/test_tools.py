@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 from growcli import recipe as rc
-from growcli import tools
+from growcli import selectors
+from growcli.tools import curves, kernels
 from growcli.mechanics.objective import Material
 from growcli.mesh import vertex_normals
 from growcli.primitives import disc, icosphere, rectangle
 from growcli.simulate import EngineConfig, step
 from growcli.surface import Surface
-from growcli.tools import ToolSet
+from growcli.tools.toolset import ToolSet
 
 
 def make_recipe(tools_=(), events=(), mesh=None, growth=None, duration=4.0, step_=0.25):
@@ -50,33 +51,33 @@ def meridian(V):
 
 def test_kernel_profiles():
     x = np.array([0.0, 0.25, 0.5, 1.0, 1.5, np.inf])
-    assert np.allclose(tools.kernel_weight("constant", x), [1, 1, 1, 1, 0, 0])
-    assert np.allclose(tools.kernel_weight("linear", x), [1, 0.75, 0.5, 0, 0, 0])
-    assert np.allclose(tools.kernel_weight("smooth", x), [1, 1 - 3 / 16 + 2 / 64, 0.5, 0, 0, 0])
+    assert np.allclose(kernels.kernel_weight("constant", x), [1, 1, 1, 1, 0, 0])
+    assert np.allclose(kernels.kernel_weight("linear", x), [1, 0.75, 0.5, 0, 0, 0])
+    assert np.allclose(kernels.kernel_weight("smooth", x), [1, 1 - 3 / 16 + 2 / 64, 0.5, 0, 0, 0])
     g1 = np.exp(-4.5)
     sigma = np.array([1 / 3])  # radius = 3 sigma
-    assert np.allclose(tools.kernel_weight("gaussian", sigma), (np.exp(-0.5) - g1) / (1 - g1))
-    assert np.allclose(tools.kernel_weight("gaussian", x[[0, 3, 4]]), [1, 0, 0])
+    assert np.allclose(kernels.kernel_weight("gaussian", sigma), (np.exp(-0.5) - g1) / (1 - g1))
+    assert np.allclose(kernels.kernel_weight("gaussian", x[[0, 3, 4]]), [1, 0, 0])
     fine = np.linspace(0, 1.2, 1201)
-    for k in tools.KERNELS:
-        w = tools.kernel_weight(k, fine)
+    for k in kernels.KERNELS:
+        w = kernels.kernel_weight(k, fine)
         assert np.all(np.diff(w) <= 1e-15), k
         # the effective radius is the kernel's integral over its value at the centre
         tol = 2e-3 if k == "constant" else 1e-4  # the trapezoid rule and the step at x = 1
-        assert tools.effective_radius(k, 2.0) == pytest.approx(2.0 * np.trapezoid(w, fine), rel=tol)
-    assert tools.effective_radius("gaussian", 1.0) == pytest.approx(0.410, abs=1e-3)
+        assert kernels.effective_radius(k, 2.0) == pytest.approx(2.0 * np.trapezoid(w, fine), rel=tol)
+    assert kernels.effective_radius("gaussian", 1.0) == pytest.approx(0.410, abs=1e-3)
 
 
 def test_window_activation_is_averaged_over_the_interval():
     w = rc.Window(start=1.0, duration=2.0)
-    mean = lambda a, b: float(tools.mean_intensity(w, a, b - a))  # noqa: E731
+    mean = lambda a, b: float(kernels.mean_intensity(w, a, b - a))  # noqa: E731
     assert mean(0.0, 0.5) == 0.0
     assert mean(0.75, 1.25) == pytest.approx(0.5)
     assert mean(1.5, 2.0) == pytest.approx(1.0)
     assert mean(2.75, 3.25) == pytest.approx(0.5)
     assert mean(3.0, 4.0) == 0.0
     forever = rc.Window(start=1.0)
-    assert float(tools.mean_intensity(forever, 100.0, 1.0)) == 1.0
+    assert float(kernels.mean_intensity(forever, 100.0, 1.0)) == 1.0
 
 
 def _pointwise(keys, mode, t):
@@ -99,17 +100,17 @@ def test_key_activation_integrals_are_exact(mode):
     for a, b in [(0.0, 0.4), (0.3, 0.9), (0.9, 2.7), (2.6, 3.5), (3.2, 4.0), (0.0, 4.0)]:
         tt = np.linspace(a, b, 40001)
         ref = np.trapezoid([_pointwise(keys, mode, x) for x in tt], tt) / (b - a)
-        assert float(tools.mean_intensity(act, a, b - a)) == pytest.approx(ref, abs=2e-5), (a, b)
+        assert float(kernels.mean_intensity(act, a, b - a)) == pytest.approx(ref, abs=2e-5), (a, b)
     # constant before the first and after the last key
-    assert float(tools.mean_intensity(act, 0.0, 0.25)) == pytest.approx(0.2)
-    assert float(tools.mean_intensity(act, 5.0, 0.25)) == pytest.approx(0.0)
+    assert float(kernels.mean_intensity(act, 0.0, 0.25)) == pytest.approx(0.2)
+    assert float(kernels.mean_intensity(act, 5.0, 0.25)) == pytest.approx(0.0)
 
 
 def test_per_vertex_time_windows():
     act = rc.Window()
     start = np.array([0.0, 1.0, 1.0, 5.0])
     end = np.array([np.inf, 1.1, 3.0, 6.0])
-    m = tools.mean_intensity(act, 1.0, 0.5, start, end)
+    m = kernels.mean_intensity(act, 1.0, 0.5, start, end)
     assert np.allclose(m, [1.0, 0.2, 1.0, 0.0])
 
 
@@ -279,7 +280,7 @@ def test_region_selectors():
     def mask(region):
         tool = {"surface": {"name": "s", "region": region, "growth": {"d1": 1, "d2": 1}}}
         recipe = make_recipe([tool], mesh={"shape": "disc", "edge": 0.05})
-        return tools.region_mask(recipe.tools[0].surface.region, V, F)
+        return selectors.region_mask(recipe.tools[0].surface.region, V, F)
 
     assert mask({"all": True}).all()
     b = mask({"boundary": {"within": 0.1}})
@@ -440,28 +441,28 @@ def test_curve_time_offset_and_pace_along_u():
 
 def test_sample_texture_rules():
     u = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
-    assert np.allclose(tools.sample_texture([0.3], u, 4, False), 0.3)
+    assert np.allclose(curves.sample_texture([0.3], u, 4, False), 0.3)
     # one value per control point, open: at u = k / 3
-    assert np.allclose(tools.sample_texture([0, 3, 6, 9], np.array([0, 1 / 3, 0.5, 1]), 4, False), [0, 3, 4.5, 9])
+    assert np.allclose(curves.sample_texture([0, 3, 6, 9], np.array([0, 1 / 3, 0.5, 1]), 4, False), [0, 3, 4.5, 9])
     # closed: at u = k / 4 and back to the first at u = 1
-    assert np.allclose(tools.sample_texture([0, 4, 8, 4], u, 4, True), [0, 4, 8, 4, 0])
+    assert np.allclose(curves.sample_texture([0, 4, 8, 4], u, 4, True), [0, 4, 8, 4, 0])
     # any other length: resampled over [0, 1]
-    assert np.allclose(tools.sample_texture([0, 1, 0], u, 4, True), [0, 0.5, 1, 0.5, 0])
+    assert np.allclose(curves.sample_texture([0, 1, 0], u, 4, True), [0, 0.5, 1, 0.5, 0])
 
 
 def test_normalisation_formula():
-    assert np.allclose(tools.normalized_tangent_rate(1.5, [0.0, 2.0], 0.05, 1.0), [1.0, 1.05])
-    assert np.allclose(tools.normalized_tangent_rate(1.5, 2.0, 0.05, 0.0), 1.0)
-    assert tools.normalized_tangent_rate(0.5, 100.0, 0.1, 1.0) == tools.MIN_NORMALIZED_RATE
+    assert np.allclose(curves.normalized_tangent_rate(1.5, [0.0, 2.0], 0.05, 1.0), [1.0, 1.05])
+    assert np.allclose(curves.normalized_tangent_rate(1.5, 2.0, 0.05, 0.0), 1.0)
+    assert curves.normalized_tangent_rate(0.5, 100.0, 0.1, 1.0) == curves.MIN_NORMALIZED_RATE
 
 
 def test_polyline_curvature_of_a_circle_on_a_sphere():
     s = 0.6  # geodesic radius around the pole
     a = np.linspace(0, 2 * np.pi, 24, endpoint=False)
     P = np.c_[np.sin(s) * np.cos(a), np.sin(s) * np.sin(a), np.full_like(a, np.cos(s))]
-    k = tools.polyline_curvature(P, P, closed=True)
+    k = curves.polyline_curvature(P, P, closed=True)
     assert np.allclose(k, np.cos(s) / np.sin(s), rtol=1e-9)  # geodesic curvature cot(s) / R
-    assert np.allclose(tools.polyline_curvature(P, P, closed=False)[[0, -1]], 0)
+    assert np.allclose(curves.polyline_curvature(P, P, closed=False)[[0, -1]], 0)
 
 
 def test_around_curve_is_normalised_to_keep_a_circle_flat():

@@ -78,7 +78,7 @@ _WATCHERS: list[Callable[[Path], None]] = []
 @contextlib.contextmanager
 def before_writes(callback: Callable[[Path], None]) -> Iterator[None]:
     """While the context lasts, ``callback(path)`` is told of every :func:`atomic_write` before it
-    starts: how a run lists in its manifest every file it writes (growcli/runfolder.py), whichever
+    starts: how a run lists in its manifest every file it writes (growcli/output/runfolder.py), whichever
     writer writes it. An exception from ``callback`` stops the write."""
     _WATCHERS.append(callback)
     try:

@@ -1,5 +1,5 @@
 """The contact sheet of a batch: every variant's preview in a labelled grid (docs/batch.md), drawn
-by :func:`growcli.sheet.write_sheet` (a font's labels, or the built-in digit font's index and seed).
+by :func:`growcli.output.sheet.write_sheet` (a font's labels, or the built-in digit font's index and seed).
 """
 
 from __future__ import annotations
@@ -44,19 +44,19 @@ def tile_picture(tile: Tile, size: int):
             a = px[..., 3:4].astype(np.float32) / 255.0
             px = np.rint(px[..., :3] * a).astype(np.uint8)
         return np.ascontiguousarray(px[..., :3])
-    from . import state as io
+    from . import meshfile
     from .preview import blade_faces, linear_to_srgb, render
 
     final = m.get("final")
     if not final or not (folder / final).is_file():
         return None
-    V, F, attributes = io.read_mesh(folder / final)
+    V, F, attributes = meshfile.read_mesh(folder / final)
     rgba = render(V, F, size=size, sheets=blade_faces(attributes, F))
     return np.rint(linear_to_srgb(np.clip(rgba[..., :3], 0, 1)) * 255).astype(np.uint8)
 
 
 def write_contact_sheet(tiles: list[Tile], path: Path, tile: int = 128, use_font: bool = True) -> Path:
-    """Every tile's preview in a grid (:func:`growcli.sheet.write_sheet`), labelled ``v0017`` and
+    """Every tile's preview in a grid (:func:`growcli.output.sheet.write_sheet`), labelled ``v0017`` and
     its seed (missing or failed variants are dark tiles; the digit font shows index and seed)."""
     cols = math.ceil(math.sqrt(len(tiles)))
     cells = [Cell(*divmod(v.index, cols), v.label, f"s {v.seed}", (str(v.index), str(v.seed)), tile_picture(v, tile))

@@ -1,6 +1,6 @@
 """Mesh files: the PLY, OBJ and GLB writers (STL by trimesh), the reader, frame and LOD names.
 
-Every file is written with :func:`growcli.atomic.atomic_write`.
+Every file is written with :func:`growcli.output.atomic.atomic_write`.
 
 Same inputs give byte-identical files: the mesh writers embed no date (only the provenance of
 :class:`FileInfo`: recipe SHA-256, seed, growcli version, recipe time), attributes are written in
@@ -314,7 +314,7 @@ _GL_ARRAY_BUFFER, _GL_ELEMENT_ARRAY_BUFFER = 34962, 34963
 @dataclass(frozen=True)
 class Look:
     """The one material description every format gets: GLB ``pbrMetallicRoughness``, OBJ a ``.mtl``
-    beside the file (:func:`mtl_text`), USD a bound ``UsdPreviewSurface`` (:mod:`growcli.usd`).
+    beside the file (:func:`mtl_text`), USD a bound ``UsdPreviewSurface`` (:mod:`growcli.output.usd`).
 
     Attributes
     ----------

@@ -33,7 +33,9 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from .state import Manifest, atomic_write, read_mesh
+from .atomic import atomic_write
+from .meshfile import read_mesh
+from .state import Manifest
 from ..fields import LEAF
 from ..mesh import MeshError, face_normals, vertex_normals
 
@@ -490,7 +492,7 @@ def parse_views(spec: str) -> list[list[tuple[str, float, float]]]:
 
 
 def _views_sheet(path: Path, V, F, views, size: int, values, sheets) -> None:
-    """Every view of the mesh, labelled, on one PNG (:func:`growcli.sheet.write_sheet`)."""
+    """Every view of the mesh, labelled, on one PNG (:func:`growcli.output.sheet.write_sheet`)."""
     from .sheet import Cell, write_sheet
 
     cells = []

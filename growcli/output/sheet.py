@@ -1,5 +1,5 @@
-"""Labelled picture grids: a batch's contact sheet (:mod:`growcli.contact_sheet`) and the views of
-a mesh (``growcli render --views``, :mod:`growcli.preview`).
+"""Labelled picture grids: a batch's contact sheet (:mod:`growcli.output.contact_sheet`) and the views of
+a mesh (``growcli render --views``, :mod:`growcli.output.preview`).
 
 Labels are drawn with OpenImageIO's ``render_text`` when a monospace font file is found, else with a
 built-in 3x5 digit font (each cell's ``digits``), so a machine without fonts still gets readable
@@ -53,8 +53,7 @@ def write_sheet(cells: list[Cell], path: Path, tile: int = 128, use_font: bool =
     import numpy as np
     import OpenImageIO as oiio
 
-    from . import state as io
-
+    from . import atomic
     rows = 1 + max(c.row for c in cells)
     cols = 1 + max(c.col for c in cells)
     label_h = 28
@@ -84,7 +83,7 @@ def write_sheet(cells: list[Cell], path: Path, tile: int = 128, use_font: bool =
         if not buf.write(str(tmp), oiio.UINT8):
             raise OSError(f"{path}: OpenImageIO failed to write: {buf.geterror()}")
 
-    io.atomic_write(path, write)
+    atomic.atomic_write(path, write)
     return path
 
 

@@ -1,8 +1,7 @@
-"""Run state on disk: checkpoints and the run manifest, and (re-exported) the atomic writes and mesh files.
+"""Run state on disk: checkpoints and the run manifest.
 
-Mesh formats, frame and LOD names live in :mod:`growcli.meshfile`, atomic writes in
-:mod:`growcli.atomic`; both are re-exported here so that callers write ``io.write_mesh`` and
-``io.atomic_write_json`` alike. Checkpoints are zip archives with fixed timestamps, so the same
+Mesh formats, frame and LOD names live in :mod:`growcli.output.meshfile`, atomic writes in
+:mod:`growcli.output.atomic`. Checkpoints are zip archives with fixed timestamps, so the same
 state gives the same bytes.
 """
 
@@ -22,55 +21,18 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationError, model_validator
 
-from .atomic import atomic_write, atomic_write_bytes, atomic_write_json, before_writes, is_temp, remove_temps
-from .meshfile import (
-    ATTRIBUTE_FORMATS,
-    CLAY,
-    FORMATS,
-    Y_UP_FORMATS,
-    Z_UP_TO_Y_UP,
-    FileInfo,
-    frame_path,
-    glb_json,
-    is_open_sheet,
-    lod_path,
-    lod_problem,
-    read_mesh,
-    unwrap_seam,
-    write_lods,
-    write_mesh,
-)
+from .atomic import atomic_write_bytes, atomic_write_json
 
 __all__ = [
-    "ATTRIBUTE_FORMATS",
-    "CLAY",
-    "FORMATS",
+    "FINISHED",
     "FrameModel",
     "MANIFEST_VERSION",
     "Manifest",
     "ManifestModel",
-    "atomic_write",
-    "atomic_write_bytes",
-    "atomic_write_json",
-    "before_writes",
-    "is_temp",
-    "remove_temps",
-    "FileInfo",
-    "Y_UP_FORMATS",
-    "Z_UP_TO_Y_UP",
-    "frame_path",
-    "glb_json",
-    "is_open_sheet",
-    "unwrap_seam",
     "load_checkpoint",
-    "lod_path",
-    "lod_problem",
-    "read_mesh",
     "save_checkpoint",
     "validate_manifest",
     "versions",
-    "write_lods",
-    "write_mesh",
 ]
 
 #: Version of the manifest layout documented in ``docs/manifest.md``.
@@ -247,7 +209,7 @@ class ManifestModel(BaseModel):
     frames: list[FrameModel]
     extra: dict[str, Any]
     # every file the run wrote in its folder, listed before it is written: what a rerun may move
-    # (growcli/runfolder.py); absent in manifests from before the list
+    # (growcli/output/runfolder.py); absent in manifests from before the list
     files: list[_RelPath] = Field(default_factory=list)
 
     @model_validator(mode="after")
@@ -440,7 +402,7 @@ class Manifest:
 
     def claim(self, path) -> None:
         """List ``path`` in ``files`` (rewriting the manifest) when it is a new file inside the
-        manifest's folder: called before the file is written (:func:`growcli.atomic.before_writes`),
+        manifest's folder: called before the file is written (:func:`growcli.output.atomic.before_writes`),
         so the list is never short of a file on disk."""
         p = os.path.abspath(path)
         base = os.path.abspath(self.path.parent)

@@ -27,7 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import state as io
+from . import meshfile
+
+from . import atomic
 from .meshfile import CLAY
 
 
@@ -74,7 +76,7 @@ def _prim_name(name: str) -> str:
 
 
 def bind_look(stage, mesh_prim) -> None:
-    """:data:`growcli.meshfile.CLAY` as a ``UsdPreviewSurface`` material ``<mesh>/Looks/<name>``,
+    """:data:`growcli.output.meshfile.CLAY` as a ``UsdPreviewSurface`` material ``<mesh>/Looks/<name>``,
     bound to the mesh (``MaterialBindingAPI``). Under the mesh, so that a stage referencing the
     mesh prim (a batch's variants) brings its material along."""
     from pxr import Gf, Sdf, UsdShade
@@ -111,7 +113,7 @@ def _write_stage(path: Path, build) -> Path:
         if not stage.GetRootLayer().Save():
             raise OSError(f"{path}: USD export failed")
 
-    io.atomic_write(path, write)
+    atomic.atomic_write(path, write)
     return path
 
 
@@ -126,7 +128,7 @@ def export_run(run_dir, out_path=None) -> Path:
     frames = _frames(run_dir, manifest)
     if not frames:
         raise ValueError(f"{run_dir}: no frame or final mesh to export")
-    meshes = [(i, t, *io.read_mesh(p, uv=True)) for i, t, p in frames]
+    meshes = [(i, t, *meshfile.read_mesh(p, uv=True)) for i, t, p in frames]
 
     def build(stage) -> None:
         from pxr import Kind, Usd as _Usd
@@ -147,7 +149,7 @@ def export_run(run_dir, out_path=None) -> Path:
         mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
         mesh.CreateOrientationAttr(UsdGeom.Tokens.rightHanded)
         # an open sheet is seen from both sides
-        mesh.CreateDoubleSidedAttr(any(io.is_open_sheet(F) for _, _, _, F, _, _ in meshes))
+        mesh.CreateDoubleSidedAttr(any(meshfile.is_open_sheet(F) for _, _, _, F, _, _ in meshes))
         points, counts, indices, extent = (mesh.CreatePointsAttr(), mesh.CreateFaceVertexCountsAttr(),
                                            mesh.CreateFaceVertexIndicesAttr(), mesh.CreateExtentAttr())
         normals = mesh.CreateNormalsAttr()
@@ -168,7 +170,7 @@ def export_run(run_dir, out_path=None) -> Path:
             if uv is not None:  # per corner (indexed), so faces across the u seam of a wrapped map use u + 1
                 if st is None:
                     st = pv_api.CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying)
-                _, F_uv, uv_all = io.unwrap_seam(F.astype(np.int64), uv)
+                _, F_uv, uv_all = meshfile.unwrap_seam(F.astype(np.int64), uv)
                 st.Set(Vt.Vec2fArray.FromNumpy(uv_all.astype(np.float32)), index)
                 st.SetIndices(Vt.IntArray.FromNumpy(F_uv.astype(np.int32).ravel()), index)
             for aname, values in sorted(attrs.items()):

@@ -2,7 +2,7 @@
 
 A surface tool's ``interpolate`` (docs/recipes.md, "interpolate") paints values at a few points and
 along curves; they are spread once, on the **initial** mesh, into per-vertex fields that remeshing
-carries (the same ``tex:<tool>:<value>`` fields a texture fills, :mod:`growcli.textures`). Besides
+carries (the same ``tex:<tool>:<value>`` fields a texture fills, :mod:`growcli.paint.textures`). Besides
 the tensor ``(d1, d2, angle)`` and ``intensity``, the painted values may be a hot surface's time
 window, ``time_offset`` and ``pace``: the surface then grows at each vertex while
 ``0 ≤ (t − t0)·pace < 1``.

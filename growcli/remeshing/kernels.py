@@ -1,8 +1,8 @@
-"""Numba kernels of the remesher (:mod:`growcli.remesh`): the sequential selections of independent
+"""Numba kernels of the remesher (:mod:`growcli.remeshing.remesh`): the sequential selections of independent
 edge sets for splits, collapses and flips, the geometric checks they make, and the anchor relocation.
 
 Pure array functions compiled with ``numba.njit(cache=True)``; the passes that call them, and the
-rules of how the rest state is carried, are in :mod:`growcli.remesh`.
+rules of how the rest state is carried, are in :mod:`growcli.remeshing.remesh`.
 """
 
 from __future__ import annotations
