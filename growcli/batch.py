@@ -670,7 +670,7 @@ def _batch(args, worker_hook: Callable[[Task], None] | None = None) -> int:
         try:
             from .output import usd
 
-            usd._pxr()
+            usd.pxr_modules()
         except ImportError as e:
             raise BatchUsageError(f"--usd: {e}") from None
     family = rc.load_family(args.recipe, args.overrides)

@@ -234,7 +234,7 @@ def _render(args: argparse.Namespace) -> int:
     return render_command(args)
 
 
-_COMMANDS = {"validate": _validate, "tools": _tools, "run": _run, "render": _render, "batch": _batch}
+COMMANDS = {"validate": _validate, "tools": _tools, "run": _run, "render": _render, "batch": _batch}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -275,7 +275,7 @@ def _main(argv: Sequence[str] | None, lifetime: Signals) -> int:
             return e.code if isinstance(e.code, int) else Exit.OK
         command = f"growcli {args.command}"
         lifetime.start()  # a signal noted during start-up stops the command here, before it writes
-        return _COMMANDS[args.command](args)
+        return COMMANDS[args.command](args)
     except KeyboardInterrupt as e:
         if lifetime.completed is not None:  # the work completed before the signal
             return lifetime.completed

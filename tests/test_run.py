@@ -417,7 +417,7 @@ def test_any_command_interrupted_inside_a_kernel_exits_as_an_interrupt(monkeypat
         except KeyboardInterrupt:
             raise SystemError("returned a result with an exception set")
 
-    monkeypatch.setitem(cli._COMMANDS, "tools", tools_interrupted)
+    monkeypatch.setitem(cli.COMMANDS, "tools", tools_interrupted)
     assert main(["tools"]) == 130
     err = capsys.readouterr().err
     assert "growcli: interrupted" in err and "internal error" not in err

@@ -37,7 +37,7 @@ class UsdUnavailable(ImportError):
     """usd-core is not installed."""
 
 
-def _pxr():
+def pxr_modules():
     try:
         from pxr import Sdf, Usd, UsdGeom, Vt
     except ImportError as e:
@@ -58,7 +58,7 @@ def validation_errors(path) -> list[str]:
 
 def _stage_metadata(stage, manifest: dict) -> None:
     """Axes, units and provenance of a stage written from a run's manifest."""
-    _, _, UsdGeom, _ = _pxr()
+    _, _, UsdGeom, _ = pxr_modules()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
     mpu = float(manifest.get("parameters", {}).get("output", {}).get("meters_per_unit", 1.0))
     UsdGeom.SetStageMetersPerUnit(stage, mpu)
@@ -102,7 +102,7 @@ def _frames(run_dir: Path, manifest: dict) -> list[tuple[int, float, Path]]:
 
 
 def _write_stage(path: Path, build) -> Path:
-    _, Usd, _, _ = _pxr()
+    _, Usd, _, _ = pxr_modules()
 
     def write(tmp: Path) -> None:
         tmp.unlink()  # USD makes the file itself; in the destination's folder, so relative references resolve
@@ -120,7 +120,7 @@ def _write_stage(path: Path, build) -> Path:
 def export_run(run_dir, out_path=None) -> Path:
     """Write the run in ``run_dir`` (a folder with ``manifest.json``) as a USD file (``.usda``
     or ``.usdc`` by suffix; default ``<run_dir>/<name>.usdc``). Returns the path."""
-    Sdf, _, UsdGeom, Vt = _pxr()
+    Sdf, _, UsdGeom, Vt = pxr_modules()
     run_dir = Path(run_dir)
     manifest = json.loads((run_dir / "manifest.json").read_text(encoding="utf-8"))
     name = manifest["name"]
@@ -190,7 +190,7 @@ def export_batch(root, variants, out_path=None) -> Path:
 
     ``variants``: (folder, seed, sweep values dict) of each variant to include, in order; each
     one's run is exported to ``<root>/usd/<folder>.usdc`` first."""
-    Sdf, Usd, UsdGeom, _ = _pxr()
+    Sdf, Usd, UsdGeom, _ = pxr_modules()
     root = Path(root)
     name = root.name
     out = Path(out_path) if out_path is not None else root / f"{name}.usda"

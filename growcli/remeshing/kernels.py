@@ -36,7 +36,7 @@ def _valence_change(val, ideal, a, b, c0, c1):
 
 
 @njit(cache=True)
-def _greedy_disjoint(items: np.ndarray, n_ids: int) -> np.ndarray:
+def greedy_disjoint(items: np.ndarray, n_ids: int) -> np.ndarray:
     """Accept rows of ``items : (c, w)`` in order unless they share an id (``>= 0``) with an accepted row."""
     used = np.zeros(n_ids, dtype=np.bool_)
     ok = np.zeros(items.shape[0], dtype=np.bool_)
@@ -57,7 +57,7 @@ def _greedy_disjoint(items: np.ndarray, n_ids: int) -> np.ndarray:
 
 
 @njit(cache=True)
-def _select_flips(a, b, c0, c1, f0, f1, q_old, q_new, valence, ideal, boundary, angle_floor, min_gain, n_faces):
+def select_flips(a, b, c0, c1, f0, f1, q_old, q_new, valence, ideal, boundary, angle_floor, min_gain, n_faces):
     """Greedy face-disjoint set of wanted flips, in the given order.
 
     Valence is updated after each accepted flip, so each decision is the one a sequential flipper
@@ -135,7 +135,7 @@ def _closest_bary(p, a, b, c):
 
 
 @njit(cache=True)
-def _relocate_anchors(face, bary, V_old, F_old, V_new, F_new, face_map, face_op, op_ptr, op_faces):
+def relocate_anchors(face, bary, V_old, F_old, V_new, F_new, face_map, face_op, op_ptr, op_faces):
     """Move anchors out of replaced faces onto the closest point of their operation's new faces."""
     p = face.shape[0]
     out_face = np.empty(p, dtype=np.int64)
@@ -175,7 +175,7 @@ def _relocate_anchors(face, bary, V_old, F_old, V_new, F_new, face_map, face_op,
 
 
 @njit(cache=True)
-def _min_angles(P0, P1, P2):
+def min_angles(P0, P1, P2):
     """``(t,)`` smallest interior angle (radians) of triangles ``P0, P1, P2 : (t, 3)``."""
     out = np.empty(P0.shape[0])
     for t in range(P0.shape[0]):
@@ -184,7 +184,7 @@ def _min_angles(P0, P1, P2):
 
 
 @njit(cache=True)
-def _face_min_angle(V, F):
+def face_min_angle(V, F):
     """Smallest interior angle (radians) over faces ``F`` of ``V``."""
     best = np.inf
     for f in range(F.shape[0]):
@@ -193,7 +193,7 @@ def _face_min_angle(V, F):
 
 
 @njit(cache=True)
-def _flip_prefilter(V, E, EO, ideal, valence):
+def flip_prefilter(V, E, EO, ideal, valence):
     """Interior edges worth a closer look: flipping lowers the valence deviation, or the edge is not
     locally Delaunay (opposite angles sum past pi). Returns the mask and the deviation change."""
     k = E.shape[0]
@@ -279,7 +279,7 @@ def _carried(rest, old, new, x):
 
 
 @njit(cache=True)
-def _select_collapses(
+def select_collapses(
     order, V, F, E, EO, nbr_ptr, nbr, nbr_edge, vf_ptr, vf, fixed, boundary, rest, max_len, cos_normal,
     angle_floor,
 ):
@@ -388,7 +388,7 @@ def _select_collapses(
 
 
 @njit(cache=True)
-def _csr(rows, cols, extra, n):
+def csr(rows, cols, extra, n):
     """Stable counting sort of ``(rows, cols, extra)`` by row: ``ptr (n+1,), cols, extra`` in row order."""
     ptr = np.zeros(n + 1, dtype=np.int64)
     for r in rows:

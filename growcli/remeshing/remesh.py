@@ -39,14 +39,14 @@ from ..mechanics.membrane import rest_layout
 from ..mechanics.shell import form_tensor, form_values
 from ..mesh import Topology, build_topology, edge_keys, edge_lengths, vertex_adjacency
 from .kernels import (
-    _csr,
-    _face_min_angle,
-    _flip_prefilter,
-    _greedy_disjoint,
-    _min_angles,
-    _relocate_anchors,
-    _select_collapses,
-    _select_flips,
+    csr,
+    face_min_angle,
+    flip_prefilter,
+    greedy_disjoint,
+    min_angles,
+    relocate_anchors,
+    select_collapses,
+    select_flips,
 )
 
 OPERATIONS = ("split", "collapse", "flip")
@@ -271,7 +271,7 @@ class _State:
             o = np.argsort(op_ids, kind="stable")
             op_ptr = np.zeros(n_ops + 1, dtype=np.int64)
             np.cumsum(np.bincount(op_ids, minlength=n_ops), out=op_ptr[1:])
-            self.anchor_face, self.anchor_bary = _relocate_anchors(
+            self.anchor_face, self.anchor_bary = relocate_anchors(
                 self.anchor_face, self.anchor_bary, self.V, old.F, V_new, new.F, face_map, face_op,
                 op_ptr, np.ascontiguousarray(op_new_faces[o]),
             )
@@ -310,7 +310,7 @@ def _split_pass(st: _State, max_len: float) -> int:
     side_max = np.where(EF >= 0, face_max[EF], 0.0).max(axis=1)
     cand = np.flatnonzero(long_ & (L >= side_max))
     order = cand[np.argsort(-L[cand], kind="stable")]  # longest first
-    sel = order[_greedy_disjoint(np.ascontiguousarray(EF[order]), len(F))]
+    sel = order[greedy_disjoint(np.ascontiguousarray(EF[order]), len(F))]
     q, N, m = len(sel), st.n, len(F)
     a, b = E[sel, 0], E[sel, 1]
     p = N + np.arange(q, dtype=np.int64)
@@ -370,12 +370,12 @@ def _collapse_pass(st: _State, min_len: float, max_len: float, cos_normal: float
     eid = np.arange(k, dtype=np.int64)
     # E is sorted lexicographically, so listing (E1 -> E0) before (E0 -> E1) leaves every row of the
     # stable sort with its neighbours in increasing order (the link condition merges sorted rows).
-    nbr_ptr, nbr, nbr_edge = _csr(
+    nbr_ptr, nbr, nbr_edge = csr(
         np.concatenate([E[:, 1], E[:, 0]]), np.concatenate([E[:, 0], E[:, 1]]), np.concatenate([eid, eid]), N
     )
     fid = np.repeat(np.arange(m, dtype=np.int64), 3)
-    vf_ptr, _, vf = _csr(F.ravel(), fid, fid, N)
-    keep, rem, edge, pos, moved, ra, rb, rv = _select_collapses(
+    vf_ptr, _, vf = csr(F.ravel(), fid, fid, N)
+    keep, rem, edge, pos, moved, ra, rb, rv = select_collapses(
         order, st.V, F, E, topo.EO, nbr_ptr, nbr, nbr_edge, vf_ptr, vf, fixed, bnd, st.rest, max_len,
         cos_normal, angle_floor,
     )
@@ -426,14 +426,14 @@ def _flip_pass(st: _State, max_len: float, max_dihedral: float, angle_floor: flo
     val = np.bincount(E.ravel(), minlength=N)
     bnd = topo.boundary_vertices
     ideal = np.where(bnd, 4, 6)
-    pre, dv = _flip_prefilter(V, E, EO, ideal, val)
+    pre, dv = flip_prefilter(V, E, EO, ideal, val)
     ie = np.flatnonzero(pre)
     if not len(ie):
         return 0
     a, b, c0, c1, dv = E[ie, 0], E[ie, 1], EO[ie, 0], EO[ie, 1], dv[ie]
     f0, f1 = EF[ie, 0], EF[ie, 1]
-    q_old = np.minimum(_min_angles(V[a], V[b], V[c0]), _min_angles(V[b], V[a], V[c1]))
-    q_new = np.minimum(_min_angles(V[a], V[c1], V[c0]), _min_angles(V[b], V[c0], V[c1]))
+    q_old = np.minimum(min_angles(V[a], V[b], V[c0]), min_angles(V[b], V[a], V[c1]))
+    q_new = np.minimum(min_angles(V[a], V[c1], V[c0]), min_angles(V[b], V[c0], V[c1]))
     gain = q_new - q_old
     n_old = _angle_between(np.cross(V[b] - V[a], V[c0] - V[a]), np.cross(V[a] - V[b], V[c1] - V[b]))
     n_new = _angle_between(np.cross(V[c1] - V[a], V[c0] - V[a]), np.cross(V[c0] - V[b], V[c1] - V[b]))
@@ -458,7 +458,7 @@ def _flip_pass(st: _State, max_len: float, max_dihedral: float, angle_floor: flo
     c = c[np.lexsort((ie[c], -gain[c], dv[c]))]  # best valence first, then best angle gain
     _, first = np.unique(new_key[c], return_index=True)
     c = c[np.sort(first)]  # two flips must not create the same edge
-    ok = _select_flips(a[c], b[c], c0[c], c1[c], f0[c], f1[c], q_old[c], q_new[c], val, ideal, bnd,
+    ok = select_flips(a[c], b[c], c0[c], c1[c], f0[c], f1[c], q_old[c], q_new[c], val, ideal, bnd,
                        angle_floor, FLIP_MIN_GAIN, len(F))
     c = c[ok]
     if not len(c):
@@ -489,7 +489,7 @@ def _flip_pass(st: _State, max_len: float, max_dihedral: float, angle_floor: flo
 
 def _quality(V: np.ndarray, topo: Topology) -> dict:
     F = topo.F
-    min_angle = float(np.degrees(_face_min_angle(V, F))) if len(F) else float("nan")
+    min_angle = float(np.degrees(face_min_angle(V, F))) if len(F) else float("nan")
     val = np.bincount(topo.E.ravel(), minlength=topo.n_vertices)
     used = np.zeros(topo.n_vertices, dtype=bool)
     used[F.ravel()] = True
