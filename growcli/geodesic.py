@@ -50,7 +50,7 @@ import scipy.sparse as sp
 from .cholesky import factor as _factor
 from .mesh import build_topology, edge_lengths, face_areas, face_normals, vertex_areas, vertex_normals
 
-__all__ = ["HeatSolver", "distances", "radial_directions", "closest_points", "cotan_laplacian"]
+__all__ = ["HeatSolver", "radial_directions", "closest_points", "cotan_laplacian"]
 
 
 def _cotangents(V: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -231,12 +231,6 @@ class HeatSolver:
         d = np.maximum(d, 0.0)
         d[..., ~self.used] = np.inf
         return d
-
-
-def distances(V: np.ndarray, F: np.ndarray, source_faces: np.ndarray, source_bary: np.ndarray,
-              union: bool = False, t_factor: float = 1.0) -> np.ndarray:
-    """One-shot :meth:`HeatSolver.distance`: ``(s, n)`` distances, or ``(n,)`` with ``union=True``."""
-    return HeatSolver(V, F, t_factor).distance(source_faces, source_bary, union=union)
 
 
 def radial_directions(V: np.ndarray, F: np.ndarray, dist: np.ndarray) -> np.ndarray:

@@ -292,12 +292,6 @@ def _scatter_faces_kernel(F, vals, n):
     return out
 
 
-def volume(V: np.ndarray, F: np.ndarray) -> float:
-    """Signed enclosed volume of a closed, outward-oriented mesh (divergence theorem)."""
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
-
-
 #: Growth can break the triangle inequality of a rest triangle; such a triangle is replaced by the
 #: nearest valid, nearly flat one, its longest edge at most ``1 − MIN_REST_SLACK`` times the sum of
 #: the other two, so every rest quantity built on it (stiffness, areas, hinge weights) stays finite.

@@ -6,6 +6,7 @@ of the engine in step."""
 from __future__ import annotations
 
 import ast
+import functools
 import re
 from pathlib import Path
 
@@ -40,6 +41,7 @@ def _resolve(importer: str, is_package: bool, node: ast.ImportFrom) -> str:
     return ".".join(base + ([node.module] if node.module else []))
 
 
+@functools.cache
 def import_graph() -> dict[str, set[str]]:
     """Module -> the growcli modules it imports anywhere in its source (function-local imports
     included), with the packages those imports execute on the way (all but the importer's own)."""
@@ -190,6 +192,29 @@ def test_the_engine_does_not_reach_the_recipe():
     for m in graph:
         if unit_of(m, table) in ENGINE:
             assert not any(d.startswith("growcli.recipe") for d in reach(graph, m)), m
+
+
+@functools.cache
+def external_imports(module: str) -> frozenset[str]:
+    """The top-level names of the libraries ``module`` imports anywhere in its source."""
+    path = _modules()[module]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            out |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            out.add(node.module.split(".")[0])
+    return frozenset(out - {"growcli"})
+
+
+def test_the_engine_loads_neither_pydantic_nor_yaml():
+    """What the recipe is read with stays out of the engine's process footprint, transitively."""
+    _, table = layers()
+    graph = import_graph()
+    for m in graph:
+        if unit_of(m, table) in ENGINE:
+            loaded = {lib for d in reach(graph, m) | {m} for lib in external_imports(d)}
+            assert not loaded & {"pydantic", "yaml"}, (m, sorted(loaded & {"pydantic", "yaml"}))
 
 
 def test_the_layering_checks_can_fail():

@@ -5,7 +5,9 @@ import time
 import numpy as np
 import pytest
 
-from growcli.geodesic import HeatSolver, closest_points, cotan_laplacian, distances, radial_directions
+from geometry import distances
+
+from growcli.geodesic import HeatSolver, closest_points, cotan_laplacian, radial_directions
 from growcli.mesh import vertex_normals
 from growcli.primitives import disc, icosphere, rectangle
 

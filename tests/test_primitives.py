@@ -11,7 +11,9 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from growcli.mesh import MeshError, build_topology, edge_lengths, face_areas, face_normals, volume
+from geometry import volume
+
+from growcli.mesh import MeshError, build_topology, edge_lengths, face_areas, face_normals
 from growcli.primitives import (
     MAX_FACES,
     PRIMITIVES,

@@ -8,7 +8,9 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from growcli.mesh import build_topology, edge_lengths, volume
+from geometry import volume
+
+from growcli.mesh import build_topology, edge_lengths
 from growcli.remeshing.remesh import mesh_quality, remesh, reorder, stewart_median, unfolded_diagonal
 
 
