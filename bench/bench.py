@@ -219,7 +219,7 @@ def bench_energy_share_recipe(quick: bool) -> list[dict]:
 
     import growcli.run as run_mod
     from growcli.cli import main as cli_main
-    from growcli.tools import ToolSet
+    from growcli.tools.toolset import ToolSet
 
     acc = {"stepping": 0.0, "energy": 0.0, "steps": 0}
 
@@ -299,7 +299,7 @@ def large_disc_child(quick: bool) -> None:
 def bench_sphere_20k(quick: bool) -> list[dict]:
     """A 20k-face icosphere: the heat method's build and one source, and one 512-pixel preview (the
     timings tests/test_geodesic.py and tests/test_preview.py asserted until issue 25)."""
-    from growcli import preview
+    from growcli.output import preview
     from growcli.geodesic import HeatSolver
 
     V, F = icosphere(1.0, frequency=32 if not quick else 8)

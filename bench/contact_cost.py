@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from growcli import meshfile
+from growcli.output import meshfile
 from growcli.mechanics.contact import count_intersections
 from growcli.simulate import ContactOptions, EngineConfig, build_objective
 from growcli.surface import Surface

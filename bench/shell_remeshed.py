@@ -17,7 +17,7 @@ import numpy as np
 from growcli.mechanics import shell
 from growcli.mesh import build_topology, edge_lengths, rest_triangle_areas
 from growcli.primitives import disc
-from growcli.remesh import mesh_quality, remesh
+from growcli.remeshing.remesh import mesh_quality, remesh
 
 NU, YOUNG, T, R = 0.3, 1.0, 0.01, 2.0
 D = YOUNG * T**3 / (12 * (1 - NU**2))

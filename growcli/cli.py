@@ -161,7 +161,8 @@ def _print_diagnostics(err) -> None:
 
 def _validate(args: argparse.Namespace) -> int:
     from growcli.recipe import RecipeError, load_recipe, setup_diagnostic
-    from growcli.run import SetupError, check_setup
+    from growcli.exitcodes import SetupError
+    from growcli.scene import check_setup
 
     bad = False
     for path in args.recipes:
@@ -236,12 +237,12 @@ def _tools(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
-    from growcli.preview import render_command
+    from growcli.output.preview import render_command
 
     return render_command(args)
 
 
-_COMMANDS = {"validate": _validate, "tools": _tools, "run": _run, "render": _render, "batch": _batch}
+COMMANDS = {"validate": _validate, "tools": _tools, "run": _run, "render": _render, "batch": _batch}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -283,7 +284,7 @@ def _main(argv: Sequence[str] | None, lifetime: Signals) -> int:
             return e.code if isinstance(e.code, int) else Exit.OK
         command = f"growcli {args.command}"
         lifetime.start()  # a signal noted during start-up stops the command here, before it writes
-        return _COMMANDS[args.command](args)
+        return COMMANDS[args.command](args)
     except KeyboardInterrupt as e:
         if lifetime.completed is not None:  # the work completed before the signal
             return lifetime.completed

@@ -12,7 +12,7 @@ vertex attributes (docs/manifest.md). One vocabulary, spelled here only:
 - ``birth`` : (n,) the time each vertex was created (0 for the initial mesh, the step's end time
   for a split's new vertex, the mean of the two for a collapse); the output ``age`` is ``t - birth``.
 - ``origin`` : (n, 3) the initial-surface point a primitive's vertex came from, where its output
-  UVs are computed (:mod:`growcli.uvs`).
+  UVs are computed (:mod:`growcli.output.uvs`).
 - ``attach_pin``, ``attach_plane``, ``attach_line`` : (n,) bool, the vertices a constraint holds
   (:func:`attach_field`; bool fields survive remeshing by AND), and ``attach_dir`` : (n, 3) the
   plane normal or line direction of each plane- or line-held vertex.
@@ -39,7 +39,7 @@ BIRTH = "birth"
 ORIGIN = "origin"
 FRAME_DIR = "frame_dir"
 GROWTH = "growth"
-#: the per-vertex attributes a run can write (``output.attributes``; growcli/run.py ``vertex_attributes``)
+#: the per-vertex attributes a run can write (``output.attributes``; growcli/frames.py ``vertex_attributes``)
 OUTPUT_ATTRIBUTES = (GROWTH, "strain", "age", "rest_ratio", "part", LEAF, BRANCH)
 ATTACH_KINDS = ("pin", "plane", "line")
 ATTACH_DIR = "attach_dir"
@@ -62,8 +62,8 @@ def mask_field(tool: str) -> str:
 
 
 def texture_field(tool: str, value: str) -> str:
-    """The field holding a tool's painted ``value`` (one of :data:`growcli.textures.VALUES`): sampled
-    from its texture, or spread from its ``interpolate`` points (:mod:`growcli.painting`)."""
+    """The field holding a tool's painted ``value`` (one of :data:`growcli.paint.textures.VALUES`): sampled
+    from its texture, or spread from its ``interpolate`` points (:mod:`growcli.paint.painting`)."""
     return f"tex:{tool}:{value}"
 
 

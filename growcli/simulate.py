@@ -24,7 +24,7 @@ from .surface import Surface
 
 @dataclass(frozen=True)
 class Adaptive:
-    """Sizing field settings (:func:`growcli.sizing.sizing_field`): ``target`` is the flat, still size."""
+    """Sizing field settings (:func:`growcli.remeshing.sizing.sizing_field`): ``target`` is the flat, still size."""
 
     min_edge: float
     turning: float = float(np.radians(15.0))  # radians
@@ -312,8 +312,8 @@ def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None
     Fields are interpolated (a collapse's merged vertex gets the mean ``birth``), except that the
     vertices a split creates are born at ``time`` (field ``birth``, when given and present).
     ``logM : (n, 3, 3)``, the step's growth rate, feeds the sizing field's growth term."""
-    from . import sizing
-    from .remesh import remesh
+    from .remeshing import sizing
+    from .remeshing.remesh import remesh
 
     target: float | np.ndarray = opts.target
     if (ad := opts.adaptive) is not None:

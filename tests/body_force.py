@@ -62,7 +62,7 @@ def register() -> None:
 
 if __name__ == "__main__":
     register()
-    from growcli import io
+    from growcli.output import state as io
     from growcli.cli import main
 
     if os.environ.get("GROWCLI_KILL_AFTER_CHECKPOINT"):

@@ -14,7 +14,8 @@ import pytest
 
 from growcli import batch as bt
 from growcli import streams
-from growcli import io
+from growcli.output import state as io
+from growcli.output import meshfile
 from growcli.cli import build_parser, main
 from growcli.recipe import RecipeError, load_family
 
@@ -85,7 +86,7 @@ def fault_hook(task):
     if kill:
         index, upto, marks = kill.split(":", 2)
         n = len(list(Path(marks).glob(f"killed-{index}-*")))
-        if task["index"] == int(index) and n < int(upto):
+        if task.index == int(index) and n < int(upto):
             def killed(*a, **k):
                 real(*a, **k)
                 (Path(marks) / f"killed-{index}-{n}").touch()
@@ -94,11 +95,11 @@ def fault_hook(task):
             io.save_checkpoint = killed
             return
     full = os.environ.get("GROWCLI_TEST_ENOSPC")
-    if full is not None and task["index"] == int(full):  # this variant's writes find the disk full
+    if full is not None and task.index == int(full):  # this variant's writes find the disk full
         real_replace = os.replace
 
         def replace(src, dst, *a, **k):
-            if str(dst).startswith(task["folder"]):
+            if str(dst).startswith(task.folder):
                 raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(dst))
             return real_replace(src, dst, *a, **k)
 
@@ -393,7 +394,7 @@ def test_killed_worker_is_retried_once_and_resumes(reference, tmp_path, monkeypa
 def test_a_full_disk_in_one_variant_fails_that_variant_with_the_reason_and_leaves_no_temp_file(reference, tmp_path, monkeypatch, capsys):
     """docs/batch.md: a variant's own system fault is that variant's failure (exit 3, reason named);
     the batch's own files and the other variants are written, and a rerun with room completes it."""
-    from growcli import atomic
+    from growcli.output import atomic
 
     recipe, root = reference
     monkeypatch.setenv("GROWCLI_TEST_ENOSPC", "1")
@@ -539,7 +540,7 @@ def test_usd_export_of_a_batch_is_a_variant_set_of_time_sampled_meshes(reference
         assert mesh and mesh.GetPrim().GetCustomDataByKey("growcli:seed") == records[k]["seed"]
         assert mesh.GetPointsAttr().GetTimeSamples() == [1.0, 2.0]
         for frame in (1, 2):  # per-frame topology and points, as in the frame files
-            V, F, _ = io.read_mesh(out / f"v000{k}" / "frames" / f"tiny.000{frame}.ply")
+            V, F, _ = meshfile.read_mesh(out / f"v000{k}" / "frames" / f"tiny.000{frame}.ply")
             assert np.array_equal(np.asarray(mesh.GetPointsAttr().Get(frame)), V.astype(np.float32))
             assert np.array_equal(np.asarray(mesh.GetFaceVertexIndicesAttr().Get(frame)), F.ravel())
             assert np.asarray(mesh.GetFaceVertexCountsAttr().Get(frame)).tolist() == [3] * len(F)

@@ -1,4 +1,4 @@
-"""Procedural fields: the expression language (growcli.expr) and the surface tool's `field` (growcli.procedural)."""
+"""Procedural fields: the expression language (growcli.expr) and the surface tool's `field` (growcli.paint.procedural)."""
 
 import builtins
 import math
@@ -8,12 +8,15 @@ import numpy as np
 import pytest
 
 from growcli import expr as X
-from growcli import growth, io, procedural
+from growcli import growth
+from growcli.output import state as io
+from growcli.output import meshfile
+from growcli.paint import procedural
 from growcli import recipe as rc
 from growcli.cli import main
 from growcli.primitives import disc, rectangle
 from growcli.surface import Surface
-from growcli.tools import ToolSet
+from growcli.tools.toolset import ToolSet
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -341,7 +344,7 @@ def test_a_run_grows_the_painted_half(tmp_path):
 
 
 def test_time_dependent_fields_follow_the_material_through_remeshing():
-    from growcli.remesh import remesh
+    from growcli.remeshing.remesh import remesh
 
     recipe = make_recipe({"d1": "1 + 0.5 * (x > 0) * (t > 0.5)", "d2": "1"})
     ts, surf = ToolSet.from_recipe(recipe, sheet())
@@ -387,7 +390,7 @@ def test_distance_polar_variables_and_per_vertex_windows():
 
 
 def test_u_and_v_are_the_meshs_uvs():
-    from growcli.run import initial_surface
+    from growcli.scene import initial_surface
 
     recipe = make_recipe({"d1": "1 + u", "d2": "1 + v"})
     _ts, surf = ToolSet.from_recipe(recipe, initial_surface(recipe))
@@ -418,7 +421,7 @@ def test_procedural_stripes_recipe_is_deterministic_and_ruffles(tmp_path):
         assert main(["run", str(recipe), "-o", str(out), "--seed", str(seed), *common]) == 0
         meshes.append((out / "procedural_stripes" / "procedural_stripes.ply").read_bytes())
     assert meshes[0] == meshes[1] and meshes[0] != meshes[2]
-    V, _, _ = io.read_mesh(tmp_path / "a" / "procedural_stripes" / "procedural_stripes.ply")
+    V, _, _ = meshfile.read_mesh(tmp_path / "a" / "procedural_stripes" / "procedural_stripes.ply")
     assert np.ptp(V[:, 2]) > 0.3  # measured 0.54: the striped rim leaves the plane
 
 

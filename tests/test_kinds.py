@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from growcli import io
+from growcli.output import state as io
 from growcli import recipe as rc
 from growcli.cli import main
 from growcli.exitcodes import Exit
@@ -101,7 +101,7 @@ def test_the_kind_runs_stops_on_its_event_and_resumes_byte_identical(ring, tmp_p
 
 
 def test_a_kinds_stiffness_is_the_tool_sets(ring, tmp_path):
-    from growcli.run import engine_config, set_up
+    from growcli.scene import engine_config, new_scene as set_up
 
     recipe = rc.load_recipe(_write(tmp_path))
     surf, tools = set_up(recipe, engine_config(recipe))

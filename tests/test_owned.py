@@ -50,7 +50,7 @@ def _status(folder: Path) -> dict:
 _HELD = """\
 import sys, time
 from pathlib import Path
-from growcli import io
+from growcli.output import state as io
 from growcli.cli import main
 gate = Path(sys.argv[1])
 real = io.save_checkpoint

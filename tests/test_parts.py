@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from growcli import io
+from growcli.output import state as io
 from growcli.cli import main
-from growcli.meshfile import PART_LOOKS
+from growcli.output.meshfile import PART_LOOKS
 from growcli.parts import PARTS, face_parts, vertex_parts
 
 pytestmark = pytest.mark.e2e
@@ -90,7 +90,7 @@ def test_usd_has_one_bound_subset_per_part_and_the_primvars(leafy, tmp_path):
     pytest.importorskip("pxr")
     from pxr import Usd, UsdGeom, UsdShade
 
-    from growcli import usd
+    from growcli.output import usd
 
     d, arrays = leafy
     path = usd.export_run(d, tmp_path / "leafy.usda")
@@ -119,7 +119,7 @@ def test_a_run_without_part_has_one_primitive_and_no_subset(tmp_path):
     pytest.importorskip("pxr")
     from pxr import Usd
 
-    from growcli import usd
+    from growcli.output import usd
 
     text = RECIPE.replace("attributes: [leaf_id, part], lod: [0.5]", "attributes: [leaf_id]")
     text = text.replace("duration: 1.0, step", "duration: 0.5, step")

@@ -739,7 +739,8 @@ def _mutate(tree, path, op, value, key):
 
 
 def _check_validate(path: Path):
-    from growcli.run import SetupError, check_setup
+    from growcli.exitcodes import SetupError
+    from growcli.scene import check_setup
 
     try:
         recipe = load_recipe(path)

@@ -12,7 +12,7 @@ import pytest
 from growcli import recipe as rc
 from growcli.fields import OUTPUT_ATTRIBUTES
 from growcli.mechanics import bending, objective, registry
-from growcli.meshfile import ATTRIBUTE_FORMATS, FORMATS, FileInfo
+from growcli.output.meshfile import ATTRIBUTE_FORMATS, FORMATS, FileInfo
 from growcli.tools import KERNELS, kernel_weight
 
 

@@ -8,8 +8,10 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from growcli.mesh import build_topology, edge_lengths, volume
-from growcli.remesh import mesh_quality, remesh, reorder, stewart_median, unfolded_diagonal
+from geometry import volume
+
+from growcli.mesh import build_topology, edge_lengths
+from growcli.remeshing.remesh import mesh_quality, remesh, reorder, stewart_median, unfolded_diagonal
 
 
 # ----------------------------------------------------------------------------------------------

@@ -162,7 +162,9 @@ def caller_sigterm():
 @pytest.mark.parametrize("moment", ["start-up", "last checkpoint", "final render", "manifest done"])
 def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_path, monkeypatch, moment,
                                                                          caller_sigterm, tiny):
-    from growcli import cli, io, preview
+    from growcli import cli
+    from growcli.output import state as io
+    from growcli.output import preview
     from growcli.cli import main
 
     recipe, want = tiny
@@ -210,7 +212,7 @@ def test_a_signal_at_each_phase_is_honoured_and_resumes_to_the_same_bytes(tmp_pa
 def test_ctrl_c_to_a_process_running_growcli_in_process_still_interrupts_it(tmp_path, monkeypatch, tiny):
     """pytest (or any caller of ``main``) keeps its Ctrl-C: the run stops at its safe point and
     leaves a resumable folder, then the KeyboardInterrupt reaches the caller, not a return code."""
-    from growcli import io
+    from growcli.output import state as io
     from growcli.cli import main
 
     (recipe, want), out = tiny, tmp_path / "o"

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from growcli import sizing
+from growcli.remeshing import sizing
 from growcli.mesh import build_topology, edge_lengths
 from growcli.primitives import cylinder, disc
-from growcli.remesh import remesh
+from growcli.remeshing.remesh import remesh
 
 
 def test_curvature_of_a_cylinder_is_one_over_its_radius():

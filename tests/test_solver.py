@@ -337,7 +337,7 @@ def test_a_free_disc_bent_past_its_bifurcation_ends_a_cylinder_not_a_dome(tmp_pa
     H̄ = 2.5 it asked for a tube of radius 0.31, and self-contact is off)."""
     import json
 
-    from growcli import meshfile
+    from growcli.output import meshfile
     from growcli.cli import main
 
     recipe = tmp_path / "disc.yaml"
@@ -399,9 +399,9 @@ def test_a_step_whose_solve_caps_is_redone_in_growth_sub_steps(tmp_path):
 
     from growcli import recipe as rc
     from growcli.cli import main
-    from growcli.run import apply_constraints, engine_config, initial_surface
+    from growcli.scene import apply_constraints, engine_config, initial_surface
     from growcli.simulate import step
-    from growcli.tools import ToolSet
+    from growcli.tools.toolset import ToolSet
 
     path = tmp_path / "cut.yaml"
     path.write_text(CUT)
@@ -449,7 +449,7 @@ def test_a_step_whose_solve_crosses_folds_is_cut_and_a_kept_crossing_is_warned(t
     from growcli import recipe as rc
     from growcli.cli import main
     from growcli.mechanics import contact
-    from growcli.run import apply_constraints, engine_config, initial_surface
+    from growcli.scene import apply_constraints, engine_config, initial_surface
     from growcli.simulate import step
     from growcli.tools import ToolSet
 
@@ -491,7 +491,7 @@ def test_a_first_try_rim_growth_disc_ends_done_on_defaults(tmp_path):
     issue 21 one step of this recipe ended on the then 500-iteration cap)."""
     import json
 
-    from growcli import meshfile
+    from growcli.output import meshfile
     from growcli.cli import main
 
     recipe = tmp_path / "first_rim.yaml"

@@ -76,7 +76,7 @@ def _grow_staghorn(tmp, *sets: str):
     """``(manifest, final PLY vertices, checkpoint arrays, tool state)`` of the coral at edge 0.085."""
     import json
 
-    from growcli import io
+    from growcli.output import state as io
     from growcli.cli import main
 
     root = __import__("pathlib").Path(__file__).resolve().parents[1]

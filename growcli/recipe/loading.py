@@ -111,7 +111,7 @@ def _load(path: Path, raw: bytes, overrides: Sequence[str], seed: int | None) ->
 
 
 def setup_diagnostic(recipe: Recipe, message: str) -> Diagnostic:
-    """A refusal of the scene set-up (``tools.0.surface.intensity: ...``, :func:`growcli.run.set_up`)
+    """A refusal of the scene set-up (``tools.0.surface.intensity: ...``, :func:`growcli.scene.new_scene`)
     as a diagnostic at the line of the field it names, read again from the recipe's file and
     overrides; at the file alone when the message names no field of it."""
     label = str(recipe.source)

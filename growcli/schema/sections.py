@@ -55,7 +55,7 @@ from . import blocks as _blocks
 from ..mechanics import objective as _engine
 from ..mechanics import registry as _terms
 from ..primitives import mesh_size
-from ..textures import image_problem
+from ..paint.textures import image_problem
 from .yamltree import _describe
 
 # --------------------------------------------------------------------------------------------
@@ -388,7 +388,7 @@ class Solver(_Model):
 
 
 class AdaptiveRemesh(_Model):
-    """A target edge length per vertex (growcli/sizing.py): ``remesh.edge`` where flat and still, down
+    """A target edge length per vertex (growcli/remeshing/sizing.py): ``remesh.edge`` where flat and still, down
     to ``min_edge`` where curved (each edge turns the normal by at most ``turning``) or growing fast."""
 
     min_edge: Length

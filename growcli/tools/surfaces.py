@@ -28,7 +28,8 @@ import numpy as np
 
 from pydantic import model_serializer, model_validator
 
-from .. import growth, procedural
+from .. import growth
+from ..paint import procedural
 from ..schema.blocks import Direction, Pace, SignedTime, StiffnessRatio, UnitFloat, _check, _omit_defaults
 from ..schema.sections import Region, TensorGrowth
 from ..schema.tool_parts import NO_GROWTH, Interpolate, Procedural, Texture, ToolBody, Window, bends
@@ -103,7 +104,7 @@ class LiveSurface:
 
 def _texture_fields(body: Surface, V: np.ndarray, uv: np.ndarray | None, where: str) -> dict[str, np.ndarray]:
     """The ``tex:<name>:<value>`` fields of a surface tool's texture, sampled on the initial mesh."""
-    from .. import textures
+    from ..paint import textures
 
     values = sampled(textures.vertex_values, body.texture, V, uv, where)
     if any(np.any(values[k] <= 0) for k in ("d1", "d2") if k in values):
@@ -115,7 +116,7 @@ def _interpolated_fields(body: Surface, V: np.ndarray, F: np.ndarray, fields: di
     """The ``tex:<name>:<value>`` fields of a surface tool's ``interpolate`` (:mod:`growcli.painting`),
     spread on the initial mesh from the nearest vertex of each painted point and the vertices along
     each painted curve (a point wins over a curve at its vertex; curves meeting at a vertex average)."""
-    from .. import painting
+    from ..paint import painting
     from ..mesh import edge_lengths
     from ..mesh import build_topology
 

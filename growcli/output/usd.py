@@ -30,16 +30,16 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io
+from . import atomic, meshfile
 from .meshfile import CLAY, PART_LOOKS, FileInfo, Look
-from .parts import PART, PARTS, face_parts
+from ..parts import PART, PARTS, face_parts
 
 
 class UsdUnavailable(ImportError):
     """usd-core is not installed."""
 
 
-def _pxr():
+def pxr_modules():
     try:
         from pxr import Sdf, Usd, UsdGeom, Vt
     except ImportError as e:
@@ -61,7 +61,7 @@ def validation_errors(path) -> list[str]:
 def _stage_metadata(stage, manifest: dict, meters_per_unit: float) -> None:
     """Axes, units (``meters_per_unit``, the recipe's ``output.meters_per_unit``) and provenance of
     a stage written from a run's manifest."""
-    _, _, UsdGeom, _ = _pxr()
+    _, _, UsdGeom, _ = pxr_modules()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
     UsdGeom.SetStageMetersPerUnit(stage, float(meters_per_unit))
     stage.GetRootLayer().customLayerData = {
@@ -78,7 +78,7 @@ def _prim_name(name: str) -> str:
 
 
 def bind_look(stage, mesh_prim, prim=None, look: Look = CLAY) -> None:
-    """``look`` (default :data:`growcli.meshfile.CLAY`) as a ``UsdPreviewSurface`` material
+    """``look`` (default :data:`growcli.output.meshfile.CLAY`) as a ``UsdPreviewSurface`` material
     ``<mesh>/Looks/<name>``, bound (``MaterialBindingAPI``) to ``prim`` (default: the mesh; a part's
     ``GeomSubset``). Under the mesh, so that a stage referencing the mesh prim (a batch's variants)
     brings its materials along."""
@@ -130,7 +130,7 @@ def _frames(run_dir: Path, manifest: dict) -> list[tuple[int, float, Path]]:
 
 
 def _write_stage(path: Path, build) -> Path:
-    _, Usd, _, _ = _pxr()
+    _, Usd, _, _ = pxr_modules()
 
     def write(tmp: Path) -> None:
         tmp.unlink()  # USD makes the file itself; in the destination's folder, so relative references resolve
@@ -141,14 +141,14 @@ def _write_stage(path: Path, build) -> Path:
         if not stage.GetRootLayer().Save():
             raise OSError(f"{path}: USD export failed")
 
-    io.atomic_write(path, write)
+    atomic.atomic_write(path, write)
     return path
 
 
 def export_run(run_dir, out_path=None) -> Path:
     """Write the run in ``run_dir`` (a folder with ``manifest.json``) as a USD file (``.usda``
     or ``.usdc`` by suffix; default ``<run_dir>/<name>.usdc``). Returns the path."""
-    Sdf, _, UsdGeom, Vt = _pxr()
+    Sdf, _, UsdGeom, Vt = pxr_modules()
     run_dir = Path(run_dir)
     manifest = json.loads((run_dir / "manifest.json").read_text(encoding="utf-8"))
     name = manifest["name"]
@@ -156,12 +156,12 @@ def export_run(run_dir, out_path=None) -> Path:
     frames = _frames(run_dir, manifest)
     if not frames:
         raise ValueError(f"{run_dir}: no frame or final mesh to export")
-    meshes = [(i, t, *io.read_mesh(p, uv=True)) for i, t, p in frames]
+    meshes = [(i, t, *meshfile.read_mesh(p, uv=True)) for i, t, p in frames]
 
     def build(stage) -> None:
         from pxr import Kind, Usd as _Usd
 
-        from .mesh import vertex_normals
+        from ..mesh import vertex_normals
 
         # a manifest older than output.meters_per_unit: the mesh files' default unit
         mpu = manifest.get("parameters", {}).get("output", {}).get("meters_per_unit", FileInfo.meters_per_unit)
@@ -179,7 +179,7 @@ def export_run(run_dir, out_path=None) -> Path:
         mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
         mesh.CreateOrientationAttr(UsdGeom.Tokens.rightHanded)
         # an open sheet is seen from both sides
-        mesh.CreateDoubleSidedAttr(any(io.is_open_sheet(F) for _, _, _, F, _, _ in meshes))
+        mesh.CreateDoubleSidedAttr(any(meshfile.is_open_sheet(F) for _, _, _, F, _, _ in meshes))
         points, counts, indices, extent = (mesh.CreatePointsAttr(), mesh.CreateFaceVertexCountsAttr(),
                                            mesh.CreateFaceVertexIndicesAttr(), mesh.CreateExtentAttr())
         normals = mesh.CreateNormalsAttr()
@@ -200,7 +200,7 @@ def export_run(run_dir, out_path=None) -> Path:
             if uv is not None:  # per corner (indexed), so faces across the u seam of a wrapped map use u + 1
                 if st is None:
                     st = pv_api.CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying)
-                _, F_uv, uv_all = io.unwrap_seam(F.astype(np.int64), uv)
+                _, F_uv, uv_all = meshfile.unwrap_seam(F.astype(np.int64), uv)
                 st.Set(Vt.Vec2fArray.FromNumpy(uv_all.astype(np.float32)), index)
                 st.SetIndices(Vt.IntArray.FromNumpy(F_uv.astype(np.int32).ravel()), index)
             for aname, values in sorted(attrs.items()):
@@ -222,7 +222,7 @@ def export_batch(root, variants, meters_per_unit: float, out_path=None) -> Path:
     ``variants``: (folder, seed, sweep values dict) of each variant to include, in order; each
     one's run is exported to ``<root>/usd/<folder>.usdc`` first. ``meters_per_unit``: the batch
     recipe's ``output.meters_per_unit``, the stage's ``metersPerUnit``."""
-    Sdf, Usd, UsdGeom, _ = _pxr()
+    Sdf, Usd, UsdGeom, _ = pxr_modules()
     root = Path(root)
     name = root.name
     out = Path(out_path) if out_path is not None else root / f"{name}.usda"

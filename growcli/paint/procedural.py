@@ -39,11 +39,11 @@ from typing import Any
 
 import numpy as np
 
-from . import expr
-from .schema import sections, tool_parts
-from .fields import UV, distance_field, value_field
-from .growth import tangent_frames
-from .selectors import selector_point
+from .. import expr
+from ..schema import sections, tool_parts
+from ..fields import UV, distance_field, value_field
+from ..growth import tangent_frames
+from ..selectors import selector_point
 
 __all__ = ["CHECK_TIMES", "MATERIAL", "material_variables", "setup", "values"]
 
@@ -163,7 +163,7 @@ def setup(body: Any, recipe: Any, V: np.ndarray, F: np.ndarray, fields: dict, ma
                          "icosphere has none, nor a mesh file without them: use x, y, z, r, theta, phi… instead)")
     if "d" in used:
         f, b = selector_point(spec.source, V, F, f"{where}.source")
-        from .geodesic import HeatSolver
+        from ..geodesic import HeatSolver
 
         out[distance_field(body.name)] = HeatSolver(V, F).distance(np.array([f]), b[None])[0]
     if any("t" in ex.names and ex.names & _POSITIONAL for ex in parsed.values()):

@@ -1,6 +1,6 @@
 """Mesh files: the PLY, OBJ and GLB writers (STL by trimesh), the reader, frame and LOD names.
 
-Every file is written with :func:`growcli.atomic.atomic_write`.
+Every file is written with :func:`growcli.output.atomic.atomic_write`.
 
 Same inputs give byte-identical files: the mesh writers embed no date (only the provenance of
 :class:`FileInfo`: recipe SHA-256, seed, growcli version, recipe time), attributes are written in
@@ -45,8 +45,8 @@ from typing import Any
 import numpy as np
 
 from .atomic import atomic_write_bytes
-from .mesh import merge_equal_vertices
-from .parts import PART, face_parts
+from ..mesh import merge_equal_vertices
+from ..parts import PART, face_parts
 
 __all__ = [
     "ATTRIBUTE_FORMATS",
@@ -316,7 +316,7 @@ _GL_ARRAY_BUFFER, _GL_ELEMENT_ARRAY_BUFFER = 34962, 34963
 @dataclass(frozen=True)
 class Look:
     """The one material description every format gets: GLB ``pbrMetallicRoughness``, OBJ a ``.mtl``
-    beside the file (:func:`mtl_text`), USD a bound ``UsdPreviewSurface`` (:mod:`growcli.usd`).
+    beside the file (:func:`mtl_text`), USD a bound ``UsdPreviewSurface`` (:mod:`growcli.output.usd`).
 
     Attributes
     ----------
@@ -354,7 +354,7 @@ def _glb_bytes(parts, info: FileInfo, group: str | None = None) -> bytes:
     """Binary glTF 2.0: one node and mesh per part ``(name, V, F, attributes, uv)``, one material,
     one buffer; Y up, metres (see module notes). With ``group``, the part nodes are the children of
     a node of that name (a LOD group: ``NAME_LOD0``, ``NAME_LOD1``, ...)."""
-    from .mesh import vertex_normals
+    from ..mesh import vertex_normals
 
     blob = bytearray()
     views: list[dict] = []
@@ -399,7 +399,7 @@ def _glb_bytes(parts, info: FileInfo, group: str | None = None) -> bytes:
             prims.append({"attributes": attrs, "indices": indices, "material": c, "mode": 4})
             used = max(used, c + 1)
         meshes.append({"name": name, "primitives": prims})
-    from . import __version__
+    from .. import __version__
 
     nodes = [{"mesh": i, "name": m["name"]} for i, m in enumerate(meshes)]
     if group is not None:
@@ -532,7 +532,7 @@ def read_mesh(path, uv: bool = False):
     growcli.mesh.MeshError
         If the file cannot be parsed or holds no triangles; the message starts with the path.
     """
-    from .primitives import read_trimesh
+    from ..primitives import read_trimesh
 
     path = Path(path)
     mesh = read_trimesh(path)
