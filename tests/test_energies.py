@@ -253,8 +253,8 @@ def test_objective_total_gradient_with_every_term():
 
 def test_fast_atan2_accuracy():
     # the polynomial itself, on the reduced range
-    t = np.linspace(-bending._TAN_PI_8, bending._TAN_PI_8, 100001)
-    P = np.polynomial.Polynomial(bending._ATAN_P)(t * t)
+    t = np.linspace(-bending.TAN_PI_8, bending.TAN_PI_8, 100001)
+    P = np.polynomial.Polynomial(bending.ATAN_P)(t * t)
     assert np.abs(t * P - np.arctan(t)).max() < 1e-15
     rng = np.random.default_rng(0)
     scale = rng.choice([1e-9, 1e-3, 1.0, 1e4], size=(2, 20000))
@@ -274,7 +274,7 @@ def test_membrane_forms_invert_the_layout_as_lapack_does():
     V, F, rng = irregular_disc(3)
     topo = build_topology(F, len(V))
     rest = edge_lengths(V, topo.E) * (1.0 + 0.3 * rng.random(len(topo.E)))
-    M, _, _, _ = membrane._layout_kernel(np.ascontiguousarray(rest[topo.FE]), membrane.MIN_REST_SLACK)
+    M, _, _, _ = membrane.layout_kernel(np.ascontiguousarray(rest[topo.FE]), membrane.MIN_REST_SLACK)
     ref = 0.5 * np.linalg.inv(M)
-    got = membrane._half_inverse_kernel(M)
+    got = membrane.half_inverse_kernel(M)
     assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()

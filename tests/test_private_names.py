@@ -9,62 +9,6 @@ from pathlib import Path
 
 from test_architecture import ROOT, _modules, _resolve
 
-# The remaining offenders, all names of growcli/recipe/ and growcli/mechanics/, which other branches
-# are rewriting now: the lead renames them to public names after those are merged, and this list
-# shrinks to nothing. No entry may be added.
-LEFT_FOR_THE_LEAD = {
-    ("growcli.recipe.blocks", "growcli.recipe.yamltree._describe"),
-    ("growcli.recipe.checks", "growcli.recipe.sections._STEP_TOL"),
-    ("growcli.recipe.checks", "growcli.recipe.yamltree._Tree"),
-    ("growcli.recipe.loading", "growcli.recipe.checks._cross_checks"),
-    ("growcli.recipe.loading", "growcli.recipe.messages._to_diagnostics"),
-    ("growcli.recipe.loading", "growcli.recipe.sweeps._NO_SWEEP"),
-    ("growcli.recipe.loading", "growcli.recipe.sweeps._apply_point"),
-    ("growcli.recipe.loading", "growcli.recipe.sweeps._copy_tree"),
-    ("growcli.recipe.loading", "growcli.recipe.sweeps._sweep_blocks"),
-    ("growcli.recipe.loading", "growcli.recipe.sweeps._take_sweep"),
-    ("growcli.recipe.loading", "growcli.recipe.yamltree._Tree"),
-    ("growcli.recipe.loading", "growcli.recipe.yamltree._apply_override"),
-    ("growcli.recipe.loading", "growcli.recipe.yamltree._parse"),
-    ("growcli.recipe.loading", "growcli.recipe.yamltree._set"),
-    ("growcli.recipe.messages", "growcli.recipe.blocks._ONE_OF"),
-    ("growcli.recipe.messages", "growcli.recipe.blocks._TAGS"),
-    ("growcli.recipe.messages", "growcli.recipe.yamltree._Tree"),
-    ("growcli.recipe.messages", "growcli.recipe.yamltree._describe"),
-    ("growcli.recipe.schema", "growcli.recipe.blocks._Model"),
-    ("growcli.recipe.schema", "growcli.recipe.blocks._check"),
-    ("growcli.recipe.schema", "growcli.recipe.blocks._keyed"),
-    ("growcli.recipe.schema", "growcli.recipe.blocks._omit_defaults"),
-    ("growcli.recipe.schema", "growcli.recipe.blocks._one_of"),
-    ("growcli.recipe.schema", "growcli.recipe.blocks._tag"),
-    ("growcli.recipe.schema", "growcli.recipe.sections._Primitive"),
-    ("growcli.recipe.sections", "growcli.recipe.blocks._Model"),
-    ("growcli.recipe.sections", "growcli.recipe.blocks._check"),
-    ("growcli.recipe.sections", "growcli.recipe.blocks._keyed"),
-    ("growcli.recipe.sections", "growcli.recipe.blocks._omit_defaults"),
-    ("growcli.recipe.sections", "growcli.recipe.blocks._one_of"),
-    ("growcli.recipe.sections", "growcli.recipe.blocks._tag"),
-    ("growcli.recipe.sections", "growcli.recipe.yamltree._describe"),
-    ("growcli.recipe.sweeps", "growcli.recipe.yamltree._Tree"),
-    ("growcli.recipe.sweeps", "growcli.recipe.yamltree._describe"),
-    ("growcli.recipe.sweeps", "growcli.recipe.yamltree._path_str"),
-    ("growcli.recipe.sweeps", "growcli.recipe.yamltree._set"),
-    ("growcli.recipe.tool_schema", "growcli.recipe.blocks._Model"),
-    ("growcli.recipe.tool_schema", "growcli.recipe.blocks._check"),
-    ("growcli.recipe.tool_schema", "growcli.recipe.blocks._keyed"),
-    ("growcli.recipe.tool_schema", "growcli.recipe.blocks._omit_defaults"),
-    ("growcli.recipe.tool_schema", "growcli.recipe.blocks._tag"),
-    ("growcli.recipe.tool_schema", "growcli.recipe.yamltree._oneline"),
-    ("tests.test_recipe", "growcli.recipe.messages._message"),
-    ("tests.test_recipe", "growcli.recipe.yamltree._Loader"),
-    ("tests.test_recipe", "growcli.recipe.yamltree._scalar"),
-    ("tests.test_energies", "growcli.mechanics.bending._ATAN_P"),
-    ("tests.test_energies", "growcli.mechanics.bending._TAN_PI_8"),
-    ("tests.test_energies", "growcli.mechanics.membrane._half_inverse_kernel"),
-    ("tests.test_energies", "growcli.mechanics.membrane._layout_kernel"),
-}
-
-
 def _private(name: str) -> bool:
     return name.startswith("_") and not name.startswith("__")
 
@@ -105,13 +49,8 @@ def all_private_uses() -> set[tuple[str, str]]:
 
 
 def test_no_module_uses_another_modules_underscore_names():
-    extra = all_private_uses() - LEFT_FOR_THE_LEAD
-    assert not extra, sorted(extra)
-
-
-def test_the_remaining_offenders_are_all_in_the_recipe_or_mechanics():
-    inside = ("growcli.recipe.", "growcli.mechanics.", "growcli.tools.")
-    assert all(user.startswith((*inside, "tests.")) and name.startswith(inside) for user, name in LEFT_FOR_THE_LEAD)
+    found = all_private_uses()
+    assert not found, sorted(found)
 
 
 def test_the_check_sees_both_forms():

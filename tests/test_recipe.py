@@ -159,8 +159,8 @@ def test_all_errors_reported_in_file_order():
 
 
 def _scalar(text: str):
-    node = yaml.compose(f"v: {text}", Loader=_yamltree._Loader)
-    return _yamltree._scalar(node.value[0][1])
+    node = yaml.compose(f"v: {text}", Loader=_yamltree.PositionLoader)
+    return _yamltree.scalar(node.value[0][1])
 
 
 @pytest.mark.parametrize(
@@ -861,7 +861,7 @@ def test_there_are_enumerated_fields_to_check():
 def test_every_enumerated_choice_says_did_you_mean(model, name, choices):
     from pydantic import ValidationError
 
-    from growcli.recipe.messages import _message
+    from growcli.recipe.messages import message_text
 
     choice = max(choices, key=len)
     typo = choice[:-1] if len(choice) > 3 else choice + "x"  # one letter off
@@ -871,4 +871,4 @@ def test_every_enumerated_choice_says_did_you_mean(model, name, choices):
         model.model_validate({name: value})
     errs = [x for x in e.value.errors(include_url=False) if x["type"] == "literal_error" and x["input"] == typo]
     assert errs, e.value
-    assert f"did you mean {choice!r}?" in _message(errs[0])[0]
+    assert f"did you mean {choice!r}?" in message_text(errs[0])[0]

@@ -128,10 +128,10 @@ def prepare(topo: Topology, rest_len: np.ndarray, rest_H: np.ndarray, young: flo
 # atan(√u)/√u (numpy.polynomial.Chebyshev.interpolate, converted to the power basis). A polynomial,
 # unlike a libm call, lets LLVM vectorise the hinge loop; tests/test_energies.py bounds its error
 # (< 1e-15 on the reduced range, < 2e-15 rad for atan2 overall).
-_ATAN_P = (1.0000000000000002, -0.3333333333329829, 0.19999999986905082, -0.14285713037727155,
+ATAN_P = (1.0000000000000002, -0.3333333333329829, 0.19999999986905082, -0.14285713037727155,
            0.1111105729264439, -0.09089635745239827, 0.07674293373806314, -0.06508962196078655,
            0.05030301131043289, -0.025345761550124208)
-_TAN_PI_8 = 0.41421356237309503
+TAN_PI_8 = 0.41421356237309503
 
 
 @nb.njit(cache=True, fastmath={"contract", "arcp"}, error_model="numpy", inline="always")
@@ -142,19 +142,19 @@ def fast_atan2(y, x):
     num = min(ax, ay)
     den = max(ax, ay)
     t = 0.0 if den == 0.0 else num / den
-    big = t > _TAN_PI_8
+    big = t > TAN_PI_8
     t = (t - 1.0) / (t + 1.0) if big else t
     u = t * t
-    P = _ATAN_P[9]
-    P = P * u + _ATAN_P[8]
-    P = P * u + _ATAN_P[7]
-    P = P * u + _ATAN_P[6]
-    P = P * u + _ATAN_P[5]
-    P = P * u + _ATAN_P[4]
-    P = P * u + _ATAN_P[3]
-    P = P * u + _ATAN_P[2]
-    P = P * u + _ATAN_P[1]
-    P = P * u + _ATAN_P[0]
+    P = ATAN_P[9]
+    P = P * u + ATAN_P[8]
+    P = P * u + ATAN_P[7]
+    P = P * u + ATAN_P[6]
+    P = P * u + ATAN_P[5]
+    P = P * u + ATAN_P[4]
+    P = P * u + ATAN_P[3]
+    P = P * u + ATAN_P[2]
+    P = P * u + ATAN_P[1]
+    P = P * u + ATAN_P[0]
     r = t * P + (0.7853981633974483 if big else 0.0)
     r = 1.5707963267948966 - r if ay > ax else r
     r = 3.141592653589793 - r if x < 0.0 else r

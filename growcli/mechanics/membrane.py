@@ -93,9 +93,9 @@ def prepare(F: np.ndarray, FE: np.ndarray, rest_len: np.ndarray, young: float, p
     stiffness : (m,) float64, optional
         Per-face multiplier of the material stiffness (rigid painted regions).
     """
-    M, rest_sq, area, bad = _layout_kernel(np.ascontiguousarray(rest_len[FE], dtype=np.float64), MIN_REST_SLACK)
+    M, rest_sq, area, bad = layout_kernel(np.ascontiguousarray(rest_len[FE], dtype=np.float64), MIN_REST_SLACK)
     clamped = int(bad.sum())
-    B = _half_inverse_kernel(M)  # (m, 3 comps, 3 edges): column i is B_i
+    B = half_inverse_kernel(M)  # (m, 3 comps, 3 edges): column i is B_i
     lam, mu = lame_plane_stress(young, poisson, thickness)
     K = _forms_kernel(B, area, lam, 2.0 * mu)
     if stiffness is not None:
@@ -108,7 +108,7 @@ def prepare(F: np.ndarray, FE: np.ndarray, rest_len: np.ndarray, young: float, p
 # inverse (LAPACK per 3x3 matrix: 31 of the 50 ms of a 12k-vertex set-up); the adjugate inverse
 # agrees with it to ~1e-15 relative, not bit for bit.
 @nb.njit(cache=True)
-def _layout_kernel(Lf, slack):
+def layout_kernel(Lf, slack):
     """Per face: clamp (:func:`growcli.mesh.clamp_rest_triangles`), lay flat (:func:`rest_layout`),
     and the matrix ``M`` of :func:`prepare` (rows ``(ex², 2 ex ey, ey²)`` per edge)."""
     m = Lf.shape[0]
@@ -143,7 +143,7 @@ def _layout_kernel(Lf, slack):
 
 
 @nb.njit(cache=True)
-def _half_inverse_kernel(M):
+def half_inverse_kernel(M):
     """``0.5 M⁻¹`` of each ``M : (m, 3, 3)``, by the adjugate (the rows of a non-degenerate rest
     triangle's ``M`` are independent; a degenerate one is clamped before it gets here)."""
     m = M.shape[0]

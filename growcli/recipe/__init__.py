@@ -3,7 +3,7 @@
 A recipe is read in three steps, each reporting every problem it finds with ``file:line:col``:
 
 1. YAML → a plain tree of dicts, lists and scalars, with the position of every key and value
-   (``yamltree._Tree``). Scalars are resolved with the YAML 1.2 core schema (``1e-3`` is a float,
+   (``yamltree.Tree``). Scalars are resolved with the YAML 1.2 core schema (``1e-3`` is a float,
    ``yes``/``on`` are strings) and duplicate keys are errors.
 2. ``--set key.path=value`` overrides are applied onto that tree; whatever they touch is reported
    under the override's own text instead of a file position.

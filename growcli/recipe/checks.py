@@ -12,13 +12,13 @@ from pydantic import (
 
 from .messages import did_you_mean
 from .schema import Event, Production, event_action
-from ..schema.sections import _STEP_TOL, OPEN_SHAPES, Material, Mesh, Time
+from ..schema.sections import STEP_TOL, OPEN_SHAPES, Material, Mesh, Time
 from ..schema.tool_parts import Window
 from ..tools.spots import Spot
 from ..tools import registry
 from . import tool_schema
 from .tool_schema import TOOL_KINDS, tool_body
-from ..schema.yamltree import Diagnostic, _Tree
+from ..schema.yamltree import Diagnostic, Tree
 
 # --------------------------------------------------------------------------------------------
 # Checks across sections
@@ -39,7 +39,7 @@ def _typed(tp: Any, value: Any, ctx: dict) -> Any:
         return None
 
 
-def _cross_checks(tree: _Tree, ctx: dict) -> list[Diagnostic]:
+def cross_checks(tree: Tree, ctx: dict) -> list[Diagnostic]:
     data = tree.data
     if not isinstance(data, dict):
         return []
@@ -101,7 +101,7 @@ def _cross_checks(tree: _Tree, ctx: dict) -> list[Diagnostic]:
         action = event_action(ev)
         body = getattr(ev, action)
         tpath = ("events", i, action, "tool")
-        if time is not None and ev.at > time.duration * (1 + _STEP_TOL):
+        if time is not None and ev.at > time.duration * (1 + STEP_TOL):
             message = f"at {ev.at:g} is after the end of the run (expected 0 <= at <= duration {time.duration:g})"
             out.append(tree.diag(("events", i, "at"), message))
         name = body.tool
@@ -141,7 +141,7 @@ def _cross_checks(tree: _Tree, ctx: dict) -> list[Diagnostic]:
     return out
 
 
-def _rule_checks(tree: _Tree, data: dict, kinds: dict[str, str], typed_tools: dict[str, Any], ctx: dict) -> list[Diagnostic]:
+def _rule_checks(tree: Tree, data: dict, kinds: dict[str, str], typed_tools: dict[str, Any], ctx: dict) -> list[Diagnostic]:
     """Productions against the tools: ``match`` names a spot (or a symbol a ``set`` gives), a
     split's ``spread`` fits in the matched spot's radius."""
     rules = data.get("rules")

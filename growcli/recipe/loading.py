@@ -12,33 +12,33 @@ from pydantic import (
     ValidationError,
 )
 
-from .checks import _cross_checks
-from .messages import _to_diagnostics
+from .checks import cross_checks
+from .messages import to_diagnostics
 from .schema import Recipe
 from .sweeps import (
-    _NO_SWEEP,
+    NO_SWEEP,
     SweepPoint,
-    _apply_point,
-    _copy_tree,
-    _sweep_blocks,
-    _take_sweep,
+    apply_point,
+    copy_tree,
+    sweep_blocks,
+    take_sweep,
 )
-from ..schema.yamltree import MAX_RECIPE_BYTES, Diagnostic, RecipeError, _apply_override, _parse, _set, _Tree
+from ..schema.yamltree import MAX_RECIPE_BYTES, Diagnostic, RecipeError, apply_override, parse_positioned, set_at, Tree
 
 # --------------------------------------------------------------------------------------------
 # Loading
 # --------------------------------------------------------------------------------------------
 
 
-def _validate(tree: _Tree, base_dir: Path) -> tuple[Recipe | None, list[Diagnostic]]:
+def _validate(tree: Tree, base_dir: Path) -> tuple[Recipe | None, list[Diagnostic]]:
     ctx = {"base_dir": base_dir}
     diags: list[Diagnostic] = []
     recipe = None
     try:
         recipe = Recipe.model_validate(tree.data, context=ctx)
     except ValidationError as e:
-        diags += _to_diagnostics(e, tree)
-    diags += _cross_checks(tree, ctx)
+        diags += to_diagnostics(e, tree)
+    diags += cross_checks(tree, ctx)
     return recipe, diags
 
 
@@ -85,22 +85,22 @@ def _read(path: Path) -> bytes:
 
 def _load(path: Path, raw: bytes, overrides: Sequence[str], seed: int | None) -> Recipe:
     label = str(path)
-    tree, diags = _parse(raw, label)
+    tree, diags = parse_positioned(raw, label)
     if tree is None:
         raise RecipeError(diags)
     applied = list(overrides)
     labels = [f"--set {text}" for text in overrides]
     for text in overrides:
-        diags += _apply_override(tree, text)
+        diags += apply_override(tree, text)
     if seed is not None:
         labels.append(f"--seed {seed}")
-        diags += _set(tree, ("seed",), seed, None, labels[-1])
+        diags += set_at(tree, ("seed",), seed, None, labels[-1])
         applied.append(f"seed={seed}")
-    sweep = _take_sweep(tree)  # read by growcli batch only (load_family); checked here
+    sweep = take_sweep(tree)  # read by growcli batch only (load_family); checked here
     recipe, more = _validate(tree, path.parent)
     diags += more
-    if sweep is not _NO_SWEEP and not diags:
-        diags += _sweep_blocks(tree, sweep)[1]
+    if sweep is not NO_SWEEP and not diags:
+        diags += sweep_blocks(tree, sweep)[1]
     if diags:
         raise RecipeError(_ordered(diags, label, labels))
     assert recipe is not None
@@ -120,12 +120,12 @@ def setup_diagnostic(recipe: Recipe, message: str) -> Diagnostic:
     tree = None
     if sep and recipe.source is not None and head and " " not in head:
         try:
-            tree, _ = _parse(_read(recipe.source), label)
+            tree, _ = parse_positioned(_read(recipe.source), label)
         except (OSError, RecipeError):  # the file changed or went since it was read
             tree = None
     if tree is not None:
         for text in recipe.overrides:
-            _apply_override(tree, text)
+            apply_override(tree, text)
     if tree is None or tree.at(path[:1]) is None:
         return Diagnostic(label, None, None, "", message)
     p = tree.pos(path)  # the field, or the nearest enclosing one the recipe writes (a default is not written)
@@ -135,7 +135,7 @@ def setup_diagnostic(recipe: Recipe, message: str) -> Diagnostic:
 class RecipeFamily:
     """A recipe and its sweep, as ``growcli batch`` reads them: :func:`load_family`."""
 
-    def __init__(self, base: Recipe, tree: _Tree, points: list[SweepPoint], labels: list[str], applied: list[str],
+    def __init__(self, base: Recipe, tree: Tree, points: list[SweepPoint], labels: list[str], applied: list[str],
                  base_dir: Path):  # fmt: skip
         self.base, self.points = base, points
         self._tree, self._labels, self._applied, self._base_dir = tree, labels, applied, base_dir
@@ -146,11 +146,11 @@ class RecipeFamily:
 
     def variant(self, point: int, seed: int) -> Recipe:
         """The recipe of sweep point ``point`` with ``seed``; raises RecipeError."""
-        tree = _copy_tree(self._tree)
+        tree = copy_tree(self._tree)
         p = self.points[point]
-        diags = _apply_point(tree, p)
+        diags = apply_point(tree, p)
         label = f"--seed {seed}"
-        diags += _set(tree, ("seed",), seed, None, label)
+        diags += set_at(tree, ("seed",), seed, None, label)
         recipe, more = _validate(tree, self._base_dir)
         diags += more
         if diags:
@@ -173,23 +173,23 @@ def load_family(path: str | Path, overrides: Sequence[str] = ()) -> RecipeFamily
     label = str(path)
     raw = _read(path)  # once: a pipe read twice would give two recipes
     base = _load(path, raw, overrides, None)  # the recipe itself, without the sweep
-    tree, diags = _parse(raw, label)
+    tree, diags = parse_positioned(raw, label)
     assert tree is not None and not diags  # load_recipe read the same bytes
     for text in overrides:
-        _apply_override(tree, text)
+        apply_override(tree, text)
     labels = [f"--set {text}" for text in overrides]
-    raw = _take_sweep(tree)
-    if raw is _NO_SWEEP:
+    raw = take_sweep(tree)
+    if raw is NO_SWEEP:
         return RecipeFamily(base, tree, [SweepPoint()], labels, list(overrides), path.parent)
-    blocks, diags = _sweep_blocks(tree, raw)
+    blocks, diags = sweep_blocks(tree, raw)
     points: list[SweepPoint] = []
     if not diags:
         import itertools
 
         for combo in itertools.product(*blocks):
             point = SweepPoint(tuple(a for part in combo for a in part))
-            t = _copy_tree(tree)
-            diags += _apply_point(t, point)
+            t = copy_tree(tree)
+            diags += apply_point(t, point)
             diags += _validate(t, path.parent)[1]
             points.append(point)
     if diags:

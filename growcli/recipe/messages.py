@@ -15,9 +15,9 @@ from pydantic import (
     ValidationError,
 )
 
-from ..schema.blocks import _ONE_OF, _TAGS, NAME_PATTERN, Meaning
+from ..schema.blocks import ONE_OF, TAGS, NAME_PATTERN, Meaning
 from .schema import Recipe
-from ..schema.yamltree import Diagnostic, _describe, _Tree
+from ..schema.yamltree import Diagnostic, describe, Tree
 
 # --------------------------------------------------------------------------------------------
 # Pydantic errors → diagnostics
@@ -39,7 +39,7 @@ def _step(tp: Any, el: Any) -> Any:
     origin = get_origin(tp)
     if origin in (Union, types.UnionType):
         args = get_args(tp)
-        if isinstance(el, str) and el in _TAGS:
+        if isinstance(el, str) and el in TAGS:
             for a in args:
                 if get_origin(a) is Annotated and any(isinstance(m, Tag) and m.tag == el for m in get_args(a)[1:]):
                     return a
@@ -103,11 +103,11 @@ def did_you_mean(word: str, options: Iterable[str]) -> str:
     return f"did you mean {close[0]!r}? " if close else ""
 
 
-def _message(err: dict) -> tuple[str, str]:
+def message_text(err: dict) -> tuple[str, str]:
     """(message, position kind) for one pydantic error."""
     typ, ctx, v = err["type"], err.get("ctx") or {}, err.get("input")
     loc = err["loc"]
-    got = _describe(v)
+    got = describe(v)
     if typ == "missing":
         return f"missing required key {loc[-1]!r}", "missing"
     if typ == "extra_forbidden":
@@ -116,8 +116,8 @@ def _message(err: dict) -> tuple[str, str]:
         allowed = _fields_at(loc[:-1])
         hint = did_you_mean(str(loc[-1]), allowed)
         return f"unknown key {loc[-1]!r} ({hint}expected one of: {', '.join(allowed)})", "key"
-    if typ in _ONE_OF:
-        choices = _ONE_OF[typ]
+    if typ in ONE_OF:
+        choices = ONE_OF[typ]
         expected = f"expected exactly one of: {', '.join(choices)}"
         if typ == "one_of_preview":
             return f"got {got} (expected true, false or a mapping)", "value"
@@ -180,15 +180,15 @@ def _message(err: dict) -> tuple[str, str]:
     return err["msg"], "value"
 
 
-def _to_diagnostics(e: ValidationError, tree: _Tree) -> list[Diagnostic]:
+def to_diagnostics(e: ValidationError, tree: Tree) -> list[Diagnostic]:
     out = []
     for err in e.errors(include_url=False):
-        path = tuple(p for p in err["loc"] if not (isinstance(p, str) and p in _TAGS))
+        path = tuple(p for p in err["loc"] if not (isinstance(p, str) and p in TAGS))
         if err["type"] == "check" and err["ctx"]["field"]:
             path += tuple(int(p) if p.isdigit() else p for p in err["ctx"]["field"].split("."))
         if any(path[: len(b)] == b for b in tree.bad):
             continue  # its value was already reported by the YAML layer
-        msg, kind = _message(err)
+        msg, kind = message_text(err)
         out.append(tree.diag(path, msg, kind))
     return out
 

@@ -36,12 +36,12 @@ from ..schema.blocks import (
     Vec3,
     Weight,
     count,
-    _check,
-    _keyed,
-    _Model,
-    _omit_defaults,
-    _one_of,
-    _tag,
+    field_error,
+    keyed,
+    StrictModel,
+    omit_defaults,
+    one_of,
+    tag_of,
 )
 from ..fields import OUTPUT_ATTRIBUTES
 from ..output.meshfile import ATTRIBUTE_FORMATS, FORMATS, FileInfo
@@ -57,7 +57,7 @@ from ..schema.sections import (
     Solver,
     TensorGrowth,
     Time,
-    _Primitive,
+    PrimitiveMesh,
 )
 from ..schema.tool_parts import ArcOrAcross, Normalize
 from ..tools import registry
@@ -69,41 +69,41 @@ from .tool_schema import Tool, tool_body
 # --------------------------------------------------------------------------------------------
 
 
-class Pin(_Model):
+class Pin(StrictModel):
     select: Select
 
 
-class PlaneAttach(_Model):
+class PlaneAttach(StrictModel):
     select: Select
     normal: Direction
 
 
-class LineAttach(_Model):
+class LineAttach(StrictModel):
     select: Select
     direction: Direction
 
 
-class PinConstraint(_Model):
+class PinConstraint(StrictModel):
     pin: Pin
 
 
-class PlaneConstraint(_Model):
+class PlaneConstraint(StrictModel):
     plane: PlaneAttach
 
 
-class LineConstraint(_Model):
+class LineConstraint(StrictModel):
     line: LineAttach
 
 
-Constraint = _keyed([("pin", PinConstraint), ("plane", PlaneConstraint), ("line", LineConstraint)], what="constraint")
+Constraint = keyed([("pin", PinConstraint), ("plane", PlaneConstraint), ("line", LineConstraint)], what="constraint")
 
 
-class HalfSpace(_Model):
+class HalfSpace(StrictModel):
     point: Vec3
     normal: Direction
 
 
-class Capsule(_Model):
+class Capsule(StrictModel):
     a: Vec3
     b: Vec3
     radius: Length
@@ -111,27 +111,27 @@ class Capsule(_Model):
     @model_validator(mode="after")
     def _has_an_axis(self):
         if self.a == self.b:  # the collider's axis direction would be 0/0 (use a sphere)
-            raise _check("b", f"b is a ({self.a}): a capsule needs two distinct end points (a sphere has one)")
+            raise field_error("b", f"b is a ({self.a}): a capsule needs two distinct end points (a sphere has one)")
         return self
 
 
-class PlaneCollider(_Model):
+class PlaneCollider(StrictModel):
     plane: HalfSpace
 
 
-class SphereCollider(_Model):
+class SphereCollider(StrictModel):
     sphere: Ball
 
 
-class BoxCollider(_Model):
+class BoxCollider(StrictModel):
     box: Box
 
 
-class CapsuleCollider(_Model):
+class CapsuleCollider(StrictModel):
     capsule: Capsule
 
 
-Collider = _keyed(
+Collider = keyed(
     [("plane", PlaneCollider), ("sphere", SphereCollider), ("box", BoxCollider), ("capsule", CapsuleCollider)],
     what="collider",
 )
@@ -144,7 +144,7 @@ MAX_RULE_TOOLS = 256
 MAX_VERTICES = 100_000_000
 
 
-class Contact(_Model):
+class Contact(StrictModel):
     """Self-contact: folds repel instead of passing through each other."""
 
     enabled: bool = False
@@ -153,35 +153,35 @@ class Contact(_Model):
     rings: count(0, MAX_RINGS) = 3
 
 
-class Split(_Model):
+class Split(StrictModel):
     tool: Name
     into: count(2, MAX_SPLIT)
     spread: Length
 
 
-class ToolRef(_Model):
+class ToolRef(StrictModel):
     tool: Name
 
 
-class SplitEvent(_Model):
+class SplitEvent(StrictModel):
     at: Instant
     split: Split
     action: ClassVar[str] = "split"  # the event's key (not a field)
 
 
-class StopEvent(_Model):
+class StopEvent(StrictModel):
     at: Instant
     stop: ToolRef
     action: ClassVar[str] = "stop"
 
 
-class StartEvent(_Model):
+class StartEvent(StrictModel):
     at: Instant
     start: ToolRef
     action: ClassVar[str] = "start"
 
 
-Event = _keyed([("split", SplitEvent), ("stop", StopEvent), ("start", StartEvent)], what="event")
+Event = keyed([("split", SplitEvent), ("stop", StopEvent), ("start", StartEvent)], what="event")
 
 
 def event_action(ev: SplitEvent | StopEvent | StartEvent) -> str:
@@ -200,7 +200,7 @@ def ring_entries(n_vertices: int, rings: int) -> int:
 RING_ENTRIES = 50_000_000  # default limits.max_ring_entries: about 4 s and at most 1.2 GB to build
 
 
-class Limits(_Model):
+class Limits(StrictModel):
     max_vertices: count(1, MAX_VERTICES) = 200_000
     max_seconds: Seconds = 3600.0
     # a frame whose mesh self-intersects: a warning (status done_with_warnings), accepted, or a failure
@@ -209,12 +209,12 @@ class Limits(_Model):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, max_ring_entries=RING_ENTRIES)
+        return omit_defaults(handler(self), self, max_ring_entries=RING_ENTRIES)
 
 
 
 
-class Preview(_Model):
+class Preview(StrictModel):
     enabled: bool = True
     format: Literal["png", "exr"] = "png"
     size: Annotated[int, Field(ge=16, le=8192)] = 512
@@ -223,11 +223,11 @@ class Preview(_Model):
 
 def _pick_preview(v: Any) -> str | None:
     if isinstance(v, bool):
-        return _tag("bool")
-    return _tag("preview") if isinstance(v, (dict, Preview)) else None
+        return tag_of("bool")
+    return tag_of("preview") if isinstance(v, (dict, Preview)) else None
 
 
-class Output(_Model):
+class Output(StrictModel):
     formats: Annotated[list[Literal[FORMATS]], Field(min_length=1)] = ["ply"]  # type: ignore[valid-type]
     attributes: list[Literal[OUTPUT_ATTRIBUTES]] = []  # type: ignore[valid-type]
     # kept faces: the LOD builder keeps at least one
@@ -239,10 +239,10 @@ class Output(_Model):
     # USD records it as metersPerUnit, the other formats as a comment
     meters_per_unit: Scale = FileInfo.meters_per_unit
     preview: Annotated[
-        Union[Annotated[bool, Tag(_tag("bool"))], Annotated[Preview, Tag(_tag("preview"))]],  # noqa: UP007 - tagged members
+        Union[Annotated[bool, Tag(tag_of("bool"))], Annotated[Preview, Tag(tag_of("preview"))]],  # noqa: UP007 - tagged members
         Discriminator(
             _pick_preview,
-            custom_error_type=_one_of("preview", []),
+            custom_error_type=one_of("preview", []),
             custom_error_message="expected true, false or a mapping",
         ),
     ] = Field(default_factory=lambda: Preview(enabled=False))
@@ -255,9 +255,9 @@ class Output(_Model):
             items = getattr(self, name)
             for j, x in enumerate(items):
                 if x in items[:j]:
-                    raise _check(f"{name}.{j}", f"{x!r} is listed twice (expected each value once)")
+                    raise field_error(f"{name}.{j}", f"{x!r} is listed twice (expected each value once)")
         if self.attributes and not set(self.formats) & set(ATTRIBUTE_FORMATS):
-            raise _check(
+            raise field_error(
                 "attributes",
                 f"attributes are written only to {' and '.join(ATTRIBUTE_FORMATS)}"
                 f" (formats has {', '.join(self.formats)})",
@@ -270,7 +270,7 @@ class Output(_Model):
 # --------------------------------------------------------------------------------------------
 
 
-class Bounds(_Model):
+class Bounds(StrictModel):
     """A condition ``min <= value <= max`` (either side optional, not both)."""
 
     min: BoundValue | None = None
@@ -279,13 +279,13 @@ class Bounds(_Model):
     @model_validator(mode="after")
     def _order(self):
         if self.min is None and self.max is None:
-            raise _check("", "a condition needs min, max or both")
+            raise field_error("", "a condition needs min, max or both")
         if self.min is not None and self.max is not None and self.min > self.max:
-            raise _check("max", f"max {self.max:g} is below min {self.min:g} (expected min <= max)")
+            raise field_error("max", f"max {self.max:g} is below min {self.min:g} (expected min <= max)")
         return self
 
 
-class RuleSplit(_Model):
+class RuleSplit(StrictModel):
     into: count(1, MAX_SPLIT)
     angle: Annotated[float, Field(gt=0, le=180)] | None = None  # None: 360 / into, evenly around
     spread: Length
@@ -295,10 +295,10 @@ class RuleSplit(_Model):
     @model_validator(mode="after")
     def _fits(self):
         if self.into < 2 and not self.keep:
-            raise _check("into", "a split into 1 only moves the spot (expected into >= 2, or keep: true for a "
+            raise field_error("into", "a split into 1 only moves the spot (expected into >= 2, or keep: true for a "
                                  "lateral branch)")
         if self.angle is not None and self.angle * self.into > 360 * (1 + 1e-9):
-            raise _check("angle", f"{self.into} children {self.angle:g} deg apart go past a full turn"
+            raise field_error("angle", f"{self.into} children {self.angle:g} deg apart go past a full turn"
                                   f" (expected angle <= {360 / self.into:g})")
         return self
 
@@ -320,7 +320,7 @@ class RuleSpawn(ArcOrAcross):
     duration: TimeSpan | None = None  # None: the leaf curve grows until the end of the run
 
 
-class RuleSet(_Model):
+class RuleSet(StrictModel):
     growth: TensorGrowth | None = None
     radius: Length | None = None
     twist: Angle | None = None
@@ -329,11 +329,11 @@ class RuleSet(_Model):
     @model_validator(mode="after")
     def _some(self):
         if self.growth is None and self.radius is None and self.twist is None and self.symbol is None:
-            raise _check("", "set needs at least one of: growth, radius, twist, symbol")
+            raise field_error("", "set needs at least one of: growth, radius, twist, symbol")
         return self
 
 
-class LeafCount(_Model):
+class LeafCount(StrictModel):
     """How many blades one leaf production makes on a spot: drawn per spot in ``[min, max]``
     (growcli/rules.py ``leaf_count``)."""
 
@@ -343,11 +343,11 @@ class LeafCount(_Model):
     @model_validator(mode="after")
     def _order(self):
         if self.min > self.max:
-            raise _check("max", f"max {self.max} is below min {self.min} (expected min <= max)")
+            raise field_error("max", f"max {self.max} is below min {self.min} (expected min <= max)")
         return self
 
 
-class RuleLeaf(_Model):
+class RuleLeaf(StrictModel):
     """A leaf blade (growcli/tools/leaves.py): a thin flat sheet pinned beside the apex that grows."""
 
     name: Name = "leaf"
@@ -369,7 +369,7 @@ class RuleLeaf(_Model):
 RULE_ACTIONS = ("split", "spawn", "stop", "set", "leaf")
 
 
-class Production(_Model):
+class Production(StrictModel):
     match: Name
     age: Bounds | None = None
     time: Bounds | None = None
@@ -390,7 +390,7 @@ class Production(_Model):
         given = [a for a in RULE_ACTIONS if getattr(self, a) is not None]
         if len(given) != 1:
             has = f" (has: {', '.join(given)})" if given else ""
-            raise _check("", f"a production needs exactly one action: {', '.join(RULE_ACTIONS)}{has}")
+            raise field_error("", f"a production needs exactly one action: {', '.join(RULE_ACTIONS)}{has}")
         return self
 
     @property
@@ -398,13 +398,13 @@ class Production(_Model):
         return next(a for a in RULE_ACTIONS if getattr(self, a) is not None)
 
 
-class RuleLimits(_Model):
+class RuleLimits(StrictModel):
     max_depth: count(0, MAX_RULE_DEPTH) = 6
     max_tools: count(1, MAX_RULE_TOOLS) = 64
     on_limit: Literal["stop", "prune"] = "stop"
 
 
-class Rules(_Model):
+class Rules(StrictModel):
     limits: RuleLimits = Field(default_factory=RuleLimits)
     productions: Annotated[list[Production], Field(min_length=1)]
 
@@ -413,7 +413,7 @@ class Rules(_Model):
 MIN_EDGES_PER_WAVELENGTH = 4  # a sine sampled by fewer edges aliases onto the lattice
 
 
-class Recipe(_Model):
+class Recipe(StrictModel):
     """A validated recipe. Built by :func:`load_recipe`, which also sets ``source`` and
     ``sha256``; :meth:`resolved` gives every value with defaults filled in."""
 
@@ -443,15 +443,15 @@ class Recipe(_Model):
     def _mesh_within_budget(self):
         # Refused before anything is built: an edge far below the shape's size would allocate
         # gigabytes in the primitive builder before the per-step vertex budget could see it.
-        if isinstance(self.mesh, _Primitive):
+        if isinstance(self.mesh, PrimitiveMesh):
             n, cap = self.mesh.vertex_count(), self.limits.max_vertices
             if n > cap:
-                raise _check("mesh.edge", f"edge {self.mesh.edge:g} makes {n:,} vertices on this {self.mesh.shape}, "
+                raise field_error("mesh.edge", f"edge {self.mesh.edge:g} makes {n:,} vertices on this {self.mesh.shape}, "
                                           f"over limits.max_vertices = {cap:,} (raise it, e.g. --set limits.max_vertices={n})")
             c, cap = self.contact, self.limits.max_ring_entries
             if c.enabled and ring_entries(n, c.rings) > cap:
                 e = ring_entries(n, c.rings)
-                raise _check("contact.rings", f"{c.rings} rings on the initial {n:,} vertices take about {e:,} "
+                raise field_error("contact.rings", f"{c.rings} rings on the initial {n:,} vertices take about {e:,} "
                                               f"contact neighbour entries to build, over limits.max_ring_entries = {cap:,} "
                                               f"(fewer rings, a coarser mesh, or --set limits.max_ring_entries={e})")
         return self
@@ -462,12 +462,12 @@ class Recipe(_Model):
         from ..output.meshfile import lod_problem
         from ..primitives import mesh_size
 
-        if isinstance(self.mesh, _Primitive):
+        if isinstance(self.mesh, PrimitiveMesh):
             faces = mesh_size(self.mesh.shape, self.mesh.edge, **self.mesh.model_dump(exclude={"shape", "edge"}))[1]
             for j, ratio in enumerate(self.output.lod):
                 problem = lod_problem(ratio, faces)
                 if problem:
-                    raise _check(f"output.lod.{j}", f"on the initial {self.mesh.shape}: {problem}")
+                    raise field_error(f"output.lod.{j}", f"on the initial {self.mesh.shape}: {problem}")
         return self
 
     @model_validator(mode="after")
@@ -478,7 +478,7 @@ class Recipe(_Model):
         edge, cap = self.remesh.edge or self.mesh.edge, self.limits.max_vertices
         for i, p in enumerate(self.rules.productions if self.rules is not None else []):
             if p.leaf is not None and (n := blade_size(p.leaf.length, p.leaf.width, edge, p.leaf.petiole)) > cap:
-                raise _check(f"rules.productions.{i}.leaf.length",
+                raise field_error(f"rules.productions.{i}.leaf.length",
                              f"a blade of {p.leaf.length:g} x {p.leaf.width:g} at edge {edge:g} takes up to {n:,} "
                              f"vertices, over limits.max_vertices = {cap:,} (a smaller blade or a coarser remesh.edge)")
         return self
@@ -488,7 +488,7 @@ class Recipe(_Model):
         if self.remesh.edge is None:
             self.remesh.edge = self.mesh.edge
         if (ad := self.remesh.adaptive) is not None and ad.min_edge > self.remesh.edge:
-            raise _check("remesh.adaptive.min_edge",
+            raise field_error("remesh.adaptive.min_edge",
                          f"{ad.min_edge:g} is above remesh.edge = {self.remesh.edge:g} (the coarsest, flat size)")
         if self.contact.distance is None:
             self.contact.distance = 0.5 * self.mesh.edge
@@ -501,7 +501,7 @@ class Recipe(_Model):
         # A wrinkle shorter than a few edges is not on the mesh: the bed would select lattice noise.
         f, edge = self.material.foundation, max(self.mesh.edge, self.remesh.edge or 0.0)
         if f is not None and f.wavelength < MIN_EDGES_PER_WAVELENGTH * edge:
-            raise _check("material.foundation.wavelength",
+            raise field_error("material.foundation.wavelength",
                          f"got {f.wavelength:g}, under {MIN_EDGES_PER_WAVELENGTH} edges of {edge:g} (expected a wavelength "
                          f"of at least {MIN_EDGES_PER_WAVELENGTH * edge:g}, or a finer mesh.edge)")
         return self
@@ -526,7 +526,7 @@ class Recipe(_Model):
             blocked.append(self.material.foundation.normal)
         free = unheld_part(g.direction, blocked)
         if float(free @ free) > 1e-12:
-            raise _check("material.gravity", "nothing holds the body against its weight: it would fall along "
+            raise field_error("material.gravity", "nothing holds the body against its weight: it would fall along "
                          f"{[round(float(x), 3) for x in free]} for ever (expected a pin, a collider to rest on, "
                          "or plane/line constraints, a foundation or a plane collider that block the weight's direction)")
         return self

@@ -12,7 +12,7 @@ from typing import Any
 
 from ..streams import stream
 from .messages import did_you_mean
-from ..schema.yamltree import Diagnostic, _describe, _path_str, _set, _Tree
+from ..schema.yamltree import Diagnostic, describe, path_str, set_at, Tree
 
 # --------------------------------------------------------------------------------------------
 # Sweeps (``growcli batch``): the ``sweep:`` section
@@ -56,24 +56,24 @@ class SweepPoint:
 
     @property
     def values(self) -> tuple[tuple[str, Any], ...]:
-        return tuple((_path_str(a.target), a.value) for a in self.assigns)
+        return tuple((path_str(a.target), a.value) for a in self.assigns)
 
     def overrides(self) -> list[str]:
         """The point as ``--set`` texts (JSON values are YAML flow values)."""
         return [f"{p}={json.dumps(v, ensure_ascii=False)}" for p, v in self.values]
 
 
-def _take_sweep(tree: _Tree) -> Any:
-    """Remove and return the raw ``sweep`` section (``_NO_SWEEP`` when there is none)."""
+def take_sweep(tree: Tree) -> Any:
+    """Remove and return the raw ``sweep`` section (``NO_SWEEP`` when there is none)."""
     if isinstance(tree.data, dict) and "sweep" in tree.data:
         return tree.data.pop("sweep")
-    return _NO_SWEEP
+    return NO_SWEEP
 
 
-_NO_SWEEP = object()
+NO_SWEEP = object()
 
 
-def _sweep_path(tree: _Tree, key: Any, kpath: tuple) -> tuple[tuple | None, list[Diagnostic]]:
+def _sweep_path(tree: Tree, key: Any, kpath: tuple) -> tuple[tuple | None, list[Diagnostic]]:
     """A sweep key (``mesh.edge``) as a field path, or a diagnostic at the key."""
     text = str(key).strip()
     parts = text.split(".")
@@ -86,7 +86,7 @@ def _sweep_path(tree: _Tree, key: Any, kpath: tuple) -> tuple[tuple | None, list
     return path, []
 
 
-def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]], list[Diagnostic]]:
+def sweep_blocks(tree: Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]], list[Diagnostic]]:
     """The sweep's blocks as lists of partial points (one list per block, in block order)."""
     import numpy as np  # only sweeps need it
 
@@ -95,7 +95,7 @@ def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]
     if raw is None:
         return [], []
     if not isinstance(raw, dict):
-        message = f"got {_describe(raw)} (expected a mapping with any of: {', '.join(SWEEP_BLOCKS)})"
+        message = f"got {describe(raw)} (expected a mapping with any of: {', '.join(SWEEP_BLOCKS)})"
         return [], [tree.diag(S, message)]
     for k in raw:
         if k not in SWEEP_BLOCKS:
@@ -108,7 +108,7 @@ def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]
         owner = seen.setdefault(path, (block, kpath))
         if owner[0] != block:
             where = tree.pos(owner[1], "key")
-            diags.append(tree.diag(kpath, f"{_path_str(path)} is already swept by {owner[0]} (line {where.line})", "key"))
+            diags.append(tree.diag(kpath, f"{path_str(path)} is already swept by {owner[0]} (line {where.line})", "key"))
             return False
         return True
 
@@ -116,7 +116,7 @@ def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]
         G = S + ("grid",)
         grid = raw["grid"]
         if not isinstance(grid, dict) or not grid:
-            diags.append(tree.diag(G, f"got {_describe(grid)} (expected a mapping of field paths to lists of values)"))
+            diags.append(tree.diag(G, f"got {describe(grid)} (expected a mapping of field paths to lists of values)"))
         else:
             axes = []
             for key, values in grid.items():
@@ -125,7 +125,7 @@ def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]
                 if path is None or not claim(path, G + (key,), "grid"):
                     continue
                 if not isinstance(values, list) or not values:
-                    diags.append(tree.diag(G + (key,), f"got {_describe(values)} (expected a non-empty list of values to try)"))
+                    diags.append(tree.diag(G + (key,), f"got {describe(values)} (expected a non-empty list of values to try)"))
                     continue
                 axes.append([_Assign(path, v, G + (key, j)) for j, v in enumerate(values)])
             import itertools
@@ -136,12 +136,12 @@ def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]
         L = S + ("list",)
         items = raw["list"]
         if not isinstance(items, list) or not items:
-            diags.append(tree.diag(L, f"got {_describe(items)} (expected a non-empty list of parameter sets)"))
+            diags.append(tree.diag(L, f"got {describe(items)} (expected a non-empty list of parameter sets)"))
         else:
             points = []
             for i, item in enumerate(items):
                 if not isinstance(item, dict) or not item:
-                    diags.append(tree.diag(L + (i,), f"got {_describe(item)} (expected a mapping of field paths to values)"))
+                    diags.append(tree.diag(L + (i,), f"got {describe(item)} (expected a mapping of field paths to values)"))
                     continue
                 point = []
                 for key, v in item.items():
@@ -156,7 +156,7 @@ def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]
         R = S + ("random",)
         rnd = raw["random"]
         if not isinstance(rnd, dict):
-            diags.append(tree.diag(R, f"got {_describe(rnd)} (expected a mapping with samples, fields and seed)"))
+            diags.append(tree.diag(R, f"got {describe(rnd)} (expected a mapping with samples, fields and seed)"))
         else:
             for k in rnd:
                 if k not in ("samples", "seed", "fields"):
@@ -170,7 +170,7 @@ def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]
                     diags.append(tree.diag(R + (what,), "missing required key 'samples'", "missing"))
                     ok = False
                 elif isinstance(v, bool) or not isinstance(v, int):
-                    diags.append(tree.diag(R + (what,), f"got {_describe(v)} (expected an integer)"))
+                    diags.append(tree.diag(R + (what,), f"got {describe(v)} (expected an integer)"))
                     ok = False
                 elif v < low or (what == "samples" and v > MAX_SWEEP_POINTS):
                     bound = f">= {low}" if v < low else f"<= {MAX_SWEEP_POINTS}"
@@ -180,7 +180,7 @@ def _sweep_blocks(tree: _Tree, raw: Any) -> tuple[list[list[tuple[_Assign, ...]]
             if not isinstance(fields, dict) or not fields:
                 kind = "missing" if fields is None else "value"
                 message = ("missing required key 'fields'" if fields is None
-                           else f"got {_describe(fields)} (expected a mapping of field paths to distributions)")
+                           else f"got {describe(fields)} (expected a mapping of field paths to distributions)")
                 diags.append(tree.diag(R + ("fields",), message, kind))
                 ok = False
             else:
@@ -228,16 +228,16 @@ def _distribution_problem(spec: Any) -> str:
     """Why ``spec`` is not a random-sweep distribution ('' if it is one)."""
     names = ", ".join(SWEEP_DISTRIBUTIONS)
     if not isinstance(spec, dict) or len(spec) != 1:
-        return f"got {_describe(spec)} (expected a mapping with exactly one of: {names})"
+        return f"got {describe(spec)} (expected a mapping with exactly one of: {names})"
     (dist, arg), = spec.items()
     if dist not in SWEEP_DISTRIBUTIONS:
         return f"unknown distribution {dist!r} ({did_you_mean(str(dist), SWEEP_DISTRIBUTIONS)}expected one of: {names})"
     if dist == "choice":
-        return "" if isinstance(arg, list) and arg else f"choice: got {_describe(arg)} (expected a non-empty list)"
+        return "" if isinstance(arg, list) and arg else f"choice: got {describe(arg)} (expected a non-empty list)"
     want = int if dist == "integers" else (int, float)
     if not (isinstance(arg, list) and len(arg) == 2 and all(isinstance(x, want) and not isinstance(x, bool) for x in arg)):
         kind = "integers" if dist == "integers" else "numbers"
-        return f"{dist}: got {_describe(arg)} (expected [low, high], two {kind})"
+        return f"{dist}: got {describe(arg)} (expected [low, high], two {kind})"
     lo, hi = arg
     if not (math.isfinite(lo) and math.isfinite(hi)):
         return f"{dist}: got [{lo}, {hi}] (expected finite numbers)"
@@ -250,14 +250,14 @@ def _distribution_problem(spec: Any) -> str:
     return ""
 
 
-def _copy_tree(tree: _Tree) -> _Tree:
-    out = _Tree(tree.file)
+def copy_tree(tree: Tree) -> Tree:
+    out = Tree(tree.file)
     out.data = copy.deepcopy(tree.data)
     out.values, out.keys, out.bad = dict(tree.values), dict(tree.keys), set(tree.bad)
     return out
 
 
-def _apply_point(tree: _Tree, point: SweepPoint) -> list[Diagnostic]:
+def apply_point(tree: Tree, point: SweepPoint) -> list[Diagnostic]:
     """Set the point's values in ``tree`` (a copy), positions taken from the sweep entries."""
     diags: list[Diagnostic] = []
     for a in point.assigns:
@@ -266,7 +266,7 @@ def _apply_point(tree: _Tree, point: SweepPoint) -> list[Diagnostic]:
         src_values = {k: v for k, v in tree.values.items() if k[: len(a.src)] == a.src} if a.copy_children else {}
         src_keys = {k: v for k, v in tree.keys.items() if k[: len(a.src)] == a.src} if a.copy_children else {}
         bad = any(b[: len(a.src)] == a.src for b in tree.bad)
-        for d in _set(tree, a.target, copy.deepcopy(a.value), None, tree.file):
+        for d in set_at(tree, a.target, copy.deepcopy(a.value), None, tree.file):
             diags.append(Diagnostic(kpos.file, kpos.line, kpos.col, d.path, d.message))
         n = len(a.src)
         tree.values[a.target], tree.keys[a.target] = vpos, kpos

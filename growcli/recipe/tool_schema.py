@@ -12,11 +12,11 @@ from typing import Any
 
 from pydantic import create_model
 
-from ..schema.blocks import _keyed, _Model
+from ..schema.blocks import keyed, StrictModel
 from ..tools import registry
 from ..tools.registry import tool_body, tool_kind  # noqa: F401 - the recipe's names for them
 
-TOOL_KINDS: dict[str, tuple[type[_Model], type[_Model]]] = {}
+TOOL_KINDS: dict[str, tuple[type[StrictModel], type[StrictModel]]] = {}
 
 
 def assemble() -> Any:
@@ -30,11 +30,11 @@ def assemble() -> Any:
     for kind in registry.KINDS:
         if kind.schema is not None:
             body = kind.schema
-            entry = create_model(f"{body.__name__}Tool", __base__=_Model, __module__=__name__,
+            entry = create_model(f"{body.__name__}Tool", __base__=StrictModel, __module__=__name__,
                                  **{kind.name: (body, ...)})
             globals()[entry.__name__] = entry
             TOOL_KINDS[kind.name] = (entry, body)
-    return _keyed([(name, entry) for name, (entry, _) in TOOL_KINDS.items()], what="tool")
+    return keyed([(name, entry) for name, (entry, _) in TOOL_KINDS.items()], what="tool")
 
 
 Tool = assemble()

@@ -18,7 +18,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from .yamltree import _describe
+from .yamltree import describe
 
 # --------------------------------------------------------------------------------------------
 # Schema building blocks
@@ -34,7 +34,7 @@ KERNELS = ("gaussian", "smooth", "linear", "constant")
 Kernel = Literal[KERNELS]  # type: ignore[valid-type]
 
 
-def _omit_defaults(out: Any, model: BaseModel, **defaults: Any) -> Any:
+def omit_defaults(out: Any, model: BaseModel, **defaults: Any) -> Any:
     """A model's dump without the optional keys still at their given defaults: keys added after
     recipes were first resolved stay out of resolved recipes (and manifests) that do not use them."""
     if isinstance(out, dict):
@@ -44,26 +44,26 @@ def _omit_defaults(out: Any, model: BaseModel, **defaults: Any) -> Any:
     return out
 
 
-def _check(field: str, message: str) -> PydanticCustomError:
+def field_error(field: str, message: str) -> PydanticCustomError:
     """A relation between fields of one model, reported at ``field`` (dotted, relative)."""
     return PydanticCustomError("check", "{message}", {"field": field, "message": message})
 
 
 def _vec3(v: list[float]) -> list[float]:
     if len(v) != 3:
-        raise _check("", f"got {len(v)} numbers (expected 3: [x, y, z])")
+        raise field_error("", f"got {len(v)} numbers (expected 3: [x, y, z])")
     return v
 
 
 def _nonzero(v: list[float]) -> list[float]:
     if not any(v):
-        raise _check("", "got [0, 0, 0] (expected a non-zero direction)")
+        raise field_error("", "got [0, 0, 0] (expected a non-zero direction)")
     return v
 
 
 def _positive3(v: list[float]) -> list[float]:
     if min(v) <= 0:
-        raise _check("", f"got {v} (expected three sizes > 0)")
+        raise field_error("", f"got {v} (expected three sizes > 0)")
     return v
 
 
@@ -72,7 +72,7 @@ def _run_stem(v: str) -> str:
     # file stem: "." or ".." would resolve to -o itself or its parent, and "x.previous" is where the
     # earlier run of "x" is kept.
     if v.startswith(".") or v.endswith(".previous") or len(v) > RUN_NAME_MAX:
-        raise _check("", f"got {_describe(v)} (expected a file stem of at most {RUN_NAME_MAX} characters "
+        raise field_error("", f"got {describe(v)} (expected a file stem of at most {RUN_NAME_MAX} characters "
                          "that does not start with '.' nor end in '.previous')")
     return v
 
@@ -109,7 +109,7 @@ class Quantity:
     def __call__(self, v: float) -> float:
         if not self.lo <= v <= self.hi:
             unit = f" {self.unit}" if self.unit else ""
-            raise _check("", f"got {_describe(v)} (expected {self.what} in [{self.lo:g}, {self.hi:g}]{unit})")
+            raise field_error("", f"got {describe(v)} (expected {self.what} in [{self.lo:g}, {self.hi:g}]{unit})")
         return v
 
     def type(self, **sign: float) -> Any:
@@ -184,7 +184,7 @@ def count(lo: int, hi: int) -> Any:
 def _direction(v: list[float]) -> list[float]:
     # its squared norm must neither underflow (a zero direction) nor overflow
     if max(abs(x) for x in v) < MIN_LENGTH:
-        raise _check("", f"got {v} (expected a direction with a component of at least {MIN_LENGTH:g} in size)")
+        raise field_error("", f"got {v} (expected a direction with a component of at least {MIN_LENGTH:g} in size)")
     return v
 
 
@@ -194,25 +194,25 @@ Size3 = Annotated[list[float], AfterValidator(_vec3), AfterValidator(_positive3)
                   AfterValidator(lambda v: [QUANTITIES["length"](x) for x in v])]
 
 
-_TAGS: set[str] = set()  # union tags, stripped from pydantic locs to give user paths
+TAGS: set[str] = set()  # union tags, stripped from pydantic locs to give user paths
 
 
-def _tag(key: str) -> str:
+def tag_of(key: str) -> str:
     t = f"<{key}>"
-    _TAGS.add(t)
+    TAGS.add(t)
     return t
 
 
 # Error type of each union (no error context: it would make the type unhashable) -> its choices.
-_ONE_OF: dict[str, list[str]] = {}
+ONE_OF: dict[str, list[str]] = {}
 
 
-def _one_of(what: str, labels: list[str]) -> str:
-    _ONE_OF[f"one_of_{what}"] = labels
+def one_of(what: str, labels: list[str]) -> str:
+    ONE_OF[f"one_of_{what}"] = labels
     return f"one_of_{what}"
 
 
-def _keyed(choices: Sequence[tuple[str | tuple[str, ...], type]], default: type | None = None, what: str = "") -> Any:
+def keyed(choices: Sequence[tuple[str | tuple[str, ...], type]], default: type | None = None, what: str = "") -> Any:
     """A union picked by which key a mapping has: ``choices`` pairs the trigger key(s) with the
     model. Exactly one choice's keys may appear; with none, ``default`` is used if given. Errors
     come from the chosen model only, so they name the user's keys rather than every branch."""
@@ -222,7 +222,7 @@ def _keyed(choices: Sequence[tuple[str | tuple[str, ...], type]], default: type 
     labels = []
     for keys, model in choices:
         keys = (keys,) if isinstance(keys, str) else keys
-        tag = _tag(keys[0])
+        tag = tag_of(keys[0])
         for k in keys:
             triggers[k] = tag
         labels.append("/".join(keys))
@@ -245,13 +245,13 @@ def _keyed(choices: Sequence[tuple[str | tuple[str, ...], type]], default: type 
         Union[tuple(members)],  # noqa: UP007 - a runtime-built union
         Discriminator(
             pick,
-            custom_error_type=_one_of(what, labels),
+            custom_error_type=one_of(what, labels),
             custom_error_message="expected exactly one of: " + ", ".join(labels),
         ),
     ]
 
 
-class _Model(BaseModel):
+class StrictModel(BaseModel):
     # Strict: a quoted "1" is not a number and 1.0 is not an int; an int is still accepted where a
     # float is expected. Not frozen, so the defaults that depend on other sections can be filled.
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)

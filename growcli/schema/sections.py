@@ -44,19 +44,19 @@ from .blocks import (
     UnitFloat,
     Vec3,
     count,
-    _check,
-    _omit_defaults,
-    _keyed,
-    _Model,
-    _one_of,
-    _tag,
+    field_error,
+    omit_defaults,
+    keyed,
+    StrictModel,
+    one_of,
+    tag_of,
 )
 from . import blocks as _blocks
 from ..mechanics import objective as _engine
 from ..mechanics import registry as _terms
 from ..primitives import mesh_size
 from ..paint.textures import image_problem
-from .yamltree import _describe
+from .yamltree import describe
 
 # --------------------------------------------------------------------------------------------
 # Mesh
@@ -65,7 +65,7 @@ from .yamltree import _describe
 SHAPES = ("icosphere", "disc", "rectangle", "cylinder", "triangle")
 
 
-class _Primitive(_Model):
+class PrimitiveMesh(StrictModel):
     shape: str  # narrowed to a Literal by each shape; declared here so it is dumped first
     edge: Length = Field(description="target edge length of the initial mesh")
 
@@ -82,14 +82,14 @@ class _Primitive(_Model):
     def _edge_fits(self):
         for what, size in self._extents().items():
             if self.edge > size:
-                raise _check(
+                raise field_error(
                     "edge",
                     f"edge {self.edge:g} is larger than the {self.shape}'s {what} ({size:g}) (expected edge <= {what})",
                 )
         return self
 
 
-class Icosphere(_Primitive):
+class Icosphere(PrimitiveMesh):
     shape: Literal["icosphere"]
     radius: Length = 1.0
 
@@ -97,7 +97,7 @@ class Icosphere(_Primitive):
         return {"diameter": 2 * self.radius}
 
 
-class Disc(_Primitive):
+class Disc(PrimitiveMesh):
     shape: Literal["disc"]
     radius: Length = 1.0
 
@@ -105,7 +105,7 @@ class Disc(_Primitive):
         return {"diameter": 2 * self.radius}
 
 
-class Rectangle(_Primitive):
+class Rectangle(PrimitiveMesh):
     shape: Literal["rectangle"]
     width: Length = 1.0
     height: Length = 1.0
@@ -114,7 +114,7 @@ class Rectangle(_Primitive):
         return {"smaller side": min(self.width, self.height)}
 
 
-class Cylinder(_Primitive):
+class Cylinder(PrimitiveMesh):
     """An open tube along +z from z=0 to z=height."""
 
     shape: Literal["cylinder"]
@@ -125,7 +125,7 @@ class Cylinder(_Primitive):
         return {"height": self.height, "diameter": 2 * self.radius}
 
 
-class Triangle(_Primitive):
+class Triangle(PrimitiveMesh):
     """An equilateral triangle of side ``size``."""
 
     shape: Literal["triangle"]
@@ -143,23 +143,23 @@ def _is_file(p: Path, what: str) -> bool:
     except OSError as e:
         from ..exitcodes import system_fault
 
-        raise _check("", f"{what}: {system_fault(e)}") from None
+        raise field_error("", f"{what}: {system_fault(e)}") from None
 
 
 def _recipe_file(v: Any, info: ValidationInfo) -> Path:
     """A file named in a recipe, resolved against the recipe's folder (not checked to exist)."""
     if not isinstance(v, str) or not v:
-        raise _check("", f"got {_describe(v)} (expected a file path)")
+        raise field_error("", f"got {describe(v)} (expected a file path)")
     p = Path((info.context or {}).get("base_dir", ".")) / v
     try:
         return p.resolve()
     except RuntimeError:  # what Python before 3.13 raises for a symlink loop
-        raise _check("", f"cannot resolve {str(p)!r}: a symlink loop") from None
+        raise field_error("", f"cannot resolve {str(p)!r}: a symlink loop") from None
     except OSError as e:
-        raise _check("", f"cannot resolve {str(p)!r}: {e.strerror or e}") from None
+        raise field_error("", f"cannot resolve {str(p)!r}: {e.strerror or e}") from None
 
 
-class FileMesh(_Model):
+class FileMesh(StrictModel):
     file: Path = Field(description="mesh file, relative to the recipe's folder")
     edge: Length
 
@@ -169,13 +169,13 @@ class FileMesh(_Model):
         p = _recipe_file(v, info)
         if p.suffix.lower() not in MESH_SUFFIXES:
             suffix = p.suffix or "(no suffix)"
-            raise _check("", f"unsupported mesh format {suffix!r} (expected one of: {', '.join(MESH_SUFFIXES)})")
+            raise field_error("", f"unsupported mesh format {suffix!r} (expected one of: {', '.join(MESH_SUFFIXES)})")
         if not _is_file(p, "mesh file"):
-            raise _check("", f"mesh file not found: {p}")
+            raise field_error("", f"mesh file not found: {p}")
         return p
 
 
-class _UnknownShape(_Model):
+class _UnknownShape(StrictModel):
     # Chosen when `shape` is present but not a known shape: reports just that, at mesh.shape.
     model_config = ConfigDict(extra="allow", strict=True)
     shape: Literal[SHAPES]  # type: ignore[valid-type]
@@ -183,29 +183,29 @@ class _UnknownShape(_Model):
 
 def _pick_mesh(v: Any) -> str | None:
     if isinstance(v, BaseModel):  # serialising
-        return _tag(getattr(v, "shape", "file"))
+        return tag_of(getattr(v, "shape", "file"))
     if not isinstance(v, dict):
-        return _tag("icosphere")
+        return tag_of("icosphere")
     if "shape" in v and "file" in v:
         return None
     if "shape" in v:
-        return _tag(v["shape"]) if v["shape"] in SHAPES else _tag("shape")
-    return _tag("file") if "file" in v else None
+        return tag_of(v["shape"]) if v["shape"] in SHAPES else tag_of("shape")
+    return tag_of("file") if "file" in v else None
 
 
 Mesh = Annotated[
     Union[  # noqa: UP007 - tagged members
-        Annotated[Icosphere, Tag(_tag("icosphere"))],
-        Annotated[Disc, Tag(_tag("disc"))],
-        Annotated[Rectangle, Tag(_tag("rectangle"))],
-        Annotated[Cylinder, Tag(_tag("cylinder"))],
-        Annotated[Triangle, Tag(_tag("triangle"))],
-        Annotated[FileMesh, Tag(_tag("file"))],
-        Annotated[_UnknownShape, Tag(_tag("shape"))],
+        Annotated[Icosphere, Tag(tag_of("icosphere"))],
+        Annotated[Disc, Tag(tag_of("disc"))],
+        Annotated[Rectangle, Tag(tag_of("rectangle"))],
+        Annotated[Cylinder, Tag(tag_of("cylinder"))],
+        Annotated[Triangle, Tag(tag_of("triangle"))],
+        Annotated[FileMesh, Tag(tag_of("file"))],
+        Annotated[_UnknownShape, Tag(tag_of("shape"))],
     ],
     Discriminator(
         _pick_mesh,
-        custom_error_type=_one_of("mesh", ["shape", "file"]),
+        custom_error_type=one_of("mesh", ["shape", "file"]),
         custom_error_message="expected exactly one of: shape, file",
     ),
 ]
@@ -216,12 +216,12 @@ OPEN_SHAPES = ("disc", "rectangle", "cylinder", "triangle")
 # --------------------------------------------------------------------------------------------
 
 
-class Plasticity(_Model):
+class Plasticity(StrictModel):
     threshold: Ratio
     rate: UnitFloat
 
 
-def block_model(dc: type) -> type[_Model]:
+def block_model(dc: type) -> type[StrictModel]:
     """The recipe model of an energy term's block (growcli/mechanics/term.py): one field per field
     of the engine dataclass ``dc``, typed by the name in its ``metadata["recipe"]`` (a type of
     growcli/schema/blocks.py), with the dataclass's default. The engine owns the block; the recipe
@@ -237,10 +237,10 @@ def block_model(dc: type) -> type[_Model]:
             fields[f.name] = (kind, Field(default_factory=lambda d=f.default: list(d)))
         else:
             fields[f.name] = (kind, f.default)
-    return create_model(dc.__name__, __base__=_Model, __doc__=dc.__doc__, __module__=__name__, **fields)
+    return create_model(dc.__name__, __base__=StrictModel, __doc__=dc.__doc__, __module__=__name__, **fields)
 
 
-def engine_block(dc: type, model: _Model):
+def engine_block(dc: type, model: StrictModel):
     """The engine dataclass ``dc`` of a validated block model (lists become tuples)."""
     return dc(**{f.name: tuple(v) if isinstance(v := getattr(model, f.name), list) else v
                  for f in dataclasses.fields(dc)})
@@ -251,7 +251,7 @@ BLOCKS = {key: (dc, block_model(dc)) for key, dc in _terms.blocks().items()}
 _D = _engine.Material()  # the engine's defaults, which the schema's are
 
 
-class _Material(_Model):
+class _Material(StrictModel):
     """The fields of ``material`` besides the terms' blocks (:data:`BLOCKS`, added by :data:`Material`)."""
 
     young: Modulus = _D.young
@@ -271,16 +271,16 @@ class _Material(_Model):
         for k in ("pressure", "compression_pressure"):
             p = getattr(self, k)
             if abs(p) > self.young:
-                raise _check(k, f"got {p:g}, more than young = {self.young:g} in size (expected |{k}| <= young)")
+                raise field_error(k, f"got {p:g}, more than young = {self.young:g} in size (expected |{k}| <= young)")
         gravity = getattr(self, "gravity", None)
         if gravity is not None and gravity.weight > self.young:  # the same bound, for the same reason
-            raise _check("gravity.weight", f"got {gravity.weight:g}, more than young = {self.young:g} "
+            raise field_error("gravity.weight", f"got {gravity.weight:g}, more than young = {self.young:g} "
                                            "(expected weight <= young)")
         return self
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, **{key: None for key in BLOCKS})
+        return omit_defaults(handler(self), self, **{key: None for key in BLOCKS})
 
     def engine(self) -> _engine.Material:
         """The engine's material (the terms' blocks as their engine dataclasses)."""
@@ -296,27 +296,27 @@ Material = create_model("Material", __base__=_Material, __module__=__name__,
                         **{key: (model | None, None) for key, (_, model) in BLOCKS.items()})
 
 
-class FramesEvery(_Model):
+class FramesEvery(StrictModel):
     every: TimeSpan
 
 
-class FramesCount(_Model):
+class FramesCount(StrictModel):
     count: count(1, 1_000_000)
 
 
-Frames = _keyed([("every", FramesEvery), ("count", FramesCount)], what="frames")
+Frames = keyed([("every", FramesEvery), ("count", FramesCount)], what="frames")
 
-_STEP_TOL = 1e-9
+STEP_TOL = 1e-9
 MAX_STEPS = 1_000_000  # each step is a full solve: more is a typo, and would not fit in memory as frame lists
 
 
 def _whole(x: float) -> int | None:
     """``x`` as an int if it is one up to rounding noise."""
     n = round(x)
-    return n if abs(x - n) <= _STEP_TOL * max(1.0, abs(x)) else None
+    return n if abs(x - n) <= STEP_TOL * max(1.0, abs(x)) else None
 
 
-class Time(_Model):
+class Time(StrictModel):
     duration: TimeSpan
     step: TimeSpan
     frames: Frames | None = None  # default: one frame at the end
@@ -326,35 +326,35 @@ class Time(_Model):
         # Frame times on the step grid keep the time loop in integer steps: a resumed run and an
         # uninterrupted one write frames at exactly the same steps.
         if self.step > self.duration:
-            raise _check(
+            raise field_error(
                 "step", f"step {self.step:g} is longer than duration {self.duration:g} (expected step <= duration)"
             )
         n = _whole(self.duration / self.step)
         if n is None:
-            raise _check(
+            raise field_error(
                 "step",
                 f"duration {self.duration:g} is not a whole number of steps of {self.step:g}"
                 " (expected duration / step to be an integer)",
             )
         if n > MAX_STEPS:
-            raise _check("step", f"duration / step is {n:,} steps, more than {MAX_STEPS:,} (expected a larger step)")
+            raise field_error("step", f"duration / step is {n:,} steps, more than {MAX_STEPS:,} (expected a larger step)")
         if self.frames is None:
             self.frames = FramesEvery(every=self.duration)
         if isinstance(self.frames, FramesEvery):
             every = self.frames.every
-            if every > self.duration * (1 + _STEP_TOL):
-                raise _check(
+            if every > self.duration * (1 + STEP_TOL):
+                raise field_error(
                     "frames.every",
                     f"every {every:g} is longer than duration {self.duration:g} (expected every <= duration)",
                 )
             if _whole(every / self.step) is None:
-                raise _check(
+                raise field_error(
                     "frames.every",
                     f"every {every:g} is not a whole number of steps of {self.step:g}"
                     " (expected a multiple of time.step)",
                 )
         elif self.frames.count > n:
-            raise _check(
+            raise field_error(
                 "frames.count",
                 f"count {self.frames.count} is more than the {n} steps (expected count <= duration / step)",
             )
@@ -378,7 +378,7 @@ class Time(_Model):
         return tuple(s * self.step for s in self.frame_steps())
 
 
-class Solver(_Model):
+class Solver(StrictModel):
     method: Literal["lbfgs", "ncg", "lbfgs_newton"] = "lbfgs"
     tolerance: Tolerance = 1e-9
     force_tolerance: ForceTolerance = 1e-6
@@ -387,7 +387,7 @@ class Solver(_Model):
     perturbation: UnitFloat = 1e-6
 
 
-class AdaptiveRemesh(_Model):
+class AdaptiveRemesh(StrictModel):
     """A target edge length per vertex (growcli/remeshing/sizing.py): ``remesh.edge`` where flat and still, down
     to ``min_edge`` where curved (each edge turns the normal by at most ``turning``) or growing fast."""
 
@@ -397,7 +397,7 @@ class AdaptiveRemesh(_Model):
     growth_rate: Pace | None = None
 
 
-class Remesh(_Model):
+class Remesh(StrictModel):
     enabled: bool = True
     edge: Length | None = None  # default: mesh.edge
     # Split above split_ratio·edge, collapse below collapse_ratio·edge; 1 in between keeps the
@@ -410,11 +410,11 @@ class Remesh(_Model):
     adaptive: AdaptiveRemesh | None = None  # None: uniform, every edge near `edge`
 
 
-class UniformGrowth(_Model):
+class UniformGrowth(StrictModel):
     uniform: Factor
 
 
-class TensorGrowth(_Model):
+class TensorGrowth(StrictModel):
     d1: Factor
     d2: Factor
     angle: Angle = 0.0
@@ -428,10 +428,10 @@ class GlobalTensorGrowth(TensorGrowth):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, frame=None)
+        return omit_defaults(handler(self), self, frame=None)
 
 
-Growth = _keyed(
+Growth = keyed(
     [("uniform", UniformGrowth), (("d1", "d2", "angle"), GlobalTensorGrowth)], default=GlobalTensorGrowth,
     what="growth",
 )
@@ -441,41 +441,41 @@ Growth = _keyed(
 # --------------------------------------------------------------------------------------------
 
 
-class PointSel(_Model):
+class PointSel(StrictModel):
     point: Vec3
 
 
-class ApexSel(_Model):
+class ApexSel(StrictModel):
     apex: Direction
 
 
-class VertexSel(_Model):
+class VertexSel(StrictModel):
     vertex: Index
 
 
 _SELECTORS = [("point", PointSel), ("apex", ApexSel), ("vertex", VertexSel)]
-Selector = _keyed(_SELECTORS, what="selector")
+Selector = keyed(_SELECTORS, what="selector")
 
 
-class AllRegion(_Model):
+class AllRegion(StrictModel):
     all: bool
 
     @model_validator(mode="after")
     def _true(self):
         if not self.all:
-            raise _check("all", "all: false selects nothing (expected true)")
+            raise field_error("all", "all: false selects nothing (expected true)")
         return self
 
 
-class BoundaryBand(_Model):
+class BoundaryBand(StrictModel):
     within: Length
 
 
-class BoundaryRegion(_Model):
+class BoundaryRegion(StrictModel):
     boundary: BoundaryBand
 
 
-class HeightBand(_Model):
+class HeightBand(StrictModel):
     axis: Direction = [0.0, 0.0, 1.0]
     min: Coordinate | None = None
     max: Coordinate | None = None
@@ -483,55 +483,55 @@ class HeightBand(_Model):
     @model_validator(mode="after")
     def _order(self):
         if self.min is None and self.max is None:
-            raise _check("", "a height band needs min, max or both")
+            raise field_error("", "a height band needs min, max or both")
         if self.min is not None and self.max is not None and self.min >= self.max:
-            raise _check("max", f"max {self.max:g} is not above min {self.min:g} (expected min < max)")
+            raise field_error("max", f"max {self.max:g} is not above min {self.min:g} (expected min < max)")
         return self
 
 
-class HeightRegion(_Model):
+class HeightRegion(StrictModel):
     height: HeightBand
 
 
-class SectorBand(_Model):
+class SectorBand(StrictModel):
     axis: Direction = [0.0, 0.0, 1.0]
     center: Angle = 0.0
     width: Annotated[float, Field(gt=0, le=360)]
     repeat: count(1, 360) = 1
 
 
-class SectorRegion(_Model):
+class SectorRegion(StrictModel):
     sector: SectorBand
 
 
-class Ball(_Model):
+class Ball(StrictModel):
     center: Vec3
     radius: Length
 
 
-class SphereRegion(_Model):
+class SphereRegion(StrictModel):
     sphere: Ball
 
 
-class Box(_Model):
+class Box(StrictModel):
     center: Vec3
     size: Size3
 
 
-class BoxRegion(_Model):
+class BoxRegion(StrictModel):
     box: Box
 
 
-class VerticesRegion(_Model):
+class VerticesRegion(StrictModel):
     vertices: Annotated[list[Index], Field(min_length=1)]
 
 
-class Near(_Model):
+class Near(StrictModel):
     at: Selector
     radius: Length
 
 
-class NearRegion(_Model):
+class NearRegion(StrictModel):
     near: Near
 
 
@@ -545,11 +545,11 @@ def _size2(v: Any) -> Any:
 
 def _pair_positive(v: list[float]) -> list[float]:
     if min(v) <= 0:
-        raise _check("", f"got {v} (expected sizes > 0)")
+        raise field_error("", f"got {v} (expected sizes > 0)")
     return v
 
 
-class ImageProjection(_Model):
+class ImageProjection(StrictModel):
     """An image and how surface points find their texel: shared by textures and mask regions
     (growcli/textures.py)."""
 
@@ -569,10 +569,10 @@ class ImageProjection(_Model):
     def _resolve(cls, v: Any, info: ValidationInfo) -> Path:
         p = _recipe_file(v, info)
         if not _is_file(p, "texture file"):
-            raise _check("", f"texture file not found: {p}")
+            raise field_error("", f"texture file not found: {p}")
         problem = image_problem(p)  # the header only: a decompression bomb is refused unread
         if problem is not None:
-            raise _check("", problem)
+            raise field_error("", problem)
         return p
 
 
@@ -581,7 +581,7 @@ class MaskImage(ImageProjection):
     threshold: UnitFloat | None = None  # None: a soft mask (the channel value); else 1 where value >= threshold
 
 
-class MaskRegion(_Model):
+class MaskRegion(StrictModel):
     mask: MaskImage
 
 
@@ -596,6 +596,6 @@ _REGIONS = [
     ("near", NearRegion),
     ("mask", MaskRegion),
 ]
-Region = _keyed(_REGIONS, what="region")
-Select = _keyed(_SELECTORS + _REGIONS, what="selection")
+Region = keyed(_REGIONS, what="region")
+Select = keyed(_SELECTORS + _REGIONS, what="selection")
 

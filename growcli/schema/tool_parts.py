@@ -40,13 +40,13 @@ from .blocks import (
     TimeSpan,
     UnitFloat,
     Vec3,
-    _check,
-    _omit_defaults,
-    _keyed,
-    _tag,
-    _Model,
+    field_error,
+    omit_defaults,
+    keyed,
+    tag_of,
+    StrictModel,
 )
-from .yamltree import _oneline
+from .yamltree import oneline
 from .sections import TEXTURE_CHANNELS, ImageProjection, Selector
 
 # --------------------------------------------------------------------------------------------
@@ -54,12 +54,12 @@ from .sections import TEXTURE_CHANNELS, ImageProjection, Selector
 # --------------------------------------------------------------------------------------------
 
 
-class Window(_Model):
+class Window(StrictModel):
     start: Instant = 0.0
     duration: TimeSpan | None = None  # None: until the end of the run
 
 
-class Keys(_Model):
+class Keys(StrictModel):
     keys: Annotated[list[Annotated[list[float], Field(min_length=2, max_length=2)]], Field(min_length=1)]
     interpolation: Literal["linear", "smooth", "step"] = "linear"
 
@@ -67,21 +67,21 @@ class Keys(_Model):
     def _keys(self):
         for i, (t, v) in enumerate(self.keys):
             if t < 0:
-                raise _check(f"keys.{i}", f"time {t:g} is negative (expected >= 0)")
+                raise field_error(f"keys.{i}", f"time {t:g} is negative (expected >= 0)")
             if t > MAX_TIME:
-                raise _check(f"keys.{i}", f"time {t:g} is past {MAX_TIME:g} (expected a time in [0, {MAX_TIME:g}])")
+                raise field_error(f"keys.{i}", f"time {t:g} is past {MAX_TIME:g} (expected a time in [0, {MAX_TIME:g}])")
             if not 0 <= v <= 1:
-                raise _check(f"keys.{i}", f"intensity {v:g} is outside [0, 1]")
+                raise field_error(f"keys.{i}", f"intensity {v:g} is outside [0, 1]")
             if i and t <= self.keys[i - 1][0]:
                 before = self.keys[i - 1][0]
-                raise _check(f"keys.{i}", f"time {t:g} does not come after {before:g} (expected increasing times)")
+                raise field_error(f"keys.{i}", f"time {t:g} does not come after {before:g} (expected increasing times)")
         return self
 
 
-Activation = _keyed([("keys", Keys), (("start", "duration"), Window)], default=Window, what="activation")
+Activation = keyed([("keys", Keys), (("start", "duration"), Window)], default=Window, what="activation")
 
 
-class BendTensor(_Model):
+class BendTensor(StrictModel):
     """An anisotropic ``bend``: rates of normal curvature along the first principal direction of the
     tool's growth frame (the direction ``d1`` grows along) and across it (growcli/growth.py
     ``bend_tensor``)."""
@@ -95,7 +95,7 @@ def bends(bend: float | BendTensor) -> bool:
     return bool(bend.along or bend.across) if isinstance(bend, BendTensor) else bend != 0
 
 
-class ToolBody(_Model):
+class ToolBody(StrictModel):
     """What every tool body has: its name, whether it starts enabled, its activation and its bend."""
 
     name: Name
@@ -110,11 +110,11 @@ class ToolBody(_Model):
 NO_GROWTH = {"d1": 1.0, "d2": 1.0}
 
 
-class Normalize(_Model):
+class Normalize(StrictModel):
     factor: Ratio = 1.0
 
 
-class ArcOrAcross(_Model):
+class ArcOrAcross(StrictModel):
     """A curve laid round an apex (an ``arc`` of a circle) or, with ``across: true``, across it: a
     tool's ``around`` and a rule's ``spawn`` share this rule. A curve across has no arc, so giving
     both is refused, and the dump leaves ``arc`` out (it validates again). Subclasses declare
@@ -122,7 +122,7 @@ class ArcOrAcross(_Model):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        out = _omit_defaults(handler(self), self, across=False)
+        out = omit_defaults(handler(self), self, across=False)
         if self.across and isinstance(out, dict):
             out.pop("arc", None)
         return out
@@ -130,7 +130,7 @@ class ArcOrAcross(_Model):
     @model_validator(mode="after")
     def _across(self):
         if self.across and "arc" in self.model_fields_set:
-            raise _check("arc", "an arc is a part of the circle around the apex; a curve across it has none "
+            raise field_error("arc", "an arc is a part of the circle around the apex; a curve across it has none "
                          "(remove arc or across)")
         return self
 
@@ -148,9 +148,9 @@ class Around(ArcOrAcross):
 def _one_or_list(T, min_length: int = 1):
     """One value of type ``T`` or a list of them (errors name the field, or the list item)."""
     return Annotated[
-        Union[Annotated[T, Tag(_tag("one"))],  # noqa: UP007 - tagged members
-              Annotated[list[T], Field(min_length=min_length, max_length=4096), Tag(_tag("many"))]],
-        Discriminator(lambda v: _tag("many") if isinstance(v, list) else _tag("one")),
+        Union[Annotated[T, Tag(tag_of("one"))],  # noqa: UP007 - tagged members
+              Annotated[list[T], Field(min_length=min_length, max_length=4096), Tag(tag_of("many"))]],
+        Discriminator(lambda v: tag_of("many") if isinstance(v, list) else tag_of("one")),
     ]
 
 
@@ -164,7 +164,7 @@ def _channel_shorthand(v: Any) -> Any:
     return {"channel": v} if isinstance(v, str) else v
 
 
-class TextureChannel(_Model):
+class TextureChannel(StrictModel):
     channel: Literal[TEXTURE_CHANNELS]  # type: ignore[valid-type]
     # None: the value's default; each value's range is checked by TextureChannels
     range: Annotated[list[float], Field(min_length=2, max_length=2)] | None = None
@@ -173,7 +173,7 @@ class TextureChannel(_Model):
 TexChannel = Annotated[TextureChannel, BeforeValidator(_channel_shorthand)]
 
 
-class TextureChannels(_Model):
+class TextureChannels(StrictModel):
     d1: TexChannel | None = None
     d2: TexChannel | None = None
     angle: TexChannel | None = None
@@ -183,7 +183,7 @@ class TextureChannels(_Model):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, time_offset=None, pace=None)
+        return omit_defaults(handler(self), self, time_offset=None, pace=None)
 
     def mapped(self) -> tuple[str, ...]:
         """The values the channels paint, in :data:`PAINTED_VALUES` order."""
@@ -193,15 +193,15 @@ class TextureChannels(_Model):
     def _ranges(self):
         names = self.mapped()
         if not names:
-            raise _check("", "a texture needs at least one of: d1, d2, angle, intensity, time_offset, pace")
+            raise field_error("", "a texture needs at least one of: d1, d2, angle, intensity, time_offset, pace")
         for k in ("time_offset", "pace"):
             ch = getattr(self, k)
             if ch is not None and ch.range is None:
-                raise _check(k, f"a painted {k} needs a range (the values black and white map to), e.g. "
+                raise field_error(k, f"a painted {k} needs a range (the values black and white map to), e.g. "
                              + ("[0, 2]" if k == "time_offset" else "[0.5, 2]"))
         ch = self.pace
         if ch is not None and min(ch.range) <= 0:
-            raise _check("pace.range", f"got {ch.range} (expected paces > 0)")
+            raise field_error("pace.range", f"got {ch.range} (expected paces > 0)")
         for k, q in (("time_offset", "signed time"), ("pace", "pace")):
             ch = getattr(self, k)
             for j, x in enumerate(ch.range if ch is not None else ()):
@@ -209,7 +209,7 @@ class TextureChannels(_Model):
         for k in ("d1", "d2"):
             ch = getattr(self, k)
             if ch is not None and ch.range is not None and min(ch.range) <= 0:
-                raise _check(f"{k}.range", f"got {ch.range} (expected expansion factors > 0)")
+                raise field_error(f"{k}.range", f"got {ch.range} (expected expansion factors > 0)")
             if ch is not None and ch.range is not None:
                 for j, x in enumerate(ch.range):
                     _in_range(QUANTITIES["growth factor"], x, f"{k}.range.{j}")
@@ -219,7 +219,7 @@ class TextureChannels(_Model):
                 _in_range(QUANTITIES["angle"], x, f"angle.range.{j}")
         ch = self.intensity
         if ch is not None and ch.range is not None and not all(0 <= x <= 1 for x in ch.range):
-            raise _check("intensity.range", f"got {ch.range} (expected intensities in [0, 1])")
+            raise field_error("intensity.range", f"got {ch.range} (expected intensities in [0, 1])")
         return self
 
 
@@ -239,7 +239,7 @@ def _in_range(q, value: float, field: str) -> None:
     try:
         q(value)
     except PydanticCustomError as e:
-        raise _check(field, e.context["message"]) from None
+        raise field_error(field, e.context["message"]) from None
 
 
 def _literals(node: expr.Node):
@@ -253,12 +253,12 @@ def _parsed(v: str) -> str:
     try:
         ex = expr.parse(v)
     except expr.ExprError as e:
-        raise _check("", e.oneline()) from None
+        raise field_error("", e.oneline()) from None
     # 1e400 reads as infinity: it would pass every check that compares, then poison the solve
     for lit in _literals(ex.root):
         if not math.isfinite(lit.value):
-            token = v[lit.col - 1:].split()[0][:20] if v[lit.col - 1:].strip() else _oneline(v, 40)
-            raise _check("", f"the number {token!r} at column {lit.col} is not finite (expected a number of at most "
+            token = v[lit.col - 1:].split()[0][:20] if v[lit.col - 1:].strip() else oneline(v, 40)
+            raise field_error("", f"the number {token!r} at column {lit.col} is not finite (expected a number of at most "
                              f"{sys.float_info.max:.3g} in size)")
     return v
 
@@ -270,7 +270,7 @@ _FIELD_QUANTITY = {"d1": "growth factor", "d2": "growth factor", "angle": "angle
                    "pace": "pace"}
 
 
-class Procedural(_Model):
+class Procedural(StrictModel):
     """Per-vertex values as expressions of the material position, distance and time (growcli/procedural.py)."""
 
     d1: Expression | None = None
@@ -291,25 +291,25 @@ class Procedural(_Model):
     def _uses(self):
         given = self.expressions()
         if not given:
-            raise _check("", f"a field needs at least one of: {', '.join(FIELD_VALUES)}")
+            raise field_error("", f"a field needs at least one of: {', '.join(FIELD_VALUES)}")
         for k, text in given.items():
             ex = expr.parse(text)
             if "d" in ex.names and self.source is None:
-                raise _check(k, "uses d, the geodesic distance from source, but there is no source"
+                raise field_error(k, "uses d, the geodesic distance from source, but there is no source"
                                 " (add source: a selector, e.g. {apex: [0, 0, 1]})")
             if k in ("time_offset", "pace") and "t" in ex.names:
-                raise _check(k, f"{k} may not depend on t (it sets when each vertex grows)")
+                raise field_error(k, f"{k} may not depend on t (it sets when each vertex grows)")
             if ex.constant:  # the same everywhere: check its value now
                 try:
                     value = float(expr.evaluate(ex, {}, 1)[0])
                 except expr.ExprError as e:
-                    raise _check(k, e.oneline()) from None
+                    raise field_error(k, e.oneline()) from None
                 if k in ("d1", "d2", "pace") and value <= 0:
-                    raise _check(k, f"{_oneline(text, 40)!r} is {value:g} (expected > 0)")
+                    raise field_error(k, f"{oneline(text, 40)!r} is {value:g} (expected > 0)")
                 if k in _FIELD_QUANTITY:
                     q = QUANTITIES[_FIELD_QUANTITY[k]]
                     if not q.lo <= value <= q.hi:
-                        raise _check(k, f"{_oneline(text, 40)!r} is {value:g} (expected {q.what} in [{q.lo:g}, {q.hi:g}])")
+                        raise field_error(k, f"{oneline(text, 40)!r} is {value:g} (expected {q.what} in [{q.lo:g}, {q.hi:g}])")
         return self
 
 
@@ -324,17 +324,17 @@ PaintPace = Pace
 def _painted(model, where_tensor: str = "") -> tuple[str, ...]:
     """Check and list the values a painted point or curve gives (a tensor is d1 and d2 together)."""
     if (model.d1 is None) != (model.d2 is None):
-        raise _check("d2" if model.d2 is None else "d1", "d1 and d2 are painted together (give both)")
+        raise field_error("d2" if model.d2 is None else "d1", "d1 and d2 are painted together (give both)")
     if model.d1 is None and model.angle is not None:
-        raise _check("angle", "an angle needs d1 and d2 (the tensor it orients)")
+        raise field_error("angle", "an angle needs d1 and d2 (the tensor it orients)")
     tensor = ("d1", "d2", "angle") if model.d1 is not None else ()
     scalars = tuple(k for k in ("intensity", "time_offset", "pace") if getattr(model, k) is not None)
     if not tensor and not scalars:
-        raise _check("", f"{where_tensor} needs at least one of: d1 and d2, intensity, time_offset, pace")
+        raise field_error("", f"{where_tensor} needs at least one of: d1 and d2, intensity, time_offset, pace")
     return tensor + scalars
 
 
-class PaintedPoint(_Model):
+class PaintedPoint(StrictModel):
     """Values painted at one surface point, spread over the surface by :class:`Interpolate`."""
 
     at: Selector
@@ -347,7 +347,7 @@ class PaintedPoint(_Model):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, time_offset=None, pace=None)
+        return omit_defaults(handler(self), self, time_offset=None, pace=None)
 
     @model_validator(mode="after")
     def _values(self):
@@ -361,7 +361,7 @@ class PaintedPoint(_Model):
         return _painted(self)
 
 
-class PaintedCurve(_Model):
+class PaintedCurve(StrictModel):
     """Values painted along a polyline through surface points (one value, or one per point, linear
     along arc length), spread over the surface by :class:`Interpolate` (growcli/painting.py)."""
 
@@ -379,7 +379,7 @@ class PaintedCurve(_Model):
         for k in _painted(self, "a painted curve"):
             v = getattr(self, k)
             if isinstance(v, list) and len(v) != len(self.points):
-                raise _check(k, f"{len(v)} values for {len(self.points)} points (give one value, or one per point)")
+                raise field_error(k, f"{len(v)} values for {len(self.points)} points (give one value, or one per point)")
         if self.d1 is not None and self.angle is None:
             self.angle = 0.0
         return self
@@ -393,7 +393,7 @@ class PaintedCurve(_Model):
         return list(v) if isinstance(v, list) else [float(v)] * len(self.points)
 
 
-class Interpolate(_Model):
+class Interpolate(StrictModel):
     """Sparse painted values spread by harmonic (Laplace) interpolation (growcli/painting.py)."""
 
     points: Annotated[list[PaintedPoint], Field(min_length=1)] | None = None
@@ -401,18 +401,18 @@ class Interpolate(_Model):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, curves=None)
+        return omit_defaults(handler(self), self, curves=None)
 
     @model_validator(mode="after")
     def _same_values(self):
         items = [(f"points.{i}", p) for i, p in enumerate(self.points or [])]
         items += [(f"curves.{i}", c) for i, c in enumerate(self.curves or [])]
         if not items:
-            raise _check("", "interpolate needs painted points, curves, or both")
+            raise field_error("", "interpolate needs painted points, curves, or both")
         where0, first = items[0][0], items[0][1].painted()
         for where, p in items[1:]:
             if p.painted() != first:
-                raise _check(where, f"paints {', '.join(p.painted())} but {where0} paints {', '.join(first)} "
+                raise field_error(where, f"paints {', '.join(p.painted())} but {where0} paints {', '.join(first)} "
                              "(every point and curve paints the same values)")
         return self
 

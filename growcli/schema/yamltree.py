@@ -29,7 +29,7 @@ class Diagnostic:
     message: str
 
     def __str__(self) -> str:
-        file, path, message = _oneline(self.file), _oneline(self.path), _oneline(self.message, 500)
+        file, path, message = oneline(self.file), oneline(self.path), oneline(self.message, 500)
         where = file if self.line is None else f"{file}:{self.line}:{self.col}"
         return f"{where}: {path}: {message}" if path else f"{where}: {message}"
 
@@ -37,14 +37,14 @@ class Diagnostic:
 _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
 
 
-def _oneline(text: str, limit: int = 200) -> str:
+def oneline(text: str, limit: int = 200) -> str:
     """``text`` with control characters escaped and cut to ``limit`` characters: one diagnostic is
     one short line, however long the key, value or ``--set`` argument it quotes."""
     text = _CONTROL.sub(lambda m: repr(m[0])[1:-1], text)
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def _describe(v: Any) -> str:
+def describe(v: Any) -> str:
     if v is None:
         return "null"
     if isinstance(v, bool):
@@ -91,7 +91,7 @@ _NULL, _BOOL, _INT, _FLOAT, _STR = (f"tag:yaml.org,2002:{t}" for t in ("null", "
 _MAP, _SEQ = "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"
 
 
-class _Loader(yaml.SafeLoader):
+class PositionLoader(yaml.SafeLoader):
     """SafeLoader whose implicit scalar types are those of YAML 1.2's core schema."""
 
     # A fresh table: PyYAML's own resolvers are YAML 1.1 (yes/no booleans, 1e3 as a string,
@@ -99,13 +99,13 @@ class _Loader(yaml.SafeLoader):
     yaml_implicit_resolvers: dict = {}
 
 
-_Loader.add_implicit_resolver(_NULL, re.compile(r"^(?:~|null|Null|NULL|)$"), ["~", "n", "N", ""])
-_Loader.add_implicit_resolver(_BOOL, re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
+PositionLoader.add_implicit_resolver(_NULL, re.compile(r"^(?:~|null|Null|NULL|)$"), ["~", "n", "N", ""])
+PositionLoader.add_implicit_resolver(_BOOL, re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
 # int before float: the first matching resolver wins, and "1" must stay an int.
-_Loader.add_implicit_resolver(
+PositionLoader.add_implicit_resolver(
     _INT, re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789")
 )
-_Loader.add_implicit_resolver(
+PositionLoader.add_implicit_resolver(
     _FLOAT,
     re.compile(
         r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
@@ -124,7 +124,7 @@ def _too_deep(text: str) -> yaml.Mark | None:
     is iterative: PyYAML's composer recurses per level and would exhaust the stack first."""
     depth = 0
     try:
-        for tok in yaml.scan(text, Loader=_Loader):
+        for tok in yaml.scan(text, Loader=PositionLoader):
             if isinstance(tok, (yaml.FlowSequenceStartToken, yaml.FlowMappingStartToken,
                                 yaml.BlockSequenceStartToken, yaml.BlockMappingStartToken)):
                 depth += 1
@@ -137,7 +137,7 @@ def _too_deep(text: str) -> yaml.Mark | None:
     return None
 
 
-def _scalar(node: yaml.ScalarNode) -> Any:
+def scalar(node: yaml.ScalarNode) -> Any:
     """Python value of a resolved scalar node; raises ValueError for a value its tag rejects."""
     tag, v = node.tag, node.value
     if tag == _STR:
@@ -169,7 +169,7 @@ def _scalar(node: yaml.ScalarNode) -> Any:
     raise ValueError(f"unsupported YAML tag {tag!r} (expected plain values, lists and mappings)")
 
 
-class _Tree:
+class Tree:
     """A recipe as plain data plus the position of every value and key, by path."""
 
     def __init__(self, file: str):
@@ -206,7 +206,7 @@ class _Tree:
 
     def diag(self, path: tuple, message: str, kind: str = "value") -> Diagnostic:
         p = self.pos(path, kind)
-        return Diagnostic(p.file, p.line, p.col, _path_str(path), message)
+        return Diagnostic(p.file, p.line, p.col, path_str(path), message)
 
     def forget(self, path: tuple) -> None:
         """Drop the positions under ``path`` (it is being replaced)."""
@@ -220,7 +220,7 @@ class _Tree:
 _PLAIN_KEY = re.compile(r"[\w<>+-]+")
 
 
-def _path_str(path: Iterable) -> str:
+def path_str(path: Iterable) -> str:
     """Dotted path; a key that is not a plain name is quoted (``mesh."my key"``)."""
     return ".".join(
         str(p) if isinstance(p, int) or _PLAIN_KEY.fullmatch(p) else json.dumps(p, ensure_ascii=False) for p in path
@@ -228,9 +228,9 @@ def _path_str(path: Iterable) -> str:
 
 
 class _Converter:
-    """Node tree → plain data, recording positions and YAML-level problems in a _Tree."""
+    """Node tree → plain data, recording positions and YAML-level problems in a Tree."""
 
-    def __init__(self, tree: _Tree, label: str, located: bool):
+    def __init__(self, tree: Tree, label: str, located: bool):
         self.tree, self.label, self.located = tree, label, located
         self.diags: list[Diagnostic] = []
         self.count = 0
@@ -240,7 +240,7 @@ class _Converter:
 
     def fail(self, node, path: tuple, message: str) -> None:
         p = self.pos(node)
-        self.diags.append(Diagnostic(p.file, p.line, p.col, _path_str(path), message))
+        self.diags.append(Diagnostic(p.file, p.line, p.col, path_str(path), message))
         self.tree.bad.add(path)
 
     def convert(self, node, path: tuple, stack: frozenset = frozenset()) -> Any:
@@ -253,7 +253,7 @@ class _Converter:
             return None
         if isinstance(node, yaml.ScalarNode):
             try:
-                return _scalar(node)
+                return scalar(node)
             except ValueError as e:
                 self.fail(node, path, str(e))
                 return None
@@ -280,7 +280,7 @@ class _Converter:
                 p = self.pos(knode)
                 first = f"line {first_line[key]}" if self.located else "earlier"
                 message = f"duplicate key {key!r} (first defined at {first})"
-                self.diags.append(Diagnostic(p.file, p.line, p.col, _path_str(kpath), message))
+                self.diags.append(Diagnostic(p.file, p.line, p.col, path_str(kpath), message))
                 continue
             first_line[key] = knode.start_mark.line + 1
             self.tree.keys[kpath] = self.pos(knode)
@@ -346,9 +346,9 @@ _OPENED = {
 }
 
 
-def _parse(raw: bytes, label: str) -> tuple[_Tree | None, list[Diagnostic]]:
-    """Recipe bytes → (_Tree, diagnostics); the tree is None when nothing can be validated."""
-    tree = _Tree(label)
+def parse_positioned(raw: bytes, label: str) -> tuple[Tree | None, list[Diagnostic]]:
+    """Recipe bytes → (Tree, diagnostics); the tree is None when nothing can be validated."""
+    tree = Tree(label)
     if len(raw) > MAX_RECIPE_BYTES:  # read with this budget (growcli/inputs.py): the size may be a lower bound
         message = (f"the recipe is over its size limit (at most {MAX_RECIPE_BYTES:,} bytes: it names its meshes "
                    "and textures, it does not hold them)")
@@ -364,7 +364,7 @@ def _parse(raw: bytes, label: str) -> tuple[_Tree | None, list[Diagnostic]]:
         p = _mark_pos(label, deep)
         return None, [Diagnostic(label, p.line, p.col, "", f"the YAML is nested more than {MAX_NESTING} levels deep")]
     try:
-        node = yaml.compose(text, Loader=_Loader)
+        node = yaml.compose(text, Loader=PositionLoader)
     except yaml.YAMLError as e:
         return None, [_yaml_error(e, text, label)]
     if node is None:
@@ -389,13 +389,13 @@ def _parse(raw: bytes, label: str) -> tuple[_Tree | None, list[Diagnostic]]:
 # --------------------------------------------------------------------------------------------
 
 
-def _set(tree: _Tree, path: tuple, value: Any, value_tree: _Tree | None, label: str) -> list[Diagnostic]:
+def set_at(tree: Tree, path: tuple, value: Any, value_tree: Tree | None, label: str) -> list[Diagnostic]:
     """Put ``value`` at ``path`` in ``tree``, creating missing mappings; positions under the path
     then all report as ``label``."""
     here = _Pos(label, None, None)
 
     def err(message: str) -> list[Diagnostic]:
-        return [Diagnostic(label, None, None, _path_str(path), message)]
+        return [Diagnostic(label, None, None, path_str(path), message)]
 
     cur = tree.data
     for i, key in enumerate(path):
@@ -413,16 +413,16 @@ def _set(tree: _Tree, path: tuple, value: Any, value_tree: _Tree | None, label: 
             cur = cur[key]
         elif isinstance(cur, list):
             if not isinstance(key, int):
-                return err(f"{_path_str(done[:-1]) or 'the recipe'} is a list (expected an item number, not {key!r})")
+                return err(f"{path_str(done[:-1]) or 'the recipe'} is a list (expected an item number, not {key!r})")
             if not 0 <= key < len(cur):
                 items = f"{len(cur)} item{'s' * (len(cur) != 1)}"
-                return err(f"item {key} does not exist ({_path_str(done[:-1])} has {items})")
+                return err(f"item {key} does not exist ({path_str(done[:-1])} has {items})")
             if last:
                 break
             cur = cur[key]
         else:
             return err(
-                f"{_path_str(done[:-1])} is {_describe(cur)}, not a mapping or list (cannot set a key inside it)"
+                f"{path_str(done[:-1])} is {describe(cur)}, not a mapping or list (cannot set a key inside it)"
             )
     key = path[-1]
     if isinstance(cur, dict):
@@ -436,7 +436,7 @@ def _set(tree: _Tree, path: tuple, value: Any, value_tree: _Tree | None, label: 
     return []
 
 
-def _apply_override(tree: _Tree, text: str) -> list[Diagnostic]:
+def apply_override(tree: Tree, text: str) -> list[Diagnostic]:
     """Apply one ``key.path=value`` override; ``value`` is read as a YAML flow value."""
     label = f"--set {text}"
     if "=" not in text:
@@ -448,13 +448,13 @@ def _apply_override(tree: _Tree, text: str) -> list[Diagnostic]:
         message = f"{key!r} is not a key path (expected names joined by '.', e.g. mesh.edge)"
         return [Diagnostic(label, None, None, "", message)]
     path = tuple(int(p) if p.isdigit() else p for p in parts)
-    vtree = _Tree(label)
+    vtree = Tree(label)
     if len(raw) > MAX_RECIPE_BYTES:
         return [Diagnostic(label, None, None, key, f"the value is {len(raw):,} characters (at most {MAX_RECIPE_BYTES:,})")]
     if _too_deep(raw) is not None:
         return [Diagnostic(label, None, None, key, f"the value is nested more than {MAX_NESTING} levels deep")]
     try:
-        node = yaml.compose(raw, Loader=_Loader)
+        node = yaml.compose(raw, Loader=PositionLoader)
     except yaml.YAMLError as e:
         problem = getattr(e, "problem", None) or str(e)
         return [Diagnostic(label, None, None, key, f"cannot read the value: {problem}")]
@@ -463,6 +463,6 @@ def _apply_override(tree: _Tree, text: str) -> list[Diagnostic]:
         value = None if node is None else conv.convert(node, path)
     except _TooLarge:
         return [Diagnostic(label, None, None, key, "the value is too large")]
-    return conv.diags + _set(tree, path, value, vtree, label)
+    return conv.diags + set_at(tree, path, value, vtree, label)
 
 

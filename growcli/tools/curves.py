@@ -41,7 +41,7 @@ from typing import Annotated
 from pydantic import Field, model_serializer, model_validator
 
 from .. import growth
-from ..schema.blocks import Kernel, Length, Pace, SignedTime, UnitFloat, _check, _omit_defaults
+from ..schema.blocks import Kernel, Length, Pace, SignedTime, UnitFloat, field_error, omit_defaults
 from ..schema.sections import Selector
 from ..schema.tool_parts import Around, CurveRates, Normalize, ToolBody
 from ..geodesic import HeatSolver, closest_points
@@ -367,25 +367,25 @@ class Curve(ToolBody):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, profile=None, bend=0.0)
+        return omit_defaults(handler(self), self, profile=None, bend=0.0)
 
     @model_validator(mode="after")
     def _shape(self):
         if (self.points is None) == (self.around is None):
-            raise _check("", "a curve needs exactly one of: points, around")
+            raise field_error("", "a curve needs exactly one of: points, around")
         if self.profile is not None and self.pace is None:
-            raise _check("profile", "a profile is a function of s = (t − time_offset)·pace: give pace (and time_offset, "
+            raise field_error("profile", "a profile is a function of s = (t − time_offset)·pace: give pace (and time_offset, "
                          "default 0)")
         if self.normalize is not None and isinstance(self.d_tangent, list):
-            raise _check("d_tangent", "normalize computes d_tangent from d_normal (remove d_tangent or normalize)")
+            raise field_error("d_tangent", "normalize computes d_tangent from d_normal (remove d_tangent or normalize)")
         if self.around is not None and self.around.across:
             if self.closed:
-                raise _check("closed", "a curve across an apex is open (remove closed)")
+                raise field_error("closed", "a curve across an apex is open (remove closed)")
             self.closed = False
         elif self.around is not None:
             full = self.around.arc == 360
             if self.closed is not None and self.closed != full:
-                raise _check(
+                raise field_error(
                     "closed",
                     f"closed: {str(self.closed).lower()} contradicts around.arc {self.around.arc:g}"
                     " (an arc closes only at 360; remove closed)",

@@ -19,7 +19,7 @@ from pydantic import Field, model_serializer, model_validator
 
 from .. import growth
 from ..geodesic import radial_directions
-from ..schema.blocks import Angle, Direction, Kernel, Length, Ratio, UnitFloat, _check, _Model, _omit_defaults
+from ..schema.blocks import Angle, Direction, Kernel, Length, Ratio, UnitFloat, field_error, StrictModel, omit_defaults
 from ..schema.sections import Selector, TensorGrowth
 from ..schema.tool_parts import NO_GROWTH, BendTensor, ToolBody, bends
 from ..selectors import selector_point, unit
@@ -27,7 +27,7 @@ from .base import GrowthContext, SetupContext, ToolKind, point_frame
 from .kernels import kernel_weight, mean_intensity
 
 
-class Tropism(_Model):
+class Tropism(StrictModel):
     """A tracked tip's direction bias (growcli/tools/apex.py): towards ``direction`` (up: gravitropism;
     a light's direction: phototropism) by ``strength``, times ``decay`` per branch order, plus a
     per-tip ``wander`` towards a direction drawn from the run's seed and the tip's lineage."""
@@ -56,14 +56,14 @@ class Spot(ToolBody):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, frame=None, track=False, bend=0.0, tropism=None)
+        return omit_defaults(handler(self), self, frame=None, track=False, bend=0.0, tropism=None)
 
     @model_validator(mode="after")
     def _growth_or_bend(self):
         if "growth" not in self.model_fields_set and not bends(self.bend):
-            raise _check("growth", "missing required key 'growth' (a spot needs growth, bend or both)")
+            raise field_error("growth", "missing required key 'growth' (a spot needs growth, bend or both)")
         if self.tropism is not None and not self.track:
-            raise _check("tropism", "a tropism steers a tracked tip: it needs track: true on this spot")
+            raise field_error("tropism", "a tropism steers a tracked tip: it needs track: true on this spot")
         return self
 
 

@@ -30,7 +30,7 @@ from pydantic import model_serializer, model_validator
 
 from .. import growth
 from ..paint import procedural
-from ..schema.blocks import Direction, Pace, SignedTime, StiffnessRatio, UnitFloat, _check, _omit_defaults
+from ..schema.blocks import Direction, Pace, SignedTime, StiffnessRatio, UnitFloat, field_error, omit_defaults
 from ..schema.sections import Region, TensorGrowth
 from ..schema.tool_parts import NO_GROWTH, Interpolate, Procedural, Texture, ToolBody, Window, bends
 from ..fields import FRAME_DIR, UV, frame_field, mask_field, texture_field
@@ -61,35 +61,35 @@ class Surface(ToolBody):
     @model_validator(mode="after")
     def _growth(self):
         if self.rigid and self.growth is not None:
-            raise _check("growth", "a rigid surface does not grow (remove growth or rigid)")
+            raise field_error("growth", "a rigid surface does not grow (remove growth or rigid)")
         if self.rigid and self.texture is not None:
-            raise _check("texture", "a rigid surface does not grow (remove texture or rigid)")
+            raise field_error("texture", "a rigid surface does not grow (remove texture or rigid)")
         if self.rigid and self.interpolate is not None:
-            raise _check("interpolate", "a rigid surface does not grow (remove interpolate or rigid)")
+            raise field_error("interpolate", "a rigid surface does not grow (remove interpolate or rigid)")
         if self.rigid and self.field is not None:
-            raise _check("field", "a rigid surface does not grow (remove field or rigid)")
+            raise field_error("field", "a rigid surface does not grow (remove field or rigid)")
         if self.rigid and bends(self.bend):
-            raise _check("bend", "a rigid surface does not grow (remove bend or rigid)")
+            raise field_error("bend", "a rigid surface does not grow (remove bend or rigid)")
         mapped = () if self.texture is None else self.texture.channels.mapped()
         spread = () if self.interpolate is None else self.interpolate.painted()
         both = [k for k in mapped if k in spread]
         if both:
-            raise _check("interpolate", f"the texture and interpolate both paint {', '.join(both)} (keep one source "
+            raise field_error("interpolate", f"the texture and interpolate both paint {', '.join(both)} (keep one source "
                          "per value)")
         computed = () if self.field is None else tuple(self.field.expressions())
         for k in computed:
             if k in mapped + spread:
                 source = "the texture" if k in mapped else "interpolate"
-                raise _check(f"field.{k}", f"{source} and field both paint {k} (keep one source per value)")
+                raise field_error(f"field.{k}", f"{source} and field both paint {k} (keep one source per value)")
         painted = {"d1", "d2"} <= set(mapped + spread + computed)
         if not self.rigid and self.growth is None and not painted and not bends(self.bend):
-            raise _check("growth", "missing required key 'growth' (a surface that is not rigid needs growth, "
+            raise field_error("growth", "missing required key 'growth' (a surface that is not rigid needs growth, "
                          "bend or both)")
         return self
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_defaults(handler(self), self, texture=None, interpolate=None, field=None, frame=None, bend=0.0)
+        return omit_defaults(handler(self), self, texture=None, interpolate=None, field=None, frame=None, bend=0.0)
 
 
 @dataclass
