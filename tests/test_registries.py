@@ -13,7 +13,7 @@ from growcli import recipe as rc
 from growcli.fields import OUTPUT_ATTRIBUTES
 from growcli.mechanics import bending, objective, registry
 from growcli.output.meshfile import ATTRIBUTE_FORMATS, FORMATS, FileInfo
-from growcli.tools import KERNELS, kernel_weight
+from growcli.tools.kernels import KERNELS, kernel_weight
 
 
 def _choices(model, name):

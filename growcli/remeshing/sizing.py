@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mesh import Topology, face_areas, face_normals
+from ..mesh import Topology, face_areas, face_normals
 
 
 def edge_curvature(V: np.ndarray, topo: Topology) -> np.ndarray:
