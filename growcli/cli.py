@@ -70,6 +70,8 @@ class _UsageError(Exception):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from growcli.output.meshfile import IMAGE_FORMATS  # here: importing the CLI stays free of numpy
+
     p = _Parser(prog="growcli", description="Grow shapes from YAML recipes (Combaz & Neyret 2006).")
     p.add_argument("--version", action="version", version=f"growcli {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -112,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
         "-o", "--output", default=None, metavar="OUT",
         help="folder for the pictures, or the picture's file name when there is one (default: next to each mesh)",
     )
-    d.add_argument("--format", choices=("png", "exr"), default=None, help="png (8-bit sRGB, default) or exr (half, linear)")
+    d.add_argument("--format", choices=IMAGE_FORMATS, default=None, help="png (8-bit sRGB, default) or exr (half, linear)")
     d.add_argument("--size", type=int, default=512, metavar="PIXELS", help="width and height (default: 512)")
     d.add_argument("--frames", action="store_true", help="for a run folder, also render every frame's mesh")
     d.add_argument("--attribute", default=None, metavar="NAME", help="colour by this per-vertex attribute (PLY, GLB)")

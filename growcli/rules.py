@@ -57,15 +57,12 @@ class RuleLimitExceeded(RuleFailed):
 
 
 #: Entropy word that keeps the leaf-count draws apart from the spots' own streams.
-COUNT_KEY = 24
-
-
 def leaf_count(seed: int, lineage: tuple[int, ...], production: int, lo: int, hi: int) -> int:
     """The number of blades leaf production ``production`` makes on the spot of ``lineage``: uniform
-    in ``[lo, hi]``, from ``SeedSequence((seed, COUNT_KEY, production), spawn_key=lineage)``, a stream
-    of its own (the spot's stream is not touched, so a cap changes no other draw; no state to save)."""
-    ss = np.random.SeedSequence((int(seed), COUNT_KEY, int(production)), spawn_key=tuple(int(k) for k in lineage))
-    return int(np.random.default_rng(ss).integers(lo, hi + 1))
+    in ``[lo, hi]``, from the run's ``leaf_count`` stream of the production and lineage
+    (growcli/streams.py), a stream of its own (the spot's stream is not touched, so a cap changes no
+    other draw; no state to save)."""
+    return int(stream(seed, "leaf_count", production, *lineage).integers(lo, hi + 1))
 
 
 def tool_rng(seed: int, lineage: tuple[int, ...], state: dict | None = None) -> np.random.Generator:

@@ -36,3 +36,17 @@ def test_state_round_trips_through_json_and_refuses_a_bare_generator_state():
         assert back(name).random(3).tobytes() == s(name).random(3).tobytes()
     with pytest.raises(ValueError, match="named streams"):
         Streams(1).restore(np.random.default_rng(1).bit_generator.state)
+
+
+def test_only_the_streams_module_builds_generators():
+    """One seeded-stream helper (docs/architecture.md, "Random streams"): no other module of the
+    package seeds a generator of its own, so every draw has a named, independent stream."""
+    import re
+    from pathlib import Path
+
+    pkg = Path(__file__).resolve().parents[1] / "growcli"
+    builds = re.compile(r"\b(SeedSequence|default_rng|RandomState)\s*\(")
+    found = [f"{p.relative_to(pkg)}:{i}" for p in sorted(pkg.rglob("*.py")) if p.name != "streams.py"
+             for i, line in enumerate(p.read_text().splitlines(), 1)
+             if builds.search(line.split("#")[0]) and not line.lstrip().startswith(("\"", "'", "``"))]
+    assert not found, found

@@ -74,6 +74,8 @@ __all__ = [
 FORMATS = ("ply", "obj", "glb", "stl")
 #: Formats that keep per-vertex attributes.
 ATTRIBUTE_FORMATS = ("ply", "glb")
+#: the preview picture formats (`output.preview.format`, `growcli render --format`; growcli/output/preview.py)
+IMAGE_FORMATS = ("png", "exr")
 
 _ATTR_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 # PLY vertex property names trimesh reads as geometry, colour or texture coordinates.

@@ -34,14 +34,13 @@ import numpy as np
 from numba import njit
 
 from .atomic import atomic_write
-from .meshfile import read_mesh
+from .meshfile import IMAGE_FORMATS, read_mesh
 from .state import Manifest
 from ..fields import LEAF
 from ..mesh import MeshError, face_normals, vertex_normals
 
 __all__ = ["BACKGROUND", "IMAGE_FORMATS", "VIEWS", "parse_views", "render", "render_command", "write_image"]
 
-IMAGE_FORMATS = ("png", "exr")
 #: Linear RGB of the background (about 46% grey once sRGB-encoded).
 BACKGROUND = np.array([0.18, 0.18, 0.18], dtype=np.float32)
 

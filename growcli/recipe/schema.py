@@ -44,7 +44,7 @@ from ..schema.blocks import (
     tag_of,
 )
 from ..fields import OUTPUT_ATTRIBUTES
-from ..output.meshfile import ATTRIBUTE_FORMATS, FORMATS, FileInfo
+from ..output.meshfile import ATTRIBUTE_FORMATS, FORMATS, IMAGE_FORMATS, FileInfo
 from ..schema.sections import (
     Ball,
     Box,
@@ -216,7 +216,7 @@ class Limits(StrictModel):
 
 class Preview(StrictModel):
     enabled: bool = True
-    format: Literal["png", "exr"] = "png"
+    format: Literal[IMAGE_FORMATS] = "png"  # type: ignore[valid-type]
     size: Annotated[int, Field(ge=16, le=8192)] = 512
     every_frame: bool = False
 

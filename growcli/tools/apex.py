@@ -27,13 +27,13 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["WANDER_KEY", "tip_heading", "tip_vertex", "tropism_bias", "tropism_ramp", "wander_direction"]
+from ..streams import stream
+
+__all__ = ["tip_heading", "tip_vertex", "tropism_bias", "tropism_ramp", "wander_direction"]
 
 #: Distances to the nearest other tip, in spot radii, over which a tip's tropism rises from 0 to
 #: its full value: siblings that lean together closer than this pinch their fork shut.
 RAMP = (1.5, 3.0)
-#: Entropy word that keeps the wander streams apart from the rules' ``SeedSequence(seed, spawn_key=lineage)``.
-WANDER_KEY = 23
 
 
 def tip_heading(V: np.ndarray, VN: np.ndarray, area: np.ndarray, P: np.ndarray, radius: float) -> np.ndarray:
@@ -58,9 +58,9 @@ def tip_heading(V: np.ndarray, VN: np.ndarray, area: np.ndarray, P: np.ndarray, 
 
 
 def wander_direction(seed: int, lineage: tuple[int, ...]) -> np.ndarray:
-    """``(3,)`` a tip's own random unit direction: uniform on the sphere, from
-    ``SeedSequence((seed, WANDER_KEY), spawn_key=lineage)``."""
-    rng = np.random.default_rng(np.random.SeedSequence((int(seed), WANDER_KEY), spawn_key=tuple(map(int, lineage))))
+    """``(3,)`` a tip's own random unit direction: uniform on the sphere, from the run's ``wander``
+    stream of the tip's lineage (growcli/streams.py)."""
+    rng = stream(seed, "wander", *lineage)
     v = rng.normal(size=3)
     return v / np.linalg.norm(v)
 
