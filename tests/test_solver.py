@@ -228,7 +228,7 @@ def test_the_lowest_mode_estimate_finds_the_dome_a_saddle_and_the_cylinder_a_min
     assert truth[0] - 1e-9 <= mu < -stability.NOISE, (mu, truth, history)
     assert evals <= 20
     assert abs(np.linalg.norm(v) - 1.0) < 1e-12
-    cyl, rep = solve(obj, dome, SolverOptions(max_iterations=3000), rng=np.random.default_rng(3))
+    cyl, rep = solve(obj, dome, SolverOptions(), rng=np.random.default_rng(3))  # the default cap
     assert rep.escapes == 1 and rep.energy < 0.95 * obj(dome)[0]
     assert rep.lowest_curvature is not None and rep.lowest_curvature > stability.NOISE
     assert _dense_pencil_lowest(obj, cyl, stability.rigid_modes(cyl, obj))[0] > 0
@@ -273,7 +273,9 @@ def test_a_stable_shape_is_kept_exactly_and_the_test_draws_from_its_own_stream()
 
 def test_the_stability_test_can_be_skipped_except_on_a_flat_sheet():
     """``test=False`` (the run's steps that do not end a frame) skips the test on a curved shape,
-    keeping its bits and the run's stream; a flat compressed sheet is tested anyway."""
+    keeping its bits; a flat compressed sheet is tested anyway. The generator is the run's
+    ``stability`` stream, which nothing else reads (growcli/streams.py), so a skipped test shifts no
+    other draw."""
     from growcli.mechanics.stability import is_flat
 
     surf, rest, H, _ = centre_grown_disc(factor=1.15)
@@ -286,7 +288,6 @@ def test_the_stability_test_can_be_skipped_except_on_a_flat_sheet():
     b, rep_b = solve(obj, flat, SolverOptions(escapes=2), rng=untested, test=False)
     assert rep_a.lowest_curvature > 0 and rep_b.lowest_curvature is None and rep_b.probe_seconds == 0.0
     assert a.tobytes() == b.tobytes()
-    assert tested.standard_normal(4).tobytes() == untested.standard_normal(4).tobytes()
 
 
 DISC = """\
@@ -451,7 +452,7 @@ def test_a_step_whose_solve_crosses_folds_is_cut_and_a_kept_crossing_is_warned(t
     from growcli.mechanics import contact
     from growcli.scene import apply_constraints, engine_config, initial_surface
     from growcli.simulate import step
-    from growcli.tools import ToolSet
+    from growcli.tools.toolset import ToolSet
 
     path = tmp_path / "cut.yaml"
     path.write_text(CUT.replace("max_iterations: 7", "max_iterations: 2000") + "contact: {enabled: true}\n")
@@ -466,7 +467,7 @@ def test_a_step_whose_solve_crosses_folds_is_cut_and_a_kept_crossing_is_warned(t
         return 3 if len(calls) == 2 else 0
 
     monkeypatch.setattr(contact, "count_intersections", once)
-    _, rep = step(surf, logM, 1.0, cfg, np.random.default_rng(1), dK=dK)
+    _, rep = step(surf, logM, 1.0, cfg, Streams(1), dK=dK)
     assert len(calls) == 4 and rep.cuts == 1 and rep.substeps == 2 and rep.crossed == 0, rep
     def always(V, F):  # none at the start of the first step, 3 after every solve
         calls.append(len(calls))
@@ -474,7 +475,7 @@ def test_a_step_whose_solve_crosses_folds_is_cut_and_a_kept_crossing_is_warned(t
 
     calls.clear()
     monkeypatch.setattr(contact, "count_intersections", always)
-    _, rep = step(surf, logM, 1.0, cfg, np.random.default_rng(1), dK=dK)
+    _, rep = step(surf, logM, 1.0, cfg, Streams(1), dK=dK)
     assert rep.cuts == 1 and rep.substeps == 1 and rep.crossed == 3, rep  # the half step crossed too
     calls.clear()
     assert main(["run", str(path), "-o", str(tmp_path), "--quiet"]) == 0
