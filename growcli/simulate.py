@@ -160,7 +160,8 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: Str
          ties: Ties | None = None, test: bool = True) -> tuple[Surface, StepReport]:
     """One growth step: (grow -> perturb -> solve) per growth sub-step -> plasticity -> remesh.
 
-    An attempt fails when a solve ends on the iteration cap or, with contact on, when a solve leaves
+    An attempt fails when a solve ends on the iteration cap or stalls (:data:`UNSETTLED`) or, with
+    contact on, when a solve leaves
     more intersecting triangle pairs than the step started with (folds that passed through each
     other: contact's penalty is finite, and a large step can carry a fold through it).
     The step is first solved whole. If it fails, the step is redone from
@@ -169,7 +170,7 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: Str
     which is kept. An attempt is abandoned at its first failed solve, and the cutting
     stops when that is the attempt's first sub-step (a step half as large fails too: the step's size
     is not what stops the solve, as on a buckled rim that needs thousands of iterations whatever
-    the growth); then the whole step's result is kept, and reported capped or ``crossed``. Each sub-step
+    the growth); then the whole step's result is kept, and reported capped, stalled or ``crossed``. Each sub-step
     grows by the same rates (``logM``, ``dK``: the tools' mean rates over the whole step, as the
     caller computed them) over its share of ``dt``, measured on the step's start shape as the whole
     step is, so the step's growth is applied once in total: the same reference state as the uncut
@@ -255,8 +256,13 @@ def step(surf: Surface, logM: np.ndarray, dt: float, cfg: EngineConfig, rng: Str
                              seconds=time.perf_counter() - t0, substeps=len(reports), cuts=cuts, crossed=crossed)
 
 
+#: Solver stops that are not an equilibrium: the iteration cap, and a line search that found no
+#: lower energy while the forces were above the tolerance.
+UNSETTLED = ("max_iterations", "stalled")
+
+
 def _failed(reports: list[SolveReport], crossed: int) -> bool:
-    return crossed > 0 or reports[-1].stop == "max_iterations"
+    return crossed > 0 or reports[-1].stop in UNSETTLED
 
 
 def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfig, rng, stiffness,
@@ -295,10 +301,10 @@ def _grow_and_solve(surf: Surface, logM, dt: float, parts: int, cfg: EngineConfi
 
 def _combined(kept: list[SolveReport], spent: list[SolveReport]) -> SolveReport:
     """One report for a step: the work of every attempt (``spent``); the escapes of the kept attempt
-    and the state of its last solve, and its stop rule, except that a capped sub-step makes the
-    step capped."""
+    and the state of its last solve, and its stop rule, except that a capped (else a stalled)
+    sub-step makes the step capped (stalled)."""
     last = kept[-1]
-    stop = "max_iterations" if any(r.stop == "max_iterations" for r in kept) else last.stop
+    stop = next((u for u in UNSETTLED if any(r.stop == u for r in kept)), last.stop)
     return replace(last, stop=stop, iterations=sum(r.iterations for r in spent),
                    evaluations=sum(r.evaluations for r in spent), escapes=sum(r.escapes for r in kept),
                    seconds=sum(r.seconds for r in spent), energy_seconds=sum(r.energy_seconds for r in spent),

@@ -17,6 +17,7 @@ import pytest
 from growcli.output import meshfile
 from growcli.cli import main
 from growcli.mesh import build_topology, vertex_normals
+from growcli.rim import boundary_loops
 
 RECIPES = Path(__file__).resolve().parent.parent / "recipes"
 
@@ -35,32 +36,6 @@ def grow(tmp: Path, recipe: str, *sets: str, tag: str = "run") -> tuple[np.ndarr
 
 
 # ---- measurements ----------------------------------------------------------------------------
-
-
-def boundary_loops(V: np.ndarray, F: np.ndarray) -> list[np.ndarray]:
-    """Vertex loops of the mesh boundary, each in walking order."""
-    topo = build_topology(F, len(V))
-    E = topo.E[topo.boundary_edges]
-    nxt: dict[int, list[int]] = {}
-    for a, b in E:
-        nxt.setdefault(int(a), []).append(int(b))
-        nxt.setdefault(int(b), []).append(int(a))
-    seen: set[int] = set()
-    loops = []
-    for start in nxt:
-        if start in seen:
-            continue
-        loop, prev, cur = [start], -1, start
-        seen.add(start)
-        while True:
-            cand = [w for w in nxt[cur] if w != prev and w not in seen]
-            if not cand:
-                break
-            prev, cur = cur, cand[0]
-            seen.add(cur)
-            loop.append(cur)
-        loops.append(np.array(loop))
-    return loops
 
 
 def loop_length(V: np.ndarray, loop: np.ndarray) -> float:

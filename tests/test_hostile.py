@@ -193,10 +193,13 @@ def _numbers(annotation):
 def test_every_number_of_the_schema_has_a_finite_range():
     from pydantic import BaseModel
 
-    from growcli.recipe import blocks, schema, sections, tool_schema
+    from growcli import recipe as R
+    from growcli.recipe import schema
+    from growcli.schema import blocks, sections, tool_parts
 
-    models = [m for mod in (blocks, sections, tool_schema, schema) for m in vars(mod).values()
+    models = [m for mod in (blocks, sections, tool_parts, schema) for m in vars(mod).values()
               if isinstance(m, type) and issubclass(m, BaseModel) and m.__module__ == mod.__name__]
+    models += [body for _, body in R.TOOL_KINDS.values()]  # each kind's body, beside its behaviour
     unbounded = []
     for m in models:
         for name, f in m.model_fields.items():

@@ -9,6 +9,7 @@ import json
 import numpy as np
 import pytest
 
+from growcli.output import meshfile
 from growcli.output import state as io
 from growcli import recipe as rc
 from growcli.cli import main
@@ -85,9 +86,9 @@ def test_the_kind_runs_stops_on_its_event_and_resumes_byte_identical(ring, tmp_p
     d = tmp_path / "full" / "ringed"
     m = json.loads((d / "manifest.json").read_text())
     assert m["status"] == "done"
-    V, _, _ = io.read_mesh(d / "ringed.ply")
-    V1, _, _ = io.read_mesh(d / "frames" / "ringed.0001.ply")
-    V2, _, _ = io.read_mesh(d / "frames" / "ringed.0002.ply")
+    V, _, _ = meshfile.read_mesh(d / "ringed.ply")
+    V1, _, _ = meshfile.read_mesh(d / "frames" / "ringed.0001.ply")
+    V2, _, _ = meshfile.read_mesh(d / "frames" / "ringed.0002.ply")
     V3 = V
     # the band grew (1.5 per unit time on the band: its girth rises), then stopped at t = 0.4
     assert _band_radius(V1) > 1.02 and _band_radius(V2) > _band_radius(V1) + 0.01

@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+from growcli.output import meshfile
 from growcli.output import state as io
 from growcli.cli import main
 from growcli.output.meshfile import PART_LOOKS
@@ -59,7 +60,7 @@ def test_part_and_leaf_id_round_trip_through_ply_and_glb(leafy):
     lid = np.rint(arrays["field.leaf_id"])
     assert set(lid.tolist()) == {0.0, 1.0}  # the stem and one blade
     for fmt in ("ply", "glb"):
-        V, F, attrs = io.read_mesh(d / f"leafy.{fmt}")
+        V, F, attrs = meshfile.read_mesh(d / f"leafy.{fmt}")
         assert len(V) == len(arrays["V"]) and len(F) == len(arrays["F"])
         np.testing.assert_array_equal(attrs["leaf_id"], lid)
         np.testing.assert_array_equal(attrs["part"], (lid > 0).astype(float))
@@ -67,7 +68,7 @@ def test_part_and_leaf_id_round_trip_through_ply_and_glb(leafy):
 
 def test_glb_has_one_primitive_and_material_per_part(leafy):
     d, arrays = leafy
-    doc = io.glb_json(d / "leafy.glb")
+    doc = meshfile.glb_json(d / "leafy.glb")
     prims = doc["meshes"][0]["primitives"]
     assert [doc["materials"][p["material"]]["name"] for p in prims] == ["growcli_clay", "growcli_leaf"]
     code = face_parts((np.rint(arrays["field.leaf_id"]) > 0).astype(float), arrays["F"])
@@ -126,6 +127,6 @@ def test_a_run_without_part_has_one_primitive_and_no_subset(tmp_path):
     (tmp_path / "r.yaml").write_text(text)
     assert main(["run", str(tmp_path / "r.yaml"), "-o", str(tmp_path), "--quiet"]) == 0
     d = tmp_path / "leafy"
-    assert len(io.glb_json(d / "leafy.glb")["meshes"][0]["primitives"]) == 1
+    assert len(meshfile.glb_json(d / "leafy.glb")["meshes"][0]["primitives"]) == 1
     stage = Usd.Stage.Open(str(usd.export_run(d, tmp_path / "x.usda")))
     assert [p.GetName() for p in stage.Traverse() if p.GetTypeName() == "GeomSubset"] == []

@@ -76,6 +76,7 @@ def _grow_staghorn(tmp, *sets: str):
     """``(manifest, final PLY vertices, checkpoint arrays, tool state)`` of the coral at edge 0.085."""
     import json
 
+    from growcli.output import meshfile
     from growcli.output import state as io
     from growcli.cli import main
 
@@ -88,7 +89,7 @@ def _grow_staghorn(tmp, *sets: str):
     assert main(args) == 0
     d = tmp / "staghorn_coral"
     arrays, meta = io.load_checkpoint(d / "checkpoint.npz")
-    V_out, _, attrs = io.read_mesh(d / "staghorn_coral.ply")
+    V_out, _, attrs = meshfile.read_mesh(d / "staghorn_coral.ply")
     np.testing.assert_array_equal(attrs["branch"], arrays["field.branch"])  # the branch order, written
     return json.loads((d / "manifest.json").read_text()), V_out, arrays, meta
 
