@@ -9,7 +9,7 @@
 # `growcli run recipes/branching_coral.yaml --explain` prints which tip split when, into what;
 # `--seed N` grows another coral of the same family.
 name: branching_coral
-seed: 3
+seed: 2
 description: Random apex splitting grows a coral from a sphere (fig. 2g).
 
 mesh: {shape: icosphere, radius: 0.5, edge: 0.07}

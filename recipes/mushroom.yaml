@@ -24,7 +24,7 @@
 # > 1.8x wider than the stem, and far from a surface of revolution (its normals turn around the
 # axis), unlike the normalised cap; no intersecting triangle pairs.
 name: mushroom
-seed: 1
+seed: 2
 description: A circular hot curve with a constant tangential rate, spawned at the tip of a stem raised from a triangle, grows a pleated mushroom cap (fig. 2b).
 
 mesh: {shape: triangle, size: 2.0, edge: 0.05}

@@ -20,7 +20,7 @@
 # its apex opens into a funnel (stalled steps, 68 intersecting pairs in the last frame); t = 0.036
 # still ends with 3 intersecting pairs and stalls. Not yet retuned.
 name: plant
-seed: 5
+seed: 1
 description: A stem that grows a spiral of thin petioled leaf blades behind its apex, in one of two habits.
 
 mesh: {shape: icosphere, radius: 0.5, edge: 0.07}

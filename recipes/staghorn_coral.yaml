@@ -13,7 +13,7 @@
 # inside of their bends: 27-64 intersecting triangle pairs at the test size.)
 # `growcli run recipes/staghorn_coral.yaml --explain` lists the splits; `--seed N` grows another.
 name: staghorn_coral
-seed: 3
+seed: 1
 description: Upward branches from a holdfast, steered by a tropism (split tips turn up as they grow).
 
 mesh: {shape: disc, radius: 0.6, edge: 0.07}

@@ -18,7 +18,7 @@
 # 0 intersections but the trunk leans far off vertical and wrinkles; half the step (0.075, t = 0.029)
 # stalled on slivers from t = 2.7 and ended with 43 intersecting pairs. Not yet retuned.
 name: tree
-seed: 4
+seed: 1
 description: A trunk that stands and sheds branches in a 137.5-degree spiral, each shedding thinner twigs.
 
 mesh: {shape: icosphere, radius: 0.5, edge: 0.07}

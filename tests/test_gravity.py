@@ -203,7 +203,7 @@ name: drape
 mesh: {shape: rectangle, width: 1.6, height: 1.6, edge: 0.15}
 material: {thickness: 0.01, gravity: {weight: 2.0e-4}}
 time: {duration: 0.4, step: 0.4}
-solver: {perturbation: 1.0e-3, max_iterations: 6000}
+solver: {perturbation: 1.0e-3, max_iterations: 15000}  # the fall and the drape over the box's edges take more than 6000
 colliders: [{box: {center: [0, 0, -0.31], size: [1.0, 1.0, 0.6]}}]
 """)
     assert main(["run", str(path), "-o", str(tmp_path / "out"), "--quiet", "--strict"]) == 0

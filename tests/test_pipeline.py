@@ -590,11 +590,16 @@ def test_final_only_engine_lod_names_and_the_base_pivot(tmp_path, capsys):
     assert V[:, 2].min() == pytest.approx(0.0, abs=1e-6 * np.ptp(V[:, 2]))
     base = V[V[:, 2] <= V[:, 2].min() + 0.05 * np.ptp(V[:, 2])]
     assert np.abs(base[:, :2].mean(axis=0)).max() < 0.1
-    # a decimated level may keep only a vertex or two of the base, so its bounding box is compared
+    # a decimated level keeps the final mesh's surface, so its area centroid stays within the
+    # decimation's error of the final one; an offset of its own (a pivot applied twice, or not at
+    # all) moves it by the whole offset. (Its bounding box is no measure: a level may keep only a
+    # vertex or two of an extreme.)
+    def centroid(path):
+        m = trimesh.Trimesh(*meshfile.read_mesh(path)[:2], process=False)
+        return (m.triangles_center * m.area_faces[:, None]).sum(axis=0) / m.area
     for stem in ("small_LOD1", "small_LOD2"):
-        VL = meshfile.read_mesh(d / f"{stem}.ply")[0]
-        assert np.abs(VL.min(axis=0) - V.min(axis=0)).max() < 0.02 * np.ptp(V, axis=0).max(), stem
-        assert np.abs(VL.max(axis=0) - V.max(axis=0)).max() < 0.02 * np.ptp(V, axis=0).max(), stem
+        shift = np.abs(centroid(d / f"{stem}.ply") - centroid(d / "small.ply")).max()
+        assert shift < 0.01 * np.ptp(V, axis=0).max(), (stem, shift)
     Vg = meshfile.read_mesh(d / "small.glb")[0]
     assert np.allclose(Vg, meshfile.read_mesh(d / "small.ply")[0], atol=1e-5)
     # against the same run at the origin: one translation, the shape unchanged
