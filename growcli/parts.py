@@ -8,7 +8,7 @@ components and carry ``leaf_id`` (``k`` on blade ``k``, 0 on the grown surface;
 is read off ``leaf_id`` when the files are written, not carried as another field that could drift
 from it. The ``part`` attribute holds the code of :data:`PARTS` (``stem`` 0, ``leaf`` 1), the
 ``leaf_id`` attribute the blade number; GLB gives each part its own primitive and USD its own
-``GeomSubset``, each with the part's material (:data:`growcli.meshfile.PART_LOOKS`).
+``GeomSubset``, each with the part's material (:data:`growcli.output.meshfile.PART_LOOKS`).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ a batch as one stage with a variant set.
   The mesh is bound to the material the other formats carry (:func:`bind_look`, a UsdPreviewSurface).
   Frames with a ``part`` attribute (:mod:`growcli.parts`) also give one ``GeomSubset`` of faces per
   part (``/<name>/mesh/stem``, ``…/leaf``: family ``materialBind``, a partition, indices
-  time-sampled as the topology is), each bound to that part's material (:data:`growcli.meshfile.PART_LOOKS`).
+  time-sampled as the topology is), each bound to that part's material (:data:`growcli.output.meshfile.PART_LOOKS`).
   A run without frame files gets its final mesh at time code 1.
 - :func:`export_batch`: one file per variant (``usd/v0017.usdc``) and a stage ``<name>.usda`` whose
   prim ``/<name>`` (kind ``component``) has a variant set ``variant`` with one variant per finished

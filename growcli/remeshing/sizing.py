@@ -9,7 +9,7 @@ faster). The field is clamped to ``[min_edge, edge]`` and graded: sizes of the t
 differ by at most the factor ``grading``, so refinement fades out over a few rings instead of leaving
 slivers between fine and coarse triangles.
 
-Pure array functions; :func:`growcli.remesh.remesh` takes the result as its per-vertex ``target``.
+Pure array functions; :func:`growcli.remeshing.remesh.remesh` takes the result as its per-vertex ``target``.
 """
 
 from __future__ import annotations

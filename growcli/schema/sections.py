@@ -551,7 +551,7 @@ def _pair_positive(v: list[float]) -> list[float]:
 
 class ImageProjection(StrictModel):
     """An image and how surface points find their texel: shared by textures and mask regions
-    (growcli/textures.py)."""
+    (growcli/paint/textures.py)."""
 
     file: Path = Field(description="image file, relative to the recipe's folder")
     projection: Literal["planar", "cylindrical", "spherical", "uv"] = "planar"

@@ -271,7 +271,7 @@ _FIELD_QUANTITY = {"d1": "growth factor", "d2": "growth factor", "angle": "angle
 
 
 class Procedural(StrictModel):
-    """Per-vertex values as expressions of the material position, distance and time (growcli/procedural.py)."""
+    """Per-vertex values as expressions of the material position, distance and time (growcli/paint/procedural.py)."""
 
     d1: Expression | None = None
     d2: Expression | None = None
@@ -363,7 +363,7 @@ class PaintedPoint(StrictModel):
 
 class PaintedCurve(StrictModel):
     """Values painted along a polyline through surface points (one value, or one per point, linear
-    along arc length), spread over the surface by :class:`Interpolate` (growcli/painting.py)."""
+    along arc length), spread over the surface by :class:`Interpolate` (growcli/paint/painting.py)."""
 
     points: Annotated[list[Selector], Field(min_length=2, max_length=4096)]
     closed: bool = False
@@ -394,7 +394,7 @@ class PaintedCurve(StrictModel):
 
 
 class Interpolate(StrictModel):
-    """Sparse painted values spread by harmonic (Laplace) interpolation (growcli/painting.py)."""
+    """Sparse painted values spread by harmonic (Laplace) interpolation (growcli/paint/painting.py)."""
 
     points: Annotated[list[PaintedPoint], Field(min_length=1)] | None = None
     curves: Annotated[list[PaintedCurve], Field(min_length=1, max_length=256)] | None = None

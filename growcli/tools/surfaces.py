@@ -8,13 +8,13 @@ a vertex grows while ``0 ≤ (t − t0)·pace < 1``. Rigid: no growth at all (ev
 the global one are multiplied by ``1 − mask``, the largest mask of the enabled rigid tools), for the
 whole run (a time window on a rigid tool is refused). ``stiffness`` (of any surface tool) multiplies
 Young's modulus by ``1 + mask · (stiffness − 1)``: :meth:`ToolSet.stiffness`, for the
-``stiffness`` field the engine reads. A ``texture`` (:mod:`growcli.textures`) is sampled once, on
+``stiffness`` field the engine reads. A ``texture`` (:mod:`growcli.paint.textures`) is sampled once, on
 the initial mesh's vertex positions, into fields ``tex:<name>:<value>`` carried like the mask; its
 painted ``d1``/``d2``/``angle`` replace the constants of ``growth`` per vertex and its painted
-``intensity`` multiplies the weight. ``interpolate`` (:mod:`growcli.painting`) spreads values
+``intensity`` multiplies the weight. ``interpolate`` (:mod:`growcli.paint.painting`) spreads values
 painted at a few points over the initial mesh by harmonic interpolation into the same fields
 (each value comes from one source: the schema refuses a texture and points painting the same).
-``field`` (:mod:`growcli.procedural`) gives values as expressions of material variables: stored
+``field`` (:mod:`growcli.paint.procedural`) gives values as expressions of material variables: stored
 like a texture's (``field:<name>:<value>``) when they do not depend on ``t``, else evaluated at
 each step's midpoint. A ``time_offset`` or ``pace`` from any of the three (a texture channel,
 interpolated points and curves, an expression) makes the window per vertex.
@@ -51,8 +51,8 @@ class Surface(ToolBody):
     pace: Pace | None = None  # None: no end
     rigid: bool = False
     stiffness: StiffnessRatio = 1.0
-    texture: Texture | None = None  # per-vertex values painted from an image (growcli/textures.py)
-    field: Procedural | None = None  # per-vertex values from expressions (growcli/procedural.py)
+    texture: Texture | None = None  # per-vertex values painted from an image (growcli/paint/textures.py)
+    field: Procedural | None = None  # per-vertex values from expressions (growcli/paint/procedural.py)
     interpolate: Interpolate | None = None  # sparse painted values, spread by Laplace interpolation
     # None: `angle` from the recipe's +z projected into each tangent plane (growcli.growth.axis_frames,
     # the default painted frame); a direction: from that one projected instead
@@ -113,7 +113,7 @@ def _texture_fields(body: Surface, V: np.ndarray, uv: np.ndarray | None, where: 
 
 
 def _interpolated_fields(body: Surface, V: np.ndarray, F: np.ndarray, fields: dict, where: str) -> dict:
-    """The ``tex:<name>:<value>`` fields of a surface tool's ``interpolate`` (:mod:`growcli.painting`),
+    """The ``tex:<name>:<value>`` fields of a surface tool's ``interpolate`` (:mod:`growcli.paint.painting`),
     spread on the initial mesh from the nearest vertex of each painted point and the vertices along
     each painted curve (a point wins over a curve at its vertex; curves meeting at a vertex average)."""
     from ..paint import painting
@@ -206,7 +206,7 @@ class SurfaceKind(ToolKind):
             end = np.inf if spec.pace is None else spec.time_offset + 1.0 / spec.pace
             a = float(mean_intensity(spec.activation, t, dt, spec.time_offset, end)) * spec.intensity
             computed = {}
-            if spec.field is not None:  # expressions (growcli/procedural.py), at the step's midpoint
+            if spec.field is not None:  # expressions (growcli/paint/procedural.py), at the step's midpoint
                 computed = procedural.values(spec, tools.recipe.seed, surface.fields, mask, t + 0.5 * dt,
                                              tools.paths[s.name])
             # a window painted per vertex (a texture, interpolate or field): `a` is (n,)
