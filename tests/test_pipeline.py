@@ -44,8 +44,13 @@ UNIFORM = """\
 name: {name}
 seed: 1
 mesh: {mesh}
-material: {{thickness: 0.03, bending: hinge}}  # shell: the free sheet keeps a 1.2e-6 wobble (issue 21)
+material: {{thickness: 0.03}}
 time: {{duration: 0.75, step: 0.25}}
+# no symmetry-breaking noise: uniform growth has no buckle to seed, and the seeded noise (normal
+# steps of std 1e-6 edge per step) would be the only out-of-plane motion: its bending force
+# (~1e-11) is far under the solver's force tolerance, so every solve stops on it at once and the
+# noise stays (max |z| 0.8e-6 on hinge, 1.2e-6 on shell: three steps' draws, not a wobble)
+solver: {{perturbation: 0}}
 tools:
   - surface: {{name: all, region: {{all: true}}, growth: {{d1: 1.6, d2: 1.6}}}}
 output: {{formats: [ply, glb, obj], attributes: [age]}}
