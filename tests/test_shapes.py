@@ -70,7 +70,9 @@ def test_disc_with_spherical_cap_metric_becomes_a_dome(K, ramp):
     # straight from flat (ramp 1) on the hinge form: under the shell form the sheet settles there in
     # a wrinkled state (radius 0.72, energy 4.8e-7 against the dome's 4.1e-8) that is a minimum, not
     # a saddle (the dense Hessian's lowest pencil eigenvalue +2.9e-5), so the stability test rightly
-    # leaves it; the ramp reaches the dome under the default form
+    # leaves it: a metastable state of the thin sheet (the hinge, whose effective ν is ≈ −1/3, goes on
+    # to the dome from here), so the pin is the physics, not a defect; the ramp reaches the dome under
+    # the default form
     form = "hinge" if ramp == 1 else Material().bending
     cfg = EngineConfig(material=Material(thickness=0.005, bending=form), solver=SolverOptions(max_iterations=5000))
     for k in np.linspace(K / ramp, K, ramp):
@@ -143,15 +145,20 @@ def test_relaxed_dome_remeshed_is_still_relaxed(target, collapse):
     from growcli.simulate import RemeshOptions, build_objective, remesh_surface
 
     surf = Surface.from_mesh(*disc(1.0, 0.08))
-    surf.rest_len = cap_rest_lengths(surf.V, surf.topo.E, 1.0)
+    flat = surf.V.copy()
+    surf.rest_len = cap_rest_lengths(flat, surf.topo.E, 1.0)
     surf.V = growth.perturb(surf.V, vertex_normals(surf.V, surf.F), 1e-6, np.random.default_rng(3))
-    # hinge: under the shell form the remesh moves the relaxed sheet's membrane energy by 1.6e-7 to
-    # 2.9e-7, above the 1e-8 bound (1e-4 of the 9.8e-5 put in), a remeshing question the stability
-    # test does not touch (issue 21)
-    cfg = EngineConfig(material=Material(thickness=0.005, bending="hinge"), solver=SolverOptions(max_iterations=5000))
+    cfg = EngineConfig(material=Material(thickness=0.005), solver=SolverOptions(max_iterations=5000))
     scale = build_objective(surf, cfg)(surf.V)[0]  # the energy the metric change puts in
-    for _ in range(2):
+    # the dome reached as growth would reach it (the test above): relaxed straight from flat, the
+    # shell settles in the metastable wrinkled state instead (fit radius 0.76, bending 5.6e-7 where
+    # the dome's is 4.0e-8), and remeshing that sheet's edge-scale ripples moved its membrane energy
+    # by 1.6e-3 of the energy put in; on the dome 6.7e-6 (refined) and 1.0e-6 (coarsened)
+    for k in np.linspace(0.25, 1.0, 4):
+        surf.rest_len = cap_rest_lengths(flat, surf.topo.E, k)
         surf, _ = relax(surf, cfg)
+    surf, _ = relax(surf, cfg)
+    assert fit_sphere(surf.V)[1] == pytest.approx(1.0, rel=0.01)  # the dome, not the wrinkled state
     before = build_objective(surf, cfg).terms(surf.V)
     out, stats = remesh_surface(surf, RemeshOptions(target=target, collapse_ratio=collapse))
     assert stats["splits"] + stats["collapses"] + stats["flips"] > 50
