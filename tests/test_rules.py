@@ -19,7 +19,7 @@ CORAL = """\
 name: coral
 seed: {seed}
 mesh: {{shape: icosphere, radius: 1.0, edge: 0.2}}
-material: {{thickness: 0.03, pressure: 0.01, bending: hinge}}  # shell: two tips meet (0.20 apart; also with t, p x √3)
+material: {{thickness: 0.03, pressure: 0.01, bending: hinge}}  # shell: two tips meet (0.20 apart; also with t, p x √3): their crotch folds, where the shell's crease cost saturates (recipes/sphere_spot_branching.yaml); with a tan(θ/2) mid-edge normal 0.34 / 0.43 apart
 time: {{duration: 1.2, step: 0.2, frames: {{every: 0.6}}}}
 tools:
   - spot: {{name: tip, at: {{apex: [0, 0, 1]}}, radius: 0.5, kernel: smooth, growth: {{d1: 2.2, d2: 2.2}}}}
