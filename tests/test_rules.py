@@ -15,11 +15,13 @@ from resume import interrupted_after_first_checkpoint
 ROOT = Path(__file__).resolve().parents[1]
 
 # A tiny coral: a tip at the top of a sphere splits every 0.4 time units into 2 (weight 2) or 3.
+# On hinge: on the shell two tips meet, their crotch folding where the shell's crease cost saturates
+# (recipes/sphere_spot_branching.yaml's header); with a tan(θ/2) mid-edge normal they end 0.34 / 0.43 apart.
 CORAL = """\
 name: coral
 seed: {seed}
 mesh: {{shape: icosphere, radius: 1.0, edge: 0.2}}
-material: {{thickness: 0.03, pressure: 0.01, bending: hinge}}  # shell: two tips meet (0.20 apart; also with t, p x √3): their crotch folds, where the shell's crease cost saturates (recipes/sphere_spot_branching.yaml); with a tan(θ/2) mid-edge normal 0.34 / 0.43 apart
+material: {{thickness: 0.03, pressure: 0.01, bending: hinge}}  # shell: two tips meet (0.20 apart; also with t, p x √3)
 time: {{duration: 1.2, step: 0.2, frames: {{every: 0.6}}}}
 tools:
   - spot: {{name: tip, at: {{apex: [0, 0, 1]}}, radius: 0.5, kernel: smooth, growth: {{d1: 2.2, d2: 2.2}}}}
