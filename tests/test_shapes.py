@@ -151,9 +151,9 @@ def test_relaxed_dome_remeshed_is_still_relaxed(target, collapse):
     cfg = EngineConfig(material=Material(thickness=0.005), solver=SolverOptions(max_iterations=5000))
     scale = build_objective(surf, cfg)(surf.V)[0]  # the energy the metric change puts in
     # the dome reached as growth would reach it (the test above): relaxed straight from flat, the
-    # shell settles in the metastable wrinkled state instead (fit radius 0.76, bending 5.6e-7 where
+    # shell settles in a metastable wrinkled state instead (fit radius 0.93, bending 8.2e-7 where
     # the dome's is 4.0e-8), and remeshing that sheet's edge-scale ripples moved its membrane energy
-    # by 1.6e-3 of the energy put in; on the dome 6.7e-6 (refined) and 1.0e-6 (coarsened)
+    # by 1.6e-3 to 3.0e-3 of the energy put in; on the dome 6.8e-6 (refined) and 9.9e-7 (coarsened)
     for k in np.linspace(0.25, 1.0, 4):
         surf.rest_len = cap_rest_lengths(flat, surf.topo.E, k)
         surf, _ = relax(surf, cfg)
