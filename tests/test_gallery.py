@@ -519,3 +519,47 @@ def test_leaf_blade_is_thin_long_and_on_one_side_of_the_stem(tmp_path):
     assert long > 2.5 * stem, (long, stem)  # measured 3.5x
     assert thin < 0.35 * long and thin < 1.25 * stem, (thin, long, stem)  # measured 0.29x and 1.03x
     assert m["side"] > 0.85  # out to +x only, where the curve runs (measured 0.94)
+
+
+# ---- shelf fungus (issue 23) ---------------------------------------------------------------------
+
+
+def brackets(V: np.ndarray, radius: float, heights: list[float], half: float) -> list[dict]:
+    """The brackets grown out of a trunk of ``radius`` around ``z``, one per window height.
+
+    A bracket is what stands more than 0.02 off the trunk within ``half`` of its window's height.
+    ``jut``: how far it reaches out of the trunk; ``attach``: the height its base spans (its vertices
+    within a quarter of the jut of the trunk); ``tilt``: the angle between the vertical and the
+    thinnest principal axis of its outer half (0 for a level shelf); ``z``: its mean height.
+    """
+    r = np.hypot(V[:, 0], V[:, 1])
+    out = []
+    for zc in heights:
+        b = (np.abs(V[:, 2] - zc) < half) & (r > radius + 0.02)
+        jut = float(r[b].max() - radius)
+        base = b & (r < radius + 0.25 * jut)
+        outer = b & (r > radius + 0.5 * jut)
+        axes = np.linalg.eigh(np.cov((V[outer] - V[outer].mean(axis=0)).T))[1]
+        out.append({"z": float(V[b, 2].mean()), "jut": jut, "attach": float(np.ptp(V[base, 2])),
+                    "tilt": float(np.degrees(np.arccos(abs(axes[2, 0]))))})
+    return out
+
+
+def test_shelf_fungus_grows_level_brackets_stacked_up_the_trunk(tmp_path):
+    import json
+
+    from growcli.mechanics.contact import count_intersections
+
+    V, F = grow(tmp_path, "shelf_fungus", "mesh.edge=0.08", "time.step=0.25", "time.frames={every: 1.5}")
+    manifest = json.loads((tmp_path / "run" / "shelf_fungus" / "manifest.json").read_text())
+    assert manifest["status"] == "done"
+    assert [f["intersections"] for f in manifest["frames"]] == [0] * len(manifest["frames"])
+    assert count_intersections(V, F) == 0
+    found = brackets(V, 0.4, [0.6, 1.2, 1.8], half=0.3)
+    for b in found:
+        assert b["jut"] >= b["attach"], b  # a shelf jutting out, not a bump on the bark
+        assert b["tilt"] < 25.0, b  # near-horizontal
+    z = [b["z"] for b in found]
+    assert z[0] + 0.4 < z[1] and z[1] + 0.4 < z[2], z  # stacked: each above the one below
+    r = np.hypot(V[:, 0], V[:, 1])
+    assert np.all(V[r > 0.42, 0] > 0), "brackets only on the +x side"  # the back is bare bark
