@@ -4,7 +4,7 @@
 # centred at z = 0.6, 1.2 and 1.8): the pinned bark, a capsule collider just inside it as the wood.
 # Along the middle of each window runs a horizontal hot curve (a 120 degree arc round the trunk)
 # that grows its band across (d_normal 2 per time unit, smooth kernel of radius 0.15: the window's
-# height) and a little along (d_tangent 1.2). Between the pinned strips above and below, the band's
+# height) and a little along (d_tangent 1.3). Between the pinned strips above and below, the band's
 # new height cannot stay in the trunk's surface: it buckles out into a fold whose two sides become
 # the shelf's upper and lower layers, and contact keeps them apart. A second, narrow curve on the
 # same line (radius 0.06, no growth) grows rest curvature across it (`bend: {across: 8}`): the fold's
@@ -21,7 +21,7 @@ description: Three bracket fungi stacked on a trunk, each a fold grown out of th
 mesh: {shape: cylinder, radius: 0.4, height: 2.4, edge: 0.05}
 material: {young: 1.0, poisson: 0.3, thickness: 0.02, pressure: 0.0}
 time: {duration: 3.0, step: 0.1, frames: {every: 0.5}}
-contact: {enabled: true}                   # the shelf's two layers press together: keep them apart
+contact: {enabled: true, rings: 1}                 # the shelf's two layers press together: keep them apart
 solver: {max_iterations: 3000}
 constraints:                                # the bark: all but three windows on the +x side
   - pin: {select: {sector: {center: 180, width: 220}}}   # the back, outside -70 .. 70 degrees
@@ -39,7 +39,7 @@ tools:
       radius: 0.15
       kernel: smooth
       d_normal: 2.0
-      d_tangent: 1.2
+      d_tangent: 1.3
   - curve:                                   # ... and its crest, the margin, curls tightly
       name: margin1
       points: [{point: [0.2, -0.35, 0.6]}, {point: [0.35, -0.2, 0.6]}, {point: [0.4, 0, 0.6]}, {point: [0.35, 0.2, 0.6]}, {point: [0.2, 0.35, 0.6]}]
@@ -52,7 +52,7 @@ tools:
       radius: 0.15
       kernel: smooth
       d_normal: 2.0
-      d_tangent: 1.2
+      d_tangent: 1.3
   - curve:                                   # ... and its crest, the margin, curls tightly
       name: margin2
       points: [{point: [0.2, -0.35, 1.2]}, {point: [0.35, -0.2, 1.2]}, {point: [0.4, 0, 1.2]}, {point: [0.35, 0.2, 1.2]}, {point: [0.2, 0.35, 1.2]}]
@@ -65,7 +65,7 @@ tools:
       radius: 0.15
       kernel: smooth
       d_normal: 2.0
-      d_tangent: 1.2
+      d_tangent: 1.3
   - curve:                                   # ... and its crest, the margin, curls tightly
       name: margin3
       points: [{point: [0.2, -0.35, 1.8]}, {point: [0.35, -0.2, 1.8]}, {point: [0.4, 0, 1.8]}, {point: [0.35, 0.2, 1.8]}, {point: [0.2, 0.35, 1.8]}]
