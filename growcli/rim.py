@@ -188,3 +188,89 @@ def rim_waves(V: np.ndarray, F: np.ndarray, samples: int = 4096) -> tuple[int, f
     p = power_spectrum(z)
     bands = wave_bands(p)
     return (bands[0].peak if bands else 0), float(np.sqrt(p.sum())), bands
+
+
+def free_run(loop: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """The longest run of consecutive ``free`` vertices of a closed loop (it may wrap past the start).
+
+    A frill grown along one edge of a strip attached by the other is not a closed rim: its waves are
+    along the free stretch of the boundary only.
+
+    Parameters
+    ----------
+    loop : (p,) int
+        Vertex indices in walking order.
+    free : (p,) bool
+        Per loop position.
+
+    Returns
+    -------
+    (q,) int64
+        Those vertex indices in walking order; empty if no position is free.
+    """
+    free = np.asarray(free, dtype=bool)
+    if free.all():
+        return np.asarray(loop, dtype=np.int64)
+    if not free.any():
+        return np.zeros(0, dtype=np.int64)
+    start = int(np.flatnonzero(~free)[0])  # start the walk at a taken position: runs do not wrap then
+    f, lp = np.roll(free, -start), np.roll(np.asarray(loop, dtype=np.int64), -start)
+    edges = np.diff(np.concatenate([[0], f.astype(np.int8), [0]]))
+    lo, hi = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    k = int(np.argmax(hi - lo))
+    return lp[lo[k]:hi[k]]
+
+
+def open_profile(V: np.ndarray, run: np.ndarray, samples: int = 4096) -> tuple[np.ndarray, float]:
+    """Height along an open stretch of boundary against its arc length, its best straight line removed.
+
+    The line (least squares in the arc length) is the frill's overall lean and the ends' offset, so
+    the remainder is its waves and nearly periodic over the stretch; mode ``k`` of
+    :func:`power_spectrum` is then ``k`` waves along it.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    run : (q,) int
+        ``q >= 2`` vertex indices in walking order (:func:`free_run`).
+    samples : int
+
+    Returns
+    -------
+    z : (samples,) float64
+    length : float
+    """
+    P = np.asarray(V, dtype=np.float64)[run]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
+    length = float(s[-1])
+    u = np.linspace(0.0, length, samples)
+    zi = np.interp(u, s, P[:, 2])
+    return zi - np.polyval(np.polyfit(u, zi, 1), u), length
+
+
+def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4096) -> tuple[int, float, float]:
+    """Wave count, RMS height and length of a frill: the longest free stretch of the longest boundary loop.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int
+    free : (n,) bool
+        Vertices away from where the sheet is attached.
+
+    Returns
+    -------
+    waves : int
+        Peak mode of the strongest band from :data:`FIRST_WAVE_MODE` up, 0 if none.
+    rms : float
+    length : float
+        The free stretch's length.
+    """
+    loop = boundary_loops(V, F)[0]
+    run = free_run(loop, np.asarray(free, dtype=bool)[loop])
+    if len(run) < 2:
+        return 0, 0.0, 0.0
+    z, length = open_profile(V, run, samples)
+    p = power_spectrum(z)
+    bands = wave_bands(p)
+    return (bands[0].peak if bands else 0), float(np.sqrt(p.sum())), length

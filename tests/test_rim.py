@@ -57,3 +57,25 @@ def test_a_weak_or_near_second_band_is_not_a_generation():
 def _rim(*waves):
     V, F = wavy_disc(*waves)
     return V, boundary_loops(V, F)[0]
+
+
+def test_a_frill_is_counted_along_its_free_edge_only():
+    from growcli.primitives import rectangle
+    from growcli.rim import free_run, frill_waves
+
+    V, F = rectangle(4.0, 0.4, 0.02)
+    s = (V[:, 1] + 0.2) / 0.4  # 0 on the attached edge, 1 on the free one
+    # 23 waves along the free edge on a lean of the whole frill (not a wave)
+    V[:, 2] = s**2 * (0.05 * np.sin(2 * np.pi * 23 * (V[:, 0] + 2.0) / 4.0) + 0.3 * V[:, 0])
+    free = s > 0.9  # the free edge and the top tenth of the short sides
+    waves, rms, length = frill_waves(V, F, free)
+    # the short sides' ends add ~1 % of arc length and carry the lean's ramp: within a wave of 23
+    assert abs(waves - 23) <= 1
+    assert rms == pytest.approx(0.05 / np.sqrt(2), rel=0.15)
+    assert length > 1.5 * 4.0  # the 3-d length of the steep waves (slope up to 1.8)
+    # the attached edge's waves are not the frill's: flat free edge, wavy attached one
+    V[:, 2] = (1 - s) ** 2 * 0.05 * np.sin(2 * np.pi * 23 * (V[:, 0] + 2.0) / 4.0)
+    assert frill_waves(V, F, free)[1] < 1e-3
+    # a run that wraps past the loop's start is one run
+    assert list(free_run(np.arange(6), np.array([1, 1, 0, 0, 1, 1], dtype=bool))) == [4, 5, 0, 1]
+    assert len(free_run(np.arange(3), np.zeros(3, dtype=bool))) == 0
