@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from growcli.output import state as io  # noqa: E402
+from growcli.output import meshfile as io  # noqa: E402
 from growcli.cli import main as cli  # noqa: E402
 from growcli.rim import rim_waves  # noqa: E402
 

@@ -23,7 +23,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from growcli.output import state as io  # noqa: E402
+from growcli.output import meshfile as io  # noqa: E402
 from growcli.cli import main as cli  # noqa: E402
 from growcli.recipe import load_recipe  # noqa: E402
 from growcli.rim import boundary_loops, power_spectrum, rim_profile, two_generations, wave_bands  # noqa: E402

@@ -1,0 +1,37 @@
+# Issue 22: a frill along a body, like a lettuce sea slug's (Elysia crispata) parapodia. A long flat
+# ribbon (6 x 0.12) is pinned along its bottom edge (the body) and grown along its length only
+# (d1 along x, d2 = 1 across), most at its free edge: 1 + 2 exp((y - 0.06) / 0.02) per unit time,
+# 3x at the edge, a tenth of that excess 0.046 below it. The free edge gains length the attached
+# ribbon cannot take flat, so it ruffles out of its plane (Sharon, Roman & Swinney's edge-growth
+# buckling). The waves' length follows the width of what is free to buckle, here the ribbon itself
+# (0.12, ~6 growth lengths), not its length: a longer body gets more waves of the same size.
+# One step per frame (0.5): the first step, off the flat state, is the slowest, and fewer larger steps
+# cost fewer iterations in all (as for cabbage_leaf).
+# Test (tests/test_ruffles.py, width 1.5, edge 0.02, growth length 0.04): done, 0 intersecting pairs
+# in every frame, the free edge > 2.2x its start and >= 7 waves along it (growcli/rim.py frill_waves),
+# the pinned row kept whole on its line.
+name: sea_slug
+seed: 1
+description: A ribbon attached along one long edge and grown along the other ruffles into a frill of many short waves, like a lettuce sea slug's.
+
+mesh: {shape: rectangle, width: 6.0, height: 0.12, edge: 0.008}
+material: {young: 1.0, poisson: 0.3, thickness: 0.002, bending: shell, pressure: 0.0}
+time: {duration: 1.0, step: 0.5, frames: {every: 0.5}}
+solver: {perturbation: 1.0e-4, max_iterations: 30000}
+
+tools:
+  - surface:
+      name: frill
+      region: {all: true}
+      frame: [1, 0, 0]
+      field:
+        d1: "1 + 2 * exp((y - 0.06) / 0.02)"
+        d2: "1"
+        angle: "0"
+
+constraints:
+  - pin: {select: {box: {center: [0, -0.06, 0], size: [7, 0.004, 1]}}}
+
+contact: {enabled: true}
+
+output: {formats: [ply], attributes: [growth, strain], preview: true}

@@ -1,0 +1,64 @@
+"""Issue 22's ruffled recipes at a reduced size: the frill of `sea_slug` (growcli/rim.py measures it).
+
+Each grows through the CLI in-process (tests/test_gallery.py's ``grow``) with coarser ``--set``
+overrides; the recipes' own values are the gallery size of ``make gallery``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_gallery import grow
+
+from growcli.mechanics.contact import count_intersections
+from growcli.output import meshfile
+from growcli.rim import boundary_loops, frill_waves
+
+pytestmark = pytest.mark.e2e
+
+# sea_slug at the test size: a quarter of the length, 2.5x the edge, the band widened to 2 edges
+SLUG = ("mesh.width=1.5", "mesh.edge=0.02", "tools.0.surface.field.d1=1 + 2 * exp((y - 0.06) / 0.04)",
+        "output.attributes=[growth]")
+
+
+def manifest(tmp: Path, tag: str, recipe: str) -> dict:
+    return json.loads((tmp / tag / recipe / "manifest.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def slug(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("slug")
+    V, F = grow(tmp, "sea_slug", *SLUG)
+    _, _, attrs = meshfile.read_mesh(tmp / "run" / "sea_slug" / "sea_slug.ply")
+    return V, F, attrs["growth"], manifest(tmp, "run", "sea_slug")
+
+
+def test_sea_slug_frill_ruffles_into_many_waves(slug):
+    V, F, growth, man = slug
+    # an equilibrium in every frame, and a sheet that never passes through itself
+    assert man["status"] == "done"
+    assert all(f["capped_steps"] == 0 and f["intersections"] == 0 for f in man["frames"])
+    assert count_intersections(V, F) == 0
+    free = growth > 0.5 * growth.max()  # the material within 0.04 ln 2 of the grown edge
+    waves, rms, length = frill_waves(V, F, free)
+    # the free edge grew ~2.7x (1 + 2 e^0 = 3x per unit time at the edge, less just inside it) ...
+    assert length > 2.2 * 1.5
+    # ... and took it up in many short waves out of the plane (measured 10 along 1.5: a wavelength of
+    # about the ribbon's height, 0.12, not of its length)
+    assert waves >= 7, waves
+    assert rms > 0.01
+
+
+def test_sea_slug_stays_attached_along_its_body(slug):
+    V, F, growth, _ = slug
+    # the least grown vertices are the bottom row (the field falls with the material y): the pinned one
+    body = np.flatnonzero(growth <= growth.min() + 1e-9)
+    assert len(body) >= 1.5 / 0.02  # the whole row, one vertex an edge or more
+    assert set(body) <= set(boundary_loops(V, F)[0])
+    # the pinned row does not move: it stays on its line y = -0.06, z = 0, its full length
+    np.testing.assert_allclose(V[body, 1], -0.06, atol=1e-9)
+    np.testing.assert_allclose(V[body, 2], 0.0, atol=1e-9)
+    assert np.ptp(V[body, 0]) == pytest.approx(1.5, abs=0.05)
