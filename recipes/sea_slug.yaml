@@ -3,8 +3,11 @@
 # (d1 along x, d2 = 1 across), most at its free edge: 1 + 2 exp((y - 0.06) / 0.02) per unit time,
 # 3x at the edge, a tenth of that excess 0.046 below it. The free edge gains length the attached
 # ribbon cannot take flat, so it ruffles out of its plane (Sharon, Roman & Swinney's edge-growth
-# buckling). The waves' length follows the width of what is free to buckle, here the ribbon itself
-# (0.12, ~6 growth lengths), not its length: a longer body gets more waves of the same size.
+# buckling). The waves' length follows the growth length (the band's width), not the ribbon's
+# height nor its length: a longer body gets more waves of the same size. Measured at the test size
+# (width 1.5, edge 0.02; waves along the free edge by growcli/rim.py frill_waves): growth length
+# 0.04 -> 10 waves, 0.08 -> 6 (and 15 crossing pairs); the ribbon twice as high (0.24) -> 11;
+# thickness 0.006 -> 5, 0.0007 -> 8 (at 0.02 an edge the thinnest sheet's waves are under-resolved).
 # One step per frame (0.5): the first step, off the flat state, is the slowest, and fewer larger steps
 # cost fewer iterations in all (as for cabbage_leaf).
 # Test (tests/test_ruffles.py, width 1.5, edge 0.02, growth length 0.04): done, 0 intersecting pairs
