@@ -19,7 +19,7 @@ from growcli.rim import boundary_loops, frill_waves
 
 pytestmark = pytest.mark.e2e
 
-# sea_slug at the test size: a quarter of the length, 2.5x the edge, the band widened to 2 edges
+# sea_slug at the test size: half the length, an edge 1.7x the recipe's, the band widened to 2 edges (0.04)
 SLUG = ("mesh.width=1.5", "mesh.edge=0.02", "tools.0.surface.field.d1=1 + 2 * exp((y - 0.06) / 0.04)",
         "output.attributes=[growth]")
 
