@@ -62,3 +62,34 @@ def test_sea_slug_stays_attached_along_its_body(slug):
     np.testing.assert_allclose(V[body, 1], -0.06, atol=1e-9)
     np.testing.assert_allclose(V[body, 2], 0.0, atol=1e-9)
     assert np.ptp(V[body, 0]) == pytest.approx(1.5, abs=0.05)
+
+
+# kale at the test size: a 0.06 start, the rim refined to 0.045 only (the recipe: 0.02, 0.015); too
+# coarse for the narrow band's own waves to separate into a generation (that is measured on the
+# recipe by bench/rim_bands.py), not too coarse for the band to put its power into the fine modes
+KALE = ("mesh.edge=0.06", "remesh.edge=0.15", "remesh.adaptive={min_edge: 0.045, growth_rate: 0.35}")
+
+
+@pytest.fixture(scope="module")
+def kales(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("kale")
+    return {tag: (grow(tmp, "kale", *KALE, *sets, tag=tag), manifest(tmp, tag, "kale"))
+            for tag, sets in (("both", ()), ("broad", ("tools.1.surface.intensity=0",)))}
+
+
+def test_kale_margin_band_puts_waves_on_the_rim(kales):
+    from growcli.rim import power_spectrum, rim_profile, wave_bands
+
+    for (V, F), man in kales.values():
+        assert man["status"] == "done"
+        assert all(f["capped_steps"] == 0 and f["intersections"] == 0 for f in man["frames"])
+    spectra = {}
+    for tag, ((V, F), _) in kales.items():
+        z, length = rim_profile(V, boundary_loops(V, F)[0])
+        spectra[tag] = (power_spectrum(z), length)
+    (both, l_both), (broad, l_broad) = spectra["both"], spectra["broad"]
+    # the narrow band doubles the rim (measured 17.6 against the broad band's 9.4) ...
+    assert l_both > 1.6 * l_broad
+    # ... and puts its length into waves from mode 10 up: power there ~50x the broad band's alone
+    assert both[10:].sum() > 10 * broad[10:].sum()
+    assert wave_bands(both)[0].peak >= 5
