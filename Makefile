@@ -13,6 +13,13 @@ export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
+# pytest rewrites the asserts of every test file and of hypothesis (its plugin: ~130 modules) in
+# each process it starts, and caches the result as bytecode only when Python may write bytecode.
+unexport PYTHONDONTWRITEBYTECODE
+# Test processes: pytest-xdist workers, one a core of these 2-core machines (tests/conftest.py puts
+# the tests that share a module fixture on one worker: --dist loadgroup).
+TEST_WORKERS ?= 2
+PYTEST := $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
 .PHONY: install test test-fast bench demo clean
 
@@ -31,11 +38,11 @@ $(GLTF_VALIDATOR):
 # The validator is a prerequisite of the tests only: installed on the first `make test`, and again
 # if .tools/ is removed or the pinned version changes, without redoing the Python install.
 test: $(STAMP) $(GLTF_VALIDATOR)
-	$(BIN)/python -m pytest -q
+	$(PYTEST)
 
 # The inner loop: everything but the end-to-end files and the tests marked slow (tests/conftest.py).
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not e2e and not slow"
+	$(PYTEST) -m "not e2e and not slow"
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py

@@ -21,6 +21,44 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if Path(str(item.fspath)).name in END_TO_END:
             item.add_marker(pytest.mark.e2e)
+    for item, group in shared_fixture_groups(items).items():
+        item.add_marker(pytest.mark.xdist_group(group))
+
+
+# `make test` runs on both cores (pytest-xdist, `-n 2 --dist loadgroup`). A module- or session-scoped
+# fixture of a test file (a gallery recipe grown once for the checks on it) would be computed on each
+# worker that runs one of its tests, so the tests that share one, directly or through another such
+# fixture, form one xdist group and run on one worker; every other test is scheduled on its own.
+def shared_fixture_groups(items) -> dict:
+    """``{item: group name}`` for the items that use a module- or session-scoped fixture defined in
+    the tests (not pytest's own, such as ``tmp_path_factory``); items linked through any shared
+    fixture get one name, the first such fixture's ``file::name`` in sorted order."""
+    parent: dict[str, str] = {}
+
+    def find(a: str) -> str:
+        while parent.setdefault(a, a) != a:
+            a = parent[a]
+        return a
+
+    uses = {}
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)  # pytest's per-item fixture closure
+        shared = sorted(
+            f"{Path(d.func.__code__.co_filename).name}::{name}"
+            for name, defs in (info.name2fixturedefs.items() if info else ())
+            for d in defs[-1:]
+            if d.scope in ("module", "session", "package")
+            and Path(d.func.__code__.co_filename).resolve().parent == Path(__file__).resolve().parent)
+        if shared:
+            uses[item] = shared
+            for other in shared[1:]:
+                parent[find(other)] = find(shared[0])
+    roots: dict[str, str] = {}
+    for shared in uses.values():
+        for f in shared:
+            r = find(f)
+            roots[r] = min(roots.get(r, f), f)
+    return {item: roots[find(shared[0])] for item, shared in uses.items()}
 
 
 @pytest.hookimpl(hookwrapper=True)
@@ -29,6 +67,8 @@ def pytest_runtest_makereport(item, call):
     that can skip says why (a missing tool), and CI, which has them all, runs every check."""
     outcome = yield
     rep = outcome.get_result()
+    if call.when == "teardown" and _CPU_START in item.stash:
+        rep.user_properties.append(("cpu_seconds", _cpu_seconds() - item.stash[_CPU_START]))
     if os.environ.get("CI") and rep.skipped and not hasattr(rep, "wasxfail"):
         reason = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
         rep.outcome = "failed"
@@ -37,7 +77,9 @@ def pytest_runtest_makereport(item, call):
 
 # `--cpu-durations=N`: the N tests that took the most CPU seconds (the process's and its waited-for
 # children's), and the total. The machines are shared: CPU seconds compare across loads, wall
-# seconds (`--durations`) do not.
+# seconds (`--durations`) do not. Each test's figure rides on its teardown report, so under
+# pytest-xdist (`-n 2`) the controller lists the workers' tests, and each worker sends its session
+# total when it ends.
 def pytest_addoption(parser):
     parser.addoption("--cpu-durations", type=int, default=None, metavar="N",
                      help="show the N tests with the most CPU seconds (0: all) and the total")
@@ -51,16 +93,32 @@ def _cpu_seconds() -> float:
 
 
 _CPU: dict[str, float] = {}
+_WORKER_CPU: dict[str, float] = {}  # xdist worker id -> its whole session's CPU seconds
+_CPU_START = pytest.StashKey[float]()
 
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_protocol(item, nextitem):
-    if item.config.getoption("--cpu-durations") is None:
-        yield
-        return
-    t0 = _cpu_seconds()
+    if item.config.getoption("--cpu-durations") is not None:
+        item.stash[_CPU_START] = _cpu_seconds()
     yield
-    _CPU[item.nodeid] = _cpu_seconds() - t0
+
+
+def pytest_runtest_logreport(report):
+    for key, value in report.user_properties:
+        if key == "cpu_seconds" and report.when == "teardown":
+            _CPU[report.nodeid] = value
+
+
+def pytest_sessionfinish(session):
+    if session.config.getoption("--cpu-durations") is not None and hasattr(session.config, "workeroutput"):
+        session.config.workeroutput["cpu_seconds"] = _cpu_seconds()
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error):
+    if "cpu_seconds" in getattr(node, "workeroutput", {}):
+        _WORKER_CPU[node.gateway.id] = node.workeroutput["cpu_seconds"]
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
@@ -71,5 +129,16 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):
     top = sorted(_CPU.items(), key=lambda kv: -kv[1])
     for nodeid, sec in top[: n or None]:
         terminalreporter.write_line(f"{sec:8.2f}  {nodeid}")
+    # the controller's own (collection, scheduling) plus each worker's session; a worker's figure
+    # counts the processes it waited for, and the controller's its own only (its workers are not
+    # children it waits for in getrusage's sense until they end, so they would count twice or not)
+    if _WORKER_CPU:
+        import resource
+
+        own = resource.getrusage(resource.RUSAGE_SELF)
+        session = own.ru_utime + own.ru_stime + sum(_WORKER_CPU.values())
+        where = f" ({len(_WORKER_CPU)} workers and the controller)"
+    else:
+        session, where = _cpu_seconds(), ""
     terminalreporter.write_line(f"{sum(_CPU.values()):8.2f}  total over {len(_CPU)} tests, "
-                                f"{_cpu_seconds():.2f} for the whole session")
+                                f"{session:.2f} for the whole session{where}")
