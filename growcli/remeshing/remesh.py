@@ -667,6 +667,27 @@ def remesh(
         Removed vertices are dropped; everything per vertex, per edge and per face, and the anchors,
         follow the final numbering.
     """
+    if not 0 <= collapse_ratio < split_ratio:
+        raise ValueError("remesh: need 0 <= collapse_ratio < split_ratio")
+    unknown = set(operations) - set(OPERATIONS)
+    if unknown:
+        raise ValueError(f"remesh: unknown operations {sorted(unknown)}, choose from {OPERATIONS}")
+    st = _checked_state(V, F, rest_len, rest_H, target, fields, anchor_face, anchor_bary, locked, rest_b)
+    n = st.n
+    counts, passes, converged = _run_passes(
+        st, operations, max_passes, split_ratio, collapse_ratio, float(np.cos(np.radians(max_normal_change_deg))),
+        float(np.radians(angle_floor_deg)), float(np.radians(max_flip_dihedral_deg)), deadline, max_vertices)
+    result = _renumbered(st, n, reorder, changed=sum(counts.values()) > 0)
+    result.stats = {**counts, "passes": passes, "converged": converged, "n_vertices": len(result.V),
+                    "n_faces": len(result.F), **result.stats}
+    if locked is None:
+        result.locked = None
+    return result
+
+
+def _checked_state(V, F, rest_len, rest_H, target, fields, anchor_face, anchor_bary, locked, rest_b) -> _State:
+    """:func:`remesh`'s inputs as the fresh arrays a :class:`_State` owns; ``ValueError`` (or
+    ``TypeError``, for a field's dtype) naming the first that does not fit the mesh."""
     V = np.array(V, dtype=np.float64)
     F = np.array(F, dtype=np.int64)
     n = len(V)
@@ -675,11 +696,6 @@ def remesh(
     size = np.broadcast_to(np.asarray(target, dtype=np.float64), (n,)).copy()
     if not (np.isfinite(size).all() and (size > 0).all()):
         raise ValueError("remesh: target must be a positive length (or one per vertex)")
-    if not 0 <= collapse_ratio < split_ratio:
-        raise ValueError("remesh: need 0 <= collapse_ratio < split_ratio")
-    unknown = set(operations) - set(OPERATIONS)
-    if unknown:
-        raise ValueError(f"remesh: unknown operations {sorted(unknown)}, choose from {OPERATIONS}")
     rest_len = np.array(rest_len, dtype=np.float64)
     rest_H = np.array(rest_H, dtype=np.float64)
     if rest_H.shape != (n,):
@@ -696,11 +712,9 @@ def remesh(
         raise ValueError("remesh: anchor_bary must be (p, 3) with p = len(anchor_face)")
     if len(anchor_face) and (anchor_face.min() < 0 or anchor_face.max() >= len(F)):
         raise ValueError("remesh: anchor_face out of range")
-    locked_in = locked
     locked = np.zeros(n, dtype=bool) if locked is None else np.array(locked, dtype=bool)
     if locked.shape != (n,):
         raise ValueError(f"remesh: locked must be ({n},), got {locked.shape}")
-
     if rest_b is not None:
         rest_b = np.array(rest_b, dtype=np.float64)
         if rest_b.shape != (len(F), 3):
@@ -708,39 +722,42 @@ def remesh(
     st = _State(V, F, rest_len, rest_H, fields, locked, anchor_face, anchor_bary, rest_b, size)
     if rest_len.shape != (len(st.topo.E),):
         raise ValueError(f"remesh: rest_len must be aligned with the {len(st.topo.E)} edges, got {rest_len.shape}")
+    return st
 
-    cos_normal = float(np.cos(np.radians(max_normal_change_deg)))
-    floor = float(np.radians(angle_floor_deg))
-    max_dihedral = float(np.radians(max_flip_dihedral_deg))
+
+def _run_passes(st: _State, operations, max_passes: int, split_ratio: float, collapse_ratio: float,
+                cos_normal: float, floor: float, max_dihedral: float, deadline: float | None,
+                max_vertices: int | None) -> tuple[dict[str, int], int, bool]:
+    """``(counts, passes, converged)``: passes of split, collapse and flip (those in ``operations``)
+    until one changes nothing (converged) or ``max_passes``; the budgets are checked before each."""
     counts = {"splits": 0, "collapses": 0, "flips": 0}
     passes = 0
-    converged = False
     while passes < max_passes:
         passes += 1
-        done = 0
         _within_budget(st, passes, deadline, max_vertices)
+        done = 0
         if "split" in operations:
-            k = _split_pass(st, split_ratio)
+            done += (k := _split_pass(st, split_ratio))
             counts["splits"] += k
-            done += k
         if "collapse" in operations:
-            k = _collapse_pass(st, collapse_ratio, split_ratio, cos_normal, floor)
+            done += (k := _collapse_pass(st, collapse_ratio, split_ratio, cos_normal, floor))
             counts["collapses"] += k
-            done += k
         if "flip" in operations:
-            k = _flip_pass(st, split_ratio, max_dihedral, floor)
+            done += (k := _flip_pass(st, split_ratio, max_dihedral, floor))
             counts["flips"] += k
-            done += k
         if not done:
-            converged = True
-            break
+            return counts, passes, True
+    return counts, passes, False
 
-    changed = counts["splits"] + counts["collapses"] + counts["flips"] > 0
+
+def _renumbered(st: _State, n: int, reorder: bool, changed: bool) -> RemeshResult:
+    """The final state, collapsed vertices dropped and everything renumbered once (one vertex map
+    and one face map, :func:`reorder`'s if asked), with the quality entries of its ``stats``; the
+    input numbering (as copies) when nothing changed. ``n``: the input's vertex count."""
     V, F, rest, E = st.V, st.topo.F, st.rest, st.topo.E
     rest_H, fields, lk, rest_b = st.rest_H, st.fields, st.locked, st.rest_b
-    a_face, a_bary = st.anchor_face, st.anchor_bary
+    a_face = st.anchor_face
     if changed:
-        # Drop collapsed vertices, then renumber: one vertex map and one face map for everything.
         old_of_new = np.flatnonzero(st.alive)
         new_of_old = np.full(st.n, -1, dtype=np.int64)
         new_of_old[old_of_new] = np.arange(len(old_of_new), dtype=np.int64)
@@ -769,13 +786,8 @@ def remesh(
     else:
         topo = st.topo
         born = np.zeros(n, dtype=bool)
-    stats = dict(counts)
-    stats.update(passes=passes, converged=converged, n_vertices=len(V), n_faces=len(F))
-    stats.update(_quality(V, topo))
-    return RemeshResult(
-        V=V, F=F, rest_len=rest, rest_H=rest_H, fields=fields, anchor_face=a_face, anchor_bary=a_bary,
-        stats=stats, locked=None if locked_in is None else lk, born=born, rest_b=rest_b,
-    )
+    return RemeshResult(V=V, F=F, rest_len=rest, rest_H=rest_H, fields=fields, anchor_face=a_face,
+                        anchor_bary=st.anchor_bary, stats=_quality(V, topo), locked=lk, born=born, rest_b=rest_b)
 
 
 _reorder = reorder  # the function, reachable inside remesh() whose keyword shadows its name
