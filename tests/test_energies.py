@@ -53,6 +53,12 @@ def test_membrane_gradient(mesh):
     assert fd_check(lambda X: membrane.energy(X, P), V, rng) < 1e-6
 
 
+def svk_density(young: float, poisson: float, thickness: float, eps: np.ndarray) -> float:
+    """St Venant-Kirchhoff density ``λ/2 (tr ε)² + μ tr(ε²)`` for a 2x2 Green strain: the oracle."""
+    lam, mu = membrane.lame_plane_stress(young, poisson, thickness)
+    return 0.5 * lam * np.trace(eps) ** 2 + mu * np.trace(eps @ eps)
+
+
 def test_membrane_matches_numpy_and_svk_density():
     V, F, rng = irregular_disc(1)
     topo = build_topology(F, len(V))
@@ -72,7 +78,7 @@ def test_membrane_matches_numpy_and_svk_density():
         Dc = np.stack([V[F[f, 1]] - V[F[f, 0]], V[F[f, 2]] - V[F[f, 0]]], axis=1)
         Fdef = Dc @ np.linalg.inv(Dr)
         eps = 0.5 * (Fdef.T @ Fdef - np.eye(2))
-        total += area[f] * membrane.strain_energy_density_check(young, nu, t, eps)
+        total += area[f] * svk_density(young, nu, t, eps)
     assert E == pytest.approx(total, rel=1e-10)
 
 

@@ -241,12 +241,6 @@ def energy_numpy(V: np.ndarray, params: MembraneParams) -> tuple[float, np.ndarr
     return E, G
 
 
-def strain_energy_density_check(young: float, poisson: float, thickness: float, eps: np.ndarray) -> float:
-    """St Venant-Kirchhoff density ``λ/2 (tr ε)² + μ tr(ε²)`` for a 2x2 Green strain (test oracle)."""
-    lam, mu = lame_plane_stress(young, poisson, thickness)
-    return 0.5 * lam * np.trace(eps) ** 2 + mu * np.trace(eps @ eps)
-
-
 class MembraneTerm(EnergyTerm):
     """The membrane energy of ``Objective.membrane``; the preconditioner's edge weights are its."""
 
