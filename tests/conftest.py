@@ -23,6 +23,12 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.e2e)
     for item, group in shared_fixture_groups(items).items():
         item.add_marker(pytest.mark.xdist_group(group))
+    if hasattr(config, "workerinput"):
+        # An xdist worker: the end-to-end and slow tests first (xdist hands out the groups, largest
+        # first, then the other tests in this order), so the last tests left are short ones and
+        # neither worker idles while the other finishes a long one. Serially the order stays the
+        # files', which keeps each module fixture's tests together.
+        items.sort(key=lambda item: item.get_closest_marker("e2e") is None and item.get_closest_marker("slow") is None)
 
 
 # `make test` runs on both cores (pytest-xdist, `-n 2 --dist loadgroup`). A module- or session-scoped
