@@ -226,7 +226,7 @@ def _run_recipe(args: argparse.Namespace, frames: tuple[int, ...] | None) -> int
 
 
 def _batch(args: argparse.Namespace) -> int:
-    from growcli.batch import batch_command
+    from growcli.batch.command import batch_command
 
     return batch_command(args)
 

@@ -12,7 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from growcli import batch as bt
+from growcli.batch import command, workers
+from growcli.batch.plan import make_plan, variant_seed
+from growcli.batch.records import contact_sheet, read_records, verify_files
 from growcli import streams
 from growcli.output import state as io
 from growcli.output import meshfile
@@ -63,7 +65,7 @@ def batch(recipe, out, *extra):
 
 def hooked(*argv: str) -> int:
     """``growcli batch ARGV`` with :func:`fault_hook` in every worker."""
-    return bt.batch_command(build_parser().parse_args(["batch", *argv]), worker_hook=fault_hook)
+    return command.batch_command(build_parser().parse_args(["batch", *argv]), worker_hook=fault_hook)
 
 
 def snapshot(root: Path) -> dict[str, bytes | None]:
@@ -127,12 +129,12 @@ def reference(tmp_path_factory):
 
 def test_variant_seeds_come_from_recipe_hash_batch_seed_and_index_only():
     sha = "ab" * 32
-    seeds = [bt.variant_seed(sha, 7, k) for k in range(100)]
+    seeds = [variant_seed(sha, 7, k) for k in range(100)]
     assert len(set(seeds)) == 100 and all(0 <= s < 2**63 for s in seeds)
     np.random.seed(123)  # global state plays no part
-    assert bt.variant_seed(sha, 7, 17) == seeds[17]
-    assert bt.variant_seed(sha, 8, 17) != seeds[17]
-    assert bt.variant_seed("cd" * 32, 7, 17) != seeds[17]
+    assert variant_seed(sha, 7, 17) == seeds[17]
+    assert variant_seed(sha, 8, 17) != seeds[17]
+    assert variant_seed("cd" * 32, 7, 17) != seeds[17]
     # the batch's stream "variant" (growcli/streams.py), sub-stream k, of (recipe hash, batch seed)
     ss = np.random.SeedSequence(entropy=(int(sha, 16), 7), spawn_key=(streams.key("variant"), 17))
     assert seeds[17] == int(ss.generate_state(1, np.uint64)[0]) >> 1
@@ -150,7 +152,7 @@ def test_dry_run_prints_the_plan_and_runs_nothing(tmp_path, capsys):
     lines = [x for x in text.splitlines() if x.startswith("  v")]
     assert [x.split()[0] for x in lines] == ["v0000", "v0001", "v0002", "v0003"]
     for k, line in enumerate(lines):
-        assert f"seed {bt.variant_seed(sha, 11, k)} " in line
+        assert f"seed {variant_seed(sha, 11, k)} " in line
         assert f"{out / 'tiny' / f'v{k:04d}'}/" in line
         assert "missing" in line
     # point k % 2: the pressure differs from the recipe's 0.01 either way
@@ -228,12 +230,12 @@ def test_sweep_grid_list_random_expand_as_a_product(tmp_path):
 def test_variants_cycle_through_the_sweep_points(tmp_path):
     family = load_family(write(tmp_path, RECIPE + "sweep:\n  list:\n    - {material.pressure: 0.0}\n"
                                "    - {material.pressure: 0.02}\n    - {material.pressure: 0.03}\n"))
-    plan = bt.make_plan(family, replicas=2, batch_seed=None, output=tmp_path, only=None, shard=None, environ={})
+    plan = make_plan(family, replicas=2, batch_seed=None, output=tmp_path, only=None, shard=None, environ={})
     assert [v.point for v in plan.variants] == [0, 1, 2, 0, 1, 2]
     assert plan.batch_seed == 3  # the recipe's seed by default
     assert [plan.recipe(v).material.pressure for v in plan.variants] == [0.0, 0.02, 0.03] * 2
     # variant 4 is the same in a batch of 2 replicas or 5
-    bigger = bt.make_plan(family, replicas=5, batch_seed=None, output=tmp_path, only=None, shard=None, environ={})
+    bigger = make_plan(family, replicas=5, batch_seed=None, output=tmp_path, only=None, shard=None, environ={})
     assert bigger.variants[4] == plan.variants[4]
 
 
@@ -302,11 +304,11 @@ def test_reference_batch_layout_manifest_and_records(reference):
         assert io.validate_manifest(m) == [] and m["status"] == "done"
     plies = {(root / f"v{k:04d}" / "tiny.ply").read_bytes() for k in range(3)}
     assert len(plies) == 3  # the seeds differ, so do the shapes
-    records = bt.read_records(root / "batch.jsonl")
+    records = read_records(root / "batch.jsonl")
     assert sorted(records) == [0, 1, 2]
     for k, rec in records.items():
         assert rec["status"] == "done" and rec["attempts"] == 1 and rec["folder"] == f"v{k:04d}"
-        assert bt.verify_files(root / rec["folder"], rec["files"]) == ""
+        assert verify_files(root / rec["folder"], rec["files"]) == ""
         assert set(rec["files"]) == {p.relative_to(root / rec["folder"]).as_posix()
                                      for p in (root / rec["folder"]).rglob("*") if p.is_file()}
     s = json.loads((root / "batch_summary.json").read_text())
@@ -324,7 +326,7 @@ def test_a_variant_alone_equals_it_in_the_batch(reference, tmp_path):
     assert batch(recipe, tmp_path / "five", "--variants", "5", "--only", "2,4") == 0
     assert snapshot(tmp_path / "five" / "tiny" / "v0002") == snapshot(root / "v0002")
     # the recorded command grows it with growcli run, byte for byte
-    cmd = bt.read_records(root / "batch.jsonl")[2]["command"]
+    cmd = read_records(root / "batch.jsonl")[2]["command"]
     assert cmd[:3] == ["growcli", "run", str(recipe)]
     assert main([*cmd[1:], "-o", str(tmp_path / "run"), "--quiet"]) == 0
     assert (tmp_path / "run" / "tiny" / "tiny.ply").read_bytes() == (root / "v0002" / "tiny.ply").read_bytes()
@@ -343,7 +345,7 @@ def test_dask_local_cluster_gives_the_same_files_and_retries_a_killed_worker(ref
     assert hooked(str(recipe), "-o", str(tmp_path / "d"), "--quiet", "--variants", "3", "--workers", "2",
                   "--scheduler", "dask-local") == 0
     assert snapshot(tmp_path / "d" / "tiny") == snapshot(root)
-    assert bt.read_records(tmp_path / "d" / "tiny" / "batch.jsonl")[1]["resumed"] is True
+    assert read_records(tmp_path / "d" / "tiny" / "batch.jsonl")[1]["resumed"] is True
 
 
 def test_an_existing_dask_scheduler_by_address(reference, tmp_path):
@@ -375,8 +377,8 @@ def test_a_finished_run_without_its_record_is_adopted_not_rerun(reference, tmp_p
     mtime = (out / "v0002" / "tiny.ply").stat().st_mtime_ns
     assert main(["batch", str(recipe), "-o", str(tmp_path / "a"), "--variants", "3"]) == 0
     assert "to run" not in capsys.readouterr().err  # nothing ran
-    rec = bt.read_records(out / "batch.jsonl")[2]
-    assert rec["adopted"] is True and rec["status"] == "done" and bt.verify_files(out / "v0002", rec["files"]) == ""
+    rec = read_records(out / "batch.jsonl")[2]
+    assert rec["adopted"] is True and rec["status"] == "done" and verify_files(out / "v0002", rec["files"]) == ""
     assert snapshot(out / "v0002") == before and (out / "v0002" / "tiny.ply").stat().st_mtime_ns == mtime
     assert all(json.loads(x) for x in (out / "batch.jsonl").read_text().splitlines()[len(keep) + 1:])
 
@@ -386,7 +388,7 @@ def test_killed_worker_is_retried_once_and_resumes(reference, tmp_path, monkeypa
     monkeypatch.setenv("GROWCLI_TEST_KILL", f"1:1:{tmp_path}")
     assert hooked(str(recipe), "-o", str(tmp_path / "k"), "--quiet", "--variants", "3", "--workers", "2") == 0
     out = tmp_path / "k" / "tiny"
-    rec = bt.read_records(out / "batch.jsonl")[1]
+    rec = read_records(out / "batch.jsonl")[1]
     assert rec["attempts"] == 2 and rec["resumed"] is True and rec["status"] == "done"
     assert snapshot(out) == snapshot(root)
 
@@ -402,7 +404,7 @@ def test_a_full_disk_in_one_variant_fails_that_variant_with_the_reason_and_leave
     assert hooked(str(recipe), "-o", str(out), "--variants", "3", "--workers", "1") == 3
     err = capsys.readouterr().err
     assert "v0001 failed: " in err and "the disk is full (ENOSPC)" in err and "Traceback" not in err, err
-    rec = bt.read_records(out / "tiny" / "batch.jsonl")
+    rec = read_records(out / "tiny" / "batch.jsonl")
     assert [rec[k]["status"] for k in range(3)] == ["done", "failed", "done"]
     assert "the disk is full (ENOSPC)" in rec[1]["reason"]
     assert [p for p in out.rglob(".*") if atomic.is_temp(p)] == []
@@ -451,7 +453,7 @@ def test_killing_the_whole_batch_then_rerunning_gives_the_uninterrupted_files(re
     assert json.loads((part / "v0001" / "manifest.json").read_text())["status"] == "running"
     assert batch(recipe, out, "--variants", "3") == 0
     assert snapshot(part) == snapshot(root)
-    recs = bt.read_records(part / "batch.jsonl")
+    recs = read_records(part / "batch.jsonl")
     assert recs[1]["resumed"] is True and recs[2]["resumed"] is False
 
 
@@ -505,9 +507,9 @@ def test_contact_sheet_tiles_the_previews_with_labels(reference, tmp_path):
     empty = sheet[tile + label + 3 * pad:, tile + 3 * pad:]  # no fourth variant
     assert empty.max() <= 60
     # without a font, digits are drawn; the pictures are the same
-    plan = bt.make_plan(load_family(recipe), replicas=3, batch_seed=None, output=root.parent, only=None, shard=None,
+    plan = make_plan(load_family(recipe), replicas=3, batch_seed=None, output=root.parent, only=None, shard=None,
                         environ={})
-    bt.contact_sheet(plan, tmp_path / "digits.png", use_font=False)
+    contact_sheet(plan, tmp_path / "digits.png", use_font=False)
     digits = oiio.ImageBuf(str(tmp_path / "digits.png")).get_pixels(oiio.UINT8)
     assert np.array_equal(digits[pad:pad + tile, pad:pad + tile], tiles[0])
     lab = digits[pad + tile:pad + tile + label, pad:pad + tile]
@@ -533,7 +535,7 @@ def test_usd_export_of_a_batch_is_a_variant_set_of_time_sampled_meshes(reference
     assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
     vset = stage.GetDefaultPrim().GetVariantSets().GetVariantSet("variant")
     assert vset.GetVariantNames() == ["v0000", "v0001", "v0002"]
-    records = bt.read_records(out / "batch.jsonl")
+    records = read_records(out / "batch.jsonl")
     for k in (0, 2):
         vset.SetVariantSelection(f"v000{k}")
         mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/tiny/mesh"))
@@ -551,18 +553,18 @@ def test_shards_finishing_together_leave_a_summary_of_every_shards_variants(tmp_
     """Shard 0/2 finishes while shard 1/2 is running: the summary 1/2 writes last must count both."""
     recipe = write(tmp_path)
     out = tmp_path / "s"
-    real = bt.run_local
+    real = workers.run_local
     others = []
 
     def meanwhile_the_other_shard_finishes(*a, **k):
-        monkeypatch.setattr(bt, "run_local", real)  # the other shard runs its own variants plainly
+        monkeypatch.setattr(command, "run_local", real)  # the other shard runs its own variants plainly
         others.append(batch(recipe, out, "--variants", "4", "--shard", "0/2", "--no-contact-sheet"))
         return real(*a, **k)
 
-    monkeypatch.setattr(bt, "run_local", meanwhile_the_other_shard_finishes)
+    monkeypatch.setattr(command, "run_local", meanwhile_the_other_shard_finishes)
     assert batch(recipe, out, "--variants", "4", "--shard", "1/2", "--no-contact-sheet") == 0 and others == [0]
     s = json.loads((out / "tiny" / "batch_summary.json").read_text())
-    assert s["done"] == 4 and not s["missing"] and len(bt.read_records(out / "tiny" / "batch.jsonl")) == 4
+    assert s["done"] == 4 and not s["missing"] and len(read_records(out / "tiny" / "batch.jsonl")) == 4
 
 
 def test_a_plan_over_max_variants_is_refused_before_any_variant_is_made(tmp_path, capsys, monkeypatch):

@@ -476,13 +476,13 @@ def test_sigterm_stops_a_batch_with_143_and_a_rerun_finishes_it(pipe, tmp_path):
 
 
 def test_batch_records_a_complete_command_that_regrows_the_variant_beside_the_batch(tmp_path, capsys):
-    from growcli import batch as bt
+    from growcli.batch.records import read_records
 
     recipe = write(tmp_path, UNIFORM.format(name="sheet", mesh="{shape: disc, radius: 1.0, edge: 0.3}"), "s.yaml")
     out = tmp_path / "b"
     assert main(["batch", str(recipe), "-o", str(out), "--set", "time.duration=0.25", "--quiet",
                  "--no-contact-sheet"]) == 0
-    cmd = bt.read_records(out / "sheet" / "batch.jsonl")[0]["command"]
+    cmd = read_records(out / "sheet" / "batch.jsonl")[0]["command"]
     assert cmd[-2:] == ["-o", str(out / "sheet.runs" / "v0000")]
     assert main([*cmd[1:], "--quiet"]) == 0  # as recorded: nothing added
     again = out / "sheet.runs" / "v0000" / "sheet" / "sheet.ply"
