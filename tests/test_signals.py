@@ -50,6 +50,8 @@ def _tree(root: Path) -> dict[str, bytes]:
 
 @pytest.mark.slow
 def test_a_signal_at_any_moment_ends_done_or_resumable_to_the_same_bytes(tmp_path):
+    from growcli.cli import main
+
     recipe = tmp_path / "r.yaml"
     recipe.write_text(RECIPE)
     t0 = time.monotonic()
@@ -82,9 +84,9 @@ def test_a_signal_at_any_moment_ends_done_or_resumable_to_the_same_bytes(tmp_pat
             if out.exists():
                 m = json.loads((out / "sig" / "manifest.json").read_text()) if (out / "sig" / "manifest.json").exists() else None
                 assert m is None or m["status"] == "interrupted", (i, at, m)
-            r = _growcli("run", str(recipe), "-o", str(out), "--quiet", "--resume")
-            _, err = r.communicate(timeout=300)
-            assert r.returncode == Exit.OK, (i, at, err)
+            # the resume in this process: the same growcli.cli.main as the child's, without an
+            # interpreter's start-up and imports each time
+            assert main(["run", str(recipe), "-o", str(out), "--quiet", "--resume"]) == Exit.OK, (i, at)
         assert _tree(out) == want, (i, at, p.returncode)
         assert not (out / "sig.previous").exists()
         ends.append((round(at, 2), p.returncode))
