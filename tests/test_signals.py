@@ -63,9 +63,13 @@ def test_a_signal_at_any_moment_ends_done_or_resumable_to_the_same_bytes(tmp_pat
     rng = random.Random(26)
     ends = []
     # one seeded moment in each twelfth of 1.2 lives: every phase of the process is met, the last
-    # twelfth after it exited (20 uniform draws cost more and left a fifth of the life without one)
+    # twelfth after it exited (20 uniform draws cost more and left a fifth of the life without one).
+    # On a loaded machine a child can outlive the reference by more than a fifth: then the moments
+    # go on, a tenth of a life apart, until one lands after its child exited (12 more at most)
     n = 12
-    for i in range(n):
+    for i in range(2 * n):
+        if i >= n and Exit.OK in [c for _, c in ends]:
+            break
         sig = (signal.SIGINT, signal.SIGTERM)[i % 2]
         at = (i + rng.random()) / n * 1.2 * life
         out = tmp_path / f"o{i}"
