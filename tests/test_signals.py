@@ -50,6 +50,8 @@ def _tree(root: Path) -> dict[str, bytes]:
 
 @pytest.mark.slow
 def test_a_signal_at_any_moment_ends_done_or_resumable_to_the_same_bytes(tmp_path):
+    from growcli.cli import main
+
     recipe = tmp_path / "r.yaml"
     recipe.write_text(RECIPE)
     t0 = time.monotonic()
@@ -61,9 +63,13 @@ def test_a_signal_at_any_moment_ends_done_or_resumable_to_the_same_bytes(tmp_pat
     rng = random.Random(26)
     ends = []
     # one seeded moment in each twelfth of 1.2 lives: every phase of the process is met, the last
-    # twelfth after it exited (20 uniform draws cost more and left a fifth of the life without one)
+    # twelfth after it exited (20 uniform draws cost more and left a fifth of the life without one).
+    # On a loaded machine a child can outlive the reference by more than a fifth: then the moments
+    # go on, a tenth of a life apart, until one lands after its child exited (12 more at most)
     n = 12
-    for i in range(n):
+    for i in range(2 * n):
+        if i >= n and Exit.OK in [c for _, c in ends]:
+            break
         sig = (signal.SIGINT, signal.SIGTERM)[i % 2]
         at = (i + rng.random()) / n * 1.2 * life
         out = tmp_path / f"o{i}"
@@ -82,9 +88,9 @@ def test_a_signal_at_any_moment_ends_done_or_resumable_to_the_same_bytes(tmp_pat
             if out.exists():
                 m = json.loads((out / "sig" / "manifest.json").read_text()) if (out / "sig" / "manifest.json").exists() else None
                 assert m is None or m["status"] == "interrupted", (i, at, m)
-            r = _growcli("run", str(recipe), "-o", str(out), "--quiet", "--resume")
-            _, err = r.communicate(timeout=300)
-            assert r.returncode == Exit.OK, (i, at, err)
+            # the resume in this process: the same growcli.cli.main as the child's, without an
+            # interpreter's start-up and imports each time
+            assert main(["run", str(recipe), "-o", str(out), "--quiet", "--resume"]) == Exit.OK, (i, at)
         assert _tree(out) == want, (i, at, p.returncode)
         assert not (out / "sig.previous").exists()
         ends.append((round(at, 2), p.returncode))
