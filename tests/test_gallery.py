@@ -563,3 +563,57 @@ def test_shelf_fungus_grows_level_brackets_stacked_up_the_trunk(tmp_path):
     assert z[0] + 0.4 < z[1] and z[1] + 0.4 < z[2], z  # stacked: each above the one below
     r = np.hypot(V[:, 0], V[:, 1])
     assert np.all(V[r > 0.42, 0] > 0), "brackets only on the +x side"  # the back is bare bark
+
+
+# ---- (g) grown from the ground: every rules recipe (issue 23) -------------------------------------
+
+def rules_recipes() -> list[str]:
+    """Every shipped recipe with a ``rules:`` block (a new one is checked without being listed)."""
+    import yaml
+
+    return sorted(p.stem for p in RECIPES.glob("*.yaml") if "rules" in (yaml.safe_load(p.read_text()) or {}))
+
+
+# The reduced size of each (the sizes their own tests use); any other: a coarser edge only.
+REDUCED = {"plant": ("mesh.edge=0.1", "time.step=0.25"), "staghorn_coral": ("mesh.edge=0.085", "time.step=0.25"),
+           "mushroom": ("mesh.edge=0.08",), "mushroom_normalized": ("mesh.edge=0.08",)}
+
+
+# Known gaps (issue 23), strict so that each fails the suite the day it passes: these still grow from
+# a seed sphere whose bulb shows. Holdfast versions were tried (branches shorter than the 3 radii
+# tests/test_plants.py asks for; a plant that did not finish at the test size) and not shipped.
+STILL_ON_A_SPHERE = {"plant", "tree", "branching_coral"}
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(
+    strict=True, reason="still grows from a seed sphere (issue 23)")) if n in STILL_ON_A_SPHERE else n
+    for n in rules_recipes()])
+def test_rules_recipes_grow_from_the_ground_with_no_bulb(tmp_path, name):
+    """No seed sphere showing as a bulb under the asset: the lowest 10 % of the final mesh by height
+    spans at most twice what its base spans, the base being what it stands on, the vertices the
+    recipe pins (a disc's or a sheet's rim; a seed sphere's pinned apex spans nothing, so its bulb
+    fails); and the written mesh, on its default pivot, has its origin at the base: its lowest point
+    at ``z = 0`` and its base centred on the axis, to within an edge."""
+    from growcli.output import state as io
+
+    sets = REDUCED.get(name, ("mesh.edge=0.085",))
+    out = tmp_path / "run"
+    args = ["run", str(RECIPES / f"{name}.yaml"), "-o", str(out), "--quiet", "--set", "output.preview=false",
+            "--set", "output.attributes=[]", "--set", "output.formats=[ply]"]
+    for s in sets:
+        args += ["--set", s]
+    assert main(args) == 0
+    arrays, _ = io.load_checkpoint(out / name / "checkpoint.npz")
+    V = arrays["V"]  # the simulation's frame
+    stem = np.rint(arrays.get("field.leaf_id", np.zeros(len(V)))) == 0  # blade base rows are pinned too
+    ground = arrays["field.attach_pin"].astype(bool) & stem
+    assert ground.any(), f"{name} pins nothing to stand on"
+    z0, z1 = V[:, 2].min(), V[:, 2].max()
+    low = V[V[:, 2] <= z0 + 0.1 * (z1 - z0), :2]
+    span_low, span_base = float(np.ptp(low, axis=0).max()), float(np.ptp(V[ground, :2], axis=0).max())
+    assert span_low <= 2.0 * span_base, (name, span_low, span_base)
+    W, _, _ = meshfile.read_mesh(out / name / f"{name}.ply")  # as written, on the recipe's default pivot
+    edge = float(next(s for s in sets if s.startswith("mesh.edge=")).split("=")[1])
+    assert abs(float(W[:, 2].min())) <= edge, (name, W[:, 2].min())
+    foot = W[W[:, 2] <= W[:, 2].min() + 0.02 * np.ptp(W[:, 2]), :2]
+    assert np.abs(0.5 * (foot.min(axis=0) + foot.max(axis=0))).max() <= edge, (name, foot.mean(axis=0))
