@@ -185,6 +185,25 @@ def rim_waves(V: np.ndarray, F: np.ndarray, samples: int = 4096) -> tuple[int, f
     """
     loop = boundary_loops(V, F)[0]
     z, _ = rim_profile(V, loop, samples)
+    return profile_waves(z)
+
+
+def profile_waves(z: np.ndarray) -> tuple[int, float, list[Band]]:
+    """Wave count, RMS height and bands of a height profile along arc length.
+
+    Parameters
+    ----------
+    z : (samples,) float64
+        :func:`rim_profile` or :func:`open_profile`.
+
+    Returns
+    -------
+    waves : int
+        Peak mode of the strongest band from :data:`FIRST_WAVE_MODE` up, 0 if none.
+    rms : float
+        Root-mean-square height, modes 0 and 1 removed.
+    bands : list of Band
+    """
     p = power_spectrum(z)
     bands = wave_bands(p)
     return (bands[0].peak if bands else 0), float(np.sqrt(p.sum())), bands
@@ -271,6 +290,5 @@ def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4
     if len(run) < 2:
         return 0, 0.0, 0.0
     z, length = open_profile(V, run, samples)
-    p = power_spectrum(z)
-    bands = wave_bands(p)
-    return (bands[0].peak if bands else 0), float(np.sqrt(p.sum())), length
+    waves, rms, _ = profile_waves(z)
+    return waves, rms, length

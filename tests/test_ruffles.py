@@ -92,4 +92,6 @@ def test_kale_margin_band_puts_waves_on_the_rim(kales):
     assert l_both > 1.6 * l_broad
     # ... and puts its length into waves from mode 10 up: power there ~50x the broad band's alone
     assert both[10:].sum() > 10 * broad[10:].sum()
-    assert wave_bands(both)[0].peak >= 5
+    # wave_bands only looks from mode 5 (FIRST_WAVE_MODE) up, so a peak below 5 cannot come back:
+    # what can fail is that no band stands there at all
+    assert wave_bands(both), "no band of waves from mode 5 up"
