@@ -101,3 +101,32 @@ def test_shell_in_the_objective_takes_the_rigid_multiplier_and_the_isotropic_res
     np.testing.assert_allclose(curved.bending.rest_b, L[topo.FE] ** 2 / R, rtol=1e-14)
     inner = ~topo.boundary_edges[topo.FE].any(axis=1)
     np.testing.assert_allclose(shell.second_form(V, topo)[inner], curved.bending.rest_b[inner], rtol=0.01)
+
+
+def folded_strip(theta: float) -> tuple[np.ndarray, np.ndarray]:
+    """A strip of four triangles, its two halves turned by ``theta`` about the middle line y = 0
+    (a crease; ``theta = π`` lays one half flat on the other)."""
+    x = np.array([0.0, 1.0, 2.0])
+    flat = [(xi, 0.0) for xi in x] + [(xi, 1.0) for xi in x]
+    V = np.array([[px, py, 0.0] for px, py in flat] + [[xi, np.cos(np.pi - theta), np.sin(np.pi - theta)]
+                                                        for xi in x])
+    F = np.array([[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4], [0, 7, 1], [0, 6, 7], [1, 8, 2], [1, 7, 8]])
+    return V, F
+
+
+def test_a_crease_costs_more_the_sharper_it_is_without_bound():
+    """The mid-edge normal's in-plane component is tan(θ/2) (growcli/mechanics/shell.py), so a
+    fold towards 180° costs ever more energy and its gradient stays finite and exact: with the
+    normalised mean (sin(θ/2)) the cost saturated (2x from 90° to 179°) and a compressed crotch
+    folded a triangle pair flat onto itself, where the normal is undefined and the line search stalled."""
+    energies = []
+    for deg in (90, 150, 170, 179):
+        V, F = folded_strip(np.radians(deg))
+        topo = build_topology(F, len(V))
+        P = shell.prepare(topo, edge_lengths(V, topo.E), np.zeros((len(F), 3)), YOUNG, NU, 0.1)
+        energies.append(shell.energy(V, P)[0])
+        if deg == 170:
+            assert fd_check(lambda X: shell.energy(X, P), V, np.random.default_rng(0)) < 1e-6
+    assert all(b > a for a, b in zip(energies, energies[1:])), energies
+    # tan(89.5°)² / tan(45°)² ≈ 1.3e4 (sin's ratio is 2)
+    assert energies[-1] > 1e3 * energies[0], energies

@@ -196,6 +196,18 @@ def _normalise_hessian(g, y, r, out):
             out[a, b] = -(g[a] * y[b] + y[a] * g[b] + gy * (d - 3.0 * y[a] * y[b])) / r2
 
 
+@nb.njit(cache=True, inline="always")
+def _mid_edge_hessian(g, y, r, out):
+    """``Σ_k g_k ∇²m_k`` of the mid-edge normal ``m = 2 u / |u|²`` with respect to ``u``
+    (:mod:`.shell`; ``y = u / |u|``, ``r = |u|``)."""
+    gy = g[0] * y[0] + g[1] * y[1] + g[2] * y[2]
+    r3 = r * r * r
+    for a in range(3):
+        for b in range(3):
+            d = 1.0 if a == b else 0.0
+            out[a, b] = -4.0 * (g[a] * y[b] + y[a] * g[b] + gy * (d - 4.0 * y[a] * y[b])) / r3
+
+
 @nb.njit(cache=True)
 def _add_JtHJ(H, J, M, MJ):
     """``H += Jᵀ M J`` for ``J : (3, 18)``, ``M : (3, 3)``, skipping J's zero columns (``MJ : (3, 18)``
@@ -229,6 +241,7 @@ def _shell_blocks(V, F, FE, EF, K, rest_b, stencil, slot, blocks):
     rN = np.zeros(4)
     Jm = np.zeros((3, 3, 18))
     Mm = np.zeros((3, 3))
+    Uh = np.zeros((3, 3))
     ru = np.zeros(3)
     Ju = np.zeros((3, 3, 18))
     inner = np.zeros(3, dtype=np.bool_)
@@ -310,7 +323,9 @@ def _shell_blocks(V, F, FE, EF, K, rest_b, stencil, slot, blocks):
                 ux = Nn[0, 0] + Nn[1 + i, 0]; uy = Nn[0, 1] + Nn[1 + i, 1]; uz = Nn[0, 2] + Nn[1 + i, 2]
                 u = max(np.sqrt(ux * ux + uy * uy + uz * uz), 1e-300)
                 ru[i] = u
-                Mm[i, 0], Mm[i, 1], Mm[i, 2] = ux / u, uy / u, uz / u
+                Uh[i, 0], Uh[i, 1], Uh[i, 2] = ux / u, uy / u, uz / u
+                s2 = 2.0 / (u * u)  # m = 2 u / |u|², dm = 2 / |u|² (I − 2 û ûᵀ) du
+                Mm[i, 0], Mm[i, 1], Mm[i, 2] = ux * s2, uy * s2, uz * s2
                 for p in range(3):
                     for col in range(18):
                         Ju[i, p, col] = Jn[0, p, col] + Jn[1 + i, p, col]
@@ -318,9 +333,9 @@ def _shell_blocks(V, F, FE, EF, K, rest_b, stencil, slot, blocks):
                     for col in range(18):
                         acc = 0.0
                         for k in range(3):
-                            pk = (1.0 if p == k else 0.0) - Mm[i, p] * Mm[i, k]
+                            pk = (1.0 if p == k else 0.0) - 2.0 * Uh[i, p] * Uh[i, k]
                             acc += pk * Ju[i, k, col]
-                        Jm[i, p, col] = acc / u
+                        Jm[i, p, col] = acc * s2
             else:
                 for p in range(3):
                     Mm[i, p] = Nn[0, p]
@@ -378,11 +393,11 @@ def _shell_blocks(V, F, FE, EF, K, rest_b, stencil, slot, blocks):
         ln[:, :] = 0.0
         for i in range(3):
             if inner[i]:
-                _normalise_hessian(lm[i], Mm[i], ru[i], Mh)
+                _mid_edge_hessian(lm[i], Uh[i], ru[i], Mh)
                 _add_JtHJ(H, Ju[i], Mh, MJ)
-                lmm = lm[i, 0] * Mm[i, 0] + lm[i, 1] * Mm[i, 1] + lm[i, 2] * Mm[i, 2]
+                lmm = lm[i, 0] * Uh[i, 0] + lm[i, 1] * Uh[i, 1] + lm[i, 2] * Uh[i, 2]
                 for k in range(3):
-                    lu[k] = (lm[i, k] - lmm * Mm[i, k]) / ru[i]
+                    lu[k] = (lm[i, k] - 2.0 * lmm * Uh[i, k]) * 2.0 / (ru[i] * ru[i])
                     ln[0, k] += lu[k]
                     ln[1 + i, k] += lu[k]
             else:

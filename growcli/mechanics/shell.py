@@ -4,8 +4,14 @@ Each face carries its rest metric ``ā`` (from its three rest lengths, as the me
 second fundamental form ``b̄``, stored as its values on the face's three rest edge vectors,
 ``q̄_i = b̄(ē_i, ē_i)`` (the way rest lengths store ``ā``: ``l̄_i² = ā(ē_i, ē_i)``). The current
 ``b`` comes from mid-edge normals (the averaged-normal variant of the mid-edge shells): on edge
-``e`` the normal ``m_e`` is the normalised mean of its two faces' unit normals (a boundary edge
-takes its face's own), interpolated linearly between the face's edge midpoints, which gives
+``e`` the normal ``m_e`` is the mean of its two faces' unit normals ``u = n_f + n_g`` scaled to
+``2 u / |u|²`` (a boundary edge takes its face's own), interpolated linearly between the face's edge
+midpoints. The scaling makes its component in a face's plane, across the edge, ``tan(θ/2)`` for a
+dihedral turn ``θ`` (the normalised mean gives ``sin(θ/2)``; the two agree to ``O(θ³)``, the
+continuum limit): with ``sin`` the cost of a crease saturates as ``θ → π``, so a compressed sheet
+could fold a triangle pair flat onto itself at a finite energy, where ``u → 0`` leaves the normal
+undefined and the gradient ``∝ 1/|u|`` blows up (sphere_spot_branching's crotch, t = 3.8: the
+line search stalled there); with ``tan`` a full fold costs infinite energy. This gives
 
     ``q_i = b(e_i, e_i) = 2 (m_{i+1} − m_{i+2}) · e_i``
 
@@ -105,7 +111,7 @@ def _normals(V, F, EF, Nf, Af, Me, Ue):
             continue
         ux = Nf[f, 0] + Nf[g, 0]; uy = Nf[f, 1] + Nf[g, 1]; uz = Nf[f, 2] + Nf[g, 2]
         u = np.sqrt(ux * ux + uy * uy + uz * uz)
-        s = 1.0 / max(u, 1e-300)
+        s = 2.0 / max(u * u, 1e-300)  # 2 u / |u|²: in-plane component tan(θ/2), not sin(θ/2)
         Me[e, 0] = ux * s; Me[e, 1] = uy * s; Me[e, 2] = uz * s
         Ue[e] = u
 
@@ -174,10 +180,13 @@ def _shell_kernel(V, F, FE, EF, K, rest_b, want_grad, Q, G):
             for c in range(3):
                 Gn[h, c] += Gm[j, c]
             continue
-        mg = Me[j, 0] * Gm[j, 0] + Me[j, 1] * Gm[j, 1] + Me[j, 2] * Gm[j, 2]
-        s = 1.0 / max(Ue[j], 1e-300)
+        # d(2 u / |u|²) = 2 / |u|² (I − 2 û ûᵀ) du, û = Me |u| / 2
+        r = max(Ue[j], 1e-300)
+        h = 0.5 * r
+        mg = (Me[j, 0] * Gm[j, 0] + Me[j, 1] * Gm[j, 1] + Me[j, 2] * Gm[j, 2]) * h
+        s = 2.0 / (r * r)
         for c in range(3):
-            w = (Gm[j, c] - mg * Me[j, c]) * s
+            w = (Gm[j, c] - 2.0 * mg * Me[j, c] * h) * s
             Gn[f, c] += w
             Gn[g, c] += w
     for t in range(m):
