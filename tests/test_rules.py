@@ -21,10 +21,12 @@ CORAL = """\
 name: coral
 seed: {seed}
 mesh: {{shape: icosphere, radius: 1.0, edge: 0.2}}
-material: {{thickness: 0.03, pressure: 0.01, bending: hinge}}  # shell: two tips meet (0.20 apart; also with t, p x √3)
+material: {{thickness: 0.03, pressure: 0.01}}
 time: {{duration: 1.2, step: 0.2, frames: {{every: 0.6}}}}
 tools:
   - spot: {{name: tip, at: {{apex: [0, 0, 1]}}, radius: 0.5, kernel: smooth, growth: {{d1: 2.2, d2: 2.2}}}}
+# (on the shell whose crease cost saturated, before its tan(θ/2) mid-edge normal, two tips met 0.20
+# apart: the crotch between them folded flat; now 0.34 and 0.43 on seeds 5 and 6)
 rules:
   limits: {{max_depth: 2, max_tools: 9, on_limit: prune}}
   productions:
