@@ -28,12 +28,15 @@ seed: 2
 description: A circular hot curve with a constant tangential rate, spawned at the tip of a stem raised from a triangle, grows a pleated mushroom cap (fig. 2b).
 
 mesh: {shape: triangle, size: 2.0, edge: 0.05}
-# Bending: still hinge (issue 21). On the default shell at this thickness the pleats fold through each
-# other (23 pairs at t = 7, test size); at thickness 0.018 with contact rings 1 the test size ends done,
-# but the full-size run ends done_with_warnings (3 stalled steps in frame 7) where this one ends done.
-# With the vertex-face contact, shell at 0.015: test-size frames 1-6 clean (0 pairs), frame 7 (the pleats
-# pressed together) not finished after 45 min wall on the loaded machine (untried further).
-material: {young: 1.0, poisson: 0.3, thickness: 0.015, bending: hinge, pressure: 0.005}
+# Bending: the default shell, at the hinge's thickness 0.015 (not 1.44x: mushroom_normalized, its twin
+# whose cap the test compares with this one's, has been on the shell at 0.015, and the two share their
+# stem). On the shell's earlier mid-edge normal, whose crease cost saturated as a fold closed, the
+# pleats folded through each other (23 pairs at t = 7, test size) or, with the vertex-face contact,
+# pressed together in frame 7 for 45 min unfinished; with the tan(θ/2) normal (a closing fold costs
+# without bound: docs/model.md, "Bending") the test size (mesh.edge 0.08) ends done in 11 s CPU:
+# 0 capped, 0 cut, 0 intersecting pairs in every frame, stem 0.30, cap 2.30x the stem, RMS twist
+# 0.29, neck 1.70, top 0.26 off the axis.
+material: {young: 1.0, poisson: 0.3, thickness: 0.015, pressure: 0.005}
 time: {duration: 7.0, step: 0.2, frames: {every: 1.0}}
 constraints:
   - pin: {select: {boundary: {within: 0.05}}}   # the rim: the ground
