@@ -12,14 +12,14 @@ seed: 1
 description: Anisotropic hot spot whose frame turns as it grows winds a knob into a twist (fig. 2a).
 
 mesh: {shape: icosphere, radius: 1.0, edge: 0.06}
-# Stays on the hinge bending for now: on the default shell (thickness 0.014, pressure 0.0014, the hinge's
-# cylindrical stiffness) the test-size knob winds the right way, but the full-size run's neck folds through
-# itself in its last two frames (1, then 66-71 intersecting pairs; with contact on, 58), where this one ends
-# done with none. With the vertex-face contact (and a step that crosses folds cut and retried): at 0.014
-# frame 5 still has 1 pair and 3 stalled steps; at thickness 0.016, pressure 0.0016 every frame has 0 pairs
-# but frame 6 has a stalled step (done_with_warnings, 25 min wall on the loaded machine), and so does the
-# test size (twist 25: handedness 0.028, one stalled step in frame 4; min angles ~28 deg, not slivers).
-material: {young: 1.0, poisson: 0.3, thickness: 0.01, bending: hinge, pressure: 0.001}
+# Bending: the default shell at thickness 0.0144 and pressure 0.00144, 1.44x the hinge's 0.01 / 0.001:
+# the shell of 1.44 t has the hinge's cylindrical stiffness (1.44³ ≈ 3, the hinge's excess), and the
+# pressure keeps its ratio to the membrane stiffness Y t. On the shell's earlier mid-edge normal, whose
+# crease cost saturated as a fold closed, the full-size neck folded through itself in its last two
+# frames (66-71 intersecting pairs) or, with contact or a thicker sheet, stalled; with the tan(θ/2)
+# normal (docs/model.md, "Bending") the test size (mesh.edge 0.08, duration 4) ends done with 0
+# capped, 0 cut, 0 pairs in every frame, for twist 25, -25 and 0: handedness 0.0395, -0.0399, 0.0038.
+material: {young: 1.0, poisson: 0.3, thickness: 0.0144, pressure: 0.00144}
 time: {duration: 6.0, step: 0.1, frames: {every: 1.0}}
 
 tools:
