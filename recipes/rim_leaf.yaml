@@ -12,6 +12,13 @@
 # sheets stay clean (0 pairs in every frame at 0.02/0.01/0.005) but the waves go 4/6/3, with
 # solver.perturbation 1e-4 or 1e-3 alike: the 0.005 sheet ripples finely on a large saddle, and the
 # count of z crossings round the rim sees the saddle.
+# With the shell's tan(θ/2) mid-edge normal (docs/model.md, "Bending"), a resolution study (waves as
+# the test counts them, then the dominant angular mode of the rim's height; all done, 0 capped, 0
+# pairs in every frame): mesh.edge 0.075 (the test size): 4/6/6 waves at thickness 0.02/0.01/0.005
+# (modes 4/6/2: the thinnest sheet ripples on a large saddle); edge 0.05: 8/7/7 (modes 8/7/2). The
+# count is not converged in the mesh (the thick sheet's doubles from 0.075 to 0.05) and its order
+# flips, so neither size resolves the waves the test compares; finer meshes (0.035, 0.025) at the three
+# thicknesses are the next measurement, and until it says which size converges this stays on hinge.
 # Contact is on: without it the 0.02 sheet's waves pass through each other (63 pairs at the test size).
 name: rim_leaf
 seed: 1
