@@ -17,9 +17,9 @@
 # pairs in every frame): mesh.edge 0.075 (the test size): 4/6/6 waves at thickness 0.02/0.01/0.005
 # (modes 4/6/2: the thinnest sheet ripples on a large saddle); edge 0.05: 8/7/7 (modes 8/7/2). The
 # count is not converged in the mesh (the thick sheet's doubles from 0.075 to 0.05) and its order
-# flips; edge 0.035 (the gallery size): 6/6/12 (modes 6/6/12). So the test size under-resolves the
-# thinnest sheet (its 12 waves, 0.65 long round the rim, are ~9 edges of 0.075: it settles on the
-# saddle instead), but even resolved the 0.02 and 0.01 sheets tie at 6 waves (theory, wavelength ~
+# flips; edge 0.035 (the gallery size): 6/6/12 (modes 6/6/12). So the coarser meshes miss the
+# thinnest sheet's state (12 waves, ~0.65 long round the rim; at 0.075 and 0.05 it settles on a
+# saddle instead), but even then the 0.02 and 0.01 sheets tie at 6 waves (theory, wavelength ~
 # t^1/2, asks ~8.5 at 0.01): the next measurement is 0.025 and more thicknesses between 0.02 and
 # 0.005, and until it says what the test should sample at which size this stays on hinge.
 # Contact is on: without it the 0.02 sheet's waves pass through each other (63 pairs at the test size).
