@@ -145,8 +145,11 @@ def test_compressed_flat_sheet_escapes_the_saddle():
 
 def test_plane_attached_rim_converges_as_fast_as_a_free_one():
     """A rim held in its plane must still slide in it: the preconditioner must not stiffen plane
-    (or line) vertices as it does pins, or every solve with a plane constraint crawls to the cap."""
-    surf, rest, H, V0 = centre_grown_disc()
+    (or line) vertices as it does pins, or every solve with a plane constraint crawls to the cap.
+    Edge 0.08: at 0.12 (the bump ~3 edges wide) the held disc under the shell's tan(θ/2) normal
+    buckles into a crease that keeps sharpening (54° at 3000 iterations, 72° at 20000, force 1e-4),
+    an under-resolved buckle, not the preconditioner; the sin(θ/2) normal had stopped flat there."""
+    surf, rest, H, V0 = centre_grown_disc(edge=0.08)
     rim = np.flatnonzero(surf.topo.boundary_vertices)
     held = Attachments.build(len(V0), [("plane", rim, [0.0, 0.0, 1.0])])
     options = SolverOptions(max_iterations=3000, escapes=0)
@@ -510,10 +513,12 @@ def test_newton_initial_hessian_reaches_the_lbfgs_minimum_in_fewer_iterations():
     """``lbfgs_newton`` on the shell: a buckled equilibrium at the force tolerance (``lbfgs`` started
     there has nothing to do), in fewer iterations than ``lbfgs``; capped solves still report
     ``max_iterations``. (This disc is multistable under the shell, see above: the two need not end
-    in the same buckled state.)"""
+    in the same buckled state.) Edge 0.08: at 0.12 (the bump ~3 edges wide) both methods stop on the
+    energy rule at 4-5x the force tolerance under the shell's tan(θ/2) normal; at 0.08 lbfgs_newton
+    reaches it in 208 iterations, lbfgs 495."""
     from growcli.mechanics.solver import NewtonPreconditioner
 
-    surf, rest, H, V0 = centre_grown_disc()
+    surf, rest, H, V0 = centre_grown_disc(edge=0.08)
     obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
     opts = dict(tol=1e-13, force_tol=1e-7, max_iterations=20000, escapes=0)
     _, ref = solve(obj, V0.copy(), SolverOptions(method="lbfgs", **opts))
