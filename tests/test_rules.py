@@ -15,8 +15,6 @@ from resume import interrupted_after_first_checkpoint
 ROOT = Path(__file__).resolve().parents[1]
 
 # A tiny coral: a tip at the top of a sphere splits every 0.4 time units into 2 (weight 2) or 3.
-# On hinge: on the shell two tips meet, their crotch folding where the shell's crease cost saturates
-# (recipes/sphere_spot_branching.yaml's header); with a tan(θ/2) mid-edge normal they end 0.34 / 0.43 apart.
 CORAL = """\
 name: coral
 seed: {seed}
