@@ -15,12 +15,16 @@
 # and the long sides and the ends beyond the rows hang free.
 # The weight sets the bending length (D / weight)^(1/3) ~ 0.11 (D = Y t^3 / 12(1 - nu^2)),
 # a quarter of the overhang: the sheet turns over the mattress edge in a short bend and hangs
-# nearly straight down; it stretches by ~ weight * 0.4 / (Y t) = 0.9 % where it hangs.
+# nearly straight down; it stretches by ~ weight * 0.4 / (Y t) = 1.1 % where it hangs.
 # Thickness and weight on the shell bending (test size, edge 0.1): t = 0.0144 (the old hinge's
 # stiffness at t = 0.01) folded the band at y = -0.45 into low waves (it rose 0.013) and t = 0.01
 # self-intersected; t = 0.018 rose every band (0.09-0.14) but with the old weight 2e-4 its
 # overhang stood out (0.10 below the top, not 0.11); t = 0.018 with weight 4e-4 (about the same
 # bending length as before) rises 0.09-0.11 and hangs 0.47 below the top (these on the current layout).
+# On the shell's tan(θ/2) mid-edge normal (docs/model.md, "Bending"; test size) t = 0.018 / 4e-4
+# split the band at y = -0.45 into low ripples (it rose 0.023); t = 0.02 rose the bands 0.11/0.16/0.11
+# but its overhang stood out (0.12 below the top); t = 0.02 with weight 5.5e-4 (the same bending
+# length as 0.018 / 4e-4, t / weight^(1/3)) rises 0.115/0.117/0.109 and hangs 0.47-0.48 below the top.
 # The bands start at t = 0.4, once the sheet has draped (the drape and the first growth in one solve
 # took over 6000 iterations; apart, 1500 + 2000). perturbation: 1e-3 of an edge per step breaks the
 # flat bands' symmetry (at 1e-4 one band of the coarse test mesh stayed flat). (The trials quoted
@@ -32,7 +36,7 @@ seed: 1
 description: A sheet draped by its weight over a mattress (a box collider), painted folds on top (fig. 2d).
 
 mesh: {shape: rectangle, width: 2.0, height: 2.6, edge: 0.06}
-material: {young: 1.0, poisson: 0.3, thickness: 0.018, gravity: {weight: 4.0e-4}}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, gravity: {weight: 5.5e-4}}
 time: {duration: 2.4, step: 0.4, frames: {every: 0.4}}
 # the drape and the folds are bending-dominated, slow modes for the solver's membrane-stiffness
 # preconditioner: each step takes 1300-3000 iterations to its energy stop (docs/gallery.md)
