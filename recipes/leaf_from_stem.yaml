@@ -14,8 +14,12 @@
 # this is a thick, fleshy blade, not a thin lamina. The paper's half circle through the apex (its
 # ends on both sides) grows a T-shaped crest whose ends hang down (docs/gallery.md).
 # Pressure 0: 0.001 thickens the blade by a fifth, 0.005 by 40 %.
-# Thickness 0.029 on the shell bending (0.02 on the old hinge form, 3x too stiff in cylindrical
+# Thickness 0.029 on the shell's first normal (0.02 on the old hinge form, 3x too stiff in cylindrical
 # bending: 0.02 x 3^(1/3)); at half that the blade came out creased with a spike at its top end.
+# On the shell's tan(θ/2) mid-edge normal (docs/model.md, "Bending"; test size, edge 0.06) 0.029
+# grew the blade 0.37x as thick as long; 0.027 grows it 0.27x (3.4 stem radii long, 0.92 thick: stem radii),
+# every step on its tolerance. 0.026 came out 0.35x (the blade twisted about its length); 0.025 and
+# 0.024 (0.27x, 0.26x) each stalled a step at t = 9-10, as did normalize factor 0.55 (0.31x).
 # Step 0.1 on the shell: at 0.2 the full-size run (edge 0.05) grew that spike at t = 7-9 (slivers
 # under 1 degree, stalled steps, 9-14 intersecting pairs at t = 0.025, 0.029 and 0.035 alike);
 # at 0.1 every step ends on its energy stop with no intersections. The curve starts
@@ -27,7 +31,7 @@ seed: 1
 description: A normalised hot curve down one side of a stem tip grows a blade (fig. 2b, leaves).
 
 mesh: {shape: icosphere, radius: 0.3, edge: 0.05}
-material: {young: 1.0, poisson: 0.3, thickness: 0.029, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.027, pressure: 0.0}
 time: {duration: 10.0, step: 0.1, frames: {every: 1.0}}
 
 tools:
