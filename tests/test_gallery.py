@@ -306,11 +306,16 @@ def rim_waves(V: np.ndarray, F: np.ndarray) -> int:
     return sign_changes(z - z.mean()) // 2
 
 
+# a factor 2 apart down to the recipe's 0.01: the test mesh resolves their waves (at 0.005 it misses
+# the thin sheet's 12 waves for a saddle, recipes/rim_leaf.yaml)
+THICKNESSES = (0.04, 0.02, 0.01)
+
+
 @pytest.fixture(scope="module")
 def rim_leaves(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("rim")
     return {th: grow(tmp, "rim_leaf", "mesh.edge=0.075", f"material.thickness={th}", tag=f"t{th}")
-            for th in (0.02, 0.01, 0.005)}
+            for th in THICKNESSES}
 
 
 def test_rim_leaf_ruffles_with_several_waves(rim_leaves):
@@ -325,12 +330,11 @@ def test_rim_leaf_ruffles_with_several_waves(rim_leaves):
 def test_rim_leaf_has_more_waves_when_thinner(rim_leaves):
     from growcli.mechanics.contact import count_intersections
 
-    waves = [rim_waves(*rim_leaves[th]) for th in (0.02, 0.01, 0.005)]
-    assert waves[0] < waves[1] < waves[2], waves
+    waves = [rim_waves(*rim_leaves[th]) for th in THICKNESSES]
+    assert waves[0] < waves[1] < waves[2], waves  # measured 3, 4, 6
     # a count is only a shape's when the sheet does not pass through itself (without contact the
     # 0.02 sheet's waves crossed: 63 pairs)
-    assert [count_intersections(*rim_leaves[th]) for th in (0.02, 0.01, 0.005)] == [0, 0, 0]
-    assert [count_intersections(*rim_leaves[th]) for th in (0.02, 0.01, 0.005)] == [0, 0, 0]
+    assert [count_intersections(*rim_leaves[th]) for th in THICKNESSES] == [0, 0, 0]
 
 
 def test_tablecloth_top_keeps_its_length_while_the_bottom_grows(tmp_path):
@@ -434,22 +438,27 @@ def test_flower_petals_all_curl_to_the_same_side(flower):
 def test_flower_petals_roll_over_past_vertical(flower):
     """The petals' bend is along their axes only (``bend: {along: -6}``), so each rolls along its
     length instead of lifting into a cup: near every petal's tip the side that faced up (+z, the
-    disc's normal) has turned past vertical, its normal pointing down (n_z < −0.3) and, being rolled
-    over towards the centre, with the centre side of the petal behind it (the tip above the petal's
-    root). With the recipe's earlier isotropic ``bend: -10`` under the hinge form the lowest normals were
-    +0.11 to +0.43: cups, not rolls."""
+    disc's normal, which the centre keeps) has turned past vertical, up in the air (> 0.2 above the
+    centre, not a fold at the root): its outer normal points down (n_z < −0.3) and back towards the
+    centre (along the petal's axis ``u``, n·u < −0.3) at once, which a petal rolled less than ~110°
+    has nowhere and a cup (normals up and out) never has. With the recipe's earlier isotropic
+    ``bend: -10`` under the hinge form the lowest normals were +0.11 to +0.43: cups, not rolls."""
     V, F, _ = flower
     N = vertex_normals(V, F)
     r = np.hypot(V[:, 0], V[:, 1])
     phi = np.degrees(np.arctan2(V[:, 1], V[:, 0]))
     z0 = V[r < 0.3, 2].mean()
-    lowest = []
+    assert N[r < 0.3, 2].mean() > 0.9  # the normals measured are the disc's +z side's
+    back = []
     for k in range(5):
-        petal = (r > 0.5) & (np.abs((phi - (90 + 72 * k) + 180) % 360 - 180) < 15)
-        i = np.flatnonzero(petal)[np.argmin(N[petal, 2])]
-        lowest.append(N[i, 2])
-        assert V[i, 2] - z0 > 0.2, k  # the turned part is up in the air, not a fold at the root
-    assert max(lowest) < -0.3, np.round(lowest, 2)
+        a = np.radians(90 + 72 * k)
+        u = np.array([np.cos(a), np.sin(a), 0.0])  # the petal's axis, out from the centre
+        petal = (r > 0.5) & (np.abs((phi - (90 + 72 * k) + 180) % 360 - 180) < 15) & (V[:, 2] - z0 > 0.2)
+        assert petal.any(), k  # the petal stands up in the air
+        # how far each raised vertex is past vertical: both components at once
+        both = np.minimum(-N[petal, 2], -(N[petal] @ u))
+        back.append(both.max())
+    assert min(back) > 0.3, np.round(back, 2)
 
 
 # ---- (f) expansion texture ---------------------------------------------------------------------
