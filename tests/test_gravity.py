@@ -189,18 +189,22 @@ def test_a_body_nothing_holds_against_its_weight_is_refused(tmp_path, capsys, ho
         assert f"{path}:" in err and "material.gravity: nothing holds the body against its weight" in err
 
 
-@pytest.mark.slow  # a whole run through the CLI, ~2000 iterations: 20 CPU-seconds, the fast loop's largest
+@pytest.mark.slow  # a whole run through the CLI, ~5500 iterations on ~330 vertices: 20 CPU-seconds
 def test_an_unpinned_sheet_falls_onto_a_box_and_drapes(tmp_path):
     """Nothing pins the sheet: the box alone holds it. The weight is a net force, which the
     preconditioner's translation mode (held by a 1e-9 diagonal) amplified into a first trial step
     that carried the sheet through the box and below it, where the weight lowered the energy without
-    bound (the run failed as an energy blow-up)."""
+    bound (the run failed as an energy blow-up).
+
+    Edge 0.1: at 0.15 (two edges over the 0.3 overhang, the bending length ``(D / w)^⅓`` 0.08 half
+    an edge) the solve under the shell's ``tan(θ/2)`` mid-edge normal ended on its 15000-iteration
+    cap (under the normalised-mean normal it took ~2000); at 0.1 it ends on the energy stop in 5477."""
     import trimesh
 
     path = tmp_path / "drape.yaml"
     path.write_text("""\
 name: drape
-mesh: {shape: rectangle, width: 1.6, height: 1.6, edge: 0.15}
+mesh: {shape: rectangle, width: 1.6, height: 1.6, edge: 0.1}
 material: {thickness: 0.01, gravity: {weight: 2.0e-4}}
 time: {duration: 0.4, step: 0.4}
 solver: {perturbation: 1.0e-3, max_iterations: 15000}  # the fall and the drape over the box's edges take more than 6000
