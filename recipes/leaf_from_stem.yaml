@@ -19,8 +19,7 @@
 # On the shell's tan(θ/2) mid-edge normal (docs/model.md, "Bending"; test size, edge 0.06) 0.029
 # grew the blade 0.37x as thick as long; 0.027 grows it 0.27x (3.4 stem radii long, 0.92 thick: stem radii),
 # every step on its tolerance. 0.026 came out 0.35x (the blade twisted about its length); 0.025 and
-# 0.024 (0.27x, 0.26x) each stalled a step at t = 9-10, as did normalize factor 0.55 (0.31x)
-# (these before the solver's fallback below).
+# 0.024 (0.27x, 0.26x) each stalled a step at t = 9-10, as did normalize factor 0.55 (0.31x).
 # At edge 0.05 each of 0.026, 0.027 and 0.0275 stalled one step (t = 6-9): L-BFGS's direction was
 # all but orthogonal to the force (cos 1.6e-6) at a near-closed crease; since the solver then steps
 # along the force (growcli/mechanics/solver.py) 0.027 ends done there: blade 0.29x as thick as long,
