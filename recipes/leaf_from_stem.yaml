@@ -20,10 +20,10 @@
 # grew the blade 0.37x as thick as long; 0.027 grows it 0.27x (3.4 stem radii long, 0.92 thick: stem radii),
 # every step on its tolerance. 0.026 came out 0.35x (the blade twisted about its length); 0.025 and
 # 0.024 (0.27x, 0.26x) each stalled a step at t = 9-10, as did normalize factor 0.55 (0.31x).
-# At edge 0.05 each of 0.026, 0.027 and 0.0275 stalled one step (t = 6-9): L-BFGS's direction was
-# all but orthogonal to the force (cos 1.6e-6) at a near-closed crease; since the solver then steps
-# along the force (growcli/mechanics/solver.py) 0.027 ends done there: blade 0.29x as thick as long,
-# 3.4 stem radii long, every step on its energy stop, 0 pairs.
+# Edge 0.06 (the test size), not 0.05: at 0.05 each of 0.026, 0.027 and 0.0275 stalled one step
+# (t = 6-9) and ended done_with_warnings, while 0.028, which ends done there, grows the blade 0.41x
+# as thick as long at 0.06 (0.0275: 0.31x); at 0.06 with 0.027 every step ends on its energy stop
+# (time.step 0.05 there stalled one at t = 7).
 # Step 0.1 on the shell: at 0.2 the full-size run (edge 0.05) grew that spike at t = 7-9 (slivers
 # under 1 degree, stalled steps, 9-14 intersecting pairs at t = 0.025, 0.029 and 0.035 alike);
 # at 0.1 every step ends on its energy stop with no intersections. The curve starts
@@ -34,7 +34,7 @@ name: leaf_from_stem
 seed: 1
 description: A normalised hot curve down one side of a stem tip grows a blade (fig. 2b, leaves).
 
-mesh: {shape: icosphere, radius: 0.3, edge: 0.05}
+mesh: {shape: icosphere, radius: 0.3, edge: 0.06}
 material: {young: 1.0, poisson: 0.3, thickness: 0.027, pressure: 0.0}
 time: {duration: 10.0, step: 0.1, frames: {every: 1.0}}
 
