@@ -6,7 +6,7 @@ import pytest
 from growcli import growth
 from growcli.mechanics.constraints import Attachments
 from growcli.mechanics.objective import Material, Objective
-from growcli.mechanics.solver import Preconditioner, SolverOptions, line_search, minimize, solve, stiffness_matrix
+from growcli.mechanics.solver import Preconditioner, SolverOptions, line_search, solve, stiffness_matrix
 from growcli.mesh import vertex_normals
 from growcli.primitives import disc
 from growcli.surface import Surface
@@ -61,32 +61,6 @@ def test_solver_does_not_stall_at_machine_precision():
     assert rep.stop in ("energy", "stalled")
     assert rep.iterations < 2000
     assert rep.energy <= ref.energy * (1 + 1e-12)
-
-
-def test_a_direction_all_but_orthogonal_to_the_force_does_not_stall_the_solve():
-    """L-BFGS's direction is the preconditioner's; where it is all but orthogonal to the force (a
-    near-closed crease stiff in a mode the preconditioner misses: on leaf_from_stem at edge 0.05,
-    cos 1.6e-6) no step along it lowers the energy. The solver then steps along the force before it
-    stalls. Here a preconditioner skewed by a component 1e6 times its own size orthogonal to the
-    residual: without the fallback the solve stalled at iteration 1 without moving (relief 7e-5);
-    with it the disc buckles and its energy falls to 13 % in 100 iterations."""
-
-    class Skewed(Preconditioner):
-        def __init__(self, obj):
-            super().__init__(obj)
-            self.Q = np.random.default_rng(1).normal(size=(len(obj.rest_H), 3))
-
-        def __call__(self, R):
-            P = super().__call__(R)
-            Q = self.Q - (np.vdot(self.Q, R) / np.vdot(R, R)) * R
-            return P + 1e6 * np.linalg.norm(P) / np.linalg.norm(Q) * Q
-
-    surf, rest, H, V0 = centre_grown_disc()
-    obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
-    V, rep = minimize(obj, V0.copy(), SolverOptions(max_iterations=100), precond=Skewed(obj))
-    assert rep.stop != "stalled" and rep.iterations == 100
-    assert obj(V)[0] < 0.2 * obj(V0)[0]
-    assert np.ptp(V[:, 2]) > 0.05  # it buckled out of plane
 
 
 def test_line_search_satisfies_strong_wolfe_on_a_quadratic():

@@ -14,9 +14,7 @@ Two minimisers share one strong-Wolfe line search and one set of stop rules:
 Stop rules (docs/model.md §1), checked after every iteration, first match wins:
 ``force`` (largest vertex force ≤ ``force_tol · Y t h̄``), ``energy`` (relative energy change ≤
 ``tol``), ``max_iterations``; ``stalled`` when the line search can make no progress at machine
-precision (the energy has converged as far as float64 can tell), along L-BFGS's direction and then
-along the force itself (steepest descent: a direction from the preconditioner can be all but
-orthogonal to the force, where a near-closed crease makes the shell stiff in a mode it misses).
+precision (the energy has converged as far as float64 can tell).
 """
 
 from __future__ import annotations
@@ -453,20 +451,9 @@ def minimize(obj: Objective, V: np.ndarray, options: SolverOptions = SolverOptio
             else:
                 # Nocedal & Wright (3.60): expect the same first-order change as last iteration
                 alpha0 = alpha * float(np.vdot(G_prev, P_prev)) / float(np.vdot(G, P))
-            eps_f = 1e-12 * abs(f) + obj.energy_floor * 1e-6
-            res, n_ls = line_search(fun, V, f, G, P, alpha0=alpha0, c2=0.9 if lbfgs else 0.1, eps_f=eps_f)
+            res, n_ls = line_search(fun, V, f, G, P, alpha0=alpha0, c2=0.9 if lbfgs else 0.1,
+                                    eps_f=1e-12 * abs(f) + obj.energy_floor * 1e-6)
             evals += n_ls
-            if res is None and lbfgs:
-                # the quasi-Newton direction can be all but orthogonal to the force where a crease
-                # makes the bending stiff in a mode the preconditioner does not see (leaf_from_stem
-                # at edge 0.05: cos 1.6e-6, the energy up 1e15 a full step along it): before
-                # stalling, try steepest descent once, first moving the fastest vertex a tenth of
-                # an edge, as NCG starts
-                hist.clear()
-                P = -G
-                res, n_ls = line_search(fun, V, f, G, P, alpha0=0.1 * obj.edge_scale / max(_max_force(P), 1e-300),
-                                        c2=0.9, eps_f=eps_f)
-                evals += n_ls
             if res is None:
                 stop = "stalled"
                 break
