@@ -16,6 +16,12 @@ vertex attributes (docs/manifest.md). One vocabulary, spelled here only:
 - ``attach_pin``, ``attach_plane``, ``attach_line`` : (n,) bool, the vertices a constraint holds
   (:func:`attach_field`; bool fields survive remeshing by AND), and ``attach_dir`` : (n, 3) the
   plane normal or line direction of each plane- or line-held vertex.
+- ``tied`` : (n,) bool, the vertices a tie holds to another inside the solve (a leaf blade's base row,
+  :mod:`growcli.tools.leaves`, :mod:`growcli.mechanics.ties`); remeshing keeps them as it keeps attached ones.
+- ``leaf_margin`` : (n,) 0..1, how far across its blade a leaf vertex sits (0 on the midrib, 1 on the
+  margin, 0 on a petiole): where a blade's ``margin`` growth and ``rib`` stiffness act.
+- ``edge_scale`` : (n,) the remesh target's multiplier at each vertex (absent: 1; a blade's triangle
+  budget keeps its own, finer edge as it grows).
 - ``frame_dir`` : (n, 3) the painted tangent direction of surface tools and tensor ``growth``,
   re-projected into the tangent planes at each step (:mod:`growcli.tools.toolset`): the recipe's
   ``+z`` projected (:func:`growcli.growth.axis_frames`).
@@ -38,6 +44,9 @@ BRANCH = "branch"
 BIRTH = "birth"
 ORIGIN = "origin"
 FRAME_DIR = "frame_dir"
+TIED = "tied"
+LEAF_MARGIN = "leaf_margin"
+EDGE_SCALE = "edge_scale"
 GROWTH = "growth"
 #: the per-vertex attributes a run can write (``output.attributes``; growcli/frames.py ``vertex_attributes``)
 OUTPUT_ATTRIBUTES = (GROWTH, "strain", "age", "rest_ratio", "part", LEAF, BRANCH)

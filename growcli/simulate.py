@@ -16,7 +16,8 @@ from . import growth
 from .mechanics import bending, shell
 from .mechanics.objective import Material, Objective
 from .mechanics.solver import SolverOptions, SolveReport, solve
-from .fields import BIRTH
+from .mechanics.ties import TIE_STIFFNESS, Tied
+from .fields import BIRTH, EDGE_SCALE
 from .mesh import edge_lengths, vertex_normals
 from .streams import Streams
 from .surface import Surface
@@ -114,29 +115,31 @@ class StepReport:
                 "seconds": self.seconds, "substeps": self.substeps, "cuts": self.cuts, "crossed": self.crossed}
 
 
-#: What joins pairs of vertices for self-contact to leave alone: called on the surface about to be
-#: solved, it returns ``(k, 2) int64`` vertex pairs, or None for none (the caller's scene owns the
-#: pairs: :meth:`growcli.tools.ToolSet.ties` welds a blade's base row to its stem).
+#: What ties pairs of vertices together: called on the surface about to be solved, it returns
+#: ``(k, 2) int64`` vertex pairs ``(a, b)``, or None for none (the caller's scene owns the pairs:
+#: :meth:`growcli.tools.ToolSet.ties` ties a blade's base row to its stem). In the solve ``a`` keeps
+#: its offset from ``b`` (a tie energy, :mod:`growcli.mechanics.ties`) and self-contact leaves the pair alone.
 Ties = Callable[[Surface], "np.ndarray | None"]
 
 
 def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | None = None,
                     ties: Ties | None = None) -> Objective:
     """The energy of ``surf``'s current reference state under ``cfg``; ``stiffness : (n,)``
-    multiplies ``young`` per vertex (None: 1 everywhere); ``ties`` gives the vertex pairs
-    self-contact exempts (:data:`Ties`)."""
+    multiplies ``young`` per vertex (None: 1 everywhere); ``ties`` gives the vertex pairs tied in
+    the solve at their current offsets, which self-contact exempts (:data:`Ties`)."""
+    m = cfg.material
+    links = None if ties is None else ties(surf)
+    tied = None if links is None or not len(links) else Tied.at(surf.V, links, TIE_STIFFNESS * m.young * m.thickness)
     contact = None
     if cfg.contact is not None:
         from .mechanics.contact import SelfContact
 
-        m = cfg.material
         k = cfg.contact.stiffness * m.young * m.thickness / float(surf.rest_len.mean())
-        links = None if ties is None else ties(surf)
         contact = SelfContact(surf.F, len(surf.V), cfg.contact.distance, k, rings=cfg.contact.rings, links=links)
     face_stiff = None if stiffness is None else stiffness[surf.F].mean(axis=1)
     return Objective(surf.topo, surf.rest_len, surf.rest_H, cfg.material, attachments=surf.attachments(),
                      colliders=tuple(cfg.colliders), contact=contact, face_stiffness=face_stiff,
-                     vertex_stiffness=stiffness, rest_b=surf.rest_b)
+                     vertex_stiffness=stiffness, rest_b=surf.rest_b, tied=tied)
 
 
 def relax(surf: Surface, cfg: EngineConfig, rng: Streams | None = None,
@@ -327,6 +330,8 @@ def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None
         rate = None if logM is None or ad.growth_rate is None else sizing.growth_rate(logM)
         target = sizing.sizing_field(kappa, rate, surf.topo.E, edge=opts.target, min_edge=ad.min_edge,
                                      turning=ad.turning, grading=ad.grading, growth_rate=ad.growth_rate)
+    if (scale := surf.fields.get(EDGE_SCALE)) is not None:  # parts meshed finer (a blade's triangle budget)
+        target = target * np.asarray(scale, dtype=np.float64)
     res = remesh(surf.V, surf.F, surf.rest_len, surf.rest_H, target, fields=surf.fields,
                  anchor_face=surf.anchor_face, anchor_bary=surf.anchor_bary, locked=surf.locked(),
                  split_ratio=opts.split_ratio, collapse_ratio=opts.collapse_ratio, deadline=opts.deadline,

@@ -9,7 +9,7 @@ import numpy as np
 
 from .mechanics import bending, shell
 from .mechanics.constraints import Attachments
-from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, attach_field
+from .fields import ATTACH_DIR, ATTACH_KINDS, BIRTH, TIED, attach_field
 from .mesh import Topology, build_topology, edge_lengths
 
 # Per-vertex attachment fields; bool fields survive remeshing by AND (see growcli.remeshing.remesh), so a
@@ -107,9 +107,9 @@ class Surface:
         return Attachments.build(n, items) if items else Attachments.empty()
 
     def locked(self) -> np.ndarray:
-        """``(n,) bool`` vertices remeshing must neither move nor remove (attached ones)."""
+        """``(n,) bool`` vertices remeshing must neither move nor remove (attached and tied ones)."""
         mask = np.zeros(len(self.V), dtype=bool)
-        for name in ATTACH_FIELDS:
+        for name in (*ATTACH_FIELDS, TIED):
             if name in self.fields:
                 mask |= self.fields[name]
         return mask

@@ -287,7 +287,7 @@ def test_plant_reaches_far_with_thin_leaves(plant):
 
 def arrays_pin(d: Path) -> np.ndarray:
     arrays, _ = io.load_checkpoint(d / "checkpoint.npz")
-    return arrays["field.attach_pin"].astype(bool)
+    return arrays["field.tied"].astype(bool)
 
 
 def base_to_stem(V: np.ndarray, F: np.ndarray, lid: np.ndarray, pin: np.ndarray) -> dict[int, float]:

@@ -23,6 +23,7 @@ from .colliders import default_stiffness
 from .constraints import Attachments
 from .pressure import FollowerTerm
 from .term import EnergyTerm
+from .ties import Tied
 
 PRESSURE_MODES = ("follower", "volume")
 #: bending forms: the shell on fundamental forms (:mod:`.shell`, the default) and the dihedral-angle
@@ -112,6 +113,8 @@ class Objective:
     rest_b : (m, 3) float64, optional
         Rest second fundamental form per face (the ``shell`` form, :mod:`.shell`); None: the
         isotropic ``b̄ = H̄ ā`` of ``rest_H`` (each face the mean of its vertices').
+    tied : growcli.mechanics.ties.Tied, optional
+        Vertices held at an offset from others (a blade's base row on its stem, :mod:`.ties`).
     """
 
     topo: Topology
@@ -125,6 +128,7 @@ class Objective:
     face_stiffness: np.ndarray | None = None
     vertex_stiffness: np.ndarray | None = None
     rest_b: np.ndarray | None = None
+    tied: Tied | None = None
 
     def __post_init__(self):
         m = self.material
@@ -184,6 +188,16 @@ class Objective:
             if extra is not None:
                 w = w + extra
         return w
+
+    def pair_laplacian(self):
+        """``(n, n)`` sparse, the terms' constant Hessian per axis over pairs that are not edges
+        (ties), or None when no term has one."""
+        out = None
+        for term in self.energy_terms:
+            extra = term.pair_laplacian(self)
+            if extra is not None:
+                out = extra if out is None else out + extra
+        return out
 
     @property
     def free_sheet(self) -> bool:

@@ -15,10 +15,12 @@ from .gravity import GravityTerm
 from .membrane import MembraneTerm
 from .pressure import FollowerTerm, VolumeTerm
 from .term import EnergyTerm
+from .ties import TieTerm
 
 TERMS: list[type[EnergyTerm]] = [
     MembraneTerm,
     BendingTerm,
+    TieTerm,
     FollowerTerm,
     VolumeTerm,
     CollidersTerm,

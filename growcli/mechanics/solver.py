@@ -121,6 +121,9 @@ def stiffness_matrix(obj: Objective) -> sp.csc_matrix:
     for 30k unknowns) and it misleads the solver at a flat start, where it leaves z soft.
     """
     A = _laplacian(obj.topo.E, edge_stiffness(obj), obj.topo.n_vertices)
+    pairs = obj.pair_laplacian()  # ties join sheets the edge Laplacian leaves apart
+    if pairs is not None:
+        A = A + pairs
     return (A + sp.diags(attachment_diagonal(obj, float(A.diagonal().mean()) if A.shape[0] else 1.0))).tocsc()
 
 
@@ -187,8 +190,11 @@ class NewtonPreconditioner(Preconditioner):
         n = obj.topo.n_vertices
         base = sp.kron(self.matrix, sp.identity(3), format="csr")
         self._w = edge_stiffness(obj)
-        pins = np.repeat(self.matrix.diagonal() - _laplacian(obj.topo.E, self._w, n).diagonal(), 3)
-        self._pins = sp.diags(pins)  # the attachment diagonal, kept whole whatever σ
+        pairs = obj.pair_laplacian()
+        rest = self.matrix - _laplacian(obj.topo.E, self._w, n) - (0 if pairs is None else pairs)
+        pins = np.repeat(rest.diagonal(), 3)
+        # the attachment diagonal and the ties' exact (constant) Hessian, kept whole whatever σ
+        self._pins = sp.diags(pins) + (0 if pairs is None else sp.kron(pairs, sp.identity(3), format="csr"))
         self._base = base - self._pins
         self._rung = 0
         self.hfactor: cholesky.Cholesky | None = None

@@ -12,7 +12,9 @@ A term is one class (:class:`EnergyTerm`) in the module of its energy, listed on
   re-linearises it over sub-steps;
 - :meth:`sums_to_zero`: whether its forces sum to zero (if not, and no pin holds the body, the
   solver keeps its first trial step from carrying the body away);
-- :meth:`edge_stiffness`: its share of the preconditioner's constant edge stiffnesses.
+- :meth:`edge_stiffness`: its share of the preconditioner's constant edge stiffnesses;
+- :meth:`pair_laplacian`: its constant Hessian over vertex pairs that are not mesh edges (ties),
+  added whole to the preconditioner.
 """
 
 from __future__ import annotations
@@ -58,6 +60,11 @@ class EnergyTerm(ABC):
 
     def edge_stiffness(self, obj: Objective) -> np.ndarray | None:
         """``(k,)`` what the term adds to the preconditioner's edge weights (None: nothing)."""
+        return None
+
+    def pair_laplacian(self, obj: Objective) -> Any:
+        """``(n, n)`` sparse, the term's constant Hessian per axis over vertex pairs that are not
+        mesh edges, which the preconditioner adds whole (None: nothing)."""
         return None
 
 

@@ -347,6 +347,9 @@ class LeafCount(StrictModel):
         return self
 
 
+BladeTriangles = count(50, 5000)  # named here: RuleLeaf's own ``count`` field shadows the function
+
+
 class RuleLeaf(StrictModel):
     """A leaf blade (growcli/tools/leaves.py): a thin flat sheet pinned beside the apex that grows."""
 
@@ -364,6 +367,9 @@ class RuleLeaf(StrictModel):
     growth: Factor = 1.5  # isotropic length factor per unit time
     duration: TimeSpan | None = None  # None: the blade grows until the end of the run
     count: LeafCount | None = None  # None: no cap; else the production stops after that many blades per spot
+    triangles: BladeTriangles | None = None  # about this many triangles at every size (None: at the remesh edge)
+    margin: Factor = 1.0  # extra length factor per unit time at the margin, over growth (> 1 ruffles it)
+    rib: StiffnessRatio = 1.0  # Young's modulus multiplier on the midrib (a stiffer vein the lamina buckles round)
 
 
 RULE_ACTIONS = ("split", "spawn", "stop", "set", "leaf")
@@ -477,7 +483,11 @@ class Recipe(StrictModel):
 
         edge, cap = self.remesh.edge or self.mesh.edge, self.limits.max_vertices
         for i, p in enumerate(self.rules.productions if self.rules is not None else []):
-            if p.leaf is not None and (n := blade_size(p.leaf.length, p.leaf.width, edge, p.leaf.petiole)) > cap:
+            if p.leaf is None:
+                continue
+            n = (p.leaf.triangles + 2 if p.leaf.triangles is not None  # a triangulated disc: V <= F + 2
+                 else blade_size(p.leaf.length, p.leaf.width, edge, p.leaf.petiole))
+            if n > cap:
                 raise field_error(f"rules.productions.{i}.leaf.length",
                              f"a blade of {p.leaf.length:g} x {p.leaf.width:g} at edge {edge:g} takes up to {n:,} "
                              f"vertices, over limits.max_vertices = {cap:,} (a smaller blade or a coarser remesh.edge)")

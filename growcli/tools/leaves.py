@@ -8,13 +8,14 @@ surface. The blade grows isotropically for its ``duration`` (its own growth, not
 it; its base row does not grow, so the stalk stays narrow where it meets the stem), so it keeps its
 outline while it enlarges; contact keeps it from passing through the stem or other blades.
 
-Attachment. The blade's base is held by the ``attach_pin`` field, and before each step
-:func:`follow` moves that base row so it sits at its stem anchor (a surface point that remeshing
-carries), then :func:`seat` puts each base vertex the gap off its closest stem surface point (every
-blade's base row in one query: one k-d tree of the stem per step): where the stem still moves (near
-the apex) the blade moves with it, and where the internode has stopped growing it stays put.
-:func:`weld_links` tells self-contact not to push a base vertex off the stem vertices beside it (the
-weld).
+Attachment. The blade's base row is marked by the ``tied`` field. Before each step :func:`follow`
+moves that row so it sits at its stem anchor (a surface point that remeshing carries), then
+:func:`seat` puts each base vertex the gap off its closest stem surface point (every blade's base
+row in one query: one k-d tree of the stem per step). Inside the solve each base vertex is **tied**
+to its nearest stem vertex (:func:`weld_links`, a tie energy, :mod:`growcli.mechanics.ties`): it keeps
+its offset from that vertex, so a stem that swells or moves during the solve (a fork's new tips
+doming under fresh blades) carries the base with it instead of passing through a base held in place.
+Self-contact leaves the tied pairs alone (the weld).
 Blade vertices carry ``leaf_id`` (1, 2, … per blade; 0 on the stem): remeshing keeps it exact inside
 a blade, which is its own connected component.
 
@@ -31,21 +32,35 @@ from typing import Any
 import numpy as np
 
 from .. import growth
-from ..fields import FRAME_DIR, LEAF, attach_field
-from ..mesh import build_topology, edge_lengths, vertex_normals
+from ..fields import EDGE_SCALE, FRAME_DIR, LEAF, LEAF_MARGIN, TIED
+from ..mesh import build_topology, edge_lengths, rest_triangle_areas, vertex_normals
 from .base import GrowthContext, SetupContext, ToolKind, point_frame
 
 __all__ = ["LEAF", "LeafKind", "LiveLeaf", "blade_mesh", "blade_frame", "attach_blade", "follow", "seat", "weld_links",
-           "blade_extents", "spawn"]
+           "blade_extents", "budget_edge", "margin_and_outline", "margin_weight", "rib_stiffness", "spawn"]
 
-PIN = attach_field("pin")  # a blade's base row is held like a pinned constraint
 _TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade without slivers
 _BASE_WIDTH = 0.45  # base half-width fraction of a blade without a petiole
 _PETIOLE_WIDTH = 0.12  # a petiole's half-width fraction: a stalk, narrow where it meets the stem
+_MARGIN_POWER = 3.0  # margin growth weight v**3: the outer third of each half grows, the middle barely
+_RIB_WIDTH = 0.15  # the midrib's half-width as a fraction of the blade's half-width
+
+
+def margin_weight(v: np.ndarray) -> np.ndarray:
+    """``(n,)`` the share of a blade's ``margin`` growth at across-coordinate ``v`` (``leaf_margin``):
+    ``v³``, 1 on the margin, 1/8 half-way, ~0 on the midrib. The margin grows longer than the
+    lamina inside it, which it stays joined to: it buckles out of the plane into waves (a ruffle)."""
+    return np.clip(v, 0.0, 1.0) ** _MARGIN_POWER
+
+
+def rib_stiffness(v: np.ndarray, rib: float) -> np.ndarray:
+    """``(n,)`` Young's modulus multiplier ``1 + (rib − 1) exp(−(v / 0.15)²)``: ``rib`` on the midrib,
+    1 across the lamina."""
+    return 1.0 + (rib - 1.0) * np.exp(-(np.asarray(v) / _RIB_WIDTH) ** 2)
 
 
 def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
-               petiole: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+               petiole: float = 0.0, across: bool = False) -> tuple[np.ndarray, ...]:
     """A flat lanceolate blade in ``z = 0``: base at ``x = 0``, tip at ``x = petiole + length``.
 
     Rows across ``x`` about ``edge`` apart, each cut into segments of at most ``edge`` (so the
@@ -66,13 +81,17 @@ def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
         strip is bent round a circle of curvature ``radians(droop) / (petiole + length)``, lengths kept.
     petiole : float
         Length of the stalk (0: the blade's short base sits on the stem itself).
+    across : bool
+        Also return ``v``.
 
     Returns
     -------
     V : (n, 3) float64
     F : (m, 3) int64, counter-clockwise seen from ``+z``
     base : (k,) int64
-        The vertices of the base row (``x = 0``), to pin.
+        The vertices of the base row (``x = 0``), to tie to the stem.
+    v : (n,) float64, with ``across`` only
+        ``|y| / w(s)``: 0 on the midrib, 1 on the margin; 0 on the petiole (it is no lamina).
     """
     total = petiole + length
     nx = max(3, math.ceil(total / edge))
@@ -81,11 +100,12 @@ def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
     b0 = _PETIOLE_WIDTH if petiole > 0 else _BASE_WIDTH
     b = b0 + (_TIP_WIDTH - b0) * s
     half = 0.5 * width * (b + (1.0 - b) * np.sin(np.pi * s) ** 0.7)
-    rows, pts, start = [], [], 0
-    for xi, hi in zip(x, half):
+    rows, pts, vs, start = [], [], [], 0
+    for xi, hi, si in zip(x, half, s):
         m = max(1, math.ceil(2.0 * hi / edge))
         y = np.linspace(-hi, hi, m + 1)
         pts.append(np.stack([np.full(m + 1, xi), y, np.zeros(m + 1)], axis=1))
+        vs.append(np.abs(y) / hi if si > 0 else np.zeros(m + 1))
         rows.append(np.arange(start, start + m + 1))
         start += m + 1
     V = np.vstack(pts)
@@ -106,7 +126,45 @@ def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
         k = math.radians(droop) / total
         X, Y = V[:, 0], V[:, 1]
         V = np.stack([np.sin(k * X) / k, Y, -(1.0 - np.cos(k * X)) / k], axis=1)
+    if across:
+        return V, F, rows[0].astype(np.int64), np.concatenate(vs)
     return V, F, rows[0].astype(np.int64)
+
+
+def budget_edge(length: float, width: float, petiole: float, triangles: int) -> float:
+    """The edge at which :func:`blade_mesh` makes about ``triangles`` triangles (within a few per
+    cent: the row count is rounded), found by rescaling a first guess by the square root of the
+    count's ratio."""
+    e = math.sqrt(0.8 * length * width / max(triangles, 1))
+    for _ in range(4):
+        m = len(blade_mesh(length, width, e, petiole=petiole)[1])
+        e *= math.sqrt(m / triangles)
+    return e
+
+
+def margin_and_outline(V: np.ndarray, F: np.ndarray) -> tuple[float, float]:
+    """``(margin, outline)`` of one blade: the length of its boundary (the margin, in 3D: a ruffled
+    margin is longer than its outline) and the perimeter of its outline, the convex hull of its
+    vertices projected on their best plane (the first two principal axes).
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+        The blade's faces, indices into ``V``.
+    """
+    from scipy.spatial import ConvexHull
+
+    E = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    u, c = np.unique(E, axis=0, return_counts=True)
+    b = u[c == 1]
+    margin = float(np.linalg.norm(V[b[:, 0]] - V[b[:, 1]], axis=1).sum())
+    used = np.unique(F)
+    Q = V[used] - V[used].mean(axis=0)
+    _, _, Vt = np.linalg.svd(Q, full_matrices=False)
+    P = Q @ Vt[:2].T
+    hull = ConvexHull(P)
+    return margin, float(hull.area)  # a 2D hull's "area" is its perimeter
 
 
 def blade_frame(normal: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
@@ -141,7 +199,7 @@ def attach_blade(surface, Vb: np.ndarray, Fb: np.ndarray, base: np.ndarray, leaf
     Its rest state is its current shape (rest curvature measured on it: 0 for a flat blade, the
     arch of a drooping one); per-vertex fields are extended
     (zeros / False; ``frame_dir`` gets the blade's length direction), ``leaf_id`` is set to
-    ``leaf_id`` on it and ``attach_pin`` on ``base``. Rest lengths of the existing edges are kept.
+    ``leaf_id`` on it and ``tied`` on ``base``. Rest lengths of the existing edges are kept.
 
     Returns
     -------
@@ -175,9 +233,9 @@ def attach_blade(surface, Vb: np.ndarray, Fb: np.ndarray, base: np.ndarray, leaf
         ids = fields[LEAF].astype(np.float64)
     ids[n0:] = float(leaf_id)
     fields[LEAF] = ids
-    pin = fields.get(PIN, np.zeros(len(V), dtype=bool)).astype(bool)
+    pin = fields.get(TIED, np.zeros(len(V), dtype=bool)).astype(bool)
     pin[n0 + np.asarray(base)] = True
-    fields[PIN] = pin
+    fields[TIED] = pin
     surface.V, surface.F, surface.rest_len = V, F, rest
     from ..surface import Surface
 
@@ -264,9 +322,10 @@ def seat(P: np.ndarray, V: np.ndarray, F: np.ndarray, N: np.ndarray, gap: float 
 
 
 def weld_links(V: np.ndarray, leaf_id: np.ndarray, pinned: np.ndarray | None) -> np.ndarray:
-    """``(k, 2) int64`` pairs (blade base vertex, its nearest stem vertex): the welds that join each
-    blade to its stem, for self-contact to exempt (so a base seated a hair off the stem is not
-    pushed off it; contact still keeps the rest of the blade, from its second row on, off the stem).
+    """``(k, 2) int64`` pairs (blade base vertex, its nearest stem vertex): the ties that hold each
+    blade's base to its stem inside the solve, which self-contact exempts (so a base seated a hair
+    off the stem is not pushed off it; contact still keeps the rest of the blade, from its second row
+    on, off the stem).
 
     Parameters
     ----------
@@ -274,7 +333,7 @@ def weld_links(V: np.ndarray, leaf_id: np.ndarray, pinned: np.ndarray | None) ->
     leaf_id : (n,) float64
         Blade number per vertex (0: the stem).
     pinned : (n,) bool or None
-        The blades' base rows (``attach_pin``).
+        The blades' base rows (``tied``).
     """
     from scipy.spatial import cKDTree
 
@@ -307,7 +366,9 @@ def blade_extents(P: np.ndarray) -> tuple[float, float, float]:
 class LiveLeaf:
     """A blade a rule spawned (:func:`spawn`): ``id`` its ``leaf_id``, ``spot`` and ``base`` the spot
     and production that made it, ``anchor`` its stem anchor, ``gap`` its base's height off the stem,
-    ``growth`` its isotropic rate from ``start`` for ``duration`` (None: no end)."""
+    ``growth`` its isotropic rate from ``start`` for ``duration`` (None: no end), ``margin`` the extra
+    rate at its margin, ``rib`` its midrib's stiffness; ``scale0`` and ``area0`` keep its triangle
+    budget (the remesh target's multiplier and its rest area at birth)."""
 
     id: int
     name: str
@@ -319,6 +380,10 @@ class LiveLeaf:
     start: float
     duration: float | None
     enabled: bool = True
+    margin: float = 1.0  # extra length factor per unit time at the margin (margin_weight)
+    rib: float = 1.0  # midrib stiffness multiplier (rib_stiffness)
+    scale0: float | None = None  # edge_scale at birth (a triangle budget; None: the remesh edge)
+    area0: float = 0.0  # rest area at birth: the edge scale grows as its square root
 
 
 class LeafKind(ToolKind):
@@ -348,7 +413,7 @@ class LeafKind(ToolKind):
         for lf in live:
             P, n = point_frame(surface, lf.anchor, VN)
             targets.append(P + lf.gap * n)
-        pinned = surface.fields.get(PIN, np.zeros(len(V), dtype=bool))
+        pinned = surface.fields.get(TIED, np.zeros(len(V), dtype=bool))
         lid = surface.fields[LEAF]
         stemF = F[~blade[F].any(axis=1)]
         out = follow(V, lid, pinned, [lf.id for lf in live], np.array(targets), surface.topo.E, surface.rest_len)
@@ -359,6 +424,18 @@ class LeafKind(ToolKind):
         base = np.flatnonzero(pinned & (np.rint(lid) > 0))
         out[base] = seat(out[base], V, stemF, VN, gap[base])
         surface.V = out
+        budget = [lf for lf in live if lf.scale0 is not None]
+        if budget and EDGE_SCALE in surface.fields:
+            # a triangle budget: the blade's own edge grows with it, so it keeps its triangle count
+            area = rest_triangle_areas(surface.rest_len, surface.topo.FE)
+            flid = np.rint(lid[F[:, 0]]).astype(np.int64)
+            scale = np.array(surface.fields[EDGE_SCALE], dtype=np.float64)
+            vlid = np.rint(lid).astype(np.int64)
+            for lf in budget:
+                a = float(area[flid == lf.id].sum())
+                if a > 0 and lf.area0 > 0:
+                    scale[vlid == lf.id] = float(lf.scale0) * math.sqrt(a / lf.area0)
+            surface.fields[EDGE_SCALE] = scale
 
     def finish(self, tools, live: list[LiveLeaf], ctx: GrowthContext) -> None:
         """Every blade vertex grows by its blade's isotropic rate over ``[t, t + dt]`` (0 outside its
@@ -374,29 +451,48 @@ class LeafKind(ToolKind):
         if not on.any():
             return
         ctx.logM[on] = 0.0
-        base = np.asarray(surface.fields.get(PIN, np.zeros(len(N), dtype=bool)), dtype=bool)
+        base = np.asarray(surface.fields.get(TIED, np.zeros(len(N), dtype=bool)), dtype=bool)
+        v = np.asarray(surface.fields.get(LEAF_MARGIN, np.zeros(len(N))), dtype=np.float64)
         for lf in live:
             mine = np.flatnonzero((lid == lf.id) & ~base)
             end = math.inf if lf.duration is None else lf.start + lf.duration
             share = max(0.0, min(t + dt, end) - max(t, lf.start)) / dt if lf.enabled else 0.0
             if share > 0 and len(mine):
                 ctx.logM[mine] = share * growth.uniform_log_tensor(N[mine], lf.growth)
+                if lf.margin != 1.0:  # log rates add: the margin grows by growth x margin
+                    w = margin_weight(v[mine])
+                    ctx.logM[mine] += (share * w)[:, None, None] * growth.uniform_log_tensor(N[mine], lf.margin)
+
+    def stiffness(self, tools, live: list[LiveLeaf], surface) -> np.ndarray | None:
+        """The blades' stiffer midribs (:func:`rib_stiffness`; 1 elsewhere), None when none has one."""
+        ribbed = [lf for lf in live if lf.rib != 1.0]
+        if not ribbed or LEAF_MARGIN not in surface.fields:
+            return None
+        lid = np.rint(surface.fields[LEAF]).astype(np.int64)
+        v = np.asarray(surface.fields[LEAF_MARGIN], dtype=np.float64)
+        out = np.ones(len(surface.V))
+        for lf in ribbed:
+            mine = lid == lf.id
+            out[mine] = rib_stiffness(v[mine], lf.rib)
+        return out
 
     def ties(self, tools, live: list[LiveLeaf], surface) -> np.ndarray | None:
         """The welds of every blade's base row to the stem (:func:`weld_links`)."""
         if LEAF not in surface.fields:
             return None
-        return weld_links(surface.V, surface.fields[LEAF], surface.fields.get(PIN))
+        return weld_links(surface.V, surface.fields[LEAF], surface.fields.get(TIED))
 
     def state(self, lf: LiveLeaf) -> dict:
         return {"id": lf.id, "name": lf.name, "spot": lf.spot, "base": lf.base, "anchor": lf.anchor, "gap": lf.gap,
                 "growth": lf.growth, "start": lf.start, "duration": lf.duration,
+                "margin": lf.margin, "rib": lf.rib, "scale0": lf.scale0, "area0": lf.area0,
                 **({} if lf.enabled else {"enabled": False})}
 
     def restore(self, d: dict, names: set[str]) -> LiveLeaf:
         return LiveLeaf(int(d["id"]), d["name"], d["spot"], d["base"], int(d["anchor"]), float(d["gap"]),
                         float(d["growth"]), float(d["start"]), None if d["duration"] is None else float(d["duration"]),
-                        bool(d.get("enabled", True)))
+                        bool(d.get("enabled", True)), float(d.get("margin", 1.0)), float(d.get("rib", 1.0)),
+                        None if d.get("scale0") is None else float(d["scale0"]), float(d.get("area0", 0.0)))
 
 
 _TRIES = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 150.0, -150.0, 180.0)
@@ -436,11 +532,14 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
     edge = float(tools.recipe.remesh.edge)
     from ..primitives import blade_size
 
-    n, cap = blade_size(spec.length, spec.width, edge, spec.petiole), tools.recipe.limits.max_vertices
+    budget = getattr(spec, "triangles", None)
+    n = budget + 2 if budget is not None else blade_size(spec.length, spec.width, edge, spec.petiole)
+    cap = tools.recipe.limits.max_vertices
     if len(V) + n > cap:  # sized before it is built: a huge blade would fill memory first
         raise ValueError(f"a blade of {spec.length:g} x {spec.width:g} at edge {edge:g} takes up to {n:,} vertices, "
                          f"over limits.max_vertices = {cap:,} with the {len(V):,} already there")
-    Vl, Fl, base = blade_mesh(spec.length, spec.width, edge, spec.droop, spec.petiole)
+    own = edge if budget is None else budget_edge(spec.length, spec.width, spec.petiole, budget)
+    Vl, Fl, base, across = blade_mesh(spec.length, spec.width, own, spec.droop, spec.petiole, across=True)
     free = np.setdiff1d(np.arange(len(Vl)), base)
     stemF = F[~blade[F].any(axis=1)]
     near = cKDTree(V)
@@ -473,6 +572,16 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
     k = 1 + sum(1 for lf in tools.leaves if lf.spot == spot.name and lf.base == spec.name)
     name = f"{spot.name}.{spec.name}{k}"
     ids = attach_blade(surface, Vw, Fl, base, leaf_id)
+    fl = surface.fields
+    fl[LEAF_MARGIN] = np.concatenate([fl.get(LEAF_MARGIN, np.zeros(ids[0]))[:ids[0]], across])
+    scale0 = None
+    if budget is not None or EDGE_SCALE in fl:
+        scale = np.array(fl.get(EDGE_SCALE, np.ones(len(surface.V))), dtype=np.float64)
+        scale[ids] = own / edge
+        fl[EDGE_SCALE] = scale
+        scale0 = None if budget is None else own / edge
+    area0 = float(rest_triangle_areas(surface.rest_len, surface.topo.FE)[len(F):].sum())
     tools.leaves.append(LiveLeaf(leaf_id, name, spot.name, spec.name, anchor, float(gap), float(spec.growth), float(t),
-                                 spec.duration))
+                                 spec.duration, margin=float(getattr(spec, "margin", 1.0)),
+                                 rib=float(getattr(spec, "rib", 1.0)), scale0=scale0, area0=area0))
     return {"leaf": name, "vertices": int(len(ids)), "heading": (heading + off) % 360.0}
