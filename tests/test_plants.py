@@ -17,7 +17,8 @@ import pytest
 from growcli.output import state as io
 from growcli.tools.apex import tip_heading, tip_vertex
 from growcli.cli import main
-from growcli.tools.leaves import blade_extents, blade_frame, blade_mesh, follow, seat, weld_links
+from growcli.tools.leaves import (blade_extents, blade_frame, blade_mesh, budget_edge, follow, margin_and_outline,
+                                  margin_weight, rib_stiffness, seat, weld_links)
 from growcli.mesh import vertex_areas, vertex_normals
 from growcli.primitives import make_primitive
 from resume import interrupted_after_first_checkpoint
@@ -106,6 +107,41 @@ def test_drooping_blade_keeps_its_length_and_arches_down():
     turned = np.arctan2(P[:, 0], P[:, 2] - c[2])
     assert abs(turned[-1] - k) < 1e-9  # ...and as long along it as the flat blade (length kept)
     assert P[-1, 2] < -0.25 and (np.diff(P[:, 2]) <= 1e-12).all()
+
+
+@pytest.mark.parametrize("length, width, petiole, n", [(0.3, 0.15, 0.06, 400), (1.0, 0.4, 0.0, 300),
+                                                        (0.25, 0.12, 0.05, 150)])
+def test_a_triangle_budget_sets_the_blade_edge(length, width, petiole, n):
+    e = budget_edge(length, width, petiole, n)
+    V, F, base, v = blade_mesh(length, width, e, petiole=petiole, across=True)
+    assert abs(len(F) - n) <= 0.1 * n, (len(F), n)
+    # across: 0 on the midrib and the petiole, 1 on the lamina's margin, in between inside
+    assert v.min() == 0.0 and v.max() == 1.0 and ((v > 0) & (v < 1)).any()
+    assert (v[V[:, 0] < petiole - 1e-9] == 0).all()
+    assert np.allclose(v[np.isclose(np.abs(V[:, 1]), np.abs(V[:, 1]).max())], 1.0)
+
+
+def test_margin_growth_and_rib_profiles():
+    v = np.linspace(0.0, 1.0, 11)
+    w = margin_weight(v)
+    assert w[0] == 0 and w[-1] == 1 and (np.diff(w) > 0).all() and w[5] < 0.2  # the outer band grows
+    k = rib_stiffness(v, 4.0)
+    assert np.isclose(k[0], 4.0) and abs(k[-1] - 1.0) < 1e-12 and (np.diff(k) <= 0).all() and k[3] < 1.1
+    assert np.allclose(rib_stiffness(v, 1.0), 1.0)
+
+
+def test_margin_of_a_ruffled_blade_is_longer_than_its_outline():
+    """Flat, a blade's margin is its outline's perimeter (convex: the hull); waved out of its plane
+    near the margin by ``a sin(2 pi x / lam)``, it is longer by about ``(pi a / lam)^2`` of its length."""
+    V, F, _, v = blade_mesh(1.0, 0.4, 0.02, across=True)
+    margin, outline = margin_and_outline(V, F)
+    assert abs(margin / outline - 1.0) < 0.03, margin / outline
+    a, lam = 0.03, 0.15
+    W = V.copy()
+    W[:, 2] = a * v ** 2 * np.sin(2 * np.pi * V[:, 0] / lam)
+    m2, o2 = margin_and_outline(W, F)
+    assert abs(o2 - outline) < 0.02 * outline  # the same outline seen from above
+    assert m2 / o2 > 1.2 and blade_extents(W)[2] < 0.07
 
 
 def test_blade_frame_is_orthonormal_and_leans_off_the_axis():
