@@ -17,7 +17,7 @@ from .mechanics import bending, shell
 from .mechanics.objective import Material, Objective
 from .mechanics.solver import SolverOptions, SolveReport, solve
 from .mechanics.ties import TIE_STIFFNESS, Tied
-from .fields import BIRTH, EDGE_SCALE
+from .fields import BIRTH, EDGE_SCALE, THICKNESS
 from .mesh import edge_lengths, vertex_normals
 from .streams import Streams
 from .surface import Surface
@@ -125,7 +125,8 @@ Ties = Callable[[Surface], "np.ndarray | None"]
 def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | None = None,
                     ties: Ties | None = None) -> Objective:
     """The energy of ``surf``'s current reference state under ``cfg``; ``stiffness : (n,)``
-    multiplies ``young`` per vertex (None: 1 everywhere); ``ties`` gives the vertex pairs tied in
+    multiplies ``young`` per vertex (None: 1 everywhere), and a ``thickness`` field the material's
+    thickness (membrane ``∝ t``, bending ``∝ t³``); ``ties`` gives the vertex pairs tied in
     the solve at their current offsets, which self-contact exempts (:data:`Ties`)."""
     m = cfg.material
     links = None if ties is None else ties(surf)
@@ -136,10 +137,15 @@ def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | No
 
         k = cfg.contact.stiffness * m.young * m.thickness / float(surf.rest_len.mean())
         contact = SelfContact(surf.F, len(surf.V), cfg.contact.distance, k, rings=cfg.contact.rings, links=links)
+    bend_stiff = stiffness
+    if (tau := surf.fields.get(THICKNESS)) is not None:  # thinner parts (leaf blades): Y t and Y t³ scale
+        tau = np.asarray(tau, dtype=np.float64)
+        base = np.ones(len(surf.V)) if stiffness is None else stiffness
+        stiffness, bend_stiff = base * tau, base * tau**3
     face_stiff = None if stiffness is None else stiffness[surf.F].mean(axis=1)
     return Objective(surf.topo, surf.rest_len, surf.rest_H, cfg.material, attachments=surf.attachments(),
                      colliders=tuple(cfg.colliders), contact=contact, face_stiffness=face_stiff,
-                     vertex_stiffness=stiffness, rest_b=surf.rest_b, tied=tied)
+                     vertex_stiffness=bend_stiff, rest_b=surf.rest_b, tied=tied)
 
 
 def relax(surf: Surface, cfg: EngineConfig, rng: Streams | None = None,

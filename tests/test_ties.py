@@ -97,3 +97,24 @@ def test_a_tied_strip_follows_its_stem_in_the_solve(method):
     # and unstrained (the strip may turn about its base row, a rigid motion the ties leave free)
     strip = (topo.E >= n0).all(axis=1)
     np.testing.assert_allclose(edge_lengths(out, topo.E[strip]), surf.rest_len[strip], rtol=1e-4)
+
+
+def test_a_thickness_field_scales_membrane_by_t_and_bending_by_t_cubed():
+    """A part thinner than the material (a leaf blade, field ``thickness``): its membrane energy
+    scales by the thickness ratio, its bending energy by its cube."""
+    from growcli.fields import THICKNESS
+    from growcli.simulate import EngineConfig, build_objective
+
+    V, F = disc(0.5, 0.1)
+    surf = Surface.from_mesh(V, F)
+    rng = np.random.default_rng(0)
+    X = V + rng.normal(size=V.shape) * 0.01
+    cfg = EngineConfig(material=Material(thickness=0.02))
+    e0 = build_objective(surf, cfg).terms(X)
+    surf.fields[THICKNESS] = np.full(len(V), 0.25)
+    e1 = build_objective(surf, cfg).terms(X)
+    assert np.isclose(e1["membrane"], 0.25 * e0["membrane"], rtol=1e-12)
+    assert np.isclose(e1["bending"], 0.25**3 * e0["bending"], rtol=1e-12)
+    # the same as a material that thin
+    e2 = build_objective(surf.with_(fields={}), EngineConfig(material=Material(thickness=0.005))).terms(X)
+    assert np.isclose(e1["membrane"], e2["membrane"], rtol=1e-9) and np.isclose(e1["bending"], e2["bending"], rtol=1e-9)

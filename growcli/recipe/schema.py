@@ -370,6 +370,7 @@ class RuleLeaf(StrictModel):
     triangles: BladeTriangles | None = None  # about this many triangles at every size (None: at the remesh edge)
     margin: Factor = 1.0  # extra length factor per unit time at the margin, over growth (> 1 ruffles it)
     rib: StiffnessRatio = 1.0  # Young's modulus multiplier on the midrib (a stiffer vein the lamina buckles round)
+    thickness: Length | None = None  # the blade's own thickness (None: material.thickness)
 
 
 RULE_ACTIONS = ("split", "spawn", "stop", "set", "leaf")

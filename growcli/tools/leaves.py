@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from .. import growth
-from ..fields import EDGE_SCALE, FRAME_DIR, LEAF, LEAF_MARGIN, TIED
+from ..fields import EDGE_SCALE, FRAME_DIR, LEAF, LEAF_MARGIN, THICKNESS, TIED
 from ..mesh import build_topology, edge_lengths, rest_triangle_areas, vertex_normals
 from .base import GrowthContext, SetupContext, ToolKind, point_frame
 
@@ -44,6 +44,7 @@ _BASE_WIDTH = 0.45  # base half-width fraction of a blade without a petiole
 _PETIOLE_WIDTH = 0.12  # a petiole's half-width fraction: a stalk, narrow where it meets the stem
 _MARGIN_POWER = 3.0  # margin growth weight v**3: the outer third of each half grows, the middle barely
 _RIB_WIDTH = 0.15  # the midrib's half-width as a fraction of the blade's half-width
+_BUDGET_TARGET = 1.15  # a budgeted blade's remesh target over its mesh edge: 4/3 of it passes √2
 
 
 def margin_weight(v: np.ndarray) -> np.ndarray:
@@ -577,9 +578,16 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
     scale0 = None
     if budget is not None or EDGE_SCALE in fl:
         scale = np.array(fl.get(EDGE_SCALE, np.ones(len(surface.V))), dtype=np.float64)
-        scale[ids] = own / edge
+        # the blade's rows are ``own`` apart and cut into segments of at most ``own``: its diagonals
+        # reach √2 own, which a target of ``own`` would split (4/3 of it), doubling its triangles
+        scale0 = None if budget is None else _BUDGET_TARGET * own / edge
+        scale[ids] = 1.0 if scale0 is None else scale0
         fl[EDGE_SCALE] = scale
-        scale0 = None if budget is None else own / edge
+    thick = getattr(spec, "thickness", None)
+    if thick is not None or THICKNESS in fl:  # the blade's own thickness, as a multiple of the material's
+        tau = np.array(fl.get(THICKNESS, np.ones(len(surface.V))), dtype=np.float64)
+        tau[ids] = 1.0 if thick is None else thick / float(tools.recipe.material.thickness)
+        fl[THICKNESS] = tau
     area0 = float(rest_triangle_areas(surface.rest_len, surface.topo.FE)[len(F):].sum())
     tools.leaves.append(LiveLeaf(leaf_id, name, spot.name, spec.name, anchor, float(gap), float(spec.growth), float(t),
                                  spec.duration, margin=float(getattr(spec, "margin", 1.0)),
