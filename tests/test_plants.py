@@ -24,7 +24,7 @@ from growcli.primitives import make_primitive
 from resume import interrupted_after_first_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
-R0 = 0.5  # the seed sphere's radius in the three recipes
+R0 = 0.5  # the seed sphere's radius in the tree and coral recipes
 
 
 def run_recipe(tmp: Path, name: str, *sets: str, explain: bool = False) -> Path:
@@ -124,9 +124,9 @@ def test_a_triangle_budget_sets_the_blade_edge(length, width, petiole, n):
 def test_margin_growth_and_rib_profiles():
     v = np.linspace(0.0, 1.0, 11)
     w = margin_weight(v)
-    assert w[0] == 0 and w[-1] == 1 and (np.diff(w) > 0).all() and w[5] < 0.2  # the outer band grows
+    assert w[0] == 0 and w[-1] == 1 and (np.diff(w) > 0).all() and w[7] < 0.1  # a narrow outer band grows
     k = rib_stiffness(v, 4.0)
-    assert np.isclose(k[0], 4.0) and abs(k[-1] - 1.0) < 1e-12 and (np.diff(k) <= 0).all() and k[3] < 1.1
+    assert np.isclose(k[0], 4.0) and abs(k[-1] - 1.0) < 1e-3 and (np.diff(k) <= 0).all() and k[8] < 1.01
     assert np.allclose(rib_stiffness(v, 1.0), 1.0)
 
 
@@ -290,33 +290,38 @@ def test_self_intersecting_frames_are_reported(tmp_path, capsys, policy, code, s
 # ---- the shipped recipes at a reduced size ---------------------------------------------------
 
 
+PLANT_SIZE = ("mesh.edge=0.1", "time.step=0.27", "rules.productions.2.leaf.triangles=250")  # the reduced size
+
+
 @pytest.fixture(scope="module")
 def plant(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("plant")
-    return run_recipe(tmp, "plant", "mesh.edge=0.1", "time.step=0.25", explain=True)
+    return run_recipe(tmp, "plant", *PLANT_SIZE, explain=True)
 
 
-def test_plant_reaches_far_with_thin_leaves(plant):
+def test_plant_forks_from_the_ground_with_ruffled_tied_leaves(plant):
+    """Issue 23's plant at the reduced size: it forks (>= 2 tips), never self-intersects, grows from
+    its ground disc (no bulb, origin at the base) and has >= 8 blades, each of its triangle budget,
+    thin (thickness / length < 0.05), its margin ruffled (>= 1.2 x its outline's perimeter) and its
+    base on the stem (tied in the solve)."""
+    import trimesh
+
     m, V, F, lid, meta, _ = final(plant)
     assert m["status"] == "done" and all(f["intersections"] == 0 for f in m["frames"])
-    stem = lid == 0
-    assert reach(V[stem]) >= 4.0, reach(V[stem])
-    leaves = [r for r in m["extra"]["derivation"] if r["action"] == "leaf"]
+    assert m["extra"]["tips"] >= 2
+    z0, z1 = V[:, 2].min(), V[:, 2].max()
+    low = V[V[:, 2] <= z0 + 0.1 * (z1 - z0)]
+    assert np.ptp(low[:, :2], axis=0).max() <= 2 * (2 * 0.6)  # the ground disc's diameter, 1.2
+    written = trimesh.load(plant / "plant.ply", process=False)
+    assert abs(written.vertices[:, 2].min()) <= 0.1  # the pivot at the base, within an edge
+    leaves = [r for r in m["extra"]["derivation"] if r["action"] == "leaf" and r.get("leaf")]
     blades = sorted(set(lid.tolist()) - {0})
-    assert len(blades) == len(leaves) == len(meta["tools"]["leaves"])  # one blade per derivation entry
-    # stem radius: around the middle of the stem, from its axis (the z axis through the seed top)
-    z = V[stem, 2]
-    mid = stem & (V[:, 2] > 1.0) & (V[:, 2] < 1.8)
-    r_stem = float(np.median(np.linalg.norm(V[mid, :2] - V[mid, :2].mean(axis=0), axis=1)))
-    assert 0.1 < r_stem < 0.3 and z.max() - R0 > 8 * r_stem  # a stalk about ten radii long
-    grown = 0
+    assert len(blades) == len(leaves) == len(meta["tools"]["leaves"]) >= 8
     for k in blades:
+        fb = F[(lid[F] == k).all(axis=1)]
         L, W, T = blade_extents(V[lid == k])
-        assert T / L < 0.1, (k, L, W, T)
-        grown += L >= 1.5 * r_stem
-    assert grown >= 5
-    # attached: every blade's base row sits on the stem (the recipe's gap is 0.015, a hair), no
-    # visible gap between stalk and stem (the blades used to float 0.04 off it)
+        margin, outline = margin_and_outline(V, fb)
+        assert len(fb) >= 0.9 * 250 and T / L < 0.05 and margin >= 1.2 * outline, (k, len(fb), T / L, margin / outline)
     d = base_to_stem(V, F, lid, arrays_pin(plant))
     assert set(d) == set(blades) and max(d.values()) < 0.025, d
 

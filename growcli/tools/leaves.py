@@ -42,21 +42,23 @@ __all__ = ["LEAF", "LeafKind", "LiveLeaf", "blade_mesh", "blade_frame", "attach_
 _TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade without slivers
 _BASE_WIDTH = 0.45  # base half-width fraction of a blade without a petiole
 _PETIOLE_WIDTH = 0.12  # a petiole's half-width fraction: a stalk, narrow where it meets the stem
-_MARGIN_POWER = 3.0  # margin growth weight v**3: the outer third of each half grows, the middle barely
-_RIB_WIDTH = 0.15  # the midrib's half-width as a fraction of the blade's half-width
+_MARGIN_POWER = 8.0  # margin growth weight v**8: a narrow band at the margin (a wide one cups the whole blade)
+_RIB_WIDTH = 0.3  # the midrib's half-width as a fraction of the blade's (a wide rib also resists twisting)
 _BUDGET_TARGET = 1.15  # a budgeted blade's remesh target over its mesh edge: 4/3 of it passes √2
 
 
 def margin_weight(v: np.ndarray) -> np.ndarray:
     """``(n,)`` the share of a blade's ``margin`` growth at across-coordinate ``v`` (``leaf_margin``):
-    ``v³``, 1 on the margin, 1/8 half-way, ~0 on the midrib. The margin grows longer than the
-    lamina inside it, which it stays joined to: it buckles out of the plane into waves (a ruffle)."""
+    ``v⁸``, 1 on the margin, 0.1 at three quarters of the way out, ~0 inside. The margin grows
+    longer than the lamina inside it, which it stays joined to: it buckles out of the plane into
+    short waves (a ruffle). A wide band (``v³``, tried) bent the whole blade into one saddle instead."""
     return np.clip(v, 0.0, 1.0) ** _MARGIN_POWER
 
 
 def rib_stiffness(v: np.ndarray, rib: float) -> np.ndarray:
-    """``(n,)`` Young's modulus multiplier ``1 + (rib − 1) exp(−(v / 0.15)²)``: ``rib`` on the midrib,
-    1 across the lamina."""
+    """``(n,)`` Young's modulus multiplier ``1 + (rib − 1) exp(−(v / 0.3)²)``: ``rib`` on the midrib,
+    1 across the lamina (a rib that stiff and wide keeps the blade from cupping or twisting as its
+    margin ruffles)."""
     return 1.0 + (rib - 1.0) * np.exp(-(np.asarray(v) / _RIB_WIDTH) ** 2)
 
 
