@@ -351,7 +351,7 @@ BladeTriangles = count(50, 5000)  # named here: RuleLeaf's own ``count`` field s
 
 
 class RuleLeaf(StrictModel):
-    """A leaf blade (growcli/tools/leaves.py): a thin flat sheet pinned beside the apex that grows."""
+    """A leaf blade (growcli/tools/leaves.py): a thin sheet beside the apex, tied to the stem, that grows."""
 
     name: Name = "leaf"
     distance: Length  # geodesic distance from the apex to the blade's stem anchor
