@@ -3,7 +3,7 @@ per trial of ``margin``, ``rib``, ``thickness`` and ``triangles`` (a whole plant
 
     .venv/bin/python bench/lone_blade.py [LENGTH WIDTH PETIOLE TRIANGLES GROWTH MARGIN RIB THICKNESS DROOP TIME]
 
-Defaults: recipes/plant.yaml's blade (0.25 0.1 0.05 400 1.8 1.2 30 0.002 10 2.0), steps of 0.2,
+Defaults: recipes/plant.yaml's blade (0.25 0.12 0.05 500 1.8 1.2 30 0.002 10 2.0), steps of 0.2,
 the stem's material (thickness 0.02) and remesh edge 0.1, contact on. Prints per step the blade's
 triangles, thickness / length (``growcli.tools.leaves.blade_extents``), margin / outline perimeter
 (``margin_and_outline``), the solve's stop and the intersecting pairs.
@@ -29,7 +29,7 @@ from growcli.surface import Surface
 from growcli.tools.leaves import (blade_extents, blade_mesh, budget_edge, margin_and_outline,
                                   margin_weight, rib_stiffness)
 
-DEFAULTS = (0.25, 0.1, 0.05, 400, 1.8, 1.2, 30.0, 0.002, 10.0, 2.0)
+DEFAULTS = (0.25, 0.12, 0.05, 500, 1.8, 1.2, 30.0, 0.002, 10.0, 2.0)
 STEM_THICKNESS, EDGE, DT = 0.02, 0.1, 0.2
 BUDGET_TARGET = 1.15  # as growcli/tools/leaves.py: a budgeted blade's remesh target over its mesh edge
 

@@ -5,7 +5,7 @@
 # (weight 1), 0.14 apart on its dome, which first grow apart and then turn up. From t = 1.0 every
 # 0.6 time units of a tip's growth a `leaf` production adds a blade (growcli/tools/leaves.py) 0.4
 # below the apex, 137.5 degrees round from the last (plus up to +-30 of jitter): a lanceolate sheet
-# on a short petiole, 0.002 thick (a tenth of the stem's wall), of about 400 triangles at every size
+# on a short petiole, 0.002 thick (a tenth of the stem's wall), of about 500 triangles at every size
 # (`triangles`), growing 1.8x per time unit for 2 time units, its margin 1.2x faster still
 # (`margin`: the outer band of each half outgrows the lamina, which ruffles it) round a midrib 30x
 # stiffer (`rib`). Each tip makes 3 to 5 blades (`count`, drawn per tip from its own stream), so
@@ -45,8 +45,8 @@ rules:
     - match: apex
       age: {min: 0.6}
       time: {min: 1.0}
-      leaf: {distance: 0.4, divergence: 137.5, jitter: 30, angle: 60, droop: 10, length: 0.25, width: 0.1,
+      leaf: {distance: 0.4, divergence: 137.5, jitter: 30, angle: 60, droop: 10, length: 0.25, width: 0.12,
              petiole: 0.05, gap: 0.015, growth: 1.8, duration: 2.0, count: {min: 3, max: 5},
-             triangles: 400, margin: 1.2, rib: 30, thickness: 0.002}
+             triangles: 500, margin: 1.2, rib: 30, thickness: 0.002}
 
 output: {formats: [ply, glb], attributes: [growth, strain, part, leaf_id, branch], preview: true}
