@@ -1,8 +1,11 @@
 # A forking plant for set dressing, grown from the ground: a flat disc (the soil, pinned at its rim;
 # no seed sphere) has a tracked hot spot at its centre (`track: true`, re-anchored on its tip before
-# every step) that raises a stem out of it, steered up (`tropism`, strength 1, a per-tip wander of
-# 0.15). At t = 1.8 the apex forks (a `split`, depth 0 only): into two tips (weight 2) or three
-# (weight 1), 0.14 apart on its dome, which first grow apart and then turn up. From t = 1.0 every
+# every step) that raises a stem out of it, steered up (`tropism`, strength 1.2, a per-tip wander of
+# 0.15). The stem is staghorn_coral's (radius 0.36, growth 6.5): a narrower, faster tip (0.28, 8)
+# made a spike whose two children, 0.14 apart, never separated; the fused tips crumpled under the
+# contact of the blades seated in their crotch and the solve stalled (no frame at the test size).
+# At t = 1.8 the apex forks (a `split`, depth 0 only): into two tips (weight 2) or three
+# (weight 1), 0.2 apart on its dome, which first grow apart and then turn up. From t = 1.0 every
 # 0.6 time units of a tip's growth a `leaf` production adds a blade (growcli/tools/leaves.py) 0.4
 # below the apex, 137.5 degrees round from the last (plus up to +-30 of jitter): a lanceolate sheet
 # on a short petiole, 0.002 thick (a tenth of the stem's wall), of about 500 triangles at every size
@@ -29,18 +32,18 @@ tools:
   - spot:
       name: apex
       at: {point: [0, 0, 0]}
-      radius: 0.28
+      radius: 0.36
       kernel: smooth
-      growth: {d1: 8, d2: 8, angle: 0}
+      growth: {d1: 6.5, d2: 6.5, angle: 0}
       track: true
-      tropism: {direction: [0, 0, 1], strength: 1.0, decay: 1.0, wander: 0.15}
+      tropism: {direction: [0, 0, 1], strength: 1.2, decay: 1.0, wander: 0.15}
 
 rules:
   limits: {max_depth: 1, max_tools: 4, on_limit: prune}
   productions:
     # the fork: two tips or three, once (depth 0 only; its children are depth 1)
-    - {match: apex, time: {min: 1.8}, depth: {max: 0}, weight: 2, split: {into: 2, spread: 0.14}}
-    - {match: apex, time: {min: 1.8}, depth: {max: 0}, weight: 1, split: {into: 3, spread: 0.14}}
+    - {match: apex, time: {min: 1.8}, depth: {max: 0}, weight: 2, split: {into: 2, spread: 0.2}}
+    - {match: apex, time: {min: 1.8}, depth: {max: 0}, weight: 1, split: {into: 3, spread: 0.2}}
     # ruffled, ribbed blades, 137.5 deg (the golden angle) apart, 3-5 per tip
     - match: apex
       age: {min: 0.6}

@@ -508,8 +508,9 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
     ``surface`` and ``tools.leaves``.
 
     A blade must not start inside what is already there (contact can only keep apart surfaces
-    that are apart): where it would cross the surface, or where a vertex past its base row comes
-    within half of ``clear`` (the contact distance) of it, the heading is turned by ±30°, ±60°, …
+    that are apart): where it would cross the surface, where a vertex past its base row comes
+    within half of ``clear`` (the contact distance) of it, or where its base row comes within
+    ``clear`` of another blade, the heading is turned by ±30°, ±60°, …
     up to 180° and the first clear one is used. With none clear the leaf is not made
     (``{"leaf": None, "reason": …}``).
 
@@ -546,6 +547,9 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
     free = np.setdiff1d(np.arange(len(Vl)), base)
     stemF = F[~blade[F].any(axis=1)]
     near = cKDTree(V)
+    # another blade's vertices near this base row: contact would push the two apart while both ties
+    # hold them on the stem (two fork tips' blades seated in their crotch stalled the solve)
+    others = cKDTree(V[blade]) if blade.any() else None
     before = int(count_intersections(V, F))
     chosen = None
     for off in _TRIES:
@@ -558,6 +562,8 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
         Vw = P + gap * n + Vl @ blade_frame(n, axis, spec.angle)
         Vw[base] = seat(Vw[base], V, stemF, VN, gap)
         if near.query(Vw[free])[0].min() < 0.5 * clear:
+            continue
+        if others is not None and others.query(Vw[base])[0].min() < clear:
             continue
         if int(count_intersections(np.vstack([V, Vw]), np.vstack([F, Fl + len(V)]))) > before:
             continue
