@@ -3,7 +3,7 @@ per trial of ``margin``, ``rib``, ``thickness`` and ``triangles`` (a whole plant
 
     .venv/bin/python bench/lone_blade.py [LENGTH WIDTH PETIOLE TRIANGLES GROWTH MARGIN RIB THICKNESS DROOP TIME]
 
-Defaults: recipes/plant.yaml's blade (0.25 0.12 0.05 500 1.8 1.2 30 0.002 10 2.0), steps of 0.2,
+Defaults: recipes/plant.yaml's blade (0.25 0.12 0.05 500 1.8 1.2 30 0.001 10 2.0), steps of 0.2,
 the stem's material (thickness 0.02) and remesh edge 0.1, contact on. Prints per step the blade's
 triangles, thickness / length (``growcli.tools.leaves.blade_extents``), margin / outline perimeter
 (``margin_and_outline``), the solve's stop and the intersecting pairs.
@@ -20,7 +20,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from growcli import growth
-from growcli.fields import EDGE_SCALE, LEAF_MARGIN, THICKNESS, attach_field
+from growcli.fields import EDGE_SCALE, LEAF_ALONG, LEAF_MARGIN, THICKNESS, attach_field
 from growcli.mechanics.objective import Material
 from growcli.mesh import rest_triangle_areas, vertex_normals
 from growcli.simulate import ContactOptions, EngineConfig, RemeshOptions, step
@@ -29,7 +29,7 @@ from growcli.surface import Surface
 from growcli.tools.leaves import (blade_extents, blade_mesh, budget_edge, margin_and_outline,
                                   margin_weight, rib_stiffness)
 
-DEFAULTS = (0.25, 0.12, 0.05, 500, 1.8, 1.2, 30.0, 0.002, 10.0, 2.0)
+DEFAULTS = (0.25, 0.12, 0.05, 500, 1.8, 1.2, 30.0, 0.001, 10.0, 2.0)
 STEM_THICKNESS, EDGE, DT = 0.02, 0.1, 0.2
 BUDGET_TARGET = 1.15  # as growcli/tools/leaves.py: a budgeted blade's remesh target over its mesh edge
 
@@ -38,21 +38,22 @@ def main(argv: list[str]) -> None:
     args = [float(a) for a in argv] + list(DEFAULTS[len(argv):])
     length, width, petiole, tri, rate, margin, rib, thick, droop, duration = args
     e = budget_edge(length, width, petiole, int(tri))
-    V, F, base, v = blade_mesh(length, width, e, droop, petiole, across=True)
+    V, F, base, v, sa = blade_mesh(length, width, e, droop, petiole, across=True, along=True)
     s = Surface.from_mesh(V, F)
     s.fields[attach_field("pin")] = np.isin(np.arange(len(V)), base)
     s.fields[LEAF_MARGIN] = v
+    s.fields[LEAF_ALONG] = sa
     s.fields[THICKNESS] = np.full(len(V), thick / STEM_THICKNESS)
     s.fields[EDGE_SCALE] = np.full(len(V), BUDGET_TARGET * e / EDGE)
     area0 = rest_triangle_areas(s.rest_len, s.topo.FE).sum()
     cfg = EngineConfig(material=Material(thickness=STEM_THICKNESS), remesh=RemeshOptions(target=EDGE),
-                       contact=ContactOptions(distance=0.03, stiffness=40), count_intersections=True)
+                       contact=ContactOptions(distance=0.02, stiffness=40), count_intersections=True)
     rng = Streams(1)
     c0 = time.process_time()
     for k in range(int(round(duration / DT))):
         N = vertex_normals(s.V, s.F)
         w = s.fields[LEAF_MARGIN]
-        logM = growth.uniform_log_tensor(N, rate) + margin_weight(w)[:, None, None] * growth.uniform_log_tensor(N, margin)
+        logM = growth.uniform_log_tensor(N, rate) + margin_weight(w, s.fields[LEAF_ALONG])[:, None, None] * growth.uniform_log_tensor(N, margin)
         logM[s.fields[attach_field("pin")]] = 0.0
         s, rep = step(s, logM, DT, cfg, rng, k, stiffness=rib_stiffness(w, rib), test=False)
         area = rest_triangle_areas(s.rest_len, s.topo.FE).sum()

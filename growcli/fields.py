@@ -20,6 +20,8 @@ vertex attributes (docs/manifest.md). One vocabulary, spelled here only:
   :mod:`growcli.tools.leaves`, :mod:`growcli.mechanics.ties`); remeshing keeps them as it keeps attached ones.
 - ``leaf_margin`` : (n,) 0..1, how far across its blade a leaf vertex sits (0 on the midrib, 1 on the
   margin, 0 on a petiole): where a blade's ``margin`` growth and ``rib`` stiffness act.
+- ``leaf_along`` : (n,) 0..1, how far along its blade a leaf vertex sits (0 on the petiole, 1 at the
+  tip): the ``margin`` growth tapers to 0 at both ends.
 - ``thickness`` : (n,) the material thickness's multiplier at each vertex (absent: 1): the membrane's
   stiffness scales by it, the bending's by its cube (a leaf blade thinner than its stem).
 - ``edge_scale`` : (n,) the remesh target's multiplier at each vertex (absent: 1; a blade's triangle
@@ -48,6 +50,7 @@ ORIGIN = "origin"
 FRAME_DIR = "frame_dir"
 TIED = "tied"
 LEAF_MARGIN = "leaf_margin"
+LEAF_ALONG = "leaf_along"
 EDGE_SCALE = "edge_scale"
 THICKNESS = "thickness"
 GROWTH = "growth"

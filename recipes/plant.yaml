@@ -8,13 +8,15 @@
 # (weight 1), 0.2 apart on its dome, which first grow apart and then turn up. From t = 1.0 every
 # 0.6 time units of a tip's growth a `leaf` production adds a blade (growcli/tools/leaves.py) 0.4
 # below the apex, 137.5 degrees round from the last (plus up to +-30 of jitter): a lanceolate sheet
-# on a short petiole, 0.002 thick (a tenth of the stem's wall), of about 500 triangles at every size
-# (`triangles`), growing 1.8x per time unit for 2 time units, its margin 1.2x faster still
-# (`margin`: the outer band of each half outgrows the lamina, which ruffles it) round a midrib 30x
-# stiffer (`rib`). Each tip makes 3 to 5 blades (`count`, drawn per tip from its own stream), so
+# on a short petiole, 0.001 thick (a twentieth of the stem's wall), of about 500 triangles at every
+# size (`triangles`), growing 1.8x per time unit for 2 time units, its margin 1.2x faster still
+# (`margin`: a narrow band at the edge, tapering to the tip and the base, outgrows the lamina, which
+# ruffles it) round a midrib 30x stiffer (`rib`). Each tip makes 3 to 5 blades (`count`, drawn per tip from its own stream), so
 # seeds differ in branch count (2 or 3 tips), leaf count and placement. A blade's base row is tied
 # to its stem inside the solve (growcli/mechanics/ties.py): a fork's stem that swells under a fresh
-# blade carries the base with it. Contact keeps blades and stems apart.
+# blade carries the base with it. Contact keeps blades and stems apart; its distance, 0.02, is
+# under `rings` (3) blade edges: at 0.03 a 500-triangle blade (edges 0.01) repelled itself and its
+# first solve did not end in 3 CPU-minutes (bench/lone_blade.py; 4 CPU-s for all ten steps at 0.02).
 # `growcli run recipes/plant.yaml --explain` lists the fork and the leaves as they appear.
 # Measured: see docs/gallery.md (plant) for what a run of this recipe gave and at what size.
 name: plant
@@ -24,7 +26,7 @@ description: A plant from the ground that forks into two or three stems with ruf
 mesh: {shape: disc, radius: 0.6, edge: 0.07}
 material: {young: 1.0, poisson: 0.3, thickness: 0.02, pressure: 0.005}
 time: {duration: 5.4, step: 0.15, frames: {every: 2.7}}
-contact: {enabled: true, distance: 0.03, stiffness: 40}
+contact: {enabled: true, distance: 0.02, stiffness: 40}
 constraints:
   - pin: {select: {boundary: {within: 0.05}}}    # the ground
 
@@ -50,6 +52,6 @@ rules:
       time: {min: 1.0}
       leaf: {distance: 0.4, divergence: 137.5, jitter: 30, angle: 60, droop: 10, length: 0.25, width: 0.12,
              petiole: 0.05, gap: 0.015, growth: 1.8, duration: 2.0, count: {min: 3, max: 5},
-             triangles: 500, margin: 1.2, rib: 30, thickness: 0.002}
+             triangles: 500, margin: 1.2, rib: 30, thickness: 0.001}
 
 output: {formats: [ply, glb], attributes: [growth, strain, part, leaf_id, branch], preview: true}

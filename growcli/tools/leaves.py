@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from .. import growth
-from ..fields import EDGE_SCALE, FRAME_DIR, LEAF, LEAF_MARGIN, THICKNESS, TIED
+from ..fields import EDGE_SCALE, FRAME_DIR, LEAF, LEAF_ALONG, LEAF_MARGIN, THICKNESS, TIED
 from ..mesh import build_topology, edge_lengths, rest_triangle_areas, vertex_normals
 from .base import GrowthContext, SetupContext, ToolKind, point_frame
 
@@ -42,17 +42,23 @@ __all__ = ["LEAF", "LeafKind", "LiveLeaf", "blade_mesh", "blade_frame", "attach_
 _TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade without slivers
 _BASE_WIDTH = 0.45  # base half-width fraction of a blade without a petiole
 _PETIOLE_WIDTH = 0.12  # a petiole's half-width fraction: a stalk, narrow where it meets the stem
-_MARGIN_POWER = 8.0  # margin growth weight v**8: a narrow band at the margin (a wide one cups the whole blade)
+_MARGIN_POWER = 14.0  # margin growth weight v**14: a narrow band at the margin (a wide one cups the whole blade)
 _RIB_WIDTH = 0.3  # the midrib's half-width as a fraction of the blade's (a wide rib also resists twisting)
 _BUDGET_TARGET = 1.15  # a budgeted blade's remesh target over its mesh edge: 4/3 of it passes √2
 
 
-def margin_weight(v: np.ndarray) -> np.ndarray:
-    """``(n,)`` the share of a blade's ``margin`` growth at across-coordinate ``v`` (``leaf_margin``):
-    ``v⁸``, 1 on the margin, 0.1 at three quarters of the way out, ~0 inside. The margin grows
-    longer than the lamina inside it, which it stays joined to: it buckles out of the plane into
-    short waves (a ruffle). A wide band (``v³``, tried) bent the whole blade into one saddle instead."""
-    return np.clip(v, 0.0, 1.0) ** _MARGIN_POWER
+def margin_weight(v: np.ndarray, s: np.ndarray | None = None) -> np.ndarray:
+    """``(n,)`` the share of a blade's ``margin`` growth at across-coordinate ``v`` (``leaf_margin``)
+    and along-coordinate ``s`` (``leaf_along``, 0 at the base, 1 at the tip; None: no taper):
+    ``v¹⁴ sin(π s)``, 1 on the margin at mid-length, 0.02 at three quarters of the way out, ~0
+    inside, 0 at the tip and the base. The margin grows longer than the lamina inside it, which it
+    stays joined to: it buckles out of the plane into short waves (a ruffle). A wide band (``v³``,
+    tried) bent the whole blade into one saddle, ``v⁸`` flapped whole halves (thickness/length 0.2 on
+    a lone 300-triangle blade, 0.08 at ``v¹⁴``); and the narrow tip, whose few vertices all sit at
+    ``v ≈ 1``, outgrew the lamina as a whole and curled unless the band tapers to it (0.20 without
+    the ``sin(π s)``, 0.09 with it, bench/lone_blade.py)."""
+    w = np.clip(v, 0.0, 1.0) ** _MARGIN_POWER
+    return w if s is None else w * np.sin(np.pi * np.clip(s, 0.0, 1.0))
 
 
 def rib_stiffness(v: np.ndarray, rib: float) -> np.ndarray:
@@ -63,7 +69,7 @@ def rib_stiffness(v: np.ndarray, rib: float) -> np.ndarray:
 
 
 def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
-               petiole: float = 0.0, across: bool = False) -> tuple[np.ndarray, ...]:
+               petiole: float = 0.0, across: bool = False, along: bool = False) -> tuple[np.ndarray, ...]:
     """A flat lanceolate blade in ``z = 0``: base at ``x = 0``, tip at ``x = petiole + length``.
 
     Rows across ``x`` about ``edge`` apart, each cut into segments of at most ``edge`` (so the
@@ -86,6 +92,8 @@ def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
         Length of the stalk (0: the blade's short base sits on the stem itself).
     across : bool
         Also return ``v``.
+    along : bool
+        Also return ``s`` (after ``v`` when both).
 
     Returns
     -------
@@ -95,6 +103,8 @@ def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
         The vertices of the base row (``x = 0``), to tie to the stem.
     v : (n,) float64, with ``across`` only
         ``|y| / w(s)``: 0 on the midrib, 1 on the margin; 0 on the petiole (it is no lamina).
+    s : (n,) float64, with ``along`` only
+        ``(x − petiole) / length`` clipped to ``[0, 1]``: 0 on the petiole, 1 at the tip.
     """
     total = petiole + length
     nx = max(3, math.ceil(total / edge))
@@ -103,12 +113,13 @@ def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
     b0 = _PETIOLE_WIDTH if petiole > 0 else _BASE_WIDTH
     b = b0 + (_TIP_WIDTH - b0) * s
     half = 0.5 * width * (b + (1.0 - b) * np.sin(np.pi * s) ** 0.7)
-    rows, pts, vs, start = [], [], [], 0
+    rows, pts, vs, ss, start = [], [], [], [], 0
     for xi, hi, si in zip(x, half, s):
         m = max(1, math.ceil(2.0 * hi / edge))
         y = np.linspace(-hi, hi, m + 1)
         pts.append(np.stack([np.full(m + 1, xi), y, np.zeros(m + 1)], axis=1))
         vs.append(np.abs(y) / hi if si > 0 else np.zeros(m + 1))
+        ss.append(np.full(m + 1, si))
         rows.append(np.arange(start, start + m + 1))
         start += m + 1
     V = np.vstack(pts)
@@ -129,9 +140,8 @@ def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
         k = math.radians(droop) / total
         X, Y = V[:, 0], V[:, 1]
         V = np.stack([np.sin(k * X) / k, Y, -(1.0 - np.cos(k * X)) / k], axis=1)
-    if across:
-        return V, F, rows[0].astype(np.int64), np.concatenate(vs)
-    return V, F, rows[0].astype(np.int64)
+    out = (V, F, rows[0].astype(np.int64))
+    return out + ((np.concatenate(vs),) if across else ()) + ((np.concatenate(ss),) if along else ())
 
 
 def budget_edge(length: float, width: float, petiole: float, triangles: int) -> float:
@@ -456,6 +466,7 @@ class LeafKind(ToolKind):
         ctx.logM[on] = 0.0
         base = np.asarray(surface.fields.get(TIED, np.zeros(len(N), dtype=bool)), dtype=bool)
         v = np.asarray(surface.fields.get(LEAF_MARGIN, np.zeros(len(N))), dtype=np.float64)
+        s = surface.fields.get(LEAF_ALONG)
         for lf in live:
             mine = np.flatnonzero((lid == lf.id) & ~base)
             end = math.inf if lf.duration is None else lf.start + lf.duration
@@ -463,7 +474,7 @@ class LeafKind(ToolKind):
             if share > 0 and len(mine):
                 ctx.logM[mine] = share * growth.uniform_log_tensor(N[mine], lf.growth)
                 if lf.margin != 1.0:  # log rates add: the margin grows by growth x margin
-                    w = margin_weight(v[mine])
+                    w = margin_weight(v[mine], None if s is None else np.asarray(s)[mine])
                     ctx.logM[mine] += (share * w)[:, None, None] * growth.uniform_log_tensor(N[mine], lf.margin)
 
     def stiffness(self, tools, live: list[LiveLeaf], surface) -> np.ndarray | None:
@@ -543,7 +554,8 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
         raise ValueError(f"a blade of {spec.length:g} x {spec.width:g} at edge {edge:g} takes up to {n:,} vertices, "
                          f"over limits.max_vertices = {cap:,} with the {len(V):,} already there")
     own = edge if budget is None else budget_edge(spec.length, spec.width, spec.petiole, budget)
-    Vl, Fl, base, across = blade_mesh(spec.length, spec.width, own, spec.droop, spec.petiole, across=True)
+    Vl, Fl, base, across, along = blade_mesh(spec.length, spec.width, own, spec.droop, spec.petiole,
+                                             across=True, along=True)
     free = np.setdiff1d(np.arange(len(Vl)), base)
     stemF = F[~blade[F].any(axis=1)]
     near = cKDTree(V)
@@ -583,6 +595,7 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
     ids = attach_blade(surface, Vw, Fl, base, leaf_id)
     fl = surface.fields
     fl[LEAF_MARGIN] = np.concatenate([fl.get(LEAF_MARGIN, np.zeros(ids[0]))[:ids[0]], across])
+    fl[LEAF_ALONG] = np.concatenate([fl.get(LEAF_ALONG, np.zeros(ids[0]))[:ids[0]], along])
     scale0 = None
     if budget is not None or EDGE_SCALE in fl:
         scale = np.array(fl.get(EDGE_SCALE, np.ones(len(surface.V))), dtype=np.float64)
