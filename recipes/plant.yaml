@@ -9,7 +9,8 @@
 # 0.6 time units of a tip's growth a `leaf` production adds a blade (growcli/tools/leaves.py) 0.4
 # below the apex, 137.5 degrees round from the last (plus up to +-30 of jitter): a lanceolate sheet
 # on a short petiole, 0.001 thick (a twentieth of the stem's wall), of about 500 triangles at every
-# size (`triangles`), growing 1.8x per time unit for 2 time units, its margin 1.2x faster still
+# size (`triangles`), growing 2.2x per time unit for 1.5 time units (grown by the run's end when
+# born by t = 3.9), its margin 1.27x faster still
 # (`margin`: a narrow band at the edge, tapering to the tip and the base, outgrows the lamina, which
 # ruffles it) round a midrib 30x stiffer (`rib`). Each tip makes 3 to 5 blades (`count`, drawn per tip from its own stream), so
 # seeds differ in branch count (2 or 3 tips), leaf count and placement. A blade's base row is tied
@@ -51,7 +52,7 @@ rules:
       age: {min: 0.6}
       time: {min: 1.0}
       leaf: {distance: 0.4, divergence: 137.5, jitter: 30, angle: 60, droop: 10, length: 0.25, width: 0.12,
-             petiole: 0.05, gap: 0.015, growth: 1.8, duration: 2.0, count: {min: 3, max: 5},
-             triangles: 500, margin: 1.2, rib: 30, thickness: 0.001}
+             petiole: 0.05, gap: 0.015, growth: 2.2, duration: 1.5, count: {min: 3, max: 5},
+             triangles: 500, margin: 1.27, rib: 30, thickness: 0.001}
 
 output: {formats: [ply, glb], attributes: [growth, strain, part, leaf_id, branch], preview: true}
