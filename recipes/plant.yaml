@@ -1,27 +1,29 @@
 # A forking plant for set dressing, grown from the ground: a flat disc (the soil, pinned at its rim;
 # no seed sphere) has a tracked hot spot at its centre (`track: true`, re-anchored on its tip before
 # every step) that raises a stem out of it, steered up (`tropism`, strength 1.2, a per-tip wander of
-# 0.15). The stem is staghorn_coral's (radius 0.36, growth 6.5): a narrower, faster tip (0.28, 8)
-# made a spike whose two children, 0.14 apart, never separated; the fused tips crumpled under the
-# contact of the blades seated in their crotch and the solve stalled (no frame at the test size).
-# At t = 1.8 the apex forks (a `split`, depth 0 only): into two tips (weight 2) or three
-# (weight 1), 0.2 apart on its dome, which first grow apart and then turn up. From t = 1.0 every
-# 0.6 time units of a tip's growth a `leaf` production adds a blade (growcli/tools/leaves.py) 0.4
-# below the apex, 137.5 degrees round from the last (plus up to +-30 of jitter): a lanceolate sheet
-# on a short petiole, 0.001 thick (a twentieth of the stem's wall), of about 500 triangles at every
-# size (`triangles`), growing 2.2x per time unit for 1.5 time units (grown by the run's end when
-# born by t = 3.9), its margin 1.27x faster still
-# (`margin`: a narrow band at the edge, tapering to the tip and the base, outgrows the lamina, which
-# ruffles it) round a midrib 30x stiffer (`rib`). Each tip makes 3 to 5 blades (`count`, drawn per tip from its own stream), so
-# seeds differ in branch count (2 or 3 tips), leaf count and placement. A blade's base row is tied
-# to its stem inside the solve (growcli/mechanics/ties.py): a fork's stem that swells under a fresh
-# blade carries the base with it. Contact keeps blades and stems apart; its distance, 0.02, is
-# under `rings` (3) blade edges: at 0.03 a 500-triangle blade (edges 0.01) repelled itself and its
-# first solve did not end in 3 CPU-minutes (bench/lone_blade.py; 4 CPU-s for all ten steps at 0.02).
+# 0.15). The stem is staghorn_coral's (radius 0.36, growth 6.5): a narrower, faster tip (0.28, 8) made
+# a spike whose two children, 0.14 apart, never separated; the fused tips crumpled under the contact
+# of the blades seated in their crotch and the solve stalled (no frame at the test size). At t = 1.8
+# the apex forks (a `split`, depth 0 only): into two tips (weight 2) or three (weight 1), 0.2 apart on
+# its dome, which first grow apart and then turn up. On the fork's tips (`depth: {min: 1}`: a leaf
+# production eligible on the trunk at the fork's step won the draw a quarter of the time and consumed
+# the split, a plant that never forked) every 0.45 time units of a tip's growth a `leaf` production
+# adds a blade (growcli/tools/leaves.py) 0.4 below the apex, 137.5 degrees round from the last (plus
+# up to +-30 of jitter): a lanceolate sheet on a short petiole, 0.001 thick (a twentieth of the stem's
+# wall), of about 400 triangles at every size (`triangles`; 500 took the run to 136 CPU-s), growing
+# 2.2x per time unit for 1.5 time units (grown by the run's end when born by t = 3.9), its margin
+# 1.3x faster still (`margin`: a narrow band at the edge, tapering to the tip and the base, outgrows
+# the lamina, which ruffles it) round a midrib 30x stiffer (`rib`). Each tip makes 4 to 6 blades
+# (`count`, drawn per tip from its own stream), so seeds differ in branch count (2 or 3 tips), leaf
+# count and placement. A blade's base row is tied to its stem inside the solve
+# (growcli/mechanics/ties.py): a fork's stem that swells under a fresh blade carries the base with it.
+# Contact keeps blades and stems apart; its distance, 0.02, is under `rings` (3) blade edges: at 0.03
+# a 500-triangle blade (edges 0.01) repelled itself and its first solve did not end in 3 CPU-minutes
+# (bench/lone_blade.py; 4 CPU-s for all ten steps at 0.02).
 # `growcli run recipes/plant.yaml --explain` lists the fork and the leaves as they appear.
 # Measured: see docs/gallery.md (plant) for what a run of this recipe gave and at what size.
 name: plant
-seed: 1
+seed: 6419484414453993920
 description: A plant from the ground that forks into two or three stems with ruffled, ribbed leaf blades.
 
 mesh: {shape: disc, radius: 0.6, edge: 0.07}
@@ -49,10 +51,10 @@ rules:
     - {match: apex, time: {min: 1.8}, depth: {max: 0}, weight: 1, split: {into: 3, spread: 0.2}}
     # ruffled, ribbed blades, 137.5 deg (the golden angle) apart, 3-5 per tip
     - match: apex
-      age: {min: 0.6}
-      time: {min: 1.0}
+      age: {min: 0.45}
+      depth: {min: 1}
       leaf: {distance: 0.4, divergence: 137.5, jitter: 30, angle: 60, droop: 10, length: 0.25, width: 0.12,
-             petiole: 0.05, gap: 0.015, growth: 2.2, duration: 1.5, count: {min: 3, max: 5},
-             triangles: 500, margin: 1.27, rib: 30, thickness: 0.001}
+             petiole: 0.05, gap: 0.015, growth: 2.2, duration: 1.5, count: {min: 4, max: 6},
+             triangles: 400, margin: 1.3, rib: 30, thickness: 0.001}
 
 output: {formats: [ply, glb], attributes: [growth, strain, part, leaf_id, branch], preview: true}

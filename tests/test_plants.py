@@ -365,9 +365,13 @@ def base_to_stem(V: np.ndarray, F: np.ndarray, lid: np.ndarray, pin: np.ndarray)
 
 def test_plant_explain_lists_every_leaf(plant, capsys):
     m = json.loads((plant / "manifest.json").read_text())
-    n = sum(1 for r in m["extra"]["derivation"] if r["action"] == "leaf")
-    first = next(r for r in m["extra"]["derivation"] if r["action"] == "leaf")
-    assert n >= 6 and first["leaf"] == "apex.leaf1"
+    der = m["extra"]["derivation"]
+    n = sum(1 for r in der if r["action"] == "leaf")
+    acts = [r["action"] for r in der]
+    first = der[acts.index("leaf")]
+    # the fork first (leaves only on its tips, depth >= 1), then each tip's blades by name
+    assert n >= 8 and acts.index("split") < acts.index("leaf") and first["leaf"] == f"{first['tool']}.leaf1"
+    assert first["tool"] in der[acts.index("split")]["children"]
 
 
 @pytest.mark.parametrize("name, generations", [("tree", 3), ("branching_coral", 3)])
