@@ -19,7 +19,8 @@
 # (growcli/mechanics/ties.py): a fork's stem that swells under a fresh blade carries the base with it.
 # Contact keeps blades and stems apart; its distance, 0.02, is under `rings` (3) blade edges: at 0.03
 # a 500-triangle blade (edges 0.01) repelled itself and its first solve did not end in 3 CPU-minutes
-# (bench/lone_blade.py; 4 CPU-s for all ten steps at 0.02).
+# (bench/lone_blade.py; 4 CPU-s for all ten steps at 0.02). Its stiffness, 100: at 40 one seed of
+# eight (7791649179067541069, at the test size) passed a blade's ruffle through itself (22 pairs).
 # `growcli run recipes/plant.yaml --explain` lists the fork and the leaves as they appear.
 # Measured: see docs/gallery.md (plant) for what a run of this recipe gave and at what size.
 name: plant
@@ -29,7 +30,7 @@ description: A plant from the ground that forks into two or three stems with ruf
 mesh: {shape: disc, radius: 0.6, edge: 0.07}
 material: {young: 1.0, poisson: 0.3, thickness: 0.02, pressure: 0.005}
 time: {duration: 5.4, step: 0.15, frames: {every: 2.7}}
-contact: {enabled: true, distance: 0.02, stiffness: 40}
+contact: {enabled: true, distance: 0.02, stiffness: 100}
 constraints:
   - pin: {select: {boundary: {within: 0.05}}}    # the ground
 
