@@ -4,7 +4,7 @@
 # 0.15). The stem is staghorn_coral's (radius 0.36, growth 6.5): a narrower, faster tip (0.28, 8) made
 # a spike whose two children, 0.14 apart, never separated; the fused tips crumpled under the contact
 # of the blades seated in their crotch and the solve stalled (no frame at the test size). At t = 1.8
-# the apex forks (a `split`, depth 0 only): into two tips (weight 2) or three (weight 1), 0.2 apart on
+# the apex forks (a `split`, depth 0 only): into two tips or three (weights 1 : 1), 0.2 apart on
 # its dome, which first grow apart and then turn up. On the fork's tips (`depth: {min: 1}`: a leaf
 # production eligible on the trunk at the fork's step won the draw a quarter of the time and consumed
 # the split, a plant that never forked) every 0.45 time units of a tip's growth a `leaf` production
@@ -48,7 +48,7 @@ rules:
   limits: {max_depth: 1, max_tools: 4, on_limit: prune}
   productions:
     # the fork: two tips or three, once (depth 0 only; its children are depth 1)
-    - {match: apex, time: {min: 1.8}, depth: {max: 0}, weight: 2, split: {into: 2, spread: 0.2}}
+    - {match: apex, time: {min: 1.8}, depth: {max: 0}, weight: 1, split: {into: 2, spread: 0.2}}
     - {match: apex, time: {min: 1.8}, depth: {max: 0}, weight: 1, split: {into: 3, spread: 0.2}}
     # ruffled, ribbed blades, 137.5 deg (the golden angle) apart, 3-5 per tip
     - match: apex
