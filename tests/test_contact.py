@@ -247,6 +247,24 @@ def test_triangle_test_special_cases(B, expected):
     assert triangles_intersect(B, A)[0] == expected
 
 
+def test_pieces_of_one_flat_triangle_never_cross():
+    # the pieces a remesher's splits make of a flat triangle lie in one plane up to round-off
+    # (~1e-17 of their size); read as signs, that round-off called pieces half an edge apart crossing
+    # (7 pairs over these 20 triangles before the plane test snapped it to the plane)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        R = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        V, F = rng.normal(size=(3, 3)) @ R.T * 0.05 + rng.normal(size=3), np.array([[0, 1, 2]])
+        for _ in range(3):
+            V, F = trimesh.remesh.subdivide(V, F)
+        assert count_intersections(V, F) == 0
+        # ... while a copy tilted 5 degrees about a line through its centre crosses it along that line
+        c, axis = V.mean(axis=0), V[1] - V[0]
+        tilt = trimesh.transformations.rotation_matrix(np.radians(5), axis, c)
+        W = trimesh.transform_points(V, tilt)
+        assert count_intersections(*union((V, F), (W, F))) > 0
+
+
 def test_two_crossing_triangles():
     V = np.array([[0, 0, 0], [2, 0, 0], [0, 2, 0], [0.5, 0.5, -1], [0.5, 0.5, 1], [3, 3, 0.5]])
     assert count_intersections(V, [[0, 1, 2], [3, 4, 5]]) == 1

@@ -480,3 +480,23 @@ def test_a_bent_plate_keeps_its_shape_through_remeshing():
     exact = curl(r.V, r.F, r.rest_len, uniform_form(r.V, r.F, np.diag([kappa, 0.0])))
     assert curl(r.V, r.F, r.rest_len, r.rest_b) == pytest.approx(exact, rel=0.03)
     assert exact == pytest.approx(kappa, rel=0.2)
+
+
+def test_refining_a_curled_strip_makes_no_intersections():
+    # a strip rolled 286 degrees round a radius 0.3 (a curled rim), refined from edge 0.1 to 0.02:
+    # splits, flips and collapses on it must leave no pair of triangles crossing. Before the
+    # intersection test snapped round-off to the plane, the split pieces of its flat triangles
+    # (coplanar, half an edge apart) counted as 25 crossing pairs, which is how kale's first remesh
+    # of its curled rim "made" 13 of them.
+    from growcli.mechanics.contact import count_intersections
+
+    u, v = np.linspace(0.0, 1.5, 16), np.linspace(0.0, 0.4, 5)
+    U, W = np.meshgrid(u, v, indexing="ij")
+    r = 0.3
+    V = np.stack([r * np.sin(U / r), W, r * (1 - np.cos(U / r))], axis=-1).reshape(-1, 3)
+    idx = np.arange(len(V)).reshape(len(u), len(v))
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    F = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    res = remesh(V, F, edge_lengths(V, build_topology(F, len(V)).E), np.zeros(len(V)), 0.02)
+    assert res.stats["splits"] > 1000 and res.stats["flips"] > 0
+    assert count_intersections(res.V, res.F) == 0

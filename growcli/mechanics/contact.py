@@ -22,6 +22,9 @@ from .term import EnergyTerm
 
 __all__ = ["ContactTerm", "SelfContact", "count_intersections", "intersecting_face_pairs", "triangles_intersect"]
 
+# A corner closer to the other triangle's plane than this fraction of the pair's extent is on it
+# (round-off of the plane test is ~1e-16 of it; a real gap this small is no gap at any mesh size).
+COPLANAR_REL = 1e-12
 # Grid resolution cap per axis; keeps int64 cell keys far from overflow (2**60 cells at most).
 _MAX_CELLS_PER_AXIS = 1 << 20
 
@@ -503,6 +506,12 @@ def _tri_tri_canonical(p1, q1, r1, p2, q2, r2, dp2, dq2, dr2, nx, ny, nz):
 
 
 @njit(cache=True)
+def _snap(d, tol):
+    """``d``, or exactly 0 when ``|d| <= tol``."""
+    return 0.0 if abs(d) <= tol else d
+
+
+@njit(cache=True)
 def _tri_tri(p1, q1, r1, p2, q2, r2):
     """Whether closed triangles ``(p1, q1, r1)`` and ``(p2, q2, r2)`` intersect.
 
@@ -528,15 +537,23 @@ def _tri_tri(p1, q1, r1, p2, q2, r2):
     nz = ux * vy - uy * vx
     if (mx == 0.0 and my == 0.0 and mz == 0.0) or (nx == 0.0 and ny == 0.0 and nz == 0.0):
         return False
-    # Signed distances (times twice the area) of each triangle's corners to the other's plane.
-    dp1 = (p1[0] - p2[0]) * mx + (p1[1] - p2[1]) * my + (p1[2] - p2[2]) * mz
-    dq1 = (q1[0] - p2[0]) * mx + (q1[1] - p2[1]) * my + (q1[2] - p2[2]) * mz
-    dr1 = (r1[0] - p2[0]) * mx + (r1[1] - p2[1]) * my + (r1[2] - p2[2]) * mz
+    # Signed distances (times twice the area) of each triangle's corners to the other's plane. One
+    # within round-off of the plane is on it: the pieces of a split flat triangle are coplanar, and
+    # the signs of their ~1e-17 relative distances would call pieces half an edge apart crossing.
+    ext = 0.0
+    for P in (q1, r1, p2, q2, r2):
+        for k in range(3):
+            ext = max(ext, abs(P[k] - p1[k]))
+    tol2 = COPLANAR_REL * ext * np.sqrt(mx * mx + my * my + mz * mz)
+    tol1 = COPLANAR_REL * ext * np.sqrt(nx * nx + ny * ny + nz * nz)
+    dp1 = _snap((p1[0] - p2[0]) * mx + (p1[1] - p2[1]) * my + (p1[2] - p2[2]) * mz, tol2)
+    dq1 = _snap((q1[0] - p2[0]) * mx + (q1[1] - p2[1]) * my + (q1[2] - p2[2]) * mz, tol2)
+    dr1 = _snap((r1[0] - p2[0]) * mx + (r1[1] - p2[1]) * my + (r1[2] - p2[2]) * mz, tol2)
     if dp1 * dq1 > 0.0 and dp1 * dr1 > 0.0:
         return False
-    dp2 = (p2[0] - p1[0]) * nx + (p2[1] - p1[1]) * ny + (p2[2] - p1[2]) * nz
-    dq2 = (q2[0] - p1[0]) * nx + (q2[1] - p1[1]) * ny + (q2[2] - p1[2]) * nz
-    dr2 = (r2[0] - p1[0]) * nx + (r2[1] - p1[1]) * ny + (r2[2] - p1[2]) * nz
+    dp2 = _snap((p2[0] - p1[0]) * nx + (p2[1] - p1[1]) * ny + (p2[2] - p1[2]) * nz, tol1)
+    dq2 = _snap((q2[0] - p1[0]) * nx + (q2[1] - p1[1]) * ny + (q2[2] - p1[2]) * nz, tol1)
+    dr2 = _snap((r2[0] - p1[0]) * nx + (r2[1] - p1[1]) * ny + (r2[2] - p1[2]) * nz, tol1)
     if dp2 * dq2 > 0.0 and dp2 * dr2 > 0.0:
         return False
     # Permute T1 so that p1 is alone on its side of T2's plane (Guigue & Devillers 2003).
