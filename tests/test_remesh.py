@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 from geometry import volume
 
 from growcli.mesh import build_topology, edge_lengths
-from growcli.remeshing.remesh import mesh_quality, remesh, reorder, stewart_median, unfolded_diagonal
+from growcli.remeshing.remesh import mesh_quality, remesh, reorder
+from growcli.remeshing.transport import stewart_median, unfolded_diagonal
 
 
 # ----------------------------------------------------------------------------------------------
@@ -500,3 +501,31 @@ def test_refining_a_curled_strip_makes_no_intersections():
     res = remesh(V, F, edge_lengths(V, build_topology(F, len(V)).E), np.zeros(len(V)), 0.02)
     assert res.stats["splits"] > 1000 and res.stats["flips"] > 0
     assert count_intersections(res.V, res.F) == 0
+
+
+def quad_under_a_ridge(obstacle: bool):
+    """A long quad folded 19 degrees along its diagonal ``ab`` (a ridge at z = 0.05, not Delaunay: the
+    flip to ``c0 c1`` is wanted) and, if asked, a small tilted triangle under the ridge (z -0.01 to
+    0.03, the ridge is at 0.042 above it) that the flipped quad (a valley down to z = 0) cuts."""
+    V = [[0, 0, 0.05], [1, 0, 0.05], [0.5, 0.3, 0], [0.5, -0.3, 0]]
+    F = [[0, 1, 2], [1, 0, 3]]
+    if obstacle:
+        V += [[0.45, -0.04, -0.01], [0.55, -0.04, -0.01], [0.5, 0.05, 0.03]]
+        F += [[4, 5, 6]]
+    V, F = np.array(V, float), np.array(F, np.int64)
+    return V, F, edge_lengths(V, build_topology(F, len(V)).E)
+
+
+def test_a_flip_that_would_cut_through_the_surface_is_refused():
+    from growcli.mechanics.contact import count_intersections
+
+    V, F, L = quad_under_a_ridge(obstacle=False)
+    free = remesh(V, F, L, np.zeros(len(V)), 1.0, operations=("flip",))
+    assert free.stats["flips"] == 1 and free.stats["refused"] == 0
+    V, F, L = quad_under_a_ridge(obstacle=True)
+    assert count_intersections(V, F) == 0
+    # the same flip made by hand cuts the triangle
+    assert count_intersections(V, np.array([[0, 3, 2], [1, 2, 3], [4, 5, 6]])) == 2  # both new faces
+    held = remesh(V, F, L, np.zeros(len(V)), 1.0, operations=("flip",))
+    assert held.stats["flips"] == 0 and held.stats["refused"] == 1
+    assert count_intersections(held.V, held.F) == 0

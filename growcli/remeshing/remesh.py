@@ -5,12 +5,14 @@ Current edge lengths are kept near a target ``h`` by batched passes of edge spli
 the remesher, except the merged vertex of a collapse). Each pass takes, per operation, a greedy
 independent set of candidate edges in priority order, applies it with array operations (numba for
 the sequential selection) and rebuilds the topology with :func:`growcli.mesh.build_topology`.
+A flip or collapse batch whose new faces would cut through the surface (:mod:`growcli.remeshing.guard`)
+is undone and redone without the operations that made them (``stats["refused"]`` counts those).
 The target is one length or one per vertex (a sizing field, :mod:`growcli.remeshing.sizing`); an edge's is the
 mean of its ends', so a uniform field makes exactly the decisions of the scalar.
 Vertex indices stay stable during a call; removed vertices are dropped and everything is renumbered
 once at the end (:func:`reorder`).
 
-The rest state is transported, never measured again:
+The rest state is transported, never measured again (:mod:`growcli.remeshing.transport`):
 
 - split (rest ``L̄``): halves ``L̄/2``; new edge to an opposite vertex: the median of the *rest*
   triangle (Stewart), ``m² = (2a² + 2b² − c²)/4``;
@@ -37,9 +39,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..mechanics.membrane import rest_layout
-from ..mechanics.shell import form_tensor, form_values
 from ..mesh import Topology, build_topology, edge_keys, edge_lengths, vertex_adjacency
+from .guard import crossing_faces
 from .kernels import (
     csr,
     face_min_angle,
@@ -50,15 +51,10 @@ from .kernels import (
     select_collapses,
     select_flips,
 )
+from .transport import flip_rest_form, split_rest_form, stewart_median, unfolded_diagonal
 
 OPERATIONS = ("split", "collapse", "flip")
 
-# A Stewart median of a rest triangle that breaks the triangle inequality can vanish or go imaginary;
-# keep it at this fraction of the triangle's longest rest edge.
-MIN_MEDIAN_REL = 1e-3
-# An unfolded rest quad must be convex by this margin (fraction of the old diagonal), so that the
-# two new rest triangles tile the same rest area and neither is flat.
-REST_CONVEX_MARGIN = 1e-3
 # A quality flip must raise the pair's minimum angle by this much (radians): no ping-pong on
 # cocircular quads, where both diagonals are equally good up to round-off.
 FLIP_MIN_GAIN = 1e-3
@@ -84,7 +80,8 @@ class RemeshResult:
     anchor_bary : (p, 3) float64
         Barycentrics ``>= 0`` summing to 1, in the corner order of ``F[anchor_face]``.
     stats : dict
-        ``splits, collapses, flips, passes, converged, n_vertices, n_faces`` and the
+        ``splits, collapses, flips, refused`` (flips and collapses left out because their faces
+        would cut through the surface), ``passes, converged, n_vertices, n_faces`` and the
         :func:`mesh_quality` entries of the result.
     locked : (n',) bool or None
         The input's locked vertices in the output numbering (``None`` if none were given).
@@ -113,109 +110,6 @@ class RemeshResult:
 def _angle_between(n0: np.ndarray, n1: np.ndarray) -> np.ndarray:
     """``(t,)`` angle between the vectors of ``n0, n1 : (t, 3)`` (any length)."""
     return np.arctan2(np.linalg.norm(np.cross(n0, n1), axis=1), np.einsum("ij,ij->i", n0, n1))
-
-
-def _apex_2d(base: np.ndarray, l0: np.ndarray, l1: np.ndarray, sign: float) -> tuple[np.ndarray, np.ndarray]:
-    """Apex of a triangle laid flat on base ``(0,0)-(base,0)`` with sides ``l0`` (from the origin) and ``l1``.
-
-    ``sign`` picks the half-plane. Returns ``(x, y)``, each ``(t,)``; an apex that the lengths cannot
-    reach (triangle inequality broken) is put on the base line.
-    """
-    x = (l0**2 - l1**2 + base**2) / (2.0 * base)
-    y = sign * np.sqrt(np.maximum(l0**2 - x**2, 0.0))
-    return x, y
-
-
-def stewart_median(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Median to side ``c`` of the triangle with sides ``a, b, c`` (Stewart's theorem).
-
-    ``m² = (2a² + 2b² − c²) / 4``, clamped to at least ``MIN_MEDIAN_REL`` times the longest side so that a
-    rest triangle broken by growth still yields a positive rest length.
-
-    Parameters
-    ----------
-    a, b, c : (t,) float64
-
-    Returns
-    -------
-    (t,) float64
-    """
-    m2 = (2.0 * a**2 + 2.0 * b**2 - c**2) / 4.0
-    floor = MIN_MEDIAN_REL * np.maximum(np.maximum(a, b), c)
-    return np.maximum(np.sqrt(np.maximum(m2, 0.0)), floor)
-
-
-def unfolded_diagonal(
-    l_ab: np.ndarray, l_a0: np.ndarray, l_b0: np.ndarray, l_a1: np.ndarray, l_b1: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Other diagonal of two triangles ``(a, b, c0)`` and ``(b, a, c1)`` unfolded into the plane.
-
-    Parameters
-    ----------
-    l_ab : (t,) float64
-        Shared edge.
-    l_a0, l_b0 : (t,) float64
-        Sides ``|a c0|``, ``|b c0|``.
-    l_a1, l_b1 : (t,) float64
-        Sides ``|a c1|``, ``|b c1|``.
-
-    Returns
-    -------
-    length : (t,) float64
-        ``|c0 c1|`` in the flat layout.
-    convex : (t,) bool
-        The flat quad is strictly convex (``c0 c1`` crosses ``a b`` inside it, with the margin
-        ``REST_CONVEX_MARGIN``), so the flipped triangles tile the same area.
-    """
-    x0, y0 = _apex_2d(l_ab, l_a0, l_b0, 1.0)
-    x1, y1 = _apex_2d(l_ab, l_a1, l_b1, -1.0)
-    length = np.hypot(x1 - x0, y1 - y0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = y0 / (y0 - y1)
-        x_cross = x0 + t * (x1 - x0)
-    margin = REST_CONVEX_MARGIN * l_ab
-    convex = (y0 > margin) & (-y1 > margin) & (x_cross > margin) & (x_cross < l_ab - margin)
-    return length, convex
-
-
-
-def _split_rest_form(L: np.ndarray, q: np.ndarray, i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The rest forms of the two halves of faces split on the edge opposite corner ``i : (t,)``.
-
-    Each parent (rest lengths ``L : (t, 3)`` and form ``q : (t, 3)`` per corner) is laid flat; the
-    halves ``(c, u, p)`` and ``(c, p, w)`` (``c`` corner ``i``, ``p`` the edge's midpoint) are
-    sub-triangles of that layout, so their forms are the parent's, exactly (polarisation).
-    """
-    P = rest_layout(L)[0]
-    B = form_tensor(P, q)
-    r = np.arange(len(i))
-    Pc, Pu, Pw = P[r, i], P[r, (i + 1) % 3], P[r, (i + 2) % 3]
-    mid = 0.5 * (Pu + Pw)
-    return form_values(np.stack([Pc, Pu, mid], axis=1), B), form_values(np.stack([Pc, mid, Pw], axis=1), B)
-
-
-def _flip_rest_form(F, rest_b, a, b, c0, c1, f0, f1, l_ab, l_a0, l_b0, l_a1, l_b1):
-    """The rest forms of flipped pairs: the faces ``f0 = (a, b, c0)``, ``f1 = (b, a, c1)`` unfolded
-    into one frame (as the new diagonal's rest length is), their forms' area-weighted mean on the new
-    faces ``(a, c1, c0)`` and ``(b, c0, c1)``. Exact where the two agree (a smooth rest form)."""
-    t = len(a)
-    pos = np.zeros((t, 4, 2))  # a, b, c0, c1
-    pos[:, 1, 0] = l_ab
-    pos[:, 2] = np.stack(_apex_2d(l_ab, l_a0, l_b0, 1.0), axis=1)
-    pos[:, 3] = np.stack(_apex_2d(l_ab, l_a1, l_b1, -1.0), axis=1)
-    ids = np.stack([a, b, c0, c1], axis=1)
-    r = np.arange(t)[:, None]
-
-    def layout(faces):  # corner positions in the faces' own corner order
-        return pos[r, np.argmax(faces[:, :, None] == ids[:, None, :], axis=2)]
-
-    P0, P1 = layout(F[f0]), layout(F[f1])
-    A0 = 0.5 * l_ab * np.abs(pos[:, 2, 1])
-    A1 = 0.5 * l_ab * np.abs(pos[:, 3, 1])
-    w0 = (A0 / np.maximum(A0 + A1, 1e-300))[:, None, None]
-    B = w0 * form_tensor(P0, rest_b[f0]) + (1.0 - w0) * form_tensor(P1, rest_b[f1])
-    return (form_values(layout(np.stack([a, c1, c0], axis=1)), B),
-            form_values(layout(np.stack([b, c0, c1], axis=1)), B))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -304,13 +198,13 @@ def _interp_field(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x[a].copy()
 
 
-def _split_pass(st: _State, split_ratio: float) -> int:
+def _split_pass(st: _State, banned: np.ndarray, split_ratio: float) -> Batch:
     topo = st.topo
     E, EF, FE, F = topo.E, topo.EF, topo.FE, topo.F
     L = edge_lengths(st.V, E)
-    long_ = L > split_ratio * st.edge_target(E[:, 0], E[:, 1])
+    long_ = (L > split_ratio * st.edge_target(E[:, 0], E[:, 1])) & ~banned
     if not long_.any():
-        return 0
+        return NOTHING
     # Split an edge only once it is the longest candidate of both its faces: a triangle's long sides
     # go before the medians that splitting one of them creates (those are then flipped into the
     # mid-edge connections of a 1-to-4 split instead of being split into short halves).
@@ -339,7 +233,7 @@ def _split_pass(st: _State, split_ratio: float) -> int:
         w = F[f, (i + 2) % 3]
         F_new[f] = np.stack([c, u, pp], axis=1)
         if rb is not None:
-            rb[f], q2 = _split_rest_form(st.rest[FE[f]], st.rest_b[f], i)
+            rb[f], q2 = split_rest_form(st.rest[FE[f]], st.rest_b[f], i)
             rb_added.append(q2)
         g = m + sum(len(x) for x in added) + np.arange(len(f), dtype=np.int64)
         added.append(np.stack([c, pp, w], axis=1))
@@ -357,23 +251,23 @@ def _split_pass(st: _State, split_ratio: float) -> int:
         V_new, F_new, np.concatenate(op_a), np.concatenate(op_b), np.concatenate(op_r),
         np.arange(m, dtype=np.int64), face_op, np.concatenate(op_ids), np.concatenate(op_faces), q,
     )
-    return q
+    return Batch(q, np.concatenate(op_faces), sel[np.concatenate(op_ids)])
 
 
 
-def _collapse_pass(st: _State, collapse_ratio: float, split_ratio: float, cos_normal: float,
-                   angle_floor: float) -> int:
+def _collapse_pass(st: _State, banned: np.ndarray, collapse_ratio: float, split_ratio: float, cos_normal: float,
+                   angle_floor: float) -> Batch:
     topo = st.topo
     E, F = topo.E, topo.F
     L = edge_lengths(st.V, E)
-    cand = np.flatnonzero((L < collapse_ratio * st.edge_target(E[:, 0], E[:, 1])) & topo.interior_edges)
+    cand = np.flatnonzero((L < collapse_ratio * st.edge_target(E[:, 0], E[:, 1])) & topo.interior_edges & ~banned)
     if not len(cand):
-        return 0
+        return NOTHING
     bnd = topo.boundary_vertices
     fixed = st.locked | bnd
     cand = cand[~(fixed[E[cand, 0]] & fixed[E[cand, 1]])]
     if not len(cand):
-        return 0
+        return NOTHING
     order = cand[np.argsort(L[cand], kind="stable")]  # shortest first
     N, m, k = st.n, len(F), len(E)
     eid = np.arange(k, dtype=np.int64)
@@ -390,7 +284,7 @@ def _collapse_pass(st: _State, collapse_ratio: float, split_ratio: float, cos_no
     )
     q = len(keep)
     if not q:
-        return 0
+        return NOTHING
     ops = np.arange(q, dtype=np.int64)
     vmap = np.arange(N, dtype=np.int64)
     vmap[rem] = keep
@@ -427,10 +321,10 @@ def _collapse_pass(st: _State, collapse_ratio: float, split_ratio: float, cos_no
         # corners' edges, over the rest lengths the collapse gives them
         ratio = np.divide(st.rest[st.topo.FE], old_rest, out=np.ones_like(old_rest), where=old_rest > 0)
         st.rest_b = st.rest_b[live] * ratio**2
-    return q
+    return Batch(q, new_faces, edge[new_op[new_faces]])
 
 
-def _flip_pass(st: _State, split_ratio: float, max_dihedral: float, angle_floor: float) -> int:
+def _flip_pass(st: _State, banned: np.ndarray, split_ratio: float, max_dihedral: float, angle_floor: float) -> Batch:
     topo = st.topo
     E, EF, EO, FE, F, V = topo.E, topo.EF, topo.EO, topo.FE, topo.F, st.V
     N = st.n
@@ -438,9 +332,9 @@ def _flip_pass(st: _State, split_ratio: float, max_dihedral: float, angle_floor:
     bnd = topo.boundary_vertices
     ideal = np.where(bnd, 4, 6)
     pre, dv = flip_prefilter(V, E, EO, ideal, val)
-    ie = np.flatnonzero(pre)
+    ie = np.flatnonzero(pre & ~banned)
     if not len(ie):
-        return 0
+        return NOTHING
     a, b, c0, c1, dv = E[ie, 0], E[ie, 1], EO[ie, 0], EO[ie, 1], dv[ie]
     f0, f1 = EF[ie, 0], EF[ie, 1]
     q_old = np.minimum(min_angles(V[a], V[b], V[c0]), min_angles(V[b], V[a], V[c1]))
@@ -465,7 +359,7 @@ def _flip_pass(st: _State, split_ratio: float, max_dihedral: float, angle_floor:
     )
     c = np.flatnonzero(valid & ((dv < 0) | (gain > FLIP_MIN_GAIN)))
     if not len(c):
-        return 0
+        return NOTHING
     c = c[np.lexsort((ie[c], -gain[c], dv[c]))]  # best valence first, then best angle gain
     _, first = np.unique(new_key[c], return_index=True)
     c = c[np.sort(first)]  # two flips must not create the same edge
@@ -473,14 +367,14 @@ def _flip_pass(st: _State, split_ratio: float, max_dihedral: float, angle_floor:
                        angle_floor, FLIP_MIN_GAIN, len(F))
     c = c[ok]
     if not len(c):
-        return 0
+        return NOTHING
     q, m = len(c), len(F)
     F_new = F.copy()
     F_new[f0[c]] = np.stack([a[c], c1[c], c0[c]], axis=1)
     F_new[f1[c]] = np.stack([b[c], c0[c], c1[c]], axis=1)
     if st.rest_b is not None:
         rb = st.rest_b.copy()
-        rb[f0[c]], rb[f1[c]] = _flip_rest_form(F, st.rest_b, a[c], b[c], c0[c], c1[c], f0[c], f1[c], R[ie[c]],
+        rb[f0[c]], rb[f1[c]] = flip_rest_form(F, st.rest_b, a[c], b[c], c0[c], c1[c], f0[c], f1[c], R[ie[c]],
                                               l_a0[c], l_b0[c], l_a1[c], l_b1[c])
         st.rest_b = rb
     ops = np.arange(q, dtype=np.int64)
@@ -491,7 +385,7 @@ def _flip_pass(st: _State, split_ratio: float, max_dihedral: float, angle_floor:
         V, F_new, c0[c], c1[c], diag[c], np.arange(m, dtype=np.int64), face_op,
         np.concatenate([ops, ops]), np.concatenate([f0[c], f1[c]]), q,
     )
-    return q
+    return Batch(q, np.concatenate([f0[c], f1[c]]), np.concatenate([ie[c], ie[c]]))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -730,24 +624,61 @@ def _run_passes(st: _State, operations, max_passes: int, split_ratio: float, col
                 max_vertices: int | None) -> tuple[dict[str, int], int, bool]:
     """``(counts, passes, converged)``: passes of split, collapse and flip (those in ``operations``)
     until one changes nothing (converged) or ``max_passes``; the budgets are checked before each."""
-    counts = {"splits": 0, "collapses": 0, "flips": 0}
+    counts = {"splits": 0, "collapses": 0, "flips": 0, "refused": 0}
     passes = 0
     while passes < max_passes:
         passes += 1
         _within_budget(st, passes, deadline, max_vertices)
         done = 0
-        if "split" in operations:
-            done += (k := _split_pass(st, split_ratio))
-            counts["splits"] += k
-        if "collapse" in operations:
-            done += (k := _collapse_pass(st, collapse_ratio, split_ratio, cos_normal, floor))
-            counts["collapses"] += k
-        if "flip" in operations:
-            done += (k := _flip_pass(st, split_ratio, max_dihedral, floor))
-            counts["flips"] += k
+        for op, name, run in (("split", "splits", lambda b: _split_pass(st, b, split_ratio)),
+                              ("collapse", "collapses",
+                               lambda b: _collapse_pass(st, b, collapse_ratio, split_ratio, cos_normal, floor)),
+                              ("flip", "flips", lambda b: _flip_pass(st, b, split_ratio, max_dihedral, floor))):
+            if op in operations:
+                # a split keeps the surface where it is: only flips and collapses can cut through it
+                k, refused = ((run(np.zeros(len(st.topo.E), dtype=bool)).count, 0) if op == "split"
+                              else _guarded(st, run))
+                counts[name] += k
+                counts["refused"] += refused
+                done += k
         if not done:
             return counts, passes, True
     return counts, passes, False
+
+
+@dataclass
+class Batch:
+    """What one pass did: ``count`` operations, the ``faces`` they made or moved (new numbering) and,
+    per face, the ``edge`` (before the pass) of the operation that made it."""
+
+    count: int
+    faces: np.ndarray
+    edge: np.ndarray
+
+
+NOTHING = Batch(0, np.zeros(0, np.int64), np.zeros(0, np.int64))
+# Redo a batch at most this many times without the operations whose faces crossed the surface; a
+# batch that still crosses is dropped (its operations wait for the next pass or remesh).
+GUARD_ROUNDS = 4
+
+
+def _guarded(st: _State, run) -> tuple[int, int]:
+    """``(applied, refused)``: one batch ``run(banned)`` that leaves no new face crossing the surface
+    (:func:`growcli.remeshing.guard.crossing_faces`): a batch that makes one is undone and redone
+    without the operations that made them. The passes replace the state's arrays, never write into
+    them, so a shallow copy of its attributes is the state before the batch."""
+    before = dict(vars(st))
+    banned = np.zeros(len(st.topo.E), dtype=bool)
+    for _ in range(GUARD_ROUNDS):
+        batch = run(banned)
+        if not batch.count:
+            return 0, int(banned.sum())
+        bad = crossing_faces(st.V, st.topo.F, batch.faces)
+        if not len(bad):
+            return batch.count, int(banned.sum())
+        vars(st).update(before)
+        banned[batch.edge[np.isin(batch.faces, bad)]] = True
+    return 0, int(banned.sum())
 
 
 def _renumbered(st: _State, n: int, reorder: bool, changed: bool) -> RemeshResult:
