@@ -1,4 +1,5 @@
-"""Issue 22's ruffled recipes at a reduced size: the frill of `sea_slug` (growcli/rim.py measures it).
+"""Issue 22's ruffled recipes at a reduced size: the frill of `sea_slug` and the two generations of
+`kale`'s rim (growcli/rim.py measures them).
 
 Each grows through the CLI in-process (tests/test_gallery.py's ``grow``) with coarser ``--set``
 overrides; the recipes' own values are the gallery size of ``make gallery``.
@@ -64,9 +65,9 @@ def test_sea_slug_stays_attached_along_its_body(slug):
     assert np.ptp(V[body, 0]) == pytest.approx(1.5, abs=0.05)
 
 
-# kale at the test size: a 0.06 start, the rim refined to 0.045 only (the recipe: 0.02, 0.015); too
-# coarse for the narrow band's own waves to separate into a generation (that is measured on the
-# recipe by bench/rim_bands.py), not too coarse for the band to put its power into the fine modes
+# kale at the test size: a 0.06 start, the rim refined to 0.045 only (the recipe: 0.04, 0.015). Coarse,
+# but the two generations already show (measured: bands at 6 and 20 waves, the finer with 1.19 of the
+# coarser's power, and a 12-wave band between); the recipe's are 5 and 16 (bench/rim_bands.py)
 KALE = ("mesh.edge=0.06", "remesh.edge=0.15", "remesh.adaptive={min_edge: 0.045, growth_rate: 0.35}")
 
 
@@ -78,7 +79,7 @@ def kales(tmp_path_factory):
 
 
 def test_kale_margin_band_puts_waves_on_the_rim(kales):
-    from growcli.rim import power_spectrum, rim_profile, wave_bands
+    from growcli.rim import power_spectrum, rim_profile, two_generations, wave_bands
 
     for (V, F), man in kales.values():
         assert man["status"] == "done"
@@ -92,6 +93,11 @@ def test_kale_margin_band_puts_waves_on_the_rim(kales):
     assert l_both > 1.6 * l_broad
     # ... and puts its length into waves from mode 10 up: power there ~50x the broad band's alone
     assert both[10:].sum() > 10 * broad[10:].sum()
-    # wave_bands only looks from mode 5 (FIRST_WAVE_MODE) up, so a peak below 5 cannot come back:
-    # what can fail is that no band stands there at all
-    assert wave_bands(both), "no band of waves from mode 5 up"
+    # waves on waves: a coarse band of >= 5 waves and a finer one of >= 3x as many with >= 1/10 of its
+    # power (growcli/rim.py two_generations), which the broad band alone does not make (its one faint
+    # band, 6 waves, is all it has)
+    pair = two_generations(wave_bands(both))
+    assert pair is not None, wave_bands(both)
+    coarse, fine = pair
+    assert coarse.peak >= 5 and fine.peak >= 3 * coarse.peak and fine.power >= 0.1 * coarse.power
+    assert two_generations(wave_bands(broad)) is None
