@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mesh import build_topology
+from .mesh import build_topology, vertex_normals
 
 #: Modes below this are the leaf's overall shape (bowl, tilt, a warp into 2–4 lobes), not waves.
 FIRST_WAVE_MODE = 5
@@ -240,7 +240,8 @@ def free_run(loop: np.ndarray, free: np.ndarray) -> np.ndarray:
     return lp[lo[k]:hi[k]]
 
 
-def open_profile(V: np.ndarray, run: np.ndarray, samples: int = 4096) -> tuple[np.ndarray, float]:
+def open_profile(V: np.ndarray, run: np.ndarray, samples: int = 4096,
+                 normal: np.ndarray | None = None) -> tuple[np.ndarray, float]:
     """Height along an open stretch of boundary against its arc length, its best straight line removed.
 
     The line (least squares in the arc length) is the frill's overall lean and the ends' offset, so
@@ -253,6 +254,9 @@ def open_profile(V: np.ndarray, run: np.ndarray, samples: int = 4096) -> tuple[n
     run : (q,) int
         ``q >= 2`` vertex indices in walking order (:func:`free_run`).
     samples : int
+    normal : (3,) float64, optional
+        The direction the height is measured along (default ``z``): the sheet's mean normal along
+        the stretch, for a frill that is not in the ``xy`` plane (one hanging down a curved body).
 
     Returns
     -------
@@ -263,12 +267,14 @@ def open_profile(V: np.ndarray, run: np.ndarray, samples: int = 4096) -> tuple[n
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
     length = float(s[-1])
     u = np.linspace(0.0, length, samples)
-    zi = np.interp(u, s, P[:, 2])
+    n = np.array([0.0, 0.0, 1.0]) if normal is None else np.asarray(normal, dtype=np.float64)
+    zi = np.interp(u, s, P @ (n / np.linalg.norm(n)))
     return zi - np.polyval(np.polyfit(u, zi, 1), u), length
 
 
 def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4096) -> tuple[int, float, float]:
-    """Wave count, RMS height and length of a frill: the longest free stretch of the longest boundary loop.
+    """Wave count, RMS height and length of a frill: the longest free stretch of the longest boundary loop,
+    its height measured along the sheet's mean normal there (:func:`open_profile`).
 
     Parameters
     ----------
@@ -289,6 +295,6 @@ def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4
     run = free_run(loop, np.asarray(free, dtype=bool)[loop])
     if len(run) < 2:
         return 0, 0.0, 0.0
-    z, length = open_profile(V, run, samples)
+    z, length = open_profile(V, run, samples, vertex_normals(V, F)[run].sum(axis=0))
     waves, rms, _ = profile_waves(z)
     return waves, rms, length

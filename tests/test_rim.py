@@ -76,6 +76,12 @@ def test_a_frill_is_counted_along_its_free_edge_only():
     # the attached edge's waves are not the frill's: flat free edge, wavy attached one
     V[:, 2] = (1 - s) ** 2 * 0.05 * np.sin(2 * np.pi * 23 * (V[:, 0] + 2.0) / 4.0)
     assert frill_waves(V, F, free)[1] < 1e-3
+    # the same frill hanging down a body's side (turned into the xz plane, waving along y): its height
+    # is measured along the sheet's mean normal there, not along z
+    V[:, 2] = s**2 * (0.05 * np.sin(2 * np.pi * 23 * (V[:, 0] + 2.0) / 4.0) + 0.3 * V[:, 0])
+    hung = V[:, [0, 2, 1]] * [1.0, 1.0, -1.0]
+    assert frill_waves(hung, F, free)[0] == waves
+    assert frill_waves(hung, F, free)[1] == pytest.approx(rms, rel=1e-6)
     # a run that wraps past the loop's start is one run
     assert list(free_run(np.arange(6), np.array([1, 1, 0, 0, 1, 1], dtype=bool))) == [4, 5, 0, 1]
     assert len(free_run(np.arange(3), np.zeros(3, dtype=bool))) == 0
