@@ -11,7 +11,8 @@
 # One step per frame (0.5): the first step off the flat state is the slowest however small it is.
 # Measured on the recipe (`.venv/bin/python bench/rim_bands.py --run recipes/kale.yaml outputs/trials/kale`):
 # `done`, 0 capped steps, 0 intersecting pairs in both frames, 21 367 vertices, 41 436 faces; 14 841
-# then 20 273 iterations, 604 s wall on the 2 cores loaded ~11 deep. Two generations: the rim (17.7
+# then 20 273 iterations, 604 s wall on the 2 cores loaded ~11 deep (1009 s loaded ~15 deep, the same
+# mesh and bands, in the run of the command above on the remesh guard's code). Two generations: the rim (17.7
 # long, 2.8x its start) has a band of 5 waves and one of 16 with 0.29 of its power (>= 3x as many,
 # >= 0.1 of the power: growcli/rim.py two_generations), and a faint third at 25 (0.03). Short of
 # issue 22's kale in size (>= 100k faces in <= 10 minutes): 41k in 10 minutes.
