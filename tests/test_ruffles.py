@@ -20,8 +20,9 @@ from growcli.rim import boundary_loops, frill_waves
 
 pytestmark = pytest.mark.e2e
 
-# sea_slug at the test size: half the length, an edge 1.7x the recipe's, the band widened to 2 edges (0.04)
-SLUG = ("mesh.width=1.5", "mesh.edge=0.02", "tools.0.surface.field.d1=1 + 2 * exp((y - 0.06) / 0.04)",
+# sea_slug at the test size: a quarter of the length, an edge 1.3x the recipe's, the frills' growth
+# length widened from 0.03 to 0.04 (2 edges)
+SLUG = ("mesh.width=1.5", "mesh.edge=0.02", "tools.1.surface.field.d1=1 + 2 * exp((abs(y) - 0.32) / 0.04)",
         "output.attributes=[growth]")
 
 
@@ -37,32 +38,34 @@ def slug(tmp_path_factory):
     return V, F, attrs["growth"], manifest(tmp, "run", "sea_slug")
 
 
-def test_sea_slug_frill_ruffles_into_many_waves(slug):
+def test_sea_slug_frills_ruffle_into_many_waves(slug):
     V, F, growth, man = slug
     # an equilibrium in every frame, and a sheet that never passes through itself
     assert man["status"] == "done"
     assert all(f["capped_steps"] == 0 and f["intersections"] == 0 for f in man["frames"])
     assert count_intersections(V, F) == 0
-    free = growth > 0.5 * growth.max()  # the material within 0.04 ln 2 of the grown edge
-    waves, rms, length = frill_waves(V, F, free)
+    free = growth > 0.5 * growth.max()  # the material within 0.034 of a grown edge (growth: sqrt(d1 d2) - 1)
+    waves, rms, length = frill_waves(V, F, free)  # one frill: the longest free stretch
     # the free edge grew ~2.7x (1 + 2 e^0 = 3x per unit time at the edge, less just inside it) ...
     assert length > 2.2 * 1.5
-    # ... and took it up in many short waves out of the plane (measured 10 along 1.5: a wavelength of
-    # about the ribbon's height, 0.12, not of its length)
+    # ... and took it up in waves out of the sheet (measured 10 along 1.5)
     assert waves >= 7, waves
     assert rms > 0.01
 
 
-def test_sea_slug_stays_attached_along_its_body(slug):
+def test_sea_slug_body_is_a_half_tube_held_along_its_midline(slug):
     V, F, growth, _ = slug
-    # the least grown vertices are the bottom row (the field falls with the material y): the pinned one
-    body = np.flatnonzero(growth <= growth.min() + 1e-9)
-    assert len(body) >= 1.5 / 0.02  # the whole row, one vertex an edge or more
-    assert set(body) <= set(boundary_loops(V, F)[0])
-    # the pinned row does not move: it stays on its line y = -0.06, z = 0, its full length
-    np.testing.assert_allclose(V[body, 1], -0.06, atol=1e-9)
-    np.testing.assert_allclose(V[body, 2], 0.0, atol=1e-9)
-    assert np.ptp(V[body, 0]) == pytest.approx(1.5, abs=0.05)
+    # the pinned midline (the rows within 0.01 of y = 0) does not move: on z = 0 the body's full length
+    mid = np.abs(V[:, 1]) < 0.01
+    assert mid.sum() >= 1.5 / 0.02
+    np.testing.assert_allclose(V[mid, 2], 0.0, atol=1e-9)
+    assert np.ptp(V[mid, 0]) == pytest.approx(1.5, abs=0.05)
+    # the body (the strip's middle 0.4, bent across at 5 per unit time for 1) curls round it: a
+    # curvature 5 over its half-width 0.2 drops its sides R (1 - cos(0.2 / R)) = 0.092 (R = 0.2)
+    # below the midline, where the frills start (measured 0.091): the frills do not bend it back
+    body = growth < np.sqrt(1 + 2 * np.exp((0.2 - 0.32) / 0.04)) - 1  # material |y| < 0.2
+    assert -V[body, 2].min() == pytest.approx(0.092, rel=0.15)
+    assert V[body, 2].max() < 0.01  # a dome over its midline, not a trough
 
 
 # kale at the test size: a 0.06 start, the rim refined to 0.045 only (the recipe: 0.04, 0.015). Coarse,
