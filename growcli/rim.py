@@ -188,24 +188,26 @@ def rim_waves(V: np.ndarray, F: np.ndarray, samples: int = 4096) -> tuple[int, f
     return profile_waves(z)
 
 
-def profile_waves(z: np.ndarray) -> tuple[int, float, list[Band]]:
+def profile_waves(z: np.ndarray, first: int = FIRST_WAVE_MODE) -> tuple[int, float, list[Band]]:
     """Wave count, RMS height and bands of a height profile along arc length.
 
     Parameters
     ----------
     z : (samples,) float64
         :func:`rim_profile` or :func:`open_profile`.
+    first : int
+        The lowest mode that counts as waves (:func:`wave_bands`).
 
     Returns
     -------
     waves : int
-        Peak mode of the strongest band from :data:`FIRST_WAVE_MODE` up, 0 if none.
+        Peak mode of the strongest band from ``first`` up, 0 if none.
     rms : float
         Root-mean-square height, modes 0 and 1 removed.
     bands : list of Band
     """
     p = power_spectrum(z)
-    bands = wave_bands(p)
+    bands = wave_bands(p, first=first)
     return (bands[0].peak if bands else 0), float(np.sqrt(p.sum())), bands
 
 
@@ -272,7 +274,8 @@ def open_profile(V: np.ndarray, run: np.ndarray, samples: int = 4096,
     return zi - np.polyval(np.polyfit(u, zi, 1), u), length
 
 
-def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4096) -> tuple[int, float, float]:
+def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4096,
+                first: int = FIRST_WAVE_MODE) -> tuple[int, float, float]:
     """Wave count, RMS height and length of a frill: the longest free stretch of the longest boundary loop,
     its height measured along the sheet's mean normal there (:func:`open_profile`).
 
@@ -282,11 +285,16 @@ def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4
     F : (m, 3) int
     free : (n,) bool
         Vertices away from where the sheet is attached.
+    samples : int
+    first : int
+        The lowest mode that counts as waves: :data:`FIRST_WAVE_MODE` skips a leaf's overall warp;
+        a frill along a straight body has none, and its line is removed, so from 2 its few long
+        waves count too.
 
     Returns
     -------
     waves : int
-        Peak mode of the strongest band from :data:`FIRST_WAVE_MODE` up, 0 if none.
+        Peak mode of the strongest band from ``first`` up, 0 if none.
     rms : float
     length : float
         The free stretch's length.
@@ -296,5 +304,5 @@ def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4
     if len(run) < 2:
         return 0, 0.0, 0.0
     z, length = open_profile(V, run, samples, vertex_normals(V, F)[run].sum(axis=0))
-    waves, rms, _ = profile_waves(z)
+    waves, rms, _ = profile_waves(z, first)
     return waves, rms, length

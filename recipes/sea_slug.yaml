@@ -9,10 +9,11 @@
 # One step per frame (0.5): the first step, off the flat state, is the slowest, and fewer larger steps
 # cost fewer iterations in all (as for cabbage_leaf).
 # Measured at the test size (tests/test_ruffles.py: 1.5 long, edge 0.02, growth length 0.04):
-# `done`, 0 capped steps, 0 intersecting pairs in both frames, 7816 faces, 10 waves along a frill
-# (growcli/rim.py frill_waves, height along the sheet's mean normal) 4.1 long (2.7x its start),
-# 14 217 then 7692 iterations, 276 s of solves loaded ~14 deep. At 1.5 long and edge 0.015 (growth
-# length 0.03) 5 waves; stiffening the body 30x instead of 5x changed nothing (5).
+# `done`, 0 capped steps, 0 intersecting pairs in both frames, 7816 faces, 4 waves along a frill 4.1
+# long (2.7x its start; growcli/rim.py frill_waves from mode 2, height along the sheet's mean normal),
+# 14 217 then 7692 iterations, 276 s of solves loaded ~14 deep. At 1.5 long on the recipe's edge and
+# growth length (0.015, 0.03): 5 waves; the body 30x stiffer instead of 5x: 5; bent the other way
+# (frills rising from a trough): 3. About 3 waves per unit length of body, ~0.3 apart in the material.
 # Full size: see docs/gallery.md (#sea_slug) for what its run measured.
 name: sea_slug
 seed: 1

@@ -38,18 +38,20 @@ def slug(tmp_path_factory):
     return V, F, attrs["growth"], manifest(tmp, "run", "sea_slug")
 
 
-def test_sea_slug_frills_ruffle_into_many_waves(slug):
+def test_sea_slug_frills_ruffle_into_waves(slug):
     V, F, growth, man = slug
     # an equilibrium in every frame, and a sheet that never passes through itself
     assert man["status"] == "done"
     assert all(f["capped_steps"] == 0 and f["intersections"] == 0 for f in man["frames"])
     assert count_intersections(V, F) == 0
     free = growth > 0.5 * growth.max()  # the material within 0.034 of a grown edge (growth: sqrt(d1 d2) - 1)
-    waves, rms, length = frill_waves(V, F, free)  # one frill: the longest free stretch
+    # one frill, the longest free stretch; waves from mode 2 up (a straight body has no overall warp)
+    waves, rms, length = frill_waves(V, F, free, first=2)
     # the free edge grew ~2.7x (1 + 2 e^0 = 3x per unit time at the edge, less just inside it) ...
     assert length > 2.2 * 1.5
-    # ... and took it up in waves out of the sheet (measured 10 along 1.5)
-    assert waves >= 7, waves
+    # ... and took it up in a few long waves out of the sheet (measured 4 along 1.5; counted from
+    # mode 5 up, as round a leaf's rim, the strongest band would be a harmonic at 10)
+    assert waves >= 3, waves
     assert rms > 0.01
 
 
