@@ -14,7 +14,11 @@
 # 14 217 then 7692 iterations, 276 s of solves loaded ~14 deep. At 1.5 long on the recipe's edge and
 # growth length (0.015, 0.03): 5 waves; the body 30x stiffer instead of 5x: 5; bent the other way
 # (frills rising from a trough): 3. About 3 waves per unit length of body, ~0.3 apart in the material.
-# Full size: see docs/gallery.md (#sea_slug) for what its run measured.
+# Measured on the recipe (`.venv/bin/growcli run recipes/sea_slug.yaml -o outputs/trials/slug`):
+# 50 567 faces, 26 540 vertices, 20 waves along each frill (15.9 long), 0 capped steps, 1955 s wall
+# loaded ~12 deep; but `done_with_warnings`: frame 2 has 2 intersecting pairs where a frill's free
+# edge meets the strip's end (x = 3), a fold the first step's solve made (frame 1: 0 counted pairs,
+# a fan folded through itself there) and step 2's splits exposed. Not yet gallery-clean.
 name: sea_slug
 seed: 1
 description: A long strip whose middle bends into a half-tube body, and whose two free edges, grown along their length, ruffle into frills along the body like a lettuce sea slug's.
