@@ -14,11 +14,13 @@
 # 14 217 then 7692 iterations, 276 s of solves loaded ~14 deep. At 1.5 long on the recipe's edge and
 # growth length (0.015, 0.03): 5 waves; the body 30x stiffer instead of 5x: 5; bent the other way
 # (frills rising from a trough): 3. About 3 waves per unit length of body, ~0.3 apart in the material.
+# The frills' growth fades over the last ~0.2 of each end (1 - exp((|x| - 3) / 0.1)): grown to the
+# strip's corners, a corner folded through itself in the first step (hidden from the counter while
+# its faces shared a vertex) and the second step's splits made it 2 intersecting pairs.
 # Measured on the recipe (`.venv/bin/growcli run recipes/sea_slug.yaml -o outputs/trials/slug`):
-# 50 567 faces, 26 540 vertices, 20 waves along each frill (15.9 long), 0 capped steps, 1955 s wall
-# loaded ~12 deep; but `done_with_warnings`: frame 2 has 2 intersecting pairs where a frill's free
-# edge meets the strip's end (x = 3), a fold the first step's solve made (frame 1: 0 counted pairs,
-# a fan folded through itself there) and step 2's splits exposed. Not yet gallery-clean.
+# `done`, 0 capped steps, 0 intersecting pairs in both frames (and no fan folded through itself),
+# 43 048 then 50 743 faces, 26 641 vertices, 19 waves along each frill (15.7 long, 2.6x its start;
+# frill_waves from mode 2), 30 007 then 12 061 iterations, ~15 min wall loaded ~5 deep.
 name: sea_slug
 seed: 1
 description: A long strip whose middle bends into a half-tube body, and whose two free edges, grown along their length, ruffle into frills along the body like a lettuce sea slug's.
@@ -35,12 +37,12 @@ tools:
       frame: [1, 0, 0]
       stiffness: 5
       bend: {across: 5}
-  - surface:                  # the frills: growth along the body, most at the two free edges
+  - surface:                  # the frills: growth along the body, most at the two free edges, none at its ends
       name: frill
       region: {all: true}
       frame: [1, 0, 0]
       field:
-        d1: "1 + 2 * exp((abs(y) - 0.32) / 0.03)"
+        d1: "1 + 2 * exp((abs(y) - 0.32) / 0.03) * (1 - exp((abs(x) - 3) / 0.1))"
         d2: "1"
         angle: "0"
 

@@ -21,7 +21,8 @@ from growcli.rim import boundary_loops, frill_waves
 pytestmark = pytest.mark.e2e
 
 # sea_slug at the test size: a quarter of the length, an edge 1.3x the recipe's, the frills' growth
-# length widened from 0.03 to 0.04 (2 edges)
+# length widened from 0.03 to 0.04 (2 edges), and no fading at the ends (on this short body it cost a
+# wave: 3, the body's sides 0.102 down; without it clean here too: 4 waves, 0.091)
 SLUG = ("mesh.width=1.5", "mesh.edge=0.02", "tools.1.surface.field.d1=1 + 2 * exp((abs(y) - 0.32) / 0.04)",
         "output.attributes=[growth]")
 
