@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mesh import build_topology
+from .mesh import build_topology, vertex_normals
 
 #: Modes below this are the leaf's overall shape (bowl, tilt, a warp into 2–4 lobes), not waves.
 FIRST_WAVE_MODE = 5
@@ -188,24 +188,26 @@ def rim_waves(V: np.ndarray, F: np.ndarray, samples: int = 4096) -> tuple[int, f
     return profile_waves(z)
 
 
-def profile_waves(z: np.ndarray) -> tuple[int, float, list[Band]]:
+def profile_waves(z: np.ndarray, first: int = FIRST_WAVE_MODE) -> tuple[int, float, list[Band]]:
     """Wave count, RMS height and bands of a height profile along arc length.
 
     Parameters
     ----------
     z : (samples,) float64
         :func:`rim_profile` or :func:`open_profile`.
+    first : int
+        The lowest mode that counts as waves (:func:`wave_bands`).
 
     Returns
     -------
     waves : int
-        Peak mode of the strongest band from :data:`FIRST_WAVE_MODE` up, 0 if none.
+        Peak mode of the strongest band from ``first`` up, 0 if none.
     rms : float
         Root-mean-square height, modes 0 and 1 removed.
     bands : list of Band
     """
     p = power_spectrum(z)
-    bands = wave_bands(p)
+    bands = wave_bands(p, first=first)
     return (bands[0].peak if bands else 0), float(np.sqrt(p.sum())), bands
 
 
@@ -240,7 +242,8 @@ def free_run(loop: np.ndarray, free: np.ndarray) -> np.ndarray:
     return lp[lo[k]:hi[k]]
 
 
-def open_profile(V: np.ndarray, run: np.ndarray, samples: int = 4096) -> tuple[np.ndarray, float]:
+def open_profile(V: np.ndarray, run: np.ndarray, samples: int = 4096,
+                 normal: np.ndarray | None = None) -> tuple[np.ndarray, float]:
     """Height along an open stretch of boundary against its arc length, its best straight line removed.
 
     The line (least squares in the arc length) is the frill's overall lean and the ends' offset, so
@@ -253,6 +256,9 @@ def open_profile(V: np.ndarray, run: np.ndarray, samples: int = 4096) -> tuple[n
     run : (q,) int
         ``q >= 2`` vertex indices in walking order (:func:`free_run`).
     samples : int
+    normal : (3,) float64, optional
+        The direction the height is measured along (default ``z``): the sheet's mean normal along
+        the stretch, for a frill that is not in the ``xy`` plane (one hanging down a curved body).
 
     Returns
     -------
@@ -263,12 +269,15 @@ def open_profile(V: np.ndarray, run: np.ndarray, samples: int = 4096) -> tuple[n
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
     length = float(s[-1])
     u = np.linspace(0.0, length, samples)
-    zi = np.interp(u, s, P[:, 2])
+    n = np.array([0.0, 0.0, 1.0]) if normal is None else np.asarray(normal, dtype=np.float64)
+    zi = np.interp(u, s, P @ (n / np.linalg.norm(n)))
     return zi - np.polyval(np.polyfit(u, zi, 1), u), length
 
 
-def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4096) -> tuple[int, float, float]:
-    """Wave count, RMS height and length of a frill: the longest free stretch of the longest boundary loop.
+def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4096,
+                first: int = FIRST_WAVE_MODE) -> tuple[int, float, float]:
+    """Wave count, RMS height and length of a frill: the longest free stretch of the longest boundary loop,
+    its height measured along the sheet's mean normal there (:func:`open_profile`).
 
     Parameters
     ----------
@@ -276,11 +285,16 @@ def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4
     F : (m, 3) int
     free : (n,) bool
         Vertices away from where the sheet is attached.
+    samples : int
+    first : int
+        The lowest mode that counts as waves: :data:`FIRST_WAVE_MODE` skips a leaf's overall warp;
+        a frill along a straight body has none, and its line is removed, so from 2 its few long
+        waves count too.
 
     Returns
     -------
     waves : int
-        Peak mode of the strongest band from :data:`FIRST_WAVE_MODE` up, 0 if none.
+        Peak mode of the strongest band from ``first`` up, 0 if none.
     rms : float
     length : float
         The free stretch's length.
@@ -289,6 +303,6 @@ def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4
     run = free_run(loop, np.asarray(free, dtype=bool)[loop])
     if len(run) < 2:
         return 0, 0.0, 0.0
-    z, length = open_profile(V, run, samples)
-    waves, rms, _ = profile_waves(z)
+    z, length = open_profile(V, run, samples, vertex_normals(V, F)[run].sum(axis=0))
+    waves, rms, _ = profile_waves(z, first)
     return waves, rms, length

@@ -1,4 +1,5 @@
-"""Issue 22's ruffled recipes at a reduced size: the frill of `sea_slug` (growcli/rim.py measures it).
+"""Issue 22's ruffled recipes at a reduced size: the frill of `sea_slug` and the two generations of
+`kale`'s rim (growcli/rim.py measures them).
 
 Each grows through the CLI in-process (tests/test_gallery.py's ``grow``) with coarser ``--set``
 overrides; the recipes' own values are the gallery size of ``make gallery``.
@@ -19,8 +20,10 @@ from growcli.rim import boundary_loops, frill_waves
 
 pytestmark = pytest.mark.e2e
 
-# sea_slug at the test size: half the length, an edge 1.7x the recipe's, the band widened to 2 edges (0.04)
-SLUG = ("mesh.width=1.5", "mesh.edge=0.02", "tools.0.surface.field.d1=1 + 2 * exp((y - 0.06) / 0.04)",
+# sea_slug at the test size: a quarter of the length, an edge 1.3x the recipe's, the frills' growth
+# length widened from 0.03 to 0.04 (2 edges), and no fading at the ends (on this short body it cost a
+# wave: 3, the body's sides 0.102 down; without it clean here too: 4 waves, 0.091)
+SLUG = ("mesh.width=1.5", "mesh.edge=0.02", "tools.1.surface.field.d1=1 + 2 * exp((abs(y) - 0.32) / 0.04)",
         "output.attributes=[growth]")
 
 
@@ -36,37 +39,41 @@ def slug(tmp_path_factory):
     return V, F, attrs["growth"], manifest(tmp, "run", "sea_slug")
 
 
-def test_sea_slug_frill_ruffles_into_many_waves(slug):
+def test_sea_slug_frills_ruffle_into_waves(slug):
     V, F, growth, man = slug
     # an equilibrium in every frame, and a sheet that never passes through itself
     assert man["status"] == "done"
     assert all(f["capped_steps"] == 0 and f["intersections"] == 0 for f in man["frames"])
     assert count_intersections(V, F) == 0
-    free = growth > 0.5 * growth.max()  # the material within 0.04 ln 2 of the grown edge
-    waves, rms, length = frill_waves(V, F, free)
+    free = growth > 0.5 * growth.max()  # the material within 0.034 of a grown edge (growth: sqrt(d1 d2) - 1)
+    # one frill, the longest free stretch; waves from mode 2 up (a straight body has no overall warp)
+    waves, rms, length = frill_waves(V, F, free, first=2)
     # the free edge grew ~2.7x (1 + 2 e^0 = 3x per unit time at the edge, less just inside it) ...
     assert length > 2.2 * 1.5
-    # ... and took it up in many short waves out of the plane (measured 10 along 1.5: a wavelength of
-    # about the ribbon's height, 0.12, not of its length)
-    assert waves >= 7, waves
+    # ... and took it up in a few long waves out of the sheet (measured 4 along 1.5; counted from
+    # mode 5 up, as round a leaf's rim, the strongest band would be a harmonic at 10)
+    assert waves >= 3, waves
     assert rms > 0.01
 
 
-def test_sea_slug_stays_attached_along_its_body(slug):
+def test_sea_slug_body_is_a_half_tube_held_along_its_midline(slug):
     V, F, growth, _ = slug
-    # the least grown vertices are the bottom row (the field falls with the material y): the pinned one
-    body = np.flatnonzero(growth <= growth.min() + 1e-9)
-    assert len(body) >= 1.5 / 0.02  # the whole row, one vertex an edge or more
-    assert set(body) <= set(boundary_loops(V, F)[0])
-    # the pinned row does not move: it stays on its line y = -0.06, z = 0, its full length
-    np.testing.assert_allclose(V[body, 1], -0.06, atol=1e-9)
-    np.testing.assert_allclose(V[body, 2], 0.0, atol=1e-9)
-    assert np.ptp(V[body, 0]) == pytest.approx(1.5, abs=0.05)
+    # the pinned midline (the rows within 0.01 of y = 0) does not move: on z = 0 the body's full length
+    mid = np.abs(V[:, 1]) < 0.01
+    assert mid.sum() >= 1.5 / 0.02
+    np.testing.assert_allclose(V[mid, 2], 0.0, atol=1e-9)
+    assert np.ptp(V[mid, 0]) == pytest.approx(1.5, abs=0.05)
+    # the body (the strip's middle 0.4, bent across at 5 per unit time for 1) curls round it: a
+    # curvature 5 over its half-width 0.2 drops its sides R (1 - cos(0.2 / R)) = 0.092 (R = 0.2)
+    # below the midline, where the frills start (measured 0.091): the frills do not bend it back
+    body = growth < np.sqrt(1 + 2 * np.exp((0.2 - 0.32) / 0.04)) - 1  # material |y| < 0.2
+    assert -V[body, 2].min() == pytest.approx(0.092, rel=0.15)
+    assert V[body, 2].max() < 0.01  # a dome over its midline, not a trough
 
 
-# kale at the test size: a 0.06 start, the rim refined to 0.045 only (the recipe: 0.02, 0.015); too
-# coarse for the narrow band's own waves to separate into a generation (that is measured on the
-# recipe by bench/rim_bands.py), not too coarse for the band to put its power into the fine modes
+# kale at the test size: a 0.06 start, the rim refined to 0.045 only (the recipe: 0.04, 0.015). Coarse,
+# but the two generations already show (measured: bands at 6 and 20 waves, the finer with 1.19 of the
+# coarser's power, and a 12-wave band between); the recipe's are 5 and 16 (bench/rim_bands.py)
 KALE = ("mesh.edge=0.06", "remesh.edge=0.15", "remesh.adaptive={min_edge: 0.045, growth_rate: 0.35}")
 
 
@@ -78,7 +85,7 @@ def kales(tmp_path_factory):
 
 
 def test_kale_margin_band_puts_waves_on_the_rim(kales):
-    from growcli.rim import power_spectrum, rim_profile, wave_bands
+    from growcli.rim import power_spectrum, rim_profile, two_generations, wave_bands
 
     for (V, F), man in kales.values():
         assert man["status"] == "done"
@@ -92,6 +99,11 @@ def test_kale_margin_band_puts_waves_on_the_rim(kales):
     assert l_both > 1.6 * l_broad
     # ... and puts its length into waves from mode 10 up: power there ~50x the broad band's alone
     assert both[10:].sum() > 10 * broad[10:].sum()
-    # wave_bands only looks from mode 5 (FIRST_WAVE_MODE) up, so a peak below 5 cannot come back:
-    # what can fail is that no band stands there at all
-    assert wave_bands(both), "no band of waves from mode 5 up"
+    # waves on waves: a coarse band of >= 5 waves and a finer one of >= 3x as many with >= 1/10 of its
+    # power (growcli/rim.py two_generations), which the broad band alone does not make (its one faint
+    # band, 6 waves, is all it has)
+    pair = two_generations(wave_bands(both))
+    assert pair is not None, wave_bands(both)
+    coarse, fine = pair
+    assert coarse.peak >= 5 and fine.peak >= 3 * coarse.peak and fine.power >= 0.1 * coarse.power
+    assert two_generations(wave_bands(broad)) is None
