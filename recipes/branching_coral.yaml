@@ -8,12 +8,17 @@
 # that would make a fourth generation are pruned (and recorded as such).
 # `growcli run recipes/branching_coral.yaml --explain` prints which tip split when, into what;
 # `--seed N` grows another coral of the same family.
+# bending: hinge, not the default shell: on the shell's tan(theta/2) mid-edge normal the test size
+# (tests/test_plants.py, edge 0.085) stalls 4 steps and passes one fold through another at t = 7.2
+# (done_with_warnings); on hinge it ends done, 0 pairs, every segment > 3 radii. A holdfast coral on
+# the shell (no seed sphere) is done and clean there but its middle segments are 2.90 radii (the
+# test asks > 3): not shipped yet.
 name: branching_coral
 seed: 2
 description: Random apex splitting grows a coral from a sphere (fig. 2g).
 
 mesh: {shape: icosphere, radius: 0.5, edge: 0.07}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: shell, pressure: 0.0}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.0}
 time: {duration: 7.2, step: 0.15, frames: {every: 2.4}}
 contact: {enabled: true, distance: 0.025}
 constraints:
