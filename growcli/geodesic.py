@@ -50,11 +50,30 @@ import scipy.sparse as sp
 from .cholesky import factor as _factor
 from .mesh import build_topology, edge_lengths, face_areas, face_normals, vertex_areas, vertex_normals
 
-__all__ = ["HeatSolver", "radial_directions", "closest_points", "cotan_laplacian"]
+__all__ = ["HeatSolver", "radial_directions", "closest_points", "cotan_laplacian", "degenerate_faces"]
+
+
+#: A face whose doubled area is below this fraction of its longest edge squared is degenerate: its
+#: angles are round-off (a corner on the opposite edge, two corners at one point).
+DEGENERATE_REL = 1e-12
+
+
+def degenerate_faces(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """``(m,) bool`` faces flat to round-off (see :data:`DEGENERATE_REL`).
+
+    Their cotangents would be ~1/round-off, of either sign, and make the operators' matrices
+    indefinite in floating point (a grown plant with one such face at a blade's base: a heat matrix
+    diagonal of 1e290 that no factorisation takes); they enclose no area, so the operators leave them
+    out: their cotangents, mass and gradient are zero.
+    """
+    P = V[F]
+    longest = np.max([np.einsum("ij,ij->i", d, d) for d in (P[:, 1] - P[:, 0], P[:, 2] - P[:, 1], P[:, 0] - P[:, 2])],
+                     axis=0)
+    return 2.0 * face_areas(V, F) <= DEGENERATE_REL * longest
 
 
 def _cotangents(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """``(m, 3)`` cotangent of the angle at each corner of each face."""
+    """``(m, 3)`` cotangent of the angle at each corner of each face (0 on degenerate faces)."""
     P = V[F]  # (m, 3, 3)
     out = np.empty((len(F), 3))
     for i in range(3):
@@ -62,6 +81,7 @@ def _cotangents(V: np.ndarray, F: np.ndarray) -> np.ndarray:
         b = P[:, (i + 2) % 3] - P[:, i]
         cross = np.linalg.norm(np.cross(a, b), axis=1)
         out[:, i] = np.einsum("ij,ij->i", a, b) / np.maximum(cross, 1e-300)
+    out[degenerate_faces(V, F)] = 0.0
     return out
 
 
@@ -126,7 +146,8 @@ class HeatSolver:
         h = float(edge_lengths(self.V, topo.E).mean())
         self.t = t_factor * h * h
         self.L = cotan_laplacian(self.V, self.F)
-        self.mass = vertex_areas(self.V, self.F)
+        self._flat = degenerate_faces(self.V, self.F)
+        self.mass = vertex_areas(self.V, self.F[~self._flat])
         self.used = self.mass > 0
         # unreferenced vertices would make both systems singular: give them a unit diagonal
         pad = sp.diags(np.where(self.used, 0.0, 1.0))
@@ -221,6 +242,7 @@ class HeatSolver:
         g = _face_gradients(self.V, self.F, self._N, self._A, u)
         norm = np.linalg.norm(g, axis=1, keepdims=True)
         X = -g / np.where(norm > 0, norm, 1.0)
+        X[self._flat] = 0.0
         rhs = -self._divergence(X)
         # project onto the range of L (the constants are its null space)
         rhs -= self.mass[:, None] * (rhs.sum(axis=0) / self.mass.sum())[None, :]

@@ -177,3 +177,31 @@ def test_closest_points_ignores_vertices_without_faces():
     f, b = closest_points(np.vstack([V, crowd]), F, P, candidates=16)
     fe, be = closest_points(V, F, P)
     assert np.array_equal(f, fe) and np.allclose(b, be) and np.all(np.isfinite(b))
+
+
+@pytest.mark.parametrize("how", ["coincident", "on_edge"])
+def test_degenerate_faces_drop_out_of_the_heat_method(how):
+    """A face flat to round-off (two corners at one point, or a corner on the opposite edge, as a grown
+    plant's blade base once made) has cotangents of ~1/round-off that made the heat matrix indefinite
+    (the run died on its factorisation); it encloses no area, so the operators leave it out, and the
+    distance elsewhere is unchanged in accuracy."""
+    from growcli.geodesic import degenerate_faces
+    from growcli.mesh import build_topology
+
+    V, F = disc(1.0, 0.05)
+    E = build_topology(F, len(V)).E
+    r = np.linalg.norm(V[E].mean(axis=1)[:, :2], axis=1)
+    i, j = E[np.argmin(np.abs(r - 0.5))]  # an interior edge half way out
+    V = V.copy()
+    if how == "coincident":
+        V[i] = V[j]
+    else:  # the corner opposite (i, j) in one face moved onto its midpoint
+        f = int(np.flatnonzero(np.isin(F, [i, j]).sum(axis=1) == 2)[0])
+        k = int(np.setdiff1d(F[f], [i, j])[0])
+        V[k] = 0.5 * (V[i] + V[j])
+    flat = degenerate_faces(V, F)
+    assert 1 <= flat.sum() <= 2
+    f0, b0 = closest_points(V, F, np.zeros((1, 3)))
+    d = HeatSolver(V, F).distance(f0, b0)[0]
+    err = np.abs(d - np.linalg.norm(V, axis=1))
+    assert np.isfinite(d).all() and err.mean() < 0.002 and err.max() < 0.02, (err.mean(), err.max())
