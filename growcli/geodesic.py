@@ -62,7 +62,7 @@ def degenerate_faces(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """``(m,) bool`` faces flat to round-off (see :data:`DEGENERATE_REL`).
 
     Their cotangents would be ~1/round-off, of either sign, and make the operators' matrices
-    indefinite in floating point (a grown plant with one such face at a blade's base: a heat matrix
+    indefinite in floating point (a grown plant with one such face: a heat matrix
     diagonal of 1e290 that no factorisation takes); they enclose no area, so the operators leave them
     out: their cotangents, mass and gradient are zero.
     """

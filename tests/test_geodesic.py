@@ -182,7 +182,7 @@ def test_closest_points_ignores_vertices_without_faces():
 @pytest.mark.parametrize("how", ["coincident", "on_edge"])
 def test_degenerate_faces_drop_out_of_the_heat_method(how):
     """A face flat to round-off (two corners at one point, or a corner on the opposite edge, as a grown
-    plant's blade base once made) has cotangents of ~1/round-off that made the heat matrix indefinite
+    plant once made) has cotangents of ~1/round-off that made the heat matrix indefinite
     (the run died on its factorisation); it encloses no area, so the operators leave it out, and the
     distance elsewhere is unchanged in accuracy."""
     from growcli.geodesic import degenerate_faces
