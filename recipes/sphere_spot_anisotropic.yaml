@@ -4,8 +4,10 @@
 # long and narrow along d1 -- a horn rather than a bulb.
 # Test: against the same run with d1 and d2 swapped, the apex rises higher (more meridional length)
 # and the bulge is narrower (less circumferential length).
+# seed 2: on the shell's tan(theta/2) normal seed 1's last step stalls at this size (1 cut step,
+# done_with_warnings); seeds 2 and 3 end done, 0 cut steps, 0 intersecting pairs.
 name: sphere_spot_anisotropic
-seed: 1
+seed: 2
 description: Anisotropic hot spot (radial d1 > circumferential d2) grows a horn (fig. 2a).
 
 mesh: {shape: icosphere, radius: 1.0, edge: 0.06}

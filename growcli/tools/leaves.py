@@ -206,11 +206,14 @@ def blade_frame(normal: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarra
     return np.stack([u, w, np.cross(u, w)])
 
 
-def attach_blade(surface, Vb: np.ndarray, Fb: np.ndarray, base: np.ndarray, leaf_id: int) -> np.ndarray:
+def attach_blade(surface, Vb: np.ndarray, Fb: np.ndarray, base: np.ndarray, leaf_id: int,
+                 rest_shape: np.ndarray | None = None) -> np.ndarray:
     """Append a blade (world positions ``Vb``, faces ``Fb`` local to it) to ``surface`` in place.
 
-    Its rest state is its current shape (rest curvature measured on it: 0 for a flat blade, the
-    arch of a drooping one); per-vertex fields are extended
+    Its rest state is the shape ``rest_shape`` (``(k, 3)``, the blade as designed, before its base row was
+    seated on the stem; ``Vb`` when not given): rest lengths and rest curvature measured on it (0 for
+    a flat blade, the arch of a drooping one). Not the seated shape: seating can put two base points
+    on one point of a concave stem, and a rest length of 0 is no triangle. Per-vertex fields are extended
     (zeros / False; ``frame_dir`` gets the blade's length direction), ``leaf_id`` is set to
     ``leaf_id`` on it and ``tied`` on ``base``. Rest lengths of the existing edges are kept.
 
@@ -226,7 +229,8 @@ def attach_blade(surface, Vb: np.ndarray, Fb: np.ndarray, base: np.ndarray, leaf
     old = surface.topo.E
     key_old = old[:, 0].astype(np.int64) * len(V) + old[:, 1]
     key_new = topo.E[:, 0].astype(np.int64) * len(V) + topo.E[:, 1]
-    rest = edge_lengths(V, topo.E)
+    shape = Vb if rest_shape is None else rest_shape
+    rest = edge_lengths(np.vstack([surface.V, shape]), topo.E)
     order = np.argsort(key_old)
     pos = np.searchsorted(key_old[order], key_new)
     pos = np.minimum(pos, len(order) - 1)
@@ -252,7 +256,7 @@ def attach_blade(surface, Vb: np.ndarray, Fb: np.ndarray, base: np.ndarray, leaf
     surface.V, surface.F, surface.rest_len = V, F, rest
     from ..surface import Surface
 
-    blade = Surface.from_mesh(Vb, Fb)
+    blade = Surface.from_mesh(shape, Fb)
     surface.rest_H = np.concatenate([surface.rest_H, blade.rest_H])
     surface.rest_b = np.concatenate([old_b, blade.rest_form()])
     surface.fields = fields
@@ -571,7 +575,8 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
         P = b @ V[F[f]]
         n = b @ VN[F[f]]
         n /= max(np.linalg.norm(n), 1e-300)
-        Vw = P + gap * n + Vl @ blade_frame(n, axis, spec.angle)
+        designed = P + gap * n + Vl @ blade_frame(n, axis, spec.angle)
+        Vw = designed.copy()
         Vw[base] = seat(Vw[base], V, stemF, VN, gap)
         if near.query(Vw[free])[0].min() < 0.5 * clear:
             continue
@@ -579,20 +584,20 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
             continue
         if int(count_intersections(np.vstack([V, Vw]), np.vstack([F, Fl + len(V)]))) > before:
             continue
-        chosen = (off, f, b, Vw)
+        chosen = (off, f, b, Vw, designed)
         break
     if chosen is None:
         return {"leaf": None, "heading": heading,
                 "reason": f"no clear place for a blade round the apex of {spot.name!r} (every heading crosses or "
                           f"touches the surface)"}
-    off, f, b, Vw = chosen
+    off, f, b, Vw, designed = chosen
     anchor = len(surface.anchor_face)
     surface.anchor_face = np.concatenate([surface.anchor_face, [f]])
     surface.anchor_bary = np.concatenate([surface.anchor_bary, b[None]])
     leaf_id = 1 + max((lf.id for lf in tools.leaves), default=0)
     k = 1 + sum(1 for lf in tools.leaves if lf.spot == spot.name and lf.base == spec.name)
     name = f"{spot.name}.{spec.name}{k}"
-    ids = attach_blade(surface, Vw, Fl, base, leaf_id)
+    ids = attach_blade(surface, Vw, Fl, base, leaf_id, rest_shape=designed)
     fl = surface.fields
     fl[LEAF_MARGIN] = np.concatenate([fl.get(LEAF_MARGIN, np.zeros(ids[0]))[:ids[0]], across])
     fl[LEAF_ALONG] = np.concatenate([fl.get(LEAF_ALONG, np.zeros(ids[0]))[:ids[0]], along])
