@@ -216,14 +216,21 @@ def _edge_growth_kernel(V, E, M, N):
             for c in range(3):
                 lt[c] = d[c] - dn * N[v, c]
             norm = np.sqrt(lt[0] * lt[0] + lt[1] * lt[1] + lt[2] * lt[2])
-            if not norm > 0:
-                norm = 1.0
-            for c in range(3):
-                lt[c] = lt[c] / norm
             q = 0.0
-            for i in range(3):
-                for j in range(3):
-                    q += lt[i] * M[v, i, j] * lt[j]
+            if norm > 0:
+                for c in range(3):
+                    lt[c] = lt[c] / norm
+                for i in range(3):
+                    for j in range(3):
+                        q += lt[i] * M[v, i, j] * lt[j]
+            else:
+                # no direction to measure (the tips at one point, or the edge along the normal): the
+                # mean over tangent directions, (tr M − nᵀMn) / 2; a factor of 0 would set the rest
+                # length to 0, which no triangle has
+                for i in range(3):
+                    q += 0.5 * M[v, i, i]
+                    for j in range(3):
+                        q -= 0.5 * N[v, i] * M[v, i, j] * N[v, j]
             g[e] += 0.5 * np.sqrt(q)
     return g
 

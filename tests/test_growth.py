@@ -113,3 +113,19 @@ def test_metric_exponential_matches_the_eigendecomposition(rate, ratio, dt):
     got = growth.metric_exp(logM, dt)
     assert np.abs(got - ref).max() <= 1e-13 * np.abs(ref).max()
     assert np.array_equal(got, np.swapaxes(got, 1, 2))
+
+
+def test_an_edge_with_no_direction_grows_by_the_mean_tangential_stretch():
+    """An edge whose tips are at one point (or that lies along the normal) has no direction to measure
+    its growth along: it grows by the mean over tangent directions, not by 0 (a plant's blade base
+    once reached two tips at one point, and a factor of 0 made its rest length 0, which no triangle
+    has: the next step died on a division by zero)."""
+    V = np.array([[0.0, 0, 0], [0.0, 0, 0], [1.0, 0, 0], [0.0, 0, 1.0]])
+    E = np.array([[0, 1], [0, 2], [0, 3]])
+    N = np.tile([0.0, 0, 1], (4, 1))
+    logM = np.zeros((4, 3, 3))
+    logM[:, 0, 0], logM[:, 1, 1] = np.log(4.0), np.log(2.25)  # stretch² 4 along x, 2.25 along y, per unit time
+    g = growth.edge_growth(V, E, logM, 1.0, N)
+    mean = np.sqrt(0.5 * (4.0 + 2.25))
+    assert g[0] == pytest.approx(mean) and g[2] == pytest.approx(mean)  # coincident tips; along the normal
+    assert g[1] == pytest.approx(2.0)  # a measurable direction is unchanged: along x
