@@ -211,9 +211,31 @@ def test_a_lod_that_keeps_no_triangle_of_the_final_mesh_fails_before_any_final_f
     assert sorted(p.name for p in (out / "lod").iterdir()) == ["checkpoint.npz", "frames", "manifest.json"]
 
 
-def test_a_vanishing_leaf_blade_is_a_named_divergence(tmp_path, capsys):
+def test_a_vanishing_leaf_blade_is_no_internal_error_and_its_stalls_are_reported(tmp_path, capsys):
+    """A 1e-6 blade: its faces are flat to round-off, which the heat method once refused with a
+    LinAlgError (then a named divergence, the next test); they now drop out of it
+    (growcli/geodesic.py), and what the blade does to the solve is reported, not passed as success."""
     text = SPHERE + "rules:\n  productions:\n    - {match: tip, leaf: {distance: 0.3, length: 1e-6, width: 1e-6}}\n"
     out = tmp_path / "o"
+    main(["run", str(_recipe(tmp_path, text)), "-o", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    m = json.loads((out / "hostile" / "manifest.json").read_text())
+    assert "internal error" not in err, err
+    # measured: 1 then 2 stalled steps round the speck, said on stderr and in the status
+    assert m["status"] == "done_with_warnings" and "stalled" in err and "not an equilibrium" in err, (m["status"], err)
+
+
+def test_a_linalg_error_in_the_growth_field_is_a_named_divergence(tmp_path, monkeypatch):
+    """A factorisation the growth field cannot make (the heat method's) ends the run as a divergence
+    named with its step and cause, not an internal error."""
+    import growcli.geodesic
+
+    def refuse(*a, **k):
+        raise np.linalg.LinAlgError("Cholesky factorisation: Matrix is not positive definite!")
+
+    text = SPHERE + "rules:\n  productions:\n    - {match: tip, leaf: {distance: 0.3, length: 0.2, width: 0.1}}\n"
+    out = tmp_path / "o"
+    monkeypatch.setattr(growcli.geodesic.HeatSolver, "__init__", refuse)
     assert main(["run", str(_recipe(tmp_path, text)), "-o", str(out), "--quiet"]) == Exit.FAILED
     reason = json.loads((out / "hostile" / "manifest.json").read_text())["reason"]
     assert re.match(r"diverged at step \d+ of 4 \(t=0\.\d\): LinAlgError: ", reason), reason

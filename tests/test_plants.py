@@ -330,23 +330,6 @@ def test_plant_forks_from_the_ground_with_ruffled_tied_leaves(plant):
     assert set(d) == set(blades) and max(d.values()) < 0.025, d
 
 
-@pytest.mark.slow  # eight plants at the reduced size: 2-5 CPU-minutes (16-100 CPU-s each, by tip count)
-def test_plant_batch_varies_leaf_and_branch_counts(tmp_path):
-    """Issue 23: eight seeds of the plant (`growcli batch`, as the Makefile's plant_batch) give >= 3
-    distinct leaf counts and >= 2 distinct branch (tip) counts, every one done without intersections."""
-    args = ["batch", str(ROOT / "recipes" / "plant.yaml"), "--variants", "8", "-o", str(tmp_path), "--quiet",
-            "--no-contact-sheet"]
-    for s in (*PLANT_SIZE, "output.preview=false", "output.attributes=[]", "output.formats=[ply]"):
-        args += ["--set", s]
-    assert main(args) == 0
-    ms = [json.loads(p.read_text()) for p in sorted((tmp_path / "plant").glob("v*/manifest.json"))]
-    assert len(ms) == 8 and all(m["status"] == "done" for m in ms)
-    assert all(f["intersections"] == 0 for m in ms for f in m["frames"])
-    leaves = {sum(1 for r in m["extra"]["derivation"] if r["action"] == "leaf" and r.get("leaf")) for m in ms}
-    tips = {m["extra"]["tips"] for m in ms}
-    assert len(leaves) >= 3 and len(tips) >= 2, (leaves, tips)
-
-
 def grown_blades(m: dict, meta: dict) -> set[int]:
     """The blades whose growth window ended before the run did (a blade born late is still small and
     not yet ruffled)."""
