@@ -72,8 +72,9 @@ def degenerate_faces(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     return 2.0 * face_areas(V, F) <= DEGENERATE_REL * longest
 
 
-def _cotangents(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """``(m, 3)`` cotangent of the angle at each corner of each face (0 on degenerate faces)."""
+def _cotangents(V: np.ndarray, F: np.ndarray, flat: np.ndarray | None = None) -> np.ndarray:
+    """``(m, 3)`` cotangent of the angle at each corner of each face (0 on the degenerate faces,
+    ``flat``: :func:`degenerate_faces` when not given)."""
     P = V[F]  # (m, 3, 3)
     out = np.empty((len(F), 3))
     for i in range(3):
@@ -81,11 +82,11 @@ def _cotangents(V: np.ndarray, F: np.ndarray) -> np.ndarray:
         b = P[:, (i + 2) % 3] - P[:, i]
         cross = np.linalg.norm(np.cross(a, b), axis=1)
         out[:, i] = np.einsum("ij,ij->i", a, b) / np.maximum(cross, 1e-300)
-    out[degenerate_faces(V, F)] = 0.0
+    out[degenerate_faces(V, F) if flat is None else flat] = 0.0
     return out
 
 
-def cotan_laplacian(V: np.ndarray, F: np.ndarray) -> sp.csr_matrix:
+def cotan_laplacian(V: np.ndarray, F: np.ndarray, cot: np.ndarray | None = None) -> sp.csr_matrix:
     """``(n, n)`` positive semi-definite cotan Laplacian of the current geometry.
 
     ``(L u)_i = ½ Σ_j (cot α_ij + cot β_ij)(u_i − u_j)``: the weight of an edge is half the sum of
@@ -95,9 +96,11 @@ def cotan_laplacian(V: np.ndarray, F: np.ndarray) -> sp.csr_matrix:
     ----------
     V : (n, 3) float64
     F : (m, 3) int64
+    cot : (m, 3) float64, optional
+        The corners' cotangents, when the caller has them.
     """
     n = len(V)
-    cot = _cotangents(V, F)
+    cot = _cotangents(V, F) if cot is None else cot
     # corner i is opposite the edge (F[:, i+1], F[:, i+2])
     rows = np.concatenate([F[:, (i + 1) % 3] for i in range(3)])
     cols = np.concatenate([F[:, (i + 2) % 3] for i in range(3)])
@@ -145,8 +148,9 @@ class HeatSolver:
         topo = build_topology(self.F, n)
         h = float(edge_lengths(self.V, topo.E).mean())
         self.t = t_factor * h * h
-        self.L = cotan_laplacian(self.V, self.F)
         self._flat = degenerate_faces(self.V, self.F)
+        self._cot = _cotangents(self.V, self.F, self._flat)
+        self.L = cotan_laplacian(self.V, self.F, self._cot)
         self.mass = vertex_areas(self.V, self.F[~self._flat])
         self.used = self.mass > 0
         # unreferenced vertices would make both systems singular: give them a unit diagonal
@@ -165,7 +169,6 @@ class HeatSolver:
         self._poisson = _factor(self.L + self._eps * M + pad)
         self._N = face_normals(self.V, self.F)
         self._A = np.maximum(face_areas(self.V, self.F), 1e-300)
-        self._cot = _cotangents(self.V, self.F)
         order = np.argsort(self.F.ravel(), kind="stable")
         self._vf = order // 3  # vertex -> incident faces, CSR
         self._vf_ptr = np.concatenate([[0], np.cumsum(np.bincount(self.F.ravel(), minlength=n))])

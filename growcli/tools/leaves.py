@@ -168,9 +168,8 @@ def margin_and_outline(V: np.ndarray, F: np.ndarray) -> tuple[float, float]:
     """
     from scipy.spatial import ConvexHull
 
-    E = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
-    u, c = np.unique(E, axis=0, return_counts=True)
-    b = u[c == 1]
+    topo = build_topology(F, len(V))
+    b = topo.E[topo.boundary_edges]
     margin = float(np.linalg.norm(V[b[:, 0]] - V[b[:, 1]], axis=1).sum())
     used = np.unique(F)
     Q = V[used] - V[used].mean(axis=0)
