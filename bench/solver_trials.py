@@ -42,21 +42,21 @@ def trial(recipe: str, call: int, repeats: int, extra: list[str], save: str | No
     count = 0
     rows: list[dict] = []
 
-    def intercept(obj, V, options, rng=None):
+    def intercept(obj, V, options, rng=None, test=True):
         nonlocal count
         count += 1
         if count < call:
-            return original(obj, V, options, rng)
+            return original(obj, V, options, rng, test)
         if save:
             import pickle
 
-            Path(save).write_bytes(pickle.dumps((obj, V, options, rng)))
+            Path(save).write_bytes(pickle.dumps((obj, V, options, rng, test)))
         for method in METHODS:
             times, rep = [], None
             for _ in range(repeats):
                 o = copy.deepcopy(obj)
                 r = copy.deepcopy(rng)
-                _, rep = original(o, V.copy(), replace(options, method=method, deadline=None), r)
+                _, rep = original(o, V.copy(), replace(options, method=method, deadline=None), r, test)
                 times.append(rep.seconds)
             assert rep is not None
             rows.append({"recipe": recipe, "method": method, "n": len(V), "seconds": float(np.median(times)),
@@ -81,7 +81,7 @@ def main(argv=None) -> int:
     ap.add_argument("--call", type=int, default=10, help="which solve of the run to time (1-based)")
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--set", action="append", default=[], help="recipe overrides, as growcli run --set")
-    ap.add_argument("--save", help="also pickle each timed solve's (objective, shape, options, rng) here")
+    ap.add_argument("--save", help="also pickle each timed solve's (objective, shape, options, rng, test) here")
     args = ap.parse_args(argv)
     extra = [a for s in args.set for a in ("--set", s)]
     for name in args.recipes:

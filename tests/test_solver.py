@@ -186,6 +186,49 @@ def test_try_factor_returns_none_on_an_indefinite_matrix_and_writes_nothing(capf
     assert capfd.readouterr().err == ""
 
 
+def test_the_supernodal_factor_solves_as_cholmod_does_and_keeps_its_analysis(capfd, monkeypatch):
+    """PARDISO on a Newton matrix of the shell (``H + σ M``, the pattern it is used for): the same
+    solution as cholespy's (the same backward error), bit-identical from a second factor, one symbolic analysis
+    for refactors of one pattern (a new one for a new pattern), False on an indefinite matrix with
+    nothing written, and the previous pattern's analysis still usable after it."""
+    import scipy.sparse as sp
+
+    from growcli import cholesky
+    from growcli.mechanics.solver import NewtonPreconditioner
+
+    surf, rest, H, V0 = centre_grown_disc(edge=0.12)
+    obj = Objective(surf.topo, rest, H, Material(thickness=0.02))
+    factored = []
+    real = cholesky.Supernodal.refactor
+    monkeypatch.setattr(cholesky.Supernodal, "refactor", lambda self, A: real(self, A) and not factored.append(A))
+    P = NewtonPreconditioner(obj)
+    P.refresh(V0)
+    assert P.hfactor is not None and P.blend is not None
+    monkeypatch.undo()
+    A = sp.csr_matrix(factored[-1])
+    b = np.random.default_rng(3).normal(size=(A.shape[0], 2))
+    ref = cholesky.factor(A).solve(b)
+    s = cholesky.Supernodal()
+    assert s.refactor(A) and s.analyses == 1
+    x = s.solve(b)
+    # backward errors (this matrix's condition number is ~1e8, so solutions agree only to ~1e-8)
+    scale = abs(A).sum(axis=1).max() * np.abs(ref).max()
+    err, err_ref = np.abs(A @ x - b).max() / scale, np.abs(A @ ref - b).max() / scale
+    assert err <= max(10 * err_ref, 1e-14), (err, err_ref)
+    assert np.abs(x - ref).max() <= 1e-6 * np.abs(ref).max()
+    again = cholesky.Supernodal()
+    assert again.refactor(A) and np.array_equal(again.solve(b), x)
+    assert s.refactor(2.0 * A) and s.analyses == 1 and np.allclose(s.solve(b), 0.5 * x, rtol=1e-6, atol=0)
+    indefinite = A - 1.5 * abs(A).max() * sp.identity(A.shape[0], format="csr")
+    assert not s.refactor(indefinite) and s.analyses == 1
+    with pytest.raises(np.linalg.LinAlgError):
+        s.solve(b)
+    assert s.refactor(A) and np.array_equal(s.solve(b), x)
+    small = sp.csr_matrix(np.array([[2.0, 1.0], [1.0, 2.0]]))
+    assert s.refactor(small) and s.analyses == 2 and np.allclose(s.solve(np.array([3.0, 3.0])), [1.0, 1.0])
+    assert capfd.readouterr().err == ""
+
+
 def domed_disc(bending=Material().bending):
     """A free disc with a uniform rest curvature far past the axisymmetric bifurcation (H̄R²/t =
     125) solved without the stability test: it sits on a shallow dome, a saddle."""

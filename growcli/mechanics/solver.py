@@ -197,7 +197,8 @@ class NewtonPreconditioner(Preconditioner):
         self._pins = sp.diags(pins) + (0 if pairs is None else sp.kron(pairs, sp.identity(3), format="csr"))
         self._base = base - self._pins
         self._rung = 0
-        self.hfactor: cholesky.Cholesky | None = None
+        self._supernodal = cholesky.Supernodal()  # one symbolic analysis for every refresh of this mesh
+        self.hfactor: cholesky.Supernodal | None = None
         self.blend: float | None = None  # σ of the current factor
         self.refreshes = 0
 
@@ -207,9 +208,8 @@ class NewtonPreconditioner(Preconditioner):
         H = hessian.elastic_hessian(V, obj.membrane, shell_p, self.pattern, lump=self.LUMP) + self._pins
         self.refreshes += 1
         for rung in range(self._first_rung(V), len(self.BLENDS)):
-            self.hfactor = cholesky.try_factor(H + self.BLENDS[rung] * self._base)
-            if self.hfactor is not None:
-                self._rung, self.blend = rung, self.BLENDS[rung]
+            if self._supernodal.refactor(H + self.BLENDS[rung] * self._base):
+                self.hfactor, self._rung, self.blend = self._supernodal, rung, self.BLENDS[rung]
                 return
         self.hfactor, self.blend = None, None  # not definite even at σ = 1: the constant stiffness
 
