@@ -66,7 +66,7 @@ _MKL: list[ctypes.CDLL] = []
 
 def _pardiso() -> ctypes.CDLL:
     """MKL's runtime library (the ``mkl`` wheel puts it in the environment's ``lib``), loaded once,
-    with PARDISO on one thread."""
+    sequential."""
     if not _MKL:
         found = ctypes.util.find_library("mkl_rt")
         paths = [found] if found else sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*")), key=len)
@@ -76,7 +76,9 @@ def _pardiso() -> ctypes.CDLL:
         lib.pardiso.argtypes = [ctypes.c_void_p, _I32P, _I32P, _I32P, _I32P, _I32P, ctypes.c_void_p, _I32P,
                                 _I32P, ctypes.c_void_p, _I32P, _I32P, _I32P, ctypes.c_void_p, ctypes.c_void_p, _I32P]
         lib.pardiso.restype = None
-        lib.MKL_Domain_Set_Num_Threads(1, 4)  # 4: MKL_DOMAIN_PARDISO
+        # sequential MKL (1: MKL_THREADING_SEQUENTIAL), set before any other MKL call: one thread,
+        # whatever MKL_NUM_THREADS says, and no second OpenMP runtime beside numba's
+        lib.MKL_Set_Threading_Layer(1)
         _MKL.append(lib)
     return _MKL[0]
 
