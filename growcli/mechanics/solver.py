@@ -7,8 +7,8 @@ Two minimisers share one strong-Wolfe line search and one set of stop rules:
   matrix (Liu, Bouaziz & Kavan 2017): the membrane's edge stiffnesses as a weighted graph Laplacian
   (bending left out, see :func:`stiffness_matrix`), factorised once per rest state (CHOLMOD);
 - ``lbfgs_newton``: L-BFGS whose initial Hessian is the exact membrane + ``shell`` Hessian
-  (:mod:`.hessian`) blended with that stiffness until it factors (:class:`NewtonPreconditioner`),
-  refactored at each minimisation's start, every :data:`REFACTOR_EVERY` iterations and when its
+  (:mod:`.hessian`) blended with that stiffness until it factors (:class:`NewtonPreconditioner`,
+  MKL PARDISO's supernodal factor: :class:`growcli.cholesky.Supernodal`), refactored at each minimisation's start, every :data:`REFACTOR_EVERY` iterations and when its
   direction is not a descent one.
 
 Stop rules (docs/model.md §1), checked after every iteration, first match wins:
