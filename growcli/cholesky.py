@@ -162,6 +162,10 @@ class Supernodal:
             self._call(-1)
             self._analysed = self._factored = False
 
+    def __reduce__(self):
+        # a copy would share PARDISO's handle and free its memory twice
+        raise TypeError("a PARDISO factor holds native memory: it cannot be copied or pickled")
+
     def __del__(self) -> None:
         try:
             self.release()

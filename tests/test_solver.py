@@ -191,6 +191,8 @@ def test_the_supernodal_factor_solves_as_cholmod_does_and_keeps_its_analysis(cap
     solution as cholespy's (the same backward error), bit-identical from a second factor, one symbolic analysis
     for refactors of one pattern (a new one for a new pattern), False on an indefinite matrix with
     nothing written, and the previous pattern's analysis still usable after it."""
+    import copy
+
     import scipy.sparse as sp
 
     from growcli import cholesky
@@ -226,6 +228,8 @@ def test_the_supernodal_factor_solves_as_cholmod_does_and_keeps_its_analysis(cap
     assert s.refactor(A) and np.array_equal(s.solve(b), x)
     small = sp.csr_matrix(np.array([[2.0, 1.0], [1.0, 2.0]]))
     assert s.refactor(small) and s.analyses == 2 and np.allclose(s.solve(np.array([3.0, 3.0])), [1.0, 1.0])
+    with pytest.raises(TypeError, match="cannot be copied"):
+        copy.deepcopy(s)
     assert capfd.readouterr().err == ""
 
 
