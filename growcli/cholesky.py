@@ -16,7 +16,7 @@ The engine's sparse direct solvers, two kinds behind one interface (:func:`facto
   thread whatever ``MKL_NUM_THREADS`` says: on two threads its results differ bit-wise from run to
   run, and on these shared two-core machines it was no faster.
 
-Both give bit-identical results for the same matrix.
+Each is deterministic: the same matrix gives bit-identical solutions run to run.
 """
 
 from __future__ import annotations
