@@ -1,7 +1,8 @@
 """Sparse Cholesky factorisation of symmetric positive definite matrices.
 
-The engine's sparse direct solvers, two kinds behind one interface (:func:`factor`,
-:func:`try_factor`, an object whose ``solve`` applies ``A⁻¹``):
+The engine's sparse direct solvers, two kinds with one interface (an object whose ``solve``
+applies ``A⁻¹``; :func:`factor` and :func:`try_factor` make the simplicial one,
+:meth:`Supernodal.refactor` refactors the supernodal one in place):
 
 - *simplicial* (CHOLMOD via cholespy, the default): the ``(n, n)`` stiffness Laplacian of the
   solver's preconditioner, the saddle probe's smoothing and the heat method's systems. Its solves
