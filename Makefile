@@ -73,6 +73,9 @@ gallery: $(STAMP)
 	@rm -rf outputs/gallery-batch
 	@$(BIN)/growcli batch recipes/plant.yaml --variants 8 -o outputs/gallery-batch --quiet
 	@cp outputs/gallery-batch/plant/contact_sheet.png docs/gallery/plant_batch.png
+	@echo "gallery: coral_batch (8 seeds of recipes/branching_coral.yaml)"
+	@$(BIN)/growcli batch recipes/branching_coral.yaml --variants 8 -o outputs/gallery-batch --quiet
+	@cp outputs/gallery-batch/branching_coral/contact_sheet.png docs/gallery/coral_batch.png
 
 # The pictures of docs/cookbook.md: each recipe in docs/cookbook/ grown into outputs/cookbook/, then
 # drawn small into docs/cookbook/ with growcli render. Rerun after a change to the model.
