@@ -519,3 +519,65 @@ def test_leaf_blade_is_thin_long_and_on_one_side_of_the_stem(tmp_path):
     assert long > 2.5 * stem, (long, stem)  # measured 3.5x
     assert thin < 0.35 * long and thin < 1.25 * stem, (thin, long, stem)  # measured 0.29x and 1.03x
     assert m["side"] > 0.85  # out to +x only, where the curve runs (measured 0.94)
+
+
+# ---- (g) grown from the ground: every rules recipe (issue 23) -------------------------------------
+
+def rules_recipes() -> list[str]:
+    """Every shipped recipe with a ``rules:`` block (a new one is checked without being listed)."""
+    import yaml
+
+    return sorted(p.stem for p in RECIPES.glob("*.yaml") if "rules" in (yaml.safe_load(p.read_text()) or {}))
+
+
+# The reduced size of each (the sizes their own tests use); any other: a coarser edge only.
+REDUCED = {"plant": ("mesh.edge=0.1", "time.step=0.25"), "staghorn_coral": ("mesh.edge=0.085", "time.step=0.25"),
+           "mushroom": ("mesh.edge=0.08",), "mushroom_normalized": ("mesh.edge=0.08",)}
+
+
+@pytest.mark.parametrize("name", rules_recipes())
+def test_rules_recipes_grow_from_the_ground_with_no_bulb(tmp_path, name):
+    """No seed sphere showing as a bulb under the asset: the lowest 10 % of the final mesh by height
+    spans at most twice what its base spans, the base being what it stands on, the vertices the
+    recipe pins (a disc's or a sheet's rim; a seed sphere's pinned apex spans nothing, so its bulb
+    fails); and the written mesh, on its default pivot, has its origin at the base: its lowest point
+    at ``z = 0`` and its base centred on the axis, to within an edge."""
+    from growcli.output import state as io
+
+    sets = REDUCED.get(name, ("mesh.edge=0.085",))
+    out = tmp_path / "run"
+    args = ["run", str(RECIPES / f"{name}.yaml"), "-o", str(out), "--quiet", "--set", "output.preview=false",
+            "--set", "output.attributes=[]", "--set", "output.formats=[ply]"]
+    for s in sets:
+        args += ["--set", s]
+    assert main(args) == 0
+    arrays, _ = io.load_checkpoint(out / name / "checkpoint.npz")
+    V = arrays["V"]  # the simulation's frame
+    stem = np.rint(arrays.get("field.leaf_id", np.zeros(len(V)))) == 0  # blade base rows are pinned too
+    ground = arrays["field.attach_pin"].astype(bool) & stem
+    assert ground.any(), f"{name} pins nothing to stand on"
+    z0, z1 = V[:, 2].min(), V[:, 2].max()
+    low = V[V[:, 2] <= z0 + 0.1 * (z1 - z0), :2]
+    span_low, span_base = float(np.ptp(low, axis=0).max()), float(np.ptp(V[ground, :2], axis=0).max())
+    assert span_low <= 2.0 * span_base, (name, span_low, span_base)
+    W, _, _ = meshfile.read_mesh(out / name / f"{name}.ply")  # as written, on the recipe's default pivot
+    edge = float(next(s for s in sets if s.startswith("mesh.edge=")).split("=")[1])
+    assert abs(float(W[:, 2].min())) <= edge, (name, W[:, 2].min())
+    foot = W[W[:, 2] <= W[:, 2].min() + 0.02 * np.ptp(W[:, 2]), :2]
+    assert np.abs(0.5 * (foot.min(axis=0) + foot.max(axis=0))).max() <= edge, (name, foot.mean(axis=0))
+
+
+def test_coral_seeds_give_several_tip_counts(tmp_path):
+    """Variation that is structural (issue 23): eight seeds of ``branching_coral`` (``growcli batch
+    --variants 8``, the coral_batch picture's command at the test size) end with at least three
+    different numbers of tips (random 2- or 3-way splits, clearance stops, pruning)."""
+    args = ["batch", str(RECIPES / "branching_coral.yaml"), "--variants", "8", "-o", str(tmp_path), "--quiet",
+            "--no-contact-sheet"]
+    for s in ("mesh.edge=0.085", "time.step=0.24", "output.preview=false", "output.formats=[ply]",
+              "output.attributes=[]"):
+        args += ["--set", s]
+    assert main(args) == 0
+    runs = [json.loads(p.read_text()) for p in sorted((tmp_path / "branching_coral").glob("v*/manifest.json"))]
+    tips = [m["extra"]["tips"] for m in runs]
+    assert len(runs) == 8 and all(m["status"] == "done" for m in runs), [m["status"] for m in runs]
+    assert len(set(tips)) >= 3, tips
