@@ -16,7 +16,7 @@ from . import growth
 from .mechanics import bending, shell
 from .mechanics.objective import Material, Objective
 from .mechanics.solver import SolverOptions, SolveReport, solve
-from .fields import BIRTH
+from .fields import BIRTH, LEAF
 from .mesh import edge_lengths, vertex_normals
 from .streams import Streams
 from .surface import Surface
@@ -134,9 +134,12 @@ def build_objective(surf: Surface, cfg: EngineConfig, stiffness: np.ndarray | No
         links = None if ties is None else ties(surf)
         contact = SelfContact(surf.F, len(surf.V), cfg.contact.distance, k, rings=cfg.contact.rings, links=links)
     face_stiff = None if stiffness is None else stiffness[surf.F].mean(axis=1)
+    # a blade is a lamina with the outside on both sides: the stem's pressure does not push it
+    lid = surf.fields.get(LEAF)
+    weight = None if lid is None or not (np.rint(lid) > 0).any() else (np.rint(lid) == 0).astype(np.float64)
     return Objective(surf.topo, surf.rest_len, surf.rest_H, cfg.material, attachments=surf.attachments(),
                      colliders=tuple(cfg.colliders), contact=contact, face_stiffness=face_stiff,
-                     vertex_stiffness=stiffness, rest_b=surf.rest_b)
+                     vertex_stiffness=stiffness, rest_b=surf.rest_b, pressure_weight=weight)
 
 
 def relax(surf: Surface, cfg: EngineConfig, rng: Streams | None = None,

@@ -157,6 +157,18 @@ def test_follower_pressure_gradient_and_direction():
     assert E_out < 0
 
 
+def test_follower_pressure_weight_spares_the_weighted_out_vertices():
+    """A leaf blade feels no stem pressure (growcli/simulate.py gives its vertices weight 0): the
+    load is 0 there, unchanged elsewhere, and still the gradient of its energy."""
+    V, F, rng = irregular_sphere(4)
+    w = (np.arange(len(V)) % 3 != 0).astype(np.float64)
+    full, part = pressure.follower_load(V, F, 0.7), pressure.follower_load(V, F, 0.7, weight=w)
+    assert np.abs(part.force[w == 0]).max() == 0 and np.abs(full.force[w == 0]).max() > 0
+    np.testing.assert_array_equal(part.force[w == 1], full.force[w == 1])
+    X = V + 0.01 * rng.standard_normal(V.shape)
+    assert fd_check(lambda Y: pressure.follower_energy(Y, part), X, rng) < 1e-6
+
+
 def test_follower_compression_term():
     V, F, rng = irregular_disc(5)
     topo = build_topology(F, len(V))

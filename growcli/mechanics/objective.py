@@ -109,6 +109,8 @@ class Objective:
         Membrane stiffness multiplier per face (rigid regions).
     vertex_stiffness : (n,) float64, optional
         Bending stiffness multiplier per vertex.
+    pressure_weight : (n,) float64, optional
+        Follower pressure multiplier per vertex (None: 1; 0 on leaf blades, :func:`.pressure.follower_load`).
     rest_b : (m, 3) float64, optional
         Rest second fundamental form per face (the ``shell`` form, :mod:`.shell`); None: the
         isotropic ``b̄ = H̄ ā`` of ``rest_H`` (each face the mean of its vertices').
@@ -124,6 +126,7 @@ class Objective:
     contact: object | None = None
     face_stiffness: np.ndarray | None = None
     vertex_stiffness: np.ndarray | None = None
+    pressure_weight: np.ndarray | None = None
     rest_b: np.ndarray | None = None
 
     def __post_init__(self):

@@ -82,7 +82,7 @@ def balance(force: np.ndarray, X: np.ndarray, area: np.ndarray) -> np.ndarray:
 
 def follower_load(V: np.ndarray, F: np.ndarray, pressure: float, compression_pressure: float = 0.0,
                   E: np.ndarray | None = None, rest_len: np.ndarray | None = None,
-                  balanced: bool = False) -> FollowerLoad:
+                  balanced: bool = False, weight: np.ndarray | None = None) -> FollowerLoad:
     """Linearise the follower pressure at ``V``.
 
     Parameters
@@ -95,10 +95,16 @@ def follower_load(V: np.ndarray, F: np.ndarray, pressure: float, compression_pre
         ``c``; needs ``E : (k, 2)`` and ``rest_len : (k,)``.
     balanced : bool
         Remove the load's net force and torque (:func:`balance`), for a sheet nothing holds.
+    weight : (n,) float64, optional
+        Multiplies ``p_v`` per vertex (None: 1). A leaf blade has the outside on both of its sides,
+        so no pressure difference across it: its vertices get 0 (an unbalanced push on a lamina
+        thousands of times less stiff in bending than the stem rolls it up and never settles).
     """
     p = np.full(len(V), float(pressure))
     if compression_pressure:
         p = p + compression_pressure * compression(V, E, rest_len)
+    if weight is not None:
+        p = p * weight
     AN = vertex_area_normals(V, F)
     force = p[:, None] * AN
     if balanced:
@@ -143,7 +149,7 @@ class FollowerTerm(EnergyTerm):
     def linearise(self, V):
         o, m = self.obj, self.obj.material
         self.follower = follower_load(V, o.topo.F, m.pressure, m.compression_pressure, o.topo.E, o.rest_len,
-                                      balanced=o.free_sheet)
+                                      balanced=o.free_sheet, weight=o.pressure_weight)
 
     def energy(self, V, G):
         return 0.0 if self.follower is None else follower_energy(V, self.follower, G)[0]
