@@ -1,57 +1,59 @@
-# A young tree for set dressing: a trunk that stands, sheds branches in a spiral and thins as it
-# goes, branches that shed side shoots, side shoots that shed twigs (monopodial growth, an L-system's
-# A -> A [B]). A tracked hot spot (`track: true`: re-anchored on its tip every step) grows a trunk
-# from the top of a small seed sphere pinned at its bottom. From t = 2.3, every 0.9 time units of
-# trunk growth a lateral production (`split` with `keep: true`, `into: 1`) adds a branch bud 0.17
-# from the apex, on the flank of its dome (so the branch leaves the trunk at about 50 degrees), each
-# 137.5 degrees (the golden angle) round from the last: four branches in a spiral. The trunk's spot
-# narrows as branches accumulate below it (`descendants`: a taper), and each generation grows
-# thinner and slower than the one it came from (`set: radius, growth`: apical dominance keeps the
-# trunk the leader). Each branch sheds one side shoot after 1.2 time units, on alternate sides
-# (`divergence: 180`), and the first side shoots one twig: three generations of branching. Nothing
-# here is random (divergence fixes every phase), so seeds change only the solver's symmetry-breaking
-# noise. `growcli run recipes/tree.yaml --explain` lists which bud sprouted when.
-# bending: hinge, not the default shell (issue 21), measured at the test size (edge 0.085): on the
-# shell with t = 0.029 (the hinge's cylindrical stiffness) the trunk above the branches thins into a
-# crumpled strand with a flattened tip (last frame stalled, a sliver of 0.8 degrees); t = 0.035
-# also self-intersected (193 pairs); pressure 0.002 kept the strand; pressure 0.008 ends done with
-# 0 intersections but the trunk leans far off vertical and wrinkles; half the step (0.075, t = 0.029)
-# stalled on slivers from t = 2.7 and ended with 43 intersecting pairs. Not yet retuned.
+# A broadleaf tree for set dressing, grown from the ground: a trunk that stands, forks into three
+# limbs, each limb into two branches, each branch into two twigs (three generations of branching,
+# an L-system's A -> [A][A][A], then A -> [A][A]), and leaves at the twig tips. A flat disc (the
+# ground plate, pinned at its rim; not a seed sphere) has a tracked hot spot at its centre
+# (`track: true`: re-anchored on its tip every step) that raises the trunk. After 2.8 time units it
+# splits into three limbs 120 degrees apart (`divergence: 0`: no random phase), the limbs after 1.4
+# into two branches, the branches after 1.2 into two twigs, each pair in the plane at 90 degrees to
+# the last (`divergence: 90`, as a decussate fork does); every generation is thinner than the one it
+# came from (`set: radius`, 0.4 -> 0.3 -> 0.26 -> 0.22: a trunk thicker than its limbs). Each tip is
+# biased upwards (`tropism`: strength 1.2, times 0.55 per branch order, plus a per-tip wander of
+# 0.15; growcli/tools/apex.py), so the trunk stands and the higher orders spread into a crown. A tip
+# older than 1 that comes within 0.25 of another stops (`clearance`). Each twig, once 1.3 time units
+# old, sets two petioled lanceolate blades 0.4 behind its tip, 137.5 degrees apart (the `leaf`
+# production, growcli/tools/leaves.py), which grow 1.9x per time unit. Nothing here is random but the
+# wander (every split's phase is fixed), so seeds change the wander and the solver's noise only.
+# On the default shell bending. Blades feel no stem pressure (a lamina has the outside on both sides):
+# under the stem's 0.005 they rolled up and the solve after their birth never settled.
+# `growcli run recipes/tree.yaml --explain` lists which bud forked when and every leaf.
 name: tree
 seed: 1
-description: A trunk that stands and sheds branches in a 137.5-degree spiral, each shedding thinner twigs.
+description: A trunk from the ground forks into limbs, branches and twigs (three generations), with leaves at the twig tips.
 
-mesh: {shape: icosphere, radius: 0.5, edge: 0.07}
-material: {young: 1.0, poisson: 0.3, thickness: 0.02, bending: hinge, pressure: 0.0}
+mesh: {shape: disc, radius: 0.6, edge: 0.07}
+material: {young: 1.0, poisson: 0.3, thickness: 0.02, pressure: 0.005}
 time: {duration: 8.1, step: 0.15, frames: {every: 2.7}}
-contact: {enabled: true, distance: 0.035}
+contact: {enabled: true, distance: 0.03}
 constraints:
-  - pin: {select: {apex: [0, 0, -1]}}
+  - pin: {select: {boundary: {within: 0.05}}}   # the ground plate's rim
 
 tools:
   - spot:
       name: bud
-      at: {apex: [0, 0, 1]}
-      radius: 0.42
+      at: {point: [0, 0, 0]}
+      radius: 0.4
       kernel: smooth
-      growth: {d1: 5.5, d2: 5.5, angle: 0}
+      growth: {d1: 6.0, d2: 6.0, angle: 0}
       track: true
+      tropism: {direction: [0, 0, 1], strength: 1.2, decay: 0.55, wander: 0.15}
 
 rules:
   limits: {max_depth: 3, max_tools: 12, on_limit: prune}
   productions:
-    # the trunk: four laterals 0.9 time units apart once it stands, each 137.5 deg round from the last
-    - {match: bud, depth: {max: 0}, age: {min: 0.9}, time: {min: 2.3, max: 5.2}, split: {into: 1, keep: true, spread: 0.17, divergence: 137.5}}
-    # taper: the trunk's spot narrows as branches accumulate below it
-    - {match: bud, depth: {max: 0}, descendants: {min: 3}, set: {radius: 0.36}}
-    - {match: bud, depth: {max: 0}, descendants: {min: 6}, set: {radius: 0.33}}
-    # branches: thinner and slower than the trunk (apical dominance), each sheds one side shoot
-    - {match: bud, depth: {min: 1, max: 1}, age: {max: 0.5}, time: {max: 4.0}, set: {radius: 0.3, growth: {d1: 4.5, d2: 4.5}}}
-    # the upper branches, with less time left, keep the trunk's rate
-    - {match: bud, depth: {min: 1, max: 1}, age: {max: 0.5}, time: {min: 4.01}, set: {radius: 0.3}}
-    - {match: bud, depth: {min: 2, max: 2}, age: {max: 0.5}, set: {radius: 0.27, growth: {d1: 4.4, d2: 4.4}}}
-    - {match: bud, depth: {min: 3}, age: {max: 0.5}, set: {radius: 0.25, growth: {d1: 3.5, d2: 3.5}}}
-    - {match: bud, depth: {min: 1, max: 1}, age: {min: 1.2}, descendants: {max: 0}, split: {into: 1, keep: true, spread: 0.15, divergence: 180}}
-    - {match: bud, depth: {min: 2, max: 2}, age: {min: 1.2}, time: {max: 5.4}, descendants: {max: 0}, split: {into: 1, keep: true, spread: 0.12, divergence: 180}}
+    # the trunk forks into three limbs, the limbs into two branches, the branches into two twigs
+    - {match: bud, depth: {max: 0}, age: {min: 2.8}, split: {into: 3, spread: 0.18, divergence: 0}}
+    - {match: bud, depth: {min: 1, max: 1}, age: {min: 1.4}, split: {into: 2, spread: 0.15, divergence: 90}}
+    - {match: bud, depth: {min: 2, max: 2}, age: {min: 1.2}, split: {into: 2, spread: 0.13, divergence: 90}}
+    # each generation thinner than its parent
+    - {match: bud, depth: {min: 1, max: 1}, age: {max: 0.3}, set: {radius: 0.3}}
+    - {match: bud, depth: {min: 2, max: 2}, age: {max: 0.3}, set: {radius: 0.26, growth: {d1: 5.5, d2: 5.5}}}
+    - {match: bud, depth: {min: 3}, age: {max: 0.3}, set: {radius: 0.22, growth: {d1: 5.5, d2: 5.5}}}
+    - {match: bud, age: {min: 1.0}, clearance: {max: 0.25}, stop: true}
+    # leaves at the twig tips
+    - match: bud
+      depth: {min: 3}
+      age: {min: 1.3}
+      leaf: {distance: 0.4, divergence: 137.5, jitter: 20, angle: 55, droop: 20, length: 0.3, width: 0.15,
+             petiole: 0.04, gap: 0.015, growth: 1.9, duration: 2.0, count: {min: 2, max: 2}}
 
-output: {formats: [ply, glb], attributes: [growth, strain], preview: true}
+output: {formats: [ply, glb], attributes: [growth, strain, part, leaf_id], preview: true}

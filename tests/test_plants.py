@@ -51,17 +51,18 @@ def reach(V: np.ndarray) -> float:
     return float((np.linalg.norm(V, axis=1).max() - R0) / R0)
 
 
-def branch_segments(arrays: dict, meta: dict) -> list[tuple[tuple, np.ndarray, np.ndarray]]:
-    """``(lineage, start, end)`` of every branch: from where its parent split (the trunk: the
-    sphere's top) to where it split or stopped itself, or to its final anchor. Each spot's state
-    keeps ``forks``, the split points on its way from the recipe spot, and ``end`` where it stopped."""
+def branch_segments(arrays: dict, meta: dict, root=(0.0, 0.0, R0)) -> list[tuple[tuple, np.ndarray, np.ndarray]]:
+    """``(lineage, start, end)`` of every branch: from where its parent split (the trunk: ``root``,
+    the seed sphere's top or a holdfast's centre) to where it split or stopped itself, or to its
+    final anchor. Each spot's state keeps ``forks``, the split points on its way from the recipe
+    spot, and ``end`` where it stopped."""
     V, F = arrays["V"], arrays["F"]
     af, ab = arrays["anchor_face"], arrays["anchor_bary"]
     out = {}
     for s in meta["tools"]["spots"]:
         rs = s["rule_state"]
         tip = np.array(rs["end"]) if "end" in rs else ab[s["anchor"]] @ V[F[af[s["anchor"]]]]
-        pts = [np.array([0.0, 0.0, R0]), *(np.array(p) for p in rs.get("forks", [])), tip]
+        pts = [np.array(root, dtype=float), *(np.array(p) for p in rs.get("forks", [])), tip]
         lin = tuple(s["lineage"])
         for k in range(len(pts) - 1):
             out.setdefault(lin[:k + 1], (pts[k], pts[k + 1]))
@@ -315,24 +316,31 @@ def test_branches_are_long_and_never_cross(tmp_path, name, generations):
     # 0.085, not coarser: at 0.1 the children of a split (0.28 apart) are under three edges apart,
     # their tracked tips snap to neighbouring vertices and the coral's clearance stops one of each pair
     d = run_recipe(tmp_path, name, "mesh.edge=0.085")
-    m, V, F, _, meta, arrays = final(d)
+    m, V, F, lid, meta, arrays = final(d)
     assert m["status"] == "done" and all(f["intersections"] == 0 for f in m["frames"])
-    assert reach(V) >= 2.0, reach(V)
+    stem = V[lid == 0]
+    assert stem[:, 2].max() >= 2.0, stem[:, 2].max()  # grown from the holdfast at z = 0
     depth = max(len(s["lineage"]) - 1 for s in meta["tools"]["spots"])
     assert depth >= generations and len(meta["tools"]["spots"]) >= 2 ** generations  # a crown, not a chain
-    ratios = []
-    for _, a, b in branch_segments(arrays, meta):
-        L = float(np.linalg.norm(b - a))
-        ratios.append(L / branch_radius(V, a, b))
+    segs = branch_segments(arrays, meta, root=(0.0, 0.0, 0.0))
+    ratios = [float(np.linalg.norm(b - a)) / branch_radius(stem, a, b) for _, a, b in segs]
     assert min(ratios) > 3.0, ratios
     if name == "tree":
-        # a trunk that stands (its tip well above its base, nearly straight up) and sheds its
-        # branches in a golden-angle spiral
-        _, a, b = next(seg for seg in branch_segments(arrays, meta) if seg[0] == (0,))
+        # a trunk that stands (nearly straight up from the holdfast) and forks into the crown ...
+        _, a, b = next(seg for seg in segs if seg[0] == (0,))
         up = (b - a) / np.linalg.norm(b - a)
-        assert up[2] > 0.9 and np.linalg.norm(b - a) > 4 * R0, (up, b - a)
-        trunk = [r for r in m["extra"]["derivation"] if r["action"] == "split" and r["tool"] == "bud"]
-        assert len(trunk) >= 4 and np.allclose(np.diff([r["azimuths"][0] for r in trunk]) % 360, 137.5)
+        assert up[2] > 0.9 and np.linalg.norm(b - a) > 0.6, (up, b - a)
+        # ... whose twigs (the last generation) carry the leaves: every blade's base row is in the
+        # crown, above the trunk's fork, and within 1 of a twig's tip
+        twigs = np.array([arrays["anchor_bary"][s["anchor"]] @ V[F[arrays["anchor_face"][s["anchor"]]]]
+                          for s in meta["tools"]["spots"] if len(s["lineage"]) - 1 == depth])
+        blades = sorted(set(lid.tolist()) - {0})
+        assert len(blades) >= len(twigs) >= 8, (len(blades), len(twigs))
+        pin = arrays["field.attach_pin"].astype(bool)
+        fork = float(b[2])
+        for k in blades:
+            base = V[(lid == k) & pin].mean(axis=0)
+            assert np.linalg.norm(twigs - base, axis=1).min() < 1.0 and base[2] > fork, (k, base)
 
 
 # ---- laterals, apical dominance, clearance, leaf resume (tiny runs) --------------------------
