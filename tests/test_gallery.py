@@ -573,7 +573,7 @@ def test_coral_seeds_give_several_tip_counts(tmp_path):
     different numbers of tips (random 2- or 3-way splits, clearance stops, pruning)."""
     args = ["batch", str(RECIPES / "branching_coral.yaml"), "--variants", "8", "-o", str(tmp_path), "--quiet",
             "--no-contact-sheet"]
-    for s in ("mesh.edge=0.085", "time.step=0.24", "output.preview=false", "output.formats=[ply]",
+    for s in ("mesh.edge=0.085", "time.step=0.26", "output.preview=false", "output.formats=[ply]",
               "output.attributes=[]"):
         args += ["--set", s]
     assert main(args) == 0
