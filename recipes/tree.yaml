@@ -10,11 +10,16 @@
 # biased upwards (`tropism`: strength 1.2, times 0.55 per branch order, plus a per-tip wander of
 # 0.15; growcli/tools/apex.py), so the trunk stands and the higher orders spread into a crown. A tip
 # older than 1 that comes within 0.25 of another stops (`clearance`). Each twig, once 1.3 time units
-# old, sets two petioled lanceolate blades 0.4 behind its tip, 137.5 degrees apart (the `leaf`
-# production, growcli/tools/leaves.py), which grow 1.9x per time unit. Nothing here is random but the
-# wander (every split's phase is fixed), so seeds change the wander and the solver's noise only.
-# On the default shell bending. Blades feel no stem pressure (a lamina has the outside on both sides):
-# under the stem's 0.005 they rolled up and the solve after their birth never settled.
+# old, sets a petioled lanceolate blade 0.4 behind its tip (the `leaf` production,
+# growcli/tools/leaves.py; `count: 2`, but the second would come 1.3 later, after the run's end),
+# which grows 1.9x per time unit. Nothing here is random but the wander (every split's phase is
+# fixed), so seeds change the wander and the solver's noise only. On the default shell bending.
+# Blades feel no stem pressure (a lamina has the outside on both sides): under the stem's 0.005 they
+# rolled up and the solve after their birth never settled. Measured: gallery size done, 0
+# intersecting pairs in every frame, 12 blades; at the test size (edge 0.085) the limbs and branches
+# are 2.3-2.8 of their radii long (tests/test_plants.py asks > 3). Longer limbs with two blades per
+# twig (splits at ages 2.4 / 1.9 / 1.7, blades from twig age 1.0, 9.0 long) stalled 8-13 steps in
+# the last frame at both sizes (done_with_warnings), not shipped.
 # `growcli run recipes/tree.yaml --explain` lists which bud forked when and every leaf.
 name: tree
 seed: 1
