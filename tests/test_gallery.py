@@ -580,9 +580,9 @@ REDUCED = {"plant": ("mesh.edge=0.1", "time.step=0.25"), "staghorn_coral": ("mes
 
 
 # Known gaps (issue 23), strict so that each fails the suite the day it passes: these still grow from
-# a seed sphere whose bulb shows. Holdfast versions were tried (branches shorter than the 3 radii
-# tests/test_plants.py asks for; a plant that did not finish at the test size) and not shipped.
-STILL_ON_A_SPHERE = {"plant", "tree", "branching_coral"}
+# a seed sphere whose bulb shows. A holdfast version was tried (a plant that did not finish at the
+# test size) and not shipped; the tree and the coral grow from a pinned disc.
+STILL_ON_A_SPHERE = {"plant"}
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(
