@@ -13,7 +13,13 @@
 # apart, and the depth budget ends the branching: splits that would make a fourth generation are
 # pruned (and recorded as such). Tried at the test size (edge 0.085): a stronger pull (1.4) creased
 # the inside of the bends (29 intersecting pairs, stalled steps); 0.9 left the upper branches level;
-# splits every 1.5 left middle branches under 3 of their radii long. `growcli run
+# splits every 1.5 left middle branches under 3 of their radii long. On the shell's tan(θ/2) normal
+# (test size, edge 0.085): seed 2 done, 0 crossing pairs, shortest segment 2.90 radii (the test asks
+# > 3), seed 1 2.37: the short ones are middle segments whose measured radius is their parent's fat
+# crotch (0.23-0.27 against ~0.16 for a free tube of R 0.32). Tried and not shipped: faster growth for
+# the thinner generations (d 7.5 at depth 2, 8.5 at depth 3) 2.77 / 2.79 (seeds 1 / 2), with d 7 at
+# depth 1 too it stalled (seeds 1-3); splits at 2.0-2.1 (8.1-8.4 long) 2.25 and stalled; a pull of
+# 1.5 2.37; gentler thinning (0.4, 0.37, 0.35) 2.41. `growcli run
 # recipes/branching_coral.yaml --explain` prints which tip split when, into what; `--seed N` grows
 # another coral of the same family (docs/gallery/coral_batch.png: 8 of them).
 name: branching_coral

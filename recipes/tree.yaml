@@ -22,6 +22,15 @@
 # before their blade; blades from twig age 0.9 crossed 2 steps; a run to 9.0 stalled its last step.
 # Longer limbs with two blades per twig (splits at ages 2.4 / 1.9 / 1.7, blades from twig age 1.0,
 # 9.0 long) stalled 8-13 steps in the last frame at both sizes (done_with_warnings), not shipped.
+# The figures above are the old (sin θ/2) shell normal's. On the tan(θ/2) normal (measured at the test
+# size, edge 0.085): seeds 1 and 3 end done_with_warnings, 4-7 steps stalled after the blades' birth
+# (t 7.65-8.7), seed 1 with 2 steps that passed folds through each other; seed 3's segments are
+# 3.03-8.1 radii, 8 blades all in the crown; 95 CPU-seconds (the old normal: ~20). Twigs of radius
+# 0.26 (seed 1): still stalled, one crossing pair. `bending: hinge` is 3-8x cheaper (11-50 CPU-s) but
+# not robust either: seed 1 done (limbs 2.75-2.79 radii, one blade at z 1.45 below the fork at 1.50:
+# its twig hangs down), seed 3 stalled; with the tropism's decay 0.8 and limbs of radius 0.34, seeds
+# 1 and 3 done (shortest segment 2.78 and 2.06 radii), seed 2 stalled with 16 crossing pairs. Not
+# shipped; issue 23 stays open on this recipe.
 # `growcli run recipes/tree.yaml --explain` lists which bud forked when and every leaf.
 name: tree
 seed: 1
