@@ -3,17 +3,18 @@
 # centre (`track: true`: re-anchored on its tip before every step) that raises a stalk out of it;
 # every tip that has grown for 2 time units splits into two (weight 3) or three (weight 1) children
 # 0.16 away on the flanks of its dome, at a random phase from the tip's own stream, two generations
-# deep (later splits are pruned). Each tip's anchor is biased upwards (`tropism`: strength 1.5 plus
+# deep (later splits are pruned). Each tip's anchor is biased upwards (`tropism`: strength 1.8 plus
 # a per-tip wander of 0.15 in a direction drawn from the seed and its lineage; growcli/tools/apex.py),
 # felt once a tip is 1.5-3 spot radii clear of the others: children first leave their parent's dome
 # sideways, then turn up and grow side by side, the antlers of a staghorn instead of a splayed bush
 # (with the tropism off the same tips end 60-76 degrees off vertical on average, measured at the test
 # size; 13-29 with it over seeds 1-3). A tip older than 1 that comes within 0.2 of another stops
 # (`clearance`) and contact keeps branches apart. On the shell's tan(θ/2) normal the pull of 1.2 chosen
-# on the old normal left seed 1's tips 33 degrees off vertical (the test asks < 30); 1.5 gives 13.5,
-# 26.9, 28.9 for seeds 1, 2, 3, done, 0 intersecting pairs; 1.8 gave no more (28.7, 27.8 for seeds
-# 2, 3: the ramp that keeps siblings apart bounds it). (On the old normal 1.5-2 creased the inside of
-# the bends: 27-64 intersecting triangle pairs at the test size.)
+# on the old normal left seed 1's tips 33 degrees off vertical at the test size (the test asks < 30)
+# and 30.7 at full size; 1.5 gave 13.5, 26.9, 28.9 for seeds 1, 2, 3 but 33.8 at full size; 1.8
+# gives 13.5, 28.7, 27.8 and 25.5 at full size, all done with 0 intersecting pairs (the ramp that
+# keeps siblings apart bounds how far a stronger pull turns them). (On the old normal 1.5-2 creased
+# the inside of the bends: 27-64 intersecting triangle pairs at the test size.)
 # `growcli run recipes/staghorn_coral.yaml --explain` lists the splits; `--seed N` grows another.
 name: staghorn_coral
 seed: 1
@@ -34,7 +35,7 @@ tools:
       kernel: smooth
       growth: {d1: 6.5, d2: 6.5, angle: 0}
       track: true
-      tropism: {direction: [0, 0, 1], strength: 1.5, decay: 1.0, wander: 0.15}
+      tropism: {direction: [0, 0, 1], strength: 1.8, decay: 1.0, wander: 0.15}
 
 rules:
   limits: {max_depth: 2, max_tools: 9, on_limit: prune}
