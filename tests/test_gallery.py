@@ -590,9 +590,9 @@ REDUCED = {"plant": ("mesh.edge=0.1", "time.step=0.27", "rules.productions.2.lea
 
 
 # Known gaps (issue 23), strict so that each fails the suite the day it passes: these still grow from
-# a seed sphere whose bulb shows. Holdfast versions were tried (branches shorter than the 3 radii
-# tests/test_plants.py asks for) and not shipped.
-STILL_ON_A_SPHERE = {"tree", "branching_coral"}
+# a seed sphere whose bulb shows. Every rules recipe now grows from its ground (the plant, the tree
+# and both corals from a pinned disc), so the set is empty.
+STILL_ON_A_SPHERE: set[str] = set()
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(
@@ -627,3 +627,19 @@ def test_rules_recipes_grow_from_the_ground_with_no_bulb(tmp_path, name):
     assert abs(float(W[:, 2].min())) <= edge, (name, W[:, 2].min())
     foot = W[W[:, 2] <= W[:, 2].min() + 0.02 * np.ptp(W[:, 2]), :2]
     assert np.abs(0.5 * (foot.min(axis=0) + foot.max(axis=0))).max() <= edge, (name, foot.mean(axis=0))
+
+
+def test_coral_seeds_give_several_tip_counts(tmp_path):
+    """Variation that is structural (issue 23): eight seeds of ``branching_coral`` (``growcli batch
+    --variants 8``, the coral_batch picture's command at the test size) end with at least three
+    different numbers of tips (random 2- or 3-way splits, clearance stops, pruning)."""
+    args = ["batch", str(RECIPES / "branching_coral.yaml"), "--variants", "8", "-o", str(tmp_path), "--quiet",
+            "--no-contact-sheet"]
+    for s in ("mesh.edge=0.085", "time.step=0.26", "output.preview=false", "output.formats=[ply]",
+              "output.attributes=[]"):
+        args += ["--set", s]
+    assert main(args) == 0
+    runs = [json.loads(p.read_text()) for p in sorted((tmp_path / "branching_coral").glob("v*/manifest.json"))]
+    tips = [m["extra"]["tips"] for m in runs]
+    assert len(runs) == 8 and all(m["status"] == "done" for m in runs), [m["status"] for m in runs]
+    assert len(set(tips)) >= 3, tips
