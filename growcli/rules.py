@@ -46,6 +46,9 @@ __all__ = ["RuleEngine", "RuleFailed", "RuleLimitExceeded", "choose", "condition
            "split_azimuths", "tool_rng"]
 
 _TOL = 1e-9  # relative tolerance on condition bounds (times are sums of float steps)
+# a blade sits on its spot's own branch: at most this fraction of the way back from the tip to the
+# spot's last fork (a tree's `distance: 0.4` on twigs ~0.3 long put blades below the fork)
+OWN_BRANCH = 0.5
 
 
 class RuleFailed(Exception):
@@ -291,6 +294,10 @@ class RuleEngine:
             heading = (spot.heading + lf.heading + jitter) % 360.0
             clear = float(self.recipe.contact.distance)
             gap = lf.gap if lf.gap is not None else clear
+            forks = spot.rule_state.get("forks")
+            if forks:  # a split's child: its own branch runs from its last fork to its tip
+                own = float(np.linalg.norm(np.subtract(at, forks[-1])))
+                lf = lf.model_copy(update={"distance": min(lf.distance, OWN_BRANCH * own)})
             try:
                 out = leaves.spawn(tools, surface, spot, lf, heading, gap, clear, t, f"rules.productions.{i}.leaf")
             except ValueError as e:

@@ -488,3 +488,50 @@ output: {formats: [ply]}
     assert mp["derivation"] == mf["derivation"] and len([r for r in mf["derivation"] if r["action"] == "leaf"]) == 3
     _, V, _, lid, meta, _ = final(full)
     assert sorted(set(lid.tolist()) - {0}) == [1, 2, 3] == [lf["id"] for lf in meta["tools"]["leaves"]]
+
+
+def test_a_twig_sets_its_blade_on_its_own_length_not_below_its_fork(tmp_path, monkeypatch):
+    """A leaf on a split's child is placed along that child's own branch: with ``distance`` (0.4)
+    longer than the young twig, the blade's stem anchor still lies nearer the twig's tip than the
+    fork it grew from (``growcli.rules.OWN_BRANCH``: at most half the way back), not on the parent."""
+    from growcli.tools import leaves
+
+    text = """\
+name: twig
+seed: 1
+mesh: {shape: disc, radius: 0.6, edge: 0.12}
+material: {thickness: 0.02, pressure: 0.005}
+time: {duration: 1.4, step: 0.2, frames: {every: 1.4}}
+contact: {enabled: true, distance: 0.03}
+constraints: [{pin: {select: {boundary: {within: 0.05}}}}]
+tools:
+  - spot: {name: bud, at: {point: [0, 0, 0]}, radius: 0.4, kernel: smooth, growth: {d1: 6, d2: 6}, track: true}
+rules:
+  productions:
+    - {match: bud, depth: {max: 0}, age: {min: 0.8}, split: {into: 2, spread: 0.2, divergence: 0}}
+    - {match: bud, depth: {min: 1}, age: {min: 0.2}, leaf: {distance: 0.4, length: 0.2, width: 0.1, gap: 0.015,
+       growth: 1.5, count: {min: 1, max: 1}}}
+output: {formats: [ply]}
+"""
+    seen = []
+    spawn = leaves.spawn
+
+    def placed(tools, surface, spot, spec, *args):
+        out = spawn(tools, surface, spot, spec, *args)
+        if out["leaf"] is not None:
+            lf = tools.leaves[-1]
+            P = surface.anchor_bary[lf.anchor] @ surface.V[surface.F[surface.anchor_face[lf.anchor]]]
+            tip = tools.spot_point(surface, spot)[0]
+            fork = np.array(spot.rule_state["forks"][-1])
+            seen.append((float(np.linalg.norm(P - tip)), float(np.linalg.norm(P - fork)),
+                         float(np.linalg.norm(tip - fork))))
+        return out
+
+    monkeypatch.setattr(leaves, "spawn", placed)
+    p = tmp_path / "twig.yaml"
+    p.write_text(text)
+    assert main(["run", str(p), "-o", str(tmp_path), "--quiet", "--set", "output.preview=false"]) == 0
+    assert len(seen) == 2, seen  # one blade on each child
+    for to_tip, to_fork, own in seen:
+        assert own < 0.4, own  # the recipe's distance would reach past the fork ...
+        assert to_tip < to_fork, (to_tip, to_fork, own)  # ... the blade sits on the twig's own length
