@@ -400,7 +400,7 @@ def test_branches_are_long_and_never_cross(tmp_path, name, generations):
                           for s in meta["tools"]["spots"] if len(s["lineage"]) - 1 == depth])
         blades = sorted(set(lid.tolist()) - {0})
         assert len(blades) >= len(twigs) >= 8, (len(blades), len(twigs))
-        pin = arrays["field.attach_pin"].astype(bool)
+        pin = arrays["field.tied"].astype(bool)  # each blade's base row, tied to the stem
         fork = float(b[2])
         for k in blades:
             base = V[(lid == k) & pin].mean(axis=0)
