@@ -4,33 +4,32 @@
 # ground plate, pinned at its rim; not a seed sphere) has a tracked hot spot at its centre
 # (`track: true`: re-anchored on its tip every step) that raises the trunk. After 2.8 time units it
 # splits into three limbs 120 degrees apart (`divergence: 0`: no random phase), the limbs after 1.9
-# into two branches, the branches after 1.6 into two twigs 0.25 apart, each pair in the plane at 90 degrees to
-# the last (`divergence: 90`, as a decussate fork does); every generation is thinner than the one it
-# came from (`set: radius`, 0.4 -> 0.3 -> 0.26 -> 0.22: a trunk thicker than its limbs). Each tip is
-# biased upwards (`tropism`: strength 1.2, times 0.55 per branch order, plus a per-tip wander of
-# 0.15; growcli/tools/apex.py), so the trunk stands and the higher orders spread into a crown. A tip
-# older than 1 that comes within 0.25 of another stops (`clearance`). Each twig, once 1.1 time units
-# old, sets a petioled lanceolate blade 0.4 behind its tip (the `leaf` production,
-# growcli/tools/leaves.py; `count: 2`, but the second would come 1.1 later, after the run's end),
-# which grows 1.9x per time unit. Nothing here is random but the wander (every split's phase is
-# fixed), so seeds change the wander and the solver's noise only. On the default shell bending.
-# Blades feel no stem pressure (a lamina has the outside on both sides): under the stem's 0.005 they
-# rolled up and the solve after their birth never settled. Measured at the test size (edge 0.085,
-# tests/test_plants.py): done, 0 intersecting pairs, 12 twigs with 12 blades, every segment
-# 3.57-12.7 of its radii long (the test asks > 3). Splits at 1.4 / 1.2 made limbs and branches only
-# 2.3-2.8 radii long; twigs 0.13 apart came within the clearance of each other and 3 of 12 stopped
-# before their blade; blades from twig age 0.9 crossed 2 steps; a run to 9.0 stalled its last step.
-# Longer limbs with two blades per twig (splits at ages 2.4 / 1.9 / 1.7, blades from twig age 1.0,
-# 9.0 long) stalled 8-13 steps in the last frame at both sizes (done_with_warnings), not shipped.
-# The figures above are the old (sin θ/2) shell normal's. On the tan(θ/2) normal (measured at the test
-# size, edge 0.085): seeds 1 and 3 end done_with_warnings, 4-7 steps stalled after the blades' birth
-# (t 7.65-8.7), seed 1 with 2 steps that passed folds through each other; seed 3's segments are
-# 3.03-8.1 radii, 8 blades all in the crown; 95 CPU-seconds (the old normal: ~20). Twigs of radius
-# 0.26 (seed 1): still stalled, one crossing pair. `bending: hinge` is 3-8x cheaper (11-50 CPU-s) but
-# not robust either: seed 1 done (limbs 2.75-2.79 radii, one blade at z 1.45 below the fork at 1.50:
-# its twig hangs down), seed 3 stalled; with the tropism's decay 0.8 and limbs of radius 0.34, seeds
-# 1 and 3 done (shortest segment 2.78 and 2.06 radii), seed 2 stalled with 16 crossing pairs. Not
-# shipped; issue 23 stays open on this recipe.
+# into two branches, the branches after 1.9 into two twigs 0.25 apart, each pair in the plane at 90
+# degrees to the last (`divergence: 90`, as a decussate fork does); every generation is thinner than
+# the one it came from (`set: radius`, 0.4 -> 0.3 -> 0.26 -> 0.22: a trunk thicker than its limbs)
+# and grows faster (d 6 -> 7: a tube lengthens by about (R/2) ln d per time unit, so its length over
+# its radius goes as ln d). Each tip is biased upwards (`tropism`: strength 1.2, times 0.65 per
+# branch order, plus a per-tip wander of 0.15; growcli/tools/apex.py), so the trunk stands and the
+# higher orders spread into a crown. A tip older than 1 that comes within 0.25 of another stops
+# (`clearance`). Each twig, once 1.1 time units old, sets a petioled lanceolate blade (the `leaf`
+# production, growcli/tools/leaves.py) 0.4 behind its tip or, on a twig shorter than 0.8, half way
+# along it (docs/rules.md: a blade sits on its own twig, never below its fork), which grows 1.9x per
+# time unit (`count: 2`, but the second would come after the run's end). Nothing here is random but
+# the wander (every split's phase is fixed), so seeds change the wander only. On the default shell
+# bending; blades feel no stem pressure (a lamina has the outside on both sides).
+# The remesh is adaptive (finer where the tubes curve, down to 0.05): on a uniform mesh at the test
+# size (edge 0.085) a twig's tip pinched an edge to 1e-5 (rest length 0.037) under a valence-3 apex
+# vertex that the remesh may not collapse, and the shell's bending of those near-flat triangles
+# (area 4e-9) has no usable derivative there (its finite difference 1e4x its gradient): every line
+# search stalled on those two vertices, with or without blades (seeds 1 and 3 done_with_warnings).
+# With the adaptive remesh seeds 1 and 3 end done, 0 intersecting pairs, 12 blades on 12 twigs.
+# Known gap (tests/test_plants.py, SHORT_SEGMENTS): the shortest segment is 2.3-2.9 of its radii at
+# the test size (the test asks > 3): 2.83 on seed 1, 2.36 on seed 3. Full size: done, 0 pairs in
+# both frames, 12 tips with 12 blades, 6485 vertices, segments 2.27-6.19 radii, 54 CPU-s. Tried at the test size with the adaptive remesh:
+# the previous splits (branches at 1.6) and d 5.5 gave 2.28 / 2.43 (seeds 1 / 3) and a twig without
+# a blade; d 7 with the branches at 1.6 gave 2.40 / 2.43 and a blade hung below the trunk's fork.
+# Without the adaptive remesh, on the hinge, or with the tropism's decay at 0.8 (last session's
+# trials): stalled steps or a segment of 2.06-2.79 radii.
 # `growcli run recipes/tree.yaml --explain` lists which bud forked when and every leaf.
 name: tree
 seed: 1
@@ -40,6 +39,8 @@ mesh: {shape: disc, radius: 0.6, edge: 0.07}
 material: {young: 1.0, poisson: 0.3, thickness: 0.02, pressure: 0.005}
 time: {duration: 8.7, step: 0.15, frames: {every: 4.35}}
 contact: {enabled: true, distance: 0.03}
+# finer where the tubes curve (twig tips): a coarse tip pinched an edge to nothing and the shell stalled on it
+remesh: {adaptive: {min_edge: 0.05, turning: 30}}
 constraints:
   - pin: {select: {boundary: {within: 0.05}}}   # the ground plate's rim
 
@@ -51,7 +52,7 @@ tools:
       kernel: smooth
       growth: {d1: 6.0, d2: 6.0, angle: 0}
       track: true
-      tropism: {direction: [0, 0, 1], strength: 1.2, decay: 0.55, wander: 0.15}
+      tropism: {direction: [0, 0, 1], strength: 1.2, decay: 0.65, wander: 0.15}
 
 rules:
   limits: {max_depth: 3, max_tools: 12, on_limit: prune}
@@ -59,11 +60,11 @@ rules:
     # the trunk forks into three limbs, the limbs into two branches, the branches into two twigs
     - {match: bud, depth: {max: 0}, age: {min: 2.8}, split: {into: 3, spread: 0.18, divergence: 0}}
     - {match: bud, depth: {min: 1, max: 1}, age: {min: 1.9}, split: {into: 2, spread: 0.15, divergence: 90}}
-    - {match: bud, depth: {min: 2, max: 2}, age: {min: 1.6}, split: {into: 2, spread: 0.25, divergence: 90}}
+    - {match: bud, depth: {min: 2, max: 2}, age: {min: 1.9}, split: {into: 2, spread: 0.25, divergence: 90}}
     # each generation thinner than its parent
-    - {match: bud, depth: {min: 1, max: 1}, age: {max: 0.3}, set: {radius: 0.3}}
-    - {match: bud, depth: {min: 2, max: 2}, age: {max: 0.3}, set: {radius: 0.26, growth: {d1: 5.5, d2: 5.5}}}
-    - {match: bud, depth: {min: 3}, age: {max: 0.3}, set: {radius: 0.22, growth: {d1: 5.5, d2: 5.5}}}
+    - {match: bud, depth: {min: 1, max: 1}, age: {max: 0.3}, set: {radius: 0.3, growth: {d1: 7.0, d2: 7.0}}}
+    - {match: bud, depth: {min: 2, max: 2}, age: {max: 0.3}, set: {radius: 0.26, growth: {d1: 7.0, d2: 7.0}}}
+    - {match: bud, depth: {min: 3}, age: {max: 0.3}, set: {radius: 0.22, growth: {d1: 7.0, d2: 7.0}}}
     - {match: bud, age: {min: 1.0}, clearance: {max: 0.25}, stop: true}
     # leaves at the twig tips
     - match: bud
