@@ -186,6 +186,22 @@ def test_seat_lays_a_base_row_on_a_curved_stem():
 
 
 
+def test_seat_keeps_a_row_over_one_stem_vertex_apart():
+    # A petiole's two base points over one vertex of a coarse stem share their closest point: put on
+    # it (as seat did), they met (plant batch seed 100872394850940335: a zero-length base edge that
+    # the ties then held shut). Moved along the normal there, they keep their separation across it.
+    V, F = make_primitive("icosphere", radius=0.3, edge=0.1)
+    N = vertex_normals(V, F)
+    n = V[0] / np.linalg.norm(V[0])
+    t = np.cross(n, [0.0, 0.0, 1.0])
+    t /= np.linalg.norm(t)
+    for r in (1.05, 1.5):  # from 0.015 above the vertex to 0.15 (there the two old points were one)
+        P = np.array([r * V[0] + 0.007 * t, r * V[0] - 0.007 * t])
+        out = seat(P, V, F, N, 0.005)
+        assert np.linalg.norm(out[0] - out[1]) > 0.95 * 0.014, (r, out)
+        assert np.allclose(np.linalg.norm(out, axis=1), 0.305, atol=2e-3), np.linalg.norm(out, axis=1)
+
+
 def test_seat_of_several_rows_in_one_call_matches_one_call_per_row():
     # before_step seats every blade's base row in one query (one k-d tree per step): the same bits
     V, F = make_primitive("icosphere", radius=0.2, edge=0.02)
@@ -328,6 +344,33 @@ def test_plant_forks_from_the_ground_with_ruffled_tied_leaves(plant):
             assert margin >= 1.2 * outline, (k, margin / outline)
     d = base_to_stem(V, F, lid, arrays_pin(plant))
     assert set(d) == set(blades) and max(d.values()) < 0.025, d
+
+
+@pytest.mark.slow  # eight plants at the reduced size: CPU_BATCH CPU-s in all (measured; the bound below)
+def test_plant_batch_varies_leaf_and_branch_counts(tmp_path):
+    """Issue 23: eight seeds of the plant (`growcli batch`, as the Makefile's plant_batch) give >= 3
+    distinct leaf counts and >= 2 distinct branch (tip) counts, every one done without intersections,
+    within a CPU bound (a variant whose blade base collapsed ran on for > 7.5 CPU-minutes)."""
+    import resource
+
+    def cpu() -> float:
+        s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
+
+    args = ["batch", str(ROOT / "recipes" / "plant.yaml"), "--variants", "8", "-o", str(tmp_path), "--quiet",
+            "--no-contact-sheet"]
+    for s in (*PLANT_SIZE, "output.preview=false", "output.attributes=[]", "output.formats=[ply]"):
+        args += ["--set", s]
+    c0 = cpu()
+    assert main(args) == 0
+    spent = cpu() - c0
+    ms = [json.loads(p.read_text()) for p in sorted((tmp_path / "plant").glob("v*/manifest.json"))]
+    assert len(ms) == 8 and all(m["status"] == "done" for m in ms), [m["status"] for m in ms]
+    assert all(f["intersections"] == 0 for m in ms for f in m["frames"])
+    leaves = {sum(1 for r in m["extra"]["derivation"] if r["action"] == "leaf" and r.get("leaf")) for m in ms}
+    tips = {m["extra"]["tips"] for m in ms}
+    assert len(leaves) >= 3 and len(tips) >= 2, (leaves, tips)
+    assert spent < CPU_BOUND, spent
 
 
 def grown_blades(m: dict, meta: dict) -> set[int]:

@@ -306,9 +306,15 @@ def follow(V: np.ndarray, leaf_id: np.ndarray, pinned: np.ndarray, ids, targets:
 
 
 def seat(P: np.ndarray, V: np.ndarray, F: np.ndarray, N: np.ndarray, gap: float | np.ndarray) -> np.ndarray:
-    """Base points ``P`` put ``gap`` off the stem: each moved to its closest point on the stem
-    surface and out along the (interpolated) normal there, so a row laid on a curved stem hugs it
-    instead of touching it only in its middle.
+    """Base points ``P`` put ``gap`` off the stem: each moved along the (interpolated) normal ``n`` at
+    its closest stem point ``Q`` until its height ``(P − Q)·n`` over it is ``gap``, so a row laid on a
+    curved stem hugs it instead of touching it only in its middle.
+
+    Only the height changes: on a smooth stem ``P − Q`` is along ``n`` and the point lands on
+    ``Q + gap n``; on the stem's polyhedral mesh, points over one vertex or edge share their closest
+    point, and landing them all on it (as this did) put a petiole's two base points on one point
+    (plant batch seed 100872394850940335: a zero-length base edge the ties then held shut, and
+    the solves crawled). Moving along ``n`` keeps their separation across it.
 
     Parameters
     ----------
@@ -334,7 +340,8 @@ def seat(P: np.ndarray, V: np.ndarray, F: np.ndarray, N: np.ndarray, gap: float 
     Q = np.einsum("pi,pij->pj", w, V[F[f]])
     n = np.einsum("pi,pij->pj", w, N[F[f]])
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-    return Q + np.reshape(gap, (-1, 1)) * n
+    h = np.einsum("pj,pj->p", P - Q, n)
+    return P + (np.reshape(gap, -1) - h)[:, None] * n
 
 
 def weld_links(V: np.ndarray, leaf_id: np.ndarray, pinned: np.ndarray | None) -> np.ndarray:
