@@ -346,7 +346,7 @@ def test_plant_forks_from_the_ground_with_ruffled_tied_leaves(plant):
     assert set(d) == set(blades) and max(d.values()) < 0.025, d
 
 
-@pytest.mark.slow  # eight plants at the reduced size: CPU_BATCH CPU-s in all (measured; the bound below)
+@pytest.mark.slow  # eight plants at the reduced size: minutes of CPU (the bound below)
 def test_plant_batch_varies_leaf_and_branch_counts(tmp_path):
     """Issue 23: eight seeds of the plant (`growcli batch`, as the Makefile's plant_batch) give >= 3
     distinct leaf counts and >= 2 distinct branch (tip) counts, every one done without intersections,
@@ -370,7 +370,7 @@ def test_plant_batch_varies_leaf_and_branch_counts(tmp_path):
     leaves = {sum(1 for r in m["extra"]["derivation"] if r["action"] == "leaf" and r.get("leaf")) for m in ms}
     tips = {m["extra"]["tips"] for m in ms}
     assert len(leaves) >= 3 and len(tips) >= 2, (leaves, tips)
-    assert spent < CPU_BOUND, spent
+    assert spent < 600.0, spent  # CPU-s
 
 
 def grown_blades(m: dict, meta: dict) -> set[int]:
