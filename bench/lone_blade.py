@@ -2,12 +2,13 @@
 per trial of ``margin``, ``rib``, ``thickness`` and ``triangles`` (a whole plant takes minutes).
 
     .venv/bin/python bench/lone_blade.py [LENGTH WIDTH PETIOLE TRIANGLES GROWTH MARGIN RIB THICKNESS DROOP TIME
-                                          [RINGS MARGIN_START CONTACT_STIFFNESS]]
+                                          [RINGS MARGIN_START CONTACT_STIFFNESS GROWTH_END]]
 
 Defaults: an earlier recipes/plant.yaml blade (0.25 0.12 0.05 500 1.8 1.2 30 0.001 10 2.0), steps of
 0.2, the stem's material (thickness 0.02) and remesh edge 0.1, contact on (distance 0.02, 3 rings,
 stiffness 40). ``MARGIN_START``: the time from which the margin grows (0: from the start; the
-lamina's isotropic growth is unchanged), so a ruffle can first form on a grown blade; a finer blade
+lamina's isotropic growth is unchanged), ``GROWTH_END`` the time at which the lamina stops
+growing (default: never), so a ruffle can first form on a grown blade; a finer blade
 (more ``TRIANGLES``) needs more ``RINGS`` (keep 0.02 under that many of its edges). Prints per step the blade's
 triangles, thickness / length (``growcli.tools.leaves.blade_extents``), margin / outline perimeter
 (``margin_and_outline``), the solve's stop and the intersecting pairs.
@@ -33,14 +34,14 @@ from growcli.surface import Surface
 from growcli.tools.leaves import (blade_extents, blade_mesh, budget_edge, margin_and_outline,
                                   margin_weight, rib_stiffness)
 
-DEFAULTS = (0.25, 0.12, 0.05, 500, 1.8, 1.2, 30.0, 0.001, 10.0, 2.0, 3, 0.0, 40.0)
+DEFAULTS = (0.25, 0.12, 0.05, 500, 1.8, 1.2, 30.0, 0.001, 10.0, 2.0, 3, 0.0, 40.0, float("inf"))
 STEM_THICKNESS, EDGE, DT = 0.02, 0.1, 0.2
 BUDGET_TARGET = 1.15  # as growcli/tools/leaves.py: a budgeted blade's remesh target over its mesh edge
 
 
 def main(argv: list[str]) -> None:
     args = [float(a) for a in argv] + list(DEFAULTS[len(argv):])
-    length, width, petiole, tri, rate, margin, rib, thick, droop, duration, rings, margin_start, stiff = args
+    length, width, petiole, tri, rate, margin, rib, thick, droop, duration, rings, margin_start, stiff, growth_end = args
     e = budget_edge(length, width, petiole, int(tri))
     V, F, base, v, sa = blade_mesh(length, width, e, droop, petiole, across=True, along=True)
     s = Surface.from_mesh(V, F)
@@ -58,7 +59,8 @@ def main(argv: list[str]) -> None:
         N = vertex_normals(s.V, s.F)
         w = s.fields[LEAF_MARGIN]
         on = float(DT * k >= margin_start - 1e-9)  # the margin's extra growth from margin_start on
-        logM = growth.uniform_log_tensor(N, rate) + on * margin_weight(w, s.fields[LEAF_ALONG])[:, None, None] * growth.uniform_log_tensor(N, margin)
+        grows = float(DT * k < growth_end - 1e-9)  # the lamina's isotropic growth until growth_end
+        logM = grows * growth.uniform_log_tensor(N, rate) + on * margin_weight(w, s.fields[LEAF_ALONG])[:, None, None] * growth.uniform_log_tensor(N, margin)
         logM[s.fields[attach_field("pin")]] = 0.0
         s, rep = step(s, logM, DT, cfg, rng, k, stiffness=rib_stiffness(w, rib), test=False)
         area = rest_triangle_areas(s.rest_len, s.topo.FE).sum()
