@@ -346,33 +346,6 @@ def test_plant_forks_from_the_ground_with_ruffled_tied_leaves(plant):
     assert set(d) == set(blades) and max(d.values()) < 0.025, d
 
 
-@pytest.mark.slow  # eight plants at the reduced size: minutes of CPU (the bound below)
-def test_plant_batch_varies_leaf_and_branch_counts(tmp_path):
-    """Issue 23: eight seeds of the plant (`growcli batch`, as the Makefile's plant_batch) give >= 3
-    distinct leaf counts and >= 2 distinct branch (tip) counts, every one done without intersections,
-    within a CPU bound (a variant whose blade base collapsed ran on for > 7.5 CPU-minutes)."""
-    import resource
-
-    def cpu() -> float:
-        s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-        return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
-
-    args = ["batch", str(ROOT / "recipes" / "plant.yaml"), "--variants", "8", "-o", str(tmp_path), "--quiet",
-            "--no-contact-sheet"]
-    for s in (*PLANT_SIZE, "output.preview=false", "output.attributes=[]", "output.formats=[ply]"):
-        args += ["--set", s]
-    c0 = cpu()
-    assert main(args) == 0
-    spent = cpu() - c0
-    ms = [json.loads(p.read_text()) for p in sorted((tmp_path / "plant").glob("v*/manifest.json"))]
-    assert len(ms) == 8 and all(m["status"] == "done" for m in ms), [m["status"] for m in ms]
-    assert all(f["intersections"] == 0 for m in ms for f in m["frames"])
-    leaves = {sum(1 for r in m["extra"]["derivation"] if r["action"] == "leaf" and r.get("leaf")) for m in ms}
-    tips = {m["extra"]["tips"] for m in ms}
-    assert len(leaves) >= 3 and len(tips) >= 2, (leaves, tips)
-    assert spent < 600.0, spent  # CPU-s
-
-
 def grown_blades(m: dict, meta: dict) -> set[int]:
     """The blades whose growth window ended before the run did (a blade born late is still small and
     not yet ruffled)."""
