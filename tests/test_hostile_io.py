@@ -214,15 +214,19 @@ def test_a_lod_that_keeps_no_triangle_of_the_final_mesh_fails_before_any_final_f
 def test_a_vanishing_leaf_blade_is_no_internal_error_and_its_stalls_are_reported(tmp_path, capsys):
     """A 1e-6 blade: its faces are flat to round-off, which the heat method once refused with a
     LinAlgError (then a named divergence, the next test); they now drop out of it
-    (growcli/geodesic.py), and what the blade does to the solve is reported, not passed as success."""
+    (growcli/geodesic.py), and what the blade does to the run is reported, not passed as success.
+    Since seat keeps a base row's spacing (growcli/tools/leaves.py) the speck's base points stay
+    1e-6 apart instead of landing on one point, and a factorisation refuses the mesh at step 2: a
+    named divergence (before: 1 then 2 stalled steps, done_with_warnings)."""
     text = SPHERE + "rules:\n  productions:\n    - {match: tip, leaf: {distance: 0.3, length: 1e-6, width: 1e-6}}\n"
     out = tmp_path / "o"
     main(["run", str(_recipe(tmp_path, text)), "-o", str(out), "--quiet"])
     err = capsys.readouterr().err
     m = json.loads((out / "hostile" / "manifest.json").read_text())
     assert "internal error" not in err, err
-    # measured: 1 then 2 stalled steps round the speck, said on stderr and in the status
-    assert m["status"] == "done_with_warnings" and "stalled" in err and "not an equilibrium" in err, (m["status"], err)
+    # measured: diverged at step 2 of 4, the LinAlgError named, the mesh said to have degenerated
+    assert m["status"] == "failed" and "diverged at step 2" in err and "LinAlgError" in err, (m["status"], err)
+    assert "degenerated" in m["reason"], m["reason"]
 
 
 def test_a_linalg_error_in_the_growth_field_is_a_named_divergence(tmp_path, monkeypatch):
