@@ -187,6 +187,22 @@ def test_seat_lays_a_base_row_on_a_curved_stem():
 
 
 
+def test_seat_keeps_a_row_over_one_stem_vertex_apart():
+    # A petiole's two base points over one vertex of a coarse stem share their closest point: put on
+    # it (as seat did), they met (plant batch seed 100872394850940335: a zero-length base edge that
+    # the ties then held shut). Moved along the normal there, they keep their separation across it.
+    V, F = make_primitive("icosphere", radius=0.3, edge=0.1)
+    N = vertex_normals(V, F)
+    n = V[0] / np.linalg.norm(V[0])
+    t = np.cross(n, [0.0, 0.0, 1.0])
+    t /= np.linalg.norm(t)
+    for r in (1.05, 1.5):  # from 0.015 above the vertex to 0.15 (there the two old points were one)
+        P = np.array([r * V[0] + 0.007 * t, r * V[0] - 0.007 * t])
+        out = seat(P, V, F, N, 0.005)
+        assert np.linalg.norm(out[0] - out[1]) > 0.95 * 0.014, (r, out)
+        assert np.allclose(np.linalg.norm(out, axis=1), 0.305, atol=2e-3), np.linalg.norm(out, axis=1)
+
+
 def test_seat_of_several_rows_in_one_call_matches_one_call_per_row():
     # before_step seats every blade's base row in one query (one k-d tree per step): the same bits
     V, F = make_primitive("icosphere", radius=0.2, edge=0.02)
