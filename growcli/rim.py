@@ -306,3 +306,41 @@ def frill_waves(V: np.ndarray, F: np.ndarray, free: np.ndarray, samples: int = 4
     z, length = open_profile(V, run, samples, vertex_normals(V, F)[run].sum(axis=0))
     waves, rms, _ = profile_waves(z, first)
     return waves, rms, length
+
+
+def covered(V: np.ndarray, F: np.ndarray, points: np.ndarray, direction: np.ndarray,
+            clearance: float) -> np.ndarray:
+    """Which points have the surface over them: a face that the ray from the point along ``direction``
+    crosses farther than ``clearance`` away (a bloom's folds closing over its middle).
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int
+    points : (p, 3) float64
+    direction : (3,) float64
+        Non-zero; normalised here.
+    clearance : float
+        ``>= 0``: hits nearer than this are the point's own sheet (its neighbouring faces).
+
+    Returns
+    -------
+    (p,) bool
+    """
+    d = np.asarray(direction, dtype=np.float64)
+    d = d / np.linalg.norm(d)
+    T = np.asarray(V, dtype=np.float64)[np.asarray(F, dtype=np.int64)]
+    a, e1, e2 = T[:, 0], T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]
+    p_ = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, p_)
+    ok = np.abs(det) > 1e-300  # faces edge-on to the ray cannot cover a point
+    a, e1, e2, p_, det = a[ok], e1[ok], e2[ok], p_[ok], det[ok]
+    out = np.zeros(len(points), dtype=bool)
+    for i, o in enumerate(np.asarray(points, dtype=np.float64)):  # Möller–Trumbore, all faces at once
+        s = o - a
+        u = np.einsum("ij,ij->i", s, p_) / det
+        q = np.cross(s, e1)
+        v = (q @ d) / det
+        t = np.einsum("ij,ij->i", e2, q) / det
+        out[i] = bool(np.any((u >= 0) & (v >= 0) & (u + v <= 1) & (t > clearance)))
+    return out

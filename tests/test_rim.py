@@ -85,3 +85,22 @@ def test_a_frill_is_counted_along_its_free_edge_only():
     # a run that wraps past the loop's start is one run
     assert list(free_run(np.arange(6), np.array([1, 1, 0, 0, 1, 1], dtype=bool))) == [4, 5, 0, 1]
     assert len(free_run(np.arange(3), np.zeros(3, dtype=bool))) == 0
+
+
+def test_covered_sees_a_fold_over_the_middle_and_not_the_sheet_itself():
+    from growcli.rim import covered
+
+    V, F = disc(1.0, 0.1)
+    lid = V.copy()
+    lid[:, 2] += 0.3  # a second sheet 0.3 above, over r < 0.5 only
+    keep = np.hypot(V[:, 0], V[:, 1]) < 0.5
+    Fl = F[keep[F].all(axis=1)] + len(V)
+    W, G = np.vstack([V, lid]), np.vstack([F, Fl])
+    P = np.array([[0.0, 0.0, 0.0], [0.2, 0.1, 0.0], [0.8, 0.0, 0.0]])
+    up = np.array([0.0, 0.0, 1.0])
+    # under the lid from above, not at r = 0.8; the own sheet (t = 0) never counts
+    assert covered(W, G, P, up, 0.05).tolist() == [True, True, False]
+    assert not covered(W, G, P, -up, 0.05).any()
+    assert not covered(V, F, P, up, 0.05).any()
+    # a hit nearer than the clearance is the point's own sheet
+    assert not covered(W, G, P, up, 0.4).any()
