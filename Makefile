@@ -61,7 +61,7 @@ clean:
 # The paper's figure 2 as shipped recipes (docs/gallery.md): every gallery recipe at gallery quality
 # into outputs/gallery/<name>/, its preview into docs/gallery/<name>.png, and each run's wall time and
 # final vertex count into outputs/gallery/timings.txt.
-GALLERY := sphere_spot_isotropic sphere_spot_anisotropic sphere_spot_twisted sphere_spot_branching mushroom mushroom_normalized leaf_from_stem pumpkin rim_leaf flower unmade_bed tablecloth cabbage_leaf plant tree branching_coral staghorn_coral shelf_fungus sea_slug kale
+GALLERY := sphere_spot_isotropic sphere_spot_anisotropic sphere_spot_twisted sphere_spot_branching mushroom mushroom_normalized leaf_from_stem pumpkin rim_leaf flower unmade_bed tablecloth cabbage_leaf plant tree branching_coral staghorn_coral shelf_fungus sea_slug kale celosia
 .PHONY: gallery
 gallery: $(STAMP)
 	@mkdir -p docs/gallery outputs/gallery

@@ -107,3 +107,52 @@ def test_kale_margin_band_puts_waves_on_the_rim(kales):
     coarse, fine = pair
     assert coarse.peak >= 5 and fine.peak >= 3 * coarse.peak and fine.power >= 0.1 * coarse.power
     assert two_generations(wave_bands(broad)) is None
+
+
+# celosia at the test size: a 0.12 start, the grown annulus refined to 0.12 only (the recipe: 0.08 and
+# 0.07), and one time unit of the recipe's 1.5 (the narrow band's first half unit)
+CELOSIA = ("mesh.edge=0.12", "remesh.edge=0.24", "remesh.adaptive={min_edge: 0.12, growth_rate: 0.5}",
+           "time.duration=1.0", "output.attributes=[growth]")
+
+
+@pytest.fixture(scope="module")
+def bloom(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("celosia")
+    V, F = grow(tmp, "celosia", *CELOSIA)
+    return V, F, manifest(tmp, "run", "celosia")
+
+
+def test_celosia_folds_on_folds_into_a_crest_over_its_held_middle(bloom):
+    from growcli.mesh import face_areas
+    from growcli.primitives import disc
+    from growcli.rim import power_spectrum, rim_profile, wave_bands
+
+    V, F, man = bloom
+    # an equilibrium in every frame, and folds pressed together that never pass through each other
+    assert man["status"] == "done"
+    assert all(f["capped_steps"] == 0 and f["intersections"] == 0 for f in man["frames"])
+    assert count_intersections(V, F) == 0
+    # the held middle (the material within 0.4 of the centre, pinned) is where it was, and no fold
+    # went under it: the floor (a plane collider at z = -0.01) holds them all above
+    held = np.hypot(V[:, 0], V[:, 1]) < 0.38
+    held &= np.abs(V[:, 2]) < 1e-6  # (a fold may lie over it, higher up)
+    assert held.sum() >= 20
+    np.testing.assert_allclose(V[held, 2], 0.0, atol=1e-9)
+    assert V[:, 2].min() >= -0.01 - 1e-6
+    # the rim band took up the area: measured 6.6x the start disc's (the recipe's 1.5 time units: more)
+    V0, F0 = disc(1.0, 0.12)
+    gain = face_areas(V, F).sum() / face_areas(V0, F0).sum()
+    assert gain > 5.0, gain
+    # ... in a crest that rises off the floor (the rim's median height, measured 0.68) ...
+    loop = boundary_loops(V, F)[0]
+    assert np.median(V[loop, 2]) > 0.4
+    # ... folded on folds: the rim's height has a band of >= 5 waves (the broad band's lobes, not a
+    # saddle) and a finer one of >= 2.5x as many with >= 0.2 of its power (the narrow band's folds on
+    # them; measured 5 and 13 waves, 0.44)
+    z, length = rim_profile(V, loop)
+    bands = wave_bands(power_spectrum(z))
+    # the rim took its growth, 4 x 3^0.5 = 6.9x (measured 43.5, 6.93x its start), in those folds
+    assert length > 6.0 * 2 * np.pi
+    coarse = bands[0]
+    assert coarse.peak >= 5, bands
+    assert any(b.peak >= 2.5 * coarse.peak and b.power >= 0.2 * coarse.power for b in bands[1:]), bands
