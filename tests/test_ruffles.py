@@ -118,8 +118,11 @@ CELOSIA = ("mesh.edge=0.12", "remesh.edge=0.24", "remesh.adaptive={min_edge: 0.1
 @pytest.fixture(scope="module")
 def bloom(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("celosia")
+    from growcli.output import state
+
     V, F = grow(tmp, "celosia", *CELOSIA)
-    return V, F, manifest(tmp, "run", "celosia")
+    arrays, _ = state.load_checkpoint(tmp / "run" / "celosia" / "checkpoint.npz")
+    return V, F, arrays, manifest(tmp, "run", "celosia")
 
 
 def test_celosia_folds_on_folds_into_a_crest_over_its_held_middle(bloom):
@@ -127,18 +130,17 @@ def test_celosia_folds_on_folds_into_a_crest_over_its_held_middle(bloom):
     from growcli.primitives import disc
     from growcli.rim import power_spectrum, rim_profile, wave_bands
 
-    V, F, man = bloom
+    V, F, arrays, man = bloom
     # an equilibrium in every frame, and folds pressed together that never pass through each other
     assert man["status"] == "done"
     assert all(f["capped_steps"] == 0 and f["intersections"] == 0 for f in man["frames"])
     assert count_intersections(V, F) == 0
     # the held middle (the material within 0.4 of the centre, pinned) is where it was, and no fold
     # went under it: the floor (a plane collider at z = -0.01) holds them all above
-    held = np.hypot(V[:, 0], V[:, 1]) < 0.38
-    held &= np.abs(V[:, 2]) < 1e-6  # (a fold may lie over it, higher up)
-    assert held.sum() >= 20
-    np.testing.assert_allclose(V[held, 2], 0.0, atol=1e-9)
-    assert V[:, 2].min() >= -0.01 - 1e-6
+    X, held = arrays["V"], arrays["field.attach_pin"].astype(bool)  # the simulation's float64 state
+    assert held.sum() >= 20 and np.hypot(X[held, 0], X[held, 1]).max() < 0.4
+    np.testing.assert_allclose(X[held, 2], 0.0, atol=1e-12)
+    assert X[:, 2].min() >= -0.01 - 1e-9
     # the rim band took up the area: measured 6.6x the start disc's (the recipe's 1.5 time units: more)
     V0, F0 = disc(1.0, 0.12)
     gain = face_areas(V, F).sum() / face_areas(V0, F0).sum()
