@@ -26,9 +26,13 @@ from growcli.cli import main as cli  # noqa: E402
 from growcli.rim import rim_waves  # noqa: E402
 
 VARIANTS: dict[str, list[str]] = {
+    "uniform_0.02": ["mesh.edge=0.02"],
+    "uniform_0.025": ["mesh.edge=0.025"],
     "uniform_0.035": [],  # the recipe as shipped
     "uniform_0.05": ["mesh.edge=0.05"],
     "uniform_0.07": ["mesh.edge=0.07"],
+    "adaptive_0.1_0.025": ["remesh.edge=0.1", "remesh.adaptive={min_edge: 0.025, growth_rate: 0.2}"],
+    "adaptive_0.1_0.025_30deg": ["remesh.edge=0.1", "remesh.adaptive={min_edge: 0.025, growth_rate: 0.2, turning: 30}"],
     "adaptive_0.105": ["remesh.edge=0.105", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2}"],
     "adaptive_0.14": ["remesh.edge=0.14", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2}"],
     "adaptive_0.14_30deg": ["remesh.edge=0.14", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2, turning: 30}"],
