@@ -13,13 +13,21 @@
 # saddle of 2-4 lobes; an open tube grown at its top flared out flat into a seven-lobed collar.
 # Contact is on; adaptive remeshing keeps the held middle at 0.16 and refines the growing annulus to 0.07 (its growth rate
 # ln 4 = 1.4 at the rim is past growth_rate 0.5).
+# Measured at the test size (tests/test_ruffles.py: edge 0.12, remesh 0.24 -> 0.12;
+# `.venv/bin/python bench/bloom.py --run recipes/celosia.yaml DIR --set mesh.edge=0.12 --set
+# remesh.edge=0.24 --set "remesh.adaptive={min_edge: 0.12, growth_rate: 0.5}"`): `done`, 0 capped
+# steps, 0 intersecting pairs in both frames, 4242 faces, 6.6x the start's area, the rim 6.9x its
+# start at a median 0.68 above the floor, rim bands of 5 and 13 waves (0.44 of the power); 21 059
+# then 55 151 iterations. Short of issue 22's celosia (>= 150k faces, >= 20x the area, <= 15 min),
+# and the crest leans in over the held middle (89 % of it under a fold): not yet a bloom that stays
+# open.
 name: celosia
 seed: 1
 description: A disc held at its middle and grown from its rim, in a broad band and then a narrow strong one, folds on folds into a convoluted brain-like crest.
 
 mesh: {shape: disc, radius: 1.0, edge: 0.08}
 material: {young: 1.0, poisson: 0.3, thickness: 0.003, bending: shell, pressure: 0.0}
-time: {duration: 1.5, step: 0.1, frames: {every: 0.5}}
+time: {duration: 1.0, step: 0.1, frames: {every: 0.5}}
 solver: {perturbation: 1.0e-4, max_iterations: 30000}
 remesh: {edge: 0.16, adaptive: {min_edge: 0.07, growth_rate: 0.5}}
 

@@ -110,9 +110,9 @@ def test_kale_margin_band_puts_waves_on_the_rim(kales):
 
 
 # celosia at the test size: a 0.12 start, the grown annulus refined to 0.12 only (the recipe: 0.08 and
-# 0.07), and one time unit of the recipe's 1.5 (the narrow band's first half unit)
+# 0.07); the recipe's time (one unit: the narrow band's first half unit)
 CELOSIA = ("mesh.edge=0.12", "remesh.edge=0.24", "remesh.adaptive={min_edge: 0.12, growth_rate: 0.5}",
-           "time.duration=1.0", "output.attributes=[growth]")
+           "output.attributes=[growth]")
 
 
 @pytest.fixture(scope="module")
@@ -141,7 +141,7 @@ def test_celosia_folds_on_folds_into_a_crest_over_its_held_middle(bloom):
     assert held.sum() >= 20 and np.hypot(X[held, 0], X[held, 1]).max() < 0.4
     np.testing.assert_allclose(X[held, 2], 0.0, atol=1e-12)
     assert X[:, 2].min() >= -0.01 - 1e-9
-    # the rim band took up the area: measured 6.6x the start disc's (the recipe's 1.5 time units: more)
+    # the rim band took up the area: measured 6.6x the start disc's
     V0, F0 = disc(1.0, 0.12)
     gain = face_areas(V, F).sum() / face_areas(V0, F0).sum()
     assert gain > 5.0, gain
