@@ -18,7 +18,12 @@
 # remesh.edge=0.24 --set "remesh.adaptive={min_edge: 0.12, growth_rate: 0.5}"`): `done`, 0 capped
 # steps, 0 intersecting pairs in both frames, 4242 faces, 6.6x the start's area, the rim 6.9x its
 # start at a median 0.68 above the floor, rim bands of 5 and 13 waves (0.44 of the power); 21 059
-# then 55 151 iterations. Short of issue 22's celosia (>= 150k faces, >= 20x the area, <= 15 min),
+# then 55 151 iterations. At the recipe's size (the first two frames of
+# `bench/bloom.py --run recipes/celosia.yaml outputs/trials/celm` with time.duration 1.5, which are
+# this recipe's run): 0 capped steps, 0 intersecting pairs in both frames, 3134 then 11 582 faces,
+# 6.1x the area, rim bands of 5 and 14 waves (0.37); 24 955 then 55 317 iterations, 159 + 2564 s of
+# solves with the 2 cores loaded 10-20 deep (the test size's second frame: 975 s on 4242 faces).
+# Short of issue 22's celosia (>= 150k faces, >= 20x the area, <= 15 min),
 # and the crest leans in over the held middle (89 % of it under a fold): not yet a bloom that stays
 # open.
 name: celosia
