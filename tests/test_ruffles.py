@@ -1,5 +1,5 @@
-"""Issue 22's ruffled recipes at a reduced size: the frill of `sea_slug` and the two generations of
-`kale`'s rim (growcli/rim.py measures them).
+"""Issue 22's ruffled recipes at a reduced size: the frill of `sea_slug`, the two generations of
+`kale`'s rim and `celosia`'s crest (growcli/rim.py measures them).
 
 Each grows through the CLI in-process (tests/test_gallery.py's ``grow``) with coarser ``--set``
 overrides; the recipes' own values are the gallery size of ``make gallery``.
