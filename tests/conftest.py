@@ -31,6 +31,35 @@ def pytest_collection_modifyitems(config, items):
         items.sort(key=lambda item: item.get_closest_marker("e2e") is None and item.get_closest_marker("slow") is None)
 
 
+# A shipped recipe grown through the CLI at a test size, once per worker for every file that checks
+# it: the key is the recipe and its ``--set`` overrides, so the files that ask for the same run share
+# it (the tree's took ~130 s a run), and, this being one session fixture, run on one worker.
+SHIPPED_FLAGS = ("output.preview=false", "output.formats=[ply]", "output.attributes=[]")
+
+
+@pytest.fixture(scope="session")
+def shipped(tmp_path_factory):
+    """``shipped(name, *sets) -> Path``: the run folder of ``recipes/<name>.yaml`` grown with
+    :data:`SHIPPED_FLAGS` then ``sets`` (a later ``--set`` wins), on the recipe's default pivot."""
+    from growcli.cli import main
+
+    recipes = Path(__file__).resolve().parent.parent / "recipes"
+    runs: dict[tuple[str, ...], Path] = {}
+
+    def run(name: str, *sets: str) -> Path:
+        key = (name, *sets)
+        if key not in runs:
+            out = tmp_path_factory.mktemp(name)
+            args = ["run", str(recipes / f"{name}.yaml"), "-o", str(out), "--quiet"]
+            for s in (*SHIPPED_FLAGS, *sets):
+                args += ["--set", s]
+            assert main(args) == 0
+            runs[key] = out / name
+        return runs[key]
+
+    return run
+
+
 # `make test` runs on both cores (pytest-xdist, `-n 2 --dist loadgroup`). A module- or session-scoped
 # fixture of a test file (a gallery recipe grown once for the checks on it) would be computed on each
 # worker that runs one of its tests, so the tests that share one, directly or through another such

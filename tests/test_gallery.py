@@ -583,9 +583,10 @@ def rules_recipes() -> list[str]:
     return sorted(p.stem for p in RECIPES.glob("*.yaml") if "rules" in (yaml.safe_load(p.read_text()) or {}))
 
 
-# The reduced size of each (the sizes their own tests use); any other: a coarser edge only.
+# The reduced size of each, as its own test grows it, so that the run is shared with that test's
+# (conftest.py ``shipped``; tests/test_plants.py and tests/test_tropism.py); any other: a coarser edge only.
 REDUCED = {"plant": ("mesh.edge=0.1", "time.step=0.27", "rules.productions.2.leaf.triangles=300"),
-           "staghorn_coral": ("mesh.edge=0.085", "time.step=0.25"),
+           "staghorn_coral": ("mesh.edge=0.085", "time.step=0.25", "output.attributes=[branch]"),
            "mushroom": ("mesh.edge=0.08",), "mushroom_normalized": ("mesh.edge=0.08",)}
 
 
@@ -598,7 +599,7 @@ STILL_ON_A_SPHERE: set[str] = set()
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(
     strict=True, reason="still grows from a seed sphere (issue 23)")) if n in STILL_ON_A_SPHERE else n
     for n in rules_recipes()])
-def test_rules_recipes_grow_from_the_ground_with_no_bulb(tmp_path, name):
+def test_rules_recipes_grow_from_the_ground_with_no_bulb(shipped, name):
     """No seed sphere showing as a bulb under the asset: the lowest 10 % of the final mesh by height
     spans at most twice what its base spans, the base being what it stands on, the vertices the
     recipe pins (a disc's or a sheet's rim; a seed sphere's pinned apex spans nothing, so its bulb
@@ -607,13 +608,8 @@ def test_rules_recipes_grow_from_the_ground_with_no_bulb(tmp_path, name):
     from growcli.output import state as io
 
     sets = REDUCED.get(name, ("mesh.edge=0.085",))
-    out = tmp_path / "run"
-    args = ["run", str(RECIPES / f"{name}.yaml"), "-o", str(out), "--quiet", "--set", "output.preview=false",
-            "--set", "output.attributes=[]", "--set", "output.formats=[ply]"]
-    for s in sets:
-        args += ["--set", s]
-    assert main(args) == 0
-    arrays, _ = io.load_checkpoint(out / name / "checkpoint.npz")
+    run = shipped(name, *sets)
+    arrays, _ = io.load_checkpoint(run / "checkpoint.npz")
     V = arrays["V"]  # the simulation's frame
     stem = np.rint(arrays.get("field.leaf_id", np.zeros(len(V)))) == 0  # blade base rows are pinned too
     ground = arrays["field.attach_pin"].astype(bool) & stem
@@ -622,7 +618,7 @@ def test_rules_recipes_grow_from_the_ground_with_no_bulb(tmp_path, name):
     low = V[V[:, 2] <= z0 + 0.1 * (z1 - z0), :2]
     span_low, span_base = float(np.ptp(low, axis=0).max()), float(np.ptp(V[ground, :2], axis=0).max())
     assert span_low <= 2.0 * span_base, (name, span_low, span_base)
-    W, _, _ = meshfile.read_mesh(out / name / f"{name}.ply")  # as written, on the recipe's default pivot
+    W, _, _ = meshfile.read_mesh(run / f"{name}.ply")  # as written, on the recipe's default pivot
     edge = float(next(s for s in sets if s.startswith("mesh.edge=")).split("=")[1])
     assert abs(float(W[:, 2].min())) <= edge, (name, W[:, 2].min())
     foot = W[W[:, 2] <= W[:, 2].min() + 0.02 * np.ptp(W[:, 2]), :2]

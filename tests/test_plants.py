@@ -27,17 +27,6 @@ ROOT = Path(__file__).resolve().parents[1]
 R0 = 0.5  # the seed sphere's radius in the tree and coral recipes
 
 
-def run_recipe(tmp: Path, name: str, *sets: str, explain: bool = False) -> Path:
-    args = ["run", str(ROOT / "recipes" / f"{name}.yaml"), "-o", str(tmp), "--quiet",
-            "--set", "output.preview=false", "--set", "output.attributes=[]", "--set", "output.formats=[ply]"]
-    for s in sets:
-        args += ["--set", s]
-    if explain:
-        args.append("--explain")
-    assert main(args) == 0
-    return tmp / name
-
-
 def final(d: Path):
     """(manifest, V, F, leaf ids, tool state) of a finished run folder."""
     m = json.loads((d / "manifest.json").read_text())
@@ -313,9 +302,8 @@ PLANT_SIZE = ("mesh.edge=0.1", "time.step=0.27", "rules.productions.2.leaf.trian
 
 
 @pytest.fixture(scope="module")
-def plant(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("plant")
-    return run_recipe(tmp, "plant", *PLANT_SIZE, explain=True)
+def plant(shipped):
+    return shipped("plant", *PLANT_SIZE)  # tests/test_gallery.py's no-bulb check shares this run
 
 
 def test_plant_forks_from_the_ground_with_ruffled_tied_leaves(plant):
@@ -380,7 +368,7 @@ def base_to_stem(V: np.ndarray, F: np.ndarray, lid: np.ndarray, pin: np.ndarray)
     return out
 
 
-def test_plant_explain_lists_every_leaf(plant, capsys):
+def test_plant_explain_lists_every_leaf(plant):
     m = json.loads((plant / "manifest.json").read_text())
     der = m["extra"]["derivation"]
     n = sum(1 for r in der if r["action"] == "leaf")
@@ -391,21 +379,15 @@ def test_plant_explain_lists_every_leaf(plant, capsys):
     assert first["tool"] in der[acts.index("split")]["children"]
 
 
-_GROWN: dict[str, tuple] = {}
-
-
-def grown(tmp_path_factory, name: str) -> tuple:
-    """``final(...)`` of the tree or the coral at the test size, grown once per session."""
-    # 0.085, not coarser: at 0.1 the children of a split (0.28 apart) are under three edges apart,
-    # their tracked tips snap to neighbouring vertices and the coral's clearance stops one of each pair
-    if name not in _GROWN:
-        _GROWN[name] = final(run_recipe(tmp_path_factory.mktemp(name), name, "mesh.edge=0.085"))
-    return _GROWN[name]
+# 0.085, not coarser: at 0.1 the children of a split (0.28 apart) are under three edges apart, their
+# tracked tips snap to neighbouring vertices and the coral's clearance stops one of each pair. The same
+# run as tests/test_gallery.py's no-bulb check, which shares it (conftest.py ``shipped``).
+TREE_SIZE = ("mesh.edge=0.085",)
 
 
 @pytest.mark.parametrize("name, generations", [("tree", 3), ("branching_coral", 3)])
-def test_branches_are_long_and_never_cross(tmp_path_factory, name, generations):
-    m, V, F, lid, meta, arrays = grown(tmp_path_factory, name)
+def test_branches_are_long_and_never_cross(shipped, name, generations):
+    m, V, F, lid, meta, arrays = final(shipped(name, *TREE_SIZE))
     assert m["status"] == "done" and all(f["intersections"] == 0 for f in m["frames"])
     stem = V[lid == 0]
     assert stem[:, 2].max() >= 2.0, stem[:, 2].max()  # grown from the holdfast at z = 0
@@ -440,10 +422,10 @@ SHORT_SEGMENTS = {"tree", "branching_coral"}
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(
     strict=True, reason="segments under 3 radii at the test size (issue 23)")) if n in SHORT_SEGMENTS else n
     for n in ("tree", "branching_coral")])
-def test_every_branch_is_longer_than_three_radii(tmp_path_factory, name):
+def test_every_branch_is_longer_than_three_radii(shipped, name):
     """Each segment (from where it sprouted or forked to where it forked again or to its tip) is
     more than 3 of its own radii long: branches, not knobs."""
-    m, V, F, lid, meta, arrays = grown(tmp_path_factory, name)
+    m, V, F, lid, meta, arrays = final(shipped(name, *TREE_SIZE))
     stem = V[lid == 0]
     segs = branch_segments(arrays, meta, root=(0.0, 0.0, 0.0))
     ratios = [float(np.linalg.norm(b - a)) / branch_radius(stem, a, b) for _, a, b in segs]

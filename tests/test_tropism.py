@@ -72,22 +72,18 @@ def test_bad_tropism_fields_are_refused(bad):
 
 # ---- staghorn_coral at a reduced size ---------------------------------------------------------
 
-def _grow_staghorn(tmp, *sets: str):
+# The tropism run is the one tests/test_gallery.py's no-bulb check asks for (conftest.py ``shipped``).
+STAGHORN_SIZE = ("mesh.edge=0.085", "time.step=0.25", "output.attributes=[branch]")
+
+
+def _grow_staghorn(shipped, *sets: str):
     """``(manifest, final PLY vertices, checkpoint arrays, tool state)`` of the coral at edge 0.085."""
     import json
 
     from growcli.output import meshfile
     from growcli.output import state as io
-    from growcli.cli import main
 
-    root = __import__("pathlib").Path(__file__).resolve().parents[1]
-    args = ["run", str(root / "recipes" / "staghorn_coral.yaml"), "-o", str(tmp), "--quiet",
-            "--set", "output.preview=false", "--set", "output.formats=[ply]", "--set", "mesh.edge=0.085",
-            "--set", "time.step=0.25", "--set", "output.attributes=[branch]"]
-    for s in sets:
-        args += ["--set", s]
-    assert main(args) == 0
-    d = tmp / "staghorn_coral"
+    d = shipped("staghorn_coral", *STAGHORN_SIZE, *sets)
     arrays, meta = io.load_checkpoint(d / "checkpoint.npz")
     V_out, _, attrs = meshfile.read_mesh(d / "staghorn_coral.ply")
     np.testing.assert_array_equal(attrs["branch"], arrays["field.branch"])  # the branch order, written
@@ -110,11 +106,11 @@ def tip_angles(arrays, meta) -> np.ndarray:
 
 
 @pytest.mark.e2e
-def test_staghorn_branches_turn_up_and_splay_without_their_tropism(tmp_path):
-    m, V_out, arrays, meta = _grow_staghorn(tmp_path / "on")
+def test_staghorn_branches_turn_up_and_splay_without_their_tropism(shipped):
+    m, V_out, arrays, meta = _grow_staghorn(shipped)
     assert m["status"] == "done" and all(f["intersections"] == 0 for f in m["frames"])
     on = tip_angles(arrays, meta)
-    m0, _, arrays0, meta0 = _grow_staghorn(tmp_path / "off", "tools.0.spot.tropism.strength=0",
+    m0, _, arrays0, meta0 = _grow_staghorn(shipped, "tools.0.spot.tropism.strength=0",
                                            "tools.0.spot.tropism.wander=0")
     off = tip_angles(arrays0, meta0)
     assert len(on) >= 3 and len(off) >= 3, (on, off)
