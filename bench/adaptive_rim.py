@@ -36,6 +36,11 @@ VARIANTS: dict[str, list[str]] = {
     "adaptive_0.105": ["remesh.edge=0.105", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2}"],
     "adaptive_0.14": ["remesh.edge=0.14", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2}"],
     "adaptive_0.14_30deg": ["remesh.edge=0.14", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2, turning: 30}"],
+    # from a 0.025 start (the first solve, off the flat state, picks the waves), growth term only while flat
+    "buckled_0.1_0.025": ["mesh.edge=0.025", "remesh.edge=0.1",
+                          "remesh.adaptive={min_edge: 0.025, growth_rate: 0.2, until_buckled: true}"],
+    "buckled_0.1_0.025_10deg": ["mesh.edge=0.025", "remesh.edge=0.1",
+                                "remesh.adaptive={min_edge: 0.025, growth_rate: 0.2, until_buckled: true, turning: 10}"],
     "adaptive_0.14_45deg": ["remesh.edge=0.14", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2, turning: 45}"],
 }
 

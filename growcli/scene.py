@@ -78,7 +78,7 @@ def engine_config(recipe: rc.Recipe) -> EngineConfig:
                            max_iterations=s.max_iterations, substeps=s.substeps)
     a = r.adaptive
     ad = None if a is None else Adaptive(min_edge=a.min_edge, turning=float(np.radians(a.turning)), grading=a.grading,
-                                         growth_rate=a.growth_rate)
+                                         growth_rate=a.growth_rate, until_buckled=a.until_buckled)
     remesh = (RemeshOptions(target=r.edge, split_ratio=r.split_ratio, collapse_ratio=r.collapse_ratio, every=r.every,
                             adaptive=ad) if r.enabled else None)
     c = recipe.contact

@@ -31,6 +31,7 @@ class Adaptive:
     turning: float = float(np.radians(15.0))  # radians
     grading: float = 1.5
     growth_rate: float | None = None
+    until_buckled: bool = False  # growth term only where still flat (sizing.flatness)
 
 
 @dataclass(frozen=True)
@@ -335,10 +336,13 @@ def remesh_surface(surf: Surface, opts: RemeshOptions, time: float | None = None
 
     target: float | np.ndarray = opts.target
     if (ad := opts.adaptive) is not None:
-        kappa = np.maximum(sizing.vertex_curvature(surf.V, surf.topo), np.abs(surf.rest_H))
+        shape = sizing.vertex_curvature(surf.V, surf.topo)
+        # the rest form, not rest_H: under `shell` the rest curvature lives in rest_b (b̄ = H̄ ā otherwise)
+        kappa = np.maximum(shape, sizing.rest_curvature(surf.topo, surf.rest_len, surf.rest_form()))
         rate = None if logM is None or ad.growth_rate is None else sizing.growth_rate(logM)
+        flat = sizing.flatness(shape, edge=opts.target, turning=ad.turning) if ad.until_buckled else None
         target = sizing.sizing_field(kappa, rate, surf.topo.E, edge=opts.target, min_edge=ad.min_edge,
-                                     turning=ad.turning, grading=ad.grading, growth_rate=ad.growth_rate)
+                                     turning=ad.turning, grading=ad.grading, growth_rate=ad.growth_rate, flat=flat)
     if (scale := surf.fields.get(EDGE_SCALE)) is not None:  # parts meshed finer (a blade's triangle budget)
         target = target * np.asarray(scale, dtype=np.float64)
     res = remesh(surf.V, surf.F, surf.rest_len, surf.rest_H, target, fields=surf.fields,

@@ -145,3 +145,73 @@ def test_remesh_surface_refines_where_the_rest_state_grows():
     assert len(uniform.V) < len(out.V) < len(V)
     with pytest.raises(ValueError):
         RemeshOptions(target=0.05, adaptive=Adaptive(min_edge=0.06))
+
+
+def test_rest_curvature_reads_the_rest_form_as_the_shell_does():
+    """The largest principal rest curvature from b̄ on the rest metric: an isotropic b̄ = H̄ ā gives
+    |H̄|, a cylinder's b̄ (curved across one direction only) and a saddle's (H̄ = 0) give their k."""
+    from growcli.mechanics.membrane import rest_layout
+    from growcli.mechanics.shell import form_values, isotropic_rest_b
+
+    V, F = disc(1.0, 0.1)
+    topo = build_topology(F, len(V))
+    rest = edge_lengths(V, topo.E)
+    inner = ~topo.boundary_vertices
+    H = np.full(len(V), -0.7)
+    np.testing.assert_allclose(sizing.rest_curvature(topo, rest, isotropic_rest_b(topo, rest, H)), 0.7, rtol=1e-9)
+    P = rest_layout(rest[topo.FE])[0]
+    # every face's layout is rotated, so the forms are built per face in its own frame, then read back
+    e = V[F[:, 1], :2] - V[F[:, 0], :2]
+    c, s = e[:, 0] / np.hypot(*e.T), e[:, 1] / np.hypot(*e.T)
+    R = np.stack([np.stack([c, -s], 1), np.stack([s, c], 1)], 1)  # layout -> world (x along corner 0 -> 1)
+    for k, diag in ((2.0, [2.0, 0.0]), (3.0, [3.0, -3.0])):
+        Bw = np.diag(diag)
+        B = np.einsum("tba,bc,tcd->tad", R, Bw, R)  # Rᵀ Bw R: the world form in each layout
+        kap = sizing.rest_curvature(topo, rest, form_values(P, B))
+        np.testing.assert_allclose(kap[inner], k, rtol=1e-9)
+    # what the sizing read before: rest_H, which the saddle (and a bend along one direction) leaves at 0 / k/2
+
+
+def test_flatness_is_one_where_flat_and_zero_once_the_curvature_term_refines():
+    f = sizing.flatness(np.array([0.0, 1.0, 2.0, 50.0]), edge=0.1, turning=0.2)
+    np.testing.assert_allclose(f, [1.0, 0.5, 0.0, 0.0])
+    E = np.zeros((0, 2), dtype=np.int64)
+    kw = dict(edge=0.1, min_edge=0.02, turning=0.2, grading=1.5, growth_rate=0.1)
+    rate = np.full(4, 1.0)
+    # growing fast everywhere: min_edge where flat, halfway (geometrically) at half flat, the
+    # curvature's own turning / κ once curved
+    h = sizing.sizing_field(np.array([0.0, 1.0, 2.0, 5.0]), rate, E, flat=f[[0, 1, 2, 2]], **kw)
+    np.testing.assert_allclose(h, [0.02, 0.1 * 0.2**0.5, 0.1, 0.04])
+
+
+def test_a_buckled_growing_band_coarsens_and_a_flat_one_refines():
+    """remesh_surface with `until_buckled`: a rim band growing fast is meshed at min_edge while it is
+    flat; once it has waves, at what their curvature needs (coarser), and without `until_buckled`
+    the same waves stay at min_edge for as long as the band grows."""
+    from growcli.simulate import Adaptive, RemeshOptions, remesh_surface
+    from growcli.surface import Surface
+
+    V, F = disc(1.0, 0.04)
+    r = np.hypot(V[:, 0], V[:, 1])
+    logM = np.zeros((len(V), 3, 3))
+    logM[r > 0.75] = np.log(1.25) * np.diag([1.0, 1.0, 0.0])
+    wavy = V.copy()
+    wavy[:, 2] = 0.25 * _wavy_rim(V)  # 12 waves: curvature up to ~3 at the rim, 0 inside r = 0.8
+    ad = dict(min_edge=0.04, growth_rate=0.2, turning=np.radians(15.0))
+
+    def rim_edge(V0, until_buckled):
+        surf = Surface.from_mesh(V0, F)
+        opts = RemeshOptions(target=0.16, adaptive=Adaptive(until_buckled=until_buckled, **ad))
+        out, _ = remesh_surface(surf, opts, logM=logM)
+        topo = build_topology(out.F, len(out.V))
+        rm = np.hypot(out.V[:, 0], out.V[:, 1])[topo.E].min(axis=1)
+        return np.median(edge_lengths(out.V, topo.E)[rm > 0.85]), len(out.V)
+
+    flat_on, n_flat = rim_edge(V, True)
+    flat_off, _ = rim_edge(V, False)
+    waves_on, n_waves = rim_edge(wavy, True)
+    waves_off, n_off = rim_edge(wavy, False)
+    assert flat_on < 1.4 * 0.04 and flat_off < 1.4 * 0.04  # flat and growing: refined either way
+    assert waves_off < 1.4 * 0.04  # the old growth term: still at min_edge
+    assert waves_on > 1.3 * waves_off and n_waves < 0.8 * n_off  # buckled: coarser, fewer vertices
+    assert waves_on < 0.16  # still finer than the flat interior: the waves' curvature is resolved

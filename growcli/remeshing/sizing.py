@@ -5,9 +5,13 @@ target is ``turning / κ`` with ``κ`` the largest curvature at the vertex (curr
 curvature the shape is being driven to, whichever is larger). Where the rest state grows fast the
 surface is about to buckle before it has curved, so the target also falls with the growth rate:
 geometrically from ``edge`` (not growing) to ``min_edge`` (growing at ``growth_rate`` per unit time or
-faster). The field is clamped to ``[min_edge, edge]`` and graded: sizes of the two ends of an edge
-differ by at most the factor ``grading``, so refinement fades out over a few rings instead of leaving
-slivers between fine and coarse triangles.
+faster). That refinement is for a band that has not curved yet: once it has buckled, its waves'
+curvature sizes it, so the growth term can be limited to flat vertices (:func:`flatness`: full where
+the surface is flat, none where the curvature term already asks for less than ``edge``) and a band
+that keeps growing after it buckled coarsens to what its waves need. The field is clamped to
+``[min_edge, edge]`` and graded: sizes of the two ends of an edge differ by at most the factor
+``grading``, so refinement fades out over a few rings instead of leaving slivers between fine and
+coarse triangles.
 
 Pure array functions; :func:`growcli.remeshing.remesh.remesh` takes the result as its per-vertex ``target``.
 """
@@ -16,6 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..mechanics.membrane import rest_layout
+from ..mechanics.shell import form_tensor
 from ..mesh import Topology, face_areas, face_normals
 
 
@@ -58,6 +64,42 @@ def vertex_curvature(V: np.ndarray, topo: Topology) -> np.ndarray:
     np.maximum.at(out, topo.E[:, 0], k)
     np.maximum.at(out, topo.E[:, 1], k)
     return out
+
+
+def rest_curvature(topo: Topology, rest_len: np.ndarray, rest_b: np.ndarray) -> np.ndarray:
+    """Largest absolute principal rest curvature per vertex, over its faces, ``(n,) float64``.
+
+    A face's principal rest curvatures are the eigenvalues of its rest second fundamental form
+    ``b̄`` in an orthonormal frame of its rest metric: :func:`growcli.mechanics.shell.form_tensor` on
+    the face's rest layout (isometric to ``ā``), as the shell bending reads it. An isotropic
+    ``b̄ = H̄ ā`` gives ``|H̄|``.
+
+    Parameters
+    ----------
+    topo : Topology
+    rest_len : (k,) float64
+    rest_b : (m, 3) float64
+        ``q̄_i = b̄(ē_i, ē_i)`` per face (:mod:`growcli.mechanics.shell`).
+    """
+    out = np.zeros(topo.n_vertices)
+    if not len(topo.F):
+        return out
+    P = rest_layout(np.asarray(rest_len, dtype=np.float64)[topo.FE])[0]
+    B = form_tensor(P, np.asarray(rest_b, dtype=np.float64))
+    kf = np.abs(np.linalg.eigvalsh(0.5 * (B + np.swapaxes(B, 1, 2)))).max(axis=1)
+    for i in range(3):
+        np.maximum.at(out, topo.F[:, i], kf)
+    return out
+
+
+def flatness(kappa: np.ndarray, *, edge: float, turning: float) -> np.ndarray:
+    """How far from buckled each vertex is, ``(n,) float64`` in ``[0, 1]``: ``1 − κ edge / turning``.
+
+    1 where the surface is flat; 0 once its curvature ``κ : (n,)`` (the current shape's) asks the
+    curvature term for a target below ``edge``, i.e. once it has curved enough for that term to
+    resolve it.
+    """
+    return np.clip(1.0 - np.asarray(kappa, dtype=np.float64) * edge / turning, 0.0, 1.0)
 
 
 def growth_rate(logM: np.ndarray) -> np.ndarray:
@@ -117,6 +159,7 @@ def sizing_field(
     turning: float,
     grading: float,
     growth_rate: float | None = None,
+    flat: np.ndarray | None = None,
 ) -> np.ndarray:
     """Target edge length per vertex.
 
@@ -136,6 +179,9 @@ def sizing_field(
         Largest ratio of the targets at the two ends of an edge (``> 1``).
     growth_rate : float, optional
         Rate at which the target reaches ``min_edge`` (geometric in between from ``edge`` at rate 0).
+    flat : (n,) float64, optional
+        :func:`flatness` in ``[0, 1]``: scales the growth term's exponent, so it refines only where
+        the surface has not curved yet. None: everywhere.
 
     Returns
     -------
@@ -149,6 +195,8 @@ def sizing_field(
         h = np.where(kappa > 0, turning / np.maximum(kappa, 1e-300), np.inf)
     if rate is not None and growth_rate is not None:
         s = np.clip(np.asarray(rate, dtype=np.float64) / growth_rate, 0.0, 1.0)
+        if flat is not None:
+            s = s * np.clip(np.asarray(flat, dtype=np.float64), 0.0, 1.0)
         h = np.minimum(h, edge * (min_edge / edge) ** s)
     h = np.clip(h, min_edge, edge)
     return grade(h, E, grading)

@@ -395,6 +395,7 @@ class AdaptiveRemesh(StrictModel):
     turning: Annotated[float, Field(gt=0, le=90)] = 15.0  # degrees
     grading: Annotated[float, Field(gt=1, le=10)] = 1.5
     growth_rate: Pace | None = None
+    until_buckled: bool = False  # the growth term only where the surface is still flat
 
 
 class Remesh(StrictModel):
