@@ -41,6 +41,10 @@ VARIANTS: dict[str, list[str]] = {
                           "remesh.adaptive={min_edge: 0.025, growth_rate: 0.2, until_buckled: true}"],
     "buckled_0.1_0.025_10deg": ["mesh.edge=0.025", "remesh.edge=0.1",
                                 "remesh.adaptive={min_edge: 0.025, growth_rate: 0.2, until_buckled: true, turning: 10}"],
+    "buckled_0.05_0.025": ["mesh.edge=0.025", "remesh.edge=0.05",
+                           "remesh.adaptive={min_edge: 0.025, growth_rate: 0.2, until_buckled: true}"],
+    "buckled_0.1_0.02": ["mesh.edge=0.02", "remesh.edge=0.1",
+                         "remesh.adaptive={min_edge: 0.02, growth_rate: 0.2, until_buckled: true}"],
     "adaptive_0.14_45deg": ["remesh.edge=0.14", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2, turning: 45}"],
 }
 
