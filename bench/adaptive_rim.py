@@ -45,6 +45,7 @@ VARIANTS: dict[str, list[str]] = {
                            "remesh.adaptive={min_edge: 0.025, growth_rate: 0.2, until_buckled: true}"],
     "buckled_0.1_0.02": ["mesh.edge=0.02", "remesh.edge=0.1",
                          "remesh.adaptive={min_edge: 0.02, growth_rate: 0.2, until_buckled: true}"],
+    "adaptive_0.1_0.02_start": ["mesh.edge=0.02", "remesh.edge=0.1", "remesh.adaptive={min_edge: 0.02, growth_rate: 0.2}"],
     "adaptive_0.14_45deg": ["remesh.edge=0.14", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2, turning: 45}"],
 }
 

@@ -9,7 +9,8 @@ turning)`` triple the state is remeshed to the sizing field (no growth term: the
 shape and of its rest form), solved, remeshed and solved again (the second pass sizes the mesh on
 the shape it holds), and the rim's waves and amplitude (growcli/rim.py, as bench/adaptive_rim.py
 prints them), vertices, the solve's stop rule and intersecting pairs are printed beside the
-uniform state's. This separates "does the adaptive mesh hold the waves" from the growth path,
+uniform state's, and each mesh is written to ``RUN_FOLDER/held/EDGE_MIN_TURNING.ply`` (to render
+and look at). This separates "does the adaptive mesh hold the waves" from the growth path,
 on which the wave count is chosen (bench/adaptive_rim.py).
 """
 
@@ -26,6 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from growcli import scene  # noqa: E402
 from growcli.mechanics.contact import count_intersections  # noqa: E402
+from growcli.output.meshfile import write_mesh  # noqa: E402
 from growcli.recipe.loading import load_recipe  # noqa: E402
 from growcli.rim import rim_waves  # noqa: E402
 from growcli.simulate import Adaptive, RemeshOptions, relax, remesh_surface  # noqa: E402
@@ -64,6 +66,8 @@ def main(argv: list[str]) -> int:
             s, rep = relax(s, cfg, rng)
             stop = rep.stop
         print(row(f"adaptive {edge}/{min_edge}/{turning:g}deg", s, stop, time.perf_counter() - t0), flush=True)
+        (folder / "held").mkdir(exist_ok=True)
+        write_mesh(folder / "held" / f"{edge}_{min_edge}_{turning:g}.ply", s.V, s.F)
     return 0
 
 
