@@ -17,6 +17,10 @@
 # 3/4/6 waves at 0.04/0.02/0.01 (rim 1.65/1.58/1.57 x the disc's circumference, done, 0 capped,
 # 0 pairs in every frame).
 # Contact is on: without it the 0.02 sheet's waves pass through each other (63 pairs at the test size).
+# Uniform, not adaptive (docs/recipes.md, remesh.adaptive, with the measurements): the wave count
+# depends on the mesh the leaf grows on (7/6/12/9 waves at uniform 0.05/0.035/0.025/0.02), and every
+# adaptive mesh tried grows other, deeper waves; on a held grown state a sizing field keeps the
+# waves within 10 % on 1.9-2.8x fewer vertices than the uniform 0.03 that resolves it, not 3x.
 name: rim_leaf
 seed: 1
 description: A disc grown only at its edge ruffles into waves (fig. 2c).
