@@ -8,7 +8,10 @@ band from mode 5 up) and that band's amplitude, the RMS rim height (growcli/rim.
 the arc length, bowl and tilt removed), the manifest's status,
 capped steps and intersecting pairs, and the wall time. The uniform variants bracket the mesh that
 resolves the waves; the adaptive ones keep the interior coarse (``remesh.edge``) and the rim at
-``min_edge`` through the growth term (the band grows at ln 1.25 = 0.22 per unit time).
+``min_edge`` through the growth term (the band grows at ln 1.25 = 0.22 per unit time), the
+``buckled_*`` ones only while the band is flat (``until_buckled``), from a start mesh
+(``mesh.edge``) as fine as ``min_edge``: the first solve runs on it. ``bench/adaptive_rim_final.py``
+remeshes a grown state instead, holding the waves fixed.
 """
 
 from __future__ import annotations
@@ -45,6 +48,8 @@ VARIANTS: dict[str, list[str]] = {
                            "remesh.adaptive={min_edge: 0.025, growth_rate: 0.2, until_buckled: true}"],
     "buckled_0.1_0.02": ["mesh.edge=0.02", "remesh.edge=0.1",
                          "remesh.adaptive={min_edge: 0.02, growth_rate: 0.2, until_buckled: true}"],
+    "buckled_0.1_0.02_60deg": ["mesh.edge=0.02", "remesh.edge=0.1",
+                               "remesh.adaptive={min_edge: 0.02, growth_rate: 0.2, until_buckled: true, turning: 60}"],
     "adaptive_0.1_0.02_start": ["mesh.edge=0.02", "remesh.edge=0.1", "remesh.adaptive={min_edge: 0.02, growth_rate: 0.2}"],
     "adaptive_0.14_45deg": ["remesh.edge=0.14", "remesh.adaptive={min_edge: 0.035, growth_rate: 0.2, turning: 45}"],
 }
