@@ -21,6 +21,7 @@ from .mesh import edge_lengths
 from .output import meshfile
 from .output.pivot import pivot_offset
 from .parts import vertex_parts
+from .tools.petals import petal_ids
 from .surface import Surface
 
 
@@ -49,7 +50,7 @@ def vertex_attributes(surf: Surface, tools, names, time_: float) -> dict[str, np
         elif name == "rest_ratio":
             out[name] = vmean(surf.rest_len / L)
         elif name == "part":
-            out[name] = vertex_parts(surf.fields, n)
+            out[name] = vertex_parts(surf.fields, n, petal_ids(tools))
         elif name == "leaf_id":
             out[name] = np.rint(surf.fields.get(LEAF, np.zeros(n)))
         elif name == "branch":

@@ -23,8 +23,9 @@ name; split children inherit it; a ``set`` may change it). After every step, at 
   children take ``φ₀`` as their heading), ``spawn`` (a hot curve laid round the apex as it is
   now: the :func:`growcli.tools.around_points` geodesic arc centred on heading + ``heading``, a closed
   ring at ``arc: 360``, or with ``across`` the normal section through the apex; then the heading
-  turns by ``divergence`` and the spot's age restarts), ``stop`` (the spot switches off) and ``set``
-  (growth parameters or symbol).
+  turns by ``divergence`` and the spot's age restarts), ``leaf`` (a blade), ``flower`` (a whorl of
+  petals round the apex, growcli/tools/petals.py; the spot then switches off), ``stop`` (the spot
+  switches off) and ``set`` (growth parameters or symbol).
 - **Budgets**: a split whose children would be deeper than ``limits.max_depth`` or make more than
   ``limits.max_tools`` enabled spots raises :class:`RuleLimitExceeded` (``on_limit: stop``: the run
   fails, exit 1) or is skipped and recorded as pruned (``on_limit: prune``).
@@ -42,8 +43,8 @@ import numpy as np
 from . import recipe as rc
 from .streams import stream
 
-__all__ = ["RuleEngine", "RuleFailed", "RuleLimitExceeded", "choose", "conditions_hold", "format_record",
-           "split_azimuths", "tool_rng"]
+__all__ = ["RuleEngine", "RuleFailed", "RuleLimitExceeded", "choose", "conditions_hold", "flower_draws",
+           "format_record", "split_azimuths", "tool_rng"]
 
 _TOL = 1e-9  # relative tolerance on condition bounds (times are sums of float steps)
 # a blade sits on its spot's own branch: at most this fraction of the way back from the tip to the
@@ -66,6 +67,21 @@ def leaf_count(seed: int, lineage: tuple[int, ...], production: int, lo: int, hi
     (growcli/streams.py), a stream of its own (the spot's stream is not touched, so a cap changes no
     other draw; no state to save)."""
     return int(stream(seed, "leaf_count", production, *lineage).integers(lo, hi + 1))
+
+
+def flower_draws(seed: int, lineage: tuple[int, ...], production: int, spec) -> tuple[int, float, float]:
+    """``(petals, length, curl)`` of the flower production ``production`` makes on the spot of
+    ``lineage``: each uniform in its recipe range (a plain number is itself), from the run's ``flower``
+    stream of the production and lineage (growcli/streams.py): the spot's own stream is not touched,
+    so a flower changes no other draw."""
+    rng = stream(seed, "flower", production, *lineage)
+    n = int(rng.integers(spec.petals.min, spec.petals.max + 1))
+
+    def draw(v) -> float:
+        u = float(rng.random())  # drawn whether or not it is a range, so one knob's form shifts no other's
+        return float(v) if not isinstance(v, rc.Span) else v.min + u * (v.max - v.min)
+
+    return n, draw(spec.length), draw(spec.curl)
 
 
 def tool_rng(seed: int, lineage: tuple[int, ...], state: dict | None = None) -> np.random.Generator:
@@ -310,6 +326,24 @@ class RuleEngine:
                 rec.update(result=out["leaf"], leaf=out["leaf"], heading=round(out["heading"], 9))
                 blades = spot.rule_state.setdefault("blades", {})  # per production, for `count`
                 blades[str(i)] = int(blades.get(str(i), 0)) + 1
+        elif action == "flower":
+            from .tools import petals
+
+            fl = p.flower
+            count, length, curl = flower_draws(self.seed, spot.lineage, i, fl)
+            clear = float(self.recipe.contact.distance)
+            gap = fl.gap if fl.gap is not None else clear
+            try:
+                out = petals.bloom(tools, surface, spot, fl, count, length, curl, gap, clear, t,
+                                   f"rules.productions.{i}.flower")
+            except ValueError as e:
+                raise RuleFailed(f"rules.productions.{i}.flower on {spot.name!r} at t={t:g}: {e}") from e
+            spot.enabled = False  # the tip ends in its flower
+            spot.rule_state["end"] = at
+            rec.update(result=", ".join(out["petals"]) or "blocked", petals=out["petals"],
+                       length=round(length, 9), curl=round(curl, 9))
+            if out["blocked"]:
+                rec["reason"] = f"{len(out['blocked'])} of {count} petals blocked: {out['blocked'][0]}"
         elif action == "stop":
             spot.enabled = False
             spot.rule_state["end"] = at

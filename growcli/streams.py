@@ -8,7 +8,8 @@ names or paths are independent, so adding or removing draws in one consumer neve
 The consumers and their names: the run's symmetry-breaking perturbation (``perturbation``), the
 solver's stability test (``stability``), the tools' events (``events``), the rules (``rules``, one
 sub-stream per spot lineage), a tracked tip's tropism wander (``wander``, per lineage), a leaf
-production's blade count (``leaf_count``, per production and lineage), the recipe's noise fields (``noise``, keyed by tool), sweep samples
+production's blade count (``leaf_count``, per production and lineage), a flower's petal count, length and curl
+(``flower``, per production and lineage), the recipe's noise fields (``noise``, keyed by tool), sweep samples
 (``sweep``) and batch variant seeds (``variant``). :class:`Streams` holds a run's persistent streams
 and their state for the checkpoint.
 """

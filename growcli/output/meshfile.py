@@ -337,8 +337,10 @@ class Look:
 
 #: The clay of the previews.
 CLAY = Look(name="growcli_clay", base_color=(0.604, 0.404, 0.300), metallic=0.0, roughness=0.8)
-#: The material of each part (:data:`growcli.parts.PARTS`, indexed by part code): clay stems, green leaves.
-PART_LOOKS = (CLAY, Look(name="growcli_leaf", base_color=(0.165, 0.36, 0.08), metallic=0.0, roughness=0.6))
+#: The material of each part (:data:`growcli.parts.PARTS`, indexed by part code): clay stems, green
+#: leaves, pink petals.
+PART_LOOKS = (CLAY, Look(name="growcli_leaf", base_color=(0.165, 0.36, 0.08), metallic=0.0, roughness=0.6),
+              Look(name="growcli_petal", base_color=(0.85, 0.36, 0.55), metallic=0.0, roughness=0.5))
 
 
 def mtl_text(look: Look = CLAY) -> str:

@@ -373,7 +373,69 @@ class RuleLeaf(StrictModel):
     thickness: Length | None = None  # the blade's own thickness (None: material.thickness)
 
 
-RULE_ACTIONS = ("split", "spawn", "stop", "set", "leaf")
+MAX_PETALS = 24
+MAX_CURL = 40.0  # 1/length per unit time: a petal 0.1 long rolls two turns in a unit at 40
+
+
+class Span(StrictModel):
+    """A knob drawn per flower, uniform in ``[min, max]`` (growcli/rules.py ``flower_draws``)."""
+
+    min: float
+    max: float
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.min > self.max:
+            raise field_error("max", f"max {self.max:g} is below min {self.min:g} (expected min <= max)")
+        return self
+
+
+class PetalCount(LeafCount):
+    """How many petals a flower has: drawn per flower in ``[min, max]``, 1 to 24."""
+
+    min: count(1, MAX_PETALS)
+    max: count(1, MAX_PETALS)
+
+
+
+def _span_within(name: str, v, lo: float, hi: float, lo_open: bool = False):
+    values = (v.min, v.max) if isinstance(v, Span) else (v,)
+    for x in values:
+        if x < lo or x > hi or (lo_open and x <= lo):
+            raise field_error(name, f"{x:g} is out of range (expected {'>' if lo_open else '>='} {lo:g} and "
+                                    f"<= {hi:g})")
+
+
+class RuleFlower(StrictModel):
+    """A flower that ends the tip (growcli/tools/petals.py): a whorl of petals round the apex, each a
+    blade (growcli/tools/leaves.py) with an obovate outline and a rest curvature along it."""
+
+    name: Name = "petal"
+    petals: PetalCount  # how many, drawn per flower
+    distance: Length  # geodesic distance from the apex to each petal's anchor (the receptacle's radius)
+    heading: Angle = 0.0  # the first petal's offset from the spot's heading; the others evenly round
+    angle: Annotated[float, Field(gt=0, le=150)] = 40.0  # between the stem axis and a petal at birth
+    length: Length | Span  # of a petal when it appears (a span: drawn per flower)
+    width: Length
+    claw: Annotated[float, Field(ge=0, le=SCENE_EXTENT)] = 0.0  # a narrow stalk between receptacle and petal
+    outline: Literal["obovate", "lanceolate"] = "obovate"
+    curl: float | Span = 0.0  # rest-curvature rate along the petal (1/length per unit time; > 0 out and back)
+    gap: Length | None = None  # base row off the stem surface; default: the contact distance
+    growth: Factor = 1.5  # isotropic length factor per unit time
+    duration: TimeSpan | None = None  # of the growth and the curl; None: to the end of the run
+    triangles: BladeTriangles | None = None
+    margin: Factor = 1.0
+    rib: StiffnessRatio = 1.0
+    thickness: Length | None = None
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        _span_within("length", self.length, 0.0, SCENE_EXTENT, lo_open=True)
+        _span_within("curl", self.curl, -MAX_CURL, MAX_CURL)
+        return self
+
+
+RULE_ACTIONS = ("split", "spawn", "stop", "set", "leaf", "flower")
 
 
 class Production(StrictModel):
@@ -389,6 +451,7 @@ class Production(StrictModel):
     split: RuleSplit | None = None
     spawn: RuleSpawn | None = None
     leaf: RuleLeaf | None = None
+    flower: RuleFlower | None = None
     stop: Literal[True] | None = None
     set: RuleSet | None = None
 

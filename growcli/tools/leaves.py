@@ -37,13 +37,15 @@ from ..mesh import build_topology, edge_lengths, rest_triangle_areas, vertex_nor
 from .base import GrowthContext, SetupContext, ToolKind, point_frame
 
 __all__ = ["LEAF", "LeafKind", "LiveLeaf", "blade_mesh", "blade_frame", "attach_blade", "follow", "seat", "weld_links",
-           "blade_extents", "budget_edge", "margin_and_outline", "margin_weight", "rib_stiffness", "spawn"]
+           "blade_extents", "budget_edge", "margin_and_outline", "margin_weight", "outline_profile", "rib_stiffness",
+           "spawn"]
 
 _TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade without slivers
 _BASE_WIDTH = 0.45  # base half-width fraction of a blade without a petiole
 _PETIOLE_WIDTH = 0.12  # a petiole's half-width fraction: a stalk, narrow where it meets the stem
 _MARGIN_POWER = 14.0  # margin growth weight v**14: a narrow band at the margin (a wide one cups the whole blade)
 _RIB_WIDTH = 0.3  # the midrib's half-width as a fraction of the blade's (a wide rib also resists twisting)
+_OBOVATE_POWER = math.log(0.5) / math.log(0.7)  # an obovate outline is widest at s = 0.7
 _BUDGET_TARGET = 1.15  # a budgeted blade's remesh target over its mesh edge: 4/3 of it passes √2
 
 
@@ -69,7 +71,8 @@ def rib_stiffness(v: np.ndarray, rib: float) -> np.ndarray:
 
 
 def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
-               petiole: float = 0.0, across: bool = False, along: bool = False) -> tuple[np.ndarray, ...]:
+               petiole: float = 0.0, across: bool = False, along: bool = False,
+               outline: str = "lanceolate") -> tuple[np.ndarray, ...]:
     """A flat lanceolate blade in ``z = 0``: base at ``x = 0``, tip at ``x = petiole + length``.
 
     Rows across ``x`` about ``edge`` apart, each cut into segments of at most ``edge`` (so the
@@ -90,6 +93,9 @@ def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
         strip is bent round a circle of curvature ``radians(droop) / (petiole + length)``, lengths kept.
     petiole : float
         Length of the stalk (0: the blade's short base sits on the stem itself).
+    outline : {"lanceolate", "obovate"}
+        ``obovate`` (a petal): ``sin(π s)`` becomes ``sin(π s^1.94)^0.5``, widest at ``s = 0.7``
+        and rounded at the tip, from a narrow claw (:func:`outline_profile`).
     across : bool
         Also return ``v``.
     along : bool
@@ -110,9 +116,7 @@ def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
     nx = max(3, math.ceil(total / edge))
     x = np.linspace(0.0, total, nx + 1)
     s = np.clip((x - petiole) / length, 0.0, 1.0)
-    b0 = _PETIOLE_WIDTH if petiole > 0 else _BASE_WIDTH
-    b = b0 + (_TIP_WIDTH - b0) * s
-    half = 0.5 * width * (b + (1.0 - b) * np.sin(np.pi * s) ** 0.7)
+    half = 0.5 * width * outline_profile(s, petiole > 0, outline)
     rows, pts, vs, ss, start = [], [], [], [], 0
     for xi, hi, si in zip(x, half, s):
         m = max(1, math.ceil(2.0 * hi / edge))
@@ -144,13 +148,28 @@ def blade_mesh(length: float, width: float, edge: float, droop: float = 0.0,
     return out + ((np.concatenate(vs),) if across else ()) + ((np.concatenate(ss),) if along else ())
 
 
-def budget_edge(length: float, width: float, petiole: float, triangles: int) -> float:
+def outline_profile(s: np.ndarray, petiole: bool, outline: str = "lanceolate") -> np.ndarray:
+    """``(k,)`` a blade's half-width over half its ``width`` at along-coordinates ``s`` (0 base, 1 tip).
+
+    ``lanceolate``: ``b + (1 − b) sin(π s)^0.7``, ``b`` from the base fraction (the petiole's with
+    ``petiole``) to the tip's. ``obovate`` (a petal): ``b + (1 − b) sin(π s^1.94)^0.5``, ``b`` from the
+    petiole's fraction to the tip's, widest at ``s = 0.5^(1/1.94) ≈ 0.7`` and round at the tip, on a
+    narrow claw."""
+    if outline == "obovate":
+        b = _PETIOLE_WIDTH + (_TIP_WIDTH - _PETIOLE_WIDTH) * s
+        return b + (1.0 - b) * np.sin(np.pi * s ** _OBOVATE_POWER) ** 0.5
+    b0 = _PETIOLE_WIDTH if petiole else _BASE_WIDTH
+    b = b0 + (_TIP_WIDTH - b0) * s
+    return b + (1.0 - b) * np.sin(np.pi * s) ** 0.7
+
+
+def budget_edge(length: float, width: float, petiole: float, triangles: int, outline: str = "lanceolate") -> float:
     """The edge at which :func:`blade_mesh` makes about ``triangles`` triangles (within a few per
     cent: the row count is rounded), found by rescaling a first guess by the square root of the
     count's ratio."""
     e = math.sqrt(0.8 * length * width / max(triangles, 1))
     for _ in range(4):
-        m = len(blade_mesh(length, width, e, petiole=petiole)[1])
+        m = len(blade_mesh(length, width, e, petiole=petiole, outline=outline)[1])
         e *= math.sqrt(m / triangles)
     return e
 
@@ -563,9 +582,10 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
     if len(V) + n > cap:  # sized before it is built: a huge blade would fill memory first
         raise ValueError(f"a blade of {spec.length:g} x {spec.width:g} at edge {edge:g} takes up to {n:,} vertices, "
                          f"over limits.max_vertices = {cap:,} with the {len(V):,} already there")
-    own = edge if budget is None else budget_edge(spec.length, spec.width, spec.petiole, budget)
+    outline = getattr(spec, "outline", "lanceolate")
+    own = edge if budget is None else budget_edge(spec.length, spec.width, spec.petiole, budget, outline)
     Vl, Fl, base, across, along = blade_mesh(spec.length, spec.width, own, spec.droop, spec.petiole,
-                                             across=True, along=True)
+                                             across=True, along=True, outline=outline)
     free = np.setdiff1d(np.arange(len(Vl)), base)
     stemF = F[~blade[F].any(axis=1)]
     near = cKDTree(V)

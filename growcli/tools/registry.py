@@ -14,6 +14,7 @@ from typing import Any
 from .base import ToolKind
 from .curves import CurveKind
 from .leaves import LeafKind
+from .petals import PetalKind
 from .spots import SpotKind
 from .surfaces import SurfaceKind
 
@@ -22,6 +23,7 @@ KINDS: list[ToolKind] = [
     CurveKind(),
     SurfaceKind(),
     LeafKind(),
+    PetalKind(),  # after the leaves: its finish adds the petals' curl to the blades' override
 ]
 
 KIND: dict[str, ToolKind] = {k.name: k for k in KINDS}
