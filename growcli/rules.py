@@ -77,11 +77,9 @@ def flower_draws(seed: int, lineage: tuple[int, ...], production: int, spec) -> 
     rng = stream(seed, "flower", production, *lineage)
     n = int(rng.integers(spec.petals.min, spec.petals.max + 1))
 
-    def draw(v) -> float:
-        u = float(rng.random())  # drawn whether or not it is a range, so one knob's form shifts no other's
-        return float(v) if not isinstance(v, rc.Span) else v.min + u * (v.max - v.min)
-
-    return n, draw(spec.length), draw(spec.curl)
+    # one draw per knob whether or not it is a range, so one knob's form shifts no other's
+    length, curl = (v.min + float(rng.random()) * (v.max - v.min) for v in (spec.length, spec.curl))
+    return n, length, curl
 
 
 def tool_rng(seed: int, lineage: tuple[int, ...], state: dict | None = None) -> np.random.Generator:

@@ -57,5 +57,14 @@ rules:
       leaf: {distance: 0.4, divergence: 137.5, jitter: 30, angle: 60, droop: 10, length: 0.25, width: 0.12,
              petiole: 0.05, gap: 0.015, growth: 2.2, duration: 1.5, count: {min: 4, max: 6},
              triangles: 400, margin: 1.3, rib: 30, thickness: 0.001}
+    # late in the run each tip ends in a flower (docs/rules.md "Flowers"): 5-7 obovate petals round the
+    # apex, each curling out and back (`curl`, drawn per flower with the count and length); weight 1000 so
+    # a leaf falling due at the same check almost never wins the draw (a lost flower does not come back)
+    - match: apex
+      time: {min: 4.2}
+      depth: {min: 1}
+      weight: 1000
+      flower: {petals: {min: 5, max: 7}, distance: 0.1, angle: 50, length: {min: 0.1, max: 0.14}, width: 0.08,
+               gap: 0.015, growth: 1.8, duration: 1.2, curl: {min: 12, max: 18}, triangles: 150, thickness: 0.004}
 
 output: {formats: [ply, glb], attributes: [growth, strain, part, leaf_id, branch], preview: true}

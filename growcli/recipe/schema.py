@@ -378,10 +378,16 @@ MAX_CURL = 40.0  # 1/length per unit time: a petal 0.1 long rolls two turns in a
 
 
 class Span(StrictModel):
-    """A knob drawn per flower, uniform in ``[min, max]`` (growcli/rules.py ``flower_draws``)."""
+    """A knob drawn per flower, uniform in ``[min, max]`` (growcli/rules.py ``flower_draws``); a plain
+    number ``x`` is ``{min: x, max: x}``."""
 
     min: float
     max: float
+
+    @model_validator(mode="before")
+    @classmethod
+    def _number(cls, v):
+        return {"min": v, "max": v} if isinstance(v, (int, float)) and not isinstance(v, bool) else v
 
     @model_validator(mode="after")
     def _order(self):
@@ -398,9 +404,8 @@ class PetalCount(LeafCount):
 
 
 
-def _span_within(name: str, v, lo: float, hi: float, lo_open: bool = False):
-    values = (v.min, v.max) if isinstance(v, Span) else (v,)
-    for x in values:
+def _span_within(name: str, v: Span, lo: float, hi: float, lo_open: bool = False):
+    for x in (v.min, v.max):
         if x < lo or x > hi or (lo_open and x <= lo):
             raise field_error(name, f"{x:g} is out of range (expected {'>' if lo_open else '>='} {lo:g} and "
                                     f"<= {hi:g})")
@@ -415,11 +420,11 @@ class RuleFlower(StrictModel):
     distance: Length  # geodesic distance from the apex to each petal's anchor (the receptacle's radius)
     heading: Angle = 0.0  # the first petal's offset from the spot's heading; the others evenly round
     angle: Annotated[float, Field(gt=0, le=150)] = 40.0  # between the stem axis and a petal at birth
-    length: Length | Span  # of a petal when it appears (a span: drawn per flower)
+    length: Span  # of a petal when it appears (a number, or {min, max}: drawn per flower)
     width: Length
     claw: Annotated[float, Field(ge=0, le=SCENE_EXTENT)] = 0.0  # a narrow stalk between receptacle and petal
     outline: Literal["obovate", "lanceolate"] = "obovate"
-    curl: float | Span = 0.0  # rest-curvature rate along the petal (1/length per unit time; > 0 out and back)
+    curl: Span = Span(min=0.0, max=0.0)  # rest-curvature rate along the petal (1/length per unit time; > 0 out and back)
     gap: Length | None = None  # base row off the stem surface; default: the contact distance
     growth: Factor = 1.5  # isotropic length factor per unit time
     duration: TimeSpan | None = None  # of the growth and the curl; None: to the end of the run

@@ -21,7 +21,7 @@ remeshing and ``--resume``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -30,9 +30,9 @@ from .. import growth
 from ..fields import LEAF, LEAF_ALONG, TIED
 from ..mesh import face_normals, scatter_faces
 from . import leaves
-from .base import GrowthContext, SetupContext, ToolKind
+from .base import GrowthContext, SetupContext, ToolKind, point_frame
 
-__all__ = ["LivePetal", "PetalKind", "along_directions", "bloom", "petal_blade", "petal_ids"]
+__all__ = ["LivePetal", "PetalKind", "along_directions", "bloom", "petal_blade", "petal_ids", "receptacle_slope"]
 
 
 @dataclass
@@ -98,6 +98,9 @@ def bloom(tools, surface, spot, spec, count: int, length: float, curl: float, ga
         The receptacle circle does not fit on the mesh.
     """
     blade = petal_blade(spec, length)
+    # spawn leans a blade ``angle`` off the tangent towards the apex; on the tip's dome that tangent
+    # is itself tilted in by the receptacle's slope, which would stand the petals up: add the slope
+    blade = replace(blade, angle=min(179.0, blade.angle + receptacle_slope(tools, surface, spot, spec.distance)))
     made, blocked = [], []
     for k in range(count):
         heading = (spot.heading + spec.heading + 360.0 * k / count) % 360.0
@@ -109,6 +112,26 @@ def bloom(tools, surface, spot, spec, count: int, length: float, curl: float, ga
         tools.live["petal"].append(LivePetal(lf.id, lf.name, spot.name, float(curl), float(t), spec.duration))
         made.append(out["leaf"])
     return {"petals": made, "blocked": blocked}
+
+
+def receptacle_slope(tools, surface, spot, distance: float) -> float:
+    """Degrees the stem surface at ``distance`` from ``spot``'s anchor is tilted from the stem axis's
+    normal plane (0 on a flat top, 90 on a cylinder's side): ``asin`` of the mean of ``axis · n``
+    over the stem vertices about that far from the anchor, ``axis`` the tip's heading as
+    :func:`growcli.tools.leaves.spawn` measures it."""
+    from . import apex
+    from ..mesh import vertex_areas, vertex_normals
+
+    V, F = surface.V, surface.F
+    VN = vertex_normals(V, F)
+    stem = np.rint(surface.fields.get(LEAF, np.zeros(len(V)))) == 0
+    P0, _ = point_frame(surface, spot.anchor, VN)
+    axis = apex.tip_heading(V[stem], VN[stem], vertex_areas(V, F)[stem], P0, tools.spot_spec(spot).radius)
+    r = np.linalg.norm(V - P0, axis=1)
+    ring = stem & (np.abs(r - distance) <= 0.3 * distance)
+    if not ring.any():
+        return 0.0
+    return float(90.0 - np.degrees(np.arccos(np.clip(np.mean(VN[ring] @ axis), -1.0, 1.0))))
 
 
 @dataclass(frozen=True)
