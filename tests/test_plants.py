@@ -328,15 +328,17 @@ def test_plant_forks_from_the_ground_with_ruffled_tied_leaves(plant):
 
     m, V, F, lid, meta, _ = final(plant)
     assert m["status"] == "done" and all(f["intersections"] == 0 for f in m["frames"])
-    assert m["extra"]["tips"] >= 2
+    flowers = sum(r["action"] == "flower" for r in m["extra"]["derivation"])  # each ends a tip (stops its spot)
+    assert m["extra"]["tips"] + flowers >= 2
     z0, z1 = V[:, 2].min(), V[:, 2].max()
     low = V[V[:, 2] <= z0 + 0.1 * (z1 - z0)]
     assert np.ptp(low[:, :2], axis=0).max() <= 2 * (2 * 0.6)  # the ground disc's diameter, 1.2
     written = trimesh.load(plant / "plant.ply", process=False)
     assert abs(written.vertices[:, 2].min()) <= 0.1  # the pivot at the base, within an edge
     leaves = [r for r in m["extra"]["derivation"] if r["action"] == "leaf" and r.get("leaf")]
-    blades = sorted(set(lid.tolist()) - {0})
-    assert len(blades) == len(leaves) == len(meta["tools"]["leaves"]) >= 8
+    petals = {p["id"] for p in meta["tools"].get("petals", [])}  # the flowers' blades: tests/test_flowers.py
+    blades = sorted(set(lid.tolist()) - {0} - petals)
+    assert len(blades) == len(leaves) == len(meta["tools"]["leaves"]) - len(petals) >= 8
     for k in blades:
         fb = F[(lid[F] == k).all(axis=1)]
         margin, outline = margin_and_outline(V, fb)
@@ -344,7 +346,7 @@ def test_plant_forks_from_the_ground_with_ruffled_tied_leaves(plant):
         if k in grown_blades(m, meta):
             assert margin >= 1.2 * outline, (k, margin / outline)
     d = base_to_stem(V, F, lid, arrays_pin(plant))
-    assert set(d) == set(blades) and max(d.values()) < 0.025, d
+    assert set(d) == set(blades) | petals and max(d.values()) < 0.025, d
 
 
 def grown_blades(m: dict, meta: dict) -> set[int]:
@@ -358,7 +360,9 @@ def grown_blades(m: dict, meta: dict) -> set[int]:
 def test_plant_blades_are_flat(plant):
     """Each blade thickness / length < 0.05 (issue 23): a flat-ish lamina ruffled at its edge."""
     m, V, F, lid, meta, _ = final(plant)
-    ratios = {k: blade_extents(V[lid == k])[2] / blade_extents(V[lid == k])[0] for k in sorted(set(lid.tolist()) - {0})}
+    petals = {p["id"] for p in meta["tools"].get("petals", [])}  # curled on purpose
+    ratios = {k: blade_extents(V[lid == k])[2] / blade_extents(V[lid == k])[0]
+              for k in sorted(set(lid.tolist()) - {0} - petals)}
     assert max(ratios.values()) < 0.05, ratios
 
 
