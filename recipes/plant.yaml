@@ -21,7 +21,10 @@
 # a 500-triangle blade (edges 0.01) repelled itself and its first solve did not end in 3 CPU-minutes
 # (bench/lone_blade.py; 4 CPU-s for all ten steps at 0.02). Its stiffness, 100: at 40 one seed of
 # eight (7791649179067541069, at the test size) passed a blade's ruffle through itself (22 pairs).
-# `growcli run recipes/plant.yaml --explain` lists the fork and the leaves as they appear.
+# At t = 4.2 each tip ends in a flower (`flower`, growcli/tools/petals.py): 5-7 obovate petals round
+# its apex, blades tied to it as the leaves are, 0.004 thick (at the leaves' 0.001 a petal's bending is
+# under the solver's tolerance and it hardly curls), each curling out and back (`curl`).
+# `growcli run recipes/plant.yaml --explain` lists the fork, the leaves and the flowers as they appear.
 # Measured: see docs/gallery.md (plant) for what a run of this recipe gave and at what size.
 name: plant
 seed: 6419484414453993920

@@ -351,7 +351,7 @@ def test_spawn_across_refuses_an_arc(tmp_path, capsys):
 BAD = [
     ("match: tip,", "match: tpi,", "tpi", "rules.productions.0.match: unknown symbol 'tpi' (did you mean 'tip'?"),
     ("weight: 2,", "weight: 2, stop: true,", "{match: tip, age: {min: 0.4}, weight: 2",
-     "rules.productions.0: a production needs exactly one action: split, spawn, stop, set, leaf (has: split, stop)"),
+     "rules.productions.0: a production needs exactly one action: split, spawn, stop, set, leaf, flower (has: split, stop)"),
     ("on_limit: prune", "on_limit: prun", "prun", "rules.limits.on_limit: got the string 'prun'"),
     ("into: 3, spread: 0.35", "into: 3, spread: 0.6", "0.6", "rules.productions.1.split.spread: spread 0.6 is larger"),
     ("weight: 2,", "weight: 0,", "0,", "rules.productions.0.weight: got the integer 0 (expected > 0)"),

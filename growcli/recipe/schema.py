@@ -381,8 +381,8 @@ class Span(StrictModel):
     """A knob drawn per flower, uniform in ``[min, max]`` (growcli/rules.py ``flower_draws``); a plain
     number ``x`` is ``{min: x, max: x}``."""
 
-    min: float
-    max: float
+    min: Annotated[float, Field(ge=-SCENE_EXTENT, le=SCENE_EXTENT)]  # each knob checks its own range too
+    max: Annotated[float, Field(ge=-SCENE_EXTENT, le=SCENE_EXTENT)]
 
     @model_validator(mode="before")
     @classmethod
