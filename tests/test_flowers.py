@@ -15,7 +15,7 @@ from growcli.output import meshfile
 from growcli.output import state as io
 from growcli.parts import PARTS, vertex_parts
 from growcli.tools.leaves import blade_mesh, budget_edge
-from growcli.tools.petals import along_directions
+from growcli.geodesic import radial_directions
 from resume import interrupted_after_first_checkpoint
 
 pytestmark = pytest.mark.e2e
@@ -159,12 +159,13 @@ def test_an_obovate_petal_is_widest_past_its_middle():
     assert lrows[int(np.argmax([np.ptp(Vl[np.isclose(sl, q), 1]) for q in lrows]))] < 0.6  # a leaf: below
 
 
-def test_along_directions_point_from_base_to_tip():
+def test_the_curl_runs_along_the_petal():
+    """The curl's direction (the gradient of ``leaf_along``, as growcli/tools/petals.py takes it)
+    runs from a petal's base to its tip: +x on a flat blade."""
     V, F, _, _, s = blade_mesh(0.2, 0.1, 0.02, across=True, along=True, outline="obovate")
-    d = along_directions(V, F, s)
+    d = radial_directions(V, F, s)
     inner = (s > 0.1) & (s < 0.9)
-    unit = d[inner] / np.linalg.norm(d[inner], axis=1, keepdims=True)
-    assert (unit[:, 0] > 0.9).all()  # the blade runs along +x
+    assert (d[inner, 0] > 0.9).all()
 
 
 @pytest.mark.parametrize("old, new, needle", [

@@ -28,11 +28,11 @@ import numpy as np
 
 from .. import growth
 from ..fields import LEAF, LEAF_ALONG, TIED
-from ..mesh import face_normals, scatter_faces
+from ..geodesic import radial_directions
 from . import leaves
 from .base import GrowthContext, SetupContext, ToolKind, point_frame
 
-__all__ = ["LivePetal", "PetalKind", "along_directions", "bloom", "petal_blade", "petal_ids", "receptacle_slope"]
+__all__ = ["LivePetal", "PetalKind", "bloom", "petal_blade", "petal_ids", "receptacle_slope"]
 
 
 @dataclass
@@ -47,31 +47,6 @@ class LivePetal:
     start: float
     duration: float | None
     enabled: bool = True
-
-
-def along_directions(V: np.ndarray, F: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """``(n, 3)`` per-vertex directions of the gradient of the scalar ``s`` (area-weighted mean of
-    its per-face gradients, not normalised; 0 at a vertex of no face).
-
-    Parameters
-    ----------
-    V : (n, 3) float64
-    F : (m, 3) int64
-    s : (n,) float64
-    """
-    P = V[F]
-    N = face_normals(V, F, unit=False)  # |N| = 2 area
-    # grad s = Σ_i s_i (N̂ × e_i) / (2A), e_i the edge opposite corner i; times the area 2A/2 for the weight
-    g = np.zeros((len(F), 3))
-    for i in range(3):
-        e = P[:, (i + 2) % 3] - P[:, (i + 1) % 3]
-        g += s[F[:, i], None] * np.cross(N, e)
-    norm = np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
-    g /= 2.0 * norm  # area-weighted: (N × e) / |N| · s, halved
-    out = np.zeros((len(V), 3))
-    for c in range(3):
-        out[:, c] = scatter_faces(F, g[:, c], len(V))
-    return out
 
 
 def petal_ids(tools: Any) -> list[int]:
@@ -187,7 +162,8 @@ class PetalKind(ToolKind):
         n = len(ctx.N)
         lid = np.rint(surface.fields[LEAF]).astype(np.int64)
         base = np.asarray(surface.fields.get(TIED, np.zeros(n, dtype=bool)), dtype=bool)
-        d = along_directions(surface.V, surface.F, np.asarray(surface.fields[LEAF_ALONG], dtype=np.float64))
+        # the petal's length direction: the gradient of leaf_along (0 at the base, 1 at the tip)
+        d = radial_directions(surface.V, surface.F, np.asarray(surface.fields[LEAF_ALONG], dtype=np.float64))
         t, dt = ctx.t, ctx.dt
         for p in curled:
             mine = np.flatnonzero((lid == p.id) & ~base)
