@@ -68,6 +68,6 @@ rules:
       depth: {min: 1}
       weight: 1000
       flower: {petals: {min: 5, max: 7}, distance: 0.1, angle: 50, length: {min: 0.1, max: 0.14}, width: 0.08,
-               gap: 0.015, growth: 1.8, duration: 1.2, curl: {min: 12, max: 18}, triangles: 150, thickness: 0.004}
+               gap: 0.015, growth: 1.8, duration: 1.2, curl: {min: 12, max: 18}, triangles: 100, thickness: 0.004}
 
 output: {formats: [ply, glb], attributes: [growth, strain, part, leaf_id, branch], preview: true}

@@ -584,7 +584,8 @@ def rules_recipes() -> list[str]:
 
 
 # The reduced size of each (the sizes their own tests use); any other: a coarser edge only.
-REDUCED = {"plant": ("mesh.edge=0.1", "time.step=0.27", "rules.productions.2.leaf.triangles=300"),
+REDUCED = {"plant": ("mesh.edge=0.1", "time.step=0.27", "rules.productions.2.leaf.triangles=300",
+                     "rules.productions.3.time.min=99"),  # no flowers (tests/test_plants.py PLANT_SIZE)
            "staghorn_coral": ("mesh.edge=0.085", "time.step=0.25"),
            "mushroom": ("mesh.edge=0.08",), "mushroom_normalized": ("mesh.edge=0.08",)}
 

@@ -309,7 +309,10 @@ def test_self_intersecting_frames_are_reported(tmp_path, capsys, policy, code, s
 # ---- the shipped recipes at a reduced size ---------------------------------------------------
 
 
-PLANT_SIZE = ("mesh.edge=0.1", "time.step=0.27", "rules.productions.2.leaf.triangles=300")  # the reduced size
+# the reduced size; its flowers (production 3) are left out: they took the run from 27 to 71 CPU-s,
+# and tests/test_flowers.py grows a flower on a lone tip instead
+PLANT_SIZE = ("mesh.edge=0.1", "time.step=0.27", "rules.productions.2.leaf.triangles=300",
+              "rules.productions.3.time.min=99")
 
 
 @pytest.fixture(scope="module")
