@@ -21,7 +21,10 @@
 # a 500-triangle blade (edges 0.01) repelled itself and its first solve did not end in 3 CPU-minutes
 # (bench/lone_blade.py; 4 CPU-s for all ten steps at 0.02). Its stiffness, 100: at 40 one seed of
 # eight (7791649179067541069, at the test size) passed a blade's ruffle through itself (22 pairs).
-# `growcli run recipes/plant.yaml --explain` lists the fork and the leaves as they appear.
+# At t = 4.2 each tip ends in a flower (`flower`, growcli/tools/petals.py): 5-7 obovate petals round
+# its apex, blades tied to it as the leaves are, 0.004 thick (at the leaves' 0.001 a petal's bending is
+# under the solver's tolerance and it hardly curls), each curling out and back (`curl`).
+# `growcli run recipes/plant.yaml --explain` lists the fork, the leaves and the flowers as they appear.
 # Measured: see docs/gallery.md (plant) for what a run of this recipe gave and at what size.
 name: plant
 seed: 6419484414453993920
@@ -57,5 +60,14 @@ rules:
       leaf: {distance: 0.4, divergence: 137.5, jitter: 30, angle: 60, droop: 10, length: 0.25, width: 0.12,
              petiole: 0.05, gap: 0.015, growth: 2.2, duration: 1.5, count: {min: 4, max: 6},
              triangles: 400, margin: 1.3, rib: 30, thickness: 0.001}
+    # late in the run each tip ends in a flower (docs/rules.md "Flowers"): 5-7 obovate petals round the
+    # apex, each curling out and back (`curl`, drawn per flower with the count and length); weight 1000 so
+    # a leaf falling due at the same check almost never wins the draw (a lost flower does not come back)
+    - match: apex
+      time: {min: 4.2}
+      depth: {min: 1}
+      weight: 1000
+      flower: {petals: {min: 5, max: 7}, distance: 0.1, angle: 50, length: {min: 0.1, max: 0.14}, width: 0.08,
+               gap: 0.015, growth: 1.8, duration: 1.2, curl: {min: 12, max: 18}, triangles: 100, thickness: 0.004}
 
 output: {formats: [ply, glb], attributes: [growth, strain, part, leaf_id, branch], preview: true}
