@@ -133,6 +133,34 @@ def test_margin_growth_and_rib_profiles():
     assert np.allclose(rib_stiffness(v, 1.0), 1.0)
 
 
+def test_margin_from_grows_the_lamina_first_and_then_only_the_margin():
+    """``margin_from``: the lamina's isotropic growth on ``[start, start + margin_from)``, the margin's
+    extra growth only on ``[start + margin_from, start + duration)``; a step across the turn is split."""
+    from types import SimpleNamespace
+
+    from growcli.fields import LEAF, LEAF_ALONG, LEAF_MARGIN, TIED
+    from growcli.tools.leaves import LeafKind, LiveLeaf
+
+    v = np.array([0.0, 0.0, 1.0, 1.0])  # the midrib's two vertices, then two on the margin at mid-length
+    fields = {LEAF: np.ones(4), LEAF_MARGIN: v, LEAF_ALONG: np.full(4, 0.5), TIED: np.zeros(4, bool)}
+    lf = LiveLeaf(1, "a.leaf1", "a", "leaf", 0, 0.01, growth=2.0, start=1.0, duration=1.5, margin=3.0, margin_from=1.0)
+
+    def rate(t, dt):  # the isotropic log rate per unit time of each vertex over [t, t + dt]
+        ctx = SimpleNamespace(surface=SimpleNamespace(fields=fields), N=np.tile([0.0, 0, 1], (4, 1)), t=t, dt=dt,
+                              logM=np.zeros((4, 3, 3)), dK=np.zeros((4, 3, 3)))
+        LeafKind().finish(None, [lf], ctx)
+        return ctx.logM[:, 0, 0] / (2.0 * math.log(2.0))  # the metric log: 2 ln(factor)
+
+    assert np.allclose(rate(1.2, 0.2), 1.0)  # the lamina: growth everywhere, no margin term
+    m = math.log(3.0) / math.log(2.0)  # the margin's rate in the same units
+    assert np.allclose(rate(2.2, 0.2), [0.0, 0.0, m, m])  # after the turn: the margin alone
+    half = rate(1.9, 0.2)  # half the step before the turn at t = 2, half after
+    assert np.allclose(half, [0.5, 0.5, 0.5 + 0.5 * m, 0.5 + 0.5 * m])
+    assert np.allclose(rate(2.6, 0.2), 0.0)  # past start + duration: nothing grows
+    lf.margin_from = None  # without it: both together over the whole window, as before
+    assert np.allclose(rate(2.2, 0.2), [1.0, 1.0, 1.0 + m, 1.0 + m])
+
+
 def test_margin_of_a_ruffled_blade_is_longer_than_its_outline():
     """Flat, a blade's margin is its outline's perimeter (convex: the hull); waved out of its plane
     near the margin by ``a sin(2 pi x / lam)``, it is longer by about ``(pi a / lam)^2`` of its length."""

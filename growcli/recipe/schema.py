@@ -369,6 +369,7 @@ class RuleLeaf(StrictModel):
     count: LeafCount | None = None  # None: no cap; else the production stops after that many blades per spot
     triangles: BladeTriangles | None = None  # about this many triangles at every size (None: at the remesh edge)
     margin: Factor = 1.0  # extra length factor per unit time at the margin, over growth (> 1 ruffles it)
+    margin_from: TimeSpan | None = None  # after this long only the margin grows (None: lamina and margin together)
     rib: StiffnessRatio = 1.0  # Young's modulus multiplier on the midrib (a stiffer vein the lamina buckles round)
     thickness: Length | None = None  # the blade's own thickness (None: material.thickness)
 

@@ -43,6 +43,7 @@ _TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade
 _BASE_WIDTH = 0.45  # base half-width fraction of a blade without a petiole
 _PETIOLE_WIDTH = 0.12  # a petiole's half-width fraction: a stalk, narrow where it meets the stem
 _MARGIN_POWER = 14.0  # margin growth weight v**14: a narrow band at the margin (a wide one cups the whole blade)
+_TAPER = 2.5  # margin growth full from s = 0.13 to 0.87 (a sin(π s) taper peaks the excess mid-blade: taller waves)
 _RIB_WIDTH = 0.3  # the midrib's half-width as a fraction of the blade's (a wide rib also resists twisting)
 _BUDGET_TARGET = 1.15  # a budgeted blade's remesh target over its mesh edge: 4/3 of it passes √2
 
@@ -50,15 +51,16 @@ _BUDGET_TARGET = 1.15  # a budgeted blade's remesh target over its mesh edge: 4/
 def margin_weight(v: np.ndarray, s: np.ndarray | None = None) -> np.ndarray:
     """``(n,)`` the share of a blade's ``margin`` growth at across-coordinate ``v`` (``leaf_margin``)
     and along-coordinate ``s`` (``leaf_along``, 0 at the base, 1 at the tip; None: no taper):
-    ``v¹⁴ sin(π s)``, 1 on the margin at mid-length, 0.02 at three quarters of the way out, ~0
-    inside, 0 at the tip and the base. The margin grows longer than the lamina inside it, which it
+    ``v¹⁴ min(1, 2.5 sin(π s))``, 1 on the margin along its middle three quarters, 0.02 at three
+    quarters of the way out from the midrib, ~0 inside, 0 at the tip and the base. The margin grows longer than the lamina inside it, which it
     stays joined to: it buckles out of the plane into short waves (a ruffle). A wide band (``v³``,
     tried) bent the whole blade into one saddle, ``v⁸`` flapped whole halves (thickness/length 0.2 on
     a lone 300-triangle blade, 0.08 at ``v¹⁴``); and the narrow tip, whose few vertices all sit at
     ``v ≈ 1``, outgrew the lamina as a whole and curled unless the band tapers to it (0.20 without
-    the ``sin(π s)``, 0.09 with it, bench/lone_blade.py)."""
+    the ``sin(π s)``, 0.09 with it, bench/lone_blade.py); flat-topped, the same excess is spread
+    along the margin instead of peaking mid-blade, in lower waves (0.063 against 0.074, docs/rules.md)."""
     w = np.clip(v, 0.0, 1.0) ** _MARGIN_POWER
-    return w if s is None else w * np.sin(np.pi * np.clip(s, 0.0, 1.0))
+    return w if s is None else w * np.minimum(1.0, _TAPER * np.sin(np.pi * np.clip(s, 0.0, 1.0)))
 
 
 def rib_stiffness(v: np.ndarray, rib: float) -> np.ndarray:
@@ -404,6 +406,7 @@ class LiveLeaf:
     duration: float | None
     enabled: bool = True
     margin: float = 1.0  # extra length factor per unit time at the margin (margin_weight)
+    margin_from: float | None = None  # time after ``start`` from which only the margin grows (None: both throughout)
     rib: float = 1.0  # midrib stiffness multiplier (rib_stiffness)
     scale0: float | None = None  # edge_scale at birth (a triangle budget; None: the remesh edge)
     area0: float = 0.0  # rest area at birth: the edge scale grows as its square root
@@ -479,13 +482,19 @@ class LeafKind(ToolKind):
         s = surface.fields.get(LEAF_ALONG)
         for lf in live:
             mine = np.flatnonzero((lid == lf.id) & ~base)
+            if not lf.enabled or not len(mine):
+                continue
             end = math.inf if lf.duration is None else lf.start + lf.duration
-            share = max(0.0, min(t + dt, end) - max(t, lf.start)) / dt if lf.enabled else 0.0
-            if share > 0 and len(mine):
-                ctx.logM[mine] = share * growth.uniform_log_tensor(N[mine], lf.growth)
-                if lf.margin != 1.0:  # log rates add: the margin grows by growth x margin
-                    w = margin_weight(v[mine], None if s is None else np.asarray(s)[mine])
-                    ctx.logM[mine] += (share * w)[:, None, None] * growth.uniform_log_tensor(N[mine], lf.margin)
+            # with margin_from the lamina grows first and the margin after, on the grown blade: waves that
+            # form on the young blade keep their number as it grows, so they end long (docs/rules.md)
+            turn = lf.start if lf.margin_from is None else min(end, lf.start + lf.margin_from)
+            lamina = _share(t, dt, lf.start, end if lf.margin_from is None else turn)
+            edge = _share(t, dt, turn, end)
+            if lamina > 0:
+                ctx.logM[mine] = lamina * growth.uniform_log_tensor(N[mine], lf.growth)
+            if edge > 0 and lf.margin != 1.0:  # log rates add: the margin grows by growth x margin
+                w = margin_weight(v[mine], None if s is None else np.asarray(s)[mine])
+                ctx.logM[mine] += (edge * w)[:, None, None] * growth.uniform_log_tensor(N[mine], lf.margin)
 
     def stiffness(self, tools, live: list[LiveLeaf], surface) -> np.ndarray | None:
         """The blades' stiffer midribs (:func:`rib_stiffness`; 1 elsewhere), None when none has one."""
@@ -510,13 +519,20 @@ class LeafKind(ToolKind):
         return {"id": lf.id, "name": lf.name, "spot": lf.spot, "base": lf.base, "anchor": lf.anchor, "gap": lf.gap,
                 "growth": lf.growth, "start": lf.start, "duration": lf.duration,
                 "margin": lf.margin, "rib": lf.rib, "scale0": lf.scale0, "area0": lf.area0,
+                **({} if lf.margin_from is None else {"margin_from": lf.margin_from}),
                 **({} if lf.enabled else {"enabled": False})}
 
     def restore(self, d: dict, names: set[str]) -> LiveLeaf:
         return LiveLeaf(int(d["id"]), d["name"], d["spot"], d["base"], int(d["anchor"]), float(d["gap"]),
                         float(d["growth"]), float(d["start"]), None if d["duration"] is None else float(d["duration"]),
                         bool(d.get("enabled", True)), float(d.get("margin", 1.0)), float(d.get("rib", 1.0)),
-                        None if d.get("scale0") is None else float(d["scale0"]), float(d.get("area0", 0.0)))
+                        None if d.get("scale0") is None else float(d["scale0"]), float(d.get("area0", 0.0)),
+                        None if d.get("margin_from") is None else float(d["margin_from"]))
+
+
+def _share(t: float, dt: float, a: float, b: float) -> float:
+    """The fraction of the step ``[t, t + dt]`` inside the window ``[a, b)``."""
+    return max(0.0, min(t + dt, b) - max(t, a)) / dt
 
 
 _TRIES = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 150.0, -150.0, 180.0)
@@ -623,5 +639,6 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
     area0 = float(rest_triangle_areas(surface.rest_len, surface.topo.FE)[len(F):].sum())
     tools.leaves.append(LiveLeaf(leaf_id, name, spot.name, spec.name, anchor, float(gap), float(spec.growth), float(t),
                                  spec.duration, margin=float(getattr(spec, "margin", 1.0)),
-                                 rib=float(getattr(spec, "rib", 1.0)), scale0=scale0, area0=area0))
+                                 rib=float(getattr(spec, "rib", 1.0)), scale0=scale0, area0=area0,
+                                 margin_from=None if getattr(spec, "margin_from", None) is None else float(spec.margin_from)))
     return {"leaf": name, "vertices": int(len(ids)), "heading": (heading + off) % 360.0}
