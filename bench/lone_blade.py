@@ -4,7 +4,8 @@ per trial of ``margin``, ``rib``, ``thickness`` and ``triangles`` (a whole plant
     .venv/bin/python bench/lone_blade.py [LENGTH WIDTH PETIOLE TRIANGLES GROWTH MARGIN RIB THICKNESS DROOP TIME
                                           [RINGS MARGIN_START CONTACT_STIFFNESS GROWTH_END]]
 
-Defaults: an earlier recipes/plant.yaml blade (0.25 0.12 0.05 500 1.8 1.2 30 0.001 10 2.0), steps of
+The blade's remesh edge is finer at its margin (``growcli.tools.leaves.margin_refine``), as the leaf
+kind's is. Defaults: an earlier recipes/plant.yaml blade (0.25 0.12 0.05 500 1.8 1.2 30 0.001 10 2.0), steps of
 0.2, the stem's material (thickness 0.02) and remesh edge 0.1, contact on (distance 0.02, 3 rings,
 stiffness 40). ``MARGIN_START``: the time from which the margin grows (0: from the start; the
 lamina's isotropic growth is unchanged), ``GROWTH_END`` the time at which the lamina stops
@@ -31,7 +32,7 @@ from growcli.mesh import rest_triangle_areas, vertex_normals
 from growcli.simulate import ContactOptions, EngineConfig, RemeshOptions, step
 from growcli.streams import Streams
 from growcli.surface import Surface
-from growcli.tools.leaves import (blade_extents, blade_mesh, budget_edge, margin_and_outline,
+from growcli.tools.leaves import (blade_extents, blade_mesh, budget_edge, margin_and_outline, margin_refine,
                                   margin_weight, rib_stiffness)
 
 DEFAULTS = (0.25, 0.12, 0.05, 500, 1.8, 1.2, 30.0, 0.001, 10.0, 2.0, 3, 0.0, 40.0, float("inf"))
@@ -49,7 +50,7 @@ def main(argv: list[str]) -> None:
     s.fields[LEAF_MARGIN] = v
     s.fields[LEAF_ALONG] = sa
     s.fields[THICKNESS] = np.full(len(V), thick / STEM_THICKNESS)
-    s.fields[EDGE_SCALE] = np.full(len(V), BUDGET_TARGET * e / EDGE)
+    s.fields[EDGE_SCALE] = BUDGET_TARGET * e / EDGE * margin_refine(v)  # finer at the margin, as the kind's
     area0 = rest_triangle_areas(s.rest_len, s.topo.FE).sum()
     cfg = EngineConfig(material=Material(thickness=STEM_THICKNESS), remesh=RemeshOptions(target=EDGE),
                        contact=ContactOptions(distance=0.02, stiffness=stiff, rings=int(rings)), count_intersections=True)
@@ -64,7 +65,7 @@ def main(argv: list[str]) -> None:
         logM[s.fields[attach_field("pin")]] = 0.0
         s, rep = step(s, logM, DT, cfg, rng, k, stiffness=rib_stiffness(w, rib), test=False)
         area = rest_triangle_areas(s.rest_len, s.topo.FE).sum()
-        s.fields[EDGE_SCALE] = np.full(len(s.V), BUDGET_TARGET * e / EDGE * np.sqrt(area / area0))
+        s.fields[EDGE_SCALE] = BUDGET_TARGET * e / EDGE * np.sqrt(area / area0) * margin_refine(s.fields[LEAF_MARGIN])
         L, _, T = blade_extents(s.V)
         m, o = margin_and_outline(s.V, s.F)
         print(f"t={DT * (k + 1):.2f} triangles={len(s.F)} length={L:.3f} thickness/length={T / L:.3f} "

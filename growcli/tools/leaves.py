@@ -37,14 +37,17 @@ from ..mesh import build_topology, edge_lengths, rest_triangle_areas, vertex_nor
 from .base import GrowthContext, SetupContext, ToolKind, point_frame
 
 __all__ = ["LEAF", "LeafKind", "LiveLeaf", "blade_mesh", "blade_frame", "attach_blade", "follow", "seat", "weld_links",
-           "blade_extents", "budget_edge", "margin_and_outline", "margin_weight", "rib_stiffness", "spawn"]
+           "blade_extents", "budget_edge", "margin_and_outline", "margin_refine", "margin_weight", "rib_stiffness",
+           "spawn"]
 
 _TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade without slivers
 _BASE_WIDTH = 0.45  # base half-width fraction of a blade without a petiole
 _PETIOLE_WIDTH = 0.12  # a petiole's half-width fraction: a stalk, narrow where it meets the stem
-_MARGIN_POWER = 14.0  # margin growth weight v**14: a narrow band at the margin (a wide one cups the whole blade)
+_MARGIN_POWER = 30.0  # margin growth weight v**30: a narrow band at the margin (a wide one cups the whole blade)
 _TAPER = 2.5  # margin growth full from s = 0.13 to 0.87 (a sin(π s) taper peaks the excess mid-blade: taller waves)
 _RIB_WIDTH = 0.3  # the midrib's half-width as a fraction of the blade's (a wide rib also resists twisting)
+_MARGIN_FINE = 0.3  # a budgeted blade's remesh edge at its margin, over its lamina's: the band spans a few edges
+_FINE_POWER = 8.0  # how the edge shrinks towards the margin, 1 − (1 − fine) v**8 (fine only in the outer fifth)
 _BUDGET_TARGET = 1.15  # a budgeted blade's remesh target over its mesh edge: 4/3 of it passes √2
 
 
@@ -61,6 +64,14 @@ def margin_weight(v: np.ndarray, s: np.ndarray | None = None) -> np.ndarray:
     along the margin instead of peaking mid-blade, in lower waves (0.063 against 0.074, docs/rules.md)."""
     w = np.clip(v, 0.0, 1.0) ** _MARGIN_POWER
     return w if s is None else w * np.minimum(1.0, _TAPER * np.sin(np.pi * np.clip(s, 0.0, 1.0)))
+
+
+def margin_refine(v: np.ndarray) -> np.ndarray:
+    """``(n,)`` a budgeted blade's remesh edge multiplier at across-coordinate ``v``: 1 inside,
+    ``_MARGIN_FINE`` on the margin (``1 − (1 − fine) v⁸``). The margin's growth band is a few per cent
+    of the half-width: on the lamina's edge it is one edge wide, and a ruffle cannot be shorter than
+    a few edges, so the waves were the mesh's, not the band's (bench/lone_blade.py, docs/rules.md)."""
+    return 1.0 - (1.0 - _MARGIN_FINE) * np.clip(np.asarray(v, dtype=np.float64), 0.0, 1.0) ** _FINE_POWER
 
 
 def rib_stiffness(v: np.ndarray, rib: float) -> np.ndarray:
@@ -457,10 +468,13 @@ class LeafKind(ToolKind):
             flid = np.rint(lid[F[:, 0]]).astype(np.int64)
             scale = np.array(surface.fields[EDGE_SCALE], dtype=np.float64)
             vlid = np.rint(lid).astype(np.int64)
+            v = surface.fields.get(LEAF_MARGIN)
             for lf in budget:
                 a = float(area[flid == lf.id].sum())
+                mine = vlid == lf.id
                 if a > 0 and lf.area0 > 0:
-                    scale[vlid == lf.id] = float(lf.scale0) * math.sqrt(a / lf.area0)
+                    fine = 1.0 if v is None else margin_refine(np.asarray(v)[mine])
+                    scale[mine] = float(lf.scale0) * math.sqrt(a / lf.area0) * fine
             surface.fields[EDGE_SCALE] = scale
 
     def finish(self, tools, live: list[LiveLeaf], ctx: GrowthContext) -> None:
@@ -629,7 +643,7 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
         # the blade's rows are ``own`` apart and cut into segments of at most ``own``: its diagonals
         # reach √2 own, which a target of ``own`` would split (4/3 of it), doubling its triangles
         scale0 = None if budget is None else _BUDGET_TARGET * own / edge
-        scale[ids] = 1.0 if scale0 is None else scale0
+        scale[ids] = 1.0 if scale0 is None else scale0 * margin_refine(across)
         fl[EDGE_SCALE] = scale
     thick = getattr(spec, "thickness", None)
     if thick is not None or THICKNESS in fl:  # the blade's own thickness, as a multiple of the material's
