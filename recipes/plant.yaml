@@ -9,15 +9,18 @@
 # production eligible on the trunk at the fork's step won the draw a quarter of the time and consumed
 # the split, a plant that never forked) every 0.45 time units of a tip's growth a `leaf` production
 # adds a blade (growcli/tools/leaves.py) 0.4 below the apex, 137.5 degrees round from the last (plus
-# up to +-30 of jitter): a lanceolate sheet on a short petiole, 0.001 thick (a twentieth of the stem's
-# wall), of about 400 triangles at every size (`triangles`; 500 took the run to 136 CPU-s), growing
-# 2.2x per time unit for 1.5 time units (grown by the run's end when born by t = 3.9), its margin
-# 1.3x faster still (`margin`: a narrow band at the edge, tapering to the tip and the base, outgrows
-# the lamina, which ruffles it) round a midrib 30x stiffer (`rib`). Each tip makes 4 to 6 blades
+# up to +-30 of jitter), 80 degrees off the stem: a flat lanceolate sheet on a petiole 0.1 long (on a
+# 0.05 one the first blades, nearer the stem, folded about their midrib: thickness/length 0.16-0.34),
+# 0.001 thick (a twentieth of the stem's wall), budgeted at 400 triangles at every size (`triangles`;
+# its margin is meshed 0.3x finer, so about twice that). Its lamina grows 3.26x per time unit for one
+# time unit, then only its margin (`margin_from: 1.0`), 1.75x per time unit for half a unit (a narrow
+# band at the edge, tapering to the tip and the base, outgrows the lamina, which ruffles it: formed on
+# the grown blade, the waves are short), round a midrib 30x stiffer (`rib`); grown by the run's end
+# when born by t = 3.9. Each tip makes 4 to 6 blades
 # (`count`, drawn per tip from its own stream), so seeds differ in branch count (2 or 3 tips), leaf
 # count and placement. A blade's base row is tied to its stem inside the solve
 # (growcli/mechanics/ties.py): a fork's stem that swells under a fresh blade carries the base with it.
-# Contact keeps blades and stems apart; its distance, 0.02, is under `rings` (3) blade edges: at 0.03
+# Contact keeps blades and stems apart; its distance, 0.02, is under `rings` (6) blade edges: at 0.03
 # a 500-triangle blade (edges 0.01) repelled itself and its first solve did not end in 3 CPU-minutes
 # (bench/lone_blade.py; 4 CPU-s for all ten steps at 0.02). Its stiffness, 100: at 40 one seed of
 # eight (7791649179067541069, at the test size) passed a blade's ruffle through itself (22 pairs).
@@ -30,7 +33,7 @@ description: A plant from the ground that forks into two or three stems with ruf
 mesh: {shape: disc, radius: 0.6, edge: 0.07}
 material: {young: 1.0, poisson: 0.3, thickness: 0.02, pressure: 0.005}
 time: {duration: 5.4, step: 0.15, frames: {every: 2.7}}
-contact: {enabled: true, distance: 0.02, stiffness: 100}
+contact: {enabled: true, distance: 0.02, stiffness: 100, rings: 6}
 constraints:
   - pin: {select: {boundary: {within: 0.05}}}    # the ground
 
@@ -54,8 +57,8 @@ rules:
     - match: apex
       age: {min: 0.45}
       depth: {min: 1}
-      leaf: {distance: 0.4, divergence: 137.5, jitter: 30, angle: 60, droop: 10, length: 0.25, width: 0.12,
-             petiole: 0.05, gap: 0.015, growth: 2.2, duration: 1.5, count: {min: 4, max: 6},
-             triangles: 400, margin: 1.3, rib: 30, thickness: 0.001}
+      leaf: {distance: 0.4, divergence: 137.5, jitter: 30, angle: 80, length: 0.25, width: 0.12,
+             petiole: 0.1, gap: 0.015, growth: 3.26, duration: 1.5, margin_from: 1.0, count: {min: 4, max: 6},
+             triangles: 400, margin: 1.75, rib: 30, thickness: 0.001}
 
 output: {formats: [ply, glb], attributes: [growth, strain, part, leaf_id, branch], preview: true}

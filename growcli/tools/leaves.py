@@ -54,11 +54,12 @@ _BUDGET_TARGET = 1.15  # a budgeted blade's remesh target over its mesh edge: 4/
 def margin_weight(v: np.ndarray, s: np.ndarray | None = None) -> np.ndarray:
     """``(n,)`` the share of a blade's ``margin`` growth at across-coordinate ``v`` (``leaf_margin``)
     and along-coordinate ``s`` (``leaf_along``, 0 at the base, 1 at the tip; None: no taper):
-    ``v¹⁴ min(1, 2.5 sin(π s))``, 1 on the margin along its middle three quarters, 0.02 at three
-    quarters of the way out from the midrib, ~0 inside, 0 at the tip and the base. The margin grows longer than the lamina inside it, which it
+    ``v³⁰ min(1, 2.5 sin(π s))``, 1 on the margin along its middle three quarters, 0.04 at nine
+    tenths of the way out from the midrib, ~0 inside, 0 at the tip and the base. The margin grows longer than the lamina inside it, which it
     stays joined to: it buckles out of the plane into short waves (a ruffle). A wide band (``v³``,
     tried) bent the whole blade into one saddle, ``v⁸`` flapped whole halves (thickness/length 0.2 on
-    a lone 300-triangle blade, 0.08 at ``v¹⁴``); and the narrow tip, whose few vertices all sit at
+    a lone 300-triangle blade, 0.08 at ``v¹⁴``; ``v³⁰`` once the margin is meshed finer,
+    :func:`margin_refine`); and the narrow tip, whose few vertices all sit at
     ``v ≈ 1``, outgrew the lamina as a whole and curled unless the band tapers to it (0.20 without
     the ``sin(π s)``, 0.09 with it, bench/lone_blade.py); flat-topped, the same excess is spread
     along the margin instead of peaking mid-blade, in lower waves (0.063 against 0.074, docs/rules.md)."""
@@ -403,7 +404,8 @@ class LiveLeaf:
     """A blade a rule spawned (:func:`spawn`): ``id`` its ``leaf_id``, ``spot`` and ``base`` the spot
     and production that made it, ``anchor`` its stem anchor, ``gap`` its base's height off the stem,
     ``growth`` its isotropic rate from ``start`` for ``duration`` (None: no end), ``margin`` the extra
-    rate at its margin, ``rib`` its midrib's stiffness; ``scale0`` and ``area0`` keep its triangle
+    rate at its margin (from ``margin_from`` after ``start`` on, when the lamina stops; None: both
+    throughout), ``rib`` its midrib's stiffness; ``scale0`` and ``area0`` keep its triangle
     budget (the remesh target's multiplier and its rest area at birth)."""
 
     id: int
