@@ -382,7 +382,7 @@ def grown_blades(m: dict, meta: dict) -> set[int]:
     return {lf["id"] for lf in meta["tools"]["leaves"] if lf["start"] + (lf["duration"] or math.inf) <= end + 1e-9}
 
 
-@pytest.mark.xfail(strict=True, reason="issue 23: grown blades are 0.07-0.2 thick/long, not < 0.05 (docs/rules.md)")
+@pytest.mark.xfail(strict=True, reason="issue 23: blades are 0.03-0.10 thick/long, not all < 0.05 (docs/rules.md)")
 def test_plant_blades_are_flat(plant):
     """Each blade thickness / length < 0.05 (issue 23): a flat-ish lamina ruffled at its edge."""
     m, V, F, lid, meta, _ = final(plant)
