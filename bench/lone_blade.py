@@ -5,9 +5,9 @@ per trial of ``margin``, ``rib``, ``thickness`` and ``triangles`` (a whole plant
                                           [RINGS MARGIN_START CONTACT_STIFFNESS GROWTH_END]]
 
 The blade's remesh edge is finer at its margin (``growcli.tools.leaves.margin_refine``), as the leaf
-kind's is. Defaults: an earlier recipes/plant.yaml blade (0.25 0.12 0.05 500 1.8 1.2 30 0.001 10 2.0), steps of
-0.2, the stem's material (thickness 0.02) and remesh edge 0.1, contact on (distance 0.02, 3 rings,
-stiffness 40). ``MARGIN_START``: the time from which the margin grows (0: from the start; the
+kind's is. Defaults: an earlier recipes/plant.yaml blade (0.25 0.12 0.05 500 1.8 1.2 30 0.001 10
+2.0), steps of 0.2, the stem's material (thickness 0.02) and remesh edge 0.1, contact on (distance
+0.02, 6 rings, as the finer margin needs; stiffness 40). ``MARGIN_START``: the time from which the margin grows (0: from the start; the
 lamina's isotropic growth is unchanged), ``GROWTH_END`` the time at which the lamina stops
 growing (default: never), so a ruffle can first form on a grown blade; a finer blade
 (more ``TRIANGLES``) needs more ``RINGS`` (keep 0.02 under that many of its edges). Prints per step the blade's
@@ -35,7 +35,7 @@ from growcli.surface import Surface
 from growcli.tools.leaves import (blade_extents, blade_mesh, budget_edge, margin_and_outline, margin_refine,
                                   margin_weight, rib_stiffness)
 
-DEFAULTS = (0.25, 0.12, 0.05, 500, 1.8, 1.2, 30.0, 0.001, 10.0, 2.0, 3, 0.0, 40.0, float("inf"))
+DEFAULTS = (0.25, 0.12, 0.05, 500, 1.8, 1.2, 30.0, 0.001, 10.0, 2.0, 6, 0.0, 40.0, float("inf"))
 STEM_THICKNESS, EDGE, DT = 0.02, 0.1, 0.2
 BUDGET_TARGET = 1.15  # as growcli/tools/leaves.py: a budgeted blade's remesh target over its mesh edge
 

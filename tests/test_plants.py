@@ -129,7 +129,8 @@ def test_margin_growth_and_rib_profiles():
     t = margin_weight(np.ones(11), v)  # tapering to the tip and to the base
     assert t[0] < 1e-12 and t[-1] < 1e-12 and np.isclose(t[5], 1.0) and np.allclose(t, t[::-1])
     k = rib_stiffness(v, 4.0)
-    assert np.isclose(k[0], 4.0) and abs(k[-1] - 1.0) < 1e-3 and (np.diff(k) <= 0).all() and k[8] < 1.01
+    # rib on the midrib, falling off over half the half-width (1 + 3/e at v = 0.5), near 1 at the margin
+    assert np.isclose(k[0], 4.0) and np.isclose(k[5], 1 + 3 / math.e) and (np.diff(k) <= 0).all() and k[-1] < 1.06
     assert np.allclose(rib_stiffness(v, 1.0), 1.0)
 
 
@@ -382,7 +383,7 @@ def grown_blades(m: dict, meta: dict) -> set[int]:
     return {lf["id"] for lf in meta["tools"]["leaves"] if lf["start"] + (lf["duration"] or math.inf) <= end + 1e-9}
 
 
-@pytest.mark.xfail(strict=True, reason="issue 23: blades are 0.03-0.10 thick/long, not all < 0.05 (docs/rules.md)")
+@pytest.mark.xfail(strict=True, reason="issue 23: two of nine blades are 0.06-0.08 thick/long, not < 0.05 (docs/rules.md)")
 def test_plant_blades_are_flat(plant):
     """Each blade thickness / length < 0.05 (issue 23): a flat-ish lamina ruffled at its edge."""
     m, V, F, lid, meta, _ = final(plant)

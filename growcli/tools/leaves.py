@@ -45,7 +45,7 @@ _BASE_WIDTH = 0.45  # base half-width fraction of a blade without a petiole
 _PETIOLE_WIDTH = 0.12  # a petiole's half-width fraction: a stalk, narrow where it meets the stem
 _MARGIN_POWER = 30.0  # margin growth weight v**30: a narrow band at the margin (a wide one cups the whole blade)
 _TAPER = 2.5  # margin growth full from s = 0.13 to 0.87 (a sin(π s) taper peaks the excess mid-blade: taller waves)
-_RIB_WIDTH = 0.3  # the midrib's half-width as a fraction of the blade's (a wide rib also resists twisting)
+_RIB_WIDTH = 0.5  # the midrib's half-width as a fraction of the blade's (a wide rib also resists twisting)
 _MARGIN_FINE = 0.3  # a budgeted blade's remesh edge at its margin, over its lamina's: the band spans a few edges
 _FINE_POWER = 8.0  # how the edge shrinks towards the margin, 1 − (1 − fine) v**8 (fine only in the outer fifth)
 _BUDGET_TARGET = 1.15  # a budgeted blade's remesh target over its mesh edge: 4/3 of it passes √2
@@ -76,7 +76,7 @@ def margin_refine(v: np.ndarray) -> np.ndarray:
 
 
 def rib_stiffness(v: np.ndarray, rib: float) -> np.ndarray:
-    """``(n,)`` Young's modulus multiplier ``1 + (rib − 1) exp(−(v / 0.3)²)``: ``rib`` on the midrib,
+    """``(n,)`` Young's modulus multiplier ``1 + (rib − 1) exp(−(v / 0.5)²)``: ``rib`` on the midrib,
     1 across the lamina (a rib that stiff and wide keeps the blade from cupping or twisting as its
     margin ruffles)."""
     return 1.0 + (rib - 1.0) * np.exp(-(np.asarray(v) / _RIB_WIDTH) ** 2)
