@@ -158,6 +158,7 @@ def test_margin_from_grows_the_lamina_first_and_then_only_the_margin():
     half = rate(1.9, 0.2)  # half the step before the turn at t = 2, half after
     assert np.allclose(half, [0.5, 0.5, 0.5 + 0.5 * m, 0.5 + 0.5 * m])
     assert np.allclose(rate(2.6, 0.2), 0.0)  # past start + duration: nothing grows
+    assert LeafKind().restore(LeafKind().state(lf), set()) == lf  # a resumed run keeps it
     lf.margin_from = None  # without it: both together over the whole window, as before
     assert np.allclose(rate(2.2, 0.2), [1.0, 1.0, 1.0 + m, 1.0 + m])
 

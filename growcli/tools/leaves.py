@@ -419,10 +419,10 @@ class LiveLeaf:
     duration: float | None
     enabled: bool = True
     margin: float = 1.0  # extra length factor per unit time at the margin (margin_weight)
-    margin_from: float | None = None  # time after ``start`` from which only the margin grows (None: both throughout)
     rib: float = 1.0  # midrib stiffness multiplier (rib_stiffness)
     scale0: float | None = None  # edge_scale at birth (a triangle budget; None: the remesh edge)
     area0: float = 0.0  # rest area at birth: the edge scale grows as its square root
+    margin_from: float | None = None  # time after ``start`` from which only the margin grows (None: both throughout)
 
 
 class LeafKind(ToolKind):
