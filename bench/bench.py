@@ -318,6 +318,22 @@ def bench_sphere_20k(quick: bool) -> list[dict]:
     ]
 
 
+def bench_contact_rebuild(quick: bool) -> list[dict]:
+    """Self-contact's candidate rebuild on a rolled strip, against the old path in the same run
+    (bench/contact_rebuild.py: same pairs, checked)."""
+    import contact_rebuild
+
+    records = []
+    for n in (5000,) if quick else (20000, 50000):
+        m = contact_rebuild.measure(n)
+        ratio = m["old"] / m["new"]
+        print(f"contact_rebuild: {m['vertices']} vertices, {m['pairs']} pairs, {1e3 * m['new']:.1f} ms, "
+              f"old path {1e3 * m['old']:.1f} ms ({ratio:.2f}x)")
+        records.append({"name": f"contact_rebuild_speedup_{n // 1000}k", "value": ratio, "unit": "x",
+                        "target": ">= 2", "met": ratio >= 2.0})
+    return records
+
+
 def bench_unit() -> float:
     """Median seconds of a fixed numpy workload: the in-run baseline for absolute timings."""
     V, F = rectangle(1.0, 1.0, 0.01)
@@ -328,7 +344,8 @@ def bench_unit() -> float:
 
 BENCHES = {"throughput": bench_throughput, "speedup_vs_ncg": bench_speedup_vs_ncg, "icosphere": bench_icosphere,
            "energy_share_recipe": bench_energy_share_recipe, "large_disc": bench_large_disc,
-           "sphere_20k": bench_sphere_20k, "bending_step": bench_bending_step}
+           "sphere_20k": bench_sphere_20k, "bending_step": bench_bending_step,
+           "contact_rebuild": bench_contact_rebuild}
 
 
 def main(argv=None) -> int:

@@ -130,6 +130,20 @@ def test_pairs_match_brute_force(rings):
     assert np.array_equal(sc.pairs, ref)
 
 
+def test_pairs_match_brute_force_when_the_dense_grid_is_coarsened():
+    # a folded strip and a far sheet: cells of the strip's size would number ~1e6 for ~200
+    # vertices, so the grid widens its cells to stay dense; the pairs must not change
+    Vs, Fs = folded_strip()
+    Vs = Vs + np.random.default_rng(6).normal(scale=0.01, size=Vs.shape)
+    V, F = union((Vs, Fs), sheet(3, 3, 0.1, z=30.0))
+    V[-9:, :2] += 30.0
+    sc = SelfContact(F, len(V), d0=0.12, stiffness=1.0, rings=3, skin=0.4)
+    sc.update(V)
+    ref = brute_pairs(V, F, 0.12 * 1.4, 3)
+    assert len(ref) > 20
+    assert np.array_equal(sc.pairs, ref)
+
+
 def test_energy_matches_direct_sum():
     V, F = folded_strip()
     V = V + np.random.default_rng(5).normal(scale=0.01, size=V.shape)

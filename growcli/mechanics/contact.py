@@ -2,9 +2,9 @@
 
 :class:`SelfContact` repels a vertex from every triangle closer than ``d0`` in space whose corners
 are all more than ``rings`` edges from it on the mesh, so folds do not pass through each other but
-neighbours on the same sheet never push each other. Candidate pairs come from a uniform grid of the
-vertices (sorted cell keys) that each triangle's box searches, over the whole surface, built with a
-skin so the list stays valid while vertices move a little; :meth:`SelfContact.energy` is a single
+neighbours on the same sheet never push each other. Candidate pairs come from a dense uniform grid
+of the vertices (a counting sort) that each triangle's box scans, over the whole surface, built with
+a skin so the list stays valid while vertices move a little; :meth:`SelfContact.energy` is a single
 allocation-light loop over that list.
 
 :func:`count_intersections` counts pairs of triangles that share no vertex and intersect, using a
@@ -27,6 +27,8 @@ __all__ = ["ContactTerm", "SelfContact", "count_intersections", "intersecting_fa
 COPLANAR_REL = 1e-12
 # Grid resolution cap per axis; keeps int64 cell keys far from overflow (2**60 cells at most).
 _MAX_CELLS_PER_AXIS = 1 << 20
+# Self-contact's dense vertex grid holds at most this many cells per vertex (plus a few thousand).
+DENSE_CELLS = 16
 
 
 def _check_faces(F, n_vertices: int) -> np.ndarray:
@@ -63,21 +65,6 @@ def _grid(lo: np.ndarray, hi: np.ndarray, cell: float) -> tuple[float, np.ndarra
 # --------------------------------------------------------------------------------------------------
 # Self-contact
 # --------------------------------------------------------------------------------------------------
-
-
-@njit(cache=True)
-def _in_sorted(indices, start, stop, j):
-    """Binary search for ``j`` in the sorted slice ``indices[start:stop]``."""
-    while start < stop:
-        mid = (start + stop) >> 1
-        v = indices[mid]
-        if v == j:
-            return True
-        if v < j:
-            start = mid + 1
-        else:
-            stop = mid
-    return False
 
 
 @njit(cache=True)
@@ -134,20 +121,66 @@ def _point_face_gap(V, F, i, f):
 
 
 @njit(cache=True)
-def _close_pairs(V, F, order, cell_keys, cell_start, lo, cell, dims, r, ring_ptr, ring_idx):
+def _extent(V, F, active):
+    """``(lo, hi, size)``: the box of the ``active`` vertices and the mean over faces of a face box's
+    longest side (the grid's cell size), in one pass."""
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    for j in range(active.shape[0]):
+        for k in range(3):
+            x = V[active[j], k]
+            lo[k] = min(lo[k], x)
+            hi[k] = max(hi[k], x)
+    size = 0.0
+    for f in range(F.shape[0]):
+        s = 0.0
+        for k in range(3):
+            a, b, c = V[F[f, 0], k], V[F[f, 1], k], V[F[f, 2], k]
+            s = max(s, max(a, b, c) - min(a, b, c))
+        size += s
+    return lo, hi, size / max(F.shape[0], 1)
+
+
+@njit(cache=True)
+def _vertex_cells(V, active, lo, cell, dims):
+    """The ``active`` vertices by cell of a dense grid (counting sort): cell ``c`` holds
+    ``order[start[c]:start[c + 1]]``, cells numbered ``x + nx (y + ny z)``."""
+    nx, ny = dims[0], dims[1]
+    ncell = dims[0] * dims[1] * dims[2]
+    start = np.zeros(ncell + 1, np.int64)
+    key = np.empty(active.shape[0], np.int64)
+    for j in range(active.shape[0]):
+        i = active[j]
+        cx = min(np.int64(np.floor((V[i, 0] - lo[0]) / cell)), dims[0] - 1)
+        cy = min(np.int64(np.floor((V[i, 1] - lo[1]) / cell)), dims[1] - 1)
+        cz = min(np.int64(np.floor((V[i, 2] - lo[2]) / cell)), dims[2] - 1)
+        key[j] = cx + nx * (cy + ny * cz)
+        start[key[j] + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    order = np.empty(active.shape[0], np.int64)
+    fill = start[:-1].copy()
+    for j in range(active.shape[0]):
+        order[fill[key[j]]] = active[j]
+        fill[key[j]] += 1
+    return order, start
+
+
+@njit(cache=True)
+def _close_pairs(V, F, order, start, lo, cell, dims, r, ring_ptr, ring_idx):
     """Pairs ``(i, f)`` of a vertex and a face closer than ``r``, no corner of ``f`` within the
     k-ring of ``i``.
 
-    ``order`` lists the vertices sorted by cell key, cell ``c`` holding
-    ``order[cell_start[c]:cell_start[c+1]]``; each face looks in the cells its box, grown by ``r``,
-    overlaps.
+    ``order``/``start`` are :func:`_vertex_cells`' dense grid; each face scans the cells its box,
+    grown by ``r``, overlaps (a row of cells along x is one contiguous run of ``order``). The k-rings
+    are symmetric, so the vertices near ``f`` on the mesh are those stamped from its corners' rows.
     """
     r2 = r * r
     nx, ny = dims[0], dims[1]
-    ncell = len(cell_keys)
     cap = max(64, len(order))
     out = np.empty((cap, 2), np.int64)
     cnt = 0
+    stamp = np.full(V.shape[0], -1, np.int64)
     c0 = np.empty(3, np.int64)
     c1 = np.empty(3, np.int64)
     blo = np.empty(3)
@@ -158,33 +191,31 @@ def _close_pairs(V, F, order, cell_keys, cell_start, lo, cell, dims, r, ring_ptr
             bhi[k] = max(V[F[f, 0], k], V[F[f, 1], k], V[F[f, 2], k]) + r
             c0[k] = max(np.int64(np.floor((blo[k] - lo[k]) / cell)), 0)
             c1[k] = min(np.int64(np.floor((bhi[k] - lo[k]) / cell)), dims[k] - 1)
+        for u in range(3):
+            w = F[f, u]
+            for jj in range(ring_ptr[w], ring_ptr[w + 1]):
+                stamp[ring_idx[jj]] = f
         for z in range(c0[2], c1[2] + 1):
             for y in range(c0[1], c1[1] + 1):
-                for x in range(c0[0], c1[0] + 1):
-                    key = x + nx * (y + ny * z)
-                    b = np.searchsorted(cell_keys, key)
-                    if b == ncell or cell_keys[b] != key:
+                row = nx * (y + ny * z)
+                for ii in range(start[row + c0[0]], start[row + c1[0] + 1]):
+                    i = order[ii]
+                    if (V[i, 0] < blo[0] or V[i, 0] > bhi[0] or V[i, 1] < blo[1] or V[i, 1] > bhi[1]
+                            or V[i, 2] < blo[2] or V[i, 2] > bhi[2]):
+                        continue  # outside the grown box: farther than r
+                    if stamp[i] == f:
+                        continue  # a corner of f is within the k-ring of i
+                    ex, ey, ez, _, _, _ = _point_face_gap(V, F, i, f)
+                    if ex * ex + ey * ey + ez * ez >= r2:
                         continue
-                    for ii in range(cell_start[b], cell_start[b + 1]):
-                        i = order[ii]
-                        if (V[i, 0] < blo[0] or V[i, 0] > bhi[0] or V[i, 1] < blo[1] or V[i, 1] > bhi[1]
-                                or V[i, 2] < blo[2] or V[i, 2] > bhi[2]):
-                            continue  # outside the grown box: farther than r
-                        s0, s1 = ring_ptr[i], ring_ptr[i + 1]
-                        if (_in_sorted(ring_idx, s0, s1, F[f, 0]) or _in_sorted(ring_idx, s0, s1, F[f, 1])
-                                or _in_sorted(ring_idx, s0, s1, F[f, 2])):
-                            continue
-                        ex, ey, ez, _, _, _ = _point_face_gap(V, F, i, f)
-                        if ex * ex + ey * ey + ez * ez >= r2:
-                            continue
-                        if cnt == cap:
-                            cap *= 2
-                            grown = np.empty((cap, 2), np.int64)
-                            grown[:cnt] = out[:cnt]
-                            out = grown
-                        out[cnt, 0] = i
-                        out[cnt, 1] = f
-                        cnt += 1
+                    if cnt == cap:
+                        cap *= 2
+                        grown = np.empty((cap, 2), np.int64)
+                        grown[:cnt] = out[:cnt]
+                        out = grown
+                    out[cnt, 0] = i
+                    out[cnt, 1] = f
+                    cnt += 1
     return out[:cnt].copy()
 
 
@@ -324,24 +355,18 @@ class SelfContact:
         """
         V = _check_vertices(V, self.n_vertices)
         r = self.d0 * (1.0 + self.skin)
-        X = V[self._active]
-        if len(X) == 0:
+        if len(self._active) == 0:
             self._pairs = np.empty((0, 2), np.int64)
             self._Vref = V.copy()
             return
-        lo = X.min(axis=0)
-        # cells about a triangle wide: each triangle's grown box then spans ~3 cells per axis
-        T = V[self._F]
-        size = float((T.max(axis=1) - T.min(axis=1)).max(axis=1).mean()) if len(T) else 0.0
-        cell, dims = _grid(lo, X.max(axis=0), max(r, size))
-        C = np.minimum(np.floor((X - lo) / cell).astype(np.int64), dims - 1)
-        keys = C[:, 0] + dims[0] * (C[:, 1] + dims[1] * C[:, 2])
-        srt = np.argsort(keys, kind="stable")
-        keys = keys[srt]
-        first = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
-        cell_start = np.r_[first, len(keys)].astype(np.int64)
-        pairs = _close_pairs(V, self._F, self._active[srt], keys[first], cell_start, lo, cell, dims, r,
-                             self._ring_ptr, self._ring_idx)
+        # cells about a triangle wide: each triangle's grown box then spans ~3 cells per axis; no
+        # more cells than DENSE_CELLS per vertex (a wider cell costs scans, never pairs)
+        lo, hi, size = _extent(V, self._F, self._active)
+        cell, dims = _grid(lo, hi, max(r, size))
+        while int(np.prod(dims)) > DENSE_CELLS * len(self._active) + 4096:
+            cell, dims = _grid(lo, hi, 1.25 * cell)
+        order, start = _vertex_cells(V, self._active, lo, cell, dims)
+        pairs = _close_pairs(V, self._F, order, start, lo, cell, dims, r, self._ring_ptr, self._ring_idx)
         self._pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
         self._Vref = V.copy()
 
