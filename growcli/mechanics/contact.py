@@ -284,7 +284,9 @@ class SelfContact:
     skin : float
         The candidate list holds pairs closer than ``d0 * (1 + skin)``, >= 0. It stays exact while no
         vertex moves more than ``skin * d0 / 2`` from where it was at the last :meth:`update`;
-        :meth:`energy` rebuilds it itself beyond that.
+        :meth:`energy` rebuilds it itself beyond that. Only the cost depends on it (the energy sums
+        the pairs nearer than ``d0``, whatever the list holds beyond them): 1 halved the rebuilds of
+        a Newton kale against 0.5, for a list whose radius stays within 3 rings of the edge.
     links : (k, 2) int or None
         Welds ``(i, j)`` between sheets that are separate in ``F`` but joined in the model (a leaf
         blade's base vertex ``i`` and its nearest stem vertex ``j``): ``i`` never interacts with
@@ -292,7 +294,7 @@ class SelfContact:
     """
 
     def __init__(self, F, n_vertices: int, d0: float, stiffness: float, rings: int = 3,
-                 skin: float = 0.5, links=None):
+                 skin: float = 1.0, links=None):
         n = int(n_vertices)
         if n != n_vertices or n < 1:
             raise ValueError(f"n_vertices must be a positive integer, got {n_vertices!r}")
