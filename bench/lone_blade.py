@@ -50,7 +50,7 @@ def main(argv: list[str]) -> None:
     s.fields[LEAF_MARGIN] = v
     s.fields[LEAF_ALONG] = sa
     s.fields[THICKNESS] = np.full(len(V), thick / STEM_THICKNESS)
-    s.fields[EDGE_SCALE] = BUDGET_TARGET * e / EDGE * margin_refine(v)  # finer at the margin, as the kind's
+    s.fields[EDGE_SCALE] = BUDGET_TARGET * e / EDGE * margin_refine(v, margin)  # finer at the margin, as the kind's
     area0 = rest_triangle_areas(s.rest_len, s.topo.FE).sum()
     cfg = EngineConfig(material=Material(thickness=STEM_THICKNESS), remesh=RemeshOptions(target=EDGE),
                        contact=ContactOptions(distance=0.02, stiffness=stiff, rings=int(rings)), count_intersections=True)
@@ -65,7 +65,7 @@ def main(argv: list[str]) -> None:
         logM[s.fields[attach_field("pin")]] = 0.0
         s, rep = step(s, logM, DT, cfg, rng, k, stiffness=rib_stiffness(w, rib), test=False)
         area = rest_triangle_areas(s.rest_len, s.topo.FE).sum()
-        s.fields[EDGE_SCALE] = BUDGET_TARGET * e / EDGE * np.sqrt(area / area0) * margin_refine(s.fields[LEAF_MARGIN])
+        s.fields[EDGE_SCALE] = BUDGET_TARGET * e / EDGE * np.sqrt(area / area0) * margin_refine(s.fields[LEAF_MARGIN], margin)
         L, _, T = blade_extents(s.V)
         m, o = margin_and_outline(s.V, s.F)
         print(f"t={DT * (k + 1):.2f} triangles={len(s.F)} length={L:.3f} thickness/length={T / L:.3f} "

@@ -69,12 +69,19 @@ def margin_weight(v: np.ndarray, s: np.ndarray | None = None) -> np.ndarray:
     return w if s is None else w * np.minimum(1.0, _TAPER * np.sin(np.pi * np.clip(s, 0.0, 1.0)))
 
 
-def margin_refine(v: np.ndarray) -> np.ndarray:
+def margin_refine(v: np.ndarray, margin: float) -> np.ndarray:
     """``(n,)`` a budgeted blade's remesh edge multiplier at across-coordinate ``v``: 1 inside,
-    ``_MARGIN_FINE`` on the margin (``1 − (1 − fine) v⁸``). The margin's growth band is a few per cent
-    of the half-width: on the lamina's edge it is one edge wide, and a ruffle cannot be shorter than
-    a few edges, so the waves were the mesh's, not the band's (bench/lone_blade.py, docs/rules.md)."""
-    return 1.0 - (1.0 - _MARGIN_FINE) * np.clip(np.asarray(v, dtype=np.float64), 0.0, 1.0) ** _FINE_POWER
+    ``_MARGIN_FINE`` on the margin (``1 − (1 − fine) v⁸``) of a blade whose margin grows
+    (``margin > 1``), 1 everywhere on one whose margin does not (a petal). The margin's growth band
+    is a few per cent of the half-width: on the lamina's edge it is one edge wide, and a ruffle
+    cannot be shorter than a few edges, so the waves were the mesh's, not the band's
+    (bench/lone_blade.py, docs/rules.md). Without a band there is nothing to resolve, and a finer
+    margin only puts more of the blade outside self-contact's ``rings`` within its distance: a
+    curling petal then repels itself (its solves crawled)."""
+    v = np.clip(np.asarray(v, dtype=np.float64), 0.0, 1.0)
+    if margin <= 1.0:
+        return np.ones_like(v)
+    return 1.0 - (1.0 - _MARGIN_FINE) * v ** _FINE_POWER
 
 
 def rib_stiffness(v: np.ndarray, rib: float) -> np.ndarray:
@@ -494,7 +501,7 @@ class LeafKind(ToolKind):
                 a = float(area[flid == lf.id].sum())
                 mine = vlid == lf.id
                 if a > 0 and lf.area0 > 0:
-                    fine = 1.0 if v is None else margin_refine(np.asarray(v)[mine])
+                    fine = 1.0 if v is None else margin_refine(np.asarray(v)[mine], lf.margin)
                     scale[mine] = float(lf.scale0) * math.sqrt(a / lf.area0) * fine
             surface.fields[EDGE_SCALE] = scale
 
@@ -665,7 +672,7 @@ def spawn(tools, surface, spot, spec, heading: float, gap: float, clear: float, 
         # the blade's rows are ``own`` apart and cut into segments of at most ``own``: its diagonals
         # reach √2 own, which a target of ``own`` would split (4/3 of it), doubling its triangles
         scale0 = None if budget is None else _BUDGET_TARGET * own / edge
-        scale[ids] = 1.0 if scale0 is None else scale0 * margin_refine(across)
+        scale[ids] = 1.0 if scale0 is None else scale0 * margin_refine(across, float(getattr(spec, "margin", 1.0)))
         fl[EDGE_SCALE] = scale
     thick = getattr(spec, "thickness", None)
     if thick is not None or THICKNESS in fl:  # the blade's own thickness, as a multiple of the material's
