@@ -9,24 +9,30 @@
 # ln 1.5 = 0.41, is past growth_rate 0.35), before the narrow band starts. The start mesh is 0.04:
 # from 0.02 the same recipe gave one band of 12 waves (the 20-wave band at 4.6 % of its power).
 # One step per frame (0.5): the first step off the flat state is the slowest however small it is.
+# Solved with `lbfgs_newton` (L-BFGS on the exact membrane + shell Hessian, docs/engine.md "The Newton
+# initial Hessian"): 2.3x less CPU than `lbfgs` here, and every solve ends on the force tolerance.
 # Measured on the recipe (`.venv/bin/python bench/rim_bands.py --run recipes/kale.yaml outputs/trials/kale`):
-# `done`, 0 capped steps, 0 intersecting pairs in both frames, 21 367 vertices, 41 436 faces; 14 841
-# then 20 273 iterations, 604 s wall on the 2 cores loaded ~11 deep (1009 s loaded ~15 deep, the same
-# mesh and bands, in the run of the command above on the remesh guard's code). Two generations: the rim (17.7
-# long, 2.8x its start) has a band of 5 waves and one of 16 with 0.29 of its power (>= 3x as many,
-# >= 0.1 of the power: growcli/rim.py two_generations), and a faint third at 25 (0.03). Short of
-# issue 22's kale in size (>= 100k faces in <= 10 minutes): 41k in 10 minutes.
-# Test (tests/test_ruffles.py, a 0.06 start refined to 0.045): done, 0 pairs in every frame, the
+# `done`, 0 capped steps, 0 intersecting pairs in both frames, 21 316 vertices, 41 334 faces; 2219
+# then 1092 iterations, 65.6 CPU-s (824 s wall on the 2 cores loaded ~12 deep; `lbfgs` beside it:
+# 150.3 CPU-s, 14 841 then 20 273 iterations). Two generations: the rim (17.7 long, 2.8x its start)
+# has a band of 6 waves and one of 20 with 3.5x its power (>= 3x as many, >= 0.1 of the power:
+# growcli/rim.py two_generations), a 12-wave band between and a faint fourth at 34 (0.04). With
+# `lbfgs` the bands were 5 and 16 (0.29). Short of issue 22's kale in size (>= 100k faces in <= 10
+# minutes): refined to 99k faces (min_edge 0.0095) Newton took 736 CPU-s and kept one generation.
+# Test (tests/test_ruffles.py, a 0.05 start refined to 0.045): done, 0 pairs in every frame, the
 # narrow band doubles the rim and puts its length into waves from mode 10 up (> 10x the power the
-# broad band alone leaves there), and two generations stand (6 and 20 waves, measured) where the
-# broad band alone has none.
+# broad band alone leaves there), and two generations stand (6 and 18 waves, measured) where the
+# broad band alone has none. From the old test size's 0.06 start Newton's rim has 10, 20 and 32
+# waves (no two generations) where `lbfgs`'s has 6 and 20: two stable equilibria of one energy
+# (both solves end on the force tolerance, lowest curvature > 0), the Newton one ~6 % lower on its own mesh, and
+# which one a step reaches follows the solver's path from the flat state (docs/engine.md).
 name: kale
 seed: 1
 description: A thin disc grown in a broad band along its rim, then in a narrow strong one at its very edge, ruffles into waves on waves like a kale leaf.
 mesh: {shape: disc, radius: 1.0, edge: 0.04}
 material: {young: 1.0, poisson: 0.3, thickness: 0.002, bending: shell, pressure: 0.0}
 time: {duration: 1.0, step: 0.5, frames: {every: 0.5}}
-solver: {perturbation: 1.0e-4, max_iterations: 30000}
+solver: {method: lbfgs_newton, perturbation: 1.0e-4, max_iterations: 30000}
 remesh: {edge: 0.1, adaptive: {min_edge: 0.015, growth_rate: 0.35}}
 tools:
   - surface:

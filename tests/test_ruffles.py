@@ -71,10 +71,11 @@ def test_sea_slug_body_is_a_half_tube_held_along_its_midline(slug):
     assert V[body, 2].max() < 0.01  # a dome over its midline, not a trough
 
 
-# kale at the test size: a 0.06 start, the rim refined to 0.045 only (the recipe: 0.04, 0.015). Coarse,
-# but the two generations already show (measured: bands at 6 and 20 waves, the finer with 1.19 of the
-# coarser's power, and a 12-wave band between); the recipe's are 5 and 16 (bench/rim_bands.py)
-KALE = ("mesh.edge=0.06", "remesh.edge=0.15", "remesh.adaptive={min_edge: 0.045, growth_rate: 0.35}")
+# kale at the test size, on the recipe's `lbfgs_newton`: a 0.05 start, the rim refined to 0.045 only (the
+# recipe: 0.04, 0.015). Coarse, but the two generations already show (measured: bands at 6 and 18 waves,
+# the finer with 2.0 of the coarser's power, a 10-wave band between); the recipe's are 6 and 20
+# (bench/rim_bands.py). From a 0.06 start Newton reaches another equilibrium, 10/20/32 waves (recipe header)
+KALE = ("mesh.edge=0.05", "remesh.edge=0.15", "remesh.adaptive={min_edge: 0.045, growth_rate: 0.35}")
 
 
 @pytest.fixture(scope="module")
