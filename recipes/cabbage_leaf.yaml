@@ -27,6 +27,9 @@
 # self-intersections. The force tolerance (1e-6 Y t h = 6e-11) is ~0.3 % of the force a fold of
 # wavelength 0.2 holds at this thickness, so the stop rule is neither too strict nor scaled wrong,
 # and stays.
+# Solved with `lbfgs_newton` (docs/engine.md "The Newton initial Hessian"): at gallery size 35.2 CPU-s
+# against `lbfgs`'s 50.7 in the same window (1.44x), 2074 iterations against 18 945, `done`, 0 pairs,
+# 6621 vertices (lbfgs 6624); the test's two leaves pass on it.
 # Test (tests/test_gallery.py): the rim grows ~2.3x; at least 9 rim waves (sign changes of the height
 # above a fitted quadric, along the rim) at the recipe's thickness, more than at 10x the thickness.
 name: cabbage_leaf
@@ -38,7 +41,7 @@ material: {young: 1.0, poisson: 0.3, thickness: 0.002, bending: shell, pressure:
 time: {duration: 2.0, step: 0.5, frames: {every: 0.5}}
 # seeded noise so the flat sheet leaves its unstable flat state; the cap is well above the most a
 # step needs (7043, the first, from flat), so every solve ends at equilibrium
-solver: {perturbation: 1.0e-4, max_iterations: 20000}
+solver: {method: lbfgs_newton, perturbation: 1.0e-4, max_iterations: 20000}   # Newton: 1.4x less CPU at gallery size
 
 tools:
   - surface:
