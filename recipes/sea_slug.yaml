@@ -21,6 +21,9 @@
 # `done`, 0 capped steps, 0 intersecting pairs in both frames (and no fan folded through itself),
 # 43 048 then 50 743 faces, 26 641 vertices, 19 waves along each frill (15.7 long, 2.6x its start;
 # frill_waves from mode 2), 30 007 then 12 061 iterations, ~15 min wall loaded ~5 deep.
+# With `solver.method: lbfgs_newton` (its test size costs the same CPU as `lbfgs`'s): 651 CPU-s,
+# 5142 then 1989 iterations, 19 waves, 50 777 faces, but 1 intersecting pair in frame 2 at a corner
+# (x = 2.97, y = 0.27) and `done_with_warnings` (docs/engine.md): it stays on `lbfgs`.
 name: sea_slug
 seed: 1
 description: A long strip whose middle bends into a half-tube body, and whose two free edges, grown along their length, ruffle into frills along the body like a lettuce sea slug's.
