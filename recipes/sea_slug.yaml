@@ -24,6 +24,8 @@
 # With `solver.method: lbfgs_newton` (its test size costs the same CPU as `lbfgs`'s): 651 CPU-s,
 # 5142 then 1989 iterations, 19 waves, 50 777 faces, but 1 intersecting pair in frame 2 at a corner
 # (x = 2.97, y = 0.27) and `done_with_warnings` (docs/engine.md): it stays on `lbfgs`.
+# Narrower frills for more waves (growth length 0.027 for 0.03, on Newton): its first step had not
+# ended after 15.8 CPU-min (Newton's 0.03 took ~8 for it); stopped, no figure.
 name: sea_slug
 seed: 1
 description: A long strip whose middle bends into a half-tube body, and whose two free edges, grown along their length, ruffle into frills along the body like a lettuce sea slug's.
