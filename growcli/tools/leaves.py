@@ -38,8 +38,7 @@ from .base import GrowthContext, SetupContext, ToolKind, point_frame
 
 __all__ = ["LEAF", "LeafKind", "LiveLeaf", "blade_mesh", "blade_frame", "attach_blade", "follow", "seat", "weld_links",
            "blade_extents", "budget_edge", "margin_and_outline", "margin_refine", "margin_weight", "outline_profile",
-           "rib_stiffness",
-           "spawn"]
+           "rib_stiffness", "spawn", "step_share"]
 
 _TIP_WIDTH = 0.15  # tip half-width as a fraction of the widest: a pointed blade without slivers
 _BASE_WIDTH = 0.45  # base half-width fraction of a blade without a petiole
@@ -530,8 +529,8 @@ class LeafKind(ToolKind):
             # with margin_from the lamina grows first and the margin after, on the grown blade: waves that
             # form on the young blade keep their number as it grows, so they end long (docs/rules.md)
             turn = lf.start if lf.margin_from is None else min(end, lf.start + lf.margin_from)
-            lamina = _share(t, dt, lf.start, end if lf.margin_from is None else turn)
-            edge = _share(t, dt, turn, end)
+            lamina = step_share(t, dt, lf.start, end if lf.margin_from is None else turn)
+            edge = step_share(t, dt, turn, end)
             if lamina > 0:
                 ctx.logM[mine] = lamina * growth.uniform_log_tensor(N[mine], lf.growth)
             if edge > 0 and lf.margin != 1.0:  # log rates add: the margin grows by growth x margin
@@ -572,8 +571,9 @@ class LeafKind(ToolKind):
                         None if d.get("margin_from") is None else float(d["margin_from"]))
 
 
-def _share(t: float, dt: float, a: float, b: float) -> float:
-    """The fraction of the step ``[t, t + dt]`` inside the window ``[a, b)``."""
+def step_share(t: float, dt: float, a: float, b: float) -> float:
+    """The fraction of the step ``[t, t + dt]`` inside the window ``[a, b)`` (a blade's growth, a
+    petal's curl)."""
     return max(0.0, min(t + dt, b) - max(t, a)) / dt
 
 

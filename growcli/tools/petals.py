@@ -168,7 +168,7 @@ class PetalKind(ToolKind):
         for p in curled:
             mine = np.flatnonzero((lid == p.id) & ~base)
             end = math.inf if p.duration is None else p.start + p.duration
-            share = max(0.0, min(t + dt, end) - max(t, p.start)) / dt
+            share = leaves.step_share(t, dt, p.start, end)
             if share > 0 and len(mine):
                 # the petal's face normal is its upper side, facing in: a positive rate turns it away, out
                 ctx.dK[mine] += growth.bend_tensor(p.curl, 0.0, 0.0, d[mine], ctx.N[mine], share)
